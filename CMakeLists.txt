@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.20)
+project(Tessera VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# Every dependency is a Debian 12 package (see tools/debian-packages.txt).
+find_package(PkgConfig REQUIRED)
+find_package(embree 3.13 REQUIRED)
+find_package(glm REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Threads REQUIRED)
+# OpenImageIO's own CMake config names /usr/include/opencv4 on Debian and fails
+# without libopencv-dev; its pkg-config file works everywhere.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+
+# Scenes and probes the demo, tests and benchmarks use: generated, never downloaded.
+set(TESSERA_SCENES_DIR ${CMAKE_BINARY_DIR}/scenes)
+file(GLOB SCENE_GENERATOR_SOURCES ${CMAKE_SOURCE_DIR}/tests/scenes/*.py)
+add_custom_command(
+  OUTPUT ${TESSERA_SCENES_DIR}/cornell.glb
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/scenes/make_scenes.py ${TESSERA_SCENES_DIR}
+  DEPENDS ${SCENE_GENERATOR_SOURCES}
+  COMMENT "Generating the bundled scenes and probes")
+add_custom_target(scenes ALL DEPENDS ${TESSERA_SCENES_DIR}/cornell.glb)
+
+add_subdirectory(worker)
+add_subdirectory(bench)
+
+include(CTest)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,42 @@
+# Tessera: the two commands of the README, and the benchmarks.
+#   make demo   install what is missing, build, render the bundled demo
+#   make test   install what is missing, build, run every test (ctest)
+#   make bench  the speed-vs-accuracy benchmarks (BENCH_QUICK=1, BENCH_OUT=DIR)
+BUILD ?= build
+JOBS ?= $(shell nproc)
+BENCH_OUT ?= $(BUILD)/bench
+PACKAGES := $(shell grep -v '^\#' docker/debian-packages.txt)
+
+.PHONY: all deps build test demo bench clean
+
+all: build
+
+# Installs the Debian packages that are missing (apt-get update first), as root or with sudo.
+deps:
+	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing: $$missing"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; elif command -v sudo >/dev/null; then SUDO=sudo; \
+	  else echo "error: missing Debian packages ($$missing) and not root: install them first" >&2; exit 1; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+$(BUILD)/build.ninja:
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
+
+build: deps $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure --timeout 900 -j 1
+
+demo: build
+	$(BUILD)/bin/tessera-worker render $(BUILD)/scenes/cornell_glossy.glb --width 512 --height 512 --spp 64 \
+	  -o $(BUILD)/demo.png
+	@echo "demo image: $(BUILD)/demo.png"
+
+bench: build
+	BENCH_QUICK=$(BENCH_QUICK) BENCH_OUT=$(BENCH_OUT) bench/run.sh $(BUILD)
+
+clean:
+	rm -rf $(BUILD)

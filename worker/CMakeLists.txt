@@ -1,0 +1,32 @@
+# The render core: a library that knows nothing of the network. The worker
+# binary, the tests, the benchmarks and (later) the server link it.
+add_library(tessera_render STATIC
+  render/sampler.cpp
+  render/distribution.cpp
+  render/warp.cpp
+  render/phong.cpp
+  render/texture.cpp
+  render/probe_mapping.cpp
+  render/environment.cpp
+  render/image_io.cpp
+  render/scene.cpp
+  render/scene_builder.cpp
+  render/lights.cpp
+  render/camera.cpp
+  render/gltf_loader.cpp
+  render/gltf_accessor.cpp
+  render/gltf_material.cpp
+  render/integrator.cpp
+  render/render.cpp
+  render/film.cpp
+)
+target_include_directories(tessera_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tessera_render PUBLIC embree glm::glm TinyGLTF::TinyGLTF
+  TBB::tbb PkgConfig::OIIO Threads::Threads)
+
+add_executable(tessera-worker
+  cli/main.cpp
+  cli/render_command.cpp
+  cli/arguments.cpp
+)
+target_link_libraries(tessera-worker PRIVATE tessera_render)

@@ -1,0 +1,126 @@
+#include "render_command.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+
+#include "arguments.h"
+#include "render/errors.h"
+#include "render/gltf_loader.h"
+#include "render/image_io.h"
+#include "render/render.h"
+#include "render/scene_builder.h"
+
+namespace tessera {
+
+void printRenderUsage() {
+  std::fprintf(stderr,
+               "usage: tessera-worker render SCENE.(glb|gltf) [--probe FILE] [--width W] [--height H]\n"
+               "         [--spp N] [--strategy mis|bsdf|light] [--mis-heuristic balance|power] [--seed S]\n"
+               "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
+               "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
+               "         [--tile PX] [--max-depth D] [--rr-depth D] [--variance] [--quiet] -o OUT.(exr|png)\n");
+}
+
+namespace {
+
+std::string extensionOf(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower((unsigned char)c));
+  return ext;
+}
+
+}  // namespace
+
+int runRenderCommand(int argc, char** argv) {
+  const Arguments args(argc, argv, 2,
+                       {"--probe", "--width", "--height", "--spp", "--strategy", "--mis-heuristic", "--seed",
+                        "--sampler", "--probe-mapping", "--probe-rotation", "--probe-intensity", "--exposure",
+                        "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output"},
+                       {"--variance", "--quiet"});
+  if (args.positional().size() != 1) throw InputError("command line", "expected exactly one scene file");
+  const std::string scenePath = args.positional()[0];
+  const std::string output = args.get("-o", args.get("--output", ""));
+  if (output.empty()) throw InputError("command line", "missing -o OUT.exr or -o OUT.png");
+  const std::string outExt = extensionOf(output);
+  if (outExt != ".exr" && outExt != ".png") throw InputError(output, "output must end in .exr or .png");
+
+  RenderSettings settings;
+  settings.width = int(args.getInt("--width", 512, 1, 16384));
+  settings.height = int(args.getInt("--height", 512, 1, 16384));
+  settings.spp = uint32_t(args.getInt("--spp", 64, 1, 1 << 20));
+  settings.seed = uint64_t(args.getInt("--seed", 0, 0, (1LL << 62)));
+  const std::string strategy = args.get("--strategy", "mis");
+  auto s = parseStrategy(strategy);
+  if (!s) throw InputError("command line", "unknown --strategy '" + strategy + "' (mis, bsdf or light)");
+  settings.integrator.strategy = *s;
+  const std::string heuristic = args.get("--mis-heuristic", "balance");
+  if (heuristic == "power") settings.integrator.heuristic = MisHeuristic::Power;
+  else if (heuristic != "balance") throw InputError("command line", "unknown --mis-heuristic '" + heuristic + "'");
+  const std::string sampler = args.get("--sampler", "sobol");
+  if (sampler == "independent") settings.sampler = SamplerKind::Independent;
+  else if (sampler != "sobol") throw InputError("command line", "unknown --sampler '" + sampler + "'");
+  settings.integrator.maxDepth = int(args.getInt("--max-depth", 256, 0, 100000));
+  settings.integrator.rrStartDepth = int(args.getInt("--rr-depth", 3, 0, 100000));
+  const int threads = int(args.getInt("--threads", 0, 0, 4096));
+  const int tile = int(args.getInt("--tile", 32, 1, 16384));
+  const float exposure = float(args.getReal("--exposure", 0.0));
+  const bool quiet = args.has("--quiet");
+
+  EnvironmentOptions envOptions;
+  if (auto m = args.get("--probe-mapping")) {
+    envOptions.mapping = parseProbeMapping(*m);
+    if (!envOptions.mapping) throw InputError("command line", "unknown --probe-mapping '" + *m + "' (latlong or angular)");
+  }
+  envOptions.rotationDeg = float(args.getReal("--probe-rotation", 0.0));
+  envOptions.intensity = float(args.getReal("--probe-intensity", 1.0));
+  if (envOptions.intensity < 0.0f) throw InputError("command line", "--probe-intensity must be >= 0");
+
+  const auto start = std::chrono::steady_clock::now();
+  SceneBuilder builder;
+  loadGltfFile(scenePath, builder);
+  if (auto probe = args.get("--probe")) builder.setEnvironment(Environment::load(*probe, envOptions));
+  std::unique_ptr<Scene> scene = builder.build();
+  if (!quiet)
+    for (const std::string& w : scene->warnings) std::fprintf(stderr, "warning: %s: %s\n", scenePath.c_str(), w.c_str());
+  const auto loaded = std::chrono::steady_clock::now();
+
+  PathCounters counters;
+  const Film film = renderImage(*scene, settings, tile, threads,
+                                [&](const Film&, const RenderProgress& p) {
+                                  if (!quiet)
+                                    std::fprintf(stderr, "\rpass %zu/%zu  %u spp", p.passIndex + 1, p.passCount,
+                                                 p.samplesDone);
+                                },
+                                &counters);
+  const auto rendered = std::chrono::steady_clock::now();
+  if (!quiet) std::fprintf(stderr, "\n");
+
+  if (outExt == ".exr") {
+    ExrLayers layers = film.toExr(args.has("--variance"));
+    layers.metadata["strategy"] = strategyName(settings.integrator.strategy);
+    layers.metadata["spp"] = std::to_string(settings.spp);
+    layers.metadata["seed"] = std::to_string(settings.seed);
+    writeExr(output, layers);
+  } else {
+    writePng(output, film.width(), film.height(), film.mean(), exposure);
+  }
+
+  const double renderSeconds = std::chrono::duration<double>(rendered - loaded).count();
+  const double loadSeconds = std::chrono::duration<double>(loaded - start).count();
+  const uint64_t rays = counters.rays.intersect + counters.rays.occluded;
+  if (film.nonFinite() > 0)
+    std::fprintf(stderr, "warning: %llu non-finite sample(s) were dropped (a bug: please report the scene)\n",
+                 (unsigned long long)film.nonFinite());
+  if (!quiet)
+    std::fprintf(stderr,
+                 "rendered %dx%d at %u spp (%s) in %.3f s (load %.3f s): %.3f Mpaths/s, %.3f Mrays/s, %.2f rays/path -> %s\n",
+                 settings.width, settings.height, settings.spp, strategyName(settings.integrator.strategy),
+                 renderSeconds, loadSeconds, counters.paths / renderSeconds * 1e-6, rays / renderSeconds * 1e-6,
+                 counters.paths ? double(rays) / counters.paths : 0.0, output.c_str());
+  return 0;
+}
+
+}  // namespace tessera

@@ -1,0 +1,40 @@
+#include "camera.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tessera {
+
+Camera Camera::fromMatrix(const mat4& m, float yfov) {
+  Camera c;
+  c.position = vec3(m[3]);
+  c.right = glm::normalize(vec3(m[0]));
+  c.up = glm::normalize(vec3(m[1]));
+  c.forward = -glm::normalize(vec3(m[2]));
+  // Re-orthonormalise: glTF allows scale on camera nodes.
+  c.up = glm::normalize(c.up - glm::dot(c.up, c.forward) * c.forward);
+  c.right = glm::cross(c.forward, c.up);
+  c.yfov = yfov;
+  return c;
+}
+
+Camera Camera::framing(const vec3& lo, const vec3& hi, float aspect) {
+  Camera c;
+  const vec3 centre = 0.5f * (lo + hi);
+  const float radius = std::max(0.5f * glm::length(hi - lo), 1e-3f);
+  c.yfov = 2.0f * std::atan(std::tan(0.5f * 0.8f));  // 45.8 degrees
+  const float halfFov = 0.5f * std::min(c.yfov, 2.0f * std::atan(std::tan(0.5f * c.yfov) * aspect));
+  const float distance = radius / std::sin(halfFov);
+  c.position = centre + vec3(0.0f, 0.0f, distance);
+  return c;
+}
+
+Ray Camera::generateRay(float x, float y, int width, int height) const {
+  const float tanHalf = std::tan(0.5f * yfov);
+  const float aspect = float(width) / float(height);
+  const float sx = (2.0f * x / float(width) - 1.0f) * tanHalf * aspect;
+  const float sy = (1.0f - 2.0f * y / float(height)) * tanHalf;
+  return Ray{position, glm::normalize(forward + sx * right + sy * up)};
+}
+
+}  // namespace tessera

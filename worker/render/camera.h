@@ -1,0 +1,26 @@
+#pragma once
+// A pinhole camera. Pixel (i, j): i to the right, j down; a sample is a point
+// (i + jx, j + jy) with the jitter uniform in the pixel (box filter).
+#include "math.h"
+
+namespace tessera {
+
+struct Ray {
+  vec3 origin;
+  vec3 direction;  // unit length
+};
+
+struct Camera {
+  vec3 position{0.0f};
+  vec3 right{1, 0, 0}, up{0, 1, 0}, forward{0, 0, -1};  // orthonormal; looks along forward
+  float yfov = 0.8f;  // vertical field of view, radians
+
+  // From a camera-to-world transform whose -Z is the view direction (glTF).
+  static Camera fromMatrix(const mat4& cameraToWorld, float yfov);
+  // Looks along -Z at the bounding sphere of [lo, hi] so that it fills the view.
+  static Camera framing(const vec3& lo, const vec3& hi, float aspect);
+
+  Ray generateRay(float x, float y, int width, int height) const;
+};
+
+}  // namespace tessera

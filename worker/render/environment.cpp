@@ -1,0 +1,163 @@
+#include "environment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "errors.h"
+
+namespace tessera {
+
+namespace {
+
+ProbeMapping chooseMapping(const EnvironmentOptions& options, int width, int height, const std::string& source) {
+  if (options.mapping) {
+    if (*options.mapping == ProbeMapping::LatLong && width != 2 * height && !(width == 1 && height == 1))
+      throw InputError(source, "latlong probe must be 2:1 (got " + std::to_string(width) + "x" +
+                                   std::to_string(height) + ")");
+    if (*options.mapping == ProbeMapping::Angular && width != height)
+      throw InputError(source, "angular probe must be square (got " + std::to_string(width) + "x" +
+                                   std::to_string(height) + ")");
+    return *options.mapping;
+  }
+  if (width == 2 * height) return ProbeMapping::LatLong;
+  if (width == height && width > 1) return ProbeMapping::Angular;
+  if (width == 1 && height == 1) return ProbeMapping::LatLong;
+  throw InputError(source, "cannot infer the probe mapping from a " + std::to_string(width) + "x" +
+                               std::to_string(height) + " image: use 2:1 (latlong) or 1:1 (angular), or name the mapping");
+}
+
+}  // namespace
+
+Environment::Environment(const FloatImage& image, const EnvironmentOptions& options, const std::string& source)
+    : width_(image.width), height_(image.height) {
+  if (width_ <= 0 || height_ <= 0) throw InputError(source, "probe has no pixels");
+  if (!std::isfinite(options.intensity) || options.intensity < 0.0f)
+    throw InputError(source, "probe intensity must be finite and >= 0");
+  if (!std::isfinite(options.rotationDeg)) throw InputError(source, "probe rotation must be finite");
+  mapping_ = chooseMapping(options, width_, height_, source);
+  const float rot = options.rotationDeg * kPi / 180.0f;
+  cosRot_ = std::cos(rot);
+  sinRot_ = std::sin(rot);
+
+  texels_.resize(size_t(width_) * height_);
+  for (int y = 0; y < height_; ++y)
+    for (int x = 0; x < width_; ++x) {
+      Color c;
+      for (int k = 0; k < 3; ++k) {
+        const float v = image.at(x, y, image.channels >= 3 ? k : 0);
+        if (!std::isfinite(v) || v < 0.0f) {
+          std::ostringstream msg;
+          msg << "probe texel (" << x << ", " << y << ") channel " << k << " is " << v
+              << ": radiance must be finite and non-negative";
+          throw InputError(source, msg.str());
+        }
+        c[k] = v * options.intensity;
+      }
+      texels_[size_t(y) * width_ + x] = c;
+    }
+
+  // Sampling table: luminance x the texel's solid angle.
+  std::vector<double> weights(texels_.size());
+  double total = 0.0;
+  for (int y = 0; y < height_; ++y) {
+    double solidAngle = 0.0;
+    if (mapping_ == ProbeMapping::LatLong) solidAngle = latlongTexelSolidAngle(y);
+    for (int x = 0; x < width_; ++x) {
+      if (mapping_ == ProbeMapping::Angular) {
+        // Integrate the Jacobian over the part of the texel inside the disk.
+        constexpr int kSub = 4;
+        double sum = 0.0;
+        for (int j = 0; j < kSub; ++j)
+          for (int i = 0; i < kSub; ++i)
+            sum += imageJacobian(mapping_, vec2((x + (i + 0.5f) / kSub) / width_, (y + (j + 0.5f) / kSub) / height_));
+        solidAngle = sum / (kSub * kSub) / (double(width_) * height_);
+      }
+      const double w = double(luminance(texel(x, y))) * solidAngle;
+      weights[size_t(y) * width_ + x] = w;
+      total += w;
+    }
+  }
+  integratedLuminance_ = float(total);
+  distribution_ = Distribution2D(weights, size_t(width_), size_t(height_));
+}
+
+Environment Environment::load(const std::string& path, const EnvironmentOptions& options) {
+  return Environment(readImageFile(path), options, path);
+}
+
+Environment Environment::constant(Color radiance) {
+  FloatImage img;
+  img.width = img.height = 1;
+  img.channels = 3;
+  img.pixels = {radiance.r, radiance.g, radiance.b};
+  EnvironmentOptions options;
+  options.mapping = ProbeMapping::LatLong;
+  return Environment(img, options, "constant environment");
+}
+
+float Environment::latlongTexelSolidAngle(int row) const {
+  const double theta0 = kPi * double(row) / height_, theta1 = kPi * double(row + 1) / height_;
+  return float(2.0 * kPi / width_ * (std::cos(theta0) - std::cos(theta1)));
+}
+
+vec3 Environment::toProbe(const vec3& w) const {
+  // Inverse of the rotation by +angle about +Y.
+  return vec3(cosRot_ * w.x - sinRot_ * w.z, w.y, sinRot_ * w.x + cosRot_ * w.z);
+}
+
+vec3 Environment::toWorld(const vec3& p) const {
+  return vec3(cosRot_ * p.x + sinRot_ * p.z, p.y, -sinRot_ * p.x + cosRot_ * p.z);
+}
+
+void Environment::texelOf(vec2 st, int& x, int& y) const {
+  x = std::clamp(int(std::floor(st.x * width_)), 0, width_ - 1);
+  y = std::clamp(int(std::floor(st.y * height_)), 0, height_ - 1);
+}
+
+Color Environment::eval(const vec3& worldDirection) const {
+  const vec2 st = directionToImage(mapping_, toProbe(worldDirection));
+  if (mapping_ == ProbeMapping::Angular && imageJacobian(mapping_, st) <= 0.0f) return Color(0.0f);
+  int x, y;
+  texelOf(st, x, y);
+  return texel(x, y);
+}
+
+std::optional<EnvironmentSample> Environment::sample(vec2 u) const {
+  if (integratedLuminance_ <= 0.0f) return std::nullopt;
+  const Distribution2D::Cell cell = distribution_.sample(u);
+  if (cell.pmf <= 0.0f) return std::nullopt;
+  vec3 local;
+  float pdf;
+  if (mapping_ == ProbeMapping::LatLong) {
+    // Uniform in solid angle inside the texel: phi linear, cos(theta) linear.
+    const double theta0 = kPi * double(cell.row) / height_, theta1 = kPi * double(cell.row + 1) / height_;
+    const double cosTheta = std::cos(theta0) + (std::cos(theta1) - std::cos(theta0)) * cell.offset.y;
+    const double sinTheta = std::sqrt(std::max(0.0, 1.0 - cosTheta * cosTheta));
+    const double phi = (double(cell.col + cell.offset.x) / width_ - 0.5) * 2.0 * kPi;
+    local = vec3(float(sinTheta * std::sin(phi)), float(cosTheta), float(-sinTheta * std::cos(phi)));
+    pdf = cell.pmf / latlongTexelSolidAngle(int(cell.row));
+  } else {
+    const vec2 st((cell.col + cell.offset.x) / width_, (cell.row + cell.offset.y) / height_);
+    const std::optional<vec3> d = imageToDirection(mapping_, st);
+    if (!d) return std::nullopt;  // the texel's corner outside the disk: a wasted sample
+    local = *d;
+    pdf = cell.pmf * float(width_) * float(height_) / imageJacobian(mapping_, st);
+  }
+  if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+  return EnvironmentSample{toWorld(local), texel(int(cell.col), int(cell.row)), pdf};
+}
+
+float Environment::pdf(const vec3& worldDirection) const {
+  if (integratedLuminance_ <= 0.0f) return 0.0f;
+  const vec2 st = directionToImage(mapping_, toProbe(worldDirection));
+  int x, y;
+  texelOf(st, x, y);
+  const float pmf = distribution_.pmf(size_t(x), size_t(y));
+  if (pmf <= 0.0f) return 0.0f;
+  if (mapping_ == ProbeMapping::LatLong) return pmf / latlongTexelSolidAngle(y);
+  const float j = imageJacobian(mapping_, st);
+  return j > 0.0f ? pmf * float(width_) * float(height_) / j : 0.0f;
+}
+
+}  // namespace tessera

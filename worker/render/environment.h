@@ -1,0 +1,65 @@
+#pragma once
+// Image-based lighting (seed DIGEST items 12-13): a light probe in latlong or
+// angular mapping, rotated about +Y and scaled. Radiance is piecewise constant
+// per texel (nearest lookup). Importance sampling picks a texel from a 2D
+// marginal/conditional table proportional to luminance x solid angle, then a
+// direction inside the texel:
+//   latlong: uniformly in solid angle inside the texel, pdf = P(texel) / Ω(texel),
+//            so L / pdf is constant within a texel;
+//   angular: uniformly in image space, pdf = P(texel) W H / (dω/ds dt), the
+//            Jacobian of probe_mapping.h.
+#include <optional>
+#include <string>
+#include "distribution.h"
+#include "image_io.h"
+#include "probe_mapping.h"
+
+namespace tessera {
+
+struct EnvironmentOptions {
+  std::optional<ProbeMapping> mapping;  // default: by aspect ratio (2:1 latlong, 1:1 angular)
+  float rotationDeg = 0.0f;             // about +Y
+  float intensity = 1.0f;
+};
+
+struct EnvironmentSample {
+  vec3 direction;  // world space, pointing away from the scene
+  Color radiance;
+  float pdf;  // solid angle
+};
+
+class Environment {
+ public:
+  // Throws InputError (naming `source`) for non-finite or negative texels, an
+  // unknown mapping or a bad aspect ratio.
+  Environment(const FloatImage& image, const EnvironmentOptions& options, const std::string& source);
+  static Environment load(const std::string& path, const EnvironmentOptions& options);
+  // Uniform radiance in every direction (furnace tests).
+  static Environment constant(Color radiance);
+
+  Color eval(const vec3& worldDirection) const;
+  std::optional<EnvironmentSample> sample(vec2 u) const;
+  float pdf(const vec3& worldDirection) const;
+
+  // ∫ luminance(L) dω, the environment's share in light selection.
+  float integratedLuminance() const { return integratedLuminance_; }
+  ProbeMapping mapping() const { return mapping_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+ private:
+  Color texel(int x, int y) const { return texels_[size_t(y) * width_ + x]; }
+  void texelOf(vec2 st, int& x, int& y) const;
+  float latlongTexelSolidAngle(int row) const;
+  vec3 toProbe(const vec3& world) const;
+  vec3 toWorld(const vec3& probe) const;
+
+  int width_ = 0, height_ = 0;
+  ProbeMapping mapping_ = ProbeMapping::LatLong;
+  std::vector<Color> texels_;  // already scaled by intensity
+  float cosRot_ = 1.0f, sinRot_ = 0.0f;
+  Distribution2D distribution_;
+  float integratedLuminance_ = 0.0f;
+};
+
+}  // namespace tessera

@@ -1,0 +1,401 @@
+#include "gltf_loader.h"
+
+#include <tiny_gltf.h>
+
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "errors.h"
+#include "gltf_accessor.h"
+#include "gltf_material.h"
+#include "image_io.h"
+
+namespace tessera {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// ---- File access: no shell expansion (tinygltf's default uses wordexp), and
+// ---- with the sandbox on, nothing outside the glTF's own folder.
+struct FileAccess {
+  std::string baseDir;  // canonical; empty = no external files at all
+  bool sandbox;
+  size_t maxBytes;
+};
+
+bool insideBase(const FileAccess& access, const std::string& path, std::string* err) {
+  if (!access.sandbox) return true;
+  if (access.baseDir.empty()) {
+    if (err) *err = "external file '" + path + "' not allowed here";
+    return false;
+  }
+  std::error_code ec;
+  const fs::path canonical = fs::weakly_canonical(fs::path(path), ec);
+  const std::string c = canonical.string();
+  if (ec || c.compare(0, access.baseDir.size() + 1, access.baseDir + "/") != 0) {
+    if (err) *err = "external file '" + path + "' lies outside the scene's folder";
+    return false;
+  }
+  return true;
+}
+
+bool fileExists(const std::string& path, void* user) {
+  const auto& access = *static_cast<const FileAccess*>(user);
+  std::error_code ec;
+  return insideBase(access, path, nullptr) && fs::is_regular_file(path, ec);
+}
+
+std::string expandPath(const std::string& path, void*) { return path; }
+
+bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+  const auto& access = *static_cast<const FileAccess*>(user);
+  if (!insideBase(access, path, err)) return false;
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) {
+    if (err) *err = "cannot read '" + path + "'";
+    return false;
+  }
+  if (size > access.maxBytes) {
+    if (err) *err = "'" + path + "' is larger than the limit";
+    return false;
+  }
+  std::ifstream in(path, std::ios::binary);
+  out->resize(size_t(size));
+  if (size > 0 && !in.read(reinterpret_cast<char*>(out->data()), std::streamsize(size))) {
+    if (err) *err = "cannot read '" + path + "'";
+    return false;
+  }
+  return true;
+}
+
+bool writeWholeFile(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err = "writing is not supported";
+  return false;
+}
+
+// Keep image bytes as they are; OpenImageIO decodes the ones a material uses.
+bool keepImageBytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                    const unsigned char* bytes, int size, void*) {
+  image->image.assign(bytes, bytes + size);
+  image->as_is = true;
+  return true;
+}
+
+std::string imageNameHint(const std::vector<unsigned char>& b) {
+  if (b.size() >= 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return "image.png";
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8) return "image.jpg";
+  return "image.unknown";
+}
+
+const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength"};
+
+// ---- Model -> scene.
+class Converter {
+ public:
+  Converter(const tinygltf::Model& model, const std::string& source, SceneBuilder& builder)
+      : model_(model), source_(source), builder_(builder) {}
+
+  void run() {
+    for (const std::string& ext : model_.extensionsRequired)
+      if (!kSupportedExtensions.count(ext))
+        throw InputError(source_, "requires extension " + ext + ", which is not supported");
+    for (const std::string& ext : model_.extensionsUsed)
+      if (!kSupportedExtensions.count(ext)) warn("extension " + ext + " is not supported; its data is ignored");
+    if (!model_.animations.empty()) warn("animations are ignored (the scene is rendered at rest)");
+    if (!model_.skins.empty()) warn("skins are ignored (the scene is rendered at rest)");
+
+    materialIds_.assign(model_.materials.size(), UINT32_MAX);
+    std::vector<int> roots;
+    if (!model_.scenes.empty()) {
+      const int s = model_.defaultScene >= 0 && size_t(model_.defaultScene) < model_.scenes.size() ? model_.defaultScene : 0;
+      roots = model_.scenes[size_t(s)].nodes;
+    } else {
+      std::vector<bool> isChild(model_.nodes.size(), false);
+      for (const auto& n : model_.nodes)
+        for (int c : n.children)
+          if (c >= 0 && size_t(c) < isChild.size()) isChild[size_t(c)] = true;
+      for (size_t i = 0; i < model_.nodes.size(); ++i)
+        if (!isChild[i]) roots.push_back(int(i));
+    }
+    for (int r : roots) visit(r, mat4(1.0f), 0);
+    if (builder_.scene().triangles.empty() && builder_.scene().punctualLights.empty())
+      warn("the scene has no triangles and no lights");
+  }
+
+ private:
+  void warn(const std::string& w) { builder_.warn(w); }
+
+  mat4 localTransform(const tinygltf::Node& n) const {
+    if (n.matrix.size() == 16) {
+      mat4 m;
+      for (int i = 0; i < 16; ++i) glm::value_ptr(m)[i] = float(n.matrix[size_t(i)]);  // column-major, as glTF
+      return m;
+    }
+    mat4 t(1.0f), r(1.0f), s(1.0f);
+    if (n.translation.size() == 3)
+      t[3] = vec4(float(n.translation[0]), float(n.translation[1]), float(n.translation[2]), 1.0f);
+    if (n.rotation.size() == 4) {
+      const glm::quat q(float(n.rotation[3]), float(n.rotation[0]), float(n.rotation[1]), float(n.rotation[2]));
+      r = glm::mat4_cast(glm::normalize(q));
+    }
+    if (n.scale.size() == 3) {
+      s[0][0] = float(n.scale[0]);
+      s[1][1] = float(n.scale[1]);
+      s[2][2] = float(n.scale[2]);
+    }
+    return t * r * s;
+  }
+
+  void visit(int index, const mat4& parent, int depth) {
+    if (index < 0 || size_t(index) >= model_.nodes.size()) throw InputError(source_, "node " + std::to_string(index) + " does not exist");
+    if (depth > 128 || !onPath_.insert(index).second)
+      throw InputError(source_, "the node hierarchy has a cycle at node " + std::to_string(index));
+    const tinygltf::Node& node = model_.nodes[size_t(index)];
+    const mat4 world = parent * localTransform(node);
+    if (node.mesh >= 0) addMesh(node.mesh, world);
+    if (node.camera >= 0) addCamera(node.camera, world);
+    auto light = node.extensions.find("KHR_lights_punctual");
+    if (light != node.extensions.end() && light->second.Has("light")) addLight(light->second.Get("light").GetNumberAsInt(), world);
+    for (int c : node.children) visit(c, world, depth + 1);
+    onPath_.erase(index);
+  }
+
+  void addCamera(int index, const mat4& world) {
+    if (builder_.scene().camera) return;  // the first camera in traversal order wins
+    if (size_t(index) >= model_.cameras.size()) throw InputError(source_, "camera " + std::to_string(index) + " does not exist");
+    const tinygltf::Camera& cam = model_.cameras[size_t(index)];
+    if (cam.type != "perspective") {
+      warn("camera '" + cam.name + "' is " + cam.type + "; only perspective cameras are supported, it is skipped");
+      return;
+    }
+    float yfov = float(cam.perspective.yfov);
+    if (!(yfov > 0.0f && yfov < kPi)) {
+      warn("camera '" + cam.name + "' has an invalid yfov; using 0.8 rad");
+      yfov = 0.8f;
+    }
+    builder_.setCamera(Camera::fromMatrix(world, yfov));
+  }
+
+  void addLight(int index, const mat4& world) {
+    if (index < 0 || size_t(index) >= model_.lights.size()) throw InputError(source_, "light " + std::to_string(index) + " does not exist");
+    const tinygltf::Light& l = model_.lights[size_t(index)];
+    PunctualLight p;
+    p.name = l.name;
+    Color color(1.0f);
+    if (l.color.size() >= 3) color = Color(float(l.color[0]), float(l.color[1]), float(l.color[2]));
+    p.intensity = color * float(l.intensity);
+    if (!isFinite(p.intensity) || p.intensity.r < 0 || p.intensity.g < 0 || p.intensity.b < 0) {
+      warn("light '" + l.name + "' has a negative or non-finite intensity; it is skipped");
+      return;
+    }
+    p.position = vec3(world[3]);
+    const vec3 dir = mat3(world) * vec3(0, 0, -1);
+    p.direction = glm::length(dir) > 0.0f ? glm::normalize(dir) : vec3(0, 0, -1);
+    if (l.type == "point") {
+      p.type = PunctualType::Point;
+    } else if (l.type == "spot") {
+      p.type = PunctualType::Spot;
+      p.cosInner = std::cos(float(l.spot.innerConeAngle));
+      p.cosOuter = std::cos(float(l.spot.outerConeAngle));
+    } else if (l.type == "directional") {
+      p.type = PunctualType::Directional;
+    } else {
+      warn("light '" + l.name + "' has unknown type '" + l.type + "'; it is skipped");
+      return;
+    }
+    if (l.range > 0.0) warn("light '" + l.name + "': range is ignored (inverse-square falloff everywhere)");
+    builder_.addPunctualLight(p);
+  }
+
+  int textureFor(const tinygltf::TextureInfo& info, bool srgb, const std::string& who) {
+    if (info.index < 0) return -1;
+    if (size_t(info.index) >= model_.textures.size()) throw InputError(source_, who + " names a missing texture");
+    if (info.texCoord != 0) warn(who + " uses TEXCOORD_" + std::to_string(info.texCoord) + "; TEXCOORD_0 is used instead");
+    if (info.extensions.count("KHR_texture_transform")) warn(who + ": KHR_texture_transform is ignored");
+    const auto key = std::make_pair(info.index, srgb);
+    auto cached = textureIds_.find(key);
+    if (cached != textureIds_.end()) return cached->second;
+    const tinygltf::Texture& tex = model_.textures[size_t(info.index)];
+    if (tex.source < 0 || size_t(tex.source) >= model_.images.size()) {
+      warn(who + ": texture has no image; ignored");
+      return textureIds_[key] = -1;
+    }
+    const tinygltf::Image& img = model_.images[size_t(tex.source)];
+    const std::string what = source_ + " (image " + std::to_string(tex.source) + (img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? "" : " '" + img.uri + "'") + ")";
+    if (img.image.empty()) throw InputError(what, "image data is missing");
+    const FloatImage decoded = readImageMemory(img.image, imageNameHint(img.image), what);
+    TextureSampler sampler;
+    if (tex.sampler >= 0 && size_t(tex.sampler) < model_.samplers.size()) {
+      const tinygltf::Sampler& s = model_.samplers[size_t(tex.sampler)];
+      auto wrap = [](int w) {
+        return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE ? Wrap::ClampToEdge
+               : w == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT ? Wrap::MirroredRepeat : Wrap::Repeat;
+      };
+      sampler.wrapS = wrap(s.wrapS);
+      sampler.wrapT = wrap(s.wrapT);
+      sampler.nearest = s.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST;
+    }
+    // 8-bit colour images are sRGB-encoded; float images are linear already.
+    const bool decodeSrgb = srgb && isEightBitFormat(imageNameHint(img.image));
+    return textureIds_[key] = builder_.addTexture(Texture(decoded, decodeSrgb, sampler));
+  }
+
+  uint32_t materialFor(int index) {
+    if (index < 0) {
+      if (defaultMaterial_ == UINT32_MAX) {
+        // glTF's default material: base colour 1, metallic 1, roughness 1.
+        Material m = phongFromMetallicRoughness(PbrParameters{});
+        m.name = "default";
+        defaultMaterial_ = builder_.addMaterial(m);
+      }
+      return defaultMaterial_;
+    }
+    if (size_t(index) >= model_.materials.size()) throw InputError(source_, "material " + std::to_string(index) + " does not exist");
+    if (materialIds_[size_t(index)] != UINT32_MAX) return materialIds_[size_t(index)];
+    const tinygltf::Material& gm = model_.materials[size_t(index)];
+    std::vector<std::string> warnings;
+    Material m = convertGltfMaterial(gm, warnings);
+    for (const std::string& w : warnings) warn(w);
+    const std::string who = "material '" + gm.name + "'";
+    m.baseColorTexture = textureFor(gm.pbrMetallicRoughness.baseColorTexture, true, who + " baseColorTexture");
+    if (m.isEmissive()) m.emissionTexture = textureFor(gm.emissiveTexture, true, who + " emissiveTexture");
+    return materialIds_[size_t(index)] = builder_.addMaterial(m);
+  }
+
+  void addMesh(int index, const mat4& world) {
+    if (size_t(index) >= model_.meshes.size()) throw InputError(source_, "mesh " + std::to_string(index) + " does not exist");
+    const tinygltf::Mesh& mesh = model_.meshes[size_t(index)];
+    const mat3 linear(world);
+    const mat3 normalMatrix = glm::transpose(glm::inverse(linear));
+    const bool mirrored = glm::determinant(linear) < 0.0f;
+    for (const tinygltf::Primitive& prim : mesh.primitives) {
+      const std::string who = "mesh '" + mesh.name + "'";
+      if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+          prim.mode != TINYGLTF_MODE_TRIANGLE_FAN && prim.mode != -1) {
+        warn(who + ": primitive mode " + std::to_string(prim.mode) + " (points or lines) is ignored");
+        continue;
+      }
+      if (!prim.targets.empty()) warn(who + ": morph targets are ignored");
+      auto pos = prim.attributes.find("POSITION");
+      if (pos == prim.attributes.end()) throw InputError(source_, who + " has a primitive without POSITION");
+      std::vector<vec3> p = readVec3Accessor(model_, pos->second, source_);
+      std::vector<vec3> n;
+      std::vector<vec2> uv;
+      auto nrm = prim.attributes.find("NORMAL");
+      if (nrm != prim.attributes.end()) n = readVec3Accessor(model_, nrm->second, source_);
+      auto tc = prim.attributes.find("TEXCOORD_0");
+      if (tc != prim.attributes.end()) uv = readVec2Accessor(model_, tc->second, source_);
+      if (!n.empty() && n.size() != p.size()) throw InputError(source_, who + ": NORMAL count differs from POSITION count");
+      if (!uv.empty() && uv.size() != p.size()) throw InputError(source_, who + ": TEXCOORD_0 count differs from POSITION count");
+
+      std::vector<uint32_t> idx;
+      if (prim.indices >= 0) {
+        idx = readIndexAccessor(model_, prim.indices, source_);
+      } else {
+        idx.resize(p.size());
+        for (size_t i = 0; i < p.size(); ++i) idx[i] = uint32_t(i);
+      }
+      for (uint32_t i : idx)
+        if (i >= p.size()) throw InputError(source_, who + ": index " + std::to_string(i) + " is out of range");
+      idx = toTriangleList(idx, prim.mode);
+
+      for (vec3& v : p) v = vec3(world * vec4(v, 1.0f));
+      for (vec3& v : n) {
+        v = normalMatrix * v;
+        const float len = glm::length(v);
+        v = len > 0.0f ? v / len : vec3(0.0f);
+      }
+      // A mirroring transform turns counter-clockwise into clockwise: swap to keep the front side.
+      if (mirrored)
+        for (size_t i = 0; i + 2 < idx.size(); i += 3) std::swap(idx[i + 1], idx[i + 2]);
+      builder_.addMesh(p, n, uv, idx, materialFor(prim.material));
+    }
+  }
+
+  static std::vector<uint32_t> toTriangleList(const std::vector<uint32_t>& idx, int mode) {
+    if (mode == TINYGLTF_MODE_TRIANGLES || mode == -1) {
+      std::vector<uint32_t> out(idx.begin(), idx.begin() + (idx.size() / 3) * 3);
+      return out;
+    }
+    std::vector<uint32_t> out;
+    for (size_t i = 2; i < idx.size(); ++i) {
+      if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+        if (i % 2 == 0) out.insert(out.end(), {idx[i - 2], idx[i - 1], idx[i]});
+        else out.insert(out.end(), {idx[i - 1], idx[i - 2], idx[i]});
+      } else {
+        out.insert(out.end(), {idx[0], idx[i - 1], idx[i]});
+      }
+    }
+    return out;
+  }
+
+  const tinygltf::Model& model_;
+  std::string source_;
+  SceneBuilder& builder_;
+  std::vector<uint32_t> materialIds_;
+  uint32_t defaultMaterial_ = UINT32_MAX;
+  std::map<std::pair<int, bool>, int> textureIds_;
+  std::set<int> onPath_;
+};
+
+bool looksBinary(const std::vector<unsigned char>& bytes) {
+  return bytes.size() >= 4 && bytes[0] == 'g' && bytes[1] == 'l' && bytes[2] == 'T' && bytes[3] == 'F';
+}
+
+void loadFrom(const std::vector<unsigned char>& bytes, const std::string& baseDir, const std::string& source,
+              SceneBuilder& builder, const GltfLoadOptions& options) {
+  if (bytes.empty()) throw InputError(source, "file is empty");
+  FileAccess access;
+  std::error_code ec;
+  access.baseDir = baseDir.empty() ? std::string() : fs::weakly_canonical(fs::path(baseDir), ec).string();
+  access.sandbox = options.sandboxExternalFiles;
+  access.maxBytes = options.maxExternalFileBytes;
+
+  tinygltf::TinyGLTF loader;
+  tinygltf::FsCallbacks callbacks{&fileExists, &expandPath, &readWholeFile, &writeWholeFile, &access};
+  loader.SetFsCallbacks(callbacks);
+  loader.SetImageLoader(&keepImageBytes, nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  bool ok;
+  if (looksBinary(bytes)) {
+    if (bytes.size() > UINT32_MAX) throw InputError(source, "file too large");
+    ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), access.baseDir);
+  } else {
+    ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
+                                    unsigned(bytes.size()), access.baseDir);
+  }
+  if (!ok) {
+    std::string msg = err.empty() ? "not a valid glTF file" : err;
+    while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
+    for (char& c : msg)
+      if (c == '\n') c = ';';
+    throw InputError(source, "invalid glTF: " + msg);
+  }
+  Converter(model, source, builder).run();
+}
+
+}  // namespace
+
+void loadGltfFile(const std::string& path, SceneBuilder& builder, const GltfLoadOptions& options) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open file");
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string dir = fs::path(path).parent_path().string();
+  if (dir.empty()) dir = ".";
+  loadFrom(bytes, dir, path, builder, options);
+}
+
+void loadGltfMemory(const std::vector<unsigned char>& bytes, const std::string& baseDir, const std::string& source,
+                    SceneBuilder& builder, const GltfLoadOptions& options) {
+  loadFrom(bytes, baseDir, source, builder, options);
+}
+
+}  // namespace tessera

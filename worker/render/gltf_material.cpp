@@ -1,0 +1,90 @@
+#include "gltf_material.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tessera {
+
+float phongExponentFromRoughness(float roughness) {
+  const float a = std::max(roughness * roughness, 1e-4f);
+  return std::clamp(2.0f / (a * a) - 2.0f, 0.0f, 1e4f);
+}
+
+Material phongFromMetallicRoughness(const PbrParameters& pbr) {
+  const float m = std::clamp(pbr.metallic, 0.0f, 1.0f), r = std::clamp(pbr.roughness, 0.0f, 1.0f);
+  const float f = 0.04f * (1.0f - r);
+  Material mat;
+  mat.kdFactor = glm::clamp(pbr.baseColor, 0.0f, 1.0f) * ((1.0f - m) * (1.0f - f));
+  mat.ksConstant = Color(f * (1.0f - m));
+  mat.ksTint = glm::clamp(pbr.baseColor, 0.0f, 1.0f) * m;
+  mat.exponent = phongExponentFromRoughness(r);
+  return mat;
+}
+
+namespace {
+
+Color colorFrom(const tinygltf::Value& v, Color fallback) {
+  if (!v.IsArray() || v.ArrayLen() < 3) return fallback;
+  Color c;
+  for (int k = 0; k < 3; ++k) {
+    const tinygltf::Value& e = v.Get(k);
+    if (!e.IsNumber()) return fallback;
+    c[k] = float(e.GetNumberAsDouble());
+  }
+  return c;
+}
+
+}  // namespace
+
+Material convertGltfMaterial(const tinygltf::Material& m, std::vector<std::string>& warnings) {
+  const std::string who = "material '" + m.name + "'";
+  const auto& pbr = m.pbrMetallicRoughness;
+  PbrParameters p;
+  if (pbr.baseColorFactor.size() >= 3)
+    p.baseColor = Color(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]), float(pbr.baseColorFactor[2]));
+  p.metallic = float(pbr.metallicFactor);
+  p.roughness = float(pbr.roughnessFactor);
+  Material mat = phongFromMetallicRoughness(p);
+  mat.name = m.name;
+  mat.doubleSided = m.doubleSided;
+
+  if (m.extras.IsObject() && m.extras.Has("phong")) {
+    const tinygltf::Value& ph = m.extras.Get("phong");
+    PhongBrdf brdf;
+    brdf.kd = glm::max(colorFrom(ph.Get("kd"), Color(0.0f)), Color(0.0f));
+    brdf.ks = glm::max(colorFrom(ph.Get("ks"), Color(0.0f)), Color(0.0f));
+    brdf.exponent = ph.Has("exponent") && ph.Get("exponent").IsNumber() ? float(ph.Get("exponent").GetNumberAsDouble()) : 0.0f;
+    if (!std::isfinite(brdf.exponent) || brdf.exponent < 0.0f) {
+      warnings.push_back(who + ": extras.phong exponent must be >= 0; using 0");
+      brdf.exponent = 0.0f;
+    }
+    if (brdf.enforceEnergyConservation())
+      warnings.push_back(who + ": extras.phong kd + ks > 1 scaled down to conserve energy");
+    mat.kdFactor = brdf.kd;
+    mat.ksConstant = brdf.ks;
+    mat.ksTint = Color(0.0f);
+    mat.exponent = brdf.exponent;
+  }
+
+  if (m.emissiveFactor.size() >= 3)
+    mat.emission = Color(float(m.emissiveFactor[0]), float(m.emissiveFactor[1]), float(m.emissiveFactor[2]));
+  for (const auto& [name, value] : m.extensions) {
+    if (name == "KHR_materials_emissive_strength") {
+      if (value.Has("emissiveStrength") && value.Get("emissiveStrength").IsNumber())
+        mat.emission *= float(value.Get("emissiveStrength").GetNumberAsDouble());
+    } else {
+      warnings.push_back(who + ": extension " + name + " is not supported and is ignored");
+    }
+  }
+  if (!isFinite(mat.emission) || mat.emission.r < 0 || mat.emission.g < 0 || mat.emission.b < 0) {
+    warnings.push_back(who + ": emission must be finite and >= 0; set to 0");
+    mat.emission = Color(0.0f);
+  }
+  if (m.normalTexture.index >= 0) warnings.push_back(who + ": normalTexture is ignored");
+  if (m.occlusionTexture.index >= 0) warnings.push_back(who + ": occlusionTexture is ignored");
+  if (pbr.metallicRoughnessTexture.index >= 0) warnings.push_back(who + ": metallicRoughnessTexture is ignored");
+  if (m.alphaMode != "OPAQUE") warnings.push_back(who + ": alphaMode " + m.alphaMode + " is ignored (rendered opaque)");
+  return mat;
+}
+
+}  // namespace tessera

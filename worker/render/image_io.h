@@ -1,0 +1,42 @@
+#pragma once
+// Reading images (textures, light probes) and writing renders, all through
+// OpenImageIO. Readers throw InputError with the file name and the problem.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace tessera {
+
+struct FloatImage {
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> pixels;  // row-major, row 0 at the top, channels interleaved
+  float at(int x, int y, int c) const { return pixels[(size_t(y) * width + x) * channels + c]; }
+};
+
+// Reads the first subimage, mip level 0, as float. `source` names the input in errors.
+FloatImage readImageFile(const std::string& path);
+// Reads from memory; `nameHint` carries the extension that picks the format (".png").
+FloatImage readImageMemory(const std::vector<unsigned char>& bytes, const std::string& nameHint,
+                           const std::string& source);
+
+// An image's bytes were produced with this 8-bit encoding (PNG/JPEG textures).
+bool isEightBitFormat(const std::string& nameHint);
+
+struct ExrLayers {
+  int width = 0, height = 0;
+  std::vector<float> rgb;            // mean radiance, 3 per pixel
+  std::vector<float> variance;       // optional: variance of the mean, 3 per pixel
+  std::vector<float> sampleCount;    // optional: samples per pixel
+  std::map<std::string, std::string> metadata;
+};
+
+void writeExr(const std::string& path, const ExrLayers& layers);
+// sRGB-encoded 8-bit PNG of linear RGB scaled by 2^exposure.
+void writePng(const std::string& path, int width, int height, const std::vector<float>& rgb, float exposure);
+std::vector<unsigned char> encodePng(int width, int height, const std::vector<float>& rgb, float exposure);
+
+float linearToSrgb(float v);
+float srgbToLinear(float v);
+
+}  // namespace tessera

@@ -1,0 +1,168 @@
+#include "lights.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "scene.h"
+#include "warp.h"
+
+namespace tessera {
+
+namespace {
+
+float sceneRadius(const Scene& scene) {
+  return std::max(0.5f * glm::length(scene.boundsMax() - scene.boundsMin()), 1e-3f);
+}
+
+float punctualPower(const PunctualLight& l, float radius) {
+  const float lum = luminance(l.intensity);
+  switch (l.type) {
+    case PunctualType::Point:
+      return 4.0f * kPi * lum;
+    case PunctualType::Spot:
+      return 2.0f * kPi * (1.0f - 0.5f * (l.cosInner + l.cosOuter)) * lum;
+    case PunctualType::Directional:
+    default:
+      return kPi * radius * radius * lum;
+  }
+}
+
+// glTF KHR_lights_punctual spot falloff.
+float spotAttenuation(const PunctualLight& l, const vec3& towardsPoint) {
+  const float cd = glm::dot(l.direction, towardsPoint);
+  const float scale = 1.0f / std::max(0.001f, l.cosInner - l.cosOuter);
+  const float t = std::clamp((cd - l.cosOuter) * scale, 0.0f, 1.0f);
+  return t * t;
+}
+
+}  // namespace
+
+void LightSet::build(const Scene& scene) {
+  std::vector<double> power;
+  triangleEntry_.assign(scene.triangles.size(), -1);
+  for (uint32_t i = 0; i < scene.triangles.size(); ++i) {
+    const Material& m = scene.materials[scene.triangles[i].material];
+    if (!m.isEmissive()) continue;
+    const float area = scene.triangleArea(i);
+    if (!(area > 0.0f) || !std::isfinite(area)) continue;  // degenerate: never hit, never sampled
+    Color e = m.emission;
+    if (m.emissionTexture >= 0) e *= scene.textures[size_t(m.emissionTexture)].average();
+    const double p = double(kPi) * area * luminance(e) * (m.doubleSided ? 2.0 : 1.0);
+    if (!(p > 0.0)) continue;
+    triangleEntry_[i] = int32_t(entries_.size());
+    entries_.push_back({Kind::Triangle, i});
+    power.push_back(p);
+  }
+  const float radius = sceneRadius(scene);
+  punctualEntry_.assign(scene.punctualLights.size(), -1);
+  for (uint32_t i = 0; i < scene.punctualLights.size(); ++i) {
+    const double p = punctualPower(scene.punctualLights[i], radius);
+    if (!(p > 0.0)) continue;
+    punctualEntry_[i] = int32_t(entries_.size());
+    entries_.push_back({Kind::Punctual, i});
+    power.push_back(p);
+  }
+  if (scene.environment && scene.environment->integratedLuminance() > 0.0f) {
+    environmentEntry_ = int32_t(entries_.size());
+    entries_.push_back({Kind::Environment, 0});
+    power.push_back(double(kPi) * radius * radius * scene.environment->integratedLuminance());
+  }
+  selection_ = Distribution1D(std::move(power));
+}
+
+std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u) const {
+  if (entries_.empty()) return std::nullopt;
+  const size_t k = selection_.sample(uSelect);
+  const float pSelect = selection_.pmf(k);
+  const Entry& e = entries_[k];
+  LightSample s;
+  s.isDelta = false;
+  s.normal = vec3(0.0f);
+  switch (e.kind) {
+    case Kind::Triangle: {
+      // Area sampling, converted to solid angle: p(wi) = (1/A) |x-y|^2 / cos_y.
+      const vec2 b = squareToUniformTriangle(u);
+      const SurfacePoint y = scene.surfacePoint(e.index, b.x, b.y);
+      vec3 d = y.p - x;
+      const float dist2 = glm::dot(d, d);
+      if (!(dist2 > 0.0f)) return std::nullopt;
+      s.distance = std::sqrt(dist2);
+      s.wi = d / s.distance;
+      const float cosY = std::abs(glm::dot(y.ng, s.wi));
+      if (!(cosY > 0.0f)) return std::nullopt;
+      s.Li = scene.emittedTowards(y, -s.wi);
+      if (isBlack(s.Li)) return std::nullopt;
+      s.pdf = pSelect * dist2 / (scene.triangleArea(e.index) * cosY);
+      s.point = y.p;
+      s.normal = y.ng;
+      break;
+    }
+    case Kind::Punctual: {
+      const PunctualLight& l = scene.punctualLights[e.index];
+      s.isDelta = true;
+      s.pdf = pSelect;
+      if (l.type == PunctualType::Directional) {
+        s.wi = -l.direction;
+        s.distance = std::numeric_limits<float>::infinity();
+        s.Li = l.intensity;
+        s.point = vec3(0.0f);
+      } else {
+        const vec3 d = l.position - x;
+        const float dist2 = glm::dot(d, d);
+        if (!(dist2 > 0.0f)) return std::nullopt;
+        s.distance = std::sqrt(dist2);
+        s.wi = d / s.distance;
+        s.Li = l.intensity / dist2;
+        if (l.type == PunctualType::Spot) s.Li *= spotAttenuation(l, -s.wi);
+        s.point = l.position;
+      }
+      if (isBlack(s.Li)) return std::nullopt;
+      break;
+    }
+    case Kind::Environment: {
+      const std::optional<EnvironmentSample> es = scene.environment->sample(u);
+      if (!es) return std::nullopt;
+      s.wi = es->direction;
+      s.distance = std::numeric_limits<float>::infinity();
+      s.Li = es->radiance;
+      s.pdf = pSelect * es->pdf;
+      s.point = vec3(0.0f);
+      if (isBlack(s.Li)) return std::nullopt;
+      break;
+    }
+  }
+  if (!(s.pdf > 0.0f) || !std::isfinite(s.pdf)) return std::nullopt;
+  return s;
+}
+
+float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny) const {
+  const int32_t k = triangleEntry_[tri];
+  if (k < 0) return 0.0f;
+  const vec3 d = y - x;
+  const float dist2 = glm::dot(d, d);
+  const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
+  if (!(cosY > 0.0f)) return 0.0f;
+  return selection_.pmf(size_t(k)) * dist2 / (scene.triangleArea(tri) * cosY);
+}
+
+float LightSet::pdfEnvironment(const Scene& scene, const vec3& w) const {
+  if (environmentEntry_ < 0) return 0.0f;
+  return selection_.pmf(size_t(environmentEntry_)) * scene.environment->pdf(w);
+}
+
+float LightSet::selectionProbabilityOfTriangle(uint32_t tri) const {
+  const int32_t k = tri < triangleEntry_.size() ? triangleEntry_[tri] : -1;
+  return k < 0 ? 0.0f : selection_.pmf(size_t(k));
+}
+
+float LightSet::selectionProbabilityOfEnvironment() const {
+  return environmentEntry_ < 0 ? 0.0f : selection_.pmf(size_t(environmentEntry_));
+}
+
+float LightSet::selectionProbabilityOfPunctual(size_t index) const {
+  const int32_t k = index < punctualEntry_.size() ? punctualEntry_[index] : -1;
+  return k < 0 ? 0.0f : selection_.pmf(size_t(k));
+}
+
+}  // namespace tessera

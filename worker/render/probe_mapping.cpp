@@ -1,0 +1,60 @@
+#include "probe_mapping.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tessera {
+
+std::optional<ProbeMapping> parseProbeMapping(const std::string& name) {
+  if (name == "latlong") return ProbeMapping::LatLong;
+  if (name == "angular") return ProbeMapping::Angular;
+  return std::nullopt;
+}
+
+const char* probeMappingName(ProbeMapping mapping) {
+  return mapping == ProbeMapping::LatLong ? "latlong" : "angular";
+}
+
+vec2 directionToImage(ProbeMapping mapping, const vec3& d) {
+  if (mapping == ProbeMapping::LatLong) {
+    const float s = 0.5f + std::atan2(d.x, -d.z) / kTwoPi;
+    const float t = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
+    return vec2(s, t);
+  }
+  const float planar = std::sqrt(d.x * d.x + d.y * d.y);
+  float u = 0.0f, v = 0.0f;
+  if (planar > 0.0f) {
+    const float r = std::acos(std::clamp(-d.z, -1.0f, 1.0f)) / (kPi * planar);
+    u = d.x * r;
+    v = d.y * r;
+  } else if (d.z > 0.0f) {
+    u = 1.0f;  // straight back: anywhere on the rim
+  }
+  return vec2(0.5f * (u + 1.0f), 0.5f * (1.0f - v));
+}
+
+std::optional<vec3> imageToDirection(ProbeMapping mapping, vec2 st) {
+  if (mapping == ProbeMapping::LatLong) {
+    const float phi = (st.x - 0.5f) * kTwoPi, theta = st.y * kPi;
+    const float sinTheta = std::sin(theta);
+    return vec3(sinTheta * std::sin(phi), std::cos(theta), -sinTheta * std::cos(phi));
+  }
+  const float u = 2.0f * st.x - 1.0f, v = 1.0f - 2.0f * st.y;
+  const float rho = std::sqrt(u * u + v * v);
+  if (rho > 1.0f) return std::nullopt;
+  const float phi = kPi * rho;
+  if (rho <= 0.0f) return vec3(0.0f, 0.0f, -1.0f);
+  const float sinPhi = std::sin(phi);
+  return vec3(sinPhi * u / rho, sinPhi * v / rho, -std::cos(phi));
+}
+
+float imageJacobian(ProbeMapping mapping, vec2 st) {
+  if (mapping == ProbeMapping::LatLong) return 2.0f * kPi * kPi * std::sin(st.y * kPi);
+  const float u = 2.0f * st.x - 1.0f, v = 1.0f - 2.0f * st.y;
+  const float rho = std::sqrt(u * u + v * v);
+  if (rho > 1.0f) return 0.0f;
+  if (rho < 1e-6f) return 4.0f * kPi * kPi;  // limit of sin(pi rho) / rho
+  return 4.0f * kPi * std::sin(kPi * rho) / rho;
+}
+
+}  // namespace tessera

@@ -1,0 +1,174 @@
+#include "scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace tessera {
+
+Scene::Scene() = default;
+
+Scene::~Scene() {
+  if (rtcScene_) rtcReleaseScene(rtcScene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+void Scene::commit() {
+  if (committed_) throw std::logic_error("Scene::commit called twice");
+  committed_ = true;
+
+  lo_ = vec3(std::numeric_limits<float>::max());
+  hi_ = vec3(-std::numeric_limits<float>::max());
+  for (const vec3& p : positions) {
+    lo_ = glm::min(lo_, p);
+    hi_ = glm::max(hi_, p);
+  }
+  for (const PunctualLight& l : punctualLights)
+    if (l.type != PunctualType::Directional) {
+      lo_ = glm::min(lo_, l.position);
+      hi_ = glm::max(hi_, l.position);
+    }
+  if (positions.empty() && punctualLights.empty()) lo_ = hi_ = vec3(0.0f);
+
+  device_ = rtcNewDevice("verbose=0");
+  if (!device_) throw std::runtime_error("Embree: cannot create a device");
+  rtcScene_ = rtcNewScene(device_);
+  // Robust traversal: no missed hits along shared edges, so no light leaks
+  // through the cracks between touching triangles.
+  rtcSetSceneFlags(rtcScene_, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(rtcScene_, RTC_BUILD_QUALITY_HIGH);
+  if (!triangles.empty()) {
+    RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                           3 * sizeof(float), positions.size()));
+    for (size_t i = 0; i < positions.size(); ++i) {
+      vb[3 * i + 0] = positions[i].x;
+      vb[3 * i + 1] = positions[i].y;
+      vb[3 * i + 2] = positions[i].z;
+    }
+    auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              3 * sizeof(uint32_t), triangles.size()));
+    for (size_t i = 0; i < triangles.size(); ++i)
+      for (int k = 0; k < 3; ++k) ib[3 * i + k] = triangles[i].v[k];
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(rtcScene_, geom);
+    rtcReleaseGeometry(geom);
+  }
+  rtcCommitScene(rtcScene_);
+  lights_.build(*this);
+}
+
+size_t Scene::emissiveTriangleCount() const {
+  size_t n = 0;
+  for (const Triangle& t : triangles)
+    if (materials[t.material].isEmissive()) ++n;
+  return n;
+}
+
+Camera Scene::cameraFor(int width, int height) const {
+  if (camera) return *camera;
+  return Camera::framing(lo_, hi_, float(width) / float(height));
+}
+
+bool Scene::intersect(const vec3& o, const vec3& d, float tMax, SurfacePoint& hit, RayCounters& c) const {
+  ++c.intersect;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = o.x;
+  rh.ray.org_y = o.y;
+  rh.ray.org_z = o.z;
+  rh.ray.dir_x = d.x;
+  rh.ray.dir_y = d.y;
+  rh.ray.dir_z = d.z;
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = tMax;
+  rh.ray.mask = 0xffffffffu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0.0f;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(rtcScene_, &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  hit = surfacePoint(rh.hit.primID, rh.hit.u, rh.hit.v);
+  if (!(glm::dot(hit.ng, hit.ng) > 0.0f)) {
+    // A sliver whose normal underflowed: face the ray.
+    hit.ng = hit.ns = -d;
+  }
+  return true;
+}
+
+bool Scene::occluded(const vec3& o, const vec3& d, float tMax, RayCounters& c) const {
+  ++c.occluded;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray;
+  ray.org_x = o.x;
+  ray.org_y = o.y;
+  ray.org_z = o.z;
+  ray.dir_x = d.x;
+  ray.dir_y = d.y;
+  ray.dir_z = d.z;
+  ray.tnear = 0.0f;
+  ray.tfar = tMax;
+  ray.mask = 0xffffffffu;
+  ray.flags = 0;
+  ray.time = 0.0f;
+  rtcOccluded1(rtcScene_, &context, &ray);
+  return ray.tfar < 0.0f;  // Embree sets tfar = -inf on a hit
+}
+
+SurfacePoint Scene::surfacePoint(uint32_t tri, float b1, float b2) const {
+  const Triangle& t = triangles[tri];
+  const float b0 = 1.0f - b1 - b2;
+  const vec3 &p0 = positions[t.v[0]], &p1 = positions[t.v[1]], &p2 = positions[t.v[2]];
+  SurfacePoint sp;
+  sp.triangle = tri;
+  sp.material = &materials[t.material];
+  sp.p = b0 * p0 + b1 * p1 + b2 * p2;
+  const vec3 cross = glm::cross(p1 - p0, p2 - p0);
+  const float len = glm::length(cross);
+  sp.ng = len > 0.0f && std::isfinite(len) ? cross / len : vec3(0.0f);
+  const vec3 n = b0 * normals[t.v[0]] + b1 * normals[t.v[1]] + b2 * normals[t.v[2]];
+  const float nlen = glm::length(n);
+  sp.ns = nlen > 1e-12f && std::isfinite(nlen) ? n / nlen : sp.ng;
+  // Interpolated normals on the back of the triangle are mis-authored: the
+  // winding is what defines the emitting side, so the shading normal follows it.
+  if (glm::dot(sp.ns, sp.ng) < 0.0f) sp.ns = -sp.ns;
+  sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
+  return sp;
+}
+
+float Scene::triangleArea(uint32_t tri) const {
+  const Triangle& t = triangles[tri];
+  const vec3 &p0 = positions[t.v[0]], &p1 = positions[t.v[1]], &p2 = positions[t.v[2]];
+  return 0.5f * glm::length(glm::cross(p1 - p0, p2 - p0));
+}
+
+PhongBrdf Scene::brdfAt(const SurfacePoint& sp) const {
+  const Material& m = *sp.material;
+  PhongBrdf brdf;
+  Color base(1.0f);
+  if (m.baseColorTexture >= 0) base = textures[size_t(m.baseColorTexture)].lookup(sp.uv);
+  brdf.kd = m.kdFactor * base;
+  brdf.ks = m.ksConstant + m.ksTint * base;
+  brdf.exponent = m.exponent;
+  return brdf;
+}
+
+Color Scene::emissionAt(const SurfacePoint& sp) const {
+  const Material& m = *sp.material;
+  Color e = m.emission;
+  if (m.emissionTexture >= 0) e *= textures[size_t(m.emissionTexture)].lookup(sp.uv);
+  return e;
+}
+
+Color Scene::emittedTowards(const SurfacePoint& sp, const vec3& w) const {
+  const Material& m = *sp.material;
+  if (!m.isEmissive()) return Color(0.0f);
+  if (!m.doubleSided && glm::dot(sp.ng, w) <= 0.0f) return Color(0.0f);
+  return emissionAt(sp);
+}
+
+}  // namespace tessera

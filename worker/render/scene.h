@@ -1,0 +1,98 @@
+#pragma once
+// A scene ready to render: world-space triangles with their materials,
+// punctual lights, an optional environment, a camera, the Embree BVH and the
+// light-selection table. Built by SceneBuilder (scene_builder.h), which the
+// glTF loader and the tests use alike.
+#include <embree3/rtcore.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "camera.h"
+#include "environment.h"
+#include "lights.h"
+#include "material.h"
+#include "texture.h"
+
+namespace tessera {
+
+struct Triangle {
+  uint32_t v[3];
+  uint32_t material;
+};
+
+enum class PunctualType { Point, Spot, Directional };
+
+struct PunctualLight {
+  PunctualType type = PunctualType::Point;
+  vec3 position{0.0f};
+  vec3 direction{0, 0, -1};  // where the light shines (spot, directional), unit
+  Color intensity{1.0f};     // W/sr for point and spot; irradiance W/m^2 for directional
+  float cosInner = 1.0f, cosOuter = 0.0f;  // spot cone (glTF inner/outer cone angles)
+  std::string name;
+};
+
+// Where a ray met a surface, with everything shading needs.
+struct SurfacePoint {
+  vec3 p;
+  vec3 ng;  // unit geometric normal, counter-clockwise winding (the emitting side)
+  vec3 ns;  // unit interpolated shading normal, on the side of ng
+  vec2 uv;
+  uint32_t triangle;
+  const Material* material;
+};
+
+struct RayCounters {
+  uint64_t intersect = 0, occluded = 0;
+};
+
+class Scene {
+ public:
+  Scene();
+  ~Scene();
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  // Geometry and appearance, filled by SceneBuilder before commit().
+  std::vector<vec3> positions;
+  std::vector<vec3> normals;  // per vertex; zero where the mesh has none
+  std::vector<vec2> uvs;      // per vertex
+  std::vector<Triangle> triangles;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+  std::vector<PunctualLight> punctualLights;
+  std::optional<Environment> environment;
+  std::optional<Camera> camera;  // the file's camera; none -> frame the bounds
+  std::vector<std::string> warnings;
+
+  // Builds the BVH and the light table; call once, after everything is set.
+  void commit();
+
+  vec3 boundsMin() const { return lo_; }
+  vec3 boundsMax() const { return hi_; }
+  size_t emissiveTriangleCount() const;
+  const LightSet& lights() const { return lights_; }
+  Camera cameraFor(int width, int height) const;
+
+  // Nearest hit along origin + t dir, t in (0, tMax).
+  bool intersect(const vec3& origin, const vec3& dir, float tMax, SurfacePoint& hit, RayCounters& c) const;
+  bool occluded(const vec3& origin, const vec3& dir, float tMax, RayCounters& c) const;
+
+  SurfacePoint surfacePoint(uint32_t tri, float b1, float b2) const;
+  float triangleArea(uint32_t tri) const;
+  PhongBrdf brdfAt(const SurfacePoint& sp) const;
+  Color emissionAt(const SurfacePoint& sp) const;
+  // Emitted radiance leaving sp towards direction w (unit), honouring one-sided emitters.
+  Color emittedTowards(const SurfacePoint& sp, const vec3& w) const;
+
+ private:
+  RTCDevice device_ = nullptr;
+  RTCScene rtcScene_ = nullptr;
+  vec3 lo_{0.0f}, hi_{0.0f};
+  LightSet lights_;
+  bool committed_ = false;
+};
+
+}  // namespace tessera
