@@ -1,1 +1,31 @@
+# Tests mirror the source folders: tests/render/foo_test.cpp tests
+# worker/render/foo.cpp. Each folder is one GoogleTest binary; every TEST is
+# its own ctest entry. tests/stats holds the shared statistical helpers.
+include(GoogleTest)
 
+add_library(tessera_test_stats STATIC stats/statistics.cpp)
+target_link_libraries(tessera_test_stats PUBLIC tessera_render GTest::gtest)
+target_include_directories(tessera_test_stats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+set(TESSERA_TEST_ENV
+  TESSERA_BIN_DIR=${CMAKE_BINARY_DIR}/bin
+  TESSERA_SCENES_DIR=${TESSERA_SCENES_DIR}
+  TESSERA_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+  TESSERA_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data
+  TESSERA_TEST_TMP=${CMAKE_BINARY_DIR}/test-tmp)
+
+function(tessera_test_folder folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target ${folder}_tests)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE tessera_test_stats GTest::gtest_main)
+  add_dependencies(${target} scenes tessera-worker)
+  gtest_discover_tests(${target} TEST_PREFIX "${folder}." DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}")
+endfunction()
+
+tessera_test_folder(render)
+tessera_test_folder(cli)
