@@ -25,6 +25,8 @@ find_package(Threads REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # Scenes and probes the demo, tests and benchmarks use: generated, never downloaded.
 set(TESSERA_SCENES_DIR ${CMAKE_BINARY_DIR}/scenes)
@@ -36,7 +38,16 @@ add_custom_command(
   COMMENT "Generating the bundled scenes and probes")
 add_custom_target(scenes ALL DEPENDS ${TESSERA_SCENES_DIR}/cornell.glb)
 
+# The web page, served by tessera-server from BUILD/web.
+file(GLOB WEB_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/web/*.html ${CMAKE_SOURCE_DIR}/web/*.js ${CMAKE_SOURCE_DIR}/web/*.css)
+add_custom_target(web ALL
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/web
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${WEB_FILES} ${CMAKE_BINARY_DIR}/web
+  DEPENDS ${WEB_FILES})
+
+add_subdirectory(proto)
 add_subdirectory(worker)
+add_subdirectory(server)
 add_subdirectory(bench)
 
 include(CTest)

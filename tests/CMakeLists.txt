@@ -23,8 +23,13 @@ function(tessera_test_folder folder)
   add_executable(${target} ${sources})
   target_link_libraries(${target} PRIVATE tessera_test_stats GTest::gtest_main)
   add_dependencies(${target} scenes tessera-worker)
-  gtest_discover_tests(${target} TEST_PREFIX "${folder}." DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}")
+  gtest_discover_tests(${target} TEST_PREFIX "${folder}." DISCOVERY_TIMEOUT 60)
+  # ENVIRONMENT is a list, and gtest_discover_tests splits its PROPERTIES on
+  # ';' (only the first variable would arrive). Set it after discovery instead,
+  # from a file ctest includes after the discovered tests (${target}_TESTS).
+  set(env_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_env.cmake)
+  file(WRITE ${env_file} "if(${target}_TESTS)\n  set_tests_properties(\${${target}_TESTS} PROPERTIES ENVIRONMENT \"${TESSERA_TEST_ENV}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${env_file})
 endfunction()
 
 tessera_test_folder(render)

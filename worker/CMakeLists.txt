@@ -24,9 +24,20 @@ target_include_directories(tessera_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_render PUBLIC embree glm::glm TinyGLTF::TinyGLTF
   TBB::tbb PkgConfig::OIIO Threads::Threads)
 
+# The worker side of the service: tasks in, tile results out.
+add_library(tessera_worker_service STATIC
+  service/render_task.cpp
+  service/task_runner.cpp
+  service/pipe_worker.cpp
+)
+target_include_directories(tessera_worker_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/service)
+target_link_libraries(tessera_worker_service PUBLIC tessera_render tessera_proto)
+
+add_library(tessera_cli_arguments STATIC cli/arguments.cpp)
+target_link_libraries(tessera_cli_arguments PUBLIC tessera_render)
+
 add_executable(tessera-worker
   cli/main.cpp
   cli/render_command.cpp
-  cli/arguments.cpp
 )
-target_link_libraries(tessera-worker PRIVATE tessera_render)
+target_link_libraries(tessera-worker PRIVATE tessera_worker_service tessera_cli_arguments)

@@ -111,16 +111,87 @@ Chi2Result chi2Test(const std::vector<double>& observed, const std::vector<doubl
 }
 
 SphereHistogram::SphereHistogram(int cosBins, int phiBins, const vec3& axis)
-    : cosBins_(cosBins), phiBins_(phiBins), frame_(glm::normalize(axis)), counts_(size_t(cosBins) * phiBins, 0.0) {}
+    : cosBins_(cosBins), phiBins_(phiBins), frame_(glm::normalize(axis)), counts_(size_t(cosBins) * phiBins, 0.0) {
+  cosEdges_.resize(size_t(cosBins) + 1);
+  for (int i = 0; i <= cosBins; ++i) cosEdges_[size_t(i)] = -1.0 + 2.0 * i / cosBins;
+}
+
+SphereHistogram::SphereHistogram(std::vector<double> cosEdges, int phiBins, const vec3& axis)
+    : cosBins_(int(cosEdges.size()) - 1), phiBins_(phiBins), uniform_(false), cosEdges_(std::move(cosEdges)),
+      frame_(glm::normalize(axis)) {
+  if (cosBins_ < 1 || cosEdges_.front() != -1.0 || cosEdges_.back() != 1.0 ||
+      !std::is_sorted(cosEdges_.begin(), cosEdges_.end()) ||
+      std::adjacent_find(cosEdges_.begin(), cosEdges_.end()) != cosEdges_.end())
+    throw std::invalid_argument("SphereHistogram: cos edges must ascend strictly from -1 to 1");
+  counts_.assign(size_t(cosBins_) * phiBins_, 0.0);
+}
+
+std::vector<double> SphereHistogram::lobeCosEdges(double scale, int geometricBins, int linearBins) {
+  if (!(scale > 0.0) || geometricBins < 1 || linearBins < 1)
+    throw std::invalid_argument("lobeCosEdges: bad arguments");
+  // Edges in x = 1 - cos(theta), ascending from 0 to 2.
+  std::vector<double> x{0.0};
+  const double xMax = std::min(40.0 * scale, 1.0), xMin = std::min(scale / 50.0, 0.5 * xMax);
+  if (geometricBins == 1) {
+    x.push_back(xMax);
+  } else {
+    for (int k = 0; k < geometricBins; ++k) x.push_back(xMin * std::pow(xMax / xMin, double(k) / (geometricBins - 1)));
+  }
+  x.back() = xMax;
+  int upper = 0;
+  if (xMax < 1.0 && linearBins >= 2) {
+    upper = (linearBins + 1) / 2;
+    for (int k = 1; k <= upper; ++k) x.push_back(xMax + (1.0 - xMax) * k / upper);
+    x.back() = 1.0;
+  }
+  const int lower = linearBins - upper;
+  const double from = x.back();
+  for (int k = 1; k <= lower; ++k) x.push_back(from + (2.0 - from) * k / lower);
+  x.back() = 2.0;
+  std::vector<double> cosEdges(x.size());
+  for (size_t i = 0; i < x.size(); ++i) cosEdges[x.size() - 1 - i] = 1.0 - x[i];
+  cosEdges.front() = -1.0;
+  cosEdges.back() = 1.0;
+  return cosEdges;
+}
+
+int SphereHistogram::cellOf(const vec3& d) const {
+  // Local coordinates in double; 1 - cos(theta) from the tangential part, so
+  // that bins a few 1e-7 wide around the axis are resolved.
+  const double lx = double(d.x) * frame_.s.x + double(d.y) * frame_.s.y + double(d.z) * frame_.s.z;
+  const double ly = double(d.x) * frame_.t.x + double(d.y) * frame_.t.y + double(d.z) * frame_.t.z;
+  const double lz = double(d.x) * frame_.n.x + double(d.y) * frame_.n.y + double(d.z) * frame_.n.z;
+  const double len = std::sqrt(lx * lx + ly * ly + lz * lz);
+  if (!(len > 0.0)) return -1;
+  double phi = std::atan2(ly, lx);
+  if (phi < 0) phi += 2.0 * M_PI;
+  const int pi = std::min(phiBins_ - 1, int(phi / (2.0 * M_PI) * phiBins_));
+  int ci;
+  if (uniform_) {
+    const double cosTheta = std::clamp(lz / len, -1.0, 1.0);
+    ci = std::min(cosBins_ - 1, int((cosTheta + 1.0) * 0.5 * cosBins_));
+  } else {
+    const double x = lz > 0.0 ? (lx * lx + ly * ly) / (len * (len + lz)) : 1.0 - lz / len;
+    // Largest i with 1 - cosEdges_[i] >= x, i.e. cos(theta) >= cosEdges_[i].
+    int lo = 0, hi = cosBins_;  // cosEdges_[lo] <= cos < cosEdges_[hi]
+    while (hi - lo > 1) {
+      const int mid = (lo + hi) / 2;
+      if (1.0 - cosEdges_[size_t(mid)] >= x)
+        lo = mid;
+      else
+        hi = mid;
+    }
+    ci = lo;
+  }
+  return ci * phiBins_ + pi;
+}
 
 void SphereHistogram::add(const vec3& d) {
-  const vec3 l = frame_.toLocal(glm::normalize(d));
-  const double cosTheta = std::clamp(double(l.z), -1.0, 1.0);
-  double phi = std::atan2(double(l.y), double(l.x));
-  if (phi < 0) phi += 2.0 * M_PI;
-  const int ci = std::min(cosBins_ - 1, int((cosTheta + 1.0) * 0.5 * cosBins_));
-  const int pi = std::min(phiBins_ - 1, int(phi / (2.0 * M_PI) * phiBins_));
-  counts_[size_t(ci) * phiBins_ + pi] += 1.0;
+  const int cell = cellOf(d);
+  if (cell < 0)
+    ++failures_;
+  else
+    counts_[size_t(cell)] += 1.0;
 }
 
 vec3 SphereHistogram::direction(double cosTheta, double phi) const {
@@ -128,28 +199,156 @@ vec3 SphereHistogram::direction(double cosTheta, double phi) const {
   return frame_.toWorld(vec3(float(sinTheta * std::cos(phi)), float(sinTheta * std::sin(phi)), float(cosTheta)));
 }
 
+vec3 SphereHistogram::directionFromOneMinusCos(double x, double phi) const {
+  const double sinTheta = std::sqrt(std::max(0.0, x * (2.0 - x)));
+  const double l[3] = {sinTheta * std::cos(phi), sinTheta * std::sin(phi), 1.0 - x};
+  return vec3(float(l[0] * frame_.s.x + l[1] * frame_.t.x + l[2] * frame_.n.x),
+              float(l[0] * frame_.s.y + l[1] * frame_.t.y + l[2] * frame_.n.y),
+              float(l[0] * frame_.s.z + l[1] * frame_.t.z + l[2] * frame_.n.z));
+}
+
 std::vector<double> SphereHistogram::expected(const std::function<double(const vec3&)>& pdf, double n,
                                               int resolution) const {
   std::vector<double> e(counts_.size(), 0.0);
-  const double dc = 2.0 / cosBins_, dp = 2.0 * M_PI / phiBins_;
-  for (int ci = 0; ci < cosBins_; ++ci)
+  const double dp = 2.0 * M_PI / phiBins_;
+  for (int ci = 0; ci < cosBins_; ++ci) {
+    const double c0 = cosEdges_[size_t(ci)], dc = cosEdges_[size_t(ci) + 1] - c0;
     for (int pi = 0; pi < phiBins_; ++pi) {
       double sum = 0.0;
       for (int a = 0; a < resolution; ++a)
         for (int b = 0; b < resolution; ++b) {
-          const double c = -1.0 + dc * (ci + (a + 0.5) / resolution);
+          const double c = c0 + dc * ((a + 0.5) / resolution);
           const double p = dp * (pi + (b + 0.5) / resolution);
           sum += pdf(direction(c, p));
         }
       // dω = d(cos theta) d(phi)
       e[size_t(ci) * phiBins_ + pi] = n * sum * dc * dp / (double(resolution) * resolution);
     }
+  }
+  return e;
+}
+
+namespace {
+
+// 3-point Gauss-Legendre nodes and weights on [0, 1].
+constexpr double kGaussNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983346207417};
+constexpr double kGaussWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
+
+struct AdaptiveNode {
+  double x0, x1, p0, p1;
+  double quarter[4];  // Gauss estimates of the four quarters
+  double fine, error;
+  bool operator<(const AdaptiveNode& o) const { return error < o.error; }
+};
+
+}  // namespace
+
+double SphereHistogram::adaptiveCell(const std::function<double(const vec3&)>& f, double x0, double x1, double p0,
+                                     double p1, const std::function<double(double)>& tolerance,
+                                     int maxSplits) const {
+  // Measure dω = dx dphi with x = 1 - cos(theta).
+  auto gauss = [&](double a0, double a1, double b0, double b1) {
+    double sum = 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        sum += kGaussWeight[i] * kGaussWeight[j] *
+               f(directionFromOneMinusCos(a0 + (a1 - a0) * kGaussNode[i], b0 + (b1 - b0) * kGaussNode[j]));
+    return sum * (a1 - a0) * (b1 - b0);
+  };
+  auto make = [&](double a0, double a1, double b0, double b1, double coarse) {
+    AdaptiveNode node{a0, a1, b0, b1, {}, 0.0, 0.0};
+    const double am = 0.5 * (a0 + a1), bm = 0.5 * (b0 + b1);
+    node.quarter[0] = gauss(a0, am, b0, bm);
+    node.quarter[1] = gauss(am, a1, b0, bm);
+    node.quarter[2] = gauss(a0, am, bm, b1);
+    node.quarter[3] = gauss(am, a1, bm, b1);
+    node.fine = node.quarter[0] + node.quarter[1] + node.quarter[2] + node.quarter[3];
+    node.error = std::abs(node.fine - coarse);
+    return node;
+  };
+  std::vector<AdaptiveNode> heap{make(x0, x1, p0, p1, gauss(x0, x1, p0, p1))};
+  double total = heap[0].fine, error = heap[0].error;
+  for (int split = 0; split < maxSplits && error > tolerance(total); ++split) {
+    std::pop_heap(heap.begin(), heap.end());
+    const AdaptiveNode node = heap.back();
+    heap.pop_back();
+    total -= node.fine;
+    error -= node.error;
+    const double am = 0.5 * (node.x0 + node.x1), bm = 0.5 * (node.p0 + node.p1);
+    const AdaptiveNode children[4] = {make(node.x0, am, node.p0, bm, node.quarter[0]),
+                                      make(am, node.x1, node.p0, bm, node.quarter[1]),
+                                      make(node.x0, am, bm, node.p1, node.quarter[2]),
+                                      make(am, node.x1, bm, node.p1, node.quarter[3])};
+    for (const AdaptiveNode& c : children) {
+      total += c.fine;
+      error += c.error;
+      heap.push_back(c);
+      std::push_heap(heap.begin(), heap.end());
+    }
+    error = std::max(error, 0.0);
+  }
+  return total;
+}
+
+std::vector<double> SphereHistogram::expectedAdaptive(const std::function<double(const vec3&)>& pdf, double n,
+                                                      double tolerance, int maxSplits) const {
+  std::vector<double> e(counts_.size(), 0.0);
+  const double dp = 2.0 * M_PI / phiBins_;
+  // Error allowed in a bin, in probability: tolerance sqrt(expected count) / n,
+  // and never below 1e-3 counts.
+  const auto tol = [&](double integral) { return std::max(tolerance * std::sqrt(std::max(n * integral, 0.0)), 1e-3) / n; };
+  for (int ci = 0; ci < cosBins_; ++ci) {
+    const double x0 = 1.0 - cosEdges_[size_t(ci) + 1], x1 = 1.0 - cosEdges_[size_t(ci)];
+    for (int pi = 0; pi < phiBins_; ++pi) {
+      const size_t cell = size_t(ci) * phiBins_ + pi;
+      const double p0 = dp * pi, p1 = dp * (pi + 1);
+      e[cell] = n * adaptiveCell(pdf, x0, x1, p0, p1, tol, maxSplits);
+      if (e[cell] == 0.0 && counts_[cell] > 0.0) {
+        // Samples landed where every node read a zero pdf: the pdf may be
+        // non-zero on a sliver of the cell (behind a horizon, a texel edge)
+        // that the nodes straddled. Look again on a fine grid of sub-cells.
+        constexpr int kSub = 16;
+        double sum = 0.0;
+        for (int a = 0; a < kSub; ++a)
+          for (int b = 0; b < kSub; ++b)
+            sum += adaptiveCell(pdf, x0 + (x1 - x0) * a / kSub, x0 + (x1 - x0) * (a + 1) / kSub,
+                                p0 + (p1 - p0) * b / kSub, p0 + (p1 - p0) * (b + 1) / kSub, tol, maxSplits / 16);
+        e[cell] = n * sum;
+      }
+    }
+  }
   return e;
 }
 
 double SphereHistogram::integrate(const std::function<double(const vec3&)>& pdf, int resolution) const {
   const std::vector<double> e = expected(pdf, 1.0, resolution);
   return std::accumulate(e.begin(), e.end(), 0.0);
+}
+
+double SphereHistogram::integrateAdaptive(const std::function<double(const vec3&)>& f, double tolerance,
+                                          int maxSplits) const {
+  const double perCell = tolerance / double(counts_.size());
+  const double dp = 2.0 * M_PI / phiBins_;
+  double sum = 0.0;
+  for (int ci = 0; ci < cosBins_; ++ci) {
+    const double x0 = 1.0 - cosEdges_[size_t(ci) + 1], x1 = 1.0 - cosEdges_[size_t(ci)];
+    for (int pi = 0; pi < phiBins_; ++pi)
+      sum += adaptiveCell(f, x0, x1, dp * pi, dp * (pi + 1), [perCell](double) { return perCell; }, maxSplits);
+  }
+  return sum;
+}
+
+void appendFailureCell(std::vector<double>& observed, std::vector<double>& expected, double failures, double n,
+                       double failureProbability) {
+  observed.push_back(failures);
+  expected.push_back(n * failureProbability);
+}
+
+vec3 Rng::direction() {
+  const double z = 1.0 - 2.0 * uniformDouble();
+  const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+  const double phi = 2.0 * M_PI * uniformDouble();
+  return vec3(float(r * std::cos(phi)), float(r * std::sin(phi)), float(z));
 }
 
 double zScore(double a, double varA, double b, double varB) {

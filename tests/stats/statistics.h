@@ -4,7 +4,9 @@
 // Sidak-corrected significance), histograms of directions on the sphere with
 // expected counts integrated from a pdf, and z/t tests of means. A failing
 // test prints the table of cells that deviate most.
+#include <cstdint>
 #include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -36,22 +38,79 @@ Chi2Result chi2Test(const std::vector<double>& observed, const std::vector<doubl
 class SphereHistogram {
  public:
   SphereHistogram(int cosBins, int phiBins, const vec3& axis = vec3(0, 0, 1));
+  // Bins with arbitrary edges in cos(theta), ascending from -1 to 1, so that a
+  // narrow lobe around `axis` can be resolved (see lobeCosEdges).
+  SphereHistogram(std::vector<double> cosEdges, int phiBins, const vec3& axis);
+
+  // cos(theta) edges for a lobe around the axis whose mass lies within
+  // 1 - cos(theta) ~ `scale`: `geometricBins` bins growing geometrically in
+  // 1 - cos(theta) from scale / 50 up to 40 scale (capped at 1), then
+  // `linearBins` bins of equal area down to cos(theta) = -1; cos = 0 is an
+  // edge whenever linearBins >= 2. (A lobe like exp(-x / scale) thus changes
+  // by a bounded factor inside every bin that holds any of its mass, which
+  // adaptive quadrature needs: it cannot see a peak between its nodes.)
+  static std::vector<double> lobeCosEdges(double scale, int geometricBins, int linearBins);
+
   void add(const vec3& direction);
   void addFailure() { ++failures_; }
   // Expected counts for n samples of `pdf` (solid angle), integrated with a
   // `resolution` x `resolution` midpoint rule inside every bin.
   std::vector<double> expected(const std::function<double(const vec3&)>& pdf, double n, int resolution = 8) const;
+  // Expected counts by adaptive quadrature (Gauss-Legendre cells split until
+  // their error estimate is small), for pdfs with edges inside a bin: texel
+  // boundaries, a horizon, a light's silhouette. A bin's estimated error is
+  // kept below `tolerance` * sqrt(expected count) counts, so that it shifts
+  // the chi-square statistic by at most tolerance^2 per cell.
+  // A cell is split at most `maxSplits` times (integrands with float
+  // rounding noise never meet a tight tolerance).
+  std::vector<double> expectedAdaptive(const std::function<double(const vec3&)>& pdf, double n,
+                                       double tolerance = 0.1, int maxSplits = 1500) const;
   const std::vector<double>& observed() const { return counts_; }
   double failures() const { return failures_; }
+  size_t cellCount() const { return counts_.size(); }
   // Integral of the pdf over the sphere with the same rule (should be 1 or less).
   double integrate(const std::function<double(const vec3&)>& pdf, int resolution = 8) const;
+  // The same by adaptive quadrature, to an estimated absolute error of `tolerance`.
+  double integrateAdaptive(const std::function<double(const vec3&)>& f, double tolerance = 1e-6,
+                           int maxSplits = 1500) const;
 
  private:
   vec3 direction(double cosTheta, double phi) const;
+  vec3 directionFromOneMinusCos(double x, double phi) const;
+  int cellOf(const vec3& direction) const;
+  double adaptiveCell(const std::function<double(const vec3&)>& f, double x0, double x1, double p0, double p1,
+                      const std::function<double(double)>& tolerance, int maxSplits) const;
   int cosBins_, phiBins_;
+  bool uniform_ = true;
+  std::vector<double> cosEdges_;  // cosBins_ + 1 ascending edges
   Frame frame_;
   std::vector<double> counts_;
   double failures_ = 0;
+};
+
+// Observed and expected counts of a histogram with one more cell for the
+// samples that failed (a sampler returning nothing), whose expected share of
+// the n samples is `failureProbability`.
+void appendFailureCell(std::vector<double>& observed, std::vector<double>& expected, double failures, double n,
+                       double failureProbability);
+
+// Fixed-seed uniform numbers for the tests: std::mt19937_64 with floats that
+// are exact multiples of 2^-24 in [0, 1) (never 1, unlike some
+// std::generate_canonical implementations).
+class Rng {
+ public:
+  explicit Rng(uint64_t seed) : engine_(seed) {}
+  float uniform() { return float(engine_() >> 40) * (1.0f / 16777216.0f); }
+  vec2 uniform2() {
+    const float a = uniform();
+    return vec2(a, uniform());
+  }
+  double uniformDouble() { return double(engine_() >> 11) * (1.0 / 9007199254740992.0); }
+  // A uniformly distributed unit vector.
+  vec3 direction();
+
+ private:
+  std::mt19937_64 engine_;
 };
 
 // z statistic of (a - b) given the variances of the two estimates.

@@ -5,6 +5,8 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -29,33 +31,51 @@ struct FileAccess {
   size_t maxBytes;
 };
 
-bool insideBase(const FileAccess& access, const std::string& path, std::string* err) {
-  if (!access.sandbox) return true;
-  if (access.baseDir.empty()) {
-    if (err) *err = "external file '" + path + "' not allowed here";
-    return false;
-  }
+// With the sandbox on, why `path` may not be read (empty: it may). tinygltf
+// asks for baseDir + "/" + uri first, then for "./" + uri (the working
+// directory), which the sandbox never allows.
+std::string sandboxProblem(const FileAccess& access, const std::string& path) {
+  if (!access.sandbox) return {};
+  if (access.baseDir.empty()) return "external file '" + path + "' not allowed here";
+  const std::string prefix = access.baseDir.back() == '/' ? access.baseDir : access.baseDir + "/";
+  if (path.compare(0, prefix.size(), prefix) != 0) return "external file '" + path + "' lies outside the scene's folder";
+  const std::string uri = path.substr(prefix.size());
+  if (!uri.empty() && uri[0] == '/')
+    return "external file '" + uri + "' is an absolute path, not allowed: files must lie inside the scene's folder";
+  const size_t colon = uri.find(':');
+  if (colon != std::string::npos && colon > 0 && std::isalpha((unsigned char)uri[0]) &&
+      std::all_of(uri.begin(), uri.begin() + long(colon),
+                  [](char c) { return std::isalnum((unsigned char)c) || c == '+' || c == '-' || c == '.'; }))
+    return "external file '" + uri + "': URI scheme '" + uri.substr(0, colon) +
+           ":' not allowed, only relative paths inside the scene's folder";
   std::error_code ec;
-  const fs::path canonical = fs::weakly_canonical(fs::path(path), ec);
-  const std::string c = canonical.string();
-  if (ec || c.compare(0, access.baseDir.size() + 1, access.baseDir + "/") != 0) {
-    if (err) *err = "external file '" + path + "' lies outside the scene's folder";
-    return false;
-  }
-  return true;
+  const std::string c = fs::weakly_canonical(fs::path(path), ec).string();
+  if (ec || c.compare(0, prefix.size(), prefix) != 0)
+    return "external file '" + uri + "' lies outside the scene's folder";
+  return {};
 }
 
 bool fileExists(const std::string& path, void* user) {
   const auto& access = *static_cast<const FileAccess*>(user);
   std::error_code ec;
-  return insideBase(access, path, nullptr) && fs::is_regular_file(path, ec);
+  if (access.sandbox) {
+    if (access.baseDir.empty()) return true;  // readWholeFile says why not
+    const std::string prefix = access.baseDir.back() == '/' ? access.baseDir : access.baseDir + "/";
+    if (path.compare(0, prefix.size(), prefix) != 0) return false;  // the working-directory candidate
+    if (!sandboxProblem(access, path).empty()) return true;        // readWholeFile says why not
+  }
+  return fs::is_regular_file(path, ec);
 }
 
 std::string expandPath(const std::string& path, void*) { return path; }
 
 bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
   const auto& access = *static_cast<const FileAccess*>(user);
-  if (!insideBase(access, path, err)) return false;
+  const std::string problem = sandboxProblem(access, path);
+  if (!problem.empty()) {
+    if (err) *err = problem;
+    return false;
+  }
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
   if (ec) {
@@ -104,8 +124,15 @@ class Converter {
 
   void run() {
     for (const std::string& ext : model_.extensionsRequired)
-      if (!kSupportedExtensions.count(ext))
+      if (!kSupportedExtensions.count(ext)) {
+        // A material extension only changes how a surface looks; the core
+        // material stays (e.g. the archived KHR_materials_pbrSpecularGlossiness).
+        if (ext.rfind("KHR_materials_", 0) == 0) {
+          warn("requires extension " + ext + ", which is not supported; materials fall back to pbrMetallicRoughness");
+          continue;
+        }
         throw InputError(source_, "requires extension " + ext + ", which is not supported");
+      }
     for (const std::string& ext : model_.extensionsUsed)
       if (!kSupportedExtensions.count(ext)) warn("extension " + ext + " is not supported; its data is ignored");
     if (!model_.animations.empty()) warn("animations are ignored (the scene is rendered at rest)");
@@ -155,8 +182,14 @@ class Converter {
 
   void visit(int index, const mat4& parent, int depth) {
     if (index < 0 || size_t(index) >= model_.nodes.size()) throw InputError(source_, "node " + std::to_string(index) + " does not exist");
-    if (depth > 128 || !onPath_.insert(index).second)
+    if (!onPath_.insert(index).second)
       throw InputError(source_, "the node hierarchy has a cycle at node " + std::to_string(index));
+    if (depth > 128) throw InputError(source_, "the node hierarchy is more than 128 levels deep");
+    // glTF nodes form disjoint trees: a node reached twice (two parents, or a
+    // root that is also a child) would be instanced again at every level, which
+    // a hostile file can make exponential.
+    if (!visited_.insert(index).second)
+      throw InputError(source_, "node " + std::to_string(index) + " has more than one parent (glTF nodes must form trees)");
     const tinygltf::Node& node = model_.nodes[size_t(index)];
     const mat4 world = parent * localTransform(node);
     if (node.mesh >= 0) addMesh(node.mesh, world);
@@ -168,6 +201,7 @@ class Converter {
   }
 
   void addCamera(int index, const mat4& world) {
+    ++builder_.scene().cameraCount;
     if (builder_.scene().camera) return;  // the first camera in traversal order wins
     if (size_t(index) >= model_.cameras.size()) throw InputError(source_, "camera " + std::to_string(index) + " does not exist");
     const tinygltf::Camera& cam = model_.cameras[size_t(index)];
@@ -343,6 +377,7 @@ class Converter {
   uint32_t defaultMaterial_ = UINT32_MAX;
   std::map<std::pair<int, bool>, int> textureIds_;
   std::set<int> onPath_;
+  std::set<int> visited_;
 };
 
 bool looksBinary(const std::vector<unsigned char>& bytes) {

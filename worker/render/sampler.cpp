@@ -2,21 +2,6 @@
 
 namespace tessera {
 
-uint64_t mix64(uint64_t x) {
-  // splitmix64 finaliser: a bijection with full avalanche.
-  x ^= x >> 30;
-  x *= 0xbf58476d1ce4e5b9ull;
-  x ^= x >> 27;
-  x *= 0x94d049bb133111ebull;
-  x ^= x >> 31;
-  return x;
-}
-
-float toUnitFloat(uint32_t bits) {
-  // 24 high bits -> exactly representable floats in [0, 1).
-  return float(bits >> 8) * (1.0f / 16777216.0f);
-}
-
 namespace {
 
 uint32_t reverseBits(uint32_t x) {
@@ -44,25 +29,31 @@ uint32_t nestedUniformScramble(uint32_t x, uint32_t seed) {
 }
 
 // Second Sobol dimension: direction numbers v_k = v_{k-1} ^ (v_{k-1} >> 1)
-// (the Pascal matrix mod 2). The first dimension is the van der Corput
-// sequence, i.e. reverseBits(index).
-struct SobolSecondDimension {
-  uint32_t v[32];
-  SobolSecondDimension() {
+// (the Pascal matrix mod 2); the first dimension is the van der Corput
+// sequence, reverseBits(index). The generator matrix is applied a byte at a
+// time from tables, and stored bit-reversed because the Owen scramble below
+// works on reversed bits anyway (reversal is linear over XOR).
+struct SobolSecondDimensionTables {
+  uint32_t reversed[4][256];
+  SobolSecondDimensionTables() {
+    uint32_t v[32];
     v[0] = 1u << 31;
     for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
+    for (int byte = 0; byte < 4; ++byte)
+      for (uint32_t b = 0; b < 256; ++b) {
+        uint32_t x = 0;
+        for (int bit = 0; bit < 8; ++bit)
+          if (b & (1u << bit)) x ^= v[8 * byte + bit];
+        reversed[byte][b] = reverseBits(x);
+      }
   }
 };
-const SobolSecondDimension kSobol1;
+const SobolSecondDimensionTables kSobol1;
 
-uint32_t sobolDimension1(uint32_t index) {
-  uint32_t result = 0;
-  for (int k = 0; index; ++k, index >>= 1)
-    if (index & 1u) result ^= kSobol1.v[k];
-  return result;
+uint32_t reversedSobolDimension1(uint32_t index) {
+  return kSobol1.reversed[0][index & 0xffu] ^ kSobol1.reversed[1][(index >> 8) & 0xffu] ^
+         kSobol1.reversed[2][(index >> 16) & 0xffu] ^ kSobol1.reversed[3][index >> 24];
 }
-
-uint32_t hash32(uint64_t key, uint32_t salt) { return uint32_t(mix64(key ^ mix64(salt + 0x9e3779b97f4a7c15ull)) >> 32); }
 
 }  // namespace
 
@@ -76,10 +67,14 @@ vec2 Sampler::pairAt(uint32_t pairIndex) const {
     return vec2(toUnitFloat(uint32_t(h)), toUnitFloat(uint32_t(h >> 32)));
   }
   // Shuffle the sample index per (pixel, pair) so pairs are decorrelated, then
-  // Owen-scramble each coordinate with its own seed.
-  const uint32_t shuffled = nestedUniformScramble(sampleIndex_, hash32(key_, 4 * pairIndex + 0));
-  const uint32_t x = nestedUniformScramble(reverseBits(shuffled), hash32(key_, 4 * pairIndex + 1));
-  const uint32_t y = nestedUniformScramble(sobolDimension1(shuffled), hash32(key_, 4 * pairIndex + 2));
+  // Owen-scramble each coordinate with its own seed:
+  //   x = NUS(reverseBits(i')) = reverseBits(LK(i')),
+  //   y = NUS(sobol1(i'))      = reverseBits(LK(reversed sobol1(i'))).
+  const uint64_t h0 = mix64(key_ ^ (uint64_t(pairIndex) * 0x9e3779b97f4a7c15ull));
+  const uint64_t h1 = mix64(h0 ^ 0x6a09e667f3bcc909ull);
+  const uint32_t shuffled = nestedUniformScramble(sampleIndex_, uint32_t(h0));
+  const uint32_t x = reverseBits(laineKarrasPermutation(shuffled, uint32_t(h0 >> 32)));
+  const uint32_t y = reverseBits(laineKarrasPermutation(reversedSobolDimension1(shuffled), uint32_t(h1)));
   return vec2(toUnitFloat(x), toUnitFloat(y));
 }
 

@@ -45,8 +45,17 @@ class Sampler {
   uint32_t dimension_ = 0;
 };
 
-// Hash helpers shared with tests.
-uint64_t mix64(uint64_t x);
-float toUnitFloat(uint32_t bits);
+// splitmix64 finaliser: a bijection with full avalanche.
+inline uint64_t mix64(uint64_t x) {
+  x ^= x >> 30;
+  x *= 0xbf58476d1ce4e5b9ull;
+  x ^= x >> 27;
+  x *= 0x94d049bb133111ebull;
+  x ^= x >> 31;
+  return x;
+}
+
+// 24 high bits -> exactly representable floats in [0, 1).
+inline float toUnitFloat(uint32_t bits) { return float(bits >> 8) * (1.0f / 16777216.0f); }
 
 }  // namespace tessera

@@ -65,6 +65,7 @@ class Scene {
   std::vector<PunctualLight> punctualLights;
   std::optional<Environment> environment;
   std::optional<Camera> camera;  // the file's camera; none -> frame the bounds
+  size_t cameraCount = 0;        // cameras the file places in its default scene
   std::vector<std::string> warnings;
 
   // Builds the BVH and the light table; call once, after everything is set.

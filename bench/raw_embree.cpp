@@ -1,0 +1,115 @@
+#include "raw_embree.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <chrono>
+#include <stdexcept>
+
+namespace bench {
+
+namespace {
+
+// Rays per task: large enough that scheduling costs nothing next to traversal.
+constexpr uint64_t kGrain = 4096;
+
+template <typename PerRay>
+TraceResult traceAll(const std::vector<CompactRay>& pool, uint64_t count, int threads, PerRay perRay) {
+  TraceResult result;
+  result.rays = count;
+  if (pool.empty() || count == 0) return result;
+  const uint64_t poolSize = pool.size();
+  std::atomic<uint64_t> hits{0};
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  const auto start = std::chrono::steady_clock::now();
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, count, kGrain), [&](const tbb::blocked_range<uint64_t>& r) {
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);  // RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT, as in Scene
+      uint64_t local = 0;
+      uint64_t i = r.begin() % poolSize;
+      for (uint64_t n = r.begin(); n < r.end(); ++n) {
+        local += perRay(context, pool[i]) ? 1 : 0;
+        if (++i == poolSize) i = 0;
+      }
+      hits.fetch_add(local, std::memory_order_relaxed);
+    });
+  });
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.hits = hits.load();
+  return result;
+}
+
+}  // namespace
+
+RawEmbreeScene::RawEmbreeScene(const std::vector<float>& positions, const std::vector<uint32_t>& indices) {
+  device_ = rtcNewDevice("verbose=0");
+  if (!device_) throw std::runtime_error("raw Embree: cannot create a device");
+  scene_ = rtcNewScene(device_);
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+  if (!indices.empty()) {
+    RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                           3 * sizeof(float), positions.size() / 3));
+    for (size_t i = 0; i < positions.size(); ++i) vb[i] = positions[i];
+    auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              3 * sizeof(uint32_t), indices.size() / 3));
+    for (size_t i = 0; i < indices.size(); ++i) ib[i] = indices[i];
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(scene_, geom);
+    rtcReleaseGeometry(geom);
+  }
+  rtcCommitScene(scene_);
+}
+
+RawEmbreeScene::~RawEmbreeScene() {
+  if (scene_) rtcReleaseScene(scene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+TraceResult RawEmbreeScene::intersect(const std::vector<CompactRay>& pool, uint64_t count, int threads) const {
+  RTCScene scene = scene_;
+  return traceAll(pool, count, threads, [scene](RTCIntersectContext& context, const CompactRay& cr) {
+    RTCRayHit rh;
+    rh.ray.org_x = cr.org[0];
+    rh.ray.org_y = cr.org[1];
+    rh.ray.org_z = cr.org[2];
+    rh.ray.dir_x = cr.dir[0];
+    rh.ray.dir_y = cr.dir[1];
+    rh.ray.dir_z = cr.dir[2];
+    rh.ray.tnear = 0.0f;
+    rh.ray.tfar = cr.tfar;
+    rh.ray.mask = 0xffffffffu;
+    rh.ray.flags = 0;
+    rh.ray.time = 0.0f;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene, &context, &rh);
+    return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+  });
+}
+
+TraceResult RawEmbreeScene::occluded(const std::vector<CompactRay>& pool, uint64_t count, int threads) const {
+  RTCScene scene = scene_;
+  return traceAll(pool, count, threads, [scene](RTCIntersectContext& context, const CompactRay& cr) {
+    RTCRay ray;
+    ray.org_x = cr.org[0];
+    ray.org_y = cr.org[1];
+    ray.org_z = cr.org[2];
+    ray.dir_x = cr.dir[0];
+    ray.dir_y = cr.dir[1];
+    ray.dir_z = cr.dir[2];
+    ray.tnear = 0.0f;
+    ray.tfar = cr.tfar;
+    ray.mask = 0xffffffffu;
+    ray.flags = 0;
+    ray.time = 0.0f;
+    rtcOccluded1(scene, &context, &ray);
+    return ray.tfar < 0.0f;  // Embree sets tfar = -inf when the segment is blocked
+  });
+}
+
+}  // namespace bench

@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The benchmarks: `make bench` runs `bench/run.sh BUILD`.
+#   BENCH_QUICK=1       the few-minute version (smaller images, fewer samples)
+#   BENCH_OUT=DIR       where results go (default BUILD/bench)
+#   BENCH_SKIP_MITSUBA=1  only the render benchmark (no venv, no PyPI)
+# 1. tessera-bench-render: the bundled scenes at a fixed size/spp, against a raw
+#    Embree loop tracing as many rays -> BENCH_OUT/render_bench.{txt,csv}
+# 2. bench/mitsuba/compare.py: Tessera vs Mitsuba 3 on the Cornell box at equal
+#    spp, time and relMSE against each one's converged reference
+#    -> BENCH_OUT/mitsuba_compare.{txt,csv,png}, references cached in BENCH_OUT/refs
+# Exits non-zero if any part fails. Timings are only as quiet as the machine:
+# the load average is printed with them.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+BUILD=$(realpath -m "${1:-build}")
+OUT=$(realpath -m "${BENCH_OUT:-$BUILD/bench}")
+QUICK=${BENCH_QUICK:-0}
+[ -n "$QUICK" ] || QUICK=0
+mkdir -p "$OUT"
+
+bin=$BUILD/bin/tessera-bench-render
+for f in "$bin" "$BUILD/bin/tessera-worker" "$BUILD/scenes/cornell.gltf"; do
+  [ -e "$f" ] || { echo "bench/run.sh: missing $f (build first: make build BUILD=...)" >&2; exit 1; }
+done
+quick=()
+[ "$QUICK" = 0 ] || quick=(--quick)
+echo "== Tessera benchmarks ($([ "$QUICK" = 0 ] && echo full || echo quick)), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
+
+status=0
+echo "== 1. render benchmark: path tracer vs raw Embree"
+if ! "$bin" --scenes "$BUILD/scenes" "${quick[@]}" --csv "$OUT/render_bench.csv" 2>&1 | tee "$OUT/render_bench.txt"; then
+  echo "bench/run.sh: render benchmark FAILED" >&2
+  status=1
+fi
+
+if [ "${BENCH_SKIP_MITSUBA:-0}" = 1 ]; then
+  echo "== 2. Mitsuba comparison skipped (BENCH_SKIP_MITSUBA=1)"
+else
+  echo "== 2. Tessera vs Mitsuba 3 (Cornell box)"
+  if ! "$root/bench/mitsuba/setup_venv.sh"; then
+    echo "bench/run.sh: cannot set up bench/.venv (python3-venv and PyPI are needed; BENCH_SKIP_MITSUBA=1 skips this part)" >&2
+    status=1
+  elif ! "$root/bench/.venv/bin/python" "$root/bench/mitsuba/compare.py" --build "$BUILD" --out "$OUT" "${quick[@]}" \
+      2>&1 | tee "$OUT/mitsuba_compare.txt"; then
+    echo "bench/run.sh: Mitsuba comparison FAILED" >&2
+    status=1
+  fi
+fi
+
+echo
+echo "== summary (load average now $(cut -d' ' -f1-3 /proc/loadavg))"
+if [ -s "$OUT/render_bench.csv" ]; then
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+    { printf "  %-20s %4dx%-4d %4d spp  %8.1f ms  %6.3f Mpaths/s  %6.2f Mrays/s  raw Embree %6.2f Mrays/s  efficiency %5.1f%%\n",
+        $c["scene"], $c["width"], $c["height"], $c["spp"], $c["render_ms"], $c["mpaths_per_s"], $c["mrays_per_s"],
+        $c["raw_mix_mrays_s"], 100 * $c["efficiency"] }' "$OUT/render_bench.csv"
+fi
+if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; then
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+    { printf "  %-8s %-28s wall %7.2f s (x%5.2f Mitsuba)  relMSE %.2e  time*relMSE %.2e\n",
+        $c["renderer"], $c["config"], $c["process_s"], $c["wall_ratio_vs_mitsuba"], $c["relmse"],
+        $c["time_x_relmse_process"]; a = $c["means_agreement_pct"] }
+    END { printf "  converged image means, Tessera vs Mitsuba: %+.3f%%\n", a }' "$OUT/mitsuba_compare.csv"
+fi
+echo "results in $OUT"
+exit $status

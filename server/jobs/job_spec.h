@@ -1,0 +1,37 @@
+#pragma once
+// A job as a client describes it (POST /api/v1/jobs), validated against the
+// limits and the asset store. The same spec, persisted, restarts the job.
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace tessera {
+
+class AssetStore;
+
+struct JobLimits {
+  int maxWidth = 8192, maxHeight = 8192;
+  uint32_t maxSpp = 1u << 16;
+  uint64_t maxSamplesTotal = uint64_t(1) << 36;  // width x height x spp
+};
+
+struct JobSpec {
+  std::string scene, probe;
+  int width = 0, height = 0;
+  uint32_t spp = 0;
+  std::string strategy = "mis", misHeuristic = "balance", sampler = "sobol";
+  uint64_t seed = 0;
+  int tile = 32;
+  std::string probeMapping;  // "" = by aspect ratio
+  double probeRotationDeg = 0, probeIntensity = 1;
+  int priority = 0;
+  int maxDepth = 256, rrDepth = 3;
+
+  nlohmann::json toJson() const;
+  // Throws ServiceError: 400 for malformed JSON or wrong types, 404 for unknown
+  // asset ids, 422 for values out of range or unknown names.
+  static JobSpec parse(const nlohmann::json& body, const JobLimits& limits, const AssetStore& assets);
+};
+
+}  // namespace tessera

@@ -1,0 +1,108 @@
+#include "job_store.h"
+
+#include <cstring>
+#include <filesystem>
+
+#include "render/image_io.h"
+#include "storage/files.h"
+
+namespace tessera {
+
+namespace fs = std::filesystem;
+
+namespace {
+constexpr char kMagic[8] = {'T', 'S', 'R', 'C', 'K', 'P', 'T', '1'};
+
+template <class T>
+void append(std::string& out, const std::vector<T>& v) {
+  const uint64_t n = v.size();
+  out.append(reinterpret_cast<const char*>(&n), 8);
+  out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+
+template <class T>
+bool take(const std::string& in, size_t& pos, std::vector<T>& v) {
+  uint64_t n;
+  if (pos + 8 > in.size()) return false;
+  std::memcpy(&n, in.data() + pos, 8);
+  pos += 8;
+  if (n > (in.size() - pos) / sizeof(T)) return false;
+  v.resize(size_t(n));
+  std::memcpy(v.data(), in.data() + pos, size_t(n) * sizeof(T));
+  pos += size_t(n) * sizeof(T);
+  return true;
+}
+}  // namespace
+
+JobStore::JobStore(std::string dataDir) : dataDir_(std::move(dataDir)) { makeDirectories(dataDir_ + "/jobs"); }
+
+void JobStore::saveSpec(const Job& job) {
+  makeDirectories(dir(job.id));
+  nlohmann::json j = job.spec.toJson();
+  j["id"] = job.id;
+  j["sequence"] = job.sequence;
+  writeFileAtomic(dir(job.id) + "/spec.json", j.dump(1));
+}
+
+void JobStore::saveState(const Job& job) {
+  nlohmann::json j = {{"state", jobStateName(job.state)}, {"error", job.error}, {"elapsed_s", job.elapsedSeconds()},
+                      {"samples_done", job.samplesDone()}, {"duplicates", job.duplicates}};
+  writeFileAtomic(dir(job.id) + "/state.json", j.dump(1));
+}
+
+void JobStore::saveCheckpoint(const Job& job) {
+  std::string out(kMagic, 8);
+  append(out, job.film.sums());
+  append(out, job.film.sumSquares());
+  append(out, job.film.counts());
+  append(out, job.tilePasses);
+  const uint64_t nf = job.film.nonFinite();
+  out.append(reinterpret_cast<const char*>(&nf), 8);
+  writeFileAtomic(dir(job.id) + "/checkpoint.bin", out);
+  saveState(job);
+}
+
+void JobStore::saveFinalImage(const Job& job) {
+  const std::string tmp = dir(job.id) + "/image.tmp.exr";
+  ExrLayers layers = job.film.toExr(false);
+  layers.metadata["strategy"] = job.spec.strategy;
+  layers.metadata["spp"] = std::to_string(job.spec.spp);
+  layers.metadata["seed"] = std::to_string(job.spec.seed);
+  writeExr(tmp, layers);
+  fs::rename(tmp, finalImagePath(job.id));
+}
+
+std::string JobStore::finalImagePath(const std::string& jobId) const { return dir(jobId) + "/image.exr"; }
+
+std::string JobStore::scratchPath(const std::string& jobId, const std::string& name) const {
+  return dir(jobId) + "/" + name;
+}
+
+std::vector<JobStore::Stored> JobStore::loadAll() const {
+  std::vector<Stored> out;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dataDir_ + "/jobs", ec)) {
+    if (!entry.is_directory()) continue;
+    Stored s;
+    s.id = entry.path().filename().string();
+    std::string bytes;
+    try {
+      if (!readFile(entry.path().string() + "/spec.json", bytes)) continue;
+      s.spec = nlohmann::json::parse(bytes);
+      if (readFile(entry.path().string() + "/state.json", bytes)) s.state = nlohmann::json::parse(bytes);
+    } catch (const std::exception&) {
+      continue;  // a job whose spec never finished writing was never accepted
+    }
+    if (readFile(entry.path().string() + "/checkpoint.bin", bytes) && bytes.size() >= 8 &&
+        std::memcmp(bytes.data(), kMagic, 8) == 0) {
+      size_t pos = 8;
+      s.hasCheckpoint = take(bytes, pos, s.sum) && take(bytes, pos, s.sumSq) && take(bytes, pos, s.counts) &&
+                        take(bytes, pos, s.tilePasses) && pos + 8 <= bytes.size();
+      if (s.hasCheckpoint) std::memcpy(&s.nonFinite, bytes.data() + pos, 8);
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace tessera

@@ -1,0 +1,439 @@
+#include "scheduler.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "render/image_io.h"
+#include "service_error.h"
+#include "storage/asset_store.h"
+#include "storage/files.h"
+
+namespace tessera {
+
+namespace {
+
+std::string newJobId() {
+  static std::mt19937_64 rng{std::random_device{}()};
+  static const char* hex = "0123456789abcdef";
+  std::string id = "j";
+  uint64_t x = rng();
+  for (int i = 0; i < 15; ++i, x >>= 4) id += hex[x & 15];
+  return id;
+}
+
+JobLimits unlimited() {
+  JobLimits l;
+  l.maxWidth = l.maxHeight = 1 << 20;
+  l.maxSpp = 1u << 30;
+  l.maxSamplesTotal = UINT64_MAX;
+  return l;
+}
+
+}  // namespace
+
+Scheduler::Scheduler(WorkQueue& queue, JobStore& store, const AssetStore& assets)
+    : queue_(queue), store_(store), assets_(assets) {}
+
+std::shared_ptr<Job> Scheduler::makeJob(const std::string& id, const JobSpec& spec, uint64_t sequence) {
+  auto job = std::make_shared<Job>();
+  job->id = id;
+  job->spec = spec;
+  job->sequence = sequence;
+  job->tiles = tileGrid(spec.width, spec.height, spec.tile);
+  job->passes = passSchedule(spec.spp);
+  job->film = Film(spec.width, spec.height);
+  job->tilePasses.assign(job->tiles.size(), 0);
+  return job;
+}
+
+void Scheduler::restore() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (JobStore::Stored& s : store_.loadAll()) {
+    try {
+      nlohmann::json specJson = s.spec;
+      const uint64_t sequence = specJson.value("sequence", uint64_t(0));
+      specJson.erase("id");
+      specJson.erase("sequence");
+      const JobSpec spec = JobSpec::parse(specJson, unlimited(), assets_);
+      auto job = makeJob(s.id, spec, sequence);
+      nextSequence_ = std::max(nextSequence_, sequence + 1);
+      if (s.hasCheckpoint) {
+        job->film.assign(std::move(s.sum), std::move(s.sumSq), std::move(s.counts), s.nonFinite);
+        if (s.tilePasses.size() != job->tiles.size()) throw std::runtime_error("checkpoint does not match the tiles");
+        job->tilePasses = s.tilePasses;
+        job->passesComplete = *std::min_element(job->tilePasses.begin(), job->tilePasses.end());
+        for (uint32_t p : job->tilePasses) job->tasksAccepted += p;
+      }
+      job->elapsedBefore = s.state.value("elapsed_s", 0.0);
+      const std::string state = s.state.value("state", "queued");
+      if (state == "done" || state == "failed" || state == "canceled") {
+        job->state = state == "done" ? JobState::Done : state == "failed" ? JobState::Failed : JobState::Canceled;
+        job->error = s.state.value("error", "");
+        job->events.push_back({state, {{"job", job->id}, {"error", job->error}}});
+      }
+      jobs_[job->id] = job;
+      if (!isTerminal(job->state) && job->passesComplete == job->passes.size()) finishLocked(*job, JobState::Done, "");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tessera-server: cannot resume job %s: %s\n", s.id.c_str(), e.what());
+    }
+  }
+}
+
+std::string Scheduler::submit(const JobSpec& spec) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::string id;
+  do id = newJobId();
+  while (jobs_.count(id));
+  auto job = makeJob(id, spec, nextSequence_++);
+  store_.saveSpec(*job);
+  store_.saveState(*job);
+  jobs_[id] = job;
+  dispatchLocked();
+  return id;
+}
+
+bool Scheduler::cancel(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return false;
+  if (!isTerminal(it->second->state)) finishLocked(*it->second, JobState::Canceled, "");
+  return true;
+}
+
+bool Scheduler::nextTask(Job& job, TaskKey& key) {
+  auto available = [&](TaskKey k) {
+    return k.first >= job.tilePasses[k.second] && !job.early.count(k) && !job.inFlight.count(k);
+  };
+  while (!job.retry.empty()) {
+    key = job.retry.front();
+    job.retry.pop_front();
+    if (available(key)) return true;
+  }
+  const size_t nTiles = job.tiles.size();
+  while (job.cursor < job.taskCount()) {
+    key = {uint32_t(job.cursor / nTiles), uint32_t(job.cursor % nTiles)};
+    ++job.cursor;
+    if (available(key)) return true;
+  }
+  return false;
+}
+
+proto::RenderTask Scheduler::taskFor(const Job& job, TaskKey key) const {
+  const JobSpec& s = job.spec;
+  proto::RenderTask t;
+  t.set_task_id(taskIdOf(job.id, key));
+  t.set_job_id(job.id);
+  auto* scene = t.mutable_scene();
+  scene->set_kind(proto::AssetRef::SCENE);
+  scene->set_id(s.scene);
+  if (auto info = assets_.scene(s.scene)) scene->set_file_name(info->fileName);
+  if (!s.probe.empty()) {
+    auto* probe = t.mutable_probe();
+    probe->mutable_probe()->set_kind(proto::AssetRef::PROBE);
+    probe->mutable_probe()->set_id(s.probe);
+    if (auto info = assets_.probe(s.probe)) probe->mutable_probe()->set_file_name(info->fileName);
+    probe->set_mapping(s.probeMapping);
+    probe->set_rotation_deg(float(s.probeRotationDeg));
+    probe->set_intensity(float(s.probeIntensity));
+  }
+  t.set_width(uint32_t(s.width));
+  t.set_height(uint32_t(s.height));
+  t.set_seed(s.seed);
+  t.set_strategy(s.strategy);
+  t.set_mis_heuristic(s.misHeuristic);
+  t.set_sampler(s.sampler);
+  t.set_max_depth(s.maxDepth);
+  t.set_rr_depth(s.rrDepth);
+  const TileRect& r = job.tiles[key.second];
+  t.set_x0(uint32_t(r.x0));
+  t.set_y0(uint32_t(r.y0));
+  t.set_x1(uint32_t(r.x1));
+  t.set_y1(uint32_t(r.y1));
+  t.set_sample_begin(job.passes[key.first].begin);
+  t.set_sample_end(job.passes[key.first].end);
+  t.set_pass_index(key.first);
+  t.set_tile_index(key.second);
+  auto d = job.deaths.find(key);
+  t.set_attempt(d == job.deaths.end() ? 0 : uint32_t(d->second));
+  return t;
+}
+
+void Scheduler::dispatchLocked() {
+  size_t slots = queue_.freeSlots();
+  if (slots == 0) return;
+  std::vector<Job*> order;
+  for (auto& [id, job] : jobs_)
+    if (!isTerminal(job->state)) order.push_back(job.get());
+  std::sort(order.begin(), order.end(), [](const Job* a, const Job* b) {
+    return a->spec.priority != b->spec.priority ? a->spec.priority > b->spec.priority : a->sequence < b->sequence;
+  });
+  for (Job* job : order) {
+    TaskKey key;
+    while (slots > 0 && nextTask(*job, key)) {
+      if (!queue_.submit(taskFor(*job, key))) {
+        job->retry.push_front(key);
+        return;
+      }
+      job->inFlight.insert(key);
+      --slots;
+      if (job->state == JobState::Queued) {
+        job->state = JobState::Running;
+        store_.saveState(*job);
+      }
+      if (!job->clockRunning) {
+        job->clockRunning = true;
+        job->runningSince = std::chrono::steady_clock::now();
+      }
+    }
+    if (slots == 0) return;
+  }
+}
+
+void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& result) {
+  TileResult tile;
+  tile.rect = job.tiles[key.second];
+  tile.samples = job.passes[key.first];
+  tile.sum.assign(result.sum().begin(), result.sum().end());
+  tile.sumSquares.assign(result.sum_squares().begin(), result.sum_squares().end());
+  tile.nonFinite = result.non_finite();
+  job.film.add(tile);
+  ++job.tilePasses[key.second];
+  ++job.tasksAccepted;
+  const uint64_t samples = uint64_t(tile.rect.pixelCount()) * tile.samples.count();
+  samplesTotal_ += samples;
+  const auto now = std::chrono::steady_clock::now();
+  recentSamples_.emplace_back(now, samples);
+  while (!recentSamples_.empty() && now - recentSamples_.front().first > std::chrono::seconds(10)) recentSamples_.pop_front();
+  // A later pass of this tile may already be waiting.
+  auto next = job.early.find({job.tilePasses[key.second], key.second});
+  if (next != job.early.end()) {
+    const proto::TaskResult waiting = std::move(next->second);
+    const TaskKey nextKey = next->first;
+    job.early.erase(next);
+    acceptLocked(job, nextKey, waiting);
+  }
+}
+
+void Scheduler::onResult(const proto::TaskResult& result) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::string jobId;
+  TaskKey key;
+  if (!parseTaskId(result.task_id(), jobId, key)) return;
+  auto it = jobs_.find(jobId);
+  if (it == jobs_.end()) return;
+  Job& job = *it->second;
+  // Metrics count every rendered task, accepted or not.
+  ++taskCount_;
+  taskSecondsSum_ += result.render_seconds();
+  for (size_t b = 0; b < bucketBounds_.size(); ++b)
+    if (result.render_seconds() <= bucketBounds_[b]) ++bucketCounts_[b];
+  if (isTerminal(job.state)) return;
+  if (key.first >= job.passes.size() || key.second >= job.tiles.size()) return;
+  job.inFlight.erase(key);
+  if (key.first < job.tilePasses[key.second] || job.early.count(key)) {
+    ++job.duplicates;  // already accepted: never counted twice
+    ++duplicates_;
+    dispatchLocked();
+    return;
+  }
+  const size_t expected = job.tiles[key.second].pixelCount() * 3;
+  if (size_t(result.sum_size()) != expected || size_t(result.sum_squares_size()) != expected) {
+    std::fprintf(stderr, "tessera-server: malformed result for %s dropped\n", result.task_id().c_str());
+    job.retry.push_back(key);
+    dispatchLocked();
+    return;
+  }
+  if (key.first == job.tilePasses[key.second]) acceptLocked(job, key, result);
+  else job.early[key] = result;
+
+  const uint32_t complete = *std::min_element(job.tilePasses.begin(), job.tilePasses.end());
+  while (job.passesComplete < complete && !isTerminal(job.state)) {
+    ++job.passesComplete;
+    passCompletedLocked(job);
+  }
+  dispatchLocked();
+}
+
+void Scheduler::passCompletedLocked(Job& job) {
+  try {
+    store_.saveCheckpoint(job);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tessera-server: checkpoint of %s failed: %s\n", job.id.c_str(), e.what());
+  }
+  const nlohmann::json progress = {{"job", job.id},
+                                   {"pass", job.passesComplete},
+                                   {"passes", job.passes.size()},
+                                   {"samples_per_pixel", job.samplesDone()},
+                                   {"spp", job.spec.spp},
+                                   {"elapsed_s", job.elapsedSeconds()},
+                                   {"error_estimate", job.film.estimatedRelativeError()},
+                                   {"tiles_done", job.tasksAccepted},
+                                   {"tiles_total", job.taskCount()}};
+  publishLocked(job, "progress", progress);
+  publishLocked(job, "preview",
+                {{"job", job.id}, {"pass", job.passesComplete}, {"samples_per_pixel", job.samplesDone()},
+                 {"png", "/api/v1/jobs/" + job.id + "/image.png?pass=" + std::to_string(job.passesComplete)}});
+  if (job.passesComplete == job.passes.size()) finishLocked(job, JobState::Done, "");
+}
+
+void Scheduler::finishLocked(Job& job, JobState state, const std::string& error) {
+  job.state = state;
+  job.error = error;
+  if (job.clockRunning) {
+    job.elapsedBefore = job.elapsedSeconds();
+    job.clockRunning = false;
+  }
+  job.inFlight.clear();
+  job.retry.clear();
+  job.early.clear();
+  if (state != JobState::Done) queue_.cancelJob(job.id);
+  try {
+    if (state == JobState::Done) store_.saveFinalImage(job);
+    store_.saveState(job);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tessera-server: cannot store job %s: %s\n", job.id.c_str(), e.what());
+  }
+  nlohmann::json data = {{"job", job.id}, {"state", jobStateName(state)}, {"elapsed_s", job.elapsedSeconds()},
+                         {"samples_per_pixel", job.samplesDone()}};
+  if (!error.empty()) data["error"] = error;
+  publishLocked(job, jobStateName(state), data);
+}
+
+void Scheduler::publishLocked(Job& job, const std::string& type, nlohmann::json data) {
+  job.events.push_back({type, std::move(data)});
+  eventsCv_.notify_all();
+}
+
+void Scheduler::onFailure(const proto::TaskFailure& failure) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::string jobId;
+  TaskKey key;
+  if (!parseTaskId(failure.task_id(), jobId, key)) return;
+  auto it = jobs_.find(jobId);
+  if (it == jobs_.end() || isTerminal(it->second->state)) return;
+  finishLocked(*it->second, JobState::Failed, "worker " + failure.worker_id() + " cannot render it: " + failure.message());
+  dispatchLocked();
+}
+
+void Scheduler::onTaskLost(const std::string& taskId, bool wasRunning, const std::string& why) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::string jobId;
+  TaskKey key;
+  if (!parseTaskId(taskId, jobId, key)) return;
+  auto it = jobs_.find(jobId);
+  if (it == jobs_.end() || isTerminal(it->second->state)) return;
+  Job& job = *it->second;
+  ++tasksLost_;
+  job.inFlight.erase(key);
+  if (key.first < job.tilePasses[key.second] || job.early.count(key)) return;
+  if (wasRunning && ++job.deaths[key] >= kMaxWorkerDeathsPerTask) {
+    finishLocked(job, JobState::Failed,
+                 "tile " + std::to_string(key.second) + " of pass " + std::to_string(key.first) + " killed its worker " +
+                     std::to_string(kMaxWorkerDeathsPerTask) + " times (" + why + "); the scene may crash the renderer");
+  } else {
+    job.retry.push_back(key);
+  }
+  dispatchLocked();
+}
+
+void Scheduler::onCapacity() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  dispatchLocked();
+}
+
+std::optional<nlohmann::json> Scheduler::status(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  return it->second->statusJson();
+}
+
+std::vector<nlohmann::json> Scheduler::list() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<const Job*> order;
+  for (const auto& [id, job] : jobs_) order.push_back(job.get());
+  std::sort(order.begin(), order.end(), [](const Job* a, const Job* b) { return a->sequence < b->sequence; });
+  std::vector<nlohmann::json> out;
+  for (const Job* j : order) out.push_back(j->statusJson());
+  return out;
+}
+
+std::optional<std::vector<unsigned char>> Scheduler::previewPng(const std::string& id, float exposure) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  Job& job = *it->second;
+  if (job.previewPass != job.passesComplete) {
+    job.previewPngs.clear();
+    job.previewPass = job.passesComplete;
+  }
+  char key[32];
+  std::snprintf(key, sizeof key, "%.3f", exposure);
+  auto cached = job.previewPngs.find(key);
+  if (cached != job.previewPngs.end()) return cached->second;
+  if (job.previewPngs.size() > 8) job.previewPngs.clear();
+  auto png = encodePng(job.film.width(), job.film.height(), job.film.mean(), exposure);
+  job.previewPngs[key] = png;
+  return png;
+}
+
+std::optional<std::string> Scheduler::imageExr(const std::string& id) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  Job& job = *it->second;
+  std::string bytes;
+  if (job.state == JobState::Done && readFile(store_.finalImagePath(id), bytes)) return bytes;
+  ExrLayers layers = job.film.toExr(false);
+  lock.unlock();
+  static std::atomic<unsigned> counter{0};
+  const std::string tmp = store_.scratchPath(id, "preview-" + std::to_string(counter++) + ".exr");
+  writeExr(tmp, layers);
+  readFile(tmp, bytes);
+  std::filesystem::remove(tmp);
+  return bytes;
+}
+
+bool Scheduler::events(const std::string& id, size_t from, std::vector<JobEvent>& out, bool& terminal,
+                       std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return false;
+  std::shared_ptr<Job> job = it->second;
+  eventsCv_.wait_for(lock, timeout, [&] { return job->events.size() > from; });
+  for (size_t i = from; i < job->events.size(); ++i) out.push_back(job->events[i]);
+  terminal = isTerminal(job->state) && !job->events.empty() &&
+             (job->events.back().type == "done" || job->events.back().type == "failed" || job->events.back().type == "canceled");
+  return true;
+}
+
+SchedulerMetrics Scheduler::metrics() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  SchedulerMetrics m;
+  for (const char* s : {"queued", "running", "done", "failed", "canceled"}) m.jobsByState[s] = 0;
+  for (const auto& [id, job] : jobs_) {
+    ++m.jobsByState[jobStateName(job->state)];
+    if (isTerminal(job->state)) continue;
+    m.tasksInFlight += job->inFlight.size();
+    size_t accepted = 0;
+    for (uint32_t p : job->tilePasses) accepted += p;
+    m.tasksQueued += job->taskCount() - accepted - job->inFlight.size() - job->early.size();
+  }
+  m.samplesTotal = samplesTotal_;
+  m.duplicatesDropped = duplicates_;
+  m.tasksLost = tasksLost_;
+  const auto now = std::chrono::steady_clock::now();
+  uint64_t recent = 0;
+  for (const auto& [t, n] : recentSamples_)
+    if (now - t < std::chrono::seconds(10)) recent += n;
+  m.samplesPerSecond = double(recent) / 10.0;
+  m.taskSecondsBuckets = bucketBounds_;
+  m.taskSecondsCounts = bucketCounts_;
+  m.taskSecondsSum = taskSecondsSum_;
+  m.taskCount = taskCount_;
+  return m;
+}
+
+}  // namespace tessera

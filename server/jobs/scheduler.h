@@ -1,0 +1,90 @@
+#pragma once
+// The one scheduler, whatever the queue backend: turns jobs into tasks
+// (tile x progressive pass), hands them to the WorkQueue in order (priority,
+// then FIFO, earlier passes first within a job), stitches results in pass
+// order, re-dispatches lost tasks, fails a job whose task killed three
+// workers, checkpoints at pass boundaries and publishes events.
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "job.h"
+#include "job_store.h"
+#include "queue/work_queue.h"
+
+namespace tessera {
+
+class AssetStore;
+
+struct SchedulerMetrics {
+  std::map<std::string, size_t> jobsByState;
+  size_t tasksQueued = 0, tasksInFlight = 0;
+  uint64_t samplesTotal = 0, duplicatesDropped = 0, tasksLost = 0;
+  double samplesPerSecond = 0;
+  std::vector<double> taskSecondsBuckets;  // upper bounds
+  std::vector<uint64_t> taskSecondsCounts; // cumulative counts per bucket
+  double taskSecondsSum = 0;
+  uint64_t taskCount = 0;
+};
+
+class Scheduler : public WorkQueue::Listener {
+ public:
+  static constexpr int kMaxWorkerDeathsPerTask = 3;
+
+  Scheduler(WorkQueue& queue, JobStore& store, const AssetStore& assets);
+
+  // Resumes persisted jobs (call before the queue starts).
+  void restore();
+  std::string submit(const JobSpec& spec);
+  // false if the job does not exist; canceling a finished job changes nothing.
+  bool cancel(const std::string& id);
+
+  std::optional<nlohmann::json> status(const std::string& id) const;
+  std::vector<nlohmann::json> list() const;
+  std::optional<std::vector<unsigned char>> previewPng(const std::string& id, float exposure);
+  // Path of an EXR of the current mean (the final image once done).
+  std::optional<std::string> imageExr(const std::string& id);
+  // Events from index `from` on; waits up to `timeout` for one. `terminal` is
+  // set once the job's last event is in `out`.
+  bool events(const std::string& id, size_t from, std::vector<JobEvent>& out, bool& terminal,
+              std::chrono::milliseconds timeout);
+  SchedulerMetrics metrics() const;
+
+  // WorkQueue::Listener
+  void onResult(const proto::TaskResult& result) override;
+  void onFailure(const proto::TaskFailure& failure) override;
+  void onTaskLost(const std::string& taskId, bool wasRunning, const std::string& why) override;
+  void onCapacity() override;
+
+ private:
+  std::shared_ptr<Job> makeJob(const std::string& id, const JobSpec& spec, uint64_t sequence);
+  void dispatchLocked();
+  bool nextTask(Job& job, TaskKey& key);
+  proto::RenderTask taskFor(const Job& job, TaskKey key) const;
+  void acceptLocked(Job& job, TaskKey key, const proto::TaskResult& result);
+  void passCompletedLocked(Job& job);
+  void finishLocked(Job& job, JobState state, const std::string& error);
+  void publishLocked(Job& job, const std::string& type, nlohmann::json data);
+
+  WorkQueue& queue_;
+  JobStore& store_;
+  const AssetStore& assets_;
+  mutable std::mutex mutex_;
+  std::condition_variable eventsCv_;
+  std::map<std::string, std::shared_ptr<Job>> jobs_;
+  uint64_t nextSequence_ = 1;
+
+  // Metrics.
+  uint64_t samplesTotal_ = 0, duplicates_ = 0, tasksLost_ = 0;
+  std::vector<double> bucketBounds_{0.01, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30};
+  std::vector<uint64_t> bucketCounts_ = std::vector<uint64_t>(10, 0);
+  double taskSecondsSum_ = 0;
+  uint64_t taskCount_ = 0;
+  std::deque<std::pair<std::chrono::steady_clock::time_point, uint64_t>> recentSamples_;
+};
+
+}  // namespace tessera

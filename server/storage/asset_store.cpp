@@ -1,0 +1,224 @@
+#include "asset_store.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+
+#include "files.h"
+#include "render/environment.h"
+#include "render/errors.h"
+#include "render/gltf_loader.h"
+#include "render/scene_builder.h"
+#include "service_error.h"
+#include "sha256.h"
+
+namespace tessera {
+
+namespace fs = std::filesystem;
+
+nlohmann::json SceneInfo::toJson() const {
+  return {{"id", id}, {"file", fileName}, {"triangles", triangles}, {"emitters", emitters}, {"cameras", cameras},
+          {"warnings", warnings}};
+}
+
+nlohmann::json ProbeInfo::toJson() const {
+  return {{"id", id}, {"file", fileName}, {"width", width}, {"height", height}, {"mapping", mapping}};
+}
+
+bool isAssetId(const std::string& id) {
+  return id.size() == 64 && std::all_of(id.begin(), id.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+}
+
+AssetStore::AssetStore(std::string dataDir) : dataDir_(std::move(dataDir)) {
+  makeDirectories(dataDir_ + "/scenes");
+  makeDirectories(dataDir_ + "/probes");
+  makeDirectories(dataDir_ + "/tmp");
+}
+
+namespace {
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), ::tolower);
+  return s;
+}
+
+bool endsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string uniqueTempDir(const std::string& dataDir) {
+  static std::atomic<unsigned> counter{0};
+  const std::string dir = dataDir + "/tmp/upload-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+  fs::remove_all(dir);
+  makeDirectories(dir);
+  return dir;
+}
+
+// Moves a validated temporary folder to its final content-addressed place.
+void publish(const std::string& tmp, const std::string& finalDir) {
+  std::error_code ec;
+  if (fs::exists(finalDir)) {
+    fs::remove_all(tmp, ec);
+    return;
+  }
+  fs::rename(tmp, finalDir, ec);
+  if (ec) {
+    fs::remove_all(tmp, ec);
+    if (!fs::exists(finalDir)) throw std::runtime_error("cannot store asset in " + finalDir);
+  }
+}
+
+template <class Info>
+std::optional<Info> readInfo(const std::string& path, Info (*fromJson)(const nlohmann::json&)) {
+  std::string bytes;
+  if (!readFile(path, bytes)) return std::nullopt;
+  try {
+    return fromJson(nlohmann::json::parse(bytes));
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+SceneInfo sceneFromJson(const nlohmann::json& j) {
+  SceneInfo s;
+  s.id = j.at("id");
+  s.fileName = j.at("file");
+  s.triangles = j.at("triangles");
+  s.emitters = j.at("emitters");
+  s.cameras = j.at("cameras");
+  s.warnings = j.at("warnings").get<std::vector<std::string>>();
+  return s;
+}
+
+ProbeInfo probeFromJson(const nlohmann::json& j) {
+  ProbeInfo p;
+  p.id = j.at("id");
+  p.fileName = j.at("file");
+  p.width = j.at("width");
+  p.height = j.at("height");
+  p.mapping = j.at("mapping");
+  return p;
+}
+
+std::string probeExtension(const std::string& b) {
+  if (b.rfind("#?RADIANCE", 0) == 0 || b.rfind("#?RGBE", 0) == 0) return ".hdr";
+  if (b.size() >= 4 && uint8_t(b[0]) == 0x76 && uint8_t(b[1]) == 0x2f && uint8_t(b[2]) == 0x31 && uint8_t(b[3]) == 0x01) return ".exr";
+  if (b.rfind("PF", 0) == 0 || b.rfind("Pf", 0) == 0) return ".pfm";
+  return "";
+}
+
+}  // namespace
+
+SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
+  if (files.empty()) throw badRequest("no scene file in the request");
+  std::vector<UploadedFile> sorted = files;
+  std::sort(sorted.begin(), sorted.end(), [](const UploadedFile& a, const UploadedFile& b) { return a.name < b.name; });
+  const UploadedFile* main = nullptr;
+  Sha256 hash;
+  for (size_t i = 0; i < sorted.size(); ++i) {
+    const UploadedFile& f = sorted[i];
+    if (!isSafeFileName(f.name))
+      throw badRequest("file name '" + f.name + "' is not allowed (no paths, separators or '..')");
+    if (i > 0 && sorted[i - 1].name == f.name) throw badRequest("file '" + f.name + "' is uploaded twice");
+    const std::string ext = lower(fs::path(f.name).extension().string());
+    if (ext == ".glb" || ext == ".gltf") {
+      if (main) throw badRequest("more than one .gltf/.glb file in the upload");
+      main = &f;
+    }
+    if (sorted.size() > 1) {
+      hash.update(f.name);
+      hash.update("\0", 1);
+      hash.update(std::to_string(f.bytes.size()));
+      hash.update("\0", 1);
+    }
+    hash.update(f.bytes);
+  }
+  if (!main) throw badRequest("the upload has no .gltf or .glb file");
+  const std::string id = hash.hexDigest();
+  if (auto existing = scene(id)) return *existing;
+
+  const std::string tmp = uniqueTempDir(dataDir_);
+  try {
+    for (const UploadedFile& f : sorted) writeFileAtomic(tmp + "/" + f.name, f.bytes);
+    SceneBuilder builder;
+    GltfLoadOptions options;
+    options.sandboxExternalFiles = true;
+    loadGltfFile(tmp + "/" + main->name, builder, options);
+    std::unique_ptr<Scene> built = builder.build();
+    SceneInfo info;
+    info.id = id;
+    info.fileName = main->name;
+    info.triangles = built->triangles.size();
+    info.emitters = built->emissiveTriangleCount() + built->punctualLights.size();
+    info.cameras = built->cameraCount;
+    info.warnings = built->warnings;
+    writeFileAtomic(tmp + "/meta.json", info.toJson().dump(1));
+    std::lock_guard<std::mutex> lock(mutex_);
+    publish(tmp, dataDir_ + "/scenes/" + id);
+    return info;
+  } catch (const InputError& e) {
+    fs::remove_all(tmp);
+    throw unprocessable(main->name + ": " + e.problem());
+  } catch (...) {
+    fs::remove_all(tmp);
+    throw;
+  }
+}
+
+ProbeInfo AssetStore::putProbe(const std::string& bytes) {
+  if (bytes.empty()) throw badRequest("empty probe upload");
+  const std::string ext = probeExtension(bytes);
+  if (ext.empty()) throw unprocessable("the probe is not a Radiance .hdr, OpenEXR .exr or .pfm file");
+  const std::string id = sha256Hex(bytes);
+  if (auto existing = probe(id)) return *existing;
+  const std::string tmp = uniqueTempDir(dataDir_);
+  const std::string name = "probe" + ext;
+  try {
+    writeFileAtomic(tmp + "/" + name, bytes);
+    const Environment env = Environment::load(tmp + "/" + name, EnvironmentOptions{});
+    ProbeInfo info;
+    info.id = id;
+    info.fileName = name;
+    info.width = env.width();
+    info.height = env.height();
+    info.mapping = probeMappingName(env.mapping());
+    writeFileAtomic(tmp + "/meta.json", info.toJson().dump(1));
+    std::lock_guard<std::mutex> lock(mutex_);
+    publish(tmp, dataDir_ + "/probes/" + id);
+    return info;
+  } catch (const InputError& e) {
+    fs::remove_all(tmp);
+    throw unprocessable(name + ": " + e.problem());
+  } catch (...) {
+    fs::remove_all(tmp);
+    throw;
+  }
+}
+
+std::optional<SceneInfo> AssetStore::scene(const std::string& id) const {
+  if (!isAssetId(id)) return std::nullopt;
+  return readInfo<SceneInfo>(dataDir_ + "/scenes/" + id + "/meta.json", &sceneFromJson);
+}
+
+std::optional<ProbeInfo> AssetStore::probe(const std::string& id) const {
+  if (!isAssetId(id)) return std::nullopt;
+  return readInfo<ProbeInfo>(dataDir_ + "/probes/" + id + "/meta.json", &probeFromJson);
+}
+
+std::optional<std::string> AssetStore::sceneBytes(const std::string& id) const {
+  auto info = scene(id);
+  std::string bytes;
+  if (!info || !readFile(dataDir_ + "/scenes/" + id + "/" + info->fileName, bytes)) return std::nullopt;
+  return bytes;
+}
+
+std::optional<std::string> AssetStore::probeBytes(const std::string& id) const {
+  auto info = probe(id);
+  std::string bytes;
+  if (!info || !readFile(dataDir_ + "/probes/" + id + "/" + info->fileName, bytes)) return std::nullopt;
+  return bytes;
+}
+
+}  // namespace tessera

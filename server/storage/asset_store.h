@@ -1,0 +1,57 @@
+#pragma once
+// Content-addressed scenes and probes under DATA/scenes/<id>/ and
+// DATA/probes/<id>/ (id = SHA-256 of the uploaded bytes). Every upload is
+// parsed and validated in full before it is stored; a bad one stores nothing.
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace tessera {
+
+struct UploadedFile {
+  std::string name;   // a plain file name (checked)
+  std::string bytes;
+};
+
+struct SceneInfo {
+  std::string id, fileName;
+  size_t triangles = 0, emitters = 0, cameras = 0;
+  std::vector<std::string> warnings;
+  nlohmann::json toJson() const;
+};
+
+struct ProbeInfo {
+  std::string id, fileName;
+  int width = 0, height = 0;
+  std::string mapping;
+  nlohmann::json toJson() const;
+};
+
+class AssetStore {
+ public:
+  explicit AssetStore(std::string dataDir);
+
+  // One .glb / self-contained .gltf, or a .gltf with the files it names.
+  // Throws ServiceError (400 / 422) naming the problem.
+  SceneInfo putScene(const std::vector<UploadedFile>& files);
+  ProbeInfo putProbe(const std::string& bytes);
+
+  std::optional<SceneInfo> scene(const std::string& id) const;
+  std::optional<ProbeInfo> probe(const std::string& id) const;
+  // The stored bytes of the main file (the .glb/.gltf or the probe image).
+  std::optional<std::string> sceneBytes(const std::string& id) const;
+  std::optional<std::string> probeBytes(const std::string& id) const;
+
+  const std::string& dataDir() const { return dataDir_; }
+
+ private:
+  std::string dataDir_;
+  mutable std::mutex mutex_;
+};
+
+bool isAssetId(const std::string& id);  // 64 lowercase hex digits
+
+}  // namespace tessera

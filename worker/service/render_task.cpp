@@ -1,0 +1,46 @@
+#include "render_task.h"
+
+#include "render/errors.h"
+
+namespace tessera {
+
+RenderSettings settingsFromTask(const proto::RenderTask& t) {
+  RenderSettings s;
+  s.width = int(t.width());
+  s.height = int(t.height());
+  s.spp = t.sample_end();
+  s.seed = t.seed();
+  auto strategy = parseStrategy(t.strategy().empty() ? "mis" : t.strategy());
+  if (!strategy) throw InputError("task", "unknown strategy '" + t.strategy() + "'");
+  s.integrator.strategy = *strategy;
+  if (t.mis_heuristic() == "power") s.integrator.heuristic = MisHeuristic::Power;
+  else if (!t.mis_heuristic().empty() && t.mis_heuristic() != "balance")
+    throw InputError("task", "unknown MIS heuristic '" + t.mis_heuristic() + "'");
+  if (t.sampler() == "independent") s.sampler = SamplerKind::Independent;
+  else if (!t.sampler().empty() && t.sampler() != "sobol") throw InputError("task", "unknown sampler '" + t.sampler() + "'");
+  s.integrator.maxDepth = t.max_depth();
+  s.integrator.rrStartDepth = t.rr_depth();
+  return s;
+}
+
+EnvironmentOptions environmentOptionsFromTask(const proto::RenderTask& t) {
+  EnvironmentOptions o;
+  if (!t.probe().mapping().empty()) {
+    o.mapping = parseProbeMapping(t.probe().mapping());
+    if (!o.mapping) throw InputError("task", "unknown probe mapping '" + t.probe().mapping() + "'");
+  }
+  o.rotationDeg = t.probe().rotation_deg();
+  o.intensity = t.probe().intensity();
+  return o;
+}
+
+TileRect rectFromTask(const proto::RenderTask& t) {
+  return TileRect{int(t.x0()), int(t.y0()), int(t.x1()), int(t.y1())};
+}
+
+std::string assetPath(const std::string& dataDir, const proto::AssetRef& ref) {
+  const char* folder = ref.kind() == proto::AssetRef::SCENE ? "scenes" : "probes";
+  return dataDir + "/" + folder + "/" + ref.id() + "/" + ref.file_name();
+}
+
+}  // namespace tessera

@@ -1,0 +1,89 @@
+#include "task_runner.h"
+
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <thread>
+
+#include "render/gltf_loader.h"
+#include "render/render.h"
+#include "render/scene_builder.h"
+#include "render_task.h"
+
+namespace tessera {
+
+namespace {
+constexpr size_t kCachedScenes = 2;
+
+std::string cacheKey(const proto::RenderTask& t) {
+  std::string key = t.scene().id();
+  if (t.has_probe())
+    key += "|" + t.probe().probe().id() + "|" + t.probe().mapping() + "|" + std::to_string(t.probe().rotation_deg()) +
+           "|" + std::to_string(t.probe().intensity());
+  return key;
+}
+}  // namespace
+
+TaskRunner::TaskRunner(std::function<std::string(const proto::AssetRef&)> resolve, int threads)
+    : resolve_(std::move(resolve)),
+      threads_(threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()))),
+      arena_(threads_) {}
+
+std::shared_ptr<const Scene> TaskRunner::sceneFor(const proto::RenderTask& task) {
+  const std::string key = cacheKey(task);
+  for (auto it = cache_.begin(); it != cache_.end(); ++it)
+    if (it->first == key) {
+      cache_.splice(cache_.begin(), cache_, it);
+      return cache_.front().second;
+    }
+  SceneBuilder builder;
+  loadGltfFile(resolve_(task.scene()), builder);
+  if (task.has_probe())
+    builder.setEnvironment(Environment::load(resolve_(task.probe().probe()), environmentOptionsFromTask(task)));
+  std::shared_ptr<const Scene> scene = builder.build();
+  cache_.emplace_front(key, scene);
+  if (cache_.size() > kCachedScenes) cache_.pop_back();
+  return scene;
+}
+
+bool TaskRunner::run(const proto::RenderTask& task, const std::atomic<bool>& canceled, proto::TaskResult& result) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::shared_ptr<const Scene> scene = sceneFor(task);
+  const RenderSettings settings = settingsFromTask(task);
+  const TileRect rect = rectFromTask(task);
+  const SampleRange samples{task.sample_begin(), task.sample_end()};
+  const Camera camera = scene->cameraFor(settings.width, settings.height);
+
+  // One row per sub-task: the pixels are independent, so the bits are those of renderTile(rect).
+  std::vector<TileResult> rows(size_t(rect.height()));
+  arena_.execute([&] {
+    tbb::parallel_for(0, rect.height(), [&](int r) {
+      if (canceled.load(std::memory_order_relaxed)) return;
+      rows[size_t(r)] = renderTile(*scene, camera, settings, TileRect{rect.x0, rect.y0 + r, rect.x1, rect.y0 + r + 1}, samples);
+    });
+  });
+  if (canceled.load()) return false;
+
+  result.Clear();
+  result.set_task_id(task.task_id());
+  result.set_job_id(task.job_id());
+  result.set_pass_index(task.pass_index());
+  result.set_tile_index(task.tile_index());
+  result.mutable_sum()->Reserve(int(rect.pixelCount() * 3));
+  result.mutable_sum_squares()->Reserve(int(rect.pixelCount() * 3));
+  uint64_t nonFinite = 0, paths = 0, rays = 0;
+  for (const TileResult& row : rows) {
+    for (double v : row.sum) result.add_sum(v);
+    for (double v : row.sumSquares) result.add_sum_squares(v);
+    nonFinite += row.nonFinite;
+    paths += row.counters.paths;
+    rays += row.counters.rays.intersect + row.counters.rays.occluded;
+  }
+  result.set_non_finite(nonFinite);
+  result.set_paths(paths);
+  result.set_rays(rays);
+  result.set_render_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return true;
+}
+
+}  // namespace tessera
