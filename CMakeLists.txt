@@ -24,6 +24,10 @@ find_package(Threads REQUIRED)
 # without libopencv-dev; its pkg-config file works everywhere.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
+# Debian's python3 first: the tests use its python3-openimageio, -numpy and -pytest.
+set(Python3_ROOT_DIR /usr)
+set(Python3_FIND_STRATEGY LOCATION)
+find_program(Python3_EXECUTABLE NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

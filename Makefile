@@ -1,5 +1,5 @@
 # Tessera: the two commands of the README, and the benchmarks.
-#   make demo   install what is missing, build, render the bundled demo
+#   make demo   install what is missing, build, start the server with a demo job
 #   make test   install what is missing, build, run every test (ctest)
 #   make bench  the speed-vs-accuracy benchmarks (BENCH_QUICK=1, BENCH_OUT=DIR)
 BUILD ?= build
@@ -30,10 +30,9 @@ build: deps $(BUILD)/build.ninja
 test: build
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -j 1
 
+# Starts the server on 127.0.0.1:8080, uploads the demo scene and probe, submits a job, prints the URL.
 demo: build
-	$(BUILD)/bin/tessera-worker render $(BUILD)/scenes/cornell_glossy.glb --width 512 --height 512 --spp 64 \
-	  -o $(BUILD)/demo.png
-	@echo "demo image: $(BUILD)/demo.png"
+	server/scripts/demo.sh $(BUILD)
 
 bench: build
 	BENCH_QUICK=$(BENCH_QUICK) BENCH_OUT=$(BENCH_OUT) bench/run.sh $(BUILD)

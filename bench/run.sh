@@ -57,7 +57,7 @@ if [ -s "$OUT/render_bench.csv" ]; then
 fi
 if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-    { printf "  %-8s %-28s wall %7.2f s (x%5.2f Mitsuba)  relMSE %.2e  time*relMSE %.2e\n",
+    { printf "  %-8s %-34s wall %7.2f s (x%5.2f Mitsuba)  relMSE %.2e  time*relMSE %.2e\n",
         $c["renderer"], $c["config"], $c["process_s"], $c["wall_ratio_vs_mitsuba"], $c["relmse"],
         $c["time_x_relmse_process"]; a = $c["means_agreement_pct"] }
     END { printf "  converged image means, Tessera vs Mitsuba: %+.3f%%\n", a }' "$OUT/mitsuba_compare.csv"

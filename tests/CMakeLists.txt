@@ -34,3 +34,14 @@ endfunction()
 
 tessera_test_folder(render)
 tessera_test_folder(cli)
+
+# End-to-end tests (pytest): real tessera-server and worker processes over
+# real HTTP on loopback. One ctest entry per test file.
+file(GLOB E2E_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_*.py)
+foreach(test_file ${E2E_TESTS})
+  get_filename_component(test_name ${test_file} NAME_WE)
+  add_test(NAME e2e.${test_name}
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/e2e)
+  set_tests_properties(e2e.${test_name} PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 600)
+endforeach()

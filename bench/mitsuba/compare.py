@@ -142,8 +142,9 @@ def pick_variant(requested, xml, env, scratch):
             Mitsuba(xml, 16, 16, v, env).render(os.path.join(scratch, "probe_%s.exr" % v), 1, 0)
             return v, reasons
         except (RuntimeError, ValueError) as e:
-            lines = [l for l in str(e).splitlines() if l.strip()]
-            reasons.append("%s failed: %s" % (v, " | ".join(lines[-3:])[:600]))
+            lines = [l.strip() for l in str(e).splitlines() if l.strip()]
+            errors = [l for l in lines if re.search(r"error|exception|cannot|could not", l, re.I)]
+            reasons.append("%s failed: %s" % (v, " | ".join(errors[:2] or lines[-3:])[:600]))
             log("note: " + reasons[-1])
     raise RuntimeError("no Mitsuba variant works: " + "; ".join(reasons))
 
@@ -322,7 +323,8 @@ def main():
         "(standard error %.3f/%.3f/%.3f%%)" % (agree, agree_ch[0], agree_ch[1], agree_ch[2], se[0], se[1], se[2]))
     log("  Tessera ref mean RGB %s, Mitsuba ref mean RGB %s" % (
         ", ".join("%.5f" % v for v in t_mean), ", ".join("%.5f" % v for v in m_mean)))
-    log("  per-pixel relMSE between the references: %.2e (raw %.2e, less both references' noise)" % (cross, cross_raw))
+    log("  per-pixel relMSE between the references: %.2e (raw %.2e, less both references' noise%s)" % (
+        cross, cross_raw, "; <= 0: no difference beyond noise" if cross <= 0 else ""))
     for note in variant_notes:
         log("  note: " + note)
 

@@ -23,6 +23,7 @@
 #include "render/errors.h"
 #include "render/gltf_loader.h"
 #include "render/gltf_material.h"
+#include "render/image_io.h"
 #include "render/scene_builder.h"
 
 namespace tessera {
@@ -589,6 +590,50 @@ TEST(GltfLoaderHostile, ExternalBufferInsideTheFolderLoads) {
   open.sandboxExternalFiles = false;
   EXPECT_EQ(load(q, open)->triangles.size(), 1u);
   EXPECT_THROW(load(q), InputError);
+}
+
+TEST(GltfLoaderHostile, ExternalImageOutsideTheFolder) {
+  const fs::path dir = scratch();
+  OneTriangle t;
+  // A 2x2 PNG, written once outside the scene's folder and once inside it.
+  const std::vector<unsigned char> png = encodePng(2, 2, std::vector<float>(12, 0.5f), 0.0f);
+  fs::create_directories(dir / "scene");
+  for (const fs::path& p : {dir / "tex.png", dir / "scene" / "tex.png"})
+    std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+  auto doc = [&](const std::string& uri) {
+    return t.g.document(t.mesh(",\"material\":0") + R"(,
+"materials":[{"name":"textured","pbrMetallicRoughness":{"baseColorTexture":{"index":0},"metallicFactor":0}}],
+"textures":[{"source":0}],"images":[{"uri":")" + uri + R"("}],
+"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}])");
+  };
+  const std::string inside = (dir / "scene" / "inside.gltf").string();
+  writeText(inside, doc("tex.png"));
+  const auto s = load(inside);
+  ASSERT_EQ(s->textures.size(), 1u);
+  EXPECT_EQ(s->textures[0].width(), 2);
+  EXPECT_EQ(s->materials[s->triangles[0].material].baseColorTexture, 0);
+
+  const std::string outside = (dir / "scene" / "outside.gltf").string();
+  writeText(outside, doc("../tex.png"));
+  try {
+    load(outside);
+    ADD_FAILURE() << "an image outside the folder was read";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(outside), std::string::npos) << msg;
+    EXPECT_NE(msg.find("outside"), std::string::npos) << "the message does not say why: " << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+  const std::string missing = (dir / "scene" / "missing.gltf").string();
+  writeText(missing, doc("nowhere.png"));
+  try {
+    load(missing);
+    ADD_FAILURE() << "a missing image was accepted";
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("nowhere.png"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("not found"), std::string::npos) << msg;
+  }
 }
 
 TEST(GltfLoaderHostile, MemoryLoadWithoutFolderRefusesExternalFiles) {

@@ -80,6 +80,11 @@ double lobeRoundingSlack(const vec3& n, const vec3& wo, float e) {
   return double(e) * (std::abs(len - 1.0) + 0x1p-23);
 }
 
+// Above e ~ 1e3, float rounding makes cos^e noisy at the 1e-4 level and no
+// refinement meets a tight tolerance; the split limit then bounds the time,
+// and the result is still within ~2e-5 (compared with a double-precision lobe).
+int maxSplitsFor(float e) { return e >= 1000.0f ? 60 : 300; }
+
 // A histogram about the mirror direction with bins that resolve the glossy
 // lobe (its mass lies within 1 - cos(alpha) ~ 1/(e+1)).
 stats::SphereHistogram lobeHistogram(const PhongBrdf& b, const vec3& wo, int phiBins) {
@@ -133,7 +138,8 @@ TEST_P(PhongSampling, PdfPhongIntegratesToOneOverTheSphere) {
   const vec3 wo = viewAt(GetParam().viewDegrees);
   const stats::SphereHistogram h = lobeHistogram(b, wo, 8);
   const double integral =
-      h.integrateAdaptive([&](const vec3& w) { return double(pdfPhong(b, kNormal, wo, w)); }, 1e-5);
+      h.integrateAdaptive([&](const vec3& w) { return double(pdfPhong(b, kNormal, wo, w)); }, 1e-5,
+                          maxSplitsFor(b.exponent));
   EXPECT_NEAR(integral, 1.0, 2e-5 + lobeRoundingSlack(kNormal, wo, b.exponent));
 }
 
@@ -165,7 +171,7 @@ INSTANTIATE_TEST_SUITE_P(Brdfs, PhongSampling, ::testing::ValuesIn(allParams()),
 // the mirror direction; the integrand is continuous at the horizon (cos -> 0).
 double albedo(const PhongBrdf& b, const vec3& wo) {
   const stats::SphereHistogram h = lobeHistogram(b, wo, 8);
-  const int maxSplits = b.exponent >= 1000.0f ? 60 : 300;
+  const int maxSplits = maxSplitsFor(b.exponent);
   return h.integrateAdaptive(
       [&](const vec3& w) {
         const float c = glm::dot(kNormal, w);

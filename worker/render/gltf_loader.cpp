@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "errors.h"
 #include "gltf_accessor.h"
@@ -119,8 +120,10 @@ const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_
 // ---- Model -> scene.
 class Converter {
  public:
-  Converter(const tinygltf::Model& model, const std::string& source, SceneBuilder& builder)
-      : model_(model), source_(source), builder_(builder) {}
+  // `loaderWarnings`: what tinygltf reported (e.g. why an image could not be read).
+  Converter(const tinygltf::Model& model, const std::string& source, SceneBuilder& builder,
+            const std::string& loaderWarnings = "")
+      : model_(model), source_(source), builder_(builder), loaderWarnings_(loaderWarnings) {}
 
   void run() {
     for (const std::string& ext : model_.extensionsRequired)
@@ -263,7 +266,14 @@ class Converter {
     }
     const tinygltf::Image& img = model_.images[size_t(tex.source)];
     const std::string what = source_ + " (image " + std::to_string(tex.source) + (img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? "" : " '" + img.uri + "'") + ")";
-    if (img.image.empty()) throw InputError(what, "image data is missing");
+    if (img.image.empty()) {
+      // Say why, if tinygltf did (a missing file, or one outside the scene's folder).
+      std::string why;
+      std::istringstream lines(loaderWarnings_);
+      for (std::string line; why.empty() && std::getline(lines, line);)
+        if (!img.uri.empty() && line.find(img.uri) != std::string::npos && line.rfind("Failed to load", 0) != 0) why = line;
+      throw InputError(what, "image data is missing" + (why.empty() ? std::string() : " (" + why + ")"));
+    }
     const FloatImage decoded = readImageMemory(img.image, imageNameHint(img.image), what);
     TextureSampler sampler;
     if (tex.sampler >= 0 && size_t(tex.sampler) < model_.samplers.size()) {
@@ -373,6 +383,7 @@ class Converter {
   const tinygltf::Model& model_;
   std::string source_;
   SceneBuilder& builder_;
+  std::string loaderWarnings_;
   std::vector<uint32_t> materialIds_;
   uint32_t defaultMaterial_ = UINT32_MAX;
   std::map<std::pair<int, bool>, int> textureIds_;
@@ -414,7 +425,7 @@ void loadFrom(const std::vector<unsigned char>& bytes, const std::string& baseDi
       if (c == '\n') c = ';';
     throw InputError(source, "invalid glTF: " + msg);
   }
-  Converter(model, source, builder).run();
+  Converter(model, source, builder, warn).run();
 }
 
 }  // namespace
