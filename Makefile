@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 BENCH_OUT ?= $(BUILD)/bench
 PACKAGES := $(shell grep -v '^\#' docker/debian-packages.txt)
 
-.PHONY: all deps build test demo bench clean
+.PHONY: all deps browser-deps build test demo bench clean
 
 all: build
 
@@ -21,10 +21,12 @@ deps:
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
 
-$(BUILD)/build.ninja:
-	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
+# playwright-core for the browser test, pinned by tests/browser/package-lock.json.
+browser-deps: deps
+	@[ -d tests/browser/node_modules/playwright-core ] || (cd tests/browser && npm ci --no-audit --no-fund --silent)
 
-build: deps $(BUILD)/build.ninja
+build: deps browser-deps
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(BUILD) -j $(JOBS)
 
 test: build

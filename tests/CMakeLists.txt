@@ -45,3 +45,13 @@ foreach(test_file ${E2E_TESTS})
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/e2e)
   set_tests_properties(e2e.${test_name} PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 600)
 endforeach()
+
+# The page in a real browser (Debian chromium + npm playwright-core, installed
+# by `make test` into tests/browser/node_modules).
+find_program(NODE_EXECUTABLE node)
+if(NODE_EXECUTABLE AND EXISTS /usr/bin/chromium AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/node_modules/playwright-core)
+  add_test(NAME browser.page COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/browser/page_test.mjs)
+  set_tests_properties(browser.page PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 300)
+else()
+  message(WARNING "browser test disabled: needs node, /usr/bin/chromium and tests/browser/node_modules (make test installs them)")
+endif()

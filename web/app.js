@@ -229,11 +229,13 @@ function drawChart() {
   const c = $("chart"), g = c.getContext("2d");
   g.clearRect(0, 0, c.width, c.height);
   const series = state.shown.map((id) => ({ id, pts: state.curves.get(id) || [], color: strategyColor[(state.jobs.get(id) || {}).strategy] || "#ccc" }));
+  // The first pass has one sample per pixel: no variance estimate yet.
+  for (const s of series) s.pts = s.pts.filter((p) => p.err > 0);
   const all = series.flatMap((s) => s.pts);
   if (!all.length) return;
   const pad = 36, w = c.width - 2 * pad, h = c.height - 2 * pad;
   const tMax = Math.max(...all.map((p) => p.t), 1e-3);
-  const logs = all.flatMap((p) => [Math.log10(Math.max(p.err, 1e-9)), Math.log10(Math.max(p.spp, 1))]);
+  const logs = all.flatMap((p) => [Math.log10(p.err), Math.log10(Math.max(p.spp, 1))]);
   const lo = Math.floor(Math.min(...logs)), hi = Math.ceil(Math.max(...logs)) || lo + 1;
   const x = (t) => pad + (t / tMax) * w, y = (v) => pad + h - ((v - lo) / (hi - lo || 1)) * h;
   g.strokeStyle = "#444"; g.fillStyle = "#888"; g.font = "11px sans-serif";
@@ -246,7 +248,7 @@ function drawChart() {
       g.strokeStyle = s.color;
       g.beginPath();
       s.pts.forEach((p, i) => {
-        const v = Math.log10(Math.max(key === "err" ? p.err : p.spp, key === "err" ? 1e-9 : 1));
+        const v = Math.log10(key === "err" ? p.err : Math.max(p.spp, 1));
         i ? g.lineTo(x(p.t), y(v)) : g.moveTo(x(p.t), y(v));
       });
       g.stroke();

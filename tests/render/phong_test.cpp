@@ -7,6 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iterator>
+#include <optional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -57,6 +60,8 @@ struct Param {
   Case c;
   float viewDegrees;
 };
+
+void PrintTo(const Param& p, std::ostream* os) { *os << p.c.name << ", wo at " << p.viewDegrees << " deg"; }
 
 std::vector<Param> allParams() {
   std::vector<Param> p;

@@ -1,0 +1,242 @@
+// Discrete distributions (seed DIGEST items 6 and 7): Distribution1D picks
+// cells in proportion to their weights by inversion of the cdf and hands back
+// u rescaled inside the cell; Distribution2D picks a row from the marginal,
+// then a column from that row. Chi-square tests with 1e6 samples each.
+#include "render/distribution.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+#include "stats/statistics.h"
+
+namespace tessera {
+namespace {
+
+constexpr int kSamples = 1000000;
+// Chi-square runs in this file: 1D weights, 1D high dynamic range, 1D joint
+// (cell, remapped u), 1D single cell, 2D joint (cell, offset).
+constexpr int kChi2Runs = 5;
+const double kAlpha = stats::sidakAlpha(0.01, kChi2Runs);
+
+constexpr float kLargestBelowOne = 1.0f - 0x1p-24f;
+
+double sum(const std::vector<double>& w) { return std::accumulate(w.begin(), w.end(), 0.0); }
+
+// Zero weights at both ends and in the middle.
+const std::vector<double> kWeights = {0, 2, 0, 0, 5, 1, 0.25, 0, 9, 3, 0};
+
+TEST(Distribution1D, SamplesFollowTheWeightsAndNeverPickZeroWeightCells) {
+  const Distribution1D d(kWeights);
+  ASSERT_EQ(d.size(), kWeights.size());
+  stats::Rng rng(0xd157);
+  std::vector<double> observed(kWeights.size(), 0.0), expected(kWeights.size());
+  for (int i = 0; i < kSamples; ++i) {
+    const size_t k = d.sample(rng.uniform());
+    ASSERT_LT(k, kWeights.size());
+    observed[k] += 1.0;
+  }
+  for (size_t k = 0; k < kWeights.size(); ++k) {
+    expected[k] = kSamples * kWeights[k] / sum(kWeights);
+    if (kWeights[k] == 0.0) EXPECT_EQ(observed[k], 0.0) << "zero-weight cell " << k << " was sampled";
+  }
+  const auto r = stats::chi2Test(observed, expected, kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+TEST(Distribution1D, SamplesFollowHighDynamicRangeWeights) {
+  // 200 cells over eight decades; the smallest ones are pooled by the test.
+  std::vector<double> w(200);
+  for (size_t i = 0; i < w.size(); ++i) w[i] = std::pow(10.0, -4.0 + 8.0 * double((i * 37) % 200) / 199.0);
+  const Distribution1D d(w);
+  stats::Rng rng(0xd158);
+  std::vector<double> observed(w.size(), 0.0), expected(w.size());
+  for (int i = 0; i < kSamples; ++i) observed[d.sample(rng.uniform())] += 1.0;
+  for (size_t k = 0; k < w.size(); ++k) expected[k] = kSamples * w[k] / sum(w);
+  const auto r = stats::chi2Test(observed, expected, kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+TEST(Distribution1D, RemappedUIsUniformWithinTheChosenCell) {
+  // Joint histogram of (cell, remapped u in 10 bins): each pair expects
+  // n pmf(cell) / 10 if the remapped u is uniform and independent of the cell.
+  constexpr int kBins = 10;
+  const Distribution1D d(kWeights);
+  stats::Rng rng(0xd159);
+  std::vector<double> observed(kWeights.size() * kBins, 0.0), expected(kWeights.size() * kBins);
+  for (int i = 0; i < kSamples; ++i) {
+    float remapped = -1.0f;
+    const size_t k = d.sample(rng.uniform(), &remapped);
+    ASSERT_GE(remapped, 0.0f);
+    ASSERT_LT(remapped, 1.0f);
+    observed[k * kBins + std::min(kBins - 1, int(remapped * kBins))] += 1.0;
+  }
+  for (size_t k = 0; k < kWeights.size(); ++k)
+    for (int b = 0; b < kBins; ++b) expected[k * kBins + b] = kSamples * kWeights[k] / sum(kWeights) / kBins;
+  const auto r = stats::chi2Test(observed, expected, kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+TEST(Distribution1D, RemappedUIsTheInverseCdfWithinTheCell) {
+  // u in cell k maps to (u - P(k)) / p(k): affine and continuous inside a cell.
+  const Distribution1D d({1.0, 3.0});  // P = 0, 0.25, 1
+  float r = 0.0f;
+  EXPECT_EQ(d.sample(0.125f, &r), 0u);
+  EXPECT_NEAR(r, 0.5f, 1e-6f);
+  EXPECT_EQ(d.sample(0.625f, &r), 1u);
+  EXPECT_NEAR(r, 0.5f, 1e-6f);
+  EXPECT_EQ(d.sample(0.25f, &r), 1u);  // P(i) <= u < P(i+1)
+  EXPECT_NEAR(r, 0.0f, 1e-6f);
+}
+
+TEST(Distribution1D, PmfIsWeightOverTotalAndSumsToOne) {
+  const Distribution1D d(kWeights);
+  EXPECT_DOUBLE_EQ(d.total(), sum(kWeights));
+  EXPECT_FALSE(d.empty());
+  double s = 0.0;
+  for (size_t k = 0; k < d.size(); ++k) {
+    EXPECT_NEAR(d.pmf(k), kWeights[k] / sum(kWeights), 1e-7) << k;
+    if (kWeights[k] == 0.0) EXPECT_EQ(d.pmf(k), 0.0f);
+    s += d.pmf(k);
+  }
+  // Each pmf is rounded to float: the sum is 1 within n half-ulps.
+  EXPECT_NEAR(s, 1.0, double(d.size()) * 0x1p-24);
+}
+
+TEST(Distribution1D, ExtremeUPicksTheFirstAndLastNonZeroCells) {
+  const Distribution1D d(kWeights);
+  EXPECT_EQ(d.sample(0.0f), 1u);
+  EXPECT_EQ(d.sample(kLargestBelowOne), 9u);
+  float r = -1.0f;
+  d.sample(kLargestBelowOne, &r);
+  EXPECT_LT(r, 1.0f);
+  EXPECT_GE(r, 0.0f);
+  // A tiny weight next to huge ones is still reachable and never overshot.
+  const Distribution1D tiny({1e-30, 1.0, 0.0});
+  for (float u : {0.0f, 0.5f, kLargestBelowOne}) EXPECT_NE(tiny.sample(u), 2u);
+}
+
+TEST(Distribution1D, SingleCellAlwaysPicksItAndRemapsUToItself) {
+  const Distribution1D d({3.5});
+  EXPECT_EQ(d.size(), 1u);
+  EXPECT_FLOAT_EQ(d.pmf(0), 1.0f);
+  stats::Rng rng(0xd15a);
+  constexpr int kBins = 20;
+  std::vector<double> observed(kBins, 0.0), expected(kBins, double(kSamples) / kBins);
+  for (int i = 0; i < kSamples; ++i) {
+    const float u = rng.uniform();
+    float r = -1.0f;
+    ASSERT_EQ(d.sample(u, &r), 0u);
+    ASSERT_NEAR(r, u, 1e-7f);
+    observed[std::min(kBins - 1, int(r * kBins))] += 1.0;
+  }
+  const auto res = stats::chi2Test(observed, expected, kAlpha);
+  EXPECT_TRUE(res.passed) << res.report;
+}
+
+TEST(Distribution1D, AllZeroWeightsMakeAnEmptyDistribution) {
+  const Distribution1D d({0.0, 0.0, 0.0});
+  EXPECT_TRUE(d.empty());
+  EXPECT_EQ(d.total(), 0.0);
+  EXPECT_EQ(d.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) EXPECT_EQ(d.pmf(k), 0.0f);
+  EXPECT_TRUE(Distribution1D().empty());
+  EXPECT_TRUE(Distribution1D(std::vector<double>{}).empty());
+}
+
+TEST(Distribution1D, RejectsNegativeOrNonFiniteWeights) {
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(Distribution1D({1.0, -0.5, 2.0}), std::exception);
+  EXPECT_THROW(Distribution1D({1.0, std::nan(""), 2.0}), std::exception);
+  EXPECT_THROW(Distribution1D({1.0, inf}), std::exception);
+  EXPECT_THROW(Distribution1D({-inf, 1.0}), std::exception);
+  EXPECT_THROW(Distribution1D({-1e-300}), std::exception);
+  EXPECT_NO_THROW(Distribution1D({0.0, 1e-300, 1e300}));
+}
+
+// 7 columns x 5 rows; row 2 and column 4 are all zero, as are a few cells.
+std::vector<double> weights2D() {
+  std::vector<double> w(35);
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 7; ++c) w[size_t(r) * 7 + c] = (r == 2 || c == 4 || (r + c) % 5 == 0) ? 0.0 : 1.0 + (r * 7 + c) % 6;
+  w[size_t(4) * 7 + 6] = 40.0;  // one bright cell
+  return w;
+}
+
+TEST(Distribution2D, SamplesFollowTheWeightsWithOffsetsUniformInsideCells) {
+  // Joint histogram of (cell, offset quadrant): n w / total / 4 each.
+  const std::vector<double> w = weights2D();
+  const Distribution2D d(w, 7, 5);
+  ASSERT_FALSE(d.empty());
+  stats::Rng rng(0xd2d0);
+  std::vector<double> observed(w.size() * 4, 0.0), expected(w.size() * 4);
+  for (int i = 0; i < kSamples; ++i) {
+    const Distribution2D::Cell c = d.sample(rng.uniform2());
+    ASSERT_LT(c.col, 7u);
+    ASSERT_LT(c.row, 5u);
+    ASSERT_GE(c.offset.x, 0.0f);
+    ASSERT_LT(c.offset.x, 1.0f);
+    ASSERT_GE(c.offset.y, 0.0f);
+    ASSERT_LT(c.offset.y, 1.0f);
+    ASSERT_GT(w[c.row * 7 + c.col], 0.0) << "zero-weight cell (" << c.col << ", " << c.row << ") sampled";
+    const int q = (c.offset.x < 0.5f ? 0 : 1) + (c.offset.y < 0.5f ? 0 : 2);
+    observed[(c.row * 7 + c.col) * 4 + size_t(q)] += 1.0;
+  }
+  for (size_t k = 0; k < w.size(); ++k)
+    for (int q = 0; q < 4; ++q) expected[k * 4 + size_t(q)] = kSamples * w[k] / sum(w) / 4.0;
+  const auto r = stats::chi2Test(observed, expected, kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+TEST(Distribution2D, CellPmfIsWeightOverTotal) {
+  const std::vector<double> w = weights2D();
+  const Distribution2D d(w, 7, 5);
+  EXPECT_EQ(d.width(), 7u);
+  EXPECT_EQ(d.height(), 5u);
+  double s = 0.0;
+  for (size_t r = 0; r < 5; ++r)
+    for (size_t c = 0; c < 7; ++c) {
+      EXPECT_NEAR(d.pmf(c, r), w[r * 7 + c] / sum(w), 1e-7);
+      s += d.pmf(c, r);
+    }
+  EXPECT_NEAR(s, 1.0, 35 * 2 * 0x1p-24);
+  stats::Rng rng(0xd2d1);
+  for (int i = 0; i < 1000; ++i) {
+    const Distribution2D::Cell c = d.sample(rng.uniform2());
+    EXPECT_FLOAT_EQ(c.pmf, d.pmf(c.col, c.row));
+  }
+}
+
+TEST(Distribution2D, SingleCellAlwaysPicksItAndPassesUThrough) {
+  const Distribution2D d({2.0}, 1, 1);
+  stats::Rng rng(0xd2d2);
+  for (int i = 0; i < 1000; ++i) {
+    const vec2 u = rng.uniform2();
+    const Distribution2D::Cell c = d.sample(u);
+    EXPECT_EQ(c.col, 0u);
+    EXPECT_EQ(c.row, 0u);
+    EXPECT_FLOAT_EQ(c.pmf, 1.0f);
+    EXPECT_NEAR(c.offset.x, u.x, 1e-7f);
+    EXPECT_NEAR(c.offset.y, u.y, 1e-7f);
+  }
+}
+
+TEST(Distribution2D, AllZeroWeightsMakeAnEmptyDistribution) {
+  EXPECT_TRUE(Distribution2D(std::vector<double>(12, 0.0), 4, 3).empty());
+  EXPECT_TRUE(Distribution2D().empty());
+}
+
+TEST(Distribution2D, RejectsASizeMismatchAndInvalidWeights) {
+  EXPECT_THROW(Distribution2D(std::vector<double>(11, 1.0), 4, 3), std::exception);
+  std::vector<double> w(12, 1.0);
+  w[5] = -1.0;
+  EXPECT_THROW(Distribution2D(w, 4, 3), std::exception);
+  w[5] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(Distribution2D(w, 4, 3), std::exception);
+}
+
+}  // namespace
+}  // namespace tessera
