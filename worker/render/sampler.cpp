@@ -5,11 +5,10 @@ namespace tessera {
 namespace {
 
 uint32_t reverseBits(uint32_t x) {
-  x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
-  x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+  x = __builtin_bswap32(x);
   x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
-  x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
-  return (x >> 16) | (x << 16);
+  x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+  return ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
 }
 
 // A hash in which each bit depends only on the bits below it: applied to
@@ -57,12 +56,18 @@ uint32_t reversedSobolDimension1(uint32_t index) {
 
 }  // namespace
 
+// Camera pair + 2 vertices x 4 pairs.
+constexpr uint32_t kSobolPairs = 9;
+
 uint64_t Sampler::pixelKey(uint64_t seed, uint32_t pixelIndex) {
   return mix64(mix64(seed) ^ (uint64_t(pixelIndex) * 0xd6e8feb86659fd93ull + 0x2545f4914f6cdd1dull));
 }
 
 vec2 Sampler::pairAt(uint32_t pairIndex) const {
-  if (kind_ == SamplerKind::Independent) {
+  // Past the first pairs (pixel jitter, the first vertices' light, lobe and
+  // direction choices) stratification no longer pays for itself: deep bounces
+  // use the cheaper independent hash.
+  if (kind_ == SamplerKind::Independent || pairIndex >= kSobolPairs) {
     const uint64_t h = mix64(key_ ^ mix64((uint64_t(sampleIndex_) << 32) | pairIndex));
     return vec2(toUnitFloat(uint32_t(h)), toUnitFloat(uint32_t(h >> 32)));
   }

@@ -31,6 +31,18 @@ void Scene::commit() {
     }
   if (positions.empty() && punctualLights.empty()) lo_ = hi_ = vec3(0.0f);
 
+  triangleNormals_.resize(triangles.size());
+  triangleAreas_.resize(triangles.size());
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const Triangle& t = triangles[i];
+    const vec3 &p0 = positions[t.v[0]], &p1 = positions[t.v[1]], &p2 = positions[t.v[2]];
+    const vec3 cross = glm::cross(p1 - p0, p2 - p0);
+    const float len = glm::length(cross);
+    const bool ok = len > 0.0f && std::isfinite(len);
+    triangleNormals_[i] = ok ? cross / len : vec3(0.0f);
+    triangleAreas_[i] = ok ? 0.5f * len : 0.0f;
+  }
+
   device_ = rtcNewDevice("verbose=0");
   if (!device_) throw std::runtime_error("Embree: cannot create a device");
   rtcScene_ = rtcNewScene(device_);
@@ -127,23 +139,15 @@ SurfacePoint Scene::surfacePoint(uint32_t tri, float b1, float b2) const {
   sp.triangle = tri;
   sp.material = &materials[t.material];
   sp.p = b0 * p0 + b1 * p1 + b2 * p2;
-  const vec3 cross = glm::cross(p1 - p0, p2 - p0);
-  const float len = glm::length(cross);
-  sp.ng = len > 0.0f && std::isfinite(len) ? cross / len : vec3(0.0f);
+  sp.ng = triangleNormals_[tri];
   const vec3 n = b0 * normals[t.v[0]] + b1 * normals[t.v[1]] + b2 * normals[t.v[2]];
-  const float nlen = glm::length(n);
-  sp.ns = nlen > 1e-12f && std::isfinite(nlen) ? n / nlen : sp.ng;
+  const float nlen2 = glm::dot(n, n);
+  sp.ns = nlen2 > 1e-24f && std::isfinite(nlen2) ? n * (1.0f / std::sqrt(nlen2)) : sp.ng;
   // Interpolated normals on the back of the triangle are mis-authored: the
   // winding is what defines the emitting side, so the shading normal follows it.
   if (glm::dot(sp.ns, sp.ng) < 0.0f) sp.ns = -sp.ns;
   sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
   return sp;
-}
-
-float Scene::triangleArea(uint32_t tri) const {
-  const Triangle& t = triangles[tri];
-  const vec3 &p0 = positions[t.v[0]], &p1 = positions[t.v[1]], &p2 = positions[t.v[2]];
-  return 0.5f * glm::length(glm::cross(p1 - p0, p2 - p0));
 }
 
 PhongBrdf Scene::brdfAt(const SurfacePoint& sp) const {

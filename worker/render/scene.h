@@ -82,13 +82,16 @@ class Scene {
   bool occluded(const vec3& origin, const vec3& dir, float tMax, RayCounters& c) const;
 
   SurfacePoint surfacePoint(uint32_t tri, float b1, float b2) const;
-  float triangleArea(uint32_t tri) const;
+  float triangleArea(uint32_t tri) const { return triangleAreas_[tri]; }
   PhongBrdf brdfAt(const SurfacePoint& sp) const;
   Color emissionAt(const SurfacePoint& sp) const;
   // Emitted radiance leaving sp towards direction w (unit), honouring one-sided emitters.
   Color emittedTowards(const SurfacePoint& sp, const vec3& w) const;
 
  private:
+  // Per triangle, computed once at commit: unit geometric normal (zero when degenerate) and area.
+  std::vector<vec3> triangleNormals_;
+  std::vector<float> triangleAreas_;
   RTCDevice device_ = nullptr;
   RTCScene rtcScene_ = nullptr;
   vec3 lo_{0.0f}, hi_{0.0f};
