@@ -23,6 +23,8 @@ find_package(Threads REQUIRED)
 # OpenImageIO's own CMake config names /usr/include/opencv4 on Debian and fails
 # without libopencv-dev; its pkg-config file works everywhere.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(OPENEXR REQUIRED IMPORTED_TARGET OpenEXR)
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 
 # Debian's python3 first: the tests use its python3-openimageio, -numpy and -pytest.
 set(Python3_ROOT_DIR /usr)

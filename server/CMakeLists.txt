@@ -3,6 +3,7 @@ add_library(tessera_service STATIC
   storage/sha256.cpp
   storage/files.cpp
   storage/asset_store.cpp
+  storage/validator.cpp
   jobs/job_spec.cpp
   jobs/job.cpp
   jobs/job_store.cpp
@@ -12,7 +13,7 @@ add_library(tessera_service STATIC
   http/metrics.cpp
 )
 target_include_directories(tessera_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/worker)
-target_link_libraries(tessera_service PUBLIC tessera_render tessera_proto nlohmann_json::nlohmann_json
+target_link_libraries(tessera_service PUBLIC tessera_film tessera_proto nlohmann_json::nlohmann_json
   PkgConfig::HTTPLIB Threads::Threads)
 
 add_executable(tessera-server main.cpp)

@@ -93,7 +93,7 @@ int run(int argc, char** argv) {
   q.threadsPerWorker = int(args.getInt("--threads-per-worker", 0, 0, 4096));
   q.leaseSeconds = args.getReal("--lease-seconds", 30.0);
   if (q.leaseSeconds <= 0) throw InputError("command line", "--lease-seconds must be > 0");
-  if (q.workers > 0 && access(q.workerBinary.c_str(), X_OK) != 0)
+  if (access(q.workerBinary.c_str(), X_OK) != 0)
     throw InputError(q.workerBinary, "the worker binary is missing (it must sit beside tessera-server)");
 
   tessera::ApiOptions api;
@@ -101,7 +101,9 @@ int run(int argc, char** argv) {
   api.webDir = args.get("--web", executableDir() + "/../web");
   api.maxUploadBytes = size_t(args.getInt("--max-upload-mb", 512, 1, 1 << 20)) << 20;
 
-  tessera::AssetStore assets(dataDir);
+  tessera::ValidatorOptions validator;
+  validator.workerBinary = q.workerBinary;
+  tessera::AssetStore assets(dataDir, validator);
   tessera::JobStore store(dataDir);
   tessera::EmbeddedQueue queue(q);
   tessera::Scheduler scheduler(queue, store, assets);

@@ -1,5 +1,15 @@
+# Tiles, passes, the Film that stitches them and the image writers: all the
+# server needs of the renderer, without Embree or OpenImageIO.
+add_library(tessera_film STATIC
+  render/tiling.cpp
+  render/film.cpp
+  render/image_write.cpp
+)
+target_include_directories(tessera_film PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tessera_film PUBLIC PkgConfig::OPENEXR PkgConfig::PNG)
+
 # The render core: a library that knows nothing of the network. The worker
-# binary, the tests, the benchmarks and (later) the server link it.
+# binary, the tests and the benchmarks link it.
 add_library(tessera_render STATIC
   render/sampler.cpp
   render/distribution.cpp
@@ -18,10 +28,9 @@ add_library(tessera_render STATIC
   render/gltf_material.cpp
   render/integrator.cpp
   render/render.cpp
-  render/film.cpp
 )
 target_include_directories(tessera_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tessera_render PUBLIC embree glm::glm TinyGLTF::TinyGLTF
+target_link_libraries(tessera_render PUBLIC tessera_film embree glm::glm TinyGLTF::TinyGLTF
   TBB::tbb PkgConfig::OIIO Threads::Threads)
 
 # The worker side of the service: tasks in, tile results out.
@@ -34,10 +43,11 @@ target_include_directories(tessera_worker_service PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(tessera_worker_service PUBLIC tessera_render tessera_proto)
 
 add_library(tessera_cli_arguments STATIC cli/arguments.cpp)
-target_link_libraries(tessera_cli_arguments PUBLIC tessera_render)
+target_include_directories(tessera_cli_arguments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_executable(tessera-worker
   cli/main.cpp
   cli/render_command.cpp
+  cli/validate_command.cpp
 )
-target_link_libraries(tessera-worker PRIVATE tessera_worker_service tessera_cli_arguments)
+target_link_libraries(tessera-worker PRIVATE tessera_worker_service tessera_cli_arguments nlohmann_json::nlohmann_json)

@@ -25,7 +25,9 @@ using httplib::Response;
 
 void sendJson(Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(), "application/json");
+  // Messages may quote client bytes (a file name, a parse error's "last read"):
+  // invalid UTF-8 becomes U+FFFD instead of a throw that turns a 4xx into a 500.
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
 void sendError(Response& res, int status, const std::string& code, const std::string& message) {

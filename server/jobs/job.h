@@ -13,7 +13,7 @@
 
 #include "job_spec.h"
 #include "render/film.h"
-#include "render/render.h"
+#include "render/tiling.h"
 #include "tessera.pb.h"
 
 namespace tessera {

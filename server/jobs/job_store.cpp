@@ -3,7 +3,7 @@
 #include <cstring>
 #include <filesystem>
 
-#include "render/image_io.h"
+#include "render/image_write.h"
 #include "storage/files.h"
 
 namespace tessera {

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <random>
 
-#include "render/image_io.h"
+#include "render/image_write.h"
 #include "service_error.h"
 #include "storage/asset_store.h"
 #include "storage/files.h"

@@ -7,10 +7,6 @@
 #include <filesystem>
 
 #include "files.h"
-#include "render/environment.h"
-#include "render/errors.h"
-#include "render/gltf_loader.h"
-#include "render/scene_builder.h"
 #include "service_error.h"
 #include "sha256.h"
 
@@ -31,7 +27,8 @@ bool isAssetId(const std::string& id) {
   return id.size() == 64 && std::all_of(id.begin(), id.end(), [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
 }
 
-AssetStore::AssetStore(std::string dataDir) : dataDir_(std::move(dataDir)) {
+AssetStore::AssetStore(std::string dataDir, ValidatorOptions validator)
+    : dataDir_(std::move(dataDir)), validator_(std::move(validator)) {
   makeDirectories(dataDir_ + "/scenes");
   makeDirectories(dataDir_ + "/probes");
   makeDirectories(dataDir_ + "/tmp");
@@ -142,25 +139,18 @@ SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
   const std::string tmp = uniqueTempDir(dataDir_);
   try {
     for (const UploadedFile& f : sorted) writeFileAtomic(tmp + "/" + f.name, f.bytes);
-    SceneBuilder builder;
-    GltfLoadOptions options;
-    options.sandboxExternalFiles = true;
-    loadGltfFile(tmp + "/" + main->name, builder, options);
-    std::unique_ptr<Scene> built = builder.build();
+    const nlohmann::json stats = validateAsset(validator_, "scene", tmp + "/" + main->name, main->name);
     SceneInfo info;
     info.id = id;
     info.fileName = main->name;
-    info.triangles = built->triangles.size();
-    info.emitters = built->emissiveTriangleCount() + built->punctualLights.size();
-    info.cameras = built->cameraCount;
-    info.warnings = built->warnings;
+    info.triangles = stats.at("triangles");
+    info.emitters = stats.at("emitters");
+    info.cameras = stats.at("cameras");
+    info.warnings = stats.at("warnings").get<std::vector<std::string>>();
     writeFileAtomic(tmp + "/meta.json", info.toJson().dump(1));
     std::lock_guard<std::mutex> lock(mutex_);
     publish(tmp, dataDir_ + "/scenes/" + id);
     return info;
-  } catch (const InputError& e) {
-    fs::remove_all(tmp);
-    throw unprocessable(main->name + ": " + e.problem());
   } catch (...) {
     fs::remove_all(tmp);
     throw;
@@ -177,20 +167,17 @@ ProbeInfo AssetStore::putProbe(const std::string& bytes) {
   const std::string name = "probe" + ext;
   try {
     writeFileAtomic(tmp + "/" + name, bytes);
-    const Environment env = Environment::load(tmp + "/" + name, EnvironmentOptions{});
+    const nlohmann::json stats = validateAsset(validator_, "probe", tmp + "/" + name, name);
     ProbeInfo info;
     info.id = id;
     info.fileName = name;
-    info.width = env.width();
-    info.height = env.height();
-    info.mapping = probeMappingName(env.mapping());
+    info.width = stats.at("width");
+    info.height = stats.at("height");
+    info.mapping = stats.at("mapping");
     writeFileAtomic(tmp + "/meta.json", info.toJson().dump(1));
     std::lock_guard<std::mutex> lock(mutex_);
     publish(tmp, dataDir_ + "/probes/" + id);
     return info;
-  } catch (const InputError& e) {
-    fs::remove_all(tmp);
-    throw unprocessable(name + ": " + e.problem());
   } catch (...) {
     fs::remove_all(tmp);
     throw;

@@ -1,13 +1,16 @@
 #pragma once
 // Content-addressed scenes and probes under DATA/scenes/<id>/ and
 // DATA/probes/<id>/ (id = SHA-256 of the uploaded bytes). Every upload is
-// parsed and validated in full before it is stored; a bad one stores nothing.
+// parsed and validated in full (in a child process, see validator.h) before
+// it is stored; a bad one stores nothing.
 #include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "validator.h"
 
 namespace tessera {
 
@@ -32,7 +35,7 @@ struct ProbeInfo {
 
 class AssetStore {
  public:
-  explicit AssetStore(std::string dataDir);
+  AssetStore(std::string dataDir, ValidatorOptions validator);
 
   // One .glb / self-contained .gltf, or a .gltf with the files it names.
   // Throws ServiceError (400 / 422) naming the problem.
@@ -49,6 +52,7 @@ class AssetStore {
 
  private:
   std::string dataDir_;
+  ValidatorOptions validator_;
   mutable std::mutex mutex_;
 };
 

@@ -15,7 +15,12 @@
 //    E = pi Le r^2 / (h^2 + r^2), and the square of half side s,
 //    E = 4 Le X / sqrt(1 + X^2) atan(X / sqrt(1 + X^2)), X = s / h;
 //  - a point light of intensity I at height h: E = I cos / d^2 = I h / d^3,
-//    I / h^2 below it. The bsdf strategy cannot find a delta light: 0.
+//    I / h^2 below it. The bsdf strategy cannot find a delta light: 0;
+//  - a glossy Phong plane (seed item 8) under the uniform sky: L (kd + ks A(beta)),
+//    A(beta) = integral over the upper hemisphere of (e + 2) / (2 pi) cos^e(alpha)
+//    cos(theta_i) dw_i for a viewer at beta from the normal (1 at beta = 0;
+//    less at grazing angles, where the lobe dips below the surface), by
+//    quadrature in double.
 // The footprint average is a 6 x 6 midpoint rule over the pixel, in double,
 // with the pinhole camera of the contract (pixel i right, j down).
 //
@@ -27,6 +32,7 @@
 // a point light varies only with the jitter).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <sstream>
@@ -326,6 +332,71 @@ TEST_P(DirectLighting, PointLightGivesIntensityOverDistanceSquared) {
     const double closedForm = rho[k] / M_PI * I[k] / (h * h);
     EXPECT_NEAR(mean[centre + k], closedForm, 0.01 * closedForm) << "channel " << k;
   }
+}
+
+// A(beta) of the header comment on a table of beta, by the midpoint rule in
+// the lobe's frame (alpha from the mirror direction R, phi around it).
+class PhongAlbedoTable {
+ public:
+  explicit PhongAlbedoTable(double e) {
+    for (int b = 0; b <= kSteps; ++b) values_[b] = integrate(e, 0.5 * M_PI * b / kSteps);
+  }
+  double operator()(double beta) const {
+    const double f = std::clamp(beta / (0.5 * M_PI), 0.0, 1.0) * kSteps;
+    const int i = std::min(int(f), kSteps - 1);
+    return values_[i] + (f - i) * (values_[i + 1] - values_[i]);
+  }
+  static double integrate(double e, double beta) {
+    const dvec3 n(0, 0, 1), wo(std::sin(beta), 0, std::cos(beta));
+    const dvec3 R = 2.0 * glm::dot(n, wo) * n - wo;
+    const dvec3 T = glm::normalize(glm::cross(R, dvec3(0, 1, 0))), B = glm::cross(R, T);
+    const int na = 400, np = 400;
+    double sum = 0.0;
+    for (int a = 0; a < na; ++a) {
+      const double alpha = 0.5 * M_PI * (a + 0.5) / na;
+      const double lobe = (e + 2.0) / (2.0 * M_PI) * std::pow(std::cos(alpha), e) * std::sin(alpha);
+      for (int p = 0; p < np; ++p) {
+        const double phi = 2.0 * M_PI * (p + 0.5) / np;
+        const dvec3 wi = std::cos(alpha) * R + std::sin(alpha) * (std::cos(phi) * T + std::sin(phi) * B);
+        sum += lobe * std::max(0.0, wi.z);
+      }
+    }
+    return sum * (0.5 * M_PI / na) * (2.0 * M_PI / np);
+  }
+
+ private:
+  static constexpr int kSteps = 360;
+  double values_[kSteps + 1];
+};
+
+TEST(DirectLightingOracle, PhongLobeIntegralIsOneAtNormalIncidence) {
+  // (e + 2) / (2 pi) integral cos^(e+1) dw = 1 when R = n.
+  for (double e : {1.0, 20.0, 300.0}) EXPECT_NEAR(PhongAlbedoTable::integrate(e, 0.0), 1.0, 2e-4) << e;
+  EXPECT_LT(PhongAlbedoTable::integrate(20.0, 1.3), 0.5) << "at grazing angles the lobe is cut by the horizon";
+}
+
+TEST_P(DirectLighting, GlossyPhongPlaneUnderUniformSkyReflectsTheLobeIntegral) {
+  const Color kd(0.1f, 0.05f, 0.2f), ks(0.6f, 0.7f, 0.5f), sky(1.0f, 0.8f, 0.6f);
+  const float e = 20.0f;
+  SceneBuilder b;
+  Material m;
+  m.kdFactor = kd;
+  m.ksConstant = ks;
+  m.exponent = e;
+  b.addQuad(vec3(-20, 0, 20), vec3(40, 0, 0), vec3(0, 0, -40), b.addMaterial(m));
+  b.setEnvironment(Environment::constant(sky));
+  // Viewing angles from about 30 to 85 degrees off the normal.
+  const Camera cam = lookAt(vec3(0, 1, 1.6f), vec3(0, 0, 0), 0.9f);
+  b.setCamera(cam);
+  const auto scene = b.build();
+  const Film film = renderImage(*scene, directSettings(GetParam(), 256, 15), 16, 0);
+  const PhongAlbedoTable albedo(e);
+  const dvec3 eye(cam.position);
+  const std::vector<double> expected = expectedImage(cam, [&](const dvec3& x) {
+    const double beta = std::acos(std::clamp(glm::normalize(eye - x).y, -1.0, 1.0));
+    return dvec3(sky) * (dvec3(kd) + dvec3(ks) * albedo(beta));
+  });
+  expectMatches(film, expected);
 }
 
 INSTANTIATE_TEST_SUITE_P(Strategies, DirectLighting, ::testing::ValuesIn(strategies()),

@@ -41,7 +41,9 @@ TEST(Distribution1D, SamplesFollowTheWeightsAndNeverPickZeroWeightCells) {
   }
   for (size_t k = 0; k < kWeights.size(); ++k) {
     expected[k] = kSamples * kWeights[k] / sum(kWeights);
-    if (kWeights[k] == 0.0) EXPECT_EQ(observed[k], 0.0) << "zero-weight cell " << k << " was sampled";
+    if (kWeights[k] == 0.0) {
+      EXPECT_EQ(observed[k], 0.0) << "zero-weight cell " << k << " was sampled";
+    }
   }
   const auto r = stats::chi2Test(observed, expected, kAlpha);
   EXPECT_TRUE(r.passed) << r.report;
@@ -99,7 +101,9 @@ TEST(Distribution1D, PmfIsWeightOverTotalAndSumsToOne) {
   double s = 0.0;
   for (size_t k = 0; k < d.size(); ++k) {
     EXPECT_NEAR(d.pmf(k), kWeights[k] / sum(kWeights), 1e-7) << k;
-    if (kWeights[k] == 0.0) EXPECT_EQ(d.pmf(k), 0.0f);
+    if (kWeights[k] == 0.0) {
+      EXPECT_EQ(d.pmf(k), 0.0f);
+    }
     s += d.pmf(k);
   }
   // Each pmf is rounded to float: the sum is 1 within n half-ulps.

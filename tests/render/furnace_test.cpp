@@ -3,7 +3,11 @@
 //
 // (a) A Lambertian sphere of albedo a in a uniform sky of radiance 1: every
 //     point sees the whole sky over its hemisphere (a convex surface never
-//     sees itself), so L = a / pi * pi * 1 = a on the sphere.
+//     sees itself), so L = a / pi * pi * 1 = a on the sphere. The sky is
+//     Environment::constant, or a probe of ones in either mapping, whose
+//     importance sampling (seed item 13: luminance x texel solid angle,
+//     sin(theta) for latlong, sin(theta)/theta for angular) light sampling
+//     and MIS must get exactly right for the answer to stay a.
 // (b) The inside of a closed sphere whose walls emit Le = 0.5 and reflect
 //     with albedo a = 0.5: L = Le + a L everywhere, so L = Le / (1 - a) = 1.
 //     This needs every bounce, Russian roulette and (for mis) the MIS weights
@@ -145,11 +149,38 @@ void expectWithin(const RegionEstimate& r, double low, double high) {
 // ---------------------------------------------------------------------------
 // (a) A Lambertian sphere in a uniform sky renders its albedo.
 
-class LambertianSphereInUniformSky : public ::testing::TestWithParam<std::tuple<FurnaceCase, float>> {};
+enum class Sky { Constant, LatLongProbe, AngularProbe };
+
+const char* skyName(Sky s) {
+  switch (s) {
+    case Sky::Constant: return "constant";
+    case Sky::LatLongProbe: return "latlong";
+    default: return "angular";
+  }
+}
+
+// Radiance 1 in every direction. The probes are coarse on purpose: inside a
+// big texel the solid angle per image area varies a lot, so a sampling pdf
+// that ignored that variation would show.
+Environment uniformSky(Sky s) {
+  if (s == Sky::Constant) return Environment::constant(Color(1.0f));
+  FloatImage ones;
+  ones.width = 8;
+  ones.height = s == Sky::LatLongProbe ? 4 : 8;
+  ones.channels = 3;
+  ones.pixels.assign(size_t(ones.width) * ones.height * 3, 1.0f);
+  EnvironmentOptions o;
+  o.mapping = s == Sky::LatLongProbe ? ProbeMapping::LatLong : ProbeMapping::Angular;
+  o.rotationDeg = 20.0f;
+  return Environment(ones, o, "uniform probe");
+}
+
+class LambertianSphereInUniformSky : public ::testing::TestWithParam<std::tuple<FurnaceCase, float, Sky>> {};
 
 TEST_P(LambertianSphereInUniformSky, RendersItsAlbedoEverywhereOnTheSphere) {
   const FurnaceCase& c = std::get<0>(GetParam());
   const float albedo = std::get<1>(GetParam());
+  const Sky sky = std::get<2>(GetParam());
 
   SceneBuilder b;
   Material m;
@@ -157,7 +188,7 @@ TEST_P(LambertianSphereInUniformSky, RendersItsAlbedoEverywhereOnTheSphere) {
   m.ksConstant = Color(0.0f);
   const float radius = 1.0f;
   b.addSphere(vec3(0.0f), radius, b.addMaterial(m));
-  b.setEnvironment(Environment::constant(Color(1.0f)));
+  b.setEnvironment(uniformSky(sky));
   Camera cam;
   cam.position = vec3(0.0f, 0.0f, 3.0f);
   cam.yfov = 0.8f;
@@ -194,17 +225,19 @@ TEST_P(LambertianSphereInUniformSky, RendersItsAlbedoEverywhereOnTheSphere) {
   ASSERT_GT(onSphere.size(), 250u);
   ASSERT_GT(background.size(), 20u);
 
-  SCOPED_TRACE(c.name + " albedo " + std::to_string(albedo));
+  SCOPED_TRACE(c.name + " albedo " + std::to_string(albedo) + " sky " + skyName(sky));
   expectWithin(estimateRegion(film, onSphere), albedo * (1.0 - wasted), albedo);
   // The sky seen directly is exactly 1, whatever the strategy.
   expectWithin(estimateRegion(film, background), 1.0, 1.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Strategies, LambertianSphereInUniformSky,
-                         ::testing::Combine(::testing::ValuesIn(allStrategies()), ::testing::Values(0.5f, 0.9f)),
+                         ::testing::Combine(::testing::ValuesIn(allStrategies()), ::testing::Values(0.5f, 0.9f),
+                                            ::testing::Values(Sky::Constant, Sky::LatLongProbe, Sky::AngularProbe)),
                          [](const auto& info) {
                            const float a = std::get<1>(info.param);
-                           return std::get<0>(info.param).name + "_albedo" + std::to_string(int(a * 100 + 0.5f));
+                           return std::get<0>(info.param).name + "_albedo" + std::to_string(int(a * 100 + 0.5f)) +
+                                  "_" + skyName(std::get<2>(info.param));
                          });
 
 // ---------------------------------------------------------------------------

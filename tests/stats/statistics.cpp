@@ -235,38 +235,36 @@ constexpr double kGaussNode[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.3872983
 constexpr double kGaussWeight[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
 
 struct AdaptiveNode {
-  double x0, x1, p0, p1;
+  double a0, a1, b0, b1;
   double quarter[4];  // Gauss estimates of the four quarters
   double fine, error;
   bool operator<(const AdaptiveNode& o) const { return error < o.error; }
 };
 
-}  // namespace
-
-double SphereHistogram::adaptiveCell(const std::function<double(const vec3&)>& f, double x0, double x1, double p0,
-                                     double p1, const std::function<double(double)>& tolerance,
-                                     int maxSplits) const {
-  // Measure dω = dx dphi with x = 1 - cos(theta).
-  auto gauss = [&](double a0, double a1, double b0, double b1) {
+// Global adaptive quadrature on one rectangle: the cell with the largest
+// error estimate (its 3x3 Gauss value against the sum over its quarters) is
+// split until the estimates add up to less than tolerance(current integral).
+double adaptiveRectangle(const std::function<double(double, double)>& f, double a0, double a1, double b0, double b1,
+                         const std::function<double(double)>& tolerance, int maxSplits) {
+  auto gauss = [&](double x0, double x1, double y0, double y1) {
     double sum = 0.0;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
-        sum += kGaussWeight[i] * kGaussWeight[j] *
-               f(directionFromOneMinusCos(a0 + (a1 - a0) * kGaussNode[i], b0 + (b1 - b0) * kGaussNode[j]));
-    return sum * (a1 - a0) * (b1 - b0);
+        sum += kGaussWeight[i] * kGaussWeight[j] * f(x0 + (x1 - x0) * kGaussNode[i], y0 + (y1 - y0) * kGaussNode[j]);
+    return sum * (x1 - x0) * (y1 - y0);
   };
-  auto make = [&](double a0, double a1, double b0, double b1, double coarse) {
-    AdaptiveNode node{a0, a1, b0, b1, {}, 0.0, 0.0};
-    const double am = 0.5 * (a0 + a1), bm = 0.5 * (b0 + b1);
-    node.quarter[0] = gauss(a0, am, b0, bm);
-    node.quarter[1] = gauss(am, a1, b0, bm);
-    node.quarter[2] = gauss(a0, am, bm, b1);
-    node.quarter[3] = gauss(am, a1, bm, b1);
+  auto make = [&](double x0, double x1, double y0, double y1, double coarse) {
+    AdaptiveNode node{x0, x1, y0, y1, {}, 0.0, 0.0};
+    const double xm = 0.5 * (x0 + x1), ym = 0.5 * (y0 + y1);
+    node.quarter[0] = gauss(x0, xm, y0, ym);
+    node.quarter[1] = gauss(xm, x1, y0, ym);
+    node.quarter[2] = gauss(x0, xm, ym, y1);
+    node.quarter[3] = gauss(xm, x1, ym, y1);
     node.fine = node.quarter[0] + node.quarter[1] + node.quarter[2] + node.quarter[3];
     node.error = std::abs(node.fine - coarse);
     return node;
   };
-  std::vector<AdaptiveNode> heap{make(x0, x1, p0, p1, gauss(x0, x1, p0, p1))};
+  std::vector<AdaptiveNode> heap{make(a0, a1, b0, b1, gauss(a0, a1, b0, b1))};
   double total = heap[0].fine, error = heap[0].error;
   for (int split = 0; split < maxSplits && error > tolerance(total); ++split) {
     std::pop_heap(heap.begin(), heap.end());
@@ -274,11 +272,11 @@ double SphereHistogram::adaptiveCell(const std::function<double(const vec3&)>& f
     heap.pop_back();
     total -= node.fine;
     error -= node.error;
-    const double am = 0.5 * (node.x0 + node.x1), bm = 0.5 * (node.p0 + node.p1);
-    const AdaptiveNode children[4] = {make(node.x0, am, node.p0, bm, node.quarter[0]),
-                                      make(am, node.x1, node.p0, bm, node.quarter[1]),
-                                      make(node.x0, am, bm, node.p1, node.quarter[2]),
-                                      make(am, node.x1, bm, node.p1, node.quarter[3])};
+    const double am = 0.5 * (node.a0 + node.a1), bm = 0.5 * (node.b0 + node.b1);
+    const AdaptiveNode children[4] = {make(node.a0, am, node.b0, bm, node.quarter[0]),
+                                      make(am, node.a1, node.b0, bm, node.quarter[1]),
+                                      make(node.a0, am, bm, node.b1, node.quarter[2]),
+                                      make(am, node.a1, bm, node.b1, node.quarter[3])};
     for (const AdaptiveNode& c : children) {
       total += c.fine;
       error += c.error;
@@ -288,6 +286,21 @@ double SphereHistogram::adaptiveCell(const std::function<double(const vec3&)>& f
     error = std::max(error, 0.0);
   }
   return total;
+}
+
+}  // namespace
+
+double integrateRectangle(const std::function<double(double, double)>& f, double a0, double a1, double b0,
+                          double b1, double tolerance, int maxSplits) {
+  return adaptiveRectangle(f, a0, a1, b0, b1, [tolerance](double) { return tolerance; }, maxSplits);
+}
+
+double SphereHistogram::adaptiveCell(const std::function<double(const vec3&)>& f, double x0, double x1, double p0,
+                                     double p1, const std::function<double(double)>& tolerance,
+                                     int maxSplits) const {
+  // Measure dω = dx dphi with x = 1 - cos(theta).
+  return adaptiveRectangle([&](double x, double phi) { return f(directionFromOneMinusCos(x, phi)); }, x0, x1, p0, p1,
+                           tolerance, maxSplits);
 }
 
 std::vector<double> SphereHistogram::expectedAdaptive(const std::function<double(const vec3&)>& pdf, double n,

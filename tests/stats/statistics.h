@@ -88,6 +88,12 @@ class SphereHistogram {
   double failures_ = 0;
 };
 
+// ∫∫ f(a, b) da db over [a0, a1] x [b0, b1] by adaptive Gauss-Legendre
+// quadrature (the rule behind SphereHistogram::expectedAdaptive), to an
+// estimated absolute error of `tolerance`, splitting at most maxSplits times.
+double integrateRectangle(const std::function<double(double, double)>& f, double a0, double a1, double b0,
+                          double b1, double tolerance, int maxSplits = 1500);
+
 // Observed and expected counts of a histogram with one more cell for the
 // samples that failed (a sampler returning nothing), whose expected share of
 // the n samples is `failureProbability`.

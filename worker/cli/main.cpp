@@ -11,10 +11,12 @@
 #include "arguments.h"
 #include "pipe_worker.h"
 #include "render_command.h"
+#include "validate_command.h"
 
 int main(int argc, char** argv) {
   try {
     if (argc >= 2 && std::strcmp(argv[1], "render") == 0) return tessera::runRenderCommand(argc, argv);
+    if (argc >= 2 && std::strcmp(argv[1], "validate") == 0) return tessera::runValidateCommand(argc, argv);
     if (argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
       tessera::printRenderUsage();
       std::fprintf(stderr, "       tessera-worker --server URL [--threads N] [--token-file FILE]   (tile worker)\n");

@@ -98,14 +98,21 @@ int runRenderCommand(int argc, char** argv) {
   const auto rendered = std::chrono::steady_clock::now();
   if (!quiet) std::fprintf(stderr, "\n");
 
-  if (outExt == ".exr") {
-    ExrLayers layers = film.toExr(args.has("--variance"));
-    layers.metadata["strategy"] = strategyName(settings.integrator.strategy);
-    layers.metadata["spp"] = std::to_string(settings.spp);
-    layers.metadata["seed"] = std::to_string(settings.seed);
-    writeExr(output, layers);
-  } else {
-    writePng(output, film.width(), film.height(), film.mean(), exposure);
+  try {
+    if (outExt == ".exr") {
+      ExrLayers layers = film.toExr(args.has("--variance"));
+      layers.metadata["strategy"] = strategyName(settings.integrator.strategy);
+      layers.metadata["spp"] = std::to_string(settings.spp);
+      layers.metadata["seed"] = std::to_string(settings.seed);
+      writeExr(output, layers);
+    } else {
+      writePng(output, film.width(), film.height(), film.mean(), exposure);
+    }
+  } catch (const std::runtime_error& e) {
+    // The writers name the path already; an unwritable output is the user's input.
+    std::string message = e.what();
+    if (message.rfind(output + ": ", 0) == 0) message = message.substr(output.size() + 2);
+    throw InputError(output, message);
   }
 
   const double renderSeconds = std::chrono::duration<double>(rendered - loaded).count();

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "render.h"
 
 namespace tessera {
 

@@ -4,11 +4,10 @@
 // bits: each pixel's sum is (((pass0) + pass1) + pass2) ... whatever the tiles.
 #include <cstdint>
 #include <vector>
-#include "image_io.h"
+#include "image_write.h"
+#include "tiling.h"
 
 namespace tessera {
-
-struct TileResult;
 
 class Film {
  public:

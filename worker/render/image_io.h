@@ -1,10 +1,12 @@
 #pragma once
-// Reading images (textures, light probes) and writing renders, all through
-// OpenImageIO. Readers throw InputError with the file name and the problem.
+// Reading images (textures, light probes) through OpenImageIO. Readers throw
+// InputError with the file name and the problem.
 #include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
+
+#include "image_write.h"  // writing lives apart (see there); included for convenience
 
 namespace tessera {
 
@@ -23,20 +25,6 @@ FloatImage readImageMemory(const std::vector<unsigned char>& bytes, const std::s
 // An image's bytes were produced with this 8-bit encoding (PNG/JPEG textures).
 bool isEightBitFormat(const std::string& nameHint);
 
-struct ExrLayers {
-  int width = 0, height = 0;
-  std::vector<float> rgb;            // mean radiance, 3 per pixel
-  std::vector<float> variance;       // optional: variance of the mean, 3 per pixel
-  std::vector<float> sampleCount;    // optional: samples per pixel
-  std::map<std::string, std::string> metadata;
-};
 
-void writeExr(const std::string& path, const ExrLayers& layers);
-// sRGB-encoded 8-bit PNG of linear RGB scaled by 2^exposure.
-void writePng(const std::string& path, int width, int height, const std::vector<float>& rgb, float exposure);
-std::vector<unsigned char> encodePng(int width, int height, const std::vector<float>& rgb, float exposure);
-
-float linearToSrgb(float v);
-float srgbToLinear(float v);
 
 }  // namespace tessera

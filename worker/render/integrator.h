@@ -32,11 +32,6 @@ struct IntegratorSettings {
   int rrStartDepth = 3;
 };
 
-struct PathCounters {
-  RayCounters rays;
-  uint64_t paths = 0;
-};
-
 // Radiance along the camera ray, one sample.
 Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const Ray& cameraRay, Sampler& sampler,
                    PathCounters& counters);

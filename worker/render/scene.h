@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "counters.h"
 #include "environment.h"
 #include "lights.h"
 #include "material.h"
@@ -42,10 +43,6 @@ struct SurfacePoint {
   vec2 uv;
   uint32_t triangle;
   const Material* material;
-};
-
-struct RayCounters {
-  uint64_t intersect = 0, occluded = 0;
 };
 
 class Scene {

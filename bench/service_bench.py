@@ -1,0 +1,142 @@
+#!/usr/bin/env python3
+"""Service benchmarks (issue: render service), printed, never asserted:
+  - overhead: the same job through tessera-server with one local worker
+    against `tessera-worker render`, run side by side (alternating);
+  - first preview: time from POST /jobs to the first `preview` event;
+  - memory: the server's RSS idle, and after jobs ran (it must not grow
+    with passes or requests).
+
+usage: service_bench.py BUILD_DIR [--quick] [--out DIR]
+"""
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def request(url, method="GET", body=None, headers=None):
+    req = urllib.request.Request(url, data=body, method=method, headers=headers or {})
+    with urllib.request.urlopen(req, timeout=600) as res:
+        return json.loads(res.read())
+
+
+def rss_mb(pid):
+    with open("/proc/%d/status" % pid) as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+class Server:
+    def __init__(self, build, data):
+        self.port = free_port()
+        self.url = "http://127.0.0.1:%d" % self.port
+        self.proc = subprocess.Popen([os.path.join(build, "bin", "tessera-server"), "--listen", "127.0.0.1:%d" % self.port,
+                                      "--data", data, "--workers", "1"], stderr=subprocess.DEVNULL)
+        for _ in range(200):
+            try:
+                urllib.request.urlopen(self.url + "/healthz", timeout=1)
+                return
+            except OSError:
+                time.sleep(0.05)
+        raise RuntimeError("server did not start")
+
+    def upload(self, path, kind):
+        with open(path, "rb") as f:
+            return request(self.url + "/api/v1/" + kind, "POST", f.read(), {"Content-Type": "application/octet-stream"})["id"]
+
+    def job(self, spec):
+        """Submits a job; returns (seconds to the first preview event, seconds to done)."""
+        start = time.monotonic()
+        job = request(self.url + "/api/v1/jobs", "POST", json.dumps(spec).encode(), {"Content-Type": "application/json"})
+        first = None
+        with urllib.request.urlopen(self.url + "/api/v1/jobs/%s/events" % job["id"], timeout=600) as stream:
+            event = None
+            for raw in stream:
+                line = raw.decode().strip()
+                if line.startswith("event:"):
+                    event = line.split(":", 1)[1].strip()
+                    if event == "preview" and first is None:
+                        first = time.monotonic() - start
+                    if event in ("done", "failed", "canceled"):
+                        break
+        done = time.monotonic() - start
+        if event != "done":
+            raise RuntimeError("job ended with " + str(event))
+        return first, done
+
+    def stop(self):
+        self.proc.terminate()
+        self.proc.wait(timeout=30)
+
+
+def offline(build, scene, probe, w, h, spp, out):
+    start = time.monotonic()
+    subprocess.run([os.path.join(build, "bin", "tessera-worker"), "render", scene, "--probe", probe, "--width", str(w),
+                    "--height", str(h), "--spp", str(spp), "--quiet", "-o", out], check=True)
+    return time.monotonic() - start
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("build")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args()
+    build = os.path.abspath(args.build)
+    out = args.out or os.path.join(build, "bench")
+    os.makedirs(out, exist_ok=True)
+    w, h, spp, runs = (256, 256, 64, 2) if args.quick else (512, 512, 256, 3)
+    scene = os.path.join(build, "scenes", "probe_scene.glb")
+    probe = os.path.join(build, "scenes", "sky.hdr")
+    with tempfile.TemporaryDirectory() as data:
+        server = Server(build, data)
+        try:
+            time.sleep(0.5)
+            idle = rss_mb(server.proc.pid)
+            sid, pid = server.upload(scene, "scenes"), server.upload(probe, "probes")
+            spec = {"scene": sid, "probe": pid, "width": w, "height": h, "spp": spp}
+            service, local, previews = [], [], []
+            for _ in range(runs):  # alternate so that machine noise hits both alike
+                first, done = server.job(spec)
+                service.append(done)
+                previews.append(first)
+                local.append(offline(build, scene, probe, w, h, spp, os.path.join(out, "service_bench_offline.exr")))
+            demo_first, _ = server.job({"scene": sid, "probe": pid, "width": 640, "height": 480, "spp": 16})
+            after = rss_mb(server.proc.pid)
+        finally:
+            server.stop()
+    best_service, best_local = min(service), min(local)
+    rows = [
+        ("job", "%dx%d @ %d spp, 1 worker" % (w, h, spp)),
+        ("offline render (best of %d)" % runs, "%.3f s" % best_local),
+        ("through the service (best of %d)" % runs, "%.3f s" % best_service),
+        ("service / offline", "%.3f" % (best_service / best_local)),
+        ("first preview after POST (this job)", "%.3f s" % min(previews)),
+        ("first preview, 640x480 demo-sized job", "%.3f s" % demo_first),
+        ("server RSS idle", "%.1f MB" % idle),
+        ("server RSS after %d jobs" % (runs + 1), "%.1f MB" % after),
+    ]
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print("%-*s  %s" % (width, k, v))
+    with open(os.path.join(out, "service_bench.csv"), "w") as f:
+        f.write("width,height,spp,offline_s,service_s,ratio,first_preview_s,demo_first_preview_s,rss_idle_mb,rss_after_mb\n")
+        f.write("%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f\n" % (w, h, spp, best_local, best_service, best_service / best_local,
+                                                                   min(previews), demo_first, idle, after))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

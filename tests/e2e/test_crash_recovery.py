@@ -1,0 +1,117 @@
+"""CONTRACT "Guarantees": worker crashes and server restarts (SIGKILL) change
+no bit of a job's final EXR, and nothing accepted is lost."""
+import os
+import signal
+import time
+
+import tessera_e2e as t
+
+
+def metric(client, name):
+    for line in client.get("/metrics").body.decode().splitlines():
+        if line.startswith(name + " "):
+            return float(line.split()[1])
+    raise AssertionError("no metric " + name)
+
+
+def test_worker_kill9_mid_job(start_server):
+    s = start_server(workers=2)
+    c = s.client
+    spec = dict(scene=c.scene_id(), **t.LONG)
+    job = c.submit(spec)["id"]
+    c.wait_samples(job, 2)
+    # A worker holding a task, found through GET /workers.
+    victim = None
+    deadline = time.time() + 30
+    while victim is None:
+        victim = next((w for w in c.workers() if w["alive"] and w["tasks_held"] > 0), None)
+        assert time.time() < deadline, "no worker holds a task: %s" % c.workers()
+    os.kill(victim["pid"], signal.SIGKILL)
+    assert c.job(job)["state"] == "running", "the kill must land mid-job"
+
+    # The worker comes back (new process, same slot) ...
+    deadline = time.time() + 30
+    while True:
+        again = next(w for w in c.workers() if w["id"] == victim["id"])
+        if again["alive"] and again["restarts"] >= 1 and again["pid"] != victim["pid"]:
+            break
+        assert time.time() < deadline, "worker %s was not restarted: %s" % (victim["id"], again)
+        time.sleep(0.05)
+    s.known_worker_pids.add(again["pid"])
+    assert t.pid_alive(again["pid"]) and not t.pid_alive(victim["pid"])
+    # ... and the job finishes with the bits it would have had anyway.
+    st = c.wait_job(job, timeout=180)
+    assert st["state"] == "done" and st["samples_done"] == 128, st
+    t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "job with a killed worker vs offline")
+    assert metric(c, "tessera_tasks_lost_total") >= 1
+    assert "restarting" in s.log()
+    # Both workers work again.
+    small = dict(scene=spec["scene"], **t.SMALL)
+    j2 = c.submit(small)["id"]
+    assert c.wait_job(j2)["state"] == "done"
+    t.assert_same_bits(c.rgb(j2), t.reference_for(small, "cornell.glb"), "job after the restart")
+    assert all(w["alive"] for w in c.workers())
+
+
+def test_server_kill9_and_restart_resumes(start_server):
+    first = start_server(workers=2)
+    c = first.client
+    scene = c.scene_id()
+    small = dict(scene=scene, **t.SMALL)
+    finished = c.submit(small)["id"]
+    assert c.wait_job(finished)["state"] == "done"
+    finished_exr = c.exr_bytes(finished)
+    finished_status = c.job(finished)
+
+    spec = dict(scene=scene, **t.LONG)
+    job = c.submit(spec)["id"]
+    before = c.wait_samples(job, 4)
+    first.kill()  # SIGKILL: no chance to save anything more
+    assert before["state"] == "running" and before["samples_done"] < 128, before
+    first.reap_workers()
+
+    second = start_server(workers=2, data_dir=first.data_dir)
+    c = second.client
+    resumed = c.job(job)
+    assert resumed["state"] in ("queued", "running"), resumed
+    assert resumed["samples_done"] >= before["samples_done"], "accepted passes must survive the crash: %s vs %s" % (
+        resumed, before)
+
+    # The finished job is served as it was.
+    again = c.job(finished)
+    assert again["state"] == "done" and again["samples_done"] == 16, again
+    assert c.exr_bytes(finished) == finished_exr
+    t.assert_same_bits(t.rgb(finished_exr), t.reference_for(small, "cornell.glb"), "finished job after restart")
+    assert again["elapsed_s"] == finished_status["elapsed_s"]
+    assert t.sse_events(c, finished, timeout=20)[-1][0] == "done"
+    assert [j["id"] for j in c.get_json("/api/v1/jobs")["jobs"]] == [finished, job]
+    assert c.get("/api/v1/scenes/" + scene).status == 200
+
+    # The interrupted job finishes with the same bits as an uninterrupted one.
+    st = c.wait_job(job, timeout=180)
+    assert st["state"] == "done" and st["samples_done"] == 128, st
+    t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "resumed job vs offline")
+
+    # New jobs get fresh ids and run after the restart.
+    newer = c.submit(small)["id"]
+    assert newer not in (finished, job)
+    assert c.wait_job(newer)["state"] == "done"
+    assert [j["id"] for j in c.get_json("/api/v1/jobs")["jobs"]] == [finished, job, newer]
+
+
+def test_server_restart_keeps_canceled_and_queued_jobs(start_server):
+    first = start_server(workers=0)
+    c = first.client
+    scene = c.scene_id()
+    small = dict(scene=scene, **t.SMALL)
+    canceled = c.submit(small)["id"]
+    c.delete("/api/v1/jobs/" + canceled)
+    queued = c.submit(small)["id"]
+    first.kill()
+
+    second = start_server(workers=1, data_dir=first.data_dir)
+    c = second.client
+    assert c.job(canceled)["state"] == "canceled"
+    assert c.wait_job(queued)["state"] == "done"
+    t.assert_same_bits(c.rgb(queued), t.reference_for(small, "cornell.glb"), "job queued before the crash")
+    assert c.job(canceled)["state"] == "canceled" and c.job(canceled)["samples_done"] == 0

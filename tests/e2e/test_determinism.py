@@ -1,0 +1,55 @@
+"""CONTRACT "Guarantees": a job's final EXR is bit-identical whatever the
+number of workers and the tiling, and equal to the offline renderer's."""
+import pytest
+
+import tessera_e2e as t
+
+CASES = [
+    # (scene, probe, job settings beyond the size); no strategy/seed: the defaults.
+    ("cornell.glb", None, {}),
+    ("cornell_glossy.glb", None, {"strategy": "bsdf", "seed": 7}),
+    ("probe_scene.glb", "sky.hdr", {"strategy": "light", "seed": 3}),
+    ("probe_scene.glb", "sky.pfm", {"strategy": "mis"}),
+]
+
+
+@pytest.mark.parametrize("scene,probe,settings", CASES, ids=["cornell-defaults", "glossy-bsdf-seed7",
+                                                            "probe-hdr-light-seed3", "probe-pfm-mis"])
+def test_one_and_two_workers_match_offline(start_server, scene, probe, settings):
+    spec_base = dict(width=40, height=30, spp=16, **settings)
+    images = {}
+    for workers, tile in ((1, 16), (2, 8)):
+        s = start_server(workers=workers)
+        c = s.client
+        spec = dict(spec_base, scene=c.scene_id(scene), tile=tile)
+        if probe:
+            spec["probe"] = c.upload_probe(t.read_bytes(t.scene_path(probe)))["id"]
+        job = c.submit(spec)["id"]
+        st = c.wait_job(job, timeout=120)
+        assert st["state"] == "done", st
+        assert st["nonfinite_samples"] == 0, st
+        if workers == 2:
+            busy = [w for w in c.workers() if w["tasks_done"] > 0]
+            assert len(busy) == 2, "both workers must have rendered tiles: %s" % c.workers()
+        images[workers] = c.rgb(job)
+        s.stop()
+    reference = t.reference_for(spec_base, scene, probe)
+    assert reference.max() > 0
+    t.assert_same_bits(images[1], images[2], "1 worker (16 px tiles) vs 2 workers (8 px tiles)")
+    t.assert_same_bits(images[1], reference, "service vs offline render")
+
+
+def test_seed_and_strategy_change_the_pixels(start_server):
+    """The bit comparisons above mean something only if settings reach the renderer."""
+    s = start_server(workers=1)
+    c = s.client
+    scene = c.scene_id("cornell_glossy.glb")
+    base = dict(scene=scene, width=24, height=16, spp=8, tile=16)
+    out = {}
+    for name, extra in (("base", {}), ("seed", {"seed": 1}), ("bsdf", {"strategy": "bsdf"}),
+                        ("independent", {"sampler": "independent"})):
+        job = c.submit(dict(base, **extra))["id"]
+        assert c.wait_job(job)["state"] == "done"
+        out[name] = c.rgb(job)
+    for name in ("seed", "bsdf", "independent"):
+        assert not t.np.array_equal(out["base"], out[name]), name

@@ -1,0 +1,58 @@
+"""CONTRACT "REST API": GET /jobs/{id}/events, Server-Sent Events."""
+import threading
+
+import tessera_e2e as t
+
+
+def check_pass_events(events, passes, spp, job):
+    kinds = [e for e, _ in events]
+    assert kinds[-1] == "done", kinds
+    assert kinds.count("done") == 1
+    # progress, preview per pass, in pass order, then done.
+    assert kinds[:-1] == ["progress", "preview"] * passes, kinds
+    progress = [d for e, d in events if e == "progress"]
+    preview = [d for e, d in events if e == "preview"]
+    assert [p["pass"] for p in progress] == list(range(1, passes + 1)), "pass numbers must increase by one"
+    assert [p["pass"] for p in preview] == list(range(1, passes + 1))
+    spps = [p["samples_per_pixel"] for p in progress]
+    assert spps == sorted(set(spps)) and spps[-1] == spp, spps
+    assert [p["samples_per_pixel"] for p in preview] == spps
+    for p in progress:
+        assert p["job"] == job and p["passes"] == passes and p["spp"] == spp, p
+        assert 0 < p["tiles_done"] <= p["tiles_total"], p
+    tiles = [p["tiles_done"] for p in progress]
+    assert tiles == sorted(tiles) and tiles[-1] == progress[-1]["tiles_total"]
+    done = events[-1][1]
+    assert done["job"] == job and done["state"] == "done" and done["samples_per_pixel"] == spp, done
+    return preview
+
+
+def test_events_in_order_end_with_done(client):
+    spec = dict(scene=client.scene_id(), **t.SMALL)
+    job = client.submit(spec)["id"]
+    events = t.sse_events(client, job, timeout=60)
+    preview = check_pass_events(events, passes=5, spp=16, job=job)
+    assert client.job(job)["state"] == "done"
+    # A preview event names a PNG that can be fetched.
+    png = client.get(preview[-1]["png"])
+    assert png.status == 200 and t.png_size(png.body) == (32, 24)
+    # Read after the end, the stream replays the same events and closes.
+    assert t.sse_events(client, job, timeout=30) == events
+
+
+def test_two_listeners_on_a_running_job_see_the_same_stream(client):
+    job = client.submit(dict(scene=client.scene_id(), **t.LONG))["id"]
+    results = [None, None]
+
+    def listen(i):
+        results[i] = t.sse_events(client, job, timeout=120)
+
+    threads = [threading.Thread(target=listen, args=(i,)) for i in range(2)]
+    threads[0].start()
+    client.wait_samples(job, 4)  # the second one joins mid-job
+    threads[1].start()
+    for th in threads:
+        th.join(120)
+    assert results[0] is not None and results[1] is not None
+    check_pass_events(results[0], passes=8, spp=128, job=job)
+    assert results[0] == results[1], "a late listener gets the events it missed, in the same order"

@@ -1,0 +1,122 @@
+"""CONTRACT "Guarantees": bad input of any kind gets a clear 4xx and changes
+nothing else: the server stays healthy, stores nothing, and a job rendering
+at the same time finishes with the right bits."""
+import os
+import random
+import struct
+
+import pytest
+
+import tessera_e2e as t
+from tessera_e2e import assert_error, read_bytes, scene_path
+
+
+def glb():
+    return read_bytes(scene_path("cornell.glb"))
+
+
+def random_bytes(n, seed):
+    return bytes(random.Random(seed).getrandbits(8) for _ in range(n))
+
+
+def pfm(width, height, values):
+    assert len(values) == width * height * 3
+    return b"PF\n%d %d\n-1.0\n" % (width, height) + struct.pack("<%df" % len(values), *values)
+
+
+def scene_upload(body, ctype="model/gltf-binary"):
+    return lambda c, ids: c.post("/api/v1/scenes", body() if callable(body) else body, ctype)
+
+
+def gltf_pointing_to(uri):
+    return scene_upload(lambda: t.gltf_with_buffer_uri(uri), "model/gltf+json")
+
+
+def multipart_named(bin_name):
+    def send(c, ids):
+        gltf, blob = t.split_gltf(read_bytes(scene_path("cornell.gltf")), bin_name)
+        return c.post("/api/v1/scenes", *t.multipart([("scene", "scene.gltf", gltf), ("buffer", bin_name, blob)]))
+    return send
+
+
+def probe_upload(body):
+    return lambda c, ids: c.post("/api/v1/probes", body, "application/octet-stream")
+
+
+def job(patch):
+    def send(c, ids):
+        spec = dict(scene=ids["scene"], width=32, height=24, spp=8)
+        spec.update(patch)
+        return c.post_json("/api/v1/jobs", spec)
+    return send
+
+
+def raw_job(body):
+    return lambda c, ids: c.post("/api/v1/jobs", body() if callable(body) else body, "application/json", timeout=120)
+
+
+# (name, send(client, ids) -> Response, expected status[, a word the message must hold])
+CASES = [
+    ("glb_truncated_half", scene_upload(lambda: glb()[:len(glb()) // 2]), 422),
+    ("glb_truncated_header", scene_upload(lambda: glb()[:12]), 422),
+    ("glb_missing_last_byte", scene_upload(lambda: glb()[:-1]), 422),
+    ("glb_random_bytes", scene_upload(lambda: random_bytes(4096, 1)), 422),
+    ("glb_magic_then_random", scene_upload(lambda: b"glTF" + random_bytes(4092, 2)), 422),
+    ("glb_huge_chunk_length", scene_upload(lambda: glb()[:12] + struct.pack("<I", 0xFFFFFFF0) + glb()[16:]), 422),
+    ("gltf_buffer_dotdot", gltf_pointing_to("../../etc/passwd"), 422, "outside"),
+    ("gltf_buffer_absolute", gltf_pointing_to("/etc/passwd"), 422, "absolute"),
+    ("gltf_buffer_file_uri", gltf_pointing_to("file:///etc/passwd"), 422, "file:"),
+    ("gltf_buffer_encoded_dotdot", gltf_pointing_to("..%2F..%2Fetc%2Fpasswd"), 422),
+    ("gltf_not_json", scene_upload(b'{"asset": {"version": "2.0"', "model/gltf+json"), 422),
+    ("multipart_name_dotdot", multipart_named("../x.bin"), 400, "../x.bin"),
+    ("multipart_name_subdir", multipart_named("a/b.bin"), 400, "a/b.bin"),
+    ("multipart_name_backslash", multipart_named("..\\x.bin"), 400),
+    ("probe_nan_texel", probe_upload(pfm(2, 1, [1.0, 1.0, float("nan"), 1.0, 1.0, 1.0])), 422, "nan"),
+    ("probe_inf_texel", probe_upload(pfm(2, 1, [1.0, float("inf"), 1.0, 1.0, 1.0, 1.0])), 422, "inf"),
+    ("probe_negative_texel", probe_upload(pfm(2, 1, [1.0, 1.0, 1.0, -0.5, 1.0, 1.0])), 422, "negative"),
+    ("probe_truncated_pfm", probe_upload(pfm(2, 1, [1.0] * 6)[:-5]), 422),
+    ("probe_random_bytes", probe_upload(random_bytes(2048, 3)), 422),
+    ("json_100_mb", raw_job(lambda: b'{"scene": "' + b"x" * (100 << 20) + b'"}'), 413),
+    ("json_nested_deeply", raw_job(b"[" * 100000 + b"]" * 100000), 400),
+    ("width_1e9", job({"width": 1e9}), 422, "width"),
+    ("spp_minus_one", job({"spp": -1}), 422, "spp"),
+    ("unknown_strategy", job({"strategy": "path-guiding"}), 422, "path-guiding"),
+    ("unknown_scene_id", job({"scene": "1" * 64}), 404, "scene"),
+    ("unknown_probe_id", job({"probe": "2" * 64}), 404, "probe"),
+    ("unknown_job_delete", lambda c, ids: c.delete("/api/v1/jobs/jnotajobnotajob0"), 404),
+]
+
+
+def snapshot(server):
+    d = server.data_dir
+    return {k: sorted(os.listdir(os.path.join(d, k))) for k in ("scenes", "probes", "jobs", "tmp")}
+
+
+@pytest.mark.parametrize("name,send,status,word", [c if len(c) == 4 else c + (None,) for c in CASES],
+                         ids=[c[0] for c in CASES])
+def test_hostile_input(start_server, name, send, status, word):
+    s = start_server(workers=1)
+    c = s.client
+    ids = {"scene": c.scene_id()}
+    spec = dict(scene=ids["scene"], **t.LONG)
+    bystander = c.submit(spec)["id"]
+    c.wait_samples(bystander, 1)
+    before = snapshot(s)
+    jobs_before = [j["id"] for j in c.get_json("/api/v1/jobs")["jobs"]]
+
+    r = send(c, ids)
+    err = assert_error(r, status)
+    if word:
+        assert word in err["message"].lower(), "the message must say what is wrong: %s" % err
+    during = c.job(bystander)["state"]
+    print("%s: HTTP %d %s; the other job was %s" % (name, r.status, err, during))
+
+    assert c.healthy(), "the server must stay healthy after %s" % name
+    assert snapshot(s) == before, "bad input must store nothing (%s)" % name
+    assert [j["id"] for j in c.get_json("/api/v1/jobs")["jobs"]] == jobs_before
+    st = c.wait_job(bystander, timeout=180)
+    assert st["state"] == "done", st
+    t.assert_same_bits(c.rgb(bystander), t.reference_for(spec, "cornell.glb"),
+                       "job running during %s (state then: %s)" % (name, during))
+    # Good input still works afterwards.
+    assert c.upload_probe(read_bytes(scene_path("sky.pfm")))["width"] == 256

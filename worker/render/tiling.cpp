@@ -1,0 +1,30 @@
+#include "tiling.h"
+
+#include <algorithm>
+
+namespace tessera {
+
+std::vector<SampleRange> passSchedule(uint32_t spp) {
+  std::vector<SampleRange> passes;
+  uint32_t done = 0, size = 1;
+  bool first = true;
+  while (done < spp) {
+    const uint32_t n = std::min(size, spp - done);
+    passes.push_back({done, done + n});
+    done += n;
+    if (first) first = false;  // 1, 1, 2, 4, ...
+    else size = size <= (1u << 30) ? size * 2 : size;
+  }
+  return passes;
+}
+
+std::vector<TileRect> tileGrid(int width, int height, int tileSize) {
+  std::vector<TileRect> tiles;
+  tileSize = std::max(tileSize, 1);
+  for (int y = 0; y < height; y += tileSize)
+    for (int x = 0; x < width; x += tileSize)
+      tiles.push_back({x, y, std::min(x + tileSize, width), std::min(y + tileSize, height)});
+  return tiles;
+}
+
+}  // namespace tessera

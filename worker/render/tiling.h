@@ -1,0 +1,38 @@
+#pragma once
+// How an image is cut into work: tiles of the image plane and progressive
+// passes of samples. Shared by the renderer (which renders a tile over a
+// sample range) and the scheduler (which hands those out as tasks).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "counters.h"
+
+namespace tessera {
+
+struct TileRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // half-open [x0, x1) x [y0, y1)
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  size_t pixelCount() const { return size_t(width()) * size_t(height()); }
+};
+
+struct SampleRange {
+  uint32_t begin = 0, end = 0;  // sample indices [begin, end)
+  uint32_t count() const { return end - begin; }
+};
+
+struct TileResult {
+  TileRect rect;
+  SampleRange samples;
+  std::vector<double> sum, sumSquares;  // 3 per pixel, row-major within the tile
+  uint64_t nonFinite = 0;               // samples dropped because they were NaN or Inf
+  PathCounters counters;
+};
+
+// Progressive passes of 1, 1, 2, 4, 8, ... samples per pixel (the last one cut
+// to reach spp): a whole-image preview exists after the first sample.
+std::vector<SampleRange> passSchedule(uint32_t spp);
+std::vector<TileRect> tileGrid(int width, int height, int tileSize);
+
+}  // namespace tessera
