@@ -43,6 +43,7 @@ struct Options {
   uint32_t spp = 64;
   int threads = 0;
   int repeat = 3;
+  std::vector<tessera::SamplerKind> samplers = {tessera::SamplerKind::Sobol, tessera::SamplerKind::Independent};
   size_t poolRays = size_t(1) << 22;  // per kind; traced cyclically when the path tracer traced more
   std::vector<std::string> only;      // scene files to run; empty = all
 };
@@ -61,8 +62,10 @@ const SceneSpec kScenes[] = {
 void usage() {
   std::fprintf(stderr,
                "usage: tessera-bench-render --scenes DIR [--quick] [--width W] [--height H] [--spp N]\n"
-               "         [--threads N] [--repeat N] [--pool-rays N] [--scene FILE]... [--csv OUT.csv]\n"
-               "  full default: 256x256 @ 64 spp, 3 repeats; --quick: 128x128 @ 16 spp, 3 repeats\n");
+               "         [--threads N] [--repeat N] [--pool-rays N] [--sampler sobol|independent|both]\n"
+               "         [--scene FILE]... [--csv OUT.csv]\n"
+               "  full default: 256x256 @ 64 spp, 3 repeats; --quick: 128x128 @ 16 spp, 3 repeats;\n"
+               "  both samplers by default (the CLI's default is sobol)\n");
 }
 
 Options parse(int argc, char** argv) {
@@ -82,6 +85,12 @@ Options parse(int argc, char** argv) {
     else if (a == "--repeat") o.repeat = std::max(1, std::stoi(value(i)));
     else if (a == "--pool-rays") o.poolRays = size_t(std::stoull(value(i)));
     else if (a == "--scene") o.only.push_back(value(i));
+    else if (a == "--sampler") {
+      const std::string s = value(i);
+      if (s == "sobol") o.samplers = {tessera::SamplerKind::Sobol};
+      else if (s == "independent") o.samplers = {tessera::SamplerKind::Independent};
+      else if (s != "both") throw std::invalid_argument("unknown --sampler " + s + " (sobol, independent or both)");
+    }
     else if (a == "--quick") {
       o.width = o.height = 128;
       o.spp = 16;
@@ -95,6 +104,10 @@ Options parse(int argc, char** argv) {
   if (o.scenesDir.empty()) throw std::invalid_argument("--scenes DIR is required");
   if (o.width < 1 || o.height < 1 || o.spp < 1 || o.poolRays < 1) throw std::invalid_argument("sizes must be >= 1");
   return o;
+}
+
+const char* samplerName(tessera::SamplerKind k) {
+  return k == tessera::SamplerKind::Sobol ? "sobol" : "independent";
 }
 
 std::string loadAverage() {
@@ -148,7 +161,7 @@ bench::TraceResult wrappedTrace(const tessera::Scene& scene, const std::vector<b
 }
 
 struct Row {
-  std::string scene, load;
+  std::string scene, sampler, load;
   size_t triangles = 0;
   double renderMs = 0, renderMsMin = 0, renderMsMax = 0;
   uint64_t paths = 0, intersect = 0, occluded = 0;
@@ -166,9 +179,10 @@ struct Row {
   double efficiency() const { return rawMix() > 0 ? raysPerS() / rawMix() : 0.0; }
 };
 
-Row benchScene(const Options& opt, const SceneSpec& spec) {
+Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind sampler) {
   Row row;
   row.scene = spec.file;
+  row.sampler = samplerName(sampler);
   const std::string path = opt.scenesDir + "/" + spec.file;
   tessera::SceneBuilder builder;
   tessera::loadGltfFile(path, builder);
@@ -177,7 +191,8 @@ Row benchScene(const Options& opt, const SceneSpec& spec) {
   std::unique_ptr<tessera::Scene> scene = builder.build();
   row.triangles = scene->triangles.size();
 
-  tessera::RenderSettings settings;  // the CLI's defaults: Sobol, MIS (balance), RR from depth 3
+  tessera::RenderSettings settings;  // the CLI's defaults: MIS (balance), RR from depth 3
+  settings.sampler = sampler;
   settings.width = opt.width;
   settings.height = opt.height;
   settings.spp = opt.spp;
@@ -239,8 +254,8 @@ Row benchScene(const Options& opt, const SceneSpec& spec) {
 
 void print(const Options& opt, const Row& r) {
   const auto M = [](double x) { return x * 1e-6; };
-  std::printf("%s  (%zu triangles)  %dx%d @ %u spp, load average %s\n", r.scene.c_str(), r.triangles, opt.width,
-              opt.height, opt.spp, r.load.c_str());
+  std::printf("%s, %s sampler  (%zu triangles)  %dx%d @ %u spp, load average %s\n", r.scene.c_str(),
+              r.sampler.c_str(), r.triangles, opt.width, opt.height, opt.spp, r.load.c_str());
   std::printf("  path tracer   %9.1f ms/image (min %.1f, max %.1f)  %7.3f Mpaths/s  %7.2f Mrays/s  %.2f rays/path\n",
               r.renderMs, r.renderMsMin, r.renderMsMax, M(r.pathsPerS()), M(r.raysPerS()), r.raysPerPath());
   std::printf("                %.2f M intersect + %.2f M occluded rays\n", M(double(r.intersect)), M(double(r.occluded)));
@@ -257,15 +272,15 @@ void print(const Options& opt, const Row& r) {
 void writeCsv(const Options& opt, const std::vector<Row>& rows, int threads) {
   std::ofstream f(opt.csvPath);
   if (!f) throw std::runtime_error("cannot write " + opt.csvPath);
-  f << "scene,triangles,width,height,spp,threads,repeats,render_ms,render_ms_min,render_ms_max,mpaths_per_s,"
+  f << "scene,sampler,triangles,width,height,spp,threads,repeats,render_ms,render_ms_min,render_ms_max,mpaths_per_s,"
        "mrays_per_s,intersect_rays,occluded_rays,rays_per_path,raw_intersect_mrays_s,raw_occluded_mrays_s,"
        "raw_mix_mrays_s,wrapped_intersect_mrays_s,wrapped_occluded_mrays_s,wrapped_mix_mrays_s,efficiency,"
        "loadavg_1m\n";
   for (const Row& r : rows) {
     char line[1024];
     std::snprintf(line, sizeof line,
-                  "%s,%zu,%d,%d,%u,%d,%d,%.3f,%.3f,%.3f,%.4f,%.4f,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%s\n",
-                  r.scene.c_str(), r.triangles, opt.width, opt.height, opt.spp, threads, opt.repeat, r.renderMs,
+                  "%s,%s,%zu,%d,%d,%u,%d,%d,%.3f,%.3f,%.3f,%.4f,%.4f,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%s\n",
+                  r.scene.c_str(), r.sampler.c_str(), r.triangles, opt.width, opt.height, opt.spp, threads, opt.repeat, r.renderMs,
                   r.renderMsMin, r.renderMsMax, r.pathsPerS() * 1e-6, r.raysPerS() * 1e-6,
                   (unsigned long long)r.intersect, (unsigned long long)r.occluded, r.raysPerPath(),
                   Row::rate(r.intersect, r.rawIntersectS) * 1e-6, Row::rate(r.occluded, r.rawOccludedS) * 1e-6,
@@ -287,9 +302,11 @@ int main(int argc, char** argv) {
     std::vector<Row> rows;
     for (const SceneSpec& spec : kScenes) {
       if (!opt.only.empty() && std::find(opt.only.begin(), opt.only.end(), spec.file) == opt.only.end()) continue;
-      rows.push_back(benchScene(opt, spec));
-      print(opt, rows.back());
-      std::fflush(stdout);
+      for (tessera::SamplerKind sampler : opt.samplers) {
+        rows.push_back(benchScene(opt, spec, sampler));
+        print(opt, rows.back());
+        std::fflush(stdout);
+      }
     }
     if (rows.empty()) throw std::invalid_argument("no scene selected");
     if (!opt.csvPath.empty()) {

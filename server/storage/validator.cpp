@@ -64,6 +64,9 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
     if (err.rfind(prefix, 0) == 0) err = err.substr(prefix.size());
     // The validator names its temporary path; the client knows the file by its own name.
     for (size_t at; (at = err.find(path)) != std::string::npos;) err.replace(at, path.size(), displayName);
+    // Nor does the client need the server's folders: paths are shown relative to the upload.
+    const std::string folder = path.substr(0, path.rfind('/') + 1);
+    for (size_t at; !folder.empty() && (at = err.find(folder)) != std::string::npos;) err.erase(at, folder.size());
     if (err.empty()) err = displayName + ": rejected (exit " + std::to_string(WEXITSTATUS(status)) + ")";
     throw unprocessable(err);
   }

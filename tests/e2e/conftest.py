@@ -1,6 +1,8 @@
 """pytest fixtures for the end-to-end tests: every test gets its own real
 tessera-server (own port, own --data), stopped after the test."""
 import os
+import pathlib
+import shutil
 
 import pytest
 
@@ -30,11 +32,22 @@ def start_server(request):
         return s.start()
 
     yield start
-    failed = getattr(request.node, "rep_call", None) is not None and request.node.rep_call.failed
+    passed = getattr(request.node, "rep_call", None) is not None and request.node.rep_call.passed
     for s in servers:
         s.stop()
-        if failed:
+        if not passed:
             print("---- tessera-server log (%s) ----\n%s" % (s.data_dir, s.log()))
+    if passed:  # keep the --data dirs and logs of failed tests only
+        for s in servers:
+            shutil.rmtree(os.path.dirname(s.data_dir), ignore_errors=True)
+
+
+@pytest.fixture
+def scratch():
+    """A fresh folder under TESSERA_TEST_TMP, removed after the test."""
+    d = t.new_tmp_dir("scratch")
+    yield pathlib.Path(d)
+    shutil.rmtree(d, ignore_errors=True)
 
 
 @pytest.fixture

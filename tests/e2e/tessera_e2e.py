@@ -8,7 +8,6 @@ import base64
 import hashlib
 import json
 import os
-import pathlib
 import signal
 import socket
 import struct
@@ -177,7 +176,7 @@ class Client:
             assert st["state"] in ("queued", "running"), "job ended before it got %d spp: %s" % (at_least, st)
             if time.time() > deadline:
                 raise AssertionError("job %s has %d spp after %.0f s" % (job_id, st["samples_done"], timeout))
-            time.sleep(0.02)
+            time.sleep(0.005)
 
     def exr_bytes(self, job_id):
         r = self.get("/api/v1/jobs/%s/image.exr" % job_id)

@@ -59,8 +59,9 @@ def test_multipart_gltf_with_separate_bin_renders_like_offline(server, client):
     files = [("scene", "cornell.gltf", gltf), ("buffer", "cornell.bin", blob)]
     info = client.upload_scene_multipart(files)
     assert info["triangles"] == 36 and info["emitters"] == 2 and info["cameras"] == 1, info
-    # Same files in another order: still the same content, the same id.
-    assert client.upload_scene_multipart(list(reversed(files)))["id"] == info["id"]
+    # Same files in another order, under one field name (<input multiple>): the same id.
+    same = [("files", name, data) for _, name, data in reversed(files)]
+    assert client.upload_scene_multipart(same)["id"] == info["id"]
     assert stored_ids(server, "scenes") == [info["id"]]
     # Both files are stored under the content address (workers read them there).
     folder = os.path.join(server.data_dir, "scenes", info["id"])

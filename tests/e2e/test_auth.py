@@ -51,8 +51,8 @@ def run_server(args, timeout=20):
     return subprocess.run([t.SERVER_BIN] + args, capture_output=True, timeout=timeout)
 
 
-def test_non_loopback_listen_without_token_exits():
-    tmp_path = t.pathlib.Path(t.new_tmp_dir("no-token"))
+def test_non_loopback_listen_without_token_exits(scratch):
+    tmp_path = scratch
     port = t.free_port()
     p = run_server(["--listen", "0.0.0.0:%d" % port, "--data", str(tmp_path / "data"), "--workers", "0"])
     assert p.returncode != 0
@@ -61,8 +61,8 @@ def test_non_loopback_listen_without_token_exits():
     assert len(msg.strip().splitlines()) == 1, "one clear line: %r" % msg
 
 
-def test_bad_token_files_exit():
-    tmp_path = t.pathlib.Path(t.new_tmp_dir("bad-token"))
+def test_bad_token_files_exit(scratch):
+    tmp_path = scratch
     short = tmp_path / "short"
     short.write_text("abc\n")
     p = run_server(["--listen", "127.0.0.1:%d" % t.free_port(), "--data", str(tmp_path / "d"), "--token-file", str(short)])

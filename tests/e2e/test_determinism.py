@@ -1,5 +1,6 @@
 """CONTRACT "Guarantees": a job's final EXR is bit-identical whatever the
 number of workers and the tiling, and equal to the offline renderer's."""
+import numpy as np
 import pytest
 
 import tessera_e2e as t
@@ -52,4 +53,4 @@ def test_seed_and_strategy_change_the_pixels(start_server):
         assert c.wait_job(job)["state"] == "done"
         out[name] = c.rgb(job)
     for name in ("seed", "bsdf", "independent"):
-        assert not t.np.array_equal(out["base"], out[name]), name
+        assert not np.array_equal(out["base"], out[name]), name

@@ -1,4 +1,5 @@
 """CONTRACT "REST API": GET /jobs/{id}/events, Server-Sent Events."""
+import os
 import threading
 
 import tessera_e2e as t
@@ -56,3 +57,21 @@ def test_two_listeners_on_a_running_job_see_the_same_stream(client):
     assert results[0] is not None and results[1] is not None
     check_pass_events(results[0], passes=8, spp=128, job=job)
     assert results[0] == results[1], "a late listener gets the events it missed, in the same order"
+
+
+def test_failed_job_gets_a_failed_event(server, client):
+    """A job whose scene a worker cannot load fails with a reason, and the
+    stream ends with `failed` (the stored file is removed behind the server's back)."""
+    scene = client.scene_id()
+    os.remove(os.path.join(server.data_dir, "scenes", scene, "scene.glb"))
+    job = client.submit(dict(scene=scene, **t.SMALL))["id"]
+    events = t.sse_events(client, job, timeout=60)
+    assert events[-1][0] == "failed", events
+    st = client.job(job)
+    assert st["state"] == "failed" and st["error"], st
+    assert events[-1][1]["error"] == st["error"]
+    assert client.healthy()
+    # The worker survives, and other jobs still run.
+    good = client.scene_id("cornell_glossy.glb")
+    ok = client.submit(dict(scene=good, **t.SMALL))["id"]
+    assert client.wait_job(ok)["state"] == "done"

@@ -4,7 +4,9 @@ import json
 import os
 import re
 import threading
+import time
 
+import numpy as np
 import pytest
 
 import tessera_e2e as t
@@ -55,7 +57,7 @@ def test_job_lifecycle_status_and_list(client):
     assert jobs[1]["seed"] == 5 and jobs[1]["strategy"] == "bsdf" and jobs[1]["priority"] == -1
     assert client.job(first["id"]) == jobs[0], "a finished job's status no longer changes"
     # A different seed renders different pixels.
-    assert not t.np.array_equal(client.rgb(first["id"]), client.rgb(second["id"]))
+    assert not np.array_equal(client.rgb(first["id"]), client.rgb(second["id"]))
 
 
 BAD_JOBS = [
@@ -138,7 +140,7 @@ def test_images_while_running_and_after(client):
     mid = client.rgb(job)
     after = client.job(job)
     assert mid.shape == (32, 48, 3)
-    assert t.np.isfinite(mid).all() and (mid >= 0).all()
+    assert np.isfinite(mid).all() and (mid >= 0).all()
     assert mid.max() > 0, "the progressive image must already show the light"
     png = client.get("/api/v1/jobs/%s/image.png?exposure=1.5" % job)
     assert png.status == 200 and png.header("Content-Type") == "image/png"
@@ -152,7 +154,7 @@ def test_images_while_running_and_after(client):
     image = client.rgb(job)
     t.assert_same_bits(image, t.reference_for(spec, "cornell.glb"), "finished job vs offline render")
     if st["samples_done"] < 128 and after["samples_done"] < 128:
-        assert not t.np.array_equal(mid, image), "the image fetched while running had fewer samples"
+        assert not np.array_equal(mid, image), "the image fetched while running had fewer samples"
     dark = client.get("/api/v1/jobs/%s/image.png?exposure=-4" % job)
     bright = client.get("/api/v1/jobs/%s/image.png?exposure=4" % job)
     plain = client.get("/api/v1/jobs/%s/image.png" % job)
@@ -266,12 +268,12 @@ def test_workers_endpoint(start_server):
     c = s.client
     job = c.submit(dict(scene=c.scene_id(), **t.SMALL))["id"]
     assert c.wait_job(job)["state"] == "done"
-    deadline = t.time.time() + 5  # heartbeats (1 s) settle the counts
+    deadline = time.time() + 5  # heartbeats (1 s) settle the counts
     while True:
         ws = c.workers()
-        if sum(w["tasks_done"] for w in ws) == 20 or t.time.time() > deadline:
+        if sum(w["tasks_done"] for w in ws) == 20 or time.time() > deadline:
             break
-        t.time.sleep(0.1)
+        time.sleep(0.1)
     assert all(w["threads"] >= 1 for w in ws), ws
     assert sum(w["tasks_done"] for w in ws) == 20, ws
     assert all(w["tasks_held"] == 0 and w["busy_task"] == "" for w in ws), ws

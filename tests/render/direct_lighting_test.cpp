@@ -351,15 +351,19 @@ class PhongAlbedoTable {
     const dvec3 R = 2.0 * glm::dot(n, wo) * n - wo;
     const dvec3 T = glm::normalize(glm::cross(R, dvec3(0, 1, 0))), B = glm::cross(R, T);
     const int na = 400, np = 400;
+    // Only wi.z = cos(theta_i) matters: cos(alpha) R.z + sin(alpha) (cos(phi) T.z + sin(phi) B.z).
+    std::vector<double> aroundZ(np);
+    for (int p = 0; p < np; ++p) {
+      const double phi = 2.0 * M_PI * (p + 0.5) / np;
+      aroundZ[p] = std::cos(phi) * T.z + std::sin(phi) * B.z;
+    }
     double sum = 0.0;
     for (int a = 0; a < na; ++a) {
-      const double alpha = 0.5 * M_PI * (a + 0.5) / na;
-      const double lobe = (e + 2.0) / (2.0 * M_PI) * std::pow(std::cos(alpha), e) * std::sin(alpha);
-      for (int p = 0; p < np; ++p) {
-        const double phi = 2.0 * M_PI * (p + 0.5) / np;
-        const dvec3 wi = std::cos(alpha) * R + std::sin(alpha) * (std::cos(phi) * T + std::sin(phi) * B);
-        sum += lobe * std::max(0.0, wi.z);
-      }
+      const double alpha = 0.5 * M_PI * (a + 0.5) / na, ca = std::cos(alpha), sa = std::sin(alpha);
+      const double lobe = (e + 2.0) / (2.0 * M_PI) * std::pow(ca, e) * sa;
+      double ring = 0.0;
+      for (int p = 0; p < np; ++p) ring += std::max(0.0, ca * R.z + sa * aroundZ[p]);
+      sum += lobe * ring;
     }
     return sum * (0.5 * M_PI / na) * (2.0 * M_PI / np);
   }

@@ -16,8 +16,8 @@
 // Tolerances: the estimate is the mean over pixels of i.i.d. samples
 // (SamplerKind::Independent), so its variance is the sum of the per-pixel
 // variances of the mean over N^2. We accept |mean - expected| < 4.5 sigma
-// (two-sided normal p = 7e-6 per check, about 2e-4 for all checks of this
-// file together), plus two deterministic allowances that are computed, not
+// (two-sided normal p = 7e-6 per check; with about a hundred independent
+// checks in this file, under 1e-3 for all of them together), plus two deterministic allowances that are computed, not
 // tuned:
 //  - float rounding of the per-sample arithmetic, 1e-5 relative;
 //  - the tessellation: addSphere interpolates vertex normals, and a sampled
@@ -136,7 +136,7 @@ std::string describe(const RegionEstimate& r, int k, double expectedLow, double 
   return out.str();
 }
 
-// Checks lowBias <= E <= highBias within kSigmas sigma plus rounding.
+// Checks low <= E[estimate] <= high, up to kSigmas sigma plus rounding.
 void expectWithin(const RegionEstimate& r, double low, double high) {
   for (int k = 0; k < 3; ++k) {
     const double sigma = std::sqrt(r.variance[k]);

@@ -370,7 +370,9 @@ void expectMarkedTexelSeenDirectly(const MappingCase& c, float rotationDeg) {
   SCOPED_TRACE(std::string(probeMappingName(c.mapping)) + " rotation " + std::to_string(rotationDeg));
   ASSERT_GT(predicted.total, 0.0);
   ASSERT_GT(seen.total, 0.0) << "the marked texel is not in view";
-  // The texel's centre projects within a pixel of both centroids.
+  // Where the texel's centre projects: within a pixel of the blob's centroid
+  // (a texel spans about 4 pixels, so any error in the mapping's conventions
+  // moves the blob by several; the centroid itself is 0.03 px noisy).
   EXPECT_LT(glm::length(seen.centroid - centre), 1.0) << seen.centroid.x << ", " << seen.centroid.y << " vs texel centre "
                                                        << centre.x << ", " << centre.y;
   // The jittered coverage against the predicted one: 4.5 sigma (per axis;
@@ -435,6 +437,8 @@ TEST_P(ProbeMappingTest, MarkedTexelReflectsAtTheMirrorPoint) {
     const dvec2 expected = project(cam, mirrored, size, size);
     SCOPED_TRACE(std::string(probeMappingName(c.mapping)) + " " + strategyName(strategy));
     ASSERT_GT(seen.total, 0.0) << "no reflection in view";
+    // Within a pixel (the texel spans about 4): the lobe, 0.6 degrees wide, blurs
+    // the reflection symmetrically about the mirror direction.
     EXPECT_LT(glm::length(seen.centroid - expected), 1.0)
         << seen.centroid.x << ", " << seen.centroid.y << " vs mirror point " << expected.x << ", " << expected.y;
     // Seen directly the texel would be far from there (the camera looks down).
