@@ -33,6 +33,7 @@ find_program(Python3_EXECUTABLE NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)
 
 # Scenes and probes the demo, tests and benchmarks use: generated, never downloaded.
 set(TESSERA_SCENES_DIR ${CMAKE_BINARY_DIR}/scenes)

@@ -23,6 +23,7 @@ TraceResult traceAll(const std::vector<CompactRay>& pool, uint64_t count, int th
   const uint64_t poolSize = pool.size();
   std::atomic<uint64_t> hits{0};
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  const double cpuStart = processCpuSeconds();
   const auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<uint64_t>(0, count, kGrain), [&](const tbb::blocked_range<uint64_t>& r) {
@@ -38,6 +39,7 @@ TraceResult traceAll(const std::vector<CompactRay>& pool, uint64_t count, int th
     });
   });
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.cpuSeconds = processCpuSeconds() - cpuStart;
   result.hits = hits.load();
   return result;
 }

@@ -7,6 +7,8 @@
 // parallel_for, so that neither random numbers nor shading are timed.
 #include <embree3/rtcore.h>
 
+#include <time.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -21,8 +23,17 @@ struct CompactRay {
   float tfar;
 };
 
+// CPU time of the whole process (all threads), in seconds. On a loaded
+// machine it is steadier than wall time, which counts the waits for a core.
+inline double processCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 struct TraceResult {
-  double seconds = 0.0;
+  double seconds = 0.0;     // wall
+  double cpuSeconds = 0.0;  // process CPU time over the same span
   uint64_t rays = 0;
   uint64_t hits = 0;  // rays that hit something (intersect) or were blocked (occluded)
   double mraysPerSecond() const { return seconds > 0.0 ? double(rays) / seconds * 1e-6 : 0.0; }

@@ -135,6 +135,7 @@ bench::TraceResult wrappedTrace(const tessera::Scene& scene, const std::vector<b
   if (pool.empty() || count == 0) return result;
   std::atomic<uint64_t> hits{0};
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  const double cpuStart = bench::processCpuSeconds();
   const auto start = std::chrono::steady_clock::now();
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<uint64_t>(0, count, 4096), [&](const tbb::blocked_range<uint64_t>& r) {
@@ -156,6 +157,7 @@ bench::TraceResult wrappedTrace(const tessera::Scene& scene, const std::vector<b
     });
   });
   result.seconds = seconds(start, std::chrono::steady_clock::now());
+  result.cpuSeconds = bench::processCpuSeconds() - cpuStart;
   result.hits = hits.load();
   return result;
 }
@@ -166,6 +168,7 @@ struct Row {
   double renderMs = 0, renderMsMin = 0, renderMsMax = 0;
   uint64_t paths = 0, intersect = 0, occluded = 0;
   double rawIntersectS = 0, rawOccludedS = 0, wrapIntersectS = 0, wrapOccludedS = 0;
+  double renderCpuS = 0, rawCpuS = 0;  // CPU seconds: render; raw intersect + occluded
   double rawHitFraction = 0, rawBlockedFraction = 0;
 
   double renderS() const { return renderMs * 1e-3; }
@@ -177,6 +180,8 @@ struct Row {
   double rawMix() const { return rate(rays(), rawIntersectS + rawOccludedS); }
   double wrapMix() const { return rate(rays(), wrapIntersectS + wrapOccludedS); }
   double efficiency() const { return rawMix() > 0 ? raysPerS() / rawMix() : 0.0; }
+  double efficiencyCpu() const { return renderCpuS > 0 ? rawCpuS / renderCpuS : 0.0; }
+  double pathsPerCpuS() const { return renderCpuS > 0 ? paths / renderCpuS : 0.0; }
 };
 
 Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind sampler) {
@@ -210,14 +215,16 @@ Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind s
   bench::flattenGeometry(*scene, positions, indices);
   const bench::RawEmbreeScene raw(positions, indices);
 
-  std::vector<double> renderMs, ri, ro, wi, wo;
+  std::vector<double> renderMs, ri, ro, wi, wo, renderCpu, rawCpu;
   std::vector<bench::CompactRay> intersectPool, occludedPool;
   row.load = loadAverage();
   for (int rep = 0; rep < opt.repeat; ++rep) {
     tessera::PathCounters counters;
+    const double c0 = bench::processCpuSeconds();
     const auto t0 = std::chrono::steady_clock::now();
     const tessera::Film film = tessera::renderImage(*scene, settings, 32, opt.threads, {}, &counters);
     const auto t1 = std::chrono::steady_clock::now();
+    renderCpu.push_back(bench::processCpuSeconds() - c0);
     renderMs.push_back(seconds(t0, t1) * 1e3);
     row.paths = counters.paths;
     row.intersect = counters.rays.intersect;
@@ -239,6 +246,7 @@ Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind s
     ro.push_back(b.seconds);
     wi.push_back(c.seconds);
     wo.push_back(d.seconds);
+    rawCpu.push_back(a.cpuSeconds + b.cpuSeconds);
     row.rawHitFraction = a.rays ? double(a.hits) / a.rays : 0.0;
     row.rawBlockedFraction = b.rays ? double(b.hits) / b.rays : 0.0;
   }
@@ -249,6 +257,8 @@ Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind s
   row.rawOccludedS = median(ro);
   row.wrapIntersectS = median(wi);
   row.wrapOccludedS = median(wo);
+  row.renderCpuS = median(renderCpu);
+  row.rawCpuS = median(rawCpu);
   return row;
 }
 
@@ -265,8 +275,10 @@ void print(const Options& opt, const Row& r) {
               100 * r.rawHitFraction, 100 * r.rawBlockedFraction);
   std::printf("  Scene wrapper intersect %7.2f Mrays/s  occluded %7.2f Mrays/s  same mix %7.2f Mrays/s\n",
               M(Row::rate(r.intersect, r.wrapIntersectS)), M(Row::rate(r.occluded, r.wrapOccludedS)), M(r.wrapMix()));
-  std::printf("  efficiency    %.1f%% of raw Embree rays/s (tracing alone would take %.1f of the %.1f ms)\n\n",
+  std::printf("  efficiency    %.1f%% of raw Embree rays/s (tracing alone would take %.1f of the %.1f ms)\n",
               100 * r.efficiency(), (r.rawIntersectS + r.rawOccludedS) * 1e3, r.renderMs);
+  std::printf("  CPU time      render %.2f s (%.3f Mpaths per CPU-second), raw Embree %.2f s: efficiency %.1f%%\n\n",
+              r.renderCpuS, M(r.pathsPerCpuS()), r.rawCpuS, 100 * r.efficiencyCpu());
 }
 
 void writeCsv(const Options& opt, const std::vector<Row>& rows, int threads) {
@@ -275,17 +287,18 @@ void writeCsv(const Options& opt, const std::vector<Row>& rows, int threads) {
   f << "scene,sampler,triangles,width,height,spp,threads,repeats,render_ms,render_ms_min,render_ms_max,mpaths_per_s,"
        "mrays_per_s,intersect_rays,occluded_rays,rays_per_path,raw_intersect_mrays_s,raw_occluded_mrays_s,"
        "raw_mix_mrays_s,wrapped_intersect_mrays_s,wrapped_occluded_mrays_s,wrapped_mix_mrays_s,efficiency,"
-       "loadavg_1m\n";
+       "render_cpu_s,raw_cpu_s,mpaths_per_cpu_s,efficiency_cpu,loadavg_1m\n";
   for (const Row& r : rows) {
     char line[1024];
     std::snprintf(line, sizeof line,
-                  "%s,%s,%zu,%d,%d,%u,%d,%d,%.3f,%.3f,%.3f,%.4f,%.4f,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%s\n",
+                  "%s,%s,%zu,%d,%d,%u,%d,%d,%.3f,%.3f,%.3f,%.4f,%.4f,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%s\n",
                   r.scene.c_str(), r.sampler.c_str(), r.triangles, opt.width, opt.height, opt.spp, threads, opt.repeat, r.renderMs,
                   r.renderMsMin, r.renderMsMax, r.pathsPerS() * 1e-6, r.raysPerS() * 1e-6,
                   (unsigned long long)r.intersect, (unsigned long long)r.occluded, r.raysPerPath(),
                   Row::rate(r.intersect, r.rawIntersectS) * 1e-6, Row::rate(r.occluded, r.rawOccludedS) * 1e-6,
                   r.rawMix() * 1e-6, Row::rate(r.intersect, r.wrapIntersectS) * 1e-6,
-                  Row::rate(r.occluded, r.wrapOccludedS) * 1e-6, r.wrapMix() * 1e-6, r.efficiency(),
+                  Row::rate(r.occluded, r.wrapOccludedS) * 1e-6, r.wrapMix() * 1e-6, r.efficiency(), r.renderCpuS,
+                  r.rawCpuS, r.pathsPerCpuS() * 1e-6, r.efficiencyCpu(),
                   r.load.substr(0, r.load.find(' ')).c_str());
     f << line;
   }

@@ -51,15 +51,15 @@ echo
 echo "== summary (load average now $(cut -d' ' -f1-3 /proc/loadavg))"
 if [ -s "$OUT/render_bench.csv" ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-    { printf "  %-20s %4dx%-4d %4d spp  %8.1f ms  %6.3f Mpaths/s  %6.2f Mrays/s  raw Embree %6.2f Mrays/s  efficiency %5.1f%%\n",
-        $c["scene"], $c["width"], $c["height"], $c["spp"], $c["render_ms"], $c["mpaths_per_s"], $c["mrays_per_s"],
-        $c["raw_mix_mrays_s"], 100 * $c["efficiency"] }' "$OUT/render_bench.csv"
+    { printf "  %-19s %-11s %4dx%-4d %3d spp %8.1f ms %6.3f Mpaths/s %6.2f Mrays/s  raw Embree %6.2f Mrays/s  efficiency %5.1f%% (CPU time %5.1f%%)\n",
+        $c["scene"], $c["sampler"], $c["width"], $c["height"], $c["spp"], $c["render_ms"], $c["mpaths_per_s"],
+        $c["mrays_per_s"], $c["raw_mix_mrays_s"], 100 * $c["efficiency"], 100 * $c["efficiency_cpu"] }' "$OUT/render_bench.csv"
 fi
 if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-    { printf "  %-8s %-34s wall %7.2f s (x%5.2f Mitsuba)  relMSE %.2e  time*relMSE %.2e\n",
-        $c["renderer"], $c["config"], $c["process_s"], $c["wall_ratio_vs_mitsuba"], $c["relmse"],
-        $c["time_x_relmse_process"]; a = $c["means_agreement_pct"] }
+    { printf "  %-8s %-34s wall %7.2f s (x%5.2f Mitsuba), CPU %7.2f s (x%5.2f)  relMSE %.2e  wall*relMSE %.2e\n",
+        $c["renderer"], $c["config"], $c["process_s"], $c["wall_ratio_vs_mitsuba"], $c["cpu_s"],
+        $c["cpu_ratio_vs_mitsuba"], $c["relmse"], $c["time_x_relmse_process"]; a = $c["means_agreement_pct"] }
     END { printf "  converged image means, Tessera vs Mitsuba: %+.3f%%\n", a }' "$OUT/mitsuba_compare.csv"
 fi
 echo "results in $OUT"

@@ -1,6 +1,5 @@
 # The render service: HTTP API, scheduler, queue backends, storage.
 add_library(tessera_service STATIC
-  storage/sha256.cpp
   storage/files.cpp
   storage/asset_store.cpp
   storage/validator.cpp
@@ -9,6 +8,8 @@ add_library(tessera_service STATIC
   jobs/job_store.cpp
   jobs/scheduler.cpp
   queue/embedded_queue.cpp
+  queue/redis_queue.cpp
+  queue/local_workers.cpp
   http/api.cpp
   http/metrics.cpp
 )

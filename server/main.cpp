@@ -7,6 +7,8 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <thread>
 
 #include <httplib.h>
@@ -17,6 +19,8 @@
 #include "jobs/job_store.h"
 #include "jobs/scheduler.h"
 #include "queue/embedded_queue.h"
+#include "queue/local_workers.h"
+#include "queue/redis_queue.h"
 #include "render/errors.h"
 #include "storage/asset_store.h"
 #include "storage/files.h"
@@ -76,8 +80,14 @@ int run(int argc, char** argv) {
     throw InputError("command line", "refusing to listen on " + host + " without --token-file (anyone could submit jobs)");
 
   const std::string queueKind = args.get("--queue", "embedded");
-  if (queueKind != "embedded")
-    throw InputError("command line", "--queue " + queueKind + ": only the embedded queue is available in this build");
+  std::optional<tessera::redis::Address> redisAddress;
+  if (queueKind != "embedded") {
+    try {
+      redisAddress = tessera::redis::parseUrl(queueKind);
+    } catch (const std::invalid_argument& e) {
+      throw InputError("command line", std::string("--queue: ") + e.what() + " (or 'embedded')");
+    }
+  }
 
   const std::string dataDir = std::filesystem::absolute(args.get("--data", "tessera-data")).string();
   tessera::makeDirectories(dataDir);
@@ -105,7 +115,27 @@ int run(int argc, char** argv) {
   validator.workerBinary = q.workerBinary;
   tessera::AssetStore assets(dataDir, validator);
   tessera::JobStore store(dataDir);
-  tessera::EmbeddedQueue queue(q);
+  std::unique_ptr<tessera::WorkQueue> queuePtr;
+  std::unique_ptr<tessera::LocalWorkers> localFarmWorkers;
+  if (redisAddress) {
+    tessera::RedisQueueOptions r;
+    r.address = *redisAddress;
+    r.leaseSeconds = q.leaseSeconds;
+    queuePtr = std::make_unique<tessera::RedisQueue>(r);
+    if (q.workers > 0) {
+      // Local workers join the farm like any other host's.
+      std::vector<std::string> argv = {q.workerBinary, "--server", "http://" + (host == "0.0.0.0" ? std::string("127.0.0.1") : host) + ":" + std::to_string(port),
+                                       "--queue", queueKind, "--lease-seconds", std::to_string(q.leaseSeconds),
+                                       "--cache", dataDir + "/worker-cache"};
+      if (q.threadsPerWorker > 0) argv.insert(argv.end(), {"--threads", std::to_string(q.threadsPerWorker)});
+      else argv.insert(argv.end(), {"--threads", std::to_string(std::max(1, int(std::thread::hardware_concurrency()) / q.workers))});
+      if (auto file = args.get("--token-file")) argv.insert(argv.end(), {"--token-file", std::filesystem::absolute(*file).string()});
+      localFarmWorkers = std::make_unique<tessera::LocalWorkers>(argv, q.workers);
+    }
+  } else {
+    queuePtr = std::make_unique<tessera::EmbeddedQueue>(q);
+  }
+  tessera::WorkQueue& queue = *queuePtr;
   tessera::Scheduler scheduler(queue, store, assets);
   scheduler.restore();
 
@@ -119,10 +149,12 @@ int run(int argc, char** argv) {
   signal(SIGINT, onSignal);
   signal(SIGTERM, onSignal);
   queue.start(&scheduler);
-  std::fprintf(stderr, "tessera-server: listening on http://%s:%d/ (data %s, %d embedded worker(s))\n", host.c_str(),
-               port, dataDir.c_str(), q.workers);
+  if (localFarmWorkers) localFarmWorkers->start();
+  std::fprintf(stderr, "tessera-server: listening on http://%s:%d/ (data %s, queue %s, %d local worker(s))\n",
+               host.c_str(), port, dataDir.c_str(), queueKind.c_str(), q.workers);
   server.listen_after_bind();
   gStopping = true;
+  if (localFarmWorkers) localFarmWorkers->stop();
   queue.stop();
   return 0;
 }

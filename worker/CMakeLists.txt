@@ -38,9 +38,11 @@ add_library(tessera_worker_service STATIC
   service/render_task.cpp
   service/task_runner.cpp
   service/pipe_worker.cpp
+  service/asset_cache.cpp
+  service/farm_worker.cpp
 )
 target_include_directories(tessera_worker_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/service)
-target_link_libraries(tessera_worker_service PUBLIC tessera_render tessera_proto)
+target_link_libraries(tessera_worker_service PUBLIC tessera_render tessera_proto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 
 add_library(tessera_cli_arguments STATIC cli/arguments.cpp)
 target_include_directories(tessera_cli_arguments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

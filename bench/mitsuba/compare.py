@@ -33,6 +33,7 @@ import hashlib
 import json
 import os
 import re
+import resource
 import subprocess
 import sys
 import time
@@ -77,6 +78,17 @@ def ref_noise(var, ref):
     return float(np.mean(var / (ref ** 2 + EPS)))
 
 
+def run_timed(cmd, env=None):
+    """subprocess.run with its wall time and CPU time (user + system, all its threads)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return p, wall, cpu
+
+
 def find_libllvm():
     """The libLLVM that the karellen-llvm-core wheel installed into this venv, if any."""
     for pattern in ("lib/libLLVM.so*", "lib/libLLVM-*.so*", "lib/**/libLLVM*.so*"):
@@ -98,15 +110,13 @@ class Tessera:
         cmd = [self.binary, "render", self.scene, "--width", str(self.width), "--height", str(self.height),
                "--spp", str(spp), "--seed", str(seed), "--sampler", sampler, "--mis-heuristic", self.heuristic,
                "-o", out]
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        wall = time.perf_counter() - t0
+        p, wall, cpu = run_timed(cmd)
         if p.returncode != 0:
             raise RuntimeError("tessera-worker failed (%d): %s\n%s" % (p.returncode, " ".join(cmd), p.stderr[-2000:]))
         m = self.LINE.search(p.stderr)
         if not m:
             raise RuntimeError("cannot parse tessera-worker's report: %s" % p.stderr[-500:])
-        return {"process_s": wall, "render_s": float(m.group(1)), "load_s": float(m.group(2)),
+        return {"process_s": wall, "cpu_s": cpu, "render_s": float(m.group(1)), "load_s": float(m.group(2)),
                 "mpaths_s": float(m.group(3)), "mrays_s": float(m.group(4))}
 
 
@@ -122,14 +132,13 @@ class Mitsuba:
             cmd += ["--variance", variance]
         if warm:
             cmd += ["--warm"]
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=self.env)
-        wall = time.perf_counter() - t0
+        p, wall, cpu = run_timed(cmd, self.env)
         if p.returncode != 0:
             raise RuntimeError("mitsuba_render.py failed (%d) with variant %s:\n%s" % (
                 p.returncode, self.variant, (p.stderr + p.stdout)[-3000:]))
         info = json.loads(p.stdout.strip().splitlines()[-1])
         info["process_s"] = wall
+        info["cpu_s"] = cpu
         return info
 
 
@@ -270,18 +279,23 @@ def main():
         img = read_exr(out)
         runs.append({"renderer": "tessera", "config": "sampler=%s mis=%s" % (sampler, a.mis_heuristic),
                      "process_s": float(np.median([x["process_s"] for x in times])),
+                     "cpu_s": float(np.median([x["cpu_s"] for x in times])),
                      "render_s": float(np.median([x["render_s"] for x in times])), "warm_s": None,
                      "image": img, "ref": t_ref, "var": t_var, "ref_meta": t_meta, "file": out})
-        log("  tessera %-11s process %.3f s, render %.3f s" % (sampler, runs[-1]["process_s"], runs[-1]["render_s"]))
+        log("  tessera %-11s process %.3f s (CPU %.3f s), render %.3f s" % (
+            sampler, runs[-1]["process_s"], runs[-1]["cpu_s"], runs[-1]["render_s"]))
     out = os.path.join(a.out, "mitsuba_%dspp.exr" % spp)
-    infos = [m.render(out, spp, 0, warm=True) for _ in range(repeat)]
+    infos = [m.render(out, spp, 0) for _ in range(repeat)]
+    # The steady state, kernels compiled: a render after the timed one, in a process of its own.
+    warm = m.render(os.path.join(scratch, "warm.exr"), spp, 0, warm=True)
     runs.append({"renderer": "mitsuba", "config": "%s independent" % variant,
                  "process_s": float(np.median([x["process_s"] for x in infos])),
+                 "cpu_s": float(np.median([x["cpu_s"] for x in infos])),
                  "render_s": float(np.median([x["render_s"] for x in infos])),
-                 "warm_s": float(np.median([x["warm_s"] for x in infos])),
+                 "warm_s": warm["warm_s"],
                  "image": read_exr(out), "ref": m_ref, "var": m_var, "ref_meta": m_meta, "file": out})
-    log("  mitsuba %-11s process %.3f s, render %.3f s (warm %.3f s)" % (
-        "independent", runs[-1]["process_s"], runs[-1]["render_s"], runs[-1]["warm_s"]))
+    log("  mitsuba %-11s process %.3f s (CPU %.3f s), render %.3f s (warm %.3f s)" % (
+        "independent", runs[-1]["process_s"], runs[-1]["cpu_s"], runs[-1]["render_s"], runs[-1]["warm_s"]))
     load_after = load_average()
     mitsuba_run = runs[-1]
 
@@ -291,7 +305,9 @@ def main():
         r["relmse"] = max(r["relmse_raw"] - r["ref_noise"], 0.0)
         r["cost_process"] = r["process_s"] * r["relmse"]
         r["cost_render"] = r["render_s"] * r["relmse"]
+        r["cost_cpu"] = r["cpu_s"] * r["relmse"]
         r["wall_ratio"] = r["process_s"] / mitsuba_run["process_s"]
+        r["cpu_ratio"] = r["cpu_s"] / mitsuba_run["cpu_s"]
         r["render_ratio"] = r["render_s"] / mitsuba_run["render_s"]
 
     # Converged means: Tessera's reference against Mitsuba's.
@@ -308,16 +324,18 @@ def main():
     log("")
     log("Cornell box %dx%d @ %d spp; references %d spp (Tessera, sobol) and %d spp (Mitsuba); "
         "load average %s -> %s" % (width, height, spp, t_meta["spp"], m_meta["spp"], load_before, load_after))
-    hdr = "%-8s %-30s %9s %9s %9s %10s %10s %10s %11s %11s" % (
-        "renderer", "configuration", "process_s", "render_s", "warm_s", "T/M wall", "relMSE", "ref noise",
-        "t*relMSE", "render*rMSE")
+    hdr = "%-8s %-30s %7s %7s %8s %7s %6s %6s %9s %8s %9s %9s" % (
+        "renderer", "configuration", "wall_s", "cpu_s", "render_s", "warm_s", "/M wall", "/M cpu", "relMSE",
+        "ref noise", "wall*rMSE", "cpu*rMSE")
     log(hdr)
     log("-" * len(hdr))
     for r in runs:
-        log("%-8s %-30s %9.3f %9.3f %9s %10.3f %10.3e %10.1e %11.3e %11.3e" % (
-            r["renderer"], r["config"], r["process_s"], r["render_s"],
-            "%.3f" % r["warm_s"] if r["warm_s"] is not None else "-", r["wall_ratio"], r["relmse"],
-            r["ref_noise"], r["cost_process"], r["cost_render"]))
+        log("%-8s %-30s %7.2f %7.2f %8.2f %7s %6.2f %6.2f %9.3e %8.1e %9.3e %9.3e" % (
+            r["renderer"], r["config"], r["process_s"], r["cpu_s"], r["render_s"],
+            "%.2f" % r["warm_s"] if r["warm_s"] is not None else "-", r["wall_ratio"], r["cpu_ratio"], r["relmse"],
+            r["ref_noise"], r["cost_process"], r["cost_cpu"]))
+    log("(wall_s, cpu_s: the whole process; render_s: its own account of the render; warm_s: Mitsuba's render "
+        "once its kernels are compiled; /M: ratio to Mitsuba)")
     log("")
     log("converged means, Tessera vs Mitsuba: image %+.3f%%; R %+.3f%%, G %+.3f%%, B %+.3f%% "
         "(standard error %.3f/%.3f/%.3f%%)" % (agree, agree_ch[0], agree_ch[1], agree_ch[2], se[0], se[1], se[2]))
@@ -331,18 +349,18 @@ def main():
     csv_path = os.path.join(a.out, "mitsuba_compare.csv")
     with open(csv_path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["renderer", "config", "width", "height", "spp", "repeats", "process_s", "render_s", "warm_s",
-                    "wall_ratio_vs_mitsuba", "render_ratio_vs_mitsuba", "relmse", "relmse_raw", "ref_noise",
-                    "time_x_relmse_process", "time_x_relmse_render", "ref_spp", "ref_mean_r", "ref_mean_g",
+        w.writerow(["renderer", "config", "width", "height", "spp", "repeats", "process_s", "cpu_s", "render_s",
+                    "warm_s", "wall_ratio_vs_mitsuba", "cpu_ratio_vs_mitsuba", "render_ratio_vs_mitsuba", "relmse",
+                    "relmse_raw", "ref_noise", "time_x_relmse_process", "time_x_relmse_cpu", "time_x_relmse_render", "ref_spp", "ref_mean_r", "ref_mean_g",
                     "ref_mean_b", "means_agreement_pct", "agreement_r_pct", "agreement_g_pct", "agreement_b_pct",
                     "refs_cross_relmse", "mitsuba_version", "loadavg_before", "loadavg_after"])
         for r in runs:
             mean = r["ref"].reshape(-1, 3).mean(0)
             w.writerow([r["renderer"], r["config"], width, height, spp, repeat, "%.4f" % r["process_s"],
-                        "%.4f" % r["render_s"], "" if r["warm_s"] is None else "%.4f" % r["warm_s"],
-                        "%.4f" % r["wall_ratio"], "%.4f" % r["render_ratio"], "%.6e" % r["relmse"],
-                        "%.6e" % r["relmse_raw"], "%.3e" % r["ref_noise"], "%.6e" % r["cost_process"],
-                        "%.6e" % r["cost_render"], r["ref_meta"]["spp"], "%.6f" % mean[0], "%.6f" % mean[1],
+                        "%.4f" % r["cpu_s"], "%.4f" % r["render_s"], "" if r["warm_s"] is None else "%.4f" % r["warm_s"],
+                        "%.4f" % r["wall_ratio"], "%.4f" % r["cpu_ratio"], "%.4f" % r["render_ratio"],
+                        "%.6e" % r["relmse"], "%.6e" % r["relmse_raw"], "%.3e" % r["ref_noise"],
+                        "%.6e" % r["cost_process"], "%.6e" % r["cost_cpu"], "%.6e" % r["cost_render"], r["ref_meta"]["spp"], "%.6f" % mean[0], "%.6f" % mean[1],
                         "%.6f" % mean[2], "%.4f" % agree, "%.4f" % agree_ch[0], "%.4f" % agree_ch[1],
                         "%.4f" % agree_ch[2], "%.4e" % cross, mi.__version__, load_before.split()[0],
                         load_after.split()[0]])

@@ -150,6 +150,11 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     if (!bytes) throw notFound("scene '" + std::string(req.matches[1]) + "' does not exist");
     res.set_content(*bytes, bytes->compare(0, 4, "glTF") == 0 ? "model/gltf-binary" : "model/gltf+json");
   }));
+  server.Get(R"(/api/v1/scenes/([^/]+)/files/([^/]+))", guarded([&assets](const Request& req, Response& res) {
+    auto bytes = assets.sceneFile(req.matches[1], req.matches[2]);
+    if (!bytes) throw notFound("scene '" + std::string(req.matches[1]) + "' has no file '" + std::string(req.matches[2]) + "'");
+    res.set_content(*bytes, "application/octet-stream");
+  }));
   server.Get(R"(/api/v1/probes/([^/]+)/data)", guarded([&assets](const Request& req, Response& res) {
     auto bytes = assets.probeBytes(req.matches[1]);
     if (!bytes) throw notFound("probe '" + std::string(req.matches[1]) + "' does not exist");

@@ -8,6 +8,7 @@
 
 #include "files.h"
 #include "service_error.h"
+#include "content_id.h"
 #include "sha256.h"
 
 namespace tessera {
@@ -16,7 +17,7 @@ namespace fs = std::filesystem;
 
 nlohmann::json SceneInfo::toJson() const {
   return {{"id", id}, {"file", fileName}, {"triangles", triangles}, {"emitters", emitters}, {"cameras", cameras},
-          {"warnings", warnings}};
+          {"warnings", warnings}, {"files", files}};
 }
 
 nlohmann::json ProbeInfo::toJson() const {
@@ -86,6 +87,7 @@ SceneInfo sceneFromJson(const nlohmann::json& j) {
   s.emitters = j.at("emitters");
   s.cameras = j.at("cameras");
   s.warnings = j.at("warnings").get<std::vector<std::string>>();
+  s.files = j.value("files", std::vector<std::string>{s.fileName});
   return s;
 }
 
@@ -113,7 +115,7 @@ SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
   std::vector<UploadedFile> sorted = files;
   std::sort(sorted.begin(), sorted.end(), [](const UploadedFile& a, const UploadedFile& b) { return a.name < b.name; });
   const UploadedFile* main = nullptr;
-  Sha256 hash;
+  std::vector<NamedBytes> named;
   for (size_t i = 0; i < sorted.size(); ++i) {
     const UploadedFile& f = sorted[i];
     if (!isSafeFileName(f.name))
@@ -124,16 +126,11 @@ SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
       if (main) throw badRequest("more than one .gltf/.glb file in the upload");
       main = &f;
     }
-    if (sorted.size() > 1) {
-      hash.update(f.name);
-      hash.update("\0", 1);
-      hash.update(std::to_string(f.bytes.size()));
-      hash.update("\0", 1);
-    }
-    hash.update(f.bytes);
+    if (f.name == "meta.json") throw badRequest("'meta.json' is a reserved file name");
+    named.push_back({f.name, f.bytes});
   }
   if (!main) throw badRequest("the upload has no .gltf or .glb file");
-  const std::string id = hash.hexDigest();
+  const std::string id = contentId(named);
   if (auto existing = scene(id)) return *existing;
 
   const std::string tmp = uniqueTempDir(dataDir_);
@@ -147,6 +144,7 @@ SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
     info.emitters = stats.at("emitters");
     info.cameras = stats.at("cameras");
     info.warnings = stats.at("warnings").get<std::vector<std::string>>();
+    for (const UploadedFile& f : sorted) info.files.push_back(f.name);
     writeFileAtomic(tmp + "/meta.json", info.toJson().dump(1));
     std::lock_guard<std::mutex> lock(mutex_);
     publish(tmp, dataDir_ + "/scenes/" + id);
@@ -198,6 +196,15 @@ std::optional<std::string> AssetStore::sceneBytes(const std::string& id) const {
   auto info = scene(id);
   std::string bytes;
   if (!info || !readFile(dataDir_ + "/scenes/" + id + "/" + info->fileName, bytes)) return std::nullopt;
+  return bytes;
+}
+
+std::optional<std::string> AssetStore::sceneFile(const std::string& id, const std::string& name) const {
+  auto info = scene(id);
+  std::string bytes;
+  if (!info || std::find(info->files.begin(), info->files.end(), name) == info->files.end() ||
+      !readFile(dataDir_ + "/scenes/" + id + "/" + name, bytes))
+    return std::nullopt;
   return bytes;
 }
 

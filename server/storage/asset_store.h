@@ -23,6 +23,7 @@ struct SceneInfo {
   std::string id, fileName;
   size_t triangles = 0, emitters = 0, cameras = 0;
   std::vector<std::string> warnings;
+  std::vector<std::string> files;  // every stored file of the scene (the main one included)
   nlohmann::json toJson() const;
 };
 
@@ -47,6 +48,8 @@ class AssetStore {
   // The stored bytes of the main file (the .glb/.gltf or the probe image).
   std::optional<std::string> sceneBytes(const std::string& id) const;
   std::optional<std::string> probeBytes(const std::string& id) const;
+  // One stored file of a multi-file scene (as listed in SceneInfo::files).
+  std::optional<std::string> sceneFile(const std::string& id, const std::string& name) const;
 
   const std::string& dataDir() const { return dataDir_; }
 

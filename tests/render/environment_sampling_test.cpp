@@ -191,19 +191,23 @@ class ProbeCellHistogram {
 
  private:
   // Adaptive 3-point Gauss-Legendre in 1D: halves an interval until its
-  // estimate agrees with the sum over its halves to 1e-9 relative.
+  // estimate agrees with the sum over its halves to 1e-7 of the whole
+  // integral (the float pdf is no more accurate than that).
   static double gauss1(const std::function<double(double)>& f, double a, double b) {
     constexpr double x = 0.3872983346207417;
     const double m = 0.5 * (a + b), h = 0.5 * (b - a);
     return h * (5.0 / 9.0 * f(m - h * x) + 8.0 / 9.0 * f(m) + 5.0 / 9.0 * f(m + h * x));
   }
-  static double adaptive1(const std::function<double(double)>& f, double a, double b, double whole, int depth) {
+  static double adaptive1(const std::function<double(double)>& f, double a, double b, double whole, double tol,
+                          int depth) {
     const double m = 0.5 * (a + b), left = gauss1(f, a, m), right = gauss1(f, m, b);
-    if (depth <= 0 || std::abs(left + right - whole) <= 1e-9 * std::abs(left + right) + 1e-15) return left + right;
-    return adaptive1(f, a, m, left, depth - 1) + adaptive1(f, m, b, right, depth - 1);
+    if (depth <= 0 || std::abs(left + right - whole) <= tol) return left + right;
+    return adaptive1(f, a, m, left, tol, depth - 1) + adaptive1(f, m, b, right, tol, depth - 1);
   }
   static double integrate1(const std::function<double(double)>& f, double a, double b) {
-    return b > a ? adaptive1(f, a, b, gauss1(f, a, b), 24) : 0.0;
+    if (!(b > a)) return 0.0;
+    const double whole = gauss1(f, a, b);
+    return adaptive1(f, a, b, whole, 1e-7 * std::abs(whole) + 1e-300, 14);
   }
 
   double cellIntegral(const std::function<double(const vec3&)>& pdf, double s0, double s1, double t0, double t1) const {

@@ -3,12 +3,15 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <fstream>
 #include <string>
 
 #include <unistd.h>
 
+#include "redis_wire.h"
 #include "render/errors.h"
 #include "arguments.h"
+#include "farm_worker.h"
 #include "pipe_worker.h"
 #include "render_command.h"
 #include "validate_command.h"
@@ -22,7 +25,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "       tessera-worker --server URL [--threads N] [--token-file FILE]   (tile worker)\n");
       return 0;
     }
-    const tessera::Arguments args(argc, argv, 1, {"--server", "--data", "--threads", "--worker-id", "--token-file", "--cache", "--queue"},
+    const tessera::Arguments args(argc, argv, 1,
+                                  {"--server", "--data", "--threads", "--worker-id", "--token-file", "--cache",
+                                   "--cache-mb", "--queue", "--lease-seconds"},
                                   {"--pipe"});
     if (args.has("--pipe")) {
       // Embedded mode: spawned by tessera-server, frames on stdin/stdout.
@@ -33,8 +38,33 @@ int main(int argc, char** argv) {
       o.threads = int(args.getInt("--threads", 0, 0, 4096));
       return tessera::runPipeWorker(o);
     }
-    std::fprintf(stderr, "tessera-worker: the networked tile worker (--server URL, farm mode) is not available in "
-                         "this build yet; embedded workers are started by tessera-server (--pipe)\n");
+    if (auto server = args.get("--server")) {
+      tessera::FarmWorkerOptions o;
+      o.serverUrl = *server;
+      if (o.serverUrl.rfind("http://", 0) != 0)
+        throw tessera::InputError("command line", "--server expects http://HOST:PORT");
+      o.redisUrl = args.get("--queue", "");
+      if (o.redisUrl.empty())
+        throw tessera::InputError("command line", "--server needs --queue redis://HOST:PORT (embedded workers are started by tessera-server)");
+      try {
+        tessera::redis::parseUrl(o.redisUrl);
+      } catch (const std::invalid_argument& e) {
+        throw tessera::InputError("command line", std::string("--queue: ") + e.what());
+      }
+      if (auto file = args.get("--token-file")) {
+        std::ifstream in(*file);
+        if (!in || !std::getline(in, o.token)) throw tessera::InputError(*file, "cannot read the token file");
+        while (!o.token.empty() && (o.token.back() == '\r' || o.token.back() == ' ')) o.token.pop_back();
+      }
+      o.cacheDir = args.get("--cache", "tessera-cache");
+      o.cacheBytes = uint64_t(args.getInt("--cache-mb", 4096, 1, 1 << 24)) << 20;
+      o.threads = int(args.getInt("--threads", 0, 0, 4096));
+      o.leaseSeconds = args.getReal("--lease-seconds", 30.0);
+      if (o.leaseSeconds <= 0) throw tessera::InputError("command line", "--lease-seconds must be > 0");
+      o.workerId = args.get("--worker-id", "");
+      return tessera::runFarmWorker(o);
+    }
+    std::fprintf(stderr, "tessera-worker: nothing to do: use 'render', or --server URL --queue redis://HOST:PORT\n");
     tessera::printRenderUsage();
     return 2;
   } catch (const tessera::InputError& e) {

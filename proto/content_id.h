@@ -1,0 +1,16 @@
+#pragma once
+// The content id of an uploaded asset: the hex SHA-256 of its bytes, or for
+// a multi-file scene of (name, NUL, size, NUL, bytes) over its files sorted by
+// name. The server names assets by it; farm workers verify downloads with it.
+#include <string>
+#include <vector>
+
+namespace tessera {
+
+struct NamedBytes {
+  std::string name, bytes;
+};
+
+std::string contentId(std::vector<NamedBytes> files);
+
+}  // namespace tessera

@@ -1,0 +1,98 @@
+#include "redis_wire.h"
+
+#include <cstdlib>
+
+namespace tessera::redis {
+
+Address parseUrl(const std::string& url) {
+  const std::string scheme = "redis://";
+  if (url.rfind(scheme, 0) != 0) throw std::invalid_argument("expected redis://HOST:PORT[/DB], got '" + url + "'");
+  std::string rest = url.substr(scheme.size());
+  Address a;
+  const size_t slash = rest.find('/');
+  if (slash != std::string::npos) {
+    const std::string db = rest.substr(slash + 1);
+    char* end = nullptr;
+    a.db = int(std::strtol(db.c_str(), &end, 10));
+    if (db.empty() || *end != '\0' || a.db < 0) throw std::invalid_argument("bad Redis database in '" + url + "'");
+    rest = rest.substr(0, slash);
+  }
+  const size_t colon = rest.rfind(':');
+  if (colon != std::string::npos) {
+    char* end = nullptr;
+    a.port = int(std::strtol(rest.c_str() + colon + 1, &end, 10));
+    if (*end != '\0' || a.port <= 0 || a.port > 65535) throw std::invalid_argument("bad Redis port in '" + url + "'");
+    rest = rest.substr(0, colon);
+  }
+  if (!rest.empty()) a.host = rest;
+  return a;
+}
+
+namespace {
+Reply convert(const redisReply* r) {
+  Reply out;
+  out.type = r->type;
+  switch (r->type) {
+    case REDIS_REPLY_STRING:
+    case REDIS_REPLY_STATUS:
+    case REDIS_REPLY_ERROR:
+      out.str.assign(r->str, r->len);
+      break;
+    case REDIS_REPLY_INTEGER:
+      out.integer = r->integer;
+      break;
+    case REDIS_REPLY_ARRAY:
+      for (size_t i = 0; i < r->elements; ++i) out.elements.push_back(convert(r->element[i]));
+      break;
+    default:
+      break;
+  }
+  return out;
+}
+}  // namespace
+
+Connection::Connection(const Address& address, double timeoutSeconds) {
+  timeval tv;
+  tv.tv_sec = long(timeoutSeconds);
+  tv.tv_usec = long((timeoutSeconds - double(tv.tv_sec)) * 1e6);
+  context_ = redisConnectWithTimeout(address.host.c_str(), address.port, tv);
+  if (!context_ || context_->err) {
+    const std::string why = context_ ? context_->errstr : "out of memory";
+    if (context_) redisFree(context_);
+    context_ = nullptr;
+    throw Error("cannot connect to Redis at " + address.host + ":" + std::to_string(address.port) + ": " + why);
+  }
+  // Commands block at most this long beyond their own BLOCK time.
+  timeval commandTimeout{30, 0};
+  redisSetTimeout(context_, commandTimeout);
+  if (address.db != 0) {
+    Reply r = command({"SELECT", std::to_string(address.db)});
+    if (r.isError()) throw Error("Redis SELECT " + std::to_string(address.db) + ": " + r.str);
+  }
+}
+
+Connection::~Connection() {
+  if (context_) redisFree(context_);
+}
+
+Reply Connection::command(const std::vector<std::string>& args) {
+  if (!context_) throw Error("Redis connection is closed");
+  std::vector<const char*> argv;
+  std::vector<size_t> lens;
+  for (const std::string& a : args) {
+    argv.push_back(a.data());
+    lens.push_back(a.size());
+  }
+  auto* reply = static_cast<redisReply*>(redisCommandArgv(context_, int(args.size()), argv.data(), lens.data()));
+  if (!reply) {
+    const std::string why = context_->errstr;
+    redisFree(context_);
+    context_ = nullptr;
+    throw Error("Redis connection lost: " + why);
+  }
+  Reply out = convert(reply);
+  freeReplyObject(reply);
+  return out;
+}
+
+}  // namespace tessera::redis

@@ -1,0 +1,64 @@
+#pragma once
+// The farm's wire on Redis Streams: key names, and a small blocking hiredis
+// connection with binary-safe commands. The server and the workers both use
+// it; each thread holds its own connection (hiredis contexts are not shared).
+//
+//   tessera:tasks     stream of RenderTask (field "task"), consumer group "workers"
+//   tessera:results   stream of WorkerToServer (field "msg") + the task's entry id
+//                     (field "entry"), consumer group "server"
+//   tessera:worker:ID heartbeat (Heartbeat message), with a TTL
+//   tessera:cancel:JOB set when a job is canceled; workers check it
+#include <hiredis/hiredis.h>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tessera::redis {
+
+constexpr const char* kTaskStream = "tessera:tasks";
+constexpr const char* kTaskGroup = "workers";
+constexpr const char* kResultStream = "tessera:results";
+constexpr const char* kResultGroup = "server";
+constexpr const char* kWorkerKeyPrefix = "tessera:worker:";
+constexpr const char* kCancelKeyPrefix = "tessera:cancel:";
+
+struct Address {
+  std::string host = "127.0.0.1";
+  int port = 6379;
+  int db = 0;
+};
+// redis://HOST:PORT[/DB]; throws std::invalid_argument.
+Address parseUrl(const std::string& url);
+
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Reply {
+  int type = REDIS_REPLY_NIL;
+  std::string str;  // string, status and error replies
+  long long integer = 0;
+  std::vector<Reply> elements;
+  bool isNil() const { return type == REDIS_REPLY_NIL; }
+  bool isError() const { return type == REDIS_REPLY_ERROR; }
+};
+
+class Connection {
+ public:
+  // Throws Error if Redis cannot be reached within timeoutSeconds.
+  Connection(const Address& address, double timeoutSeconds);
+  ~Connection();
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  // Throws Error when the connection breaks; Redis error replies come back as replies.
+  Reply command(const std::vector<std::string>& args);
+
+ private:
+  redisContext* context_ = nullptr;
+};
+
+}  // namespace tessera::redis

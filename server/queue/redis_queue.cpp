@@ -1,0 +1,274 @@
+#include "redis_queue.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+
+namespace tessera {
+
+namespace {
+
+constexpr double kConnectTimeout = 2.0;
+
+std::unique_ptr<redis::Connection> connectRetrying(const redis::Address& a, const std::atomic<bool>& stopping) {
+  for (int attempt = 0; !stopping; ++attempt) {
+    try {
+      return std::make_unique<redis::Connection>(a, kConnectTimeout);
+    } catch (const redis::Error& e) {
+      if (attempt % 10 == 0) std::fprintf(stderr, "tessera-server: %s; retrying\n", e.what());
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+  }
+  return nullptr;
+}
+
+// Field value of a stream entry ([id, [k1, v1, k2, v2, ...]]).
+std::string fieldOf(const redis::Reply& entry, const std::string& name) {
+  if (entry.elements.size() < 2) return "";
+  const auto& kv = entry.elements[1].elements;
+  for (size_t i = 0; i + 1 < kv.size(); i += 2)
+    if (kv[i].str == name) return kv[i + 1].str;
+  return "";
+}
+
+}  // namespace
+
+RedisQueue::RedisQueue(RedisQueueOptions options) : options_(std::move(options)) {}
+
+RedisQueue::~RedisQueue() { stop(); }
+
+std::string RedisQueue::runIdOf(redis::Connection& c) {
+  const redis::Reply info = c.command({"INFO", "server"});
+  const size_t at = info.str.find("run_id:");
+  if (at == std::string::npos) return "";
+  const size_t end = info.str.find_first_of("\r\n", at);
+  return info.str.substr(at + 7, end == std::string::npos ? std::string::npos : end - at - 7);
+}
+
+void RedisQueue::resetStreams(redis::Connection& c) {
+  runId_ = runIdOf(c);
+  // The server's checkpoints are the truth; Redis holds only work in flight.
+  c.command({"DEL", redis::kTaskStream, redis::kResultStream});
+  c.command({"XGROUP", "CREATE", redis::kTaskStream, redis::kTaskGroup, "$", "MKSTREAM"});
+  c.command({"XGROUP", "CREATE", redis::kResultStream, redis::kResultGroup, "$", "MKSTREAM"});
+  ++generation_;
+}
+
+void RedisQueue::start(Listener* listener) {
+  listener_ = listener;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    commands_ = connectRetrying(options_.address, stopping_);
+    if (!commands_) return;
+    resetStreams(*commands_);
+  }
+  results_ = std::thread([this] { resultLoop(); });
+  monitor_ = std::thread([this] { monitorLoop(); });
+}
+
+void RedisQueue::stop() {
+  if (stopping_.exchange(true)) return;
+  if (results_.joinable()) results_.join();
+  if (monitor_.joinable()) monitor_.join();
+}
+
+void RedisQueue::reconnectLocked() {
+  // Whatever was in Redis may be gone (a restart loses the last writes even
+  // with AOF): start the streams afresh and let the scheduler resend.
+  commands_ = connectRetrying(options_.address, stopping_);
+  if (commands_) resetStreams(*commands_);
+}
+
+size_t RedisQueue::freeSlots() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!commands_) return 0;
+  return window_ > outstanding_.size() ? window_ - outstanding_.size() : 0;
+}
+
+bool RedisQueue::submit(const proto::RenderTask& task) {
+  std::string bytes;
+  task.SerializeToString(&bytes);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!commands_) return false;
+  try {
+    const redis::Reply r = commands_->command({"XADD", redis::kTaskStream, "*", "task", bytes, "job", task.job_id()});
+    if (r.type != REDIS_REPLY_STRING) return false;
+    outstanding_[task.task_id()] = {r.str, task.job_id()};
+    return true;
+  } catch (const redis::Error& e) {
+    std::fprintf(stderr, "tessera-server: %s\n", e.what());
+    commands_.reset();
+    return false;
+  }
+}
+
+void RedisQueue::acknowledge(redis::Connection& c, const std::string& taskEntry) {
+  if (taskEntry.empty()) return;
+  c.command({"XACK", redis::kTaskStream, redis::kTaskGroup, taskEntry});
+  c.command({"XDEL", redis::kTaskStream, taskEntry});
+}
+
+void RedisQueue::cancelJob(const std::string& jobId) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!commands_) return;
+  try {
+    commands_->command({"SET", std::string(redis::kCancelKeyPrefix) + jobId, "1", "EX", "86400"});
+    for (auto it = outstanding_.begin(); it != outstanding_.end();) {
+      if (it->second.jobId == jobId) {
+        acknowledge(*commands_, it->second.entryId);
+        it = outstanding_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  } catch (const redis::Error& e) {
+    std::fprintf(stderr, "tessera-server: %s\n", e.what());
+    commands_.reset();
+  }
+}
+
+void RedisQueue::resultLoop() {
+  std::unique_ptr<redis::Connection> c;
+  const std::string consumer = "server-" + std::to_string(getpid());
+  uint64_t generation = 0;
+  while (!stopping_) {
+    try {
+      if (!c || generation != generation_) {
+        c = connectRetrying(options_.address, stopping_);
+        if (!c) return;
+        generation = generation_;
+      }
+      const redis::Reply r = c->command({"XREADGROUP", "GROUP", redis::kResultGroup, consumer, "COUNT", "64", "BLOCK",
+                                         "500", "STREAMS", redis::kResultStream, ">"});
+      if (r.isError()) {
+        // The group vanished (Redis restarted empty): the monitor recreates the streams.
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (commands_) {
+          std::fprintf(stderr, "tessera-server: Redis lost the streams (%s); resending work in flight\n", r.str.c_str());
+          commands_.reset();
+        }
+        continue;
+      }
+      if (r.isNil() || r.elements.empty()) continue;
+      for (const redis::Reply& entry : r.elements[0].elements[1].elements) {
+        proto::WorkerToServer m;
+        const std::string taskEntry = fieldOf(entry, "entry");
+        if (m.ParseFromString(fieldOf(entry, "msg"))) {
+          const std::string taskId = m.has_result() ? m.result().task_id() : m.has_failure() ? m.failure().task_id() : "";
+          {
+            std::lock_guard<std::mutex> lock(mutex_);
+            outstanding_.erase(taskId);
+          }
+          if (m.has_result()) listener_->onResult(m.result());
+          if (m.has_failure()) listener_->onFailure(m.failure());
+        }
+        // Stored (or dropped as a duplicate): now the task may leave Redis.
+        acknowledge(*c, taskEntry);
+        c->command({"XACK", redis::kResultStream, redis::kResultGroup, entry.elements[0].str});
+        c->command({"XDEL", redis::kResultStream, entry.elements[0].str});
+      }
+      listener_->onCapacity();
+    } catch (const redis::Error& e) {
+      std::fprintf(stderr, "tessera-server: results: %s\n", e.what());
+      c.reset();
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  }
+}
+
+void RedisQueue::monitorLoop() {
+  std::unique_ptr<redis::Connection> c;
+  while (!stopping_) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    std::vector<std::string> lost;
+    bool reset = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (commands_) {
+        // A quiet connection can be dead (Redis restarted): find out before work waits on it.
+        try {
+          // A restarted Redis (even with AOF) may have lost the last entries: a new run id resets the streams.
+          if (runIdOf(*commands_) != runId_) commands_.reset();
+        } catch (const redis::Error&) {
+          commands_.reset();
+        }
+        if (!commands_) std::fprintf(stderr, "tessera-server: Redis connection reset; resending work in flight\n");
+      }
+      if (!commands_) {
+        reconnectLocked();
+        if (!commands_) continue;
+        for (const auto& [taskId, o] : outstanding_) lost.push_back(taskId);
+        outstanding_.clear();
+        reset = true;
+      }
+    }
+    for (const std::string& id : lost) listener_->onTaskLost(id, false, "Redis connection was reset");
+    if (reset) listener_->onCapacity();
+    try {
+      if (!c) c = connectRetrying(options_.address, stopping_);
+      if (!c) return;
+      // Workers and their heartbeats.
+      std::vector<WorkerInfo> found;
+      uint64_t reclaimed = 0;
+      std::string cursor = "0";
+      do {
+        const redis::Reply r = c->command({"SCAN", cursor, "MATCH", std::string(redis::kWorkerKeyPrefix) + "*", "COUNT", "100"});
+        if (r.elements.size() < 2) break;
+        cursor = r.elements[0].str;
+        for (const redis::Reply& key : r.elements[1].elements) {
+          const redis::Reply value = c->command({"GET", key.str});
+          proto::Heartbeat hb;
+          if (value.type != REDIS_REPLY_STRING || !hb.ParseFromString(value.str)) continue;
+          WorkerInfo w;
+          w.id = hb.worker_id();
+          w.threads = hb.threads();
+          w.alive = true;
+          w.busyTask = hb.busy_task_id();
+          w.tasksDone = hb.tasks_done();
+          w.host = hb.host();
+          w.pid = hb.pid();
+          w.restarts = 0;
+          reclaimed += hb.tasks_reclaimed();
+          found.push_back(w);
+        }
+      } while (cursor != "0");
+      const redis::Reply len = c->command({"XLEN", redis::kTaskStream});
+      const redis::Reply pending = c->command({"XPENDING", redis::kTaskStream, redis::kTaskGroup});
+      std::map<std::string, uint64_t> perWorker;
+      if (pending.elements.size() >= 4)
+        for (const redis::Reply& p : pending.elements[3].elements)
+          if (p.elements.size() >= 2) perWorker[p.elements[0].str] = std::stoull(p.elements[1].str);
+      for (WorkerInfo& w : found) w.tasksHeld = perWorker.count(w.id) ? perWorker[w.id] : 0;
+      size_t threads = 0;
+      for (const WorkerInfo& w : found) threads += w.threads;
+      bool grew = false;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        const size_t window = std::max<size_t>(2, size_t(options_.tasksPerThread) * threads);
+        grew = window > window_;
+        window_ = window;
+        workers_ = found;
+        stats_.reclaimed = reclaimed;
+        stats_.streamLength = size_t(len.integer);
+        stats_.pendingPerWorker = perWorker;
+      }
+      if (grew) listener_->onCapacity();
+    } catch (const redis::Error& e) {
+      c.reset();
+    }
+  }
+}
+
+std::vector<WorkerInfo> RedisQueue::workers() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return workers_;
+}
+
+RedisQueue::Stats RedisQueue::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+}  // namespace tessera

@@ -1,0 +1,77 @@
+#pragma once
+// The farm backend: tasks on a Redis stream read by a consumer group of
+// workers on any number of hosts; results on a second stream the server
+// consumes. The scheduler is the same one the embedded backend serves.
+//
+// - Window: at most two tasks per connected worker thread sit in Redis, so a
+//   new job's first pass is not stuck behind another job's last one.
+// - Leases: workers renew their claims while rendering; a dead or paused
+//   worker's task is taken over by another with XAUTOCLAIM after the lease.
+//   Tasks are therefore never "lost" here; a late result is a duplicate.
+// - A task entry is XACKed and deleted only after its result is stored, so
+//   Redis memory stays flat.
+// - Redis holds only work in flight: on start, and after a lost connection,
+//   the streams are recreated and the scheduler hands the tasks out again.
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "redis_wire.h"
+#include "work_queue.h"
+
+namespace tessera {
+
+struct RedisQueueOptions {
+  redis::Address address;
+  double leaseSeconds = 30;
+  int tasksPerThread = 2;
+};
+
+class RedisQueue : public WorkQueue {
+ public:
+  explicit RedisQueue(RedisQueueOptions options);
+  ~RedisQueue() override;
+
+  void start(Listener* listener) override;
+  void stop() override;
+  size_t freeSlots() const override;
+  bool submit(const proto::RenderTask& task) override;
+  void cancelJob(const std::string& jobId) override;
+  std::vector<WorkerInfo> workers() const override;
+  std::string name() const override { return "redis"; }
+
+  struct Stats {
+    uint64_t reclaimed = 0;       // tasks workers took over after a lease expired (from heartbeats)
+    size_t streamLength = 0;      // entries in the task stream
+    std::map<std::string, uint64_t> pendingPerWorker;
+  };
+  Stats stats() const;
+
+ private:
+  struct Outstanding {
+    std::string entryId, jobId;
+  };
+  void resetStreams(redis::Connection& c);
+  static std::string runIdOf(redis::Connection& c);
+  void resultLoop();
+  void monitorLoop();
+  void reconnectLocked();
+  void acknowledge(redis::Connection& c, const std::string& taskEntry);
+
+  RedisQueueOptions options_;
+  Listener* listener_ = nullptr;
+  mutable std::mutex mutex_;
+  std::unique_ptr<redis::Connection> commands_;  // submit / cancel, under mutex_
+  std::map<std::string, Outstanding> outstanding_;  // task id -> stream entry
+  std::vector<WorkerInfo> workers_;
+  Stats stats_;
+  size_t window_ = 2;
+  std::string runId_;  // of the Redis server the streams were made on
+  std::atomic<bool> stopping_{false};
+  std::atomic<uint64_t> generation_{0};  // bumped when the streams are recreated
+  std::thread results_, monitor_;
+};
+
+}  // namespace tessera

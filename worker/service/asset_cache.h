@@ -1,0 +1,39 @@
+#pragma once
+// A farm worker's on-disk cache of scenes and probes fetched from the server
+// by content id (GET /api/v1/scenes/{id}, .../files/{name}, /probes/{id}/data),
+// verified against the id, and evicted least-recently-used beyond a size
+// limit. An asset still cached is never downloaded again.
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+#include "tessera.pb.h"
+
+namespace tessera {
+
+struct AssetCacheOptions {
+  std::string serverUrl;  // http://host:port
+  std::string token;      // bearer token, may be empty
+  std::string directory;
+  uint64_t maxBytes = uint64_t(4) << 30;
+};
+
+class AssetCache {
+ public:
+  explicit AssetCache(AssetCacheOptions options);
+  // The local path of the asset's main file; downloads it first if needed.
+  // Throws std::runtime_error (unreachable server, hash mismatch, 404).
+  std::string pathFor(const proto::AssetRef& ref);
+
+  uint64_t downloads() const { return downloads_; }
+
+ private:
+  std::string fetch(const std::string& path) const;
+  void evict(const std::string& keep);
+
+  AssetCacheOptions options_;
+  std::mutex mutex_;
+  uint64_t downloads_ = 0;
+};
+
+}  // namespace tessera
