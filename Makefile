@@ -5,7 +5,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 BENCH_OUT ?= $(BUILD)/bench
-PACKAGES := $(shell grep -v '^\#' docker/debian-packages.txt)
+PACKAGES := $(shell awk '!/^\#/ && NF {print $$1}' docker/debian-packages.txt)
 
 .PHONY: all deps browser-deps build test demo bench clean
 

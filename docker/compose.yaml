@@ -1,0 +1,57 @@
+# A Tessera farm: Redis (AOF on), one server, N workers.
+#   echo "$(head -c 24 /dev/urandom | base64)" > docker/tessera-token.txt
+#   docker compose -f docker/compose.yaml up --build --scale worker=4
+# The page and the API are then on http://localhost:8080/ (with the token).
+services:
+  redis:
+    image: redis:7.0
+    command: ["redis-server", "--appendonly", "yes", "--appendfsync", "everysec"]
+    volumes:
+      - redis-data:/data
+    restart: unless-stopped
+
+  server:
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+      target: server
+    command: ["--listen", "0.0.0.0:8080", "--data", "/data", "--workers", "0",
+              "--queue", "redis://redis:6379", "--lease-seconds", "30",
+              "--token-file", "/run/secrets/tessera_token"]
+    ports:
+      - "8080:8080"
+    volumes:
+      - server-data:/data
+    secrets:
+      - tessera_token
+    depends_on:
+      - redis
+    healthcheck:
+      test: ["CMD", "curl", "-fs", "http://127.0.0.1:8080/healthz"]
+      interval: 10s
+      timeout: 3s
+      retries: 3
+    restart: unless-stopped
+
+  worker:
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+      target: worker
+    command: ["--server", "http://server:8080", "--queue", "redis://redis:6379",
+              "--lease-seconds", "30", "--cache", "/cache",
+              "--token-file", "/run/secrets/tessera_token"]
+    secrets:
+      - tessera_token
+    depends_on:
+      server:
+        condition: service_healthy
+    restart: unless-stopped
+
+secrets:
+  tessera_token:
+    file: ./tessera-token.txt
+
+volumes:
+  redis-data:
+  server-data:
