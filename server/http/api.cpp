@@ -105,7 +105,8 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
   server.Get("/healthz", [](const Request&, Response& res) { res.set_content("ok\n", "text/plain"); });
 
   server.Get("/metrics", guarded([&scheduler, &queue](const Request&, Response& res) {
-    res.set_content(prometheusMetrics(scheduler.metrics(), queue.workers(), queue.name()), "text/plain; version=0.0.4");
+    res.set_content(prometheusMetrics(scheduler.metrics(), queue.workers(), queue.name()) + queue.metricsText(),
+                    "text/plain; version=0.0.4");
   }));
 
   // ---- Assets

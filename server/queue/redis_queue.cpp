@@ -266,6 +266,19 @@ std::vector<WorkerInfo> RedisQueue::workers() const {
   return workers_;
 }
 
+std::string RedisQueue::metricsText() const {
+  const Stats s = stats();
+  std::string o;
+  o += "# HELP tessera_redis_task_stream_length Entries in the Redis task stream.\n# TYPE tessera_redis_task_stream_length gauge\n";
+  o += "tessera_redis_task_stream_length " + std::to_string(s.streamLength) + "\n";
+  o += "# HELP tessera_tasks_reclaimed_total Tasks workers took over after a lease expired.\n# TYPE tessera_tasks_reclaimed_total counter\n";
+  o += "tessera_tasks_reclaimed_total " + std::to_string(s.reclaimed) + "\n";
+  o += "# HELP tessera_worker_pending_tasks Tasks delivered to a worker and not yet acknowledged.\n# TYPE tessera_worker_pending_tasks gauge\n";
+  for (const auto& [worker, n] : s.pendingPerWorker)
+    o += "tessera_worker_pending_tasks{worker=\"" + worker + "\"} " + std::to_string(n) + "\n";
+  return o;
+}
+
 RedisQueue::Stats RedisQueue::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return stats_;

@@ -41,6 +41,7 @@ class RedisQueue : public WorkQueue {
   void cancelJob(const std::string& jobId) override;
   std::vector<WorkerInfo> workers() const override;
   std::string name() const override { return "redis"; }
+  std::string metricsText() const override;
 
   struct Stats {
     uint64_t reclaimed = 0;       // tasks workers took over after a lease expired (from heartbeats)

@@ -11,6 +11,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from gltf_writer import GltfWriter, box, quad, sphere  # noqa: E402
 from probe_writer import sky_with_sun, write_hdr, write_pfm  # noqa: E402
+from suite import write_suite  # noqa: E402
 
 
 def cornell(w, glossy=False):
@@ -71,6 +72,8 @@ def main():
     sky = sky_with_sun()
     write_hdr(os.path.join(out, "sky.hdr"), 256, 128, sky)
     write_pfm(os.path.join(out, "sky.pfm"), 256, 128, sky)
+    # The speed-against-accuracy suite (bench/accuracy, tests/render/stability_test.cpp).
+    write_suite(out)
 
 
 if __name__ == "__main__":
