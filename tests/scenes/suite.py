@@ -204,15 +204,15 @@ def caustic(w):
                              ("cup +x", (r, 0, r), (0, 0, -2 * r)), ("cup -x", (-r, 0, -r), (0, 0, 2 * r))]:
         mesh(w, name, quad(corner, eu, (0, h, 0)), cup)
     light_pos, target, centre = (0.0, 0.3, 0.0), (0.0, 0.0, 1.3), (0.0, 1.6, 0.35)
-    light = emitter(w, "light", 2000.0, color=(1.0, 0.9, 0.7))
-    mesh(w, "light", sphere(light_pos, 0.04, rings=12), light)
+    light = emitter(w, "light", 300.0, color=(1.0, 0.9, 0.7))
+    mesh(w, "light", sphere(light_pos, 0.08, rings=12), light)
     to_light = normalize([light_pos[i] - centre[i] for i in range(3)])
     to_target = normalize([target[i] - centre[i] for i in range(3)])
     n = normalize([to_light[i] + to_target[i] for i in range(3)])
     t = normalize([0.0, -n[2], n[1]])
     size = 0.9
     corner = [centre[0] - size / 2 - t[0] * size / 2, centre[1] - t[1] * size / 2, centre[2] - t[2] * size / 2]
-    mirror = w.material("panel", phong={"kd": [0.0, 0.0, 0.0], "ks": [0.9, 0.9, 0.9], "exponent": 2000})
+    mirror = w.material("panel", phong={"kd": [0.0, 0.0, 0.0], "ks": [0.9, 0.9, 0.9], "exponent": 300})
     mesh(w, "glossy panel", quad(corner, (size, 0, 0), [t[i] * size for i in range(3)]), mirror)
     w.camera((0, 1.3, 3.4), (0, 0.4, 0.5), yfov=0.75)
 
