@@ -67,12 +67,51 @@ std::string oneOf(const std::string& value, const char* name, std::initializer_l
   throw unprocessable(std::string("unknown ") + name + " '" + value + "' (" + list + ")");
 }
 
+std::array<double, 3> vector3(const json& cam, const char* name, std::optional<std::array<double, 3>> fallback) {
+  const json* v = field(cam, name);
+  if (!v) {
+    if (fallback) return *fallback;
+    throw badRequest(std::string("'camera.") + name + "' is required");
+  }
+  if (!v->is_array() || v->size() != 3) throw badRequest(std::string("'camera.") + name + "' must be [x, y, z]");
+  std::array<double, 3> out;
+  for (size_t i = 0; i < 3; ++i) {
+    if (!(*v)[i].is_number()) throw badRequest(std::string("'camera.") + name + "' must hold numbers");
+    out[i] = (*v)[i].get<double>();
+    if (!std::isfinite(out[i]) || std::abs(out[i]) > 1e12) throw unprocessable(std::string("'camera.") + name + "' must be finite");
+  }
+  return out;
+}
+
+JobCamera parseCamera(const json& cam) {
+  if (!cam.is_object()) throw badRequest("'camera' must be an object {position, look_at, up?, yfov_deg?}");
+  for (auto it = cam.begin(); it != cam.end(); ++it)
+    if (it.key() != "position" && it.key() != "look_at" && it.key() != "up" && it.key() != "yfov_deg")
+      throw unprocessable("unknown field 'camera." + it.key() + "'");
+  JobCamera c;
+  c.position = vector3(cam, "position", std::nullopt);
+  c.lookAt = vector3(cam, "look_at", std::nullopt);
+  c.up = vector3(cam, "up", std::array<double, 3>{0, 1, 0});
+  c.yfovDeg = real(cam, "yfov_deg", 45.0);
+  if (!(c.yfovDeg > 0.0 && c.yfovDeg < 180.0)) throw unprocessable("'camera.yfov_deg' must be between 0 and 180");
+  double d2 = 0, u2 = 0;
+  for (int i = 0; i < 3; ++i) {
+    d2 += (c.lookAt[i] - c.position[i]) * (c.lookAt[i] - c.position[i]);
+    u2 += c.up[i] * c.up[i];
+  }
+  if (!(d2 > 0)) throw unprocessable("'camera.look_at' must differ from 'camera.position'");
+  if (!(u2 > 0)) throw unprocessable("'camera.up' must not be zero");
+  return c;
+}
+
 }  // namespace
 
 json JobSpec::toJson() const {
   json j = {{"scene", scene}, {"width", width}, {"height", height}, {"spp", spp}, {"strategy", strategy},
             {"mis_heuristic", misHeuristic}, {"sampler", sampler}, {"seed", seed}, {"tile", tile},
             {"priority", priority}, {"max_depth", maxDepth}, {"rr_depth", rrDepth}};
+  if (camera)
+    j["camera"] = {{"position", camera->position}, {"look_at", camera->lookAt}, {"up", camera->up}, {"yfov_deg", camera->yfovDeg}};
   if (!probe.empty()) {
     j["probe"] = probe;
     j["probe_mapping"] = probeMapping.empty() ? json(nullptr) : json(probeMapping);
@@ -89,7 +128,6 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
                                               "probe_rotation_deg", "probe_intensity", "priority", "max_depth", "rr_depth"};
   for (auto it = body.begin(); it != body.end(); ++it)
     if (!known.count(it.key())) throw unprocessable("unknown field '" + it.key() + "'");
-  if (field(body, "camera")) throw unprocessable("'camera' overrides are not supported yet: the scene's camera is used");
 
   JobSpec s;
   s.scene = text(body, "scene", "", true);
@@ -114,6 +152,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.probeRotationDeg = real(body, "probe_rotation_deg", 0.0);
   s.probeIntensity = real(body, "probe_intensity", 1.0);
   if (s.probeIntensity < 0) throw unprocessable("'probe_intensity' must be >= 0");
+  if (const json* cam = field(body, "camera")) s.camera = parseCamera(*cam);
   if (s.probe.empty() && (!mapping.empty() || field(body, "probe_rotation_deg") || field(body, "probe_intensity")))
     throw unprocessable("probe settings given without a 'probe'");
   return s;

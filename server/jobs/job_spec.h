@@ -1,7 +1,9 @@
 #pragma once
 // A job as a client describes it (POST /api/v1/jobs), validated against the
 // limits and the asset store. The same spec, persisted, restarts the job.
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +18,12 @@ struct JobLimits {
   uint64_t maxSamplesTotal = uint64_t(1) << 36;  // width x height x spp
 };
 
+// "camera": {"position": [x,y,z], "look_at": [x,y,z], "up": [x,y,z]?, "yfov_deg": d?}
+struct JobCamera {
+  std::array<double, 3> position{}, lookAt{}, up{0, 1, 0};
+  double yfovDeg = 45;
+};
+
 struct JobSpec {
   std::string scene, probe;
   int width = 0, height = 0;
@@ -27,6 +35,7 @@ struct JobSpec {
   double probeRotationDeg = 0, probeIntensity = 1;
   int priority = 0;
   int maxDepth = 256, rrDepth = 3;
+  std::optional<JobCamera> camera;  // none: the scene's camera
 
   nlohmann::json toJson() const;
   // Throws ServiceError: 400 for malformed JSON or wrong types, 404 for unknown

@@ -153,6 +153,15 @@ proto::RenderTask Scheduler::taskFor(const Job& job, TaskKey key) const {
   t.set_y1(uint32_t(r.y1));
   t.set_sample_begin(job.passes[key.first].begin);
   t.set_sample_end(job.passes[key.first].end);
+  if (s.camera) {
+    proto::CameraOverride* c = t.mutable_camera();
+    for (int i = 0; i < 3; ++i) {
+      c->add_position(float(s.camera->position[size_t(i)]));
+      c->add_look_at(float(s.camera->lookAt[size_t(i)]));
+      c->add_up(float(s.camera->up[size_t(i)]));
+    }
+    c->set_yfov_deg(float(s.camera->yfovDeg));
+  }
   t.set_pass_index(key.first);
   t.set_tile_index(key.second);
   auto d = job.deaths.find(key);

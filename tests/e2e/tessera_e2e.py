@@ -383,11 +383,17 @@ def reference_for(spec, scene_file, probe_file=None):
 class Server:
     """One tessera-server process with its own --data dir and port."""
 
-    def __init__(self, workers=1, data_dir=None, token=None, extra_args=(), name="server"):
+    def __init__(self, workers=1, data_dir=None, token=None, extra_args=(), name="server", host="127.0.0.1",
+                 port=None, prefix=()):
+        """host: the --listen address; port: a fixed port (default: a free one);
+        prefix: a command the server runs under (e.g. ["ip", "netns", "exec", NS])."""
         self.workers_count = workers
         self.data_dir = data_dir or os.path.join(new_tmp_dir(name), "data")
         self.token = token
         self.extra_args = list(extra_args)
+        self.host = host
+        self.fixed_port = port
+        self.prefix = list(prefix)
         self.proc = None
         self.port = None
         self.log_path = None
@@ -397,12 +403,12 @@ class Server:
     # The port is free when we pick it; another process could take it before
     # the server binds, so a bind failure is retried on a new port.
     def start(self, timeout=30.0):
-        for attempt in range(5):
-            self.port = free_port()
+        for attempt in range(5 if self.fixed_port is None else 1):
+            self.port = self.fixed_port or free_port()
             self.log_path = "%s.%d.log" % (self.data_dir.rstrip("/"), len(self._logs))
             self._logs.append(self.log_path)
-            args = [SERVER_BIN, "--listen", "127.0.0.1:%d" % self.port, "--data", self.data_dir,
-                    "--workers", str(self.workers_count)] + self.extra_args
+            args = self.prefix + [SERVER_BIN, "--listen", "%s:%d" % (self.host, self.port), "--data", self.data_dir,
+                                  "--workers", str(self.workers_count)] + self.extra_args
             if self.token:
                 token_file = os.path.join(os.path.dirname(self.data_dir), "token")
                 with open(token_file, "w") as f:
@@ -411,7 +417,7 @@ class Server:
             log = open(self.log_path, "wb")
             self.proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
             log.close()
-            self.client = Client("http://127.0.0.1:%d" % self.port, token=self.token)
+            self.client = Client(self.url, token=self.token)
             deadline = time.time() + timeout
             while time.time() < deadline:
                 if self.proc.poll() is not None:
@@ -426,6 +432,10 @@ class Server:
             if "cannot listen" not in self.log():
                 raise AssertionError("tessera-server exited with %d:\n%s" % (self.proc.returncode, self.log()))
         raise AssertionError("tessera-server could not bind a port:\n" + self.log())
+
+    @property
+    def url(self):
+        return "http://%s:%d" % (self.host, self.port)
 
     def _remember_workers(self):
         try:

@@ -144,7 +144,10 @@ double distanceToTexelEdge(const Probe& p, const Mapping& m, const vec3& world) 
 // The cap of this angle around the angular map's back direction (+Z in the
 // probe frame, the disk's rim) is left out of the angular checks below: see
 // EnvironmentAngular.PdfIsAccurateNearTheBackDirection (a known bug).
-constexpr double kBackCapRadians = 0.01;
+// Inside it the float pdf of the current code is noisy even apart from the
+// bug (d.z is rounded to 2^-24, so acos(-d.z) moves psi by 2^-24 / psi, a
+// relative 6e-6 at the cap's edge) and would stall the quadrature.
+constexpr double kBackCapRadians = 0.1;
 
 // A histogram over the sphere whose cells are the preimages of a grid of
 // image cells, `sub` x `sub` per texel, so that the piecewise-constant pdf is
@@ -191,8 +194,8 @@ class ProbeCellHistogram {
 
  private:
   // Adaptive 3-point Gauss-Legendre in 1D: halves an interval until its
-  // estimate agrees with the sum over its halves to 1e-7 of the whole
-  // integral (the float pdf is no more accurate than that).
+  // estimate agrees with the sum over its halves to 1e-6 of the whole
+  // integral (the float pdf is hardly more accurate than that).
   static double gauss1(const std::function<double(double)>& f, double a, double b) {
     constexpr double x = 0.3872983346207417;
     const double m = 0.5 * (a + b), h = 0.5 * (b - a);
@@ -207,7 +210,7 @@ class ProbeCellHistogram {
   static double integrate1(const std::function<double(double)>& f, double a, double b) {
     if (!(b > a)) return 0.0;
     const double whole = gauss1(f, a, b);
-    return adaptive1(f, a, b, whole, 1e-7 * std::abs(whole) + 1e-300, 14);
+    return adaptive1(f, a, b, whole, 1e-6 * std::abs(whole) + 1e-300, 12);
   }
 
   double cellIntegral(const std::function<double(const vec3&)>& pdf, double s0, double s1, double t0, double t1) const {
@@ -224,15 +227,40 @@ class ProbeCellHistogram {
     if (vNear * vNear >= r2) return 0.0;
     const double uHalf = std::sqrt(r2 - vNear * vNear);
     const double sLo = std::max(s0, 0.5 * (1.0 - uHalf)), sHi = std::min(s1, 0.5 * (1.0 + uHalf));
-    return integrate1(
-        [&](double s) {
-          const double u = 2.0 * s - 1.0;
-          if (u * u >= r2) return 0.0;
-          const double vHalf = std::sqrt(r2 - u * u);
-          const double tLo = std::max(t0, 0.5 * (1.0 - vHalf)), tHi = std::min(t1, 0.5 * (1.0 + vHalf));
-          return integrate1([&](double t) { return f(s, t); }, tLo, tHi);
-        },
-        sLo, sHi);
+    if (!(sHi > sLo)) return 0.0;
+    // g(s) = ∫ over the clipped t range. It has kinks where the circle
+    // crosses the cell's edges t0, t1, and a square-root end where the
+    // circle is tangent to s = const (u = +-rhoMax): split at the kinks,
+    // and substitute s = end +- w^2 at a square-root end.
+    const auto g = [&](double s) {
+      const double u = 2.0 * s - 1.0;
+      if (u * u >= r2) return 0.0;
+      const double vHalf = std::sqrt(r2 - u * u);
+      const double tLo = std::max(t0, 0.5 * (1.0 - vHalf)), tHi = std::min(t1, 0.5 * (1.0 + vHalf));
+      return integrate1([&](double t) { return f(s, t); }, tLo, tHi);
+    };
+    std::vector<double> cuts{sLo, sHi};
+    for (double v : {v0, v1})
+      if (v * v < r2)
+        for (double sign : {-1.0, 1.0}) {
+          const double c = 0.5 * (1.0 + sign * std::sqrt(r2 - v * v));
+          if (c > sLo && c < sHi) cuts.push_back(c);
+        }
+    std::sort(cuts.begin(), cuts.end());
+    const double tangentLo = 0.5 * (1.0 - rhoMax_), tangentHi = 0.5 * (1.0 + rhoMax_);
+    double sum = 0.0;
+    for (size_t k = 0; k + 1 < cuts.size(); ++k) {
+      const double a = cuts[k], b = cuts[k + 1];
+      if (!(b > a)) continue;
+      if (std::abs(a - tangentLo) < 1e-12) {
+        sum += integrate1([&](double w) { return g(a + w * w) * 2.0 * w; }, 0.0, std::sqrt(b - a));
+      } else if (std::abs(b - tangentHi) < 1e-12) {
+        sum += integrate1([&](double w) { return g(b - w * w) * 2.0 * w; }, 0.0, std::sqrt(b - a));
+      } else {
+        sum += integrate1(g, a, b);
+      }
+    }
+    return sum;
   }
 
   Mapping m_;

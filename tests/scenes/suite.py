@@ -122,7 +122,8 @@ def punctual(w):
     mesh(w, "back wall", quad((-2, 0, -2), (4, 0, 0), (0, 3, 0)), white)
     red = w.material("red", base=(0.7, 0.2, 0.15))
     mesh(w, "box", box((-0.9, 0, -0.6), (-0.2, 0.8, 0.1), rotate_y=0.4), red)
-    glossy = w.material("glossy", phong={"kd": [0.2, 0.2, 0.2], "ks": [0.6, 0.6, 0.6], "exponent": 60})
+    # A broad lobe: a sharp one would add a caustic, which is another scene's point.
+    glossy = w.material("glossy", phong={"kd": [0.4, 0.4, 0.4], "ks": [0.3, 0.3, 0.3], "exponent": 8})
     mesh(w, "sphere", sphere((0.6, 0.45, 0.2), 0.45), glossy)
     w.light("point", position=(-0.3, 1.8, 1.0), color=(1.0, 0.9, 0.8), intensity=4.0)
     w.light("spot", position=(0.9, 2.4, 0.6), color=(0.7, 0.8, 1.0), intensity=25.0,
@@ -143,7 +144,7 @@ def many_lights(w, count=400, seed=7):
     positions, indices = [], []
     per_light = []
     for k in range(count):
-        c = [rng.uniform(-2.5, 2.5), rng.uniform(1.4, 2.4), rng.uniform(-2.5, 2.0)]
+        c = [rng.uniform(-2.5, 2.5), rng.uniform(1.8, 2.6), rng.uniform(-2.5, 2.0)]
         a = normalize([rng.gauss(0, 1) for _ in range(3)])
         b = normalize([rng.gauss(0, 1) for _ in range(3)])
         size = 0.06
@@ -167,7 +168,8 @@ def many_lights(w, count=400, seed=7):
             pos += tri
             idx += [base, base + 1, base + 2]
         w.mesh("lights %.3g" % radiance, pos, idx, m)
-    w.camera((0, 3.2, 5.2), (0, 0.6, -0.2), yfov=0.7)
+    # Below the lights, looking down: the lights light the view but are not in it.
+    w.camera((0, 1.2, 3.2), (0, 0.0, -0.5), yfov=0.8)
 
 
 # -- (g): indirect-heavy ---------------------------------------------------------
@@ -204,15 +206,15 @@ def caustic(w):
                              ("cup +x", (r, 0, r), (0, 0, -2 * r)), ("cup -x", (-r, 0, -r), (0, 0, 2 * r))]:
         mesh(w, name, quad(corner, eu, (0, h, 0)), cup)
     light_pos, target, centre = (0.0, 0.3, 0.0), (0.0, 0.0, 1.3), (0.0, 1.6, 0.35)
-    light = emitter(w, "light", 300.0, color=(1.0, 0.9, 0.7))
-    mesh(w, "light", sphere(light_pos, 0.08, rings=12), light)
+    light = emitter(w, "light", 100.0, color=(1.0, 0.9, 0.7))
+    mesh(w, "light", sphere(light_pos, 0.12, rings=12), light)
     to_light = normalize([light_pos[i] - centre[i] for i in range(3)])
     to_target = normalize([target[i] - centre[i] for i in range(3)])
     n = normalize([to_light[i] + to_target[i] for i in range(3)])
     t = normalize([0.0, -n[2], n[1]])
     size = 0.9
     corner = [centre[0] - size / 2 - t[0] * size / 2, centre[1] - t[1] * size / 2, centre[2] - t[2] * size / 2]
-    mirror = w.material("panel", phong={"kd": [0.0, 0.0, 0.0], "ks": [0.9, 0.9, 0.9], "exponent": 300})
+    mirror = w.material("panel", phong={"kd": [0.0, 0.0, 0.0], "ks": [0.9, 0.9, 0.9], "exponent": 100})
     mesh(w, "glossy panel", quad(corner, (size, 0, 0), [t[i] * size for i in range(3)]), mirror)
     w.camera((0, 1.3, 3.4), (0, 0.4, 0.5), yfov=0.75)
 

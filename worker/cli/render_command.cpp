@@ -21,7 +21,9 @@ void printRenderUsage() {
                "         [--spp N] [--strategy mis|bsdf|light] [--mis-heuristic balance|power] [--seed S]\n"
                "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
                "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
-               "         [--tile PX] [--max-depth D] [--rr-depth D] [--variance] [--quiet] -o OUT.(exr|png)\n");
+               "         [--tile PX] [--max-depth D] [--rr-depth D] [--variance] [--quiet]\n"
+               "         [--camera-position X,Y,Z --camera-look-at X,Y,Z [--camera-up X,Y,Z] [--camera-yfov DEG]]\n"
+               "         -o OUT.(exr|png)\n");
 }
 
 namespace {
@@ -32,13 +34,33 @@ std::string extensionOf(const std::string& path) {
   return ext;
 }
 
+// "x,y,z" -> vec3 (as float, as the service's proto carries it).
+vec3 parseVector(const std::string& text, const std::string& flag) {
+  vec3 v;
+  const char* p = text.c_str();
+  for (int i = 0; i < 3; ++i) {
+    char* end = nullptr;
+    const double x = std::strtod(p, &end);
+    if (end == p || !std::isfinite(x)) throw InputError("command line", flag + " expects x,y,z, got '" + text + "'");
+    v[i] = float(x);
+    p = end;
+    if (i < 2) {
+      if (*p != ',') throw InputError("command line", flag + " expects x,y,z, got '" + text + "'");
+      ++p;
+    }
+  }
+  if (*p != '\0') throw InputError("command line", flag + " expects x,y,z, got '" + text + "'");
+  return v;
+}
+
 }  // namespace
 
 int runRenderCommand(int argc, char** argv) {
   const Arguments args(argc, argv, 2,
                        {"--probe", "--width", "--height", "--spp", "--strategy", "--mis-heuristic", "--seed",
                         "--sampler", "--probe-mapping", "--probe-rotation", "--probe-intensity", "--exposure",
-                        "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output"},
+                        "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output", "--camera-position",
+                        "--camera-look-at", "--camera-up", "--camera-yfov"},
                        {"--variance", "--quiet"});
   if (args.positional().size() != 1) throw InputError("command line", "expected exactly one scene file");
   const std::string scenePath = args.positional()[0];
@@ -64,6 +86,20 @@ int runRenderCommand(int argc, char** argv) {
   else if (sampler != "sobol") throw InputError("command line", "unknown --sampler '" + sampler + "'");
   settings.integrator.maxDepth = int(args.getInt("--max-depth", 256, 0, 100000));
   settings.integrator.rrStartDepth = int(args.getInt("--rr-depth", 3, 0, 100000));
+  if (auto position = args.get("--camera-position")) {
+    CameraOverride c;
+    c.position = parseVector(*position, "--camera-position");
+    const auto lookAt = args.get("--camera-look-at");
+    if (!lookAt) throw InputError("command line", "--camera-position needs --camera-look-at");
+    c.lookAt = parseVector(*lookAt, "--camera-look-at");
+    if (auto up = args.get("--camera-up")) c.up = parseVector(*up, "--camera-up");
+    c.yfovDeg = float(args.getReal("--camera-yfov", 45.0));
+    if (!(c.yfovDeg > 0.0f && c.yfovDeg < 180.0f)) throw InputError("command line", "--camera-yfov must be in (0, 180)");
+    if (glm::length(c.lookAt - c.position) <= 0.0f) throw InputError("command line", "--camera-look-at must differ from --camera-position");
+    settings.camera = c;
+  } else if (args.get("--camera-look-at") || args.get("--camera-up") || args.get("--camera-yfov")) {
+    throw InputError("command line", "camera options need --camera-position");
+  }
   const int threads = int(args.getInt("--threads", 0, 0, 4096));
   const int tile = int(args.getInt("--tile", 32, 1, 16384));
   const float exposure = float(args.getReal("--exposure", 0.0));

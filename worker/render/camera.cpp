@@ -18,6 +18,18 @@ Camera Camera::fromMatrix(const mat4& m, float yfov) {
   return c;
 }
 
+Camera Camera::lookAt(const vec3& position, const vec3& target, const vec3& up, float yfov) {
+  Camera c;
+  c.position = position;
+  c.forward = glm::normalize(target - position);
+  vec3 right = glm::cross(c.forward, up);
+  if (glm::length(right) < 1e-6f) right = glm::cross(c.forward, std::abs(c.forward.y) < 0.9f ? vec3(0, 1, 0) : vec3(1, 0, 0));
+  c.right = glm::normalize(right);
+  c.up = glm::cross(c.right, c.forward);
+  c.yfov = yfov;
+  return c;
+}
+
 Camera Camera::framing(const vec3& lo, const vec3& hi, float aspect) {
   Camera c;
   const vec3 centre = 0.5f * (lo + hi);

@@ -17,6 +17,8 @@ struct Camera {
 
   // From a camera-to-world transform whose -Z is the view direction (glTF).
   static Camera fromMatrix(const mat4& cameraToWorld, float yfov);
+  // At `position`, looking at `target`, with `up` as near vertical as it can be.
+  static Camera lookAt(const vec3& position, const vec3& target, const vec3& up, float yfov);
   // Looks along -Z at the bounding sphere of [lo, hi] so that it fills the view.
   static Camera framing(const vec3& lo, const vec3& hi, float aspect);
 

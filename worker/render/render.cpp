@@ -37,9 +37,16 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   return out;
 }
 
+Camera cameraFor(const Scene& scene, const RenderSettings& settings) {
+  if (settings.camera)
+    return Camera::lookAt(settings.camera->position, settings.camera->lookAt, settings.camera->up,
+                          settings.camera->yfovDeg * kPi / 180.0f);
+  return scene.cameraFor(settings.width, settings.height);
+}
+
 Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSize, int threads,
                  const std::function<void(const Film&, const RenderProgress&)>& onPass, PathCounters* counters) {
-  const Camera camera = scene.cameraFor(settings.width, settings.height);
+  const Camera camera = cameraFor(scene, settings);
   const std::vector<TileRect> tiles = tileGrid(settings.width, settings.height, tileSize);
   const std::vector<SampleRange> passes = passSchedule(settings.spp);
   Film film(settings.width, settings.height);

@@ -6,6 +6,7 @@
 // service produce the same bits.
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "film.h"
@@ -16,13 +17,23 @@
 
 namespace tessera {
 
+// A camera given by the job (or the CLI) instead of the scene's.
+struct CameraOverride {
+  vec3 position{0.0f}, lookAt{0, 0, -1}, up{0, 1, 0};
+  float yfovDeg = 45.0f;
+};
+
 struct RenderSettings {
+  std::optional<CameraOverride> camera;
   int width = 512, height = 512;
   uint32_t spp = 64;
   uint64_t seed = 0;
   SamplerKind sampler = SamplerKind::Sobol;
   IntegratorSettings integrator;
 };
+
+// The override if there is one, else the scene's camera (or one framing its bounds).
+Camera cameraFor(const Scene& scene, const RenderSettings& settings);
 
 TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSettings& settings, const TileRect& rect,
                       SampleRange samples);

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <mutex>
 #include <thread>
@@ -134,22 +135,32 @@ class FarmWorker {
       std::lock_guard<std::mutex> lock(mutex_);
       busyTask_ = task.task_id();
     }
-    std::atomic<bool> cancel{false}, done{false};
-    // Renew the claim while rendering, so the task is not taken over, and watch for a cancel.
+    std::atomic<bool> cancel{false};
+    bool done = false;
+    std::mutex doneMutex;
+    std::condition_variable doneCv;
+    // Renew the claim while rendering (every lease/4), so the task is not taken
+    // over, and watch for a cancel (every 200 ms, whatever the lease). Woken
+    // as soon as the task ends, so a short task does not wait on it.
     std::thread renew([&] {
       std::unique_ptr<redis::Connection> c;
-      auto next = Clock::now();
-      while (!done) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        if (Clock::now() < next) continue;
-        next = Clock::now() + std::chrono::milliseconds(std::max(100LL, leaseMs() / 4));
+      const std::chrono::milliseconds renewEvery(std::max(100LL, leaseMs() / 4));
+      const auto wake = std::min(renewEvery, std::chrono::milliseconds(200));
+      auto nextRenew = Clock::now();
+      std::unique_lock<std::mutex> lock(doneMutex);
+      while (!doneCv.wait_for(lock, wake, [&] { return done; })) {
+        lock.unlock();
         try {
           if (!c) c = std::make_unique<redis::Connection>(address_, 2.0);
-          c->command({"XCLAIM", redis::kTaskStream, redis::kTaskGroup, id_, "0", entryId, "JUSTID"});
+          if (Clock::now() >= nextRenew) {
+            nextRenew = Clock::now() + renewEvery;
+            c->command({"XCLAIM", redis::kTaskStream, redis::kTaskGroup, id_, "0", entryId, "JUSTID"});
+          }
           if (canceled(*c, task.job_id())) cancel = true;
         } catch (const redis::Error&) {
           c.reset();
         }
+        lock.lock();
       }
     });
     proto::WorkerToServer out;
@@ -165,7 +176,11 @@ class FarmWorker {
       failure->set_message(e.what());
       rendered = true;
     }
-    done = true;
+    {
+      std::lock_guard<std::mutex> lock(doneMutex);
+      done = true;
+    }
+    doneCv.notify_all();
     renew.join();
     {
       std::lock_guard<std::mutex> lock(mutex_);

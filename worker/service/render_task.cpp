@@ -18,6 +18,17 @@ RenderSettings settingsFromTask(const proto::RenderTask& t) {
     throw InputError("task", "unknown MIS heuristic '" + t.mis_heuristic() + "'");
   if (t.sampler() == "independent") s.sampler = SamplerKind::Independent;
   else if (!t.sampler().empty() && t.sampler() != "sobol") throw InputError("task", "unknown sampler '" + t.sampler() + "'");
+  if (t.has_camera()) {
+    const proto::CameraOverride& c = t.camera();
+    if (c.position_size() != 3 || c.look_at_size() != 3 || c.up_size() != 3)
+      throw InputError("task", "camera override needs position, look_at and up with 3 numbers each");
+    CameraOverride o;
+    o.position = vec3(c.position(0), c.position(1), c.position(2));
+    o.lookAt = vec3(c.look_at(0), c.look_at(1), c.look_at(2));
+    o.up = vec3(c.up(0), c.up(1), c.up(2));
+    o.yfovDeg = c.yfov_deg();
+    s.camera = o;
+  }
   s.integrator.maxDepth = t.max_depth();
   s.integrator.rrStartDepth = t.rr_depth();
   return s;

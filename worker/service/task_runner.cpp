@@ -52,7 +52,7 @@ bool TaskRunner::run(const proto::RenderTask& task, const std::atomic<bool>& can
   const RenderSettings settings = settingsFromTask(task);
   const TileRect rect = rectFromTask(task);
   const SampleRange samples{task.sample_begin(), task.sample_end()};
-  const Camera camera = scene->cameraFor(settings.width, settings.height);
+  const Camera camera = cameraFor(*scene, settings);
 
   // One row per sub-task: the pixels are independent, so the bits are those of renderTile(rect).
   std::vector<TileResult> rows(size_t(rect.height()));

@@ -1,0 +1,368 @@
+"""Farm mode (CONTRACT "Binaries", "Guarantees"): a real redis-server, a
+tessera-server with --queue redis://... --workers 0, and separate
+`tessera-worker --server URL --queue redis://...` processes, all on loopback.
+
+Whatever happens to the workers, to Redis or to the server, a job's final EXR
+has the bits of the offline render (`tessera-worker render`, same settings).
+"""
+import os
+import shutil
+import signal
+import socket
+import time
+
+import pytest
+
+import tessera_e2e as t
+import tessera_farm as f
+
+LEASE = 2  # seconds, on the server and on the workers
+
+
+class Farm:
+    """Redis + servers + farm workers of one test, all stopped after it."""
+
+    def __init__(self, name):
+        self.dir = t.new_tmp_dir("farm-" + name)
+        self.redis = f.Redis(os.path.join(self.dir, "redis"))
+        self.servers = []
+        self.workers = []
+        self.extra = []
+
+    def start_server(self, lease=LEASE, workers=0, data_dir=None, port=None, extra_args=()):
+        args = ["--queue", self.redis.url, "--lease-seconds", str(lease)] + list(extra_args)
+        s = t.Server(workers=workers, data_dir=data_dir or os.path.join(self.dir, "data"), extra_args=args,
+                     port=port)
+        self.servers.append(s)
+        s.start()
+        return s
+
+    def add_worker(self, server, lease=LEASE, cache=None, worker_id=None, server_url=None, **kw):
+        wid = worker_id or "w%d" % (len(self.workers) + 1)
+        w = f.FarmWorker(wid, server_url or server.url, self.redis.url,
+                         cache or os.path.join(self.dir, "cache-" + wid), lease=lease, log_dir=self.dir, **kw)
+        self.workers.append(w)
+        return w.start()
+
+    def wait_workers(self, client, ids, timeout=15.0):
+        """Waits until GET /api/v1/workers lists all of `ids` as alive; returns them by id."""
+        def seen():
+            ws = {w["id"]: w for w in client.workers() if w["alive"]}
+            return ws if all(i in ws for i in ids) else None
+        return f.wait_for("workers %s in GET /api/v1/workers" % list(ids), seen, timeout, 0.05)
+
+    def close(self, passed):
+        for w in self.workers:
+            w.stop(timeout=5)
+        for s in self.servers:
+            s.stop()
+        self.redis.stop()
+        for x in self.extra:
+            x.close()
+        if not passed:
+            for s in self.servers:
+                print("---- tessera-server log (%s) ----\n%s" % (s.data_dir, s.log()[-6000:]))
+            for w in self.workers:
+                print("---- worker %s log ----\n%s" % (w.id, w.log()))
+            print("---- redis log ----\n" + self.redis.log())
+        else:
+            shutil.rmtree(self.dir, ignore_errors=True)
+
+
+@pytest.fixture
+def farm(request):
+    fm = Farm(request.node.name[:60])
+    fm.redis.start()
+    yield fm
+    passed = getattr(request.node, "rep_call", None) is not None and request.node.rep_call.passed
+    fm.close(passed)
+
+
+def held_task(farm, workers, timeout=30.0):
+    """Stops (SIGSTOP) a worker that holds a task entry, and returns (entry, worker)
+    once that entry has stayed unacknowledged under it: it really was holding it."""
+    by_id = {w.id: w for w in workers}
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        for entry, consumer in farm.redis.pending().items():
+            w = by_id.get(consumer)
+            if w is None or not w.alive():
+                continue
+            w.signal(signal.SIGSTOP)
+            time.sleep(0.3)  # a result it posted just before would be acknowledged by now
+            if farm.redis.pending().get(entry) == consumer:
+                return entry, w
+            w.signal(signal.SIGCONT)
+        time.sleep(0.01)
+    raise AssertionError("no worker held a task for %.0f s: %s" % (timeout, farm.redis.pending()))
+
+
+def wait_reclaimed(farm, entry, victim, since):
+    """Waits until another worker owns `entry` (or it is done); returns the seconds since `since`."""
+    def moved():
+        owner = farm.redis.pending().get(entry)
+        return owner != victim.id
+    f.wait_for("entry %s to be taken over from %s" % (entry, victim.id), moved, 4 * LEASE + 10, 0.02)
+    return time.time() - since
+
+
+def finish_same_bits(client, job, spec, what, timeout=120):
+    st = client.wait_job(job, timeout=timeout)
+    assert st["state"] == "done" and st["samples_done"] == spec["spp"], st
+    t.assert_same_bits(client.rgb(job), t.reference_for(spec, "cornell.glb"), what)
+    return st
+
+
+# ---------------------------------------------------------------- tests
+
+
+def test_one_and_three_workers_match_offline_and_streams_are_trimmed(farm):
+    s = farm.start_server()
+    c = s.client
+    spec = dict(scene=c.scene_id(), **f.FARM_SHORT)
+    reference = t.reference_for(spec, "cornell.glb")
+
+    farm.add_worker(s)
+    farm.wait_workers(c, ["w1"])
+    one = c.submit(spec)["id"]
+    finish_same_bits(c, one, spec, "1 farm worker vs offline")
+    farm.redis.assert_streams_empty()
+
+    farm.add_worker(s)
+    farm.add_worker(s)
+    before = {w["id"]: w["tasks_done"] for w in farm.wait_workers(c, ["w1", "w2", "w3"]).values()}
+    three = c.submit(spec)["id"]
+    assert three != one
+    finish_same_bits(c, three, spec, "3 farm workers vs offline")
+    assert c.exr_bytes(one) == c.exr_bytes(three)
+    t.assert_same_bits(c.rgb(three), reference, "3 workers vs 1 worker")
+    # Acknowledged entries leave Redis: nothing stays in either stream or pending.
+    farm.redis.assert_streams_empty()
+    assert farm.redis.pending() == {}
+    assert farm.redis.command("XPENDING", f.RESULTS, f.RESULT_GROUP)[0] == 0
+    # All three took part (24 tiles x 9 passes), as the heartbeats tell.
+    def all_worked():
+        ws = {w["id"]: w for w in c.workers()}
+        return all(ws.get(i, {}).get("tasks_done", 0) > before[i] for i in before) and ws
+    f.wait_for("every worker to report tasks done", all_worked, 5, 0.1)
+
+
+def test_workers_listed_with_queue_redis(farm):
+    s = farm.start_server()
+    c = s.client
+    w1 = farm.add_worker(s)
+    w2 = farm.add_worker(s)
+    listed = farm.wait_workers(c, ["w1", "w2"])
+    body = c.get_json("/api/v1/workers")
+    assert body["queue"] == "redis", body
+    for w in (w1, w2):
+        got = listed[w.id]
+        assert got["pid"] == w.pid and got["threads"] == 1 and got["alive"], got
+        assert got["host"] == socket.gethostname(), got
+        assert got["busy_task"] == "" and got["tasks_held"] == 0, got
+    # A worker that exits (SIGTERM) leaves the list; a heartbeat key is gone with it.
+    w2.stop()
+    f.wait_for("w2 to leave GET /api/v1/workers", lambda: "w2" not in {x["id"] for x in c.workers()}, 5)
+    assert farm.redis.command("EXISTS", "tessera:worker:w2") == 0
+    assert farm.redis.command("EXISTS", "tessera:worker:w1") == 1
+    assert 0 < farm.redis.command("TTL", "tessera:worker:w1") <= max(3, LEASE)
+
+
+def test_server_local_workers_join_the_farm(farm):
+    """--workers N with --queue redis: N local farm workers, listed under queue "redis"."""
+    s = farm.start_server(workers=2)
+    c = s.client
+    ws = f.wait_for("2 local farm workers", lambda: len([w for w in c.workers() if w["alive"]]) >= 2 and c.workers(),
+                    15, 0.05)
+    assert c.get_json("/api/v1/workers")["queue"] == "redis"
+    assert len({w["pid"] for w in ws}) == 2 and all(w["pid"] != s.proc.pid for w in ws), ws
+    s.known_worker_pids.update(w["pid"] for w in ws)
+    spec = dict(scene=c.scene_id(), **f.FARM_SHORT)
+    finish_same_bits(c, c.submit(spec)["id"], spec, "2 local farm workers vs offline")
+    farm.redis.assert_streams_empty()
+
+
+def test_worker_kill9_its_task_is_reclaimed_after_the_lease(farm):
+    s = farm.start_server()
+    c = s.client
+    workers = [farm.add_worker(s) for _ in range(3)]
+    farm.wait_workers(c, [w.id for w in workers])
+    spec = dict(scene=c.scene_id(), **f.FARM_LONG)
+    job = c.submit(spec)["id"]
+    c.wait_samples(job, 2)
+
+    entry, victim = held_task(farm, workers)
+    killed_at = time.time()
+    victim.kill()  # SIGKILL while it holds the entry
+    assert c.job(job)["state"] == "running"
+    took = wait_reclaimed(farm, entry, victim, killed_at)
+    # Taken over only once the lease ran out (it was renewed up to ~lease/4 + 0.2 s before SIGSTOP).
+    assert took >= LEASE - 1.2, "entry %s taken over %.2f s after the kill, before the lease" % (entry, took)
+    finish_same_bits(c, job, spec, "job with a SIGKILLed farm worker vs offline")
+    farm.redis.assert_streams_empty()
+    assert c.job(job)["state"] == "done"
+
+
+def test_worker_sigstop_past_the_lease_duplicate_dropped(farm):
+    s = farm.start_server()
+    c = s.client
+    workers = [farm.add_worker(s) for _ in range(3)]
+    farm.wait_workers(c, [w.id for w in workers])
+    spec = dict(scene=c.scene_id(), **f.FARM_LONG)
+    job = c.submit(spec)["id"]
+    c.wait_samples(job, 2)
+
+    entry, victim = held_task(farm, workers)  # SIGSTOPped, holding `entry`
+    stopped_at = time.time()
+    try:
+        took = wait_reclaimed(farm, entry, victim, stopped_at)
+        assert took >= LEASE - 1.2, "entry %s taken over %.2f s after SIGSTOP, before the lease" % (entry, took)
+        running = c.job(job)
+        assert running["state"] == "running", "the job must outlast the lease: %s" % running
+    finally:
+        victim.signal(signal.SIGCONT)
+    # The continued worker finishes its copy of the task: one of the two results is a duplicate.
+    st = finish_same_bits(c, job, spec, "job with a SIGSTOPped/SIGCONTed farm worker vs offline")
+    dropped = f.metric(c, "tessera_duplicate_results_total")
+    assert st.get("duplicates_dropped", 0) >= 1 or (dropped or 0) >= 1, (
+        "the late result of %s was not counted as a duplicate: %s, metric %s" % (victim.id, st, dropped))
+    assert victim.alive()
+    farm.redis.assert_streams_empty()
+
+
+def test_redis_sigkill_and_restart_mid_job(farm):
+    farm.redis.stop()
+    farm.redis.fsync = "always"  # every write on disk before Redis answers
+    farm.redis.start()
+    assert farm.redis.command("CONFIG", "GET", "appendfsync") == [b"appendfsync", b"always"]
+    assert farm.redis.command("CONFIG", "GET", "appendonly") == [b"appendonly", b"yes"]
+    s = farm.start_server()
+    c = s.client
+    workers = [farm.add_worker(s) for _ in range(2)]
+    farm.wait_workers(c, [w.id for w in workers])
+    spec = dict(scene=c.scene_id(), **f.FARM_LONG)
+    job = c.submit(spec)["id"]
+    before = c.wait_samples(job, 16)
+    farm.redis.kill()
+    assert os.path.isdir(os.path.join(farm.redis.dir, "appendonlydir")), os.listdir(farm.redis.dir)
+    time.sleep(0.5)
+    farm.redis.start()  # same port, same --dir: it reloads its AOF
+    assert c.job(job)["state"] == "running"
+    st = finish_same_bits(c, job, spec, "job across a Redis SIGKILL/restart vs offline")
+    assert st["samples_done"] > before["samples_done"]
+    farm.redis.assert_streams_empty()
+    # The farm keeps working afterwards.
+    assert all(w.alive() for w in workers)
+    small = dict(scene=spec["scene"], **f.FARM_SHORT)
+    finish_same_bits(c, c.submit(small)["id"], small, "job after the Redis restart")
+
+
+def test_server_kill9_and_restart_mid_job(farm):
+    first = farm.start_server()
+    c = first.client
+    workers = [farm.add_worker(first) for _ in range(2)]
+    farm.wait_workers(c, [w.id for w in workers])
+    spec = dict(scene=c.scene_id(), **f.FARM_LONG)
+    job = c.submit(spec)["id"]
+    before = c.wait_samples(job, 16)
+    first.kill()
+    assert before["state"] == "running" and before["samples_done"] < spec["spp"], before
+
+    # Same --data, same Redis, same port (the workers know the server by its URL).
+    second = farm.start_server(data_dir=first.data_dir, port=first.port)
+    c = second.client
+    resumed = c.job(job)
+    assert resumed["state"] in ("queued", "running"), resumed
+    assert resumed["samples_done"] >= before["samples_done"], (resumed, before)
+    finish_same_bits(c, job, spec, "job across a server SIGKILL/restart vs offline")
+    farm.redis.assert_streams_empty()
+    assert all(w.alive() for w in workers)
+
+
+def test_worker_downloads_each_asset_once_while_cached(farm):
+    s = farm.start_server()
+    c = s.client
+    proxy = f.CountingProxy(s.url)  # the worker fetches assets through it
+    farm.extra.append(proxy)
+    cache = os.path.join(farm.dir, "cache-assets")
+    w = farm.add_worker(s, cache=cache, server_url=proxy.url)
+    farm.wait_workers(c, [w.id])
+
+    scene = c.scene_id()
+    small = dict(scene=scene, width=32, height=24, spp=16, tile=16)
+    for _ in range(2):
+        finish_same_bits(c, c.submit(small)["id"], small, "job through the counting proxy")
+    scene_dir = os.path.join(cache, "scene-" + scene)
+    marker = os.path.join(scene_dir, "test-marker")  # gone if the folder were ever written again
+    with open(marker, "w") as out:
+        out.write("x")
+    files = sorted(n for n in os.listdir(scene_dir) if n != "test-marker")
+    glb = [n for n in files if n.endswith(".glb")]
+    assert ".complete" in files and len(glb) == 1, files
+    glb = glb[0]
+    stamp = {n: os.stat(os.path.join(scene_dir, n)).st_ino for n in files}
+    glb_stat = os.stat(os.path.join(scene_dir, glb))
+
+    # A new worker process on the same cache finds it there.
+    w.stop()
+    w.start()
+    farm.wait_workers(c, [w.id])
+    other = dict(small, spp=8)
+    finish_same_bits(c, c.submit(other)["id"], other, "job of a restarted worker")
+
+    gets = proxy.gets("/api/v1/scenes/" + scene)
+    assert gets, proxy.counts
+    assert all(n == 1 for n in gets.values()), "the worker downloaded a cached scene again: %s" % gets
+    assert "/api/v1/scenes/%s/files/%s" % (scene, glb) in gets, gets
+    assert os.path.exists(marker), "the cached scene folder was rewritten"
+    assert {n: os.stat(os.path.join(scene_dir, n)).st_ino for n in files} == stamp
+    again = os.stat(os.path.join(scene_dir, glb))
+    assert (again.st_ino, again.st_mtime_ns, again.st_ctime_ns) == (
+        glb_stat.st_ino, glb_stat.st_mtime_ns, glb_stat.st_ctime_ns)
+    assert not [n for n in os.listdir(cache) if ".part." in n]
+
+
+def cpu_seconds(pid):
+    with open("/proc/%d/stat" % pid) as stat:
+        fields = stat.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_cancel_reaches_farm_workers_quickly(farm):
+    """With the default lease (30 s, as docker/compose.yaml uses) and tasks
+    of several seconds: a cancel stops the workers within a couple of
+    seconds, not at the end of their tasks or of a lease."""
+    s = farm.start_server(lease=30)
+    c = s.client
+    workers = [farm.add_worker(s, lease=None) for _ in range(3)]
+    farm.wait_workers(c, [w.id for w in workers])
+    spec = dict(scene=c.scene_id(), width=96, height=32, spp=65536, tile=32)
+    job = c.submit(spec)["id"]
+    c.wait_samples(job, 2048, timeout=60)  # 3 tiles; a task of the next pass takes ~4 s of CPU
+
+    def all_busy():
+        ws = [w for w in c.workers() if w["alive"]]
+        return len(ws) == 3 and all(w["busy_task"] for w in ws)
+    f.wait_for("all 3 workers busy", all_busy, 20, 0.05)
+    canceled_at = time.time()
+    r = c.delete("/api/v1/jobs/" + job)
+    assert r.status in (200, 202, 204), r
+    assert c.job(job)["state"] == "canceled"
+
+    def idle():
+        ws = [w for w in c.workers() if w["alive"]]
+        return len(ws) == 3 and not any(w["busy_task"] for w in ws)
+    f.wait_for("all workers idle (busy_task empty) after the cancel", idle, 3.0, 0.05)
+    # And they really stopped rendering: (almost) no CPU time from now on.
+    cpu = {w.id: cpu_seconds(w.pid) for w in workers}
+    time.sleep(0.5)
+    used = {w.id: cpu_seconds(w.pid) - cpu[w.id] for w in workers}
+    assert all(u < 0.15 for u in used.values()), "workers still render after the cancel: %s CPU s" % used
+    assert time.time() - canceled_at < 4.0
+    samples = c.job(job)["samples_done"]
+    farm.redis.assert_streams_empty()
+    assert farm.redis.pending() == {}
+    # The farm is free for the next job right away.
+    small = dict(scene=spec["scene"], **f.FARM_SHORT)
+    finish_same_bits(c, c.submit(small)["id"], small, "job after a cancel", timeout=60)
+    assert c.job(job)["state"] == "canceled" and c.job(job)["samples_done"] == samples

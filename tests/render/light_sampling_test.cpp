@@ -1,0 +1,360 @@
+// Light selection and area-light sampling (seed DIGEST items 2, 5, 6): from a
+// shading point x, LightSet::sample picks a light with probability
+// proportional to its power and a uniform point on it, and reports the pdf
+// in solid angle (selection included) that LightSet::pdfTriangle gives for
+// the same point. Chi-square tests with 1e6 samples each.
+#include "render/lights.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "render/scene.h"
+#include "render/scene_builder.h"
+#include "stats/statistics.h"
+
+namespace tessera {
+namespace {
+
+constexpr int kSamples = 1000000;
+// Chi-square runs in this file: facing quad, tilted triangle, two lights,
+// two-sided light from behind, sphere histogram of the facing quad.
+constexpr int kChi2Runs = 5;
+const double kAlpha = stats::sidakAlpha(0.01, kChi2Runs);
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// A planar emitter: corner + a U + b V, (a, b) in [0,1]^2 for a quad, a + b <= 1 for a triangle.
+struct Patch {
+  vec3 corner, u, v;
+  bool triangle;
+  Color emission;
+  bool doubleSided = false;
+};
+
+Material emitter(Color e, bool doubleSided) {
+  Material m;
+  m.kdFactor = Color(0.0f);
+  m.emission = e;
+  m.doubleSided = doubleSided;
+  return m;
+}
+
+std::unique_ptr<Scene> buildScene(const std::vector<Patch>& patches, const std::vector<PunctualLight>& punctual = {}) {
+  SceneBuilder b;
+  for (const Patch& p : patches) {
+    const uint32_t m = b.addMaterial(emitter(p.emission, p.doubleSided));
+    if (p.triangle)
+      b.addMesh({p.corner, p.corner + p.u, p.corner + p.v}, {}, {}, {0, 1, 2}, m);
+    else
+      b.addQuad(p.corner, p.u, p.v, m);
+  }
+  for (const PunctualLight& l : punctual) b.addPunctualLight(l);
+  return b.build();
+}
+
+// The pdf (solid angle at x, selection included) of direction w as the light
+// set reports it: the emitter the ray x + t w meets first, pdfTriangle there.
+double lightPdf(const Scene& scene, const vec3& x, const vec3& w) {
+  RayCounters c;
+  SurfacePoint hit;
+  if (!scene.intersect(x, w, kInf, hit, c)) return 0.0;
+  return scene.lights().pdfTriangle(scene, hit.triangle, x, hit.p, hit.ng);
+}
+
+// A histogram over the sphere whose cells are the cones from x through an
+// N x N grid on each patch (the preimages of the grid under central
+// projection), plus one cell for every other direction and for failed
+// samples. Cell edges follow the emitters' outlines, so the expected counts
+// ∫ pdf dω = ∫∫ pdf(w(a, b)) |U x V| |cos_y| / d^2 da db are integrals of a
+// smooth function over whole cells (half cells on a triangle's hypotenuse).
+class PatchHistogram {
+ public:
+  PatchHistogram(std::vector<Patch> patches, const vec3& x, int n)
+      : patches_(std::move(patches)), x_(x), n_(n), counts_(patches_.size() * size_t(n) * n + 1, 0.0) {}
+
+  void add(const vec3& w) {
+    // The nearest patch the ray from x along w crosses (own ray-plane test).
+    double best = INFINITY;
+    int cell = -1;
+    for (size_t k = 0; k < patches_.size(); ++k) {
+      const Patch& p = patches_[k];
+      const glm::dvec3 U(p.u), V(p.v), N = glm::cross(U, V), d(w), o = glm::dvec3(x_) - glm::dvec3(p.corner);
+      const double denom = glm::dot(N, d);
+      if (denom == 0.0) continue;
+      const double t = -glm::dot(N, o) / denom;
+      if (!(t > 0.0) || t >= best) continue;
+      const glm::dvec3 q = o + t * d;
+      // Solve q = a U + b V.
+      const double uu = glm::dot(U, U), uv = glm::dot(U, V), vv = glm::dot(V, V), qu = glm::dot(q, U), qv = glm::dot(q, V);
+      const double det = uu * vv - uv * uv, a = (qu * vv - qv * uv) / det, b = (qv * uu - qu * uv) / det;
+      if (a < 0.0 || b < 0.0 || a > 1.0 || b > 1.0 || (p.triangle && a + b > 1.0)) continue;
+      best = t;
+      const int i = std::min(n_ - 1, int(a * n_)), j = std::min(n_ - 1, int(b * n_));
+      cell = int(k) * n_ * n_ + i * n_ + j;
+    }
+    if (cell < 0)
+      counts_.back() += 1.0;
+    else
+      counts_[size_t(cell)] += 1.0;
+  }
+  void addFailure() { counts_.back() += 1.0; }
+  const std::vector<double>& observed() const { return counts_; }
+
+  std::vector<double> expected(const std::function<double(const vec3&)>& pdf, double n) const {
+    std::vector<double> e(counts_.size(), 0.0);
+    double sum = 0.0;
+    for (size_t k = 0; k < patches_.size(); ++k) {
+      const Patch& p = patches_[k];
+      const glm::dvec3 U(p.u), V(p.v), C(p.corner), X(x_);
+      const glm::dvec3 N = glm::cross(U, V);
+      const double area = glm::length(N);
+      // pdf times dω / (da db).
+      const auto f = [&](double a, double b) {
+        const glm::dvec3 y = C + a * U + b * V, d = y - X;
+        const double dist2 = glm::dot(d, d), dist = std::sqrt(dist2);
+        const double jac = area * std::abs(glm::dot(N / area, d / dist)) / dist2;
+        return pdf(vec3(d / dist)) * jac;
+      };
+      const double h = 1.0 / n_;
+      for (int i = 0; i < n_; ++i)
+        for (int j = 0; j < n_; ++j) {
+          double v = 0.0;
+          if (!p.triangle || i + j < n_ - 1) {
+            v = stats::integrateRectangle(f, i * h, (i + 1) * h, j * h, (j + 1) * h, 1e-9, 50);
+          } else if (i + j == n_ - 1) {
+            // The half cell below the hypotenuse, (p, q) in [0,1]^2 ->
+            // (a0 + h p (1 - q), b0 + h p q), Jacobian h^2 p.
+            v = stats::integrateRectangle(
+                [&](double s, double t) { return f(i * h + h * s * (1.0 - t), j * h + h * s * t) * h * h * s; }, 0.0,
+                1.0, 0.0, 1.0, 1e-9, 50);
+          }
+          e[k * size_t(n_) * n_ + size_t(i) * n_ + j] = n * v;
+          sum += n * v;
+        }
+    }
+    e.back() = std::max(0.0, n - sum);
+    return e;
+  }
+
+ private:
+  std::vector<Patch> patches_;
+  vec3 x_;
+  int n_;
+  std::vector<double> counts_;
+};
+
+// Draws n light samples from x into the histogram; checks each sample's
+// fields against the scene on the way.
+void drawSamples(const Scene& scene, const vec3& x, PatchHistogram& h, uint64_t seed) {
+  stats::Rng rng(seed);
+  for (int i = 0; i < kSamples; ++i) {
+    const float uSelect = rng.uniform();
+    const std::optional<LightSample> s = scene.lights().sample(scene, x, uSelect, rng.uniform2());
+    if (!s) {
+      h.addFailure();
+      continue;
+    }
+    ASSERT_FALSE(s->isDelta);
+    ASSERT_NEAR(glm::length(s->wi), 1.0f, 1e-5f);
+    ASSERT_NEAR(s->distance, glm::length(s->point - x), 1e-4f * s->distance);
+    ASSERT_LT(glm::length(s->wi - glm::normalize(s->point - x)), 1e-5f);
+    h.add(s->wi);
+  }
+}
+
+TEST(AreaLightSampling, FacingQuadSamplesFollowPdfTriangleInSolidAngle) {
+  const Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(2.0f, 3.0f, 1.0f)};
+  // cross(U, V) = -Y: the quad shines down onto x.
+  const auto scene = buildScene({quad});
+  const vec3 x(0.3f, 0.0f, -0.2f);
+  PatchHistogram h({quad}, x, 20);
+  drawSamples(*scene, x, h, 0x11);
+  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w); }, kSamples),
+                                 kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+TEST(AreaLightSampling, CloseTiltedTriangleSamplesFollowPdfTriangleInSolidAngle) {
+  // Seen at a grazing angle and from close by: |x - y|^2 / cos_y varies by
+  // two orders of magnitude over the triangle.
+  const Patch tri{vec3(0.2f, 0.05f, -1.0f), vec3(1.5f, 0.1f, 0.0f), vec3(0.0f, 1.2f, 0.3f), true, Color(1.0f, 0.5f, 4.0f)};
+  const auto scene = buildScene({tri});
+  const vec3 x(0.0f, 0.0f, 0.0f);
+  ASSERT_GT(glm::dot(glm::cross(tri.u, tri.v), x - tri.corner), 0.0f) << "x must be on the emitting side";
+  PatchHistogram h({tri}, x, 24);
+  drawSamples(*scene, x, h, 0x12);
+  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w); }, kSamples),
+                                 kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+// Two lights: a small bright quad and a large dim tilted one.
+const Patch kSmallBright{vec3(-1.0f, 2.0f, -0.2f), vec3(0.4f, 0, 0), vec3(0, 0, 0.4f), false, Color(20.0f, 15.0f, 10.0f)};
+const Patch kLargeDim{vec3(0.8f, 0.5f, -1.0f), vec3(0.0f, 0.0f, 2.0f), vec3(-0.3f, 0.8f, 0.0f), false, Color(0.5f, 1.0f, 2.0f)};
+
+bool faces(const Patch& p, const vec3& x) { return glm::dot(glm::cross(p.u, p.v), x - p.corner) > 0.0f; }
+
+TEST(AreaLightSampling, TwoLightsSamplesFollowPdfTriangleInSolidAngle) {
+  const auto scene = buildScene({kSmallBright, kLargeDim});
+  const vec3 x(0.0f, 0.0f, 0.0f);
+  ASSERT_TRUE(faces(kSmallBright, x) && faces(kLargeDim, x));
+  PatchHistogram h({kSmallBright, kLargeDim}, x, 16);
+  drawSamples(*scene, x, h, 0x13);
+  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w); }, kSamples),
+                                 kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+TEST(LightSelection, ProbabilityIsProportionalToPiTimesAreaTimesLuminance) {
+  const auto scene = buildScene({kSmallBright, kLargeDim});
+  // Each quad is two triangles of half its area; power = pi A lum(Le).
+  const double p0 = M_PI * 0.5 * glm::length(glm::cross(kSmallBright.u, kSmallBright.v)) * luminance(kSmallBright.emission);
+  const double p1 = M_PI * 0.5 * glm::length(glm::cross(kLargeDim.u, kLargeDim.v)) * luminance(kLargeDim.emission);
+  const double total = 2.0 * (p0 + p1);
+  ASSERT_EQ(scene->triangles.size(), 4u);
+  for (uint32_t t = 0; t < 4; ++t)
+    EXPECT_NEAR(scene->lights().selectionProbabilityOfTriangle(t), (t < 2 ? p0 : p1) / total, 1e-6) << "triangle " << t;
+  EXPECT_EQ(scene->lights().selectionProbabilityOfEnvironment(), 0.0f);
+  // The sampled frequencies: binomial z-test on the share of the small light.
+  stats::Rng rng(0x5e1);
+  const vec3 x(0.0f);
+  const int n = 200000;
+  int small = 0;
+  for (int i = 0; i < n; ++i) {
+    const float uSelect = rng.uniform();
+    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2());
+    ASSERT_TRUE(s.has_value());
+    if (s->point.y > 1.9f) ++small;
+  }
+  const double q = 2.0 * p0 / total;
+  EXPECT_GE(stats::normalTwoSidedP((small - n * q) / std::sqrt(n * q * (1 - q))), 0.01) << small << " of " << n;
+}
+
+TEST(LightSelection, TwoSidedEmitterHasTwiceThePower) {
+  Patch a = kSmallBright, b = kSmallBright;
+  b.corner += vec3(3.0f, 0.0f, 0.0f);
+  b.doubleSided = true;
+  const auto scene = buildScene({a, b});
+  EXPECT_NEAR(scene->lights().selectionProbabilityOfTriangle(0), 1.0 / 6.0, 1e-6);
+  EXPECT_NEAR(scene->lights().selectionProbabilityOfTriangle(2), 2.0 / 6.0, 1e-6);
+}
+
+TEST(AreaLightSampling, SamplePdfIsPdfTriangleAtTheSampledPoint) {
+  const auto scene = buildScene({kSmallBright, kLargeDim});
+  stats::Rng rng(0x5e2);
+  const vec3 x(0.1f, -0.2f, 0.05f);
+  for (int i = 0; i < 20000; ++i) {
+    const float uSelect = rng.uniform();
+    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2());
+    ASSERT_TRUE(s.has_value());
+    RayCounters c;
+    SurfacePoint hit;
+    ASSERT_TRUE(scene->intersect(x, s->wi, kInf, hit, c));
+    ASSERT_LT(glm::length(hit.p - s->point), 1e-4f);
+    ASSERT_NEAR(s->pdf, scene->lights().pdfTriangle(*scene, hit.triangle, x, s->point, s->normal), 1e-5f * s->pdf);
+    ASSERT_NEAR(s->pdf, scene->lights().pdfTriangle(*scene, hit.triangle, x, hit.p, hit.ng), 1e-3f * s->pdf);
+    ASSERT_EQ(s->Li, scene->materials[scene->triangles[hit.triangle].material].emission);
+    ASSERT_LT(glm::length(s->normal - hit.ng), 1e-5f);
+  }
+}
+
+TEST(AreaLightSampling, OneSidedEmitterGivesNoSampleFromBehind) {
+  const Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(2.0f)};
+  const auto scene = buildScene({quad});
+  const vec3 behind(0.1f, 3.0f, 0.2f);
+  stats::Rng rng(0x5e3);
+  for (int i = 0; i < 10000; ++i) {
+    const float uSelect = rng.uniform();
+    EXPECT_FALSE(scene->lights().sample(*scene, behind, uSelect, rng.uniform2()).has_value());
+  }
+  // From the front every sample exists.
+  const vec3 front(0.1f, 0.0f, 0.2f);
+  for (int i = 0; i < 1000; ++i) {
+    const float uSelect = rng.uniform();
+    EXPECT_TRUE(scene->lights().sample(*scene, front, uSelect, rng.uniform2()).has_value());
+  }
+}
+
+TEST(AreaLightSampling, TwoSidedEmitterSeenFromBehindSamplesFollowPdfTriangle) {
+  Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(2.0f, 1.0f, 0.5f)};
+  quad.doubleSided = true;
+  const auto scene = buildScene({quad});
+  const vec3 behind(0.2f, 2.5f, 0.3f);
+  PatchHistogram h({quad}, behind, 20);
+  drawSamples(*scene, behind, h, 0x14);
+  const auto r = stats::chi2Test(h.observed(),
+                                 h.expected([&](const vec3& w) { return lightPdf(*scene, behind, w); }, kSamples), kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+TEST(AreaLightSampling, FacingQuadSamplesFollowPdfTriangleOnASphereHistogram) {
+  // The same as the first test on a histogram that knows nothing of the
+  // emitter's shape: cones about the direction to its centre, expected
+  // counts by adaptive quadrature of pdfTriangle (through Embree) across
+  // the silhouette.
+  const Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(2.0f, 3.0f, 1.0f)};
+  const auto scene = buildScene({quad});
+  const vec3 x(0.3f, 0.0f, -0.2f);
+  const vec3 axis = glm::normalize(quad.corner + 0.5f * (quad.u + quad.v) - x);
+  // Widest angle to a corner, 5% margin; 12 rings of equal solid angle inside it.
+  double cosMin = 1.0;
+  for (const vec3& c : {quad.corner, quad.corner + quad.u, quad.corner + quad.v, quad.corner + quad.u + quad.v})
+    cosMin = std::min(cosMin, double(glm::dot(axis, glm::normalize(c - x))));
+  const double cone = 1.05 * (1.0 - cosMin);
+  std::vector<double> edges{-1.0};
+  for (int k = 0; k <= 12; ++k) edges.push_back(1.0 - cone * (1.0 - k / 12.0));
+  stats::SphereHistogram h(edges, 24, axis);
+  stats::Rng rng(0x15);
+  for (int i = 0; i < kSamples; ++i) {
+    const float uSelect = rng.uniform();
+    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2());
+    if (s)
+      h.add(s->wi);
+    else
+      h.addFailure();
+  }
+  std::vector<double> observed = h.observed(),
+                      expected = h.expectedAdaptive([&](const vec3& w) { return lightPdf(*scene, x, w); }, kSamples, 0.1, 150);
+  stats::appendFailureCell(observed, expected, h.failures(), kSamples, 0.0);
+  const auto r = stats::chi2Test(observed, expected, kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+TEST(PointLight, IsADeltaLightWhosePdfIsItsSelectionProbability) {
+  const Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(2.0f, 3.0f, 1.0f)};
+  PunctualLight point;
+  point.type = PunctualType::Point;
+  point.position = vec3(1.0f, 2.0f, 0.5f);
+  point.intensity = Color(4.0f, 2.0f, 1.0f);
+  const auto scene = buildScene({quad}, {point});
+  // Power: 4 pi lum(I) for the point light, pi A lum(Le) for the quad.
+  const double pPoint = 4.0 * M_PI * luminance(point.intensity), pQuad = M_PI * 1.0 * luminance(quad.emission);
+  const float expectedSelection = float(pPoint / (pPoint + pQuad));
+  EXPECT_NEAR(scene->lights().selectionProbabilityOfPunctual(0), expectedSelection, 1e-6f);
+  const vec3 x(0.3f, 0.0f, -0.2f);
+  stats::Rng rng(0x9e1);
+  const int n = 100000;
+  int delta = 0;
+  for (int i = 0; i < n; ++i) {
+    const float uSelect = rng.uniform();
+    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2());
+    ASSERT_TRUE(s.has_value());
+    if (!s->isDelta) continue;
+    ++delta;
+    const vec3 d = point.position - x;
+    ASSERT_FLOAT_EQ(s->pdf, scene->lights().selectionProbabilityOfPunctual(0));
+    ASSERT_NEAR(s->distance, glm::length(d), 1e-5f);
+    ASSERT_LT(glm::length(s->wi - glm::normalize(d)), 1e-6f);
+    for (int k = 0; k < 3; ++k) ASSERT_NEAR(s->Li[k], point.intensity[k] / glm::dot(d, d), 1e-6f);
+    ASSERT_EQ(s->point, point.position);
+  }
+  const double q = expectedSelection;
+  EXPECT_GE(stats::normalTwoSidedP((delta - n * q) / std::sqrt(n * q * (1 - q))), 0.01) << delta << " of " << n;
+}
+
+}  // namespace
+}  // namespace tessera

@@ -1,0 +1,450 @@
+// Stability of every strategy on the speed-against-accuracy suite
+// (tests/scenes/suite.py -> BUILD/scenes/suite/, the scenes bench/accuracy/
+// charts). Each suite scene is loaded from its glTF (plus its probe) and
+// rendered in-process at 24 x 24 with SamplerKind::Independent, so that the
+// per-pixel variance of the mean that the Film reports is a valid error bar.
+//
+// For every scene and strategy (bsdf, light, mis balance, mis power):
+//  1. finite: Film::nonFinite() == 0 and every pixel finite;
+//  2. unbiased: the image mean, and the means of its four quadrants, lie
+//     within kSigmas standard errors of a MIS reference with another seed and
+//     more samples (both images' variances in the error bar). The punctual
+//     scene has delta lights only: BRDF sampling cannot find them, so bsdf must
+//     be exactly black there instead;
+//  3. convergent at rate 1/N: relMSE = mean((x - ref)^2 / (ref^2 + 0.01)),
+//     less the reference's own share (its variance of the mean, an unbiased
+//     correction for independent images), averaged over kSeeds seeds at
+//     every power of two from 4 to 64 spp (the passes of one render), has a
+//     log-log slope in [-1.3, -0.7] where the estimator's variance is finite
+//     and the rare events that dominate it are sampled often enough at these
+//     counts to estimate it (the exceptions are listed with their reasons);
+//  4. MIS efficiency at equal samples (64 spp, the same seeds): relMSE of mis
+//     (either heuristic) at most 1.25x the better single strategy's, and
+//     strictly below the worse one's on the scenes built for one technique to
+//     fail. The exception is the furnace, where BRDF sampling is a
+//     zero-variance estimator on the sphere: Veach's bound (thesis, theorem
+//     9.2) there allows the balance heuristic an additive (1/2) mu^2 per
+//     sample over it, so the check is that bound instead (see below).
+// And two scenes get their own checks: light_leak (a closed box with every
+// light outside, the sun probe included) must be exactly black inside for
+// every strategy, and brightly lit once a wall is taken away; bad_geometry's
+// zero-area emitters must never be chosen by light sampling.
+//
+// Significance: kSigmas = 4.5 (two-sided p = 6.8e-6 per check); the file
+// makes about 9 x 4 x 5 x 3 = 540 such checks, 4e-3 for all together.
+// Run time: about a minute on the 2-core development machine (ctest runs each
+// TEST in its own process, so each test renders its own reference).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "render/environment.h"
+#include "render/gltf_loader.h"
+#include "render/render.h"
+#include "render/scene_builder.h"
+#include "stats/statistics.h"
+
+namespace tessera {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kSize = 24;
+constexpr double kSigmas = 4.5;
+constexpr int kSeeds = 8;
+constexpr uint32_t kLadderMin = 4, kLadderMax = 64;
+
+std::string scenesDir() {
+  const char* v = std::getenv("TESSERA_SCENES_DIR");
+  return (v && *v ? std::string(v) : std::string("scenes")) + "/suite";
+}
+
+// Calibration only: shifts every seed of the convergence test.
+uint64_t seedOffset() {
+  const char* v = std::getenv("TESSERA_STABILITY_SEED_OFFSET");
+  return v && *v ? std::strtoull(v, nullptr, 10) : 0;
+}
+
+bool verbose() {
+  const char* v = std::getenv("TESSERA_STABILITY_VERBOSE");
+  return v && *v && std::string(v) != "0";
+}
+
+struct StrategyCase {
+  const char* name;
+  Strategy strategy;
+  MisHeuristic heuristic;
+};
+
+const std::vector<StrategyCase>& strategies() {
+  static const std::vector<StrategyCase> all = {{"bsdf", Strategy::Bsdf, MisHeuristic::Balance},
+                                                {"light", Strategy::Light, MisHeuristic::Balance},
+                                                {"mis", Strategy::Mis, MisHeuristic::Balance},
+                                                {"mis_power", Strategy::Mis, MisHeuristic::Power}};
+  return all;
+}
+
+struct SuiteCase {
+  std::string name;
+  std::string probe;       // file in the suite folder, or empty
+  bool deltaLightsOnly;    // bsdf must be black
+  bool oneTechniqueFails;  // mis must beat the worse single strategy
+  // spp per strategy for the unbiasedness check (bsdf, light, mis, mis_power):
+  // enough that the rare events of the weak strategies are sampled many times.
+  uint32_t unbiasedSpp[4];
+  // Strategies whose convergence slope is not checked, and why.
+  std::vector<std::pair<std::string, std::string>> slopeExempt;
+};
+
+void PrintTo(const SuiteCase& c, std::ostream* os) { *os << c.name; }
+
+const std::vector<SuiteCase>& suite() {
+  // Why some slopes are not checked at this size and sample count (measured:
+  // over 8 seeds their jackknife standard error is 0.1 .. 2, against 0.01 ..
+  // 0.1 for the others):
+  const std::string subPixel =
+      "sub-pixel features at 24 x 24: the r = 0.03 light seen directly covers ~1% of a pixel and its highlights in "
+      "the sharp plates a few %, so relMSE at <= 64 spp is a rare-event estimate";
+  static const std::vector<SuiteCase> all = {
+      {"veach", "", false, true, {1024, 256, 128, 128},
+       {{"bsdf", subPixel}, {"light", subPixel}, {"mis", subPixel}, {"mis_power", subPixel}}},
+      {"sun_sky", "sun_sky.hdr", false, true, {4096, 128, 128, 128},
+       {{"bsdf", "the sun (1.3e-3 sr) takes ~2e-4 of the BRDF samples: most pixels never see it at <= 64 spp"},
+        {"light", "the sun has ~96% of the environment table: the sky in the glossy sphere's lobe is rarely drawn"}}},
+      {"furnace", "uniform.pfm", false, true, {128, 128, 128, 128}, {}},
+      {"punctual", "", true, false, {16, 128, 128, 128}, {{"bsdf", "black: delta lights only"}}},
+      {"many_lights", "", false, true, {1024, 128, 128, 128}, {}},
+      {"indirect_gap", "", false, false, {256, 128, 128, 128}, {}},
+      {"caustic", "", false, false, {256, 256, 256, 256}, {}},
+      {"bad_geometry", "", false, true, {256, 128, 128, 128},
+       {{"light", "infinite variance: the light's edge lies on the wall, where cos cos / d^2 is unbounded (MIS bounds "
+                  "it by the BRDF pdf)"}}},
+  };
+  return all;
+}
+
+std::unique_ptr<Scene> loadSuiteScene(const std::string& name, const std::string& probe,
+                                      const std::function<void(SceneBuilder&)>& edit = {}) {
+  const std::string dir = scenesDir();
+  const std::string path = dir + "/" + name + ".gltf";
+  if (!fs::exists(path)) {
+    ADD_FAILURE() << path << " is missing: build the 'scenes' target (tests/scenes/make_scenes.py)";
+    return nullptr;
+  }
+  SceneBuilder builder;
+  loadGltfFile(path, builder);
+  if (!probe.empty()) builder.setEnvironment(Environment::load(dir + "/" + probe, {}));
+  if (edit) edit(builder);
+  return builder.build();
+}
+
+RenderSettings settingsFor(const StrategyCase& s, uint32_t spp, uint64_t seed, int size = kSize) {
+  RenderSettings r;
+  r.width = r.height = size;
+  r.spp = spp;
+  r.seed = seed;
+  r.sampler = SamplerKind::Independent;
+  r.integrator.strategy = s.strategy;
+  r.integrator.heuristic = s.heuristic;
+  return r;
+}
+
+// Per-pixel means and variances of the mean, 3 per pixel.
+struct Image {
+  std::vector<double> mean, var;
+  uint64_t nonFinite = 0;
+};
+
+Image imageOf(const Film& film) {
+  Image im;
+  const size_t n = film.sums().size();
+  im.mean.resize(n);
+  im.var.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double c = film.counts()[i / 3];
+    im.mean[i] = film.sums()[i] / c;
+    im.var[i] = c > 1 ? std::max(0.0, (film.sumSquares()[i] - c * im.mean[i] * im.mean[i]) / (c - 1.0)) / c : 0.0;
+  }
+  im.nonFinite = film.nonFinite();
+  return im;
+}
+
+// Renders and, if `ladder` is given, records the image after every pass (1, 2, 4, ... spp).
+Image render(const Scene& scene, const RenderSettings& settings, std::vector<std::pair<uint32_t, Image>>* ladder = nullptr) {
+  const Film film = renderImage(scene, settings, 8, 0, [&](const Film& f, const RenderProgress& p) {
+    if (ladder) ladder->push_back({p.samplesDone, imageOf(f)});
+  });
+  return imageOf(film);
+}
+
+Image referenceFor(const Scene& scene, uint32_t spp, uint64_t seed) {
+  return render(scene, settingsFor(strategies()[2], spp, seed));
+}
+
+double relMSE(const Image& x, const Image& ref, bool subtractReferenceNoise) {
+  double sum = 0.0;
+  for (size_t i = 0; i < x.mean.size(); ++i) {
+    const double d = x.mean[i] - ref.mean[i];
+    sum += (d * d - (subtractReferenceNoise ? ref.var[i] : 0.0)) / (ref.mean[i] * ref.mean[i] + 0.01);
+  }
+  return sum / double(x.mean.size());
+}
+
+// Least-squares slope of log y against log x.
+double logLogSlope(const std::vector<double>& x, const std::vector<double>& y) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double n = double(x.size());
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double lx = std::log(x[i]), ly = std::log(std::max(y[i], 1e-300));
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+double seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+class SuiteStability : public ::testing::TestWithParam<SuiteCase> {};
+
+// 1 + 2: finite and unbiased.
+TEST_P(SuiteStability, EveryStrategyIsFiniteAndUnbiased) {
+  const SuiteCase& c = GetParam();
+  const auto start = std::chrono::steady_clock::now();
+  const auto scene = loadSuiteScene(c.name, c.probe);
+  ASSERT_TRUE(scene);
+  const Image ref = referenceFor(*scene, 1024, 900001);
+  EXPECT_EQ(ref.nonFinite, 0u) << "reference";
+  for (size_t k = 0; k < strategies().size(); ++k) {
+    const StrategyCase& s = strategies()[k];
+    const Image im = render(*scene, settingsFor(s, c.unbiasedSpp[k], 101 + k));
+    EXPECT_EQ(im.nonFinite, 0u) << c.name << " " << s.name << ": non-finite samples";
+    double maxValue = 0.0;
+    for (double v : im.mean) {
+      ASSERT_TRUE(std::isfinite(v)) << c.name << " " << s.name;
+      maxValue = std::max(maxValue, v);
+    }
+    if (c.deltaLightsOnly && s.strategy == Strategy::Bsdf) {
+      // Delta lights: only light sampling can find them (README, Sampling strategies).
+      EXPECT_EQ(maxValue, 0.0) << c.name << ": bsdf must be black with delta lights only";
+      continue;
+    }
+    // Whole image and quadrants, per channel.
+    double worst = 0.0;
+    std::string worstWhere;
+    const int h = kSize / 2;
+    const int regions[5][4] = {{0, 0, kSize, kSize}, {0, 0, h, h}, {h, 0, kSize, h}, {0, h, h, kSize}, {h, h, kSize, kSize}};
+    for (const auto& r : regions)
+      for (int ch = 0; ch < 3; ++ch) {
+        double m = 0, v = 0, mr = 0, vr = 0;
+        for (int y = r[1]; y < r[3]; ++y)
+          for (int x = r[0]; x < r[2]; ++x) {
+            const size_t i = (size_t(y) * kSize + x) * 3 + ch;
+            m += im.mean[i];
+            v += im.var[i];
+            mr += ref.mean[i];
+            vr += ref.var[i];
+          }
+        const double n = double(r[2] - r[0]) * (r[3] - r[1]);
+        const double z = stats::zScore(m / n, v / (n * n), mr / n, vr / (n * n));
+        std::ostringstream where;
+        where << "region [" << r[0] << "," << r[2] << ")x[" << r[1] << "," << r[3] << ") channel " << ch << ": "
+              << m / n << " +- " << std::sqrt(v) / n << " vs reference " << mr / n << " +- " << std::sqrt(vr) / n;
+        EXPECT_LT(std::abs(z), kSigmas) << c.name << " " << s.name << " is biased: " << where.str() << " (z = " << z
+                                        << ")";
+        if (std::abs(z) > std::abs(worst)) {
+          worst = z;
+          worstWhere = where.str();
+        }
+      }
+    if (verbose())
+      std::printf("%-13s %-10s spp %5u  worst z %+6.2f  max %.3g  (%s)\n", c.name.c_str(), s.name, c.unbiasedSpp[k],
+                  worst, maxValue, worstWhere.c_str());
+  }
+  if (verbose()) std::printf("%s: %.1f s\n", c.name.c_str(), seconds(start));
+}
+
+// 3 + 4: convergence rate and MIS efficiency.
+TEST_P(SuiteStability, ErrorFallsAsOneOverSamplesAndMisIsEfficient) {
+  const SuiteCase& c = GetParam();
+  const auto start = std::chrono::steady_clock::now();
+  const auto scene = loadSuiteScene(c.name, c.probe);
+  ASSERT_TRUE(scene);
+  const Image ref = referenceFor(*scene, 1024, 900002);
+  std::vector<double> atMax(strategies().size());
+  for (size_t k = 0; k < strategies().size(); ++k) {
+    const StrategyCase& s = strategies()[k];
+    std::vector<double> spp;
+    std::vector<std::vector<double>> perSeed(kSeeds);  // relMSE at each spp, per seed
+    for (int seed = 0; seed < kSeeds; ++seed) {
+      std::vector<std::pair<uint32_t, Image>> ladder;
+      const Image im = render(*scene, settingsFor(s, kLadderMax, seedOffset() + 1000 * (k + 1) + seed), &ladder);
+      EXPECT_EQ(im.nonFinite, 0u) << c.name << " " << s.name;
+      for (const auto& [n, image] : ladder) {
+        if (n < kLadderMin) continue;
+        if (seed == 0) spp.push_back(n);
+        perSeed[seed].push_back(relMSE(image, ref, true));
+      }
+    }
+    auto meanOver = [&](int skip) {
+      std::vector<double> m(spp.size(), 0.0);
+      for (int seed = 0; seed < kSeeds; ++seed)
+        if (seed != skip)
+          for (size_t j = 0; j < spp.size(); ++j) m[j] += perSeed[seed][j] / (kSeeds - (skip >= 0 ? 1 : 0));
+      return m;
+    };
+    const std::vector<double> sum = meanOver(-1);
+    const double slope = logLogSlope(spp, sum);
+    // Jackknife standard error of the slope over the seeds (printed, for the record).
+    double jack = 0.0, jackMean = 0.0;
+    std::vector<double> slopes;
+    for (int skip = 0; skip < kSeeds; ++skip) slopes.push_back(logLogSlope(spp, meanOver(skip)));
+    for (double v : slopes) jackMean += v / kSeeds;
+    for (double v : slopes) jack += (v - jackMean) * (v - jackMean);
+    const double slopeSE = std::sqrt(jack * (kSeeds - 1) / kSeeds);
+    atMax[k] = sum.back();
+    std::string exempt;
+    for (const auto& [name, why] : c.slopeExempt)
+      if (name == s.name) exempt = why;
+    if (verbose()) {
+      std::printf("%-13s %-10s slope %+5.2f +- %4.2f  relMSE", c.name.c_str(), s.name, slope, slopeSE);
+      for (double v : sum) std::printf(" %.3g", v);
+      std::printf("%s%s\n", exempt.empty() ? "" : "  exempt: ", exempt.c_str());
+    }
+    if (exempt.empty()) {
+      EXPECT_GE(slope, -1.3) << c.name << " " << s.name;
+      EXPECT_LE(slope, -0.7) << c.name << " " << s.name;
+    }
+  }
+
+  // 4. MIS at equal samples (kLadderMax spp, the same seeds).
+  const double bsdf = atMax[0], light = atMax[1];
+  std::ostringstream table;
+  table << "relMSE at " << kLadderMax << " spp: bsdf " << bsdf << ", light " << light << ", mis " << atMax[2]
+        << ", mis_power " << atMax[3];
+  if (verbose()) std::printf("%-13s %s\n", c.name.c_str(), table.str().c_str());
+  // Delta lights only: bsdf is black, mis and light are the same estimator.
+  const double best = c.deltaLightsOnly ? light : std::min(bsdf, light);
+  const double worse = std::max(bsdf, light);
+  for (size_t k = 2; k < 4; ++k) {
+    const std::string who = c.name + " " + strategies()[k].name + ": " + table.str();
+    if (c.name == "furnace") {
+      // BRDF sampling is a zero-variance estimator on this sphere, and no
+      // weighting can match it: Veach's bound (thesis, theorem 9.2, one sample
+      // per technique) lets the balance heuristic's variance exceed any other
+      // weighting's, bsdf alone included, by at most (1 - 1/2) mu^2 per
+      // sample; per pixel and channel, relative: 0.5 ref^2 / (ref^2 + 0.01) / N.
+      double allowance = 0.0;
+      for (double r : ref.mean) allowance += 0.5 * r * r / (r * r + 0.01);
+      allowance /= double(ref.mean.size()) * kLadderMax;
+      EXPECT_LE(atMax[k], best + allowance) << who << " (Veach's allowance " << allowance << ")";
+    } else {
+      EXPECT_LE(atMax[k], 1.25 * best) << who;
+    }
+    // The scenes built for one technique to fail: mis at least 2x better than it.
+    if (c.oneTechniqueFails) {
+      EXPECT_LT(2.0 * atMax[k], worse) << who;
+    }
+  }
+  if (verbose()) std::printf("%s: %.1f s\n", c.name.c_str(), seconds(start));
+}
+
+INSTANTIATE_TEST_SUITE_P(Suite, SuiteStability, ::testing::ValuesIn(suite()),
+                         [](const ::testing::TestParamInfo<SuiteCase>& info) { return info.param.name; });
+
+// ---------------------------------------------------------------------------
+// light_leak: a closed box, the camera inside, every light outside (an area
+// light 0.1 mm above the lid, a point light 0.5 mm off the +x wall at a
+// corner, a spot, a directional light, and the sun probe). Any shadow ray that
+// slips through an edge or a corner, any spawn offset that lands outside,
+// shows up as a non-zero pixel: the image must be exactly 0.
+
+uint32_t litPixels(const Image& im, double& maxValue) {
+  uint32_t lit = 0;
+  maxValue = 0.0;
+  for (size_t p = 0; p < im.mean.size() / 3; ++p) {
+    const double m = std::max({im.mean[3 * p], im.mean[3 * p + 1], im.mean[3 * p + 2]});
+    if (m != 0.0) ++lit;
+    maxValue = std::max(maxValue, m);
+  }
+  return lit;
+}
+
+TEST(SuiteLightLeak, ClosedBoxWithEveryLightOutsideIsExactlyBlackInside) {
+  for (const std::string probe : {"", "sun_sky.hdr"}) {
+    const auto scene = loadSuiteScene("light_leak", probe);
+    ASSERT_TRUE(scene);
+    for (size_t k = 0; k < strategies().size(); ++k) {
+      const Image im = render(*scene, settingsFor(strategies()[k], 64, 7 + k));
+      double maxValue = 0.0;
+      const uint32_t lit = litPixels(im, maxValue);
+      EXPECT_EQ(im.nonFinite, 0u) << strategies()[k].name;
+      EXPECT_EQ(lit, 0u) << "light leaks into the closed box: " << strategies()[k].name
+                         << (probe.empty() ? "" : " with the probe") << ", " << lit << " pixels lit, max " << maxValue;
+    }
+  }
+}
+
+// The check above is only worth something if the lights outside would light
+// the inside: without its +x wall the same box is bright, for every light set.
+TEST(SuiteLightLeak, OpeningTheBoxLetsTheLightIn) {
+  auto removeWall = [](SceneBuilder& b) {
+    Scene& s = b.scene();
+    const size_t before = s.triangles.size();
+    s.triangles.erase(std::remove_if(s.triangles.begin(), s.triangles.end(),
+                                     [&](const Triangle& t) { return s.materials[t.material].name == "leak_wall_px"; }),
+                      s.triangles.end());
+    ASSERT_EQ(before - s.triangles.size(), 2u) << "the +x wall is two triangles";
+  };
+  for (const std::string probe : {"", "sun_sky.hdr"}) {
+    const auto scene = loadSuiteScene("light_leak", probe, removeWall);
+    ASSERT_TRUE(scene);
+    const Image im = render(*scene, settingsFor(strategies()[2], 16, 3));
+    double maxValue = 0.0;
+    const uint32_t lit = litPixels(im, maxValue);
+    double mean = 0.0;
+    for (double v : im.mean) mean += v / double(im.mean.size());
+    EXPECT_GT(lit, uint32_t(kSize * kSize * 9 / 10)) << (probe.empty() ? "no probe" : "probe");
+    EXPECT_GT(mean, 0.1) << (probe.empty() ? "no probe" : "probe");
+  }
+}
+
+// ---------------------------------------------------------------------------
+// bad_geometry's zero-area emitters (collinear, repeated vertices) must never
+// be chosen by light sampling (their pdf 1 / area would be infinite), and
+// every other emitter must be.
+TEST(SuiteBadGeometry, ZeroAreaEmittersAreNeverSampledAndEveryOtherEmitterIs) {
+  const auto scene = loadSuiteScene("bad_geometry", "");
+  ASSERT_TRUE(scene);
+  size_t degenerate = 0, sampled = 0;
+  for (uint32_t t = 0; t < scene->triangles.size(); ++t) {
+    if (!scene->materials[scene->triangles[t].material].isEmissive()) continue;
+    const float p = scene->lights().selectionProbabilityOfTriangle(t);
+    if (scene->triangleArea(t) > 0.0f) {
+      EXPECT_GT(p, 0.0f) << "emissive triangle " << t;
+      ++sampled;
+    } else {
+      EXPECT_EQ(p, 0.0f) << "zero-area emissive triangle " << t;
+      ++degenerate;
+    }
+  }
+  // Three made on purpose, and the pole triangles of the spherical light.
+  EXPECT_GE(degenerate, 3u) << "tests/scenes/suite.py makes three zero-area emitters";
+  EXPECT_GT(sampled, 100u);
+}
+
+}  // namespace
+}  // namespace tessera
