@@ -62,5 +62,14 @@ if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; the
         $c["cpu_ratio_vs_mitsuba"], $c["relmse"], $c["time_x_relmse_process"]; a = $c["means_agreement_pct"] }
     END { printf "  converged image means, Tessera vs Mitsuba: %+.3f%%\n", a }' "$OUT/mitsuba_compare.csv"
 fi
+
+# 3. The speed-against-accuracy suite: every strategy on the suite scenes
+#    -> BENCH_OUT/accuracy.csv, accuracy_summary.md, accuracy/*.png, references/
+#    (bench/accuracy/run_suite.py; it runs itself in bench/.venv when it can).
+echo "== 3. speed against accuracy (bench/accuracy/run_suite.py)"
+if ! /usr/bin/python3 "$root/bench/accuracy/run_suite.py" --build "$BUILD" --out "$OUT" "${quick[@]}" 2>&1 | tee "$OUT/accuracy.txt"; then
+  echo "bench/run.sh: speed-against-accuracy suite FAILED" >&2
+  status=1
+fi
 echo "results in $OUT"
 exit $status

@@ -35,7 +35,7 @@ def convergence_chart(path, scene, result, strategies, thresholds, colors):
         ax.loglog(ts, em * tm / ts, "k--", linewidth=1, label="slope -1 (ideal)")
         for th in thresholds:
             ax.axhline(th, color="0.75", linewidth=0.8, zorder=0)
-            ax.text(ts[0], th, " %g" % th, va="bottom", ha="left", fontsize=7, color="0.45")
+            ax.text(ts[1], th, "%g " % th, va="bottom", ha="right", fontsize=7, color="0.45")
         if floor > 0:
             ax.axhline(floor, color="0.3", linestyle=":", linewidth=1, label="reference noise")
     else:

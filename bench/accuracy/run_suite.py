@@ -64,10 +64,15 @@ STRATEGIES = {
 COLORS = {"bsdf": "#d62728", "light": "#1f77b4", "mis": "#2ca02c", "mis-power": "#9467bd"}
 THRESHOLDS = (1e-2, 1e-3)
 
-# Quick: tiny images, about a minute and a half on 2 cores. Full: 128 x 128.
+# Quick: tiny images and a ladder of x4 steps (every render is a process, and
+# starting one costs ~0.2 s of CPU), about a minute and a half on 2 idle
+# cores. Full: 128 x 128, x2 steps, an extra render per strategy at exactly
+# equal time for the image grid.
 MODES = {
-    "quick": {"size": 40, "budget": 1.0, "max_spp": 4096, "ref_cap": 4.0, "ref_target": 1e-4, "ref_pilot": 8},
-    "full": {"size": 128, "budget": 12.0, "max_spp": 65536, "ref_cap": 90.0, "ref_target": 1e-4, "ref_pilot": 16},
+    "quick": {"size": 32, "budget": 0.5, "step": 4, "min_spp": 64, "max_spp": 4096, "ref_cap": 2.0,
+              "ref_target": 1e-4, "ref_pilot": 8, "equal_time_renders": False},
+    "full": {"size": 128, "budget": 12.0, "step": 2, "min_spp": 16, "max_spp": 65536, "ref_cap": 90.0,
+             "ref_target": 1e-4, "ref_pilot": 16, "equal_time_renders": True},
 }
 
 SUMMARY_RE = re.compile(r"rendered (\d+)x(\d+) at (\d+) spp \(([\w-]+)\) in ([\d.]+) s \(load ([\d.]+) s\): "
@@ -286,21 +291,23 @@ def run(args):
         for k, strategy in enumerate(strategies):
             ladder, spent, spp = [], 0.0, 1
             while spp <= mode["max_spp"]:
-                seed = 1000 * (k + 1) + int(math.log2(spp))
+                seed = 1000 * (k + 1) + int(round(math.log2(spp)))
                 path = os.path.join(renders, "%s_%s_%d.exr" % (scene["name"], strategy, spp))
                 stats = renderer.render(scene, strategy, spp, seed, path)
                 img, var, nonfinite = load_image(path)
                 m = measure(img, var, ref, ref_var)
                 m.update(stats)
                 m.update({"spp": spp, "seed": seed, "nonfinite": nonfinite, "path": path})
+                if not mode["equal_time_renders"]:
+                    m["image"] = img  # small: the image grid picks from the ladder
                 ladder.append(m)
                 spent += stats["render_s"]
                 if not args.keep_renders:
                     os.remove(path)
-                # The next render takes about twice as long: stop before the budget is overrun.
-                if spent + 2 * stats["render_s"] > mode["budget"] * 1.2 and spp >= 8:
+                # The next render takes `step` times as long: stop before the budget is overrun.
+                if spent + mode["step"] * stats["render_s"] > mode["budget"] * 1.2 and spp >= mode["min_spp"]:
                     break
-                spp *= 2
+                spp *= mode["step"]
             results[scene["name"]]["strategies"][strategy] = {"ladder": ladder}
             for m in ladder:
                 rows.append(row_of(scene, strategy, "ladder", m, mode, floor))
@@ -314,7 +321,9 @@ def run(args):
     header = ("# Speed against accuracy (%s mode)\n\n%dx%d px, independent sampler, %.1f s of render time per "
               "strategy and scene, %d cores, load average %s when it ended. Times are render seconds "
               "(the CLI's, without loading) to reach the relMSE, noise-corrected: the reference's own noise is "
-              "subtracted; `~` marks an extrapolation along slope -1 past the budget.\n\n" % (
+              "subtracted (relMSE at budget too); `~` marks an extrapolation along slope -1 past the budget; "
+              "n/a: the reference's noise is above the threshold. z: the image mean's deviation from the "
+              "reference's in standard errors (worst channel).\n\n" % (
                   mode_name, mode["size"], mode["size"], mode["budget"], os.cpu_count(),
                   open("/proc/loadavg").read().split()[0]))
     with open(summary_path, "w") as f:
@@ -359,8 +368,17 @@ def row_of(scene, strategy, kind, m, mode, floor):
 
 
 def equal_time(renderer, scene, strategies, result, ref, ref_var, renders, rows, mode, floor):
-    """One more render per strategy at the spp its ladder says fits a common
-    render time (a quarter of the budget), for the image grid."""
+    """Full mode: one more render per strategy at the spp its ladder says fits
+    a common render time (a quarter of the budget), for the image grid. Quick
+    mode: the ladder image nearest (log) to the longest time every strategy reached."""
+    if not mode["equal_time_renders"]:
+        common = min(max(m["render_s"] for m in result["strategies"][s]["ladder"]) for s in strategies)
+        common = max(common, 1e-3)
+        for strategy in strategies:
+            ladder = result["strategies"][strategy]["ladder"]
+            m = min(ladder, key=lambda m: abs(math.log(max(m["render_s"], 1e-4) / common)))
+            result["strategies"][strategy]["equal_time"] = m
+        return
     target = mode["budget"] / 4
     for strategy in strategies:
         ladder = result["strategies"][strategy]["ladder"]
@@ -398,8 +416,8 @@ def fmt_time(t, measured):
 
 
 def summarize(scenes, strategies, results, mode):
-    lines = ["| scene | strategy | t(relMSE 1e-2) | t(relMSE 1e-3) | slope | relMSE at budget (spp) | worst abs z | "
-             "non-finite | max pixel | Mrays/s |",
+    lines = ["| scene | strategy | t(relMSE 1e-2) | t(relMSE 1e-3) | slope | relMSE at budget (spp) | z at budget, "
+             "worst abs z (spp >= 16) | non-finite | max pixel | Mrays/s |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     problems, notes = [], []
     for scene in scenes:
@@ -408,13 +426,18 @@ def summarize(scenes, strategies, results, mode):
         ref_max = r["ref_meta"]["max_value"]
         lines.append("| **%s** | reference: mis, %d spp | | | | noise %.1e | | %d | %.3g | |" % (
             scene["name"], r["ref_meta"]["spp"], floor, r["ref_meta"]["nonfinite"], ref_max))
+        if scene.get("expect_black") and ref_max != 0:
+            problems.append("%s/reference: light leak, max pixel %g (must be 0)" % (scene["name"], ref_max))
+        if r["ref_meta"]["nonfinite"]:
+            problems.append("%s/reference: %d non-finite samples" % (scene["name"], r["ref_meta"]["nonfinite"]))
         for strategy in strategies:
             ladder = r["strategies"][strategy]["ladder"]
             corrected = [(m["render_s"], max(m["relmse"] - floor, 0.0)) for m in ladder]
             slope = fit_slope([(m["spp"], m["relmse"]) for m in ladder], floor)
             nonfinite = sum(m["nonfinite"] for m in ladder)
             maxv = max(m["max_value"] for m in ladder)
-            zs = [m["z"] for m in ladder]
+            # z needs a variance estimate: skip the first few spp.
+            zs = [m["z"] for m in ladder if m["spp"] >= 16] or [ladder[-1]["z"]]
             worst_z = max(abs(z) for z in zs)
             last = ladder[-1]
             black_expected = scene.get("delta_lights_only") and strategy == "bsdf"
@@ -422,16 +445,19 @@ def summarize(scenes, strategies, results, mode):
             for th in THRESHOLDS:
                 if black_expected:
                     cells.append("never (delta lights)")
-                elif floor > th / 3:
+                elif floor > th:
                     cells.append("n/a (reference noise)")
                 else:
                     t, measured = time_to(corrected, th)
                     cells.append(fmt_time(t, measured))
             if scene.get("expect_black"):
                 cells = ["black" if maxv == 0 else "LEAK"] * 2
-            lines.append("| | %s | %s | %s | %s | %.2e (%d) | %.1f | %d | %.3g | %.2f |" % (
-                strategy, cells[0], cells[1], "%.2f" % slope if slope is not None else "-", last["relmse"],
-                last["spp"], worst_z, nonfinite, maxv, sum(m["mrays_s"] for m in ladder) / len(ladder)))
+            at_budget = last["relmse"] - floor
+            lines.append("| | %s | %s | %s | %s | %s (%d) | %+.1f, %.1f | %d | %.3g | %.2f |" % (
+                strategy, cells[0], cells[1], "%.2f" % slope if slope is not None else "-",
+                "%.2e" % at_budget if at_budget > 0 or floor == 0 else "< noise", last["spp"], last["z"], worst_z,
+                nonfinite, maxv,
+                sum(m["mrays_s"] for m in ladder) / len(ladder)))
             if nonfinite:
                 problems.append("%s/%s: %d non-finite samples" % (scene["name"], strategy, nonfinite))
             if not all(m["finite"] for m in ladder):

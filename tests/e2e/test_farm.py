@@ -248,6 +248,8 @@ def test_redis_sigkill_and_restart_mid_job(farm):
     time.sleep(0.5)
     farm.redis.start()  # same port, same --dir: it reloads its AOF
     assert c.job(job)["state"] == "running"
+    # The server sees a new Redis run_id and sends the work in flight again.
+    f.wait_for("the server to notice the Redis restart", lambda: "resending work in flight" in s.log(), 10, 0.1)
     st = finish_same_bits(c, job, spec, "job across a Redis SIGKILL/restart vs offline")
     assert st["samples_done"] > before["samples_done"]
     farm.redis.assert_streams_empty()
@@ -280,45 +282,60 @@ def test_server_kill9_and_restart_mid_job(farm):
 
 
 def test_worker_downloads_each_asset_once_while_cached(farm):
+    """Seen from outside: the worker reaches the server through a counting
+    proxy, so every download is a GET there. Two jobs on a scene, a job with a
+    probe, then a new worker process on the same --cache: each asset is
+    downloaded once, and its cached folder is never written again."""
     s = farm.start_server()
     c = s.client
-    proxy = f.CountingProxy(s.url)  # the worker fetches assets through it
+    proxy = f.CountingProxy(s.url)
     farm.extra.append(proxy)
     cache = os.path.join(farm.dir, "cache-assets")
     w = farm.add_worker(s, cache=cache, server_url=proxy.url)
     farm.wait_workers(c, [w.id])
 
     scene = c.scene_id()
+    probe_scene = c.scene_id("probe_scene.glb")
+    probe = c.upload_probe(t.read_bytes(t.scene_path("sky.hdr")))["id"]
     small = dict(scene=scene, width=32, height=24, spp=16, tile=16)
-    for _ in range(2):
-        finish_same_bits(c, c.submit(small)["id"], small, "job through the counting proxy")
-    scene_dir = os.path.join(cache, "scene-" + scene)
-    marker = os.path.join(scene_dir, "test-marker")  # gone if the folder were ever written again
-    with open(marker, "w") as out:
-        out.write("x")
-    files = sorted(n for n in os.listdir(scene_dir) if n != "test-marker")
-    glb = [n for n in files if n.endswith(".glb")]
-    assert ".complete" in files and len(glb) == 1, files
-    glb = glb[0]
-    stamp = {n: os.stat(os.path.join(scene_dir, n)).st_ino for n in files}
-    glb_stat = os.stat(os.path.join(scene_dir, glb))
+    lit = dict(scene=probe_scene, probe=probe, width=32, height=16, spp=8, tile=16)
 
-    # A new worker process on the same cache finds it there.
+    def run_jobs(what):
+        for _ in range(2):
+            finish_same_bits(c, c.submit(small)["id"], small, "cornell job " + what)
+        st = c.wait_job(c.submit(lit)["id"])
+        assert st["state"] == "done", st
+        t.assert_same_bits(c.rgb(st["id"]), t.reference_for(lit, "probe_scene.glb", "sky.hdr"), "probe job " + what)
+
+    run_jobs("through the counting proxy")
+    folders = {"scene-" + scene, "scene-" + probe_scene, "probe-" + probe}
+    assert set(os.listdir(cache)) == folders, os.listdir(cache)
+    stamps = {}
+    for folder in folders:
+        d = os.path.join(cache, folder)
+        names = sorted(os.listdir(d))
+        assert ".complete" in names and len(names) >= 2, (folder, names)
+        with open(os.path.join(d, "test-marker"), "w") as out:  # gone if the folder were written again
+            out.write("x")
+        for n in names:
+            st = os.stat(os.path.join(d, n))
+            stamps[(folder, n)] = (st.st_ino, st.st_mtime_ns if n != ".complete" else 0)  # .complete: touched on use
+
+    # A new worker process on the same cache finds everything there.
     w.stop()
     w.start()
     farm.wait_workers(c, [w.id])
-    other = dict(small, spp=8)
-    finish_same_bits(c, c.submit(other)["id"], other, "job of a restarted worker")
+    run_jobs("of a restarted worker")
 
-    gets = proxy.gets("/api/v1/scenes/" + scene)
-    assert gets, proxy.counts
-    assert all(n == 1 for n in gets.values()), "the worker downloaded a cached scene again: %s" % gets
-    assert "/api/v1/scenes/%s/files/%s" % (scene, glb) in gets, gets
-    assert os.path.exists(marker), "the cached scene folder was rewritten"
-    assert {n: os.stat(os.path.join(scene_dir, n)).st_ino for n in files} == stamp
-    again = os.stat(os.path.join(scene_dir, glb))
-    assert (again.st_ino, again.st_mtime_ns, again.st_ctime_ns) == (
-        glb_stat.st_ino, glb_stat.st_mtime_ns, glb_stat.st_ctime_ns)
+    gets = {p: n for p, n in proxy.counts.items() if p.startswith(("/api/v1/scenes/", "/api/v1/probes/"))}
+    assert "/api/v1/probes/%s/data" % probe in gets, gets
+    assert len([p for p in gets if "/files/" in p]) == 2, gets
+    assert all(n == 1 for n in gets.values()), "the worker downloaded a cached asset again: %s" % gets
+    for folder in folders:
+        assert os.path.exists(os.path.join(cache, folder, "test-marker")), "%s was written again" % folder
+    for (folder, n), stamp in stamps.items():
+        st = os.stat(os.path.join(cache, folder, n))
+        assert (st.st_ino, st.st_mtime_ns if n != ".complete" else 0) == stamp, (folder, n)
     assert not [n for n in os.listdir(cache) if ".part." in n]
 
 

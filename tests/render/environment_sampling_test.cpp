@@ -356,17 +356,9 @@ TEST(EnvironmentAngular, OneTexelMapLosesExactlyTheCornersOfTheSquare) {
 }
 
 TEST(EnvironmentAngular, PdfIsAccurateNearTheBackDirection) {
-  // KNOWN BUG (worker/render/probe_mapping.cpp:27, directionToImage):
-  // r = acos(-d.z) / (pi |d.xy|) loses the angle from the back direction
-  // when d.z rounds to 1 (within ~3e-4 rad of +Z): rho comes out as
-  // 0.99999996 whatever the true angle, J = 4 pi sin(pi rho) / rho = 1.9e-6,
-  // and Environment::pdf returns up to 5e5 for a one-texel map where the
-  // density is 1 / (4 pi sin(psi)) ~ 1e4. The spike holds ~3% of spurious
-  // pdf mass: the one-texel map's pdf integrates to 0.809 instead of
-  // pi/4 = 0.785. Where rho rounds above 1 instead, eval() returns black
-  // although every direction is inside the disk.
-  // r = atan2(|d.xy|, -d.z) / (pi |d.xy|) fixes all of these.
-  GTEST_SKIP() << "known bug: angular directionToImage is ill-conditioned near the back direction (see comment)";
+  // Within ~3e-4 rad of straight back d.z rounds to 1: the radius must come
+  // from atan2(|d.xy|, -d.z), not acos(-d.z), or the Jacobian collapses and
+  // the pdf spikes (to 5e5 where the density is ~1e4 for a one-texel map).
   const Probe p{"Angular1x1", 1, 1, ProbeMapping::Angular, 0.0f, {}};
   const Environment env = makeEnvironment(p);
   for (double psi = 1e-5; psi < 0.1; psi *= 1.3)

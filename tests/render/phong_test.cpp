@@ -75,12 +75,12 @@ std::string paramName(const ::testing::TestParamInfo<Param>& info) {
 }
 
 // cos^e(alpha) amplifies any error in cos(alpha) e-fold. evalPhong and
-// pdfPhong take cos(alpha) = dot(reflect(wo, n), wi) from vectors that are
+// pdfPhong take cos(alpha) = dot(mirror(wo, n), wi) from vectors that are
 // unit only to float rounding, so a quadrature of them can only be trusted to
 // e (| |R| - 1 | + 2^-23): the length of this mirror direction (measured in
 // double) plus two ulps of rounding in the dot product.
 double lobeRoundingSlack(const vec3& n, const vec3& wo, float e) {
-  const vec3 r = reflect(wo, n);
+  const vec3 r = mirror(wo, n);
   const double len = std::sqrt(double(r.x) * r.x + double(r.y) * r.y + double(r.z) * r.z);
   return double(e) * (std::abs(len - 1.0) + 0x1p-23);
 }
@@ -94,7 +94,7 @@ int maxSplitsFor(float e) { return e >= 1000.0f ? 60 : 300; }
 // lobe (its mass lies within 1 - cos(alpha) ~ 1/(e+1)).
 stats::SphereHistogram lobeHistogram(const PhongBrdf& b, const vec3& wo, int phiBins) {
   const double scale = isBlack(b.ks) ? 1.0 : 1.0 / (b.exponent + 1.0);
-  return stats::SphereHistogram(stats::SphereHistogram::lobeCosEdges(scale, 14, 10), phiBins, reflect(wo, kNormal));
+  return stats::SphereHistogram(stats::SphereHistogram::lobeCosEdges(scale, 14, 10), phiBins, mirror(wo, kNormal));
 }
 
 // A fixed seed per case (FNV-1a of its name).
@@ -241,7 +241,7 @@ TEST(PhongEval, IsReciprocal) {
       vec3 wo = rng.direction(), wi = rng.direction();
       if (glm::dot(n, wo) < 0) wo = -wo;
       if (glm::dot(n, wi) < 0) wi = -wi;
-      if (i % 2 == 0) wi = glm::normalize(reflect(wo, n) + 0.02f * rng.direction());  // inside the lobe
+      if (i % 2 == 0) wi = glm::normalize(mirror(wo, n) + 0.02f * rng.direction());  // inside the lobe
       const Color a = evalPhong(b, n, wo, wi), c = evalPhong(b, n, wi, wo);
       // Only the rounding of cos(alpha) differs between the two orders (a few
       // ulps): cos^e then moves by e * 8 * 2^-24 relative at most.
@@ -251,14 +251,9 @@ TEST(PhongEval, IsReciprocal) {
 }
 
 TEST(PhongEval, GlossyLobeDoesNotAmplifyTheRoundedLengthOfUnitInputs) {
-  // KNOWN BUG (worker/render/phong.cpp, evalPhong and pdfPhong): cos(alpha) is
-  // dot(reflect(wo, n), wi) without dividing by |reflect(wo, n)|. For
-  // n = wo = normalize(0.3, -0.2, 0.9) in float, n.n = 1.00000012 and
-  // |R| = 1 + 3.0e-7, so cos^e is inflated by (1 + 3e-7)^e: at e = 1e4 fr and
-  // the pdf are 0.3% too large, the albedo at normal incidence is 1.0035 and
-  // pdfPhong integrates to 1.003. Computing cos(alpha) as
-  // dot(R, wi) / (|R| |wi|) (in double) brings both back to 1 within 2e-5.
-  GTEST_SKIP() << "known bug: evalPhong/pdfPhong do not normalise the mirror direction (see comment)";
+  // cos(alpha) must be dot(R, wi) / (|R| |wi|): for n = wo = normalize(0.3,
+  // -0.2, 0.9) in float |R| = 1 + 3e-7, and cos^e would inflate fr and the
+  // pdf by (1 + 3e-7)^e (0.3% at e = 1e4, an albedo of 1.0035).
   stats::Rng rng(0x1e46);
   for (float e : {100.0f, 1000.0f, 10000.0f}) {
     const PhongBrdf b = brdf(Color(0.0f), Color(1.0f), e);
@@ -266,7 +261,7 @@ TEST(PhongEval, GlossyLobeDoesNotAmplifyTheRoundedLengthOfUnitInputs) {
       const vec3 n = glm::normalize(rng.direction() * 3.7f);
       vec3 wo = glm::normalize(rng.direction() * 1.3f);
       if (glm::dot(n, wo) < 0.1f) continue;
-      const vec3 r = reflect(wo, n);
+      const vec3 r = mirror(wo, n);
       const vec3 wi = glm::normalize(r + (0.5f / std::sqrt(e)) * rng.direction());
       if (glm::dot(n, wi) <= 0.0f) continue;
       // Reference in double from the same float inputs, each normalised exactly.
@@ -285,7 +280,7 @@ TEST(PhongEval, GlossyLobeDoesNotAmplifyTheRoundedLengthOfUnitInputs) {
 
 TEST(PhongEval, MatchesTheLafortuneWillemsFormula) {
   const PhongBrdf b = brdf(Color(0.3f, 0.2f, 0.1f), Color(0.5f, 0.6f, 0.7f), 12.0f);
-  const vec3 wo = viewAt(30.0f), r = reflect(wo, kNormal);
+  const vec3 wo = viewAt(30.0f), r = mirror(wo, kNormal);
   const Frame f(r);
   for (float alphaDeg : {0.0f, 5.0f, 20.0f, 40.0f}) {
     const float a = alphaDeg * kPi / 180.0f;
@@ -307,12 +302,13 @@ TEST(PhongEval, IsZeroWhenEitherDirectionIsBelowTheSurface) {
 
 // Lobe selection (DIGEST item 9): P(diffuse) = pd / (pd + ps), P(glossy) =
 // ps / (pd + ps), pd = max(kd), ps = max(ks). Here pd = 0.6, ps = 0.3:
-// P(diffuse) = 2/3, P(glossy) = 1/3 (the slide's bug would give ps / P(d)-style values).
+// P(diffuse) = 2/3, P(glossy) = 1/3. (The slide divides ps by the already
+// normalised P(d) instead, which does not give 1/3 and does not sum to 1.)
 // The normal is exactly unit here (+z), so that R = n exactly and cos^1e4 at R is 1.
 const PhongBrdf kSelection = brdf(Color(0.2f, 0.6f, 0.1f), Color(0.3f, 0.1f, 0.2f), 10000.0f);
 const vec3 kUp(0.0f, 0.0f, 1.0f);
 
-TEST(PhongLobeSelection, UniformLobeVariableBelowPdSplitPicksDiffuse) {
+TEST(PhongLobeSelection, LobeVariableBelowPDiffusePicksDiffuseAndAbovePicksGlossy) {
   // wo = n, so R = n. With u = (0.3, 0.25) the diffuse lobe gives cos(theta) =
   // sqrt(0.25) = 0.5, the e = 1e4 glossy lobe cos(alpha) = 0.25^(1/10001) ~ 1.
   const vec2 u(0.3f, 0.25f);

@@ -84,6 +84,7 @@ struct StrategyCase {
   const char* name;
   Strategy strategy;
   MisHeuristic heuristic;
+  int rrStartDepth = 3;
 };
 
 const std::vector<StrategyCase>& strategies() {
@@ -91,6 +92,18 @@ const std::vector<StrategyCase>& strategies() {
                                                 {"light", Strategy::Light, MisHeuristic::Balance},
                                                 {"mis", Strategy::Mis, MisHeuristic::Balance},
                                                 {"mis_power", Strategy::Mis, MisHeuristic::Power}};
+  return all;
+}
+
+// The unbiasedness check adds Russian roulette from the first vertex on (the
+// seed's loop): the roulette probability is part of both MIS weights, which a
+// mistake there would break at every vertex instead of only the deep ones.
+const std::vector<StrategyCase>& unbiasedStrategies() {
+  static const std::vector<StrategyCase> all = [] {
+    std::vector<StrategyCase> v = strategies();
+    v.push_back({"mis_rr0", Strategy::Mis, MisHeuristic::Balance, 0});
+    return v;
+  }();
   return all;
 }
 
@@ -156,6 +169,7 @@ RenderSettings settingsFor(const StrategyCase& s, uint32_t spp, uint64_t seed, i
   r.sampler = SamplerKind::Independent;
   r.integrator.strategy = s.strategy;
   r.integrator.heuristic = s.heuristic;
+  r.integrator.rrStartDepth = s.rrStartDepth;
   return r;
 }
 
@@ -228,9 +242,10 @@ TEST_P(SuiteStability, EveryStrategyIsFiniteAndUnbiased) {
   ASSERT_TRUE(scene);
   const Image ref = referenceFor(*scene, 1024, 900001);
   EXPECT_EQ(ref.nonFinite, 0u) << "reference";
-  for (size_t k = 0; k < strategies().size(); ++k) {
-    const StrategyCase& s = strategies()[k];
-    const Image im = render(*scene, settingsFor(s, c.unbiasedSpp[k], 101 + k));
+  for (size_t k = 0; k < unbiasedStrategies().size(); ++k) {
+    const StrategyCase& s = unbiasedStrategies()[k];
+    const uint32_t spp = c.unbiasedSpp[std::min<size_t>(k, 2)];  // mis_rr0: as many as mis
+    const Image im = render(*scene, settingsFor(s, spp, 101 + k));
     EXPECT_EQ(im.nonFinite, 0u) << c.name << " " << s.name << ": non-finite samples";
     double maxValue = 0.0;
     for (double v : im.mean) {
@@ -271,7 +286,7 @@ TEST_P(SuiteStability, EveryStrategyIsFiniteAndUnbiased) {
         }
       }
     if (verbose())
-      std::printf("%-13s %-10s spp %5u  worst z %+6.2f  max %.3g  (%s)\n", c.name.c_str(), s.name, c.unbiasedSpp[k],
+      std::printf("%-13s %-10s spp %5u  worst z %+6.2f  max %.3g  (%s)\n", c.name.c_str(), s.name, spp,
                   worst, maxValue, worstWhere.c_str());
   }
   if (verbose()) std::printf("%s: %.1f s\n", c.name.c_str(), seconds(start));
@@ -393,6 +408,39 @@ TEST(SuiteLightLeak, ClosedBoxWithEveryLightOutsideIsExactlyBlackInside) {
       const uint32_t lit = litPixels(im, maxValue);
       EXPECT_EQ(im.nonFinite, 0u) << strategies()[k].name;
       EXPECT_EQ(lit, 0u) << "light leaks into the closed box: " << strategies()[k].name
+                         << (probe.empty() ? "" : " with the probe") << ", " << lit << " pixels lit, max " << maxValue;
+    }
+  }
+}
+
+// The same box seen through a camera zoomed onto the inside of its (+x, -y)
+// edge (a 24 px image about 2e-7 m tall: a few float ulps), so that many
+// camera rays hit the wall exactly on the line it shares with the floor.
+// DISABLED: it fails with the render core as it is (12..208 of 576 pixels
+// lit, values up to 21). A hit point that rounds onto the shared edge is
+// offset along its own wall's normal only, so the spawned ray starts exactly
+// on the floor's plane; Embree reports the floor at t ~ 0 from below, the
+// integrator takes that as the floor's viewer side (outside), and the next
+// shadow ray or continuation starts outside the box. Enable it with the fix
+// (e.g. keep hit points strictly inside their triangle before offsetting).
+TEST(SuiteLightLeak, DISABLED_NoLeakWhereTheWallsMeetInAConcaveEdge) {
+  auto zoom = [](SceneBuilder& b) {
+    Camera c;
+    c.position = vec3(0.5f, -0.5f, -0.5f);
+    c.forward = glm::normalize(vec3(1.0f, -1.0f, -0.5f) - c.position);
+    c.right = glm::normalize(glm::cross(c.forward, vec3(0, 1, 0)));
+    c.up = glm::cross(c.right, c.forward);
+    c.yfov = 3e-7f;
+    b.setCamera(c);
+  };
+  for (const std::string probe : {"", "sun_sky.hdr"}) {
+    const auto scene = loadSuiteScene("light_leak", probe, zoom);
+    ASSERT_TRUE(scene);
+    for (size_t k = 0; k < strategies().size(); ++k) {
+      const Image im = render(*scene, settingsFor(strategies()[k], 16, 11 + k));
+      double maxValue = 0.0;
+      const uint32_t lit = litPixels(im, maxValue);
+      EXPECT_EQ(lit, 0u) << "light leaks through the edge: " << strategies()[k].name
                          << (probe.empty() ? "" : " with the probe") << ", " << lit << " pixels lit, max " << maxValue;
     }
   }

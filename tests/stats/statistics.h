@@ -62,7 +62,9 @@ class SphereHistogram {
   // kept below `tolerance` * sqrt(expected count) counts, so that it shifts
   // the chi-square statistic by at most tolerance^2 per cell.
   // A cell is split at most `maxSplits` times (integrands with float
-  // rounding noise never meet a tight tolerance).
+  // rounding noise never meet a tight tolerance). A cell where samples landed
+  // but every node read a zero pdf is integrated again on 16 x 16 sub-cells
+  // (the pdf may live on a sliver of it that the nodes straddled).
   std::vector<double> expectedAdaptive(const std::function<double(const vec3&)>& pdf, double n,
                                        double tolerance = 0.1, int maxSplits = 1500) const;
   const std::vector<double>& observed() const { return counts_; }

@@ -38,7 +38,9 @@ struct Frame {
   vec3 toWorld(const vec3& v) const { return s * v.x + t * v.y + n * v.z; }
 };
 
-// Mirror of w about n: R = 2 (n.w) n - w.
-inline vec3 reflect(const vec3& w, const vec3& n) { return 2.0f * glm::dot(n, w) * n - w; }
+// Mirror of w about n: R = 2 (n.w) n - w. (Not named reflect: glm::reflect,
+// found by argument-dependent lookup, mirrors the other way.)
+inline vec3 mirror(const vec3& w, const vec3& n) { return 2.0f * glm::dot(n, w) * n - w; }
+inline glm::dvec3 mirror(const glm::dvec3& w, const glm::dvec3& n) { return 2.0 * glm::dot(n, w) * n - w; }
 
 }  // namespace tessera

@@ -1,6 +1,7 @@
 #include "phong.h"
 
 #include <algorithm>
+#include <cmath>
 #include "warp.h"
 
 namespace tessera {
@@ -10,6 +11,15 @@ namespace {
 struct LobeProbabilities {
   float diffuse, glossy;
 };
+
+// cos(alpha) between wi and the mirror direction R of wo. R and wi are unit
+// vectors only up to float rounding, and cos^e multiplies a relative error
+// by e (0.3% at e = 1e4, enough to create energy): normalise, in double.
+float cosToMirror(const vec3& n, const vec3& wo, const vec3& wi) {
+  const glm::dvec3 r = mirror(glm::dvec3(wo), glm::dvec3(n)), w(wi);
+  const double len = std::sqrt(glm::dot(r, r) * glm::dot(w, w));
+  return len > 0.0 ? float(glm::dot(r, w) / len) : 0.0f;
+}
 
 LobeProbabilities lobeProbabilities(const PhongBrdf& brdf) {
   const float pd = maxComponent(brdf.kd), ps = maxComponent(brdf.ks);
@@ -38,7 +48,7 @@ Color evalPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3
   if (cosI <= 0.0f || cosO <= 0.0f) return Color(0.0f);
   Color f = brdf.kd * kInvPi;
   if (!isBlack(brdf.ks)) {
-    const float cosAlpha = glm::dot(reflect(wo, n), wi);
+    const float cosAlpha = cosToMirror(n, wo, wi);
     f += brdf.ks * ((brdf.exponent + 2.0f) / kTwoPi * powCos(cosAlpha, brdf.exponent));
   }
   return f;
@@ -48,7 +58,7 @@ float pdfPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3&
   const LobeProbabilities p = lobeProbabilities(brdf);
   float pdf = 0.0f;
   if (p.diffuse > 0.0f) pdf += p.diffuse * cosineHemispherePdf(glm::dot(n, wi));
-  if (p.glossy > 0.0f) pdf += p.glossy * phongLobePdf(glm::dot(reflect(wo, n), wi), brdf.exponent);
+  if (p.glossy > 0.0f) pdf += p.glossy * phongLobePdf(cosToMirror(n, wo, wi), brdf.exponent);
   return pdf;
 }
 
@@ -61,7 +71,7 @@ std::optional<BrdfSample> samplePhong(const PhongBrdf& brdf, const vec3& n, cons
   if (uLobe < p.diffuse) {
     wi = Frame(n).toWorld(squareToCosineHemisphere(u));
   } else {
-    wi = Frame(reflect(wo, n)).toWorld(squareToPhongLobe(u, brdf.exponent));
+    wi = Frame(glm::normalize(mirror(wo, n))).toWorld(squareToPhongLobe(u, brdf.exponent));
   }
   const float cosI = glm::dot(n, wi);
   if (cosI <= 0.0f) return std::nullopt;  // below the surface: fr = 0, the sample is wasted

@@ -24,7 +24,8 @@ vec2 directionToImage(ProbeMapping mapping, const vec3& d) {
   const float planar = std::sqrt(d.x * d.x + d.y * d.y);
   float u = 0.0f, v = 0.0f;
   if (planar > 0.0f) {
-    const float r = std::acos(std::clamp(-d.z, -1.0f, 1.0f)) / (kPi * planar);
+    // atan2, not acos(-d.z): near straight back d.z rounds to 1 and acos loses the angle.
+    const float r = std::atan2(planar, -d.z) / (kPi * planar);
     u = d.x * r;
     v = d.y * r;
   } else if (d.z > 0.0f) {
