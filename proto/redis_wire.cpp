@@ -51,6 +51,14 @@ Reply convert(const redisReply* r) {
 }
 }  // namespace
 
+std::string streamField(const Reply& entry, const std::string& name) {
+  if (entry.elements.size() < 2) return "";
+  const auto& kv = entry.elements[1].elements;
+  for (size_t i = 0; i + 1 < kv.size(); i += 2)
+    if (kv[i].str == name) return kv[i + 1].str;
+  return "";
+}
+
 Connection::Connection(const Address& address, double timeoutSeconds) {
   timeval tv;
   tv.tv_sec = long(timeoutSeconds);

@@ -46,6 +46,9 @@ struct Reply {
   bool isError() const { return type == REDIS_REPLY_ERROR; }
 };
 
+// The value of `name` in a stream entry reply ([id, [k1, v1, k2, v2, ...]]); "" if absent.
+std::string streamField(const Reply& entry, const std::string& name);
+
 class Connection {
  public:
   // Throws Error if Redis cannot be reached within timeoutSeconds.

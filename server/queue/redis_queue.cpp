@@ -23,15 +23,6 @@ std::unique_ptr<redis::Connection> connectRetrying(const redis::Address& a, cons
   return nullptr;
 }
 
-// Field value of a stream entry ([id, [k1, v1, k2, v2, ...]]).
-std::string fieldOf(const redis::Reply& entry, const std::string& name) {
-  if (entry.elements.size() < 2) return "";
-  const auto& kv = entry.elements[1].elements;
-  for (size_t i = 0; i + 1 < kv.size(); i += 2)
-    if (kv[i].str == name) return kv[i + 1].str;
-  return "";
-}
-
 }  // namespace
 
 RedisQueue::RedisQueue(RedisQueueOptions options) : options_(std::move(options)) {}
@@ -154,8 +145,8 @@ void RedisQueue::resultLoop() {
       if (r.isNil() || r.elements.empty()) continue;
       for (const redis::Reply& entry : r.elements[0].elements[1].elements) {
         proto::WorkerToServer m;
-        const std::string taskEntry = fieldOf(entry, "entry");
-        if (m.ParseFromString(fieldOf(entry, "msg"))) {
+        const std::string taskEntry = redis::streamField(entry, "entry");
+        if (m.ParseFromString(redis::streamField(entry, "msg"))) {
           const std::string taskId = m.has_result() ? m.result().task_id() : m.has_failure() ? m.failure().task_id() : "";
           {
             std::lock_guard<std::mutex> lock(mutex_);

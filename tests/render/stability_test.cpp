@@ -244,7 +244,7 @@ TEST_P(SuiteStability, EveryStrategyIsFiniteAndUnbiased) {
   EXPECT_EQ(ref.nonFinite, 0u) << "reference";
   for (size_t k = 0; k < unbiasedStrategies().size(); ++k) {
     const StrategyCase& s = unbiasedStrategies()[k];
-    const uint32_t spp = c.unbiasedSpp[std::min<size_t>(k, 2)];  // mis_rr0: as many as mis
+    const uint32_t spp = c.unbiasedSpp[k < 4 ? k : 2];  // mis_rr0: as many as mis
     const Image im = render(*scene, settingsFor(s, spp, 101 + k));
     EXPECT_EQ(im.nonFinite, 0u) << c.name << " " << s.name << ": non-finite samples";
     double maxValue = 0.0;

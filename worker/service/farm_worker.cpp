@@ -23,14 +23,6 @@ void onTerm(int) { gStop = true; }
 
 using Clock = std::chrono::steady_clock;
 
-std::string fieldOf(const redis::Reply& entry, const std::string& name) {
-  if (entry.elements.size() < 2) return "";
-  const auto& kv = entry.elements[1].elements;
-  for (size_t i = 0; i + 1 < kv.size(); i += 2)
-    if (kv[i].str == name) return kv[i + 1].str;
-  return "";
-}
-
 class FarmWorker {
  public:
   explicit FarmWorker(const FarmWorkerOptions& o)
@@ -106,7 +98,7 @@ class FarmWorker {
   void process(const redis::Reply& entry, bool claimed) {
     const std::string entryId = entry.elements[0].str;
     proto::RenderTask task;
-    if (!task.ParseFromString(fieldOf(entry, "task"))) {
+    if (!task.ParseFromString(redis::streamField(entry, "task"))) {
       redis_->command({"XACK", redis::kTaskStream, redis::kTaskGroup, entryId});
       return;
     }
