@@ -12,6 +12,8 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# sqrt and friends inline without the errno branch; nothing here reads errno after maths.
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
 
 # Every dependency is a Debian 12 package (see tools/debian-packages.txt).
 find_package(PkgConfig REQUIRED)

@@ -247,6 +247,37 @@ def test_compose_services():
     assert "file" in secrets[secret], secrets
 
 
+def test_compose_redis_command_runs():
+    """The redis service's flags are real redis-server 7.0 flags (Debian's, as the redis:7.0 image)."""
+    cmd = compose()["services"]["redis"]["command"]
+    cmd = shlex.split(cmd) if isinstance(cmd, str) else list(cmd)
+    d = t.new_tmp_dir("docker-redis")
+    port = t.free_port()
+    argv = [f.REDIS_SERVER] + cmd[1:] + ["--port", str(port), "--bind", "127.0.0.1", "--dir", d,
+                                         "--daemonize", "no", "--logfile", ""]
+    p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 10
+        while True:
+            assert p.poll() is None, "redis-server %s exited: %s" % (cmd, p.stdout.read().decode(errors="replace"))
+            try:
+                c = f.Resp("127.0.0.1", port, timeout=1)
+                break
+            except OSError:
+                assert time.time() < deadline, "redis-server %s does not answer" % cmd
+                time.sleep(0.05)
+        try:
+            for flag, value in zip(cmd[1::2], cmd[2::2]):
+                if flag.startswith("--"):
+                    assert c.command("CONFIG", "GET", flag[2:]) == [flag[2:].encode(), value.encode()], flag
+        finally:
+            c.close()
+    finally:
+        p.terminate()
+        p.wait(timeout=10)
+        shutil.rmtree(d, ignore_errors=True)
+
+
 def test_compose_command_lines_run(local_env):
     """compose.yaml's server and worker commands, started for real (entrypoints from the Dockerfile)."""
     doc = compose()

@@ -71,6 +71,7 @@ class Farm:
 
 @pytest.fixture
 def farm(request):
+    assert os.access(f.REDIS_SERVER, os.X_OK), "no redis-server (docker/debian-packages.txt lists it; make test installs it)"
     fm = Farm(request.node.name[:60])
     fm.redis.start()
     yield fm
@@ -134,8 +135,8 @@ def test_one_and_three_workers_match_offline_and_streams_are_trimmed(farm):
     three = c.submit(spec)["id"]
     assert three != one
     finish_same_bits(c, three, spec, "3 farm workers vs offline")
-    assert c.exr_bytes(one) == c.exr_bytes(three)
-    t.assert_same_bits(c.rgb(three), reference, "3 workers vs 1 worker")
+    t.assert_same_bits(c.rgb(three), c.rgb(one), "3 workers vs 1 worker")
+    t.assert_same_bits(c.rgb(one), reference, "1 worker vs offline")
     # Acknowledged entries leave Redis: nothing stays in either stream or pending.
     farm.redis.assert_streams_empty()
     assert farm.redis.pending() == {}

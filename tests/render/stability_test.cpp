@@ -482,7 +482,7 @@ TEST(SuiteBadGeometry, ZeroAreaEmittersAreNeverSampledAndEveryOtherEmitterIs) {
     if (!scene->materials[scene->triangles[t].material].isEmissive()) continue;
     const float p = scene->lights().selectionProbabilityOfTriangle(t);
     if (scene->triangleArea(t) > 0.0f) {
-      EXPECT_GT(p, 0.0f) << "emissive triangle " << t;
+      EXPECT_GT(p, 0.0f) << "emissive triangle " << t << ", area " << scene->triangleArea(t);
       ++sampled;
     } else {
       EXPECT_EQ(p, 0.0f) << "zero-area emissive triangle " << t;

@@ -33,6 +33,7 @@ void Scene::commit() {
 
   triangleNormals_.resize(triangles.size());
   triangleAreas_.resize(triangles.size());
+  flatShading_.resize(triangles.size());
   for (size_t i = 0; i < triangles.size(); ++i) {
     const Triangle& t = triangles[i];
     const vec3 &p0 = positions[t.v[0]], &p1 = positions[t.v[1]], &p2 = positions[t.v[2]];
@@ -41,6 +42,8 @@ void Scene::commit() {
     const bool ok = len > 0.0f && std::isfinite(len);
     triangleNormals_[i] = ok ? cross / len : vec3(0.0f);
     triangleAreas_[i] = ok ? 0.5f * len : 0.0f;
+    const vec3 &n0 = normals[t.v[0]], &n1 = normals[t.v[1]], &n2 = normals[t.v[2]];
+    flatShading_[i] = n0 == n1 && n1 == n2 && std::abs(glm::dot(n0, n0) - 1.0f) < 1e-6f;
   }
 
   device_ = rtcNewDevice("verbose=0");
@@ -140,9 +143,13 @@ SurfacePoint Scene::surfacePoint(uint32_t tri, float b1, float b2) const {
   sp.material = &materials[t.material];
   sp.p = b0 * p0 + b1 * p1 + b2 * p2;
   sp.ng = triangleNormals_[tri];
-  const vec3 n = b0 * normals[t.v[0]] + b1 * normals[t.v[1]] + b2 * normals[t.v[2]];
-  const float nlen2 = glm::dot(n, n);
-  sp.ns = nlen2 > 1e-24f && std::isfinite(nlen2) ? n * (1.0f / std::sqrt(nlen2)) : sp.ng;
+  if (flatShading_[tri]) {
+    sp.ns = normals[t.v[0]];
+  } else {
+    const vec3 n = b0 * normals[t.v[0]] + b1 * normals[t.v[1]] + b2 * normals[t.v[2]];
+    const float nlen2 = glm::dot(n, n);
+    sp.ns = nlen2 > 1e-24f && std::isfinite(nlen2) ? n * (1.0f / std::sqrt(nlen2)) : sp.ng;
+  }
   // Interpolated normals on the back of the triangle are mis-authored: the
   // winding is what defines the emitting side, so the shading normal follows it.
   if (glm::dot(sp.ns, sp.ng) < 0.0f) sp.ns = -sp.ns;

@@ -88,6 +88,7 @@ class Scene {
  private:
   // Per triangle, computed once at commit: unit geometric normal (zero when degenerate) and area.
   std::vector<vec3> triangleNormals_;
+  std::vector<uint8_t> flatShading_;  // the three vertex normals are equal: no interpolation needed
   std::vector<float> triangleAreas_;
   RTCDevice device_ = nullptr;
   RTCScene rtcScene_ = nullptr;
