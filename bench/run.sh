@@ -8,6 +8,8 @@
 # 2. bench/mitsuba/compare.py: Tessera vs Mitsuba 3 on the Cornell box at equal
 #    spp, time and relMSE against each one's converged reference
 #    -> BENCH_OUT/mitsuba_compare.{txt,csv,png}, references cached in BENCH_OUT/refs
+# 3. bench/accuracy/run_suite.py: the speed-against-accuracy suite
+# 4. bench/service_bench.py: service overhead, first preview, server RSS
 # Exits non-zero if any part fails. Timings are only as quiet as the machine:
 # the load average is printed with them.
 set -euo pipefail
@@ -69,6 +71,12 @@ fi
 echo "== 3. speed against accuracy (bench/accuracy/run_suite.py)"
 if ! /usr/bin/python3 "$root/bench/accuracy/run_suite.py" --build "$BUILD" --out "$OUT" "${quick[@]}" 2>&1 | tee "$OUT/accuracy.txt"; then
   echo "bench/run.sh: speed-against-accuracy suite FAILED" >&2
+  status=1
+fi
+# 4. The service: overhead against the offline render, first preview, server memory.
+echo "== 4. the render service (bench/service_bench.py)"
+if ! /usr/bin/python3 "$root/bench/service_bench.py" "$BUILD" --out "$OUT" "${quick[@]}" 2>&1 | tee "$OUT/service_bench.txt"; then
+  echo "bench/run.sh: service benchmark FAILED" >&2
   status=1
 fi
 echo "results in $OUT"

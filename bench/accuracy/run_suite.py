@@ -71,7 +71,7 @@ THRESHOLDS = (1e-2, 1e-3)
 MODES = {
     "quick": {"size": 32, "budget": 0.5, "step": 4, "min_spp": 64, "max_spp": 4096, "ref_cap": 2.0,
               "ref_target": 1e-4, "ref_pilot": 8, "equal_time_renders": False},
-    "full": {"size": 128, "budget": 12.0, "step": 2, "min_spp": 16, "max_spp": 65536, "ref_cap": 90.0,
+    "full": {"size": 128, "budget": 10.0, "step": 2, "min_spp": 16, "max_spp": 65536, "ref_cap": 60.0,
              "ref_target": 1e-4, "ref_pilot": 16, "equal_time_renders": True},
 }
 

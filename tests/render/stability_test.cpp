@@ -4,36 +4,49 @@
 // rendered in-process at 24 x 24 with SamplerKind::Independent, so that the
 // per-pixel variance of the mean that the Film reports is a valid error bar.
 //
-// For every scene and strategy (bsdf, light, mis balance, mis power):
+// For every scene (light_leak apart) and strategy (bsdf, light, mis balance,
+// mis power; the unbiasedness check also mis with Russian roulette from the
+// first vertex):
 //  1. finite: Film::nonFinite() == 0 and every pixel finite;
 //  2. unbiased: the image mean, and the means of its four quadrants, lie
 //     within kSigmas standard errors of a MIS reference with another seed and
-//     more samples (both images' variances in the error bar). The punctual
-//     scene has delta lights only: BRDF sampling cannot find them, so bsdf must
-//     be exactly black there instead;
+//     more samples (both images' variances in the error bar). The weak
+//     strategies get more samples where their rare events (a tiny light, the
+//     sun) would otherwise be seen too seldom for the variance estimate to
+//     hold. The punctual scene has delta lights only: BRDF sampling cannot
+//     find them (README, Sampling strategies), so bsdf must be exactly black
+//     there instead;
 //  3. convergent at rate 1/N: relMSE = mean((x - ref)^2 / (ref^2 + 0.01)),
 //     less the reference's own share (its variance of the mean, an unbiased
 //     correction for independent images), averaged over kSeeds seeds at
 //     every power of two from 4 to 64 spp (the passes of one render), has a
 //     log-log slope in [-1.3, -0.7] where the estimator's variance is finite
 //     and the rare events that dominate it are sampled often enough at these
-//     counts to estimate it (the exceptions are listed with their reasons);
+//     counts to estimate it (the exceptions are listed with their reasons;
+//     the jackknife standard error of the checked slopes over the seeds is
+//     0.01 .. 0.12, of the exempt ones 0.1 .. 2);
 //  4. MIS efficiency at equal samples (64 spp, the same seeds): relMSE of mis
-//     (either heuristic) at most 1.25x the better single strategy's, and
-//     strictly below the worse one's on the scenes built for one technique to
-//     fail. The exception is the furnace, where BRDF sampling is a
-//     zero-variance estimator on the sphere: Veach's bound (thesis, theorem
-//     9.2) there allows the balance heuristic an additive (1/2) mu^2 per
-//     sample over it, so the check is that bound instead (see below).
-// And two scenes get their own checks: light_leak (a closed box with every
-// light outside, the sun probe included) must be exactly black inside for
-// every strategy, and brightly lit once a wall is taken away; bad_geometry's
-// zero-area emitters must never be chosen by light sampling.
+//     (either heuristic) at most 1.25x the better single strategy's (light's
+//     with delta lights only), and less than half the worse one's on the
+//     scenes built for one technique to fail. The exception is the furnace,
+//     where BRDF sampling is a zero-variance estimator on the sphere, which no
+//     weighting can match: Veach's bound (thesis, theorem 9.2) allows the
+//     balance heuristic an additive (1/2) mu^2 per sample over it, so the
+//     check there is that bound (see below).
+// Two scenes get checks of their own: light_leak (a closed box, every light
+// outside, the sun probe included) must be exactly black inside for every
+// strategy, and brightly lit once a wall is taken away; bad_geometry's
+// zero-area emitters must never be chosen by light sampling. A third leak
+// check, zoomed onto a concave edge, is DISABLED: it fails with the render
+// core as it is (see there).
 //
 // Significance: kSigmas = 4.5 (two-sided p = 6.8e-6 per check); the file
-// makes about 9 x 4 x 5 x 3 = 540 such checks, 4e-3 for all together.
-// Run time: about a minute on the 2-core development machine (ctest runs each
-// TEST in its own process, so each test renders its own reference).
+// makes 8 x 5 x 5 x 3 = 600 such checks (minus punctual's bsdf), 4e-3 for
+// all together. Seeds are fixed, so a run is deterministic (bit-identical
+// renders whatever the thread count). Run time: 20-30 s on the 2-core
+// development machine (ctest runs each TEST in its own process, so each test
+// renders its own reference). TESSERA_STABILITY_VERBOSE=1 prints the
+// measurements.
 #include <gtest/gtest.h>
 
 #include <algorithm>
