@@ -12,10 +12,14 @@ PACKAGES := $(shell awk '!/^\#/ && NF {print $$1}' docker/debian-packages.txt)
 all: build
 
 # Installs the Debian packages that are missing (apt-get update first), as root or with sudo.
+# nodejs and npm count as present when `node` and `npm` run (e.g. NodeSource's
+# nodejs, which bundles npm and conflicts with Debian's npm package).
 deps:
-	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	@missing=$$(for p in $(PACKAGES); do \
+	  case $$p in nodejs) command -v node >/dev/null && continue;; npm) command -v npm >/dev/null && continue;; esac; \
+	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
-	  echo "installing: $$missing"; \
+	  echo "installing:" $$missing; \
 	  if [ "$$(id -u)" = 0 ]; then SUDO=; elif command -v sudo >/dev/null; then SUDO=sudo; \
 	  else echo "error: missing Debian packages ($$missing) and not root: install them first" >&2; exit 1; fi; \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
