@@ -238,8 +238,14 @@ void Scheduler::onResult(const proto::TaskResult& result) {
   taskSecondsSum_ += result.render_seconds();
   for (size_t b = 0; b < bucketBounds_.size(); ++b)
     if (result.render_seconds() <= bucketBounds_[b]) ++bucketCounts_[b];
-  if (isTerminal(job.state)) return;
   if (key.first >= job.passes.size() || key.second >= job.tiles.size()) return;
+  if (isTerminal(job.state)) {
+    if (job.state == JobState::Done) {  // every task was accepted already: a late copy
+      ++job.duplicates;
+      ++duplicates_;
+    }
+    return;
+  }
   job.inFlight.erase(key);
   if (key.first < job.tilePasses[key.second] || job.early.count(key)) {
     ++job.duplicates;  // already accepted: never counted twice

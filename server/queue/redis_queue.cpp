@@ -64,13 +64,6 @@ void RedisQueue::stop() {
   if (monitor_.joinable()) monitor_.join();
 }
 
-void RedisQueue::reconnectLocked() {
-  // Whatever was in Redis may be gone (a restart loses the last writes even
-  // with AOF): start the streams afresh and let the scheduler resend.
-  commands_ = connectRetrying(options_.address, stopping_);
-  if (commands_) resetStreams(*commands_);
-}
-
 size_t RedisQueue::freeSlots() const {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!commands_) return 0;
@@ -175,25 +168,34 @@ void RedisQueue::monitorLoop() {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     std::vector<std::string> lost;
     bool reset = false;
+    bool healthy;
     {
       std::lock_guard<std::mutex> lock(mutex_);
+      healthy = commands_ != nullptr;
       if (commands_) {
-        // A quiet connection can be dead (Redis restarted): find out before work waits on it.
+        // A quiet connection can be dead, or Redis restarted (even with AOF it may
+        // have lost the last entries): a new run id resets the streams.
         try {
-          // A restarted Redis (even with AOF) may have lost the last entries: a new run id resets the streams.
-          if (runIdOf(*commands_) != runId_) commands_.reset();
+          if (runIdOf(*commands_) != runId_) healthy = false;
         } catch (const redis::Error&) {
+          healthy = false;
+        }
+        if (!healthy) {
+          std::fprintf(stderr, "tessera-server: Redis connection reset; resending work in flight\n");
           commands_.reset();
         }
-        if (!commands_) std::fprintf(stderr, "tessera-server: Redis connection reset; resending work in flight\n");
       }
-      if (!commands_) {
-        reconnectLocked();
-        if (!commands_) continue;
-        for (const auto& [taskId, o] : outstanding_) lost.push_back(taskId);
-        outstanding_.clear();
-        reset = true;
-      }
+    }
+    if (!healthy) {
+      // Reconnect without the lock: the API keeps answering (with no free slots) meanwhile.
+      std::unique_ptr<redis::Connection> fresh = connectRetrying(options_.address, stopping_);
+      if (!fresh) continue;
+      resetStreams(*fresh);
+      std::lock_guard<std::mutex> lock(mutex_);
+      commands_ = std::move(fresh);
+      for (const auto& [taskId, o] : outstanding_) lost.push_back(taskId);
+      outstanding_.clear();
+      reset = true;
     }
     for (const std::string& id : lost) listener_->onTaskLost(id, false, "Redis connection was reset");
     if (reset) listener_->onCapacity();

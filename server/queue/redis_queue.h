@@ -58,7 +58,6 @@ class RedisQueue : public WorkQueue {
   static std::string runIdOf(redis::Connection& c);
   void resultLoop();
   void monitorLoop();
-  void reconnectLocked();
   void acknowledge(redis::Connection& c, const std::string& taskEntry);
 
   RedisQueueOptions options_;

@@ -22,7 +22,11 @@ int main(int argc, char** argv) {
     if (argc >= 2 && std::strcmp(argv[1], "validate") == 0) return tessera::runValidateCommand(argc, argv);
     if (argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
       tessera::printRenderUsage();
-      std::fprintf(stderr, "       tessera-worker --server URL [--threads N] [--token-file FILE]   (tile worker)\n");
+      std::fprintf(stderr,
+                   "       tessera-worker --server http://HOST:PORT --queue redis://HOST:PORT[/DB] [--threads N]\n"
+                   "         [--cache DIR] [--cache-mb MB] [--lease-seconds S] [--token-file FILE] [--worker-id ID]\n"
+                   "                                               (farm tile worker)\n"
+                   "       tessera-worker validate scene|probe FILE  (parse an asset, print its statistics as JSON)\n");
       return 0;
     }
     const tessera::Arguments args(argc, argv, 1,
