@@ -34,7 +34,7 @@ build: deps browser-deps
 	cmake --build $(BUILD) -j $(JOBS)
 
 test: build
-	cd $(BUILD) && ctest --output-on-failure --timeout 900 -j 1
+	cd $(BUILD) && ctest --output-on-failure --timeout 900 -j $(JOBS)
 
 # Starts the server on 127.0.0.1:8080, uploads the demo scene and probe, submits a job, prints the URL.
 demo: build

@@ -43,7 +43,8 @@ foreach(test_file ${E2E_TESTS})
   add_test(NAME e2e.${test_name}
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/e2e)
-  set_tests_properties(e2e.${test_name} PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 600)
+  # Alone: they time leases and kill processes, and must not share the CPUs.
+  set_tests_properties(e2e.${test_name} PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 600 RUN_SERIAL TRUE)
 endforeach()
 
 # The page in a real browser (Debian chromium + npm playwright-core, installed
@@ -51,7 +52,7 @@ endforeach()
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE AND EXISTS /usr/bin/chromium AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/node_modules/playwright-core)
   add_test(NAME browser.page COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/browser/page_test.mjs)
-  set_tests_properties(browser.page PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 300)
+  set_tests_properties(browser.page PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 300 RUN_SERIAL TRUE)
 else()
   message(WARNING "browser test disabled: needs node, /usr/bin/chromium and tests/browser/node_modules (make test installs them)")
 endif()
