@@ -429,14 +429,11 @@ TEST(SuiteLightLeak, ClosedBoxWithEveryLightOutsideIsExactlyBlackInside) {
 // The same box seen through a camera zoomed onto the inside of its (+x, -y)
 // edge (a 24 px image about 2e-7 m tall: a few float ulps), so that many
 // camera rays hit the wall exactly on the line it shares with the floor.
-// DISABLED: it fails with the render core as it is (12..208 of 576 pixels
-// lit, values up to 21). A hit point that rounds onto the shared edge is
-// offset along its own wall's normal only, so the spawned ray starts exactly
-// on the floor's plane; Embree reports the floor at t ~ 0 from below, the
-// integrator takes that as the floor's viewer side (outside), and the next
-// shadow ray or continuation starts outside the box. Enable it with the fix
-// (e.g. keep hit points strictly inside their triangle before offsetting).
-TEST(SuiteLightLeak, DISABLED_NoLeakWhereTheWallsMeetInAConcaveEdge) {
+// Without Scene::insideTriangle this lit 12..208 of 576 pixels (values up to
+// 21): a hit point that rounds onto the shared edge was offset along its own
+// wall's normal only, the spawned ray started exactly on the floor's plane,
+// met the floor at t ~ 0 from below and continued outside the box.
+TEST(SuiteLightLeak, NoLeakWhereTheWallsMeetInAConcaveEdge) {
   auto zoom = [](SceneBuilder& b) {
     Camera c;
     c.position = vec3(0.5f, -0.5f, -0.5f);

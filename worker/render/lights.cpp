@@ -82,7 +82,9 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
   switch (e.kind) {
     case Kind::Triangle: {
       // Area sampling, converted to solid angle: p(wi) = (1/A) |x-y|^2 / cos_y.
-      const vec2 b = squareToUniformTriangle(u);
+      // (Kept off the edges: a light touching a wall must not aim shadow rays at the wall's plane.)
+      const vec2 uniform = squareToUniformTriangle(u);
+      const vec2 b = Scene::insideTriangle(uniform.x, uniform.y);
       const SurfacePoint y = scene.surfacePoint(e.index, b.x, b.y);
       vec3 d = y.p - x;
       const float dist2 = glm::dot(d, d);

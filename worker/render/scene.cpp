@@ -106,7 +106,8 @@ bool Scene::intersect(const vec3& o, const vec3& d, float tMax, SurfacePoint& hi
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(rtcScene_, &context, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-  hit = surfacePoint(rh.hit.primID, rh.hit.u, rh.hit.v);
+  const vec2 b = insideTriangle(rh.hit.u, rh.hit.v);
+  hit = surfacePoint(rh.hit.primID, b.x, b.y);
   if (!(glm::dot(hit.ng, hit.ng) > 0.0f)) {
     // A sliver whose normal underflowed: face the ray.
     hit.ng = hit.ns = -d;
@@ -132,6 +133,15 @@ bool Scene::occluded(const vec3& o, const vec3& d, float tMax, RayCounters& c) c
   ray.time = 0.0f;
   rtcOccluded1(rtcScene_, &context, &ray);
   return ray.tfar < 0.0f;  // Embree sets tfar = -inf on a hit
+}
+
+vec2 Scene::insideTriangle(float b1, float b2) {
+  constexpr float kInset = 1e-5f;
+  const float b0 = std::max(1.0f - b1 - b2, kInset);
+  b1 = std::max(b1, kInset);
+  b2 = std::max(b2, kInset);
+  const float sum = b0 + b1 + b2;
+  return vec2(b1 / sum, b2 / sum);
 }
 
 SurfacePoint Scene::surfacePoint(uint32_t tri, float b1, float b2) const {

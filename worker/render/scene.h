@@ -79,6 +79,11 @@ class Scene {
   bool occluded(const vec3& origin, const vec3& dir, float tMax, RayCounters& c) const;
 
   SurfacePoint surfacePoint(uint32_t tri, float b1, float b2) const;
+  // Barycentrics pulled a relative 1e-5 inside the triangle. A point exactly on
+  // an edge also lies on the plane of the neighbour that shares it, and a ray
+  // spawned there (offset along its own normal only) could meet that
+  // neighbour from behind at t ~ 0 and leak through a concave corner.
+  static vec2 insideTriangle(float b1, float b2);
   float triangleArea(uint32_t tri) const { return triangleAreas_[tri]; }
   PhongBrdf brdfAt(const SurfacePoint& sp) const;
   Color emissionAt(const SurfacePoint& sp) const;
