@@ -83,6 +83,7 @@ void EmbeddedQueue::readLoop(Worker* w, pid_t pid) {
       if (w->pid != pid) return;
       w->lastHeard = Clock::now();
       auto drop = [&](const std::string& taskId) {
+        if (w->busyTask == taskId) w->busyTask.clear();  // heartbeats are a second apart: do not wait for the next
         auto it = std::find_if(w->held.begin(), w->held.end(), [&](const HeldTask& h) { return h.task.task_id() == taskId; });
         if (it != w->held.end()) w->held.erase(it);
         capacity = true;
