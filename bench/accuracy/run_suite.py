@@ -100,7 +100,7 @@ def ensure_environment(args):
 
 
 # -- rendering ----------------------------------------------------------------
-def sha256_file(path, limit=None):
+def sha256_file(path):
     h = hashlib.sha256()
     with open(path, "rb") as f:
         while True:

@@ -37,8 +37,7 @@
 // outside, the sun probe included) must be exactly black inside for every
 // strategy, and brightly lit once a wall is taken away; bad_geometry's
 // zero-area emitters must never be chosen by light sampling. A third leak
-// check, zoomed onto a concave edge, is DISABLED: it fails with the render
-// core as it is (see there).
+// check looks at a concave edge through a camera zoomed to a few float ulps.
 //
 // Significance: kSigmas = 4.5 (two-sided p = 6.8e-6 per check); the file
 // makes 8 x 5 x 5 x 3 = 600 such checks (minus punctual's bsdf), 4e-3 for

@@ -57,6 +57,14 @@ Environment::Environment(const FloatImage& image, const EnvironmentOptions& opti
       texels_[size_t(y) * width_ + x] = c;
     }
 
+  if (mapping_ == ProbeMapping::LatLong) {
+    rowCos_.resize(size_t(height_) + 1);
+    for (int y = 0; y <= height_; ++y) rowCos_[size_t(y)] = std::cos(kPi * double(y) / height_);
+    rowSolidAngle_.resize(size_t(height_));
+    for (int y = 0; y < height_; ++y)
+      rowSolidAngle_[size_t(y)] = float(2.0 * kPi / width_ * (rowCos_[size_t(y)] - rowCos_[size_t(y) + 1]));
+  }
+
   // Sampling table: luminance x the texel's solid angle.
   std::vector<double> weights(texels_.size());
   double total = 0.0;
@@ -96,10 +104,7 @@ Environment Environment::constant(Color radiance) {
   return Environment(img, options, "constant environment");
 }
 
-float Environment::latlongTexelSolidAngle(int row) const {
-  const double theta0 = kPi * double(row) / height_, theta1 = kPi * double(row + 1) / height_;
-  return float(2.0 * kPi / width_ * (std::cos(theta0) - std::cos(theta1)));
-}
+float Environment::latlongTexelSolidAngle(int row) const { return rowSolidAngle_[size_t(row)]; }
 
 vec3 Environment::toProbe(const vec3& w) const {
   // Inverse of the rotation by +angle about +Y.
@@ -131,8 +136,8 @@ std::optional<EnvironmentSample> Environment::sample(vec2 u) const {
   float pdf;
   if (mapping_ == ProbeMapping::LatLong) {
     // Uniform in solid angle inside the texel: phi linear, cos(theta) linear.
-    const double theta0 = kPi * double(cell.row) / height_, theta1 = kPi * double(cell.row + 1) / height_;
-    const double cosTheta = std::cos(theta0) + (std::cos(theta1) - std::cos(theta0)) * cell.offset.y;
+    const double cos0 = rowCos_[cell.row], cos1 = rowCos_[cell.row + 1];
+    const double cosTheta = cos0 + (cos1 - cos0) * cell.offset.y;
     const double sinTheta = std::sqrt(std::max(0.0, 1.0 - cosTheta * cosTheta));
     const double phi = (double(cell.col + cell.offset.x) / width_ - 0.5) * 2.0 * kPi;
     local = vec3(float(sinTheta * std::sin(phi)), float(cosTheta), float(-sinTheta * std::cos(phi)));

@@ -59,6 +59,8 @@ class Environment {
   std::vector<Color> texels_;  // already scaled by intensity
   float cosRot_ = 1.0f, sinRot_ = 0.0f;
   Distribution2D distribution_;
+  std::vector<double> rowCos_;          // latlong: cos(theta) at the row boundaries, height + 1
+  std::vector<float> rowSolidAngle_;    // latlong: solid angle of one texel of each row
   float integratedLuminance_ = 0.0f;
 };
 
