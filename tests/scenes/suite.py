@@ -6,8 +6,9 @@ checks them). Each scene models no more than its point needs.
                    spherical lights of radius 0.03 .. 0.9 and equal power, over
                    a dark diffuse floor and wall: tiny bright lights defeat BRDF
                    sampling, huge lights seen in sharp lobes defeat light sampling
-    sun_sky        a latlong sky with a small sun 25x brighter than the sky in
-                   irradiance: environment sampling against BRDF sampling
+    sun_sky        a latlong sky with a small sun (~1e-3 sr) that gives the ground
+                   15-25x the sky's irradiance: environment sampling against
+                   BRDF sampling
     furnace        a diffuse sphere (albedo 0.8) in a uniform probe of radiance 1:
                    the answer is known (0.8 on the sphere, 1 around it)
     punctual       a point light and a spot light only: BRDF sampling is black
@@ -299,7 +300,7 @@ def light_leak(w):
 SCENES = [
     # name, builder, probe, what it tests
     ("veach", veach, None, "four plates, Phong exponents 10..10000, lights of radius 0.03..0.9"),
-    ("sun_sky", sun_sky, "sun_sky.hdr", "small sun 25x the sky's irradiance"),
+    ("sun_sky", sun_sky, "sun_sky.hdr", "a small sun (~1e-3 sr) with 15-25x the sky's irradiance"),
     ("furnace", furnace, "uniform.pfm", "diffuse sphere in a uniform probe (exact answer 0.8)"),
     ("punctual", punctual, None, "a point and a spot light only (bsdf is black)"),
     ("many_lights", many_lights, None, "400 emissive triangles, powers spanning 1e4"),
