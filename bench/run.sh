@@ -10,6 +10,7 @@
 #    -> BENCH_OUT/mitsuba_compare.{txt,csv,png}, references cached in BENCH_OUT/refs
 # 3. bench/accuracy/run_suite.py: the speed-against-accuracy suite
 # 4. bench/service_bench.py: service overhead, first preview, server RSS
+# 5. bench/farm_bench.py: embedded vs Redis samples/s with 1 and 2 workers
 # Exits non-zero if any part fails. Timings are only as quiet as the machine:
 # the load average is printed with them.
 set -euo pipefail
@@ -77,6 +78,12 @@ fi
 echo "== 4. the render service (bench/service_bench.py)"
 if ! /usr/bin/python3 "$root/bench/service_bench.py" "$BUILD" --out "$OUT" "${quick[@]}" 2>&1 | tee "$OUT/service_bench.txt"; then
   echo "bench/run.sh: service benchmark FAILED" >&2
+  status=1
+fi
+# 5. The farm: embedded queue against Redis Streams, 1 and 2 one-thread workers.
+echo "== 5. the farm (bench/farm_bench.py)"
+if ! /usr/bin/python3 "$root/bench/farm_bench.py" "$BUILD" --out "$OUT" "${quick[@]}" 2>&1 | tee "$OUT/farm_bench.txt"; then
+  echo "bench/run.sh: farm benchmark FAILED" >&2
   status=1
 fi
 echo "results in $OUT"

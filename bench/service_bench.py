@@ -40,11 +40,11 @@ def rss_mb(pid):
 
 
 class Server:
-    def __init__(self, build, data):
+    def __init__(self, build, data, workers=1, extra=()):
         self.port = free_port()
         self.url = "http://127.0.0.1:%d" % self.port
         self.proc = subprocess.Popen([os.path.join(build, "bin", "tessera-server"), "--listen", "127.0.0.1:%d" % self.port,
-                                      "--data", data, "--workers", "1"], stderr=subprocess.DEVNULL)
+                                      "--data", data, "--workers", str(workers)] + list(extra), stderr=subprocess.DEVNULL)
         for _ in range(200):
             try:
                 urllib.request.urlopen(self.url + "/healthz", timeout=1)

@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+"""Farm benchmark (printed, never asserted): samples/s of the same job with
+1 and 2 workers of one thread each, on the embedded queue and on Redis
+Streams (a real redis-server on a free loopback port), run alternately so
+that machine noise hits both alike.
+
+usage: farm_bench.py BUILD_DIR [--quick] [--out DIR]
+"""
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from service_bench import Server, free_port  # noqa: E402
+
+
+class Redis:
+    def __init__(self, workdir):
+        self.port = free_port()
+        self.proc = subprocess.Popen(["redis-server", "--port", str(self.port), "--bind", "127.0.0.1", "--save", "",
+                                      "--appendonly", "no", "--dir", workdir], stdout=subprocess.DEVNULL)
+        for _ in range(100):
+            if subprocess.run(["redis-cli", "-p", str(self.port), "ping"], capture_output=True).stdout.strip() == b"PONG":
+                return
+            time.sleep(0.05)
+        raise RuntimeError("redis-server did not start")
+
+    def stop(self):
+        self.proc.terminate()
+        self.proc.wait(timeout=30)
+
+
+def run(build, queue, workers, spec, scene, probe):
+    with tempfile.TemporaryDirectory() as data:
+        redis = Redis(data) if queue == "redis" else None
+        extra = ["--threads-per-worker", "1"] + (["--queue", "redis://127.0.0.1:%d" % redis.port] if redis else [])
+        server = Server(build, data, workers=workers, extra=extra)
+        try:
+            job = dict(spec, scene=server.upload(scene, "scenes"), probe=server.upload(probe, "probes"))
+            if redis:
+                time.sleep(1.5)  # the local farm workers announce themselves
+            _, done = server.job(job)
+        finally:
+            server.stop()
+            if redis:
+                redis.stop()
+    return spec["width"] * spec["height"] * spec["spp"] / done
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("build")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args()
+    if not shutil.which("redis-server"):
+        print("farm_bench: redis-server not found (Debian package redis-server); skipped")
+        return 0
+    build = os.path.abspath(args.build)
+    out = args.out or os.path.join(build, "bench")
+    os.makedirs(out, exist_ok=True)
+    spec = {"width": 128, "height": 128, "spp": 16} if args.quick else {"width": 256, "height": 256, "spp": 64}
+    scene = os.path.join(build, "scenes", "probe_scene.glb")
+    probe = os.path.join(build, "scenes", "sky.hdr")
+    rows = []
+    for workers in (1, 2):
+        rate = {}
+        for queue in ("embedded", "redis", "embedded", "redis"):
+            rate.setdefault(queue, []).append(run(build, queue, workers, spec, scene, probe))
+        best = {q: max(v) for q, v in rate.items()}
+        rows.append((workers, best["embedded"], best["redis"]))
+    print("job %dx%d @ %d spp, workers of one thread, best of 2 each" % (spec["width"], spec["height"], spec["spp"]))
+    print("%-8s %18s %18s %10s" % ("workers", "embedded Msamp/s", "redis Msamp/s", "redis/emb"))
+    with open(os.path.join(out, "farm_bench.csv"), "w") as f:
+        f.write("workers,embedded_samples_per_s,redis_samples_per_s,ratio\n")
+        for w, e, r in rows:
+            print("%-8d %18.3f %18.3f %10.3f" % (w, e / 1e6, r / 1e6, r / e))
+            f.write("%d,%.1f,%.1f,%.4f\n" % (w, e, r, r / e))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
