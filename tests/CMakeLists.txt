@@ -56,3 +56,11 @@ if(NODE_EXECUTABLE AND EXISTS /usr/bin/chromium AND EXISTS ${CMAKE_CURRENT_SOURC
 else()
   message(WARNING "browser test disabled: needs node, /usr/bin/chromium and tests/browser/node_modules (make test installs them)")
 endif()
+
+# The speed-against-accuracy harness in its quick mode (tiny sizes, Debian's
+# python3 with numpy and matplotlib): it fails on non-finite samples, light
+# inside the closed box, or a non-black bsdf image of the delta-light scene.
+add_test(NAME bench.accuracy_quick
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/bench/accuracy/run_suite.py --build ${CMAKE_BINARY_DIR}
+          --out ${CMAKE_BINARY_DIR}/test-tmp/accuracy-quick --quick --no-venv)
+set_tests_properties(bench.accuracy_quick PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
