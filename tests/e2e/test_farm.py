@@ -223,10 +223,14 @@ def test_worker_sigstop_past_the_lease_duplicate_dropped(farm):
     finally:
         victim.signal(signal.SIGCONT)
     # The continued worker finishes its copy of the task: one of the two results is a duplicate.
-    st = finish_same_bits(c, job, spec, "job with a SIGSTOPped/SIGCONTed farm worker vs offline")
-    dropped = f.metric(c, "tessera_duplicate_results_total")
-    assert st.get("duplicates_dropped", 0) >= 1 or (dropped or 0) >= 1, (
-        "the late result of %s was not counted as a duplicate: %s, metric %s" % (victim.id, st, dropped))
+    finish_same_bits(c, job, spec, "job with a SIGSTOPped/SIGCONTed farm worker vs offline")
+    # Its copy may still be rendering when the job finishes: wait for it to land (and be dropped).
+    def duplicate_counted():
+        st = c.job(job)
+        dropped = f.metric(c, "tessera_duplicate_results_total") or 0
+        return (st.get("duplicates_dropped", 0) >= 1 or dropped >= 1) and (st, dropped)
+    st, dropped = f.wait_for("the late result of %s to be dropped as a duplicate" % victim.id, duplicate_counted, 30, 0.1)
+    assert st["state"] == "done"
     assert victim.alive()
     farm.redis.assert_streams_empty()
 
