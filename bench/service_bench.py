@@ -74,7 +74,8 @@ class Server:
                         break
         done = time.monotonic() - start
         if event != "done":
-            raise RuntimeError("job ended with " + str(event))
+            status = request(self.url + "/api/v1/jobs/" + job["id"])
+            raise RuntimeError("job ended with %s: %s" % (event, status.get("error")))
         return first, done
 
     def stop(self):

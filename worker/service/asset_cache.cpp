@@ -75,10 +75,18 @@ std::string AssetCache::pathFor(const proto::AssetRef& ref) {
   }
   ++downloads_;
   if (contentId(files) != ref.id()) throw std::runtime_error("downloaded asset " + ref.id() + " does not match its id");
-  fs::remove_all(dir, ec);
-  fs::create_directories(dir);
-  for (const NamedBytes& f : files) writeFile(dir + "/" + f.name, f.bytes);
-  writeFile(complete, "");
+  // Several workers may share the cache folder: build the entry in a folder of
+  // our own, then rename it into place in one step. If another process got
+  // there first, its complete copy is used and ours dropped.
+  const std::string staging = dir + ".staging." + std::to_string(getpid());
+  fs::remove_all(staging, ec);
+  fs::create_directories(staging);
+  for (const NamedBytes& f : files) writeFile(staging + "/" + f.name, f.bytes);
+  writeFile(staging + "/.complete", "");
+  if (fs::exists(dir) && !fs::exists(complete)) fs::remove_all(dir, ec);  // a crashed download
+  fs::rename(staging, dir, ec);
+  if (ec) fs::remove_all(staging, ec);
+  if (!fs::exists(complete)) throw std::runtime_error("cannot store asset " + ref.id() + " in the cache");
   evict(dir);
   return dir + "/" + ref.file_name();
 }
@@ -93,7 +101,7 @@ void AssetCache::evict(const std::string& keep) {
   uint64_t total = 0;
   std::error_code ec;
   for (const auto& d : fs::directory_iterator(options_.directory, ec)) {
-    if (!d.is_directory()) continue;
+    if (!d.is_directory() || d.path().string().find(".staging.") != std::string::npos) continue;
     uint64_t bytes = 0;
     for (const auto& f : fs::recursive_directory_iterator(d.path(), ec))
       if (f.is_regular_file()) bytes += f.file_size(ec);
@@ -103,7 +111,7 @@ void AssetCache::evict(const std::string& keep) {
   std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) { return a.used < b.used; });
   for (const Entry& e : entries) {
     if (total <= options_.maxBytes) break;
-    if (e.dir == fs::path(keep)) continue;
+    if (fs::equivalent(e.dir, fs::path(keep), ec)) continue;
     fs::remove_all(e.dir, ec);
     total -= e.bytes;
   }
