@@ -136,6 +136,9 @@ void RedisQueue::resultLoop() {
         continue;
       }
       if (r.isNil() || r.elements.empty()) continue;
+      // Handle the whole batch, then acknowledge it in four commands (not four per entry).
+      std::vector<std::string> taskEntries = {"XACK", redis::kTaskStream, redis::kTaskGroup};
+      std::vector<std::string> resultEntries = {"XACK", redis::kResultStream, redis::kResultGroup};
       for (const redis::Reply& entry : r.elements[0].elements[1].elements) {
         proto::WorkerToServer m;
         const std::string taskEntry = redis::streamField(entry, "entry");
@@ -149,10 +152,19 @@ void RedisQueue::resultLoop() {
           if (m.has_failure()) listener_->onFailure(m.failure());
         }
         // Stored (or dropped as a duplicate): now the task may leave Redis.
-        acknowledge(*c, taskEntry);
-        c->command({"XACK", redis::kResultStream, redis::kResultGroup, entry.elements[0].str});
-        c->command({"XDEL", redis::kResultStream, entry.elements[0].str});
+        if (!taskEntry.empty()) taskEntries.push_back(taskEntry);
+        resultEntries.push_back(entry.elements[0].str);
       }
+      if (taskEntries.size() > 3) {
+        c->command(taskEntries);
+        taskEntries[0] = "XDEL";
+        taskEntries.erase(taskEntries.begin() + 2);  // XDEL key id...
+        c->command(taskEntries);
+      }
+      c->command(resultEntries);
+      resultEntries[0] = "XDEL";
+      resultEntries.erase(resultEntries.begin() + 2);
+      c->command(resultEntries);
       listener_->onCapacity();
     } catch (const redis::Error& e) {
       std::fprintf(stderr, "tessera-server: results: %s\n", e.what());

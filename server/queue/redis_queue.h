@@ -26,7 +26,7 @@ namespace tessera {
 struct RedisQueueOptions {
   redis::Address address;
   double leaseSeconds = 30;
-  int tasksPerThread = 2;
+  int tasksPerThread = 3;  // enough to hide a Redis round trip behind each task
 };
 
 class RedisQueue : public WorkQueue {
