@@ -156,6 +156,7 @@ int run(int argc, char** argv) {
   gStopping = true;
   if (localFarmWorkers) localFarmWorkers->stop();
   queue.stop();
+  store.flush();
   return 0;
 }
 

@@ -1,5 +1,6 @@
 #include "job_store.h"
 
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
@@ -34,7 +35,52 @@ bool take(const std::string& in, size_t& pos, std::vector<T>& v) {
 }
 }  // namespace
 
-JobStore::JobStore(std::string dataDir) : dataDir_(std::move(dataDir)) { makeDirectories(dataDir_ + "/jobs"); }
+JobStore::JobStore(std::string dataDir) : dataDir_(std::move(dataDir)) {
+  makeDirectories(dataDir_ + "/jobs");
+  writer_ = std::thread([this] { writerLoop(); });
+}
+
+JobStore::~JobStore() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  writer_.join();  // drains the queue first
+}
+
+void JobStore::enqueue(std::function<void()> write) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(std::move(write));
+  }
+  wake_.notify_one();
+}
+
+void JobStore::writerLoop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    wake_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+    if (queue_.empty()) return;
+    std::function<void()> write = std::move(queue_.front());
+    queue_.pop_front();
+    busy_ = true;
+    lock.unlock();
+    try {
+      write();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tessera-server: %s\n", e.what());
+    }
+    lock.lock();
+    busy_ = false;
+    if (queue_.empty()) drained_.notify_all();
+  }
+}
+
+void JobStore::flush() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  drained_.wait(lock, [this] { return queue_.empty() && !busy_; });
+}
 
 void JobStore::saveSpec(const Job& job) {
   makeDirectories(dir(job.id));
@@ -45,9 +91,10 @@ void JobStore::saveSpec(const Job& job) {
 }
 
 void JobStore::saveState(const Job& job) {
-  nlohmann::json j = {{"state", jobStateName(job.state)}, {"error", job.error}, {"elapsed_s", job.elapsedSeconds()},
-                      {"samples_done", job.samplesDone()}, {"duplicates", job.duplicates}};
-  writeFileAtomic(dir(job.id) + "/state.json", j.dump(1));
+  const nlohmann::json j = {{"state", jobStateName(job.state)}, {"error", job.error}, {"elapsed_s", job.elapsedSeconds()},
+                            {"samples_done", job.samplesDone()}, {"duplicates", job.duplicates}};
+  const std::string path = dir(job.id) + "/state.json";
+  enqueue([path, text = j.dump(1)] { writeFileAtomic(path, text); });
 }
 
 void JobStore::saveCheckpoint(const Job& job) {
@@ -58,18 +105,26 @@ void JobStore::saveCheckpoint(const Job& job) {
   append(out, job.tilePasses);
   const uint64_t nf = job.film.nonFinite();
   out.append(reinterpret_cast<const char*>(&nf), 8);
-  writeFileAtomic(dir(job.id) + "/checkpoint.bin", out);
+  const std::string path = dir(job.id) + "/checkpoint.bin";
+  enqueue([path, bytes = std::move(out)] { writeFileAtomic(path, bytes); });
   saveState(job);
 }
 
-void JobStore::saveFinalImage(const Job& job) {
-  const std::string tmp = dir(job.id) + "/image.tmp.exr";
+ExrLayers JobStore::imageLayers(const Job& job) {
   ExrLayers layers = job.film.toExr(false);
   layers.metadata["strategy"] = job.spec.strategy;
   layers.metadata["spp"] = std::to_string(job.spec.spp);
   layers.metadata["seed"] = std::to_string(job.spec.seed);
-  writeExr(tmp, layers);
-  fs::rename(tmp, finalImagePath(job.id));
+  return layers;
+}
+
+void JobStore::saveFinalImage(const Job& job) {
+  ExrLayers layers = imageLayers(job);
+  const std::string tmp = dir(job.id) + "/image.tmp.exr", final = finalImagePath(job.id);
+  enqueue([tmp, final, layers = std::move(layers)] {
+    writeExr(tmp, layers);
+    fs::rename(tmp, final);
+  });
 }
 
 std::string JobStore::finalImagePath(const std::string& jobId) const { return dir(jobId) + "/image.exr"; }

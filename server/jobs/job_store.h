@@ -3,7 +3,17 @@
 // checkpoint.bin (the film and per-tile pass counts, written at pass
 // boundaries), image.exr once done. Every write is atomic (write, fsync,
 // rename), so a SIGKILL leaves the previous checkpoint intact.
+//
+// saveSpec writes before it returns (a 201 means the job is on disk). The
+// others take a snapshot of the job and leave the writing (a fsync of a film
+// is tens of milliseconds) to one background thread, in order, so the
+// scheduler keeps handing out work meanwhile.
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "job.h"
@@ -13,11 +23,16 @@ namespace tessera {
 class JobStore {
  public:
   explicit JobStore(std::string dataDir);
+  ~JobStore();
+  // Waits until every queued write is on disk.
+  void flush();
 
   void saveSpec(const Job& job);
   void saveState(const Job& job);       // state.json
   void saveCheckpoint(const Job& job);  // checkpoint.bin, then state.json
   void saveFinalImage(const Job& job);  // image.exr
+  // The EXR of the job's current mean, with the same attributes as image.exr.
+  static ExrLayers imageLayers(const Job& job);
   std::string finalImagePath(const std::string& jobId) const;
   std::string scratchPath(const std::string& jobId, const std::string& name) const;
 
@@ -33,7 +48,15 @@ class JobStore {
 
  private:
   std::string dir(const std::string& jobId) const { return dataDir_ + "/jobs/" + jobId; }
+  void enqueue(std::function<void()> write);
+  void writerLoop();
+
   std::string dataDir_;
+  std::mutex mutex_;
+  std::condition_variable wake_, drained_;
+  std::deque<std::function<void()>> queue_;
+  bool busy_ = false, stopping_ = false;
+  std::thread writer_;
 };
 
 }  // namespace tessera

@@ -401,7 +401,7 @@ std::optional<std::string> Scheduler::imageExr(const std::string& id) {
   Job& job = *it->second;
   std::string bytes;
   if (job.state == JobState::Done && readFile(store_.finalImagePath(id), bytes)) return bytes;
-  ExrLayers layers = job.film.toExr(false);
+  ExrLayers layers = JobStore::imageLayers(job);
   lock.unlock();
   static std::atomic<unsigned> counter{0};
   const std::string tmp = store_.scratchPath(id, "preview-" + std::to_string(counter++) + ".exr");
