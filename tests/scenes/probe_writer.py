@@ -37,7 +37,8 @@ def latlong_direction(s, t):
     return (math.sin(theta) * math.sin(phi), math.cos(theta), -math.sin(theta) * math.cos(phi))
 
 
-def sky_with_sun(width=256, height=128, sun_dir=(0.4, 0.6, -0.69), sun_radiance=4000.0, sun_cos=0.9995):
+def sky_with_sun(width=256, height=128, sun_dir=(0.4, 0.6, -0.69), sun_radiance=4000.0, sun_cos=0.9995,
+                 ground=(0.18, 0.16, 0.14), sun_tint=(1.0, 0.9, 0.75)):
     """A blue-to-white sky over a dark ground, with a small bright sun."""
     n = math.sqrt(sum(c * c for c in sun_dir))
     sun = [c / n for c in sun_dir]
@@ -50,9 +51,9 @@ def sky_with_sun(width=256, height=128, sun_dir=(0.4, 0.6, -0.69), sun_radiance=
                 h = d[1]
                 c = (0.35 + 0.45 * (1 - h), 0.55 + 0.35 * (1 - h), 1.0)
             else:
-                c = (0.18, 0.16, 0.14)
+                c = tuple(ground)
             if sum(d[i] * sun[i] for i in range(3)) > sun_cos:
-                c = (sun_radiance, sun_radiance * 0.9, sun_radiance * 0.75)
+                c = tuple(sun_radiance * t for t in sun_tint)
             row.append(c)
         rows.append(row)
     return rows

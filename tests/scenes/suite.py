@@ -32,7 +32,7 @@ import os
 import random
 
 from gltf_writer import GltfWriter, box, normalize, quad, sphere
-from probe_writer import latlong_direction, write_hdr, write_pfm
+from probe_writer import latlong_direction, sky_with_sun, write_hdr, write_pfm
 
 # Lights are black (roughness 1, base 0): a path ends on them.
 BLACK = (0.0, 0.0, 0.0)
@@ -81,22 +81,7 @@ def veach(w):
 
 # -- (c): small very bright sun plus a sky -----------------------------------
 def sun_sky_probe(width=256, height=128, sun_dir=(0.5, 0.55, -0.67), sun_radiance=50000.0, sun_cos=0.9998):
-    sun = normalize(list(sun_dir))
-    rows = []
-    for y in range(height):
-        row = []
-        for x in range(width):
-            d = latlong_direction((x + 0.5) / width, (y + 0.5) / height)
-            if d[1] > 0:
-                h = d[1]
-                c = (0.35 + 0.45 * (1 - h), 0.55 + 0.35 * (1 - h), 1.0)
-            else:
-                c = (0.15, 0.13, 0.11)
-            if sum(d[i] * sun[i] for i in range(3)) > sun_cos:
-                c = (sun_radiance, sun_radiance * 0.92, sun_radiance * 0.8)
-            row.append(c)
-        rows.append(row)
-    return rows
+    return sky_with_sun(width, height, sun_dir, sun_radiance, sun_cos, ground=(0.15, 0.13, 0.11), sun_tint=(1.0, 0.92, 0.8))
 
 
 def sun_sky(w):
