@@ -74,7 +74,7 @@ class FarmWorker {
             return;
           }
     }
-    const redis::Reply r = redis_->command({"XREADGROUP", "GROUP", redis::kTaskGroup, id_, "COUNT", "2", "BLOCK", "500",
+    const redis::Reply r = redis_->command({"XREADGROUP", "GROUP", redis::kTaskGroup, id_, "COUNT", "1", "BLOCK", "500",
                                             "STREAMS", redis::kTaskStream, ">"});
     if (r.isError()) {  // no group yet: the server (re)creates the streams
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
