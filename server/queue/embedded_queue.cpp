@@ -190,7 +190,7 @@ bool EmbeddedQueue::submit(const proto::RenderTask& task) {
   if (!best) return false;
   proto::ServerToWorker m;
   *m.mutable_task() = task;
-  best->held.push_back({task, Clock::now()});
+  best->held.push_back({task});
   if (writeFrame(best->toWorker, m)) return true;
   best->held.pop_back();  // the worker is dying; its reader restarts it
   return false;

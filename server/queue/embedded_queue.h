@@ -47,7 +47,6 @@ class EmbeddedQueue : public WorkQueue {
   using Clock = std::chrono::steady_clock;
   struct HeldTask {
     proto::RenderTask task;
-    Clock::time_point dispatched;
   };
   struct Worker {
     int slot = 0;

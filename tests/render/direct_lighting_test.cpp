@@ -68,14 +68,9 @@ std::vector<StrategyCase> strategies() {
           {Strategy::Mis, MisHeuristic::Power, "mis_power"}};
 }
 
+// The project's look-at camera with +Y up.
 Camera lookAt(const vec3& position, const vec3& target, float yfov) {
-  Camera c;
-  c.position = position;
-  c.forward = glm::normalize(target - position);
-  c.right = glm::normalize(glm::cross(c.forward, vec3(0, 1, 0)));
-  c.up = glm::cross(c.right, c.forward);
-  c.yfov = yfov;
-  return c;
+  return Camera::lookAt(position, target, vec3(0, 1, 0), yfov);
 }
 
 // The contract's pinhole camera, in double: the ray through film point (x, y).

@@ -3,8 +3,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <iostream>
-#include <thread>
 
 #include "arguments.h"
 #include "render/errors.h"
