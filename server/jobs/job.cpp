@@ -27,6 +27,7 @@ nlohmann::json Job::statusJson() const {
   j["id"] = id;
   j["state"] = jobStateName(state);
   j["samples_done"] = samplesDone();
+  j["samples_saved"] = samplesSaved->load();
   j["passes_done"] = passesComplete;
   j["passes_total"] = passes.size();
   j["tiles_done"] = tasksAccepted;

@@ -1,7 +1,9 @@
 #pragma once
 // One job's state inside the scheduler: its spec, tile grid and pass
 // schedule, the Film that stitches the results, and what is in flight.
+#include <atomic>
 #include <chrono>
+#include <memory>
 #include <deque>
 #include <map>
 #include <set>
@@ -50,6 +52,9 @@ struct Job {
   size_t cursor = 0;                           // next pass-major task index to hand out
   uint32_t passesComplete = 0;                 // passes finished for every tile
   uint64_t tasksAccepted = 0, duplicates = 0;
+  // Samples per pixel in the checkpoint on disk: what a SIGKILL now would
+  // keep. Set by the store's writer thread, hence atomic and shared.
+  std::shared_ptr<std::atomic<uint32_t>> samplesSaved = std::make_shared<std::atomic<uint32_t>>(0);
 
   double elapsedBefore = 0;  // seconds run before the last (re)start
   std::chrono::steady_clock::time_point runningSince;

@@ -106,7 +106,10 @@ void JobStore::saveCheckpoint(const Job& job) {
   const uint64_t nf = job.film.nonFinite();
   out.append(reinterpret_cast<const char*>(&nf), 8);
   const std::string path = dir(job.id) + "/checkpoint.bin";
-  enqueue([path, bytes = std::move(out)] { writeFileAtomic(path, bytes); });
+  enqueue([path, bytes = std::move(out), saved = job.samplesSaved, samples = job.samplesDone()] {
+    writeFileAtomic(path, bytes);
+    saved->store(samples);
+  });
   saveState(job);
 }
 
@@ -144,10 +147,16 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
     try {
       if (!readFile(entry.path().string() + "/spec.json", bytes)) continue;
       s.spec = nlohmann::json::parse(bytes);
-      if (readFile(entry.path().string() + "/state.json", bytes)) s.state = nlohmann::json::parse(bytes);
     } catch (const std::exception&) {
       continue;  // a job whose spec never finished writing was never accepted
     }
+    // The first state.json is written behind the spec: a job killed before it
+    // landed is still queued.
+    try {
+      if (readFile(entry.path().string() + "/state.json", bytes)) s.state = nlohmann::json::parse(bytes);
+    } catch (const std::exception&) {
+    }
+    if (!s.state.is_object()) s.state = nlohmann::json::object();
     if (readFile(entry.path().string() + "/checkpoint.bin", bytes) && bytes.size() >= 8 &&
         std::memcmp(bytes.data(), kMagic, 8) == 0) {
       size_t pos = 8;

@@ -65,6 +65,7 @@ void Scheduler::restore() {
         job->tilePasses = s.tilePasses;
         job->passesComplete = *std::min_element(job->tilePasses.begin(), job->tilePasses.end());
         for (uint32_t p : job->tilePasses) job->tasksAccepted += p;
+        job->samplesSaved->store(job->samplesDone());
       }
       job->elapsedBefore = s.state.value("elapsed_s", 0.0);
       const std::string state = s.state.value("state", "queued");
@@ -95,10 +96,13 @@ std::string Scheduler::submit(const JobSpec& spec) {
 }
 
 bool Scheduler::cancel(const std::string& id) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  auto it = jobs_.find(id);
-  if (it == jobs_.end()) return false;
-  if (!isTerminal(it->second->state)) finishLocked(*it->second, JobState::Canceled, "");
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = jobs_.find(id);
+    if (it == jobs_.end()) return false;
+    if (!isTerminal(it->second->state)) finishLocked(*it->second, JobState::Canceled, "");
+  }
+  store_.flush();  // the answer promises the cancel survives a restart
   return true;
 }
 

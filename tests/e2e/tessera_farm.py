@@ -27,10 +27,11 @@ TASK_GROUP = "workers"
 RESULT_GROUP = "server"
 
 # Jobs for the farm. FARM_SHORT: a couple of hundred small tasks (tile 8).
-# FARM_LONG: long enough (several seconds on two cores) to break things while
-# it runs; its last passes are long tasks, its early ones short.
+# FARM_LONG: long enough to break things while it runs (about seven seconds on
+# two cores, so a faster machine still leaves several); its last passes are
+# long tasks (a second or so), its early ones short.
 FARM_SHORT = {"width": 48, "height": 32, "spp": 256, "tile": 8}
-FARM_LONG = {"width": 48, "height": 32, "spp": 4096, "tile": 16}
+FARM_LONG = {"width": 48, "height": 32, "spp": 8192, "tile": 16}
 
 
 class RespError(Exception):

@@ -65,16 +65,23 @@ def test_server_kill9_and_restart_resumes(start_server):
 
     spec = dict(scene=scene, **t.LONG)
     job = c.submit(spec)["id"]
-    before = c.wait_samples(job, 4)
+    c.wait_samples(job, 4)
+    # Checkpoints are written behind the film: wait for one on disk (the
+    # writer keeps order, so the finished job's files are there too).
+    deadline = time.time() + 60
+    while (before := c.job(job))["samples_saved"] < 4:
+        assert time.time() < deadline, "no checkpoint written: %s" % before
+        time.sleep(0.005)
     first.kill()  # SIGKILL: no chance to save anything more
     assert before["state"] == "running" and before["samples_done"] < 128, before
+    assert before["samples_saved"] <= before["samples_done"], before
     first.reap_workers()
 
     second = start_server(workers=2, data_dir=first.data_dir)
     c = second.client
     resumed = c.job(job)
     assert resumed["state"] in ("queued", "running"), resumed
-    assert resumed["samples_done"] >= before["samples_done"], "accepted passes must survive the crash: %s vs %s" % (
+    assert resumed["samples_done"] >= before["samples_saved"], "saved passes must survive the crash: %s vs %s" % (
         resumed, before)
 
     # The finished job is served as it was.

@@ -85,16 +85,17 @@ def held_task(farm, workers, timeout=30.0):
     by_id = {w.id: w for w in workers}
     deadline = time.time() + timeout
     while time.time() < deadline:
-        for entry, consumer in farm.redis.pending().items():
-            w = by_id.get(consumer)
-            if w is None or not w.alive():
-                continue
-            w.signal(signal.SIGSTOP)
-            time.sleep(0.3)  # a result it posted just before would be acknowledged by now
-            if farm.redis.pending().get(entry) == consumer:
-                return entry, w
-            w.signal(signal.SIGCONT)
-        time.sleep(0.01)
+        # A fresh look each time: entries of tiny early tasks are gone in milliseconds.
+        held = [(e, by_id[c]) for e, c in farm.redis.pending().items() if c in by_id and by_id[c].alive()]
+        if not held:
+            time.sleep(0.01)
+            continue
+        entry, w = held[-1]  # the newest: the likeliest to be still rendering
+        w.signal(signal.SIGSTOP)
+        time.sleep(0.3)  # a result it posted just before would be acknowledged by now
+        if farm.redis.pending().get(entry) == w.id:
+            return entry, w
+        w.signal(signal.SIGCONT)
     raise AssertionError("no worker held a task for %.0f s: %s" % (timeout, farm.redis.pending()))
 
 
@@ -271,7 +272,8 @@ def test_server_kill9_and_restart_mid_job(farm):
     farm.wait_workers(c, [w.id for w in workers])
     spec = dict(scene=c.scene_id(), **f.FARM_LONG)
     job = c.submit(spec)["id"]
-    before = c.wait_samples(job, 16)
+    c.wait_samples(job, 16)
+    before = f.wait_for("a checkpoint on disk", lambda: (st := c.job(job))["samples_saved"] >= 16 and st, 60, 0.005)
     first.kill()
     assert before["state"] == "running" and before["samples_done"] < spec["spp"], before
 
@@ -280,7 +282,7 @@ def test_server_kill9_and_restart_mid_job(farm):
     c = second.client
     resumed = c.job(job)
     assert resumed["state"] in ("queued", "running"), resumed
-    assert resumed["samples_done"] >= before["samples_done"], (resumed, before)
+    assert resumed["samples_done"] >= before["samples_saved"], (resumed, before)
     finish_same_bits(c, job, spec, "job across a server SIGKILL/restart vs offline")
     farm.redis.assert_streams_empty()
     assert all(w.alive() for w in workers)
