@@ -1,30 +1,33 @@
 #!/usr/bin/env python3
-"""Tessera vs Mitsuba 3 on the Cornell box: time and error at equal spp.
+"""Tessera vs Mitsuba 3: time and error at equal spp and at equal time.
 
-Both renderers get the same scene (cornell.gltf, exported to Mitsuba by
-gltf_to_mitsuba.py), size and spp. Each is timed as a whole process (start,
-scene load, render, EXR write) and by its own account of the render (Tessera's
-"rendered ... in X s", Mitsuba's mi.render time including its JIT compile;
-Mitsuba's warm, already-compiled render time is reported too). Each image is
-compared with its OWN renderer's converged reference (many more spp, other
-seeds; cached under OUT/refs):
+The scenes: the Cornell box and every scene of the suite that exports to
+Mitsuba unchanged (diffuse BSDFs, area lights, a uniform probe: furnace,
+many_lights, indirect_gap), each exported by gltf_to_mitsuba.py from the same
+glTF Tessera renders. Mitsuba runs in every variant asked for (llvm_ad_rgb and
+scalar_rgb by default). Per scene:
 
-  relMSE        = mean over pixels and channels of (x - ref)^2 / (ref^2 + 1e-2)
-  ref noise     = mean of Var[ref] / (ref^2 + 1e-2), Var[ref] estimated from the
-                  spread of the reference's independent passes; it is what the
-                  reference's own noise adds to relMSE, and is subtracted
-  time x relMSE = cost of a given error (lower is better; halving the error
-                  costs twice the time for any unbiased renderer)
-
-and the two converged references are compared with each other: image mean and
-per-channel means in percent, and their per-pixel relMSE (less both noises).
-
-Tessera runs with --sampler sobol (its default) and --sampler independent;
-Mitsuba with its 'independent' sampler.
+  equal spp     Tessera (sobol and independent samplers) and each Mitsuba
+                variant at the same size and spp, timed as whole processes
+                (start, load, render, EXR write; Mitsuba's JIT compile
+                included) and by their own account of the render; Mitsuba's
+                warm, already-compiled render time is reported too;
+  equal time    each Mitsuba variant at the spp that fits Tessera's process
+                time (from a line through Mitsuba's timings at spp and spp/4:
+                start-up plus a cost per sample), rendered and measured;
+  accuracy      each image against its OWN renderer's converged reference
+                (many more spp, other seeds; cached under OUT/refs):
+                  relMSE    = mean over pixels and channels of (x - ref)^2 / (ref^2 + 1e-2)
+                  ref noise = mean of Var[ref] / (ref^2 + 1e-2), Var[ref] from the
+                              spread of the reference's independent passes
+                              (subtracted from relMSE)
+                and the two converged references against each other: image and
+                per-channel means, which must agree within 1% (exit status 1
+                otherwise: an accuracy test of Tessera), and per-pixel relMSE.
 
 usage: compare.py --build BUILD --out OUT [--quick] [--width W] [--height H] [--spp N]
-                  [--ref-spp N] [--ref-pass-spp N] [--repeat N] [--variant auto|llvm_ad_rgb|scalar_rgb]
-                  [--mis-heuristic balance|power] [--no-cache]
+                  [--suite-size S] [--suite-spp N] [--scenes a,b] [--ref-spp N] [--ref-pass-spp N]
+                  [--repeat N] [--variants llvm_ad_rgb,scalar_rgb] [--mis-heuristic balance|power] [--no-cache]
 """
 import argparse
 import csv
@@ -46,6 +49,8 @@ import gltf_to_mitsuba  # noqa: E402
 
 EPS = 1e-2
 REF_SEED = 1000
+# Converged means must agree to this, per channel (the issue's accuracy bar).
+AGREEMENT_PCT = 1.0
 
 
 def log(msg):
@@ -103,13 +108,14 @@ class Tessera:
     LINE = re.compile(r"rendered \d+x\d+ at \d+ spp \(\w+\) in ([0-9.]+) s \(load ([0-9.]+) s\): "
                       r"([0-9.]+) Mpaths/s, ([0-9.]+) Mrays/s")
 
-    def __init__(self, binary, scene, width, height, heuristic):
+    def __init__(self, binary, scene, width, height, heuristic, probe=None):
         self.binary, self.scene, self.width, self.height, self.heuristic = binary, scene, width, height, heuristic
+        self.probe = probe
 
     def render(self, out, spp, seed, sampler):
         cmd = [self.binary, "render", self.scene, "--width", str(self.width), "--height", str(self.height),
                "--spp", str(spp), "--seed", str(seed), "--sampler", sampler, "--mis-heuristic", self.heuristic,
-               "-o", out]
+               "-o", out] + (["--probe", self.probe] if self.probe else [])
         p, wall, cpu = run_timed(cmd)
         if p.returncode != 0:
             raise RuntimeError("tessera-worker failed (%d): %s\n%s" % (p.returncode, " ".join(cmd), p.stderr[-2000:]))
@@ -208,19 +214,194 @@ def mitsuba_reference(m, refs, key, ref_spp, pass_spp, use_cache):
     return read_exr(mean_path), np.load(var_path), meta
 
 
+# -- one scene ----------------------------------------------------------------
+class Scene:
+    """A scene of the comparison: its glTF, optional probe, size and spp."""
+
+    def __init__(self, name, gltf, probe, width, height, spp):
+        self.name, self.gltf, self.probe, self.width, self.height, self.spp = name, gltf, probe, width, height, spp
+
+
+def timed_runs(render, repeat):
+    """Medians of `repeat` runs of render() (each returns a timing dict)."""
+    infos = [render() for _ in range(repeat)]
+    return {k: float(np.median([x[k] for x in infos])) for k in ("process_s", "cpu_s", "render_s")}
+
+
+def equal_time_spp(t_full, t_quarter, spp, budget):
+    """Mitsuba's spp that takes `budget` seconds of process time, from a line
+    through its two timings (spp and spp/4): start-up plus a cost per sample."""
+    quarter = max(1, spp // 4)
+    per_spp = max((t_full - t_quarter) / max(spp - quarter, 1), 1e-9)
+    startup = t_full - per_spp * spp
+    return max(1, int(round((budget - startup) / per_spp))), startup, per_spp
+
+
+def compare_scene(sc, a, variants, env, scratch, refs, repeat, ref_spp, pass_spp):
+    """Equal-spp and equal-time runs of Tessera and every Mitsuba variant on one
+    scene; returns its result rows and the agreement of the converged means."""
+    binary = os.path.join(a.build, "bin", "tessera-worker")
+    xml_dir = os.path.join(scratch, sc.name)
+    gltf_to_mitsuba.export(sc.gltf, xml_dir, sc.width, sc.height, sc.spp, probe=sc.probe)
+    xml = os.path.join(xml_dir, "scene.xml")
+    t = Tessera(binary, sc.gltf, sc.width, sc.height, a.mis_heuristic, sc.probe)
+    digest = file_digest(sc.gltf) + (file_digest(sc.probe) if sc.probe else "")
+    log("")
+    log("== %s: %dx%d @ %d spp" % (sc.name, sc.width, sc.height, sc.spp))
+    log("references (%d spp in passes of %d, seeds from %d; cached under %s):" % (ref_spp, pass_spp, REF_SEED, refs))
+    size = "%s_%s_%dx%d_%d_%d" % (sc.name, digest, sc.width, sc.height, ref_spp, pass_spp)
+    t_ref, t_var, t_meta = tessera_reference(t, refs, "tessera_%s_%s" % (size, a.mis_heuristic), ref_spp, pass_spp,
+                                             not a.no_cache)
+    # One Mitsuba reference, from the first variant: every variant estimates the same integral.
+    ref_variant = variants[0]
+    m_ref_renderer = Mitsuba(xml, sc.width, sc.height, ref_variant, env)
+    m_ref, m_var, m_meta = mitsuba_reference(m_ref_renderer, refs, "mitsuba_%s_%s" % (size, ref_variant), ref_spp,
+                                             pass_spp, not a.no_cache)
+
+    load_before = load_average()
+    runs = []
+    for sampler in ("sobol", "independent"):
+        out = os.path.join(a.out, "tessera_%s_%s_%dspp.exr" % (sc.name, sampler, sc.spp))
+        timing = timed_runs(lambda: t.render(out, sc.spp, 0, sampler), repeat)
+        runs.append(dict(timing, renderer="tessera", config="sampler=%s mis=%s" % (sampler, a.mis_heuristic),
+                         spp=sc.spp, kind="equal spp", warm_s=None, image=read_exr(out), ref=t_ref, var=t_var,
+                         ref_meta=t_meta))
+        log("  tessera %-28s %4d spp  process %6.3f s (CPU %6.3f s), render %6.3f s" % (
+            runs[-1]["config"], sc.spp, runs[-1]["process_s"], runs[-1]["cpu_s"], runs[-1]["render_s"]))
+    tessera_default = runs[0]
+    for v in variants:
+        m = Mitsuba(xml, sc.width, sc.height, v, env)
+        out = os.path.join(a.out, "mitsuba_%s_%s_%dspp.exr" % (sc.name, v, sc.spp))
+        timing = timed_runs(lambda: m.render(out, sc.spp, 0), repeat)
+        warm = m.render(os.path.join(scratch, "warm.exr"), sc.spp, 0, warm=True)
+        equal_spp = dict(timing, renderer="mitsuba", config="%s independent" % v, spp=sc.spp, kind="equal spp",
+                         warm_s=warm["warm_s"], image=read_exr(out), ref=m_ref, var=m_var, ref_meta=m_meta)
+        runs.append(equal_spp)
+        log("  mitsuba %-28s %4d spp  process %6.3f s (CPU %6.3f s), render %6.3f s (warm %.3f s)" % (
+            equal_spp["config"], sc.spp, equal_spp["process_s"], equal_spp["cpu_s"], equal_spp["render_s"],
+            equal_spp["warm_s"]))
+        # Equal time: as many spp as fit in Tessera's process time at sc.spp.
+        quarter = max(1, sc.spp // 4)
+        t_quarter = timed_runs(lambda: m.render(os.path.join(scratch, "quarter.exr"), quarter, 0), repeat)["process_s"]
+        n_eq, startup, per_spp = equal_time_spp(equal_spp["process_s"], t_quarter, sc.spp,
+                                                tessera_default["process_s"])
+        out_eq = os.path.join(a.out, "mitsuba_%s_%s_equal_time.exr" % (sc.name, v))
+        timing = timed_runs(lambda: m.render(out_eq, n_eq, 0), repeat)
+        runs.append(dict(timing, renderer="mitsuba", config="%s independent" % v, spp=n_eq, kind="equal time",
+                         warm_s=None, image=read_exr(out_eq), ref=m_ref, var=m_var, ref_meta=m_meta,
+                         note="start-up %.2f s + %.4f s/spp" % (startup, per_spp)))
+        log("  mitsuba %-28s %4d spp  process %6.3f s (Tessera's %.3f s; start-up %.2f s + %.4f s/spp)" % (
+            runs[-1]["config"], n_eq, runs[-1]["process_s"], tessera_default["process_s"], startup, per_spp))
+    load_after = load_average()
+
+    for r in runs:
+        r["relmse_raw"] = relmse(r["image"], r["ref"])
+        r["ref_noise"] = ref_noise(r["var"], r["ref"])
+        r["relmse"] = max(r["relmse_raw"] - r["ref_noise"], 0.0)
+        r["cost_process"] = r["process_s"] * r["relmse"]
+        r["cost_render"] = r["render_s"] * r["relmse"]
+        r["cost_cpu"] = r["cpu_s"] * r["relmse"]
+        r["nonfinite"] = int(np.count_nonzero(~np.isfinite(r["image"])))
+    for r in runs:  # ratios against the same variant's equal-spp run
+        m = next((x for x in runs if x["renderer"] == "mitsuba" and x["kind"] == "equal spp" and
+                  (r["renderer"] == "tessera" or x["config"] == r["config"])), None)
+        r["wall_ratio"] = r["process_s"] / m["process_s"]
+        r["cpu_ratio"] = r["cpu_s"] / m["cpu_s"]
+        r["render_ratio"] = r["render_s"] / m["render_s"]
+        r["vs"] = m["config"].split()[0]
+
+    # Converged means: Tessera's reference against Mitsuba's, with the standard
+    # error of that difference from both references' variance estimates.
+    t_mean, m_mean = t_ref.reshape(-1, 3).mean(0), m_ref.reshape(-1, 3).mean(0)
+    n = t_var.reshape(-1, 3).shape[0]
+    se_ch = np.sqrt(t_var.reshape(-1, 3).sum(0) / n ** 2 + m_var.reshape(-1, 3).sum(0) / n ** 2)
+    agreement = {
+        "image_pct": 100.0 * (t_mean.mean() - m_mean.mean()) / m_mean.mean(),
+        "channel_pct": 100.0 * (t_mean - m_mean) / m_mean,
+        "se_pct": 100.0 * se_ch / m_mean,
+        "cross": relmse(t_ref, m_ref) - ref_noise(t_var, m_ref) - ref_noise(m_var, m_ref),
+        "t_mean": t_mean, "m_mean": m_mean,
+    }
+    agreement["ok"] = bool(np.all(np.abs(agreement["channel_pct"]) <= AGREEMENT_PCT))
+
+    hdr = "%-8s %-30s %-10s %5s %7s %7s %8s %7s %7s %7s %9s %8s %9s" % (
+        "renderer", "configuration", "run", "spp", "wall_s", "cpu_s", "render_s", "warm_s", "wall/M", "cpu/M",
+        "relMSE", "ref noise", "wall*rMSE")
+    log("")
+    log("%s %dx%d; references %d spp (Tessera, sobol) and %d spp (Mitsuba %s); load average %s -> %s" % (
+        sc.name, sc.width, sc.height, t_meta["spp"], m_meta["spp"], ref_variant, load_before, load_after))
+    log(hdr)
+    log("-" * len(hdr))
+    for r in runs:
+        log("%-8s %-30s %-10s %5d %7.2f %7.2f %8.2f %7s %7.2f %7.2f %9.3e %8.1e %9.3e" % (
+            r["renderer"], r["config"], r["kind"], r["spp"], r["process_s"], r["cpu_s"], r["render_s"],
+            "%.2f" % r["warm_s"] if r["warm_s"] is not None else "-", r["wall_ratio"], r["cpu_ratio"], r["relmse"],
+            r["ref_noise"], r["cost_process"]))
+    log("(wall/M, cpu/M: ratio to the Mitsuba variant's equal-spp run (Tessera: to %s); equal time: Mitsuba's spp "
+        "that fit Tessera's wall time at %d spp)" % (variants[0], sc.spp))
+    for v in variants:
+        eq = next(r for r in runs if r["kind"] == "equal time" and r["config"].startswith(v))
+        log("  equal time, %s: relMSE Tessera %.3e vs Mitsuba %.3e (%d spp in %.2f s): Mitsuba/Tessera %.2f" % (
+            v, tessera_default["relmse"], eq["relmse"], eq["spp"], eq["process_s"],
+            eq["relmse"] / max(tessera_default["relmse"], 1e-300)))
+    ag = agreement
+    log("  converged means, Tessera vs Mitsuba: image %+.3f%%; R %+.3f%%, G %+.3f%%, B %+.3f%% (standard error "
+        "%.3f/%.3f/%.3f%%): %s" % (ag["image_pct"], *ag["channel_pct"], *ag["se_pct"],
+                                   "AGREE (within %g%%)" % AGREEMENT_PCT if ag["ok"] else
+                                   "DISAGREE (beyond %g%%)" % AGREEMENT_PCT))
+    log("  per-pixel relMSE between the references: %.2e (less both references' noise%s)" % (
+        ag["cross"], "; <= 0: no difference beyond noise" if ag["cross"] <= 0 else ""))
+    try:
+        figure(os.path.join(a.out, "mitsuba_compare_%s.png" % sc.name), runs, t_ref, m_ref)
+    except Exception as e:  # the figure is a convenience, never a failure
+        log("note: no figure (%s)" % e)
+    return runs, agreement, (load_before, load_after), t_meta
+
+
+def lambertian_suite(build, width, height, spp, scratch):
+    """The suite's scenes that export to Mitsuba unchanged (diffuse materials,
+    area lights, a uniform probe), and why each other one does not."""
+    manifest_path = os.path.join(build, "scenes", "suite", "manifest.json")
+    if not os.path.exists(manifest_path):
+        raise RuntimeError("missing %s (build Tessera first)" % manifest_path)
+    scenes, skipped = [], []
+    for entry in json.load(open(manifest_path))["scenes"]:
+        gltf = os.path.join(build, "scenes", "suite", entry["scene"])
+        probe = os.path.join(build, "scenes", "suite", entry["probe"]) if entry.get("probe") else None
+        try:
+            with open(os.devnull, "w") as quiet:
+                stderr, sys.stderr = sys.stderr, quiet
+                try:
+                    gltf_to_mitsuba.export(gltf, os.path.join(scratch, "try_" + entry["name"]), probe=probe)
+                finally:
+                    sys.stderr = stderr
+        except gltf_to_mitsuba.ExportError as e:
+            skipped.append((entry["name"], str(e).split(" (use")[0]))
+            continue
+        if entry.get("expect_black") or entry.get("delta_lights_only"):
+            skipped.append((entry["name"], "a black or delta-lit image says nothing about agreement"))
+            continue
+        scenes.append(Scene(entry["name"], gltf, probe, width, height, spp))
+    return scenes, skipped
+
+
 # -- main ---------------------------------------------------------------------
 def main():
-    ap = argparse.ArgumentParser(description="Tessera vs Mitsuba 3 on the Cornell box")
+    ap = argparse.ArgumentParser(description="Tessera vs Mitsuba 3 on the Cornell box and the suite's Lambertian scenes")
     ap.add_argument("--build", required=True, help="Tessera's build folder (bin/tessera-worker, scenes/)")
     ap.add_argument("--out", required=True, help="where results and cached references go")
-    ap.add_argument("--quick", action="store_true", help="64x64 @ 64 spp, references 1024 spp, 3 repeats")
-    ap.add_argument("--width", type=int)
+    ap.add_argument("--quick", action="store_true", help="64x64 @ 64 spp (suite 32x32 @ 16), references 1024 spp")
+    ap.add_argument("--width", type=int, help="Cornell box width (default 256)")
     ap.add_argument("--height", type=int)
     ap.add_argument("--spp", type=int)
+    ap.add_argument("--suite-size", type=int, help="suite scenes' width and height (default 128)")
+    ap.add_argument("--suite-spp", type=int, help="suite scenes' spp (default 64)")
+    ap.add_argument("--scenes", help="comma-separated subset of cornell and the suite's names")
     ap.add_argument("--ref-spp", type=int)
     ap.add_argument("--ref-pass-spp", type=int)
     ap.add_argument("--repeat", type=int)
-    ap.add_argument("--variant", default="auto")
+    ap.add_argument("--variants", default="llvm_ad_rgb,scalar_rgb",
+                    help="Mitsuba variants, the first working one renders the references")
     ap.add_argument("--mis-heuristic", default="balance", choices=["balance", "power"],
                     help="Tessera's MIS heuristic (Mitsuba's 'path' uses the power heuristic)")
     ap.add_argument("--no-cache", action="store_true", help="re-render the references")
@@ -229,6 +410,8 @@ def main():
     width = a.width or (64 if q else 256)
     height = a.height or (64 if q else 256)
     spp = a.spp or (64 if q else 256)
+    suite_size = a.suite_size or (32 if q else 128)
+    suite_spp = a.suite_spp or (16 if q else 64)
     ref_spp = a.ref_spp or (1024 if q else 4096)
     pass_spp = a.ref_pass_spp or (128 if q else 256)
     repeat = a.repeat or (3 if q else 1)
@@ -253,123 +436,74 @@ def main():
         env["DRJIT_LIBLLVM_PATH"] = llvm
     log("Mitsuba %s, libLLVM %s, load average %s" % (mi.__version__, llvm or "(none found)", load_average()))
 
-    xml_dir = os.path.join(scratch, "cornell")
-    gltf_to_mitsuba.export(gltf, xml_dir, width, height, spp)
-    xml = os.path.join(xml_dir, "scene.xml")
-    variant, variant_notes = pick_variant(a.variant, xml, env, scratch)
-    log("Mitsuba variant: %s" % variant)
+    scenes = [Scene("cornell", gltf, None, width, height, spp)]
+    suite, skipped = lambertian_suite(a.build, suite_size, suite_size, suite_spp, scratch)
+    scenes += suite
+    if a.scenes:
+        wanted = a.scenes.split(",")
+        scenes = [s for s in scenes if s.name in wanted]
+    log("scenes: %s" % ", ".join(s.name for s in scenes))
+    for name, why in skipped:
+        log("  not exported: %s (%s)" % (name, why))
 
-    t = Tessera(binary, gltf, width, height, a.mis_heuristic)
-    m = Mitsuba(xml, width, height, variant, env)
+    gltf_to_mitsuba.export(gltf, os.path.join(scratch, "cornell"), width, height, spp)
+    variants, notes = [], []
+    for v in a.variants.split(","):
+        try:
+            variants.append(pick_variant(v, os.path.join(scratch, "cornell", "scene.xml"), env, scratch)[0])
+        except RuntimeError as e:
+            notes.append(str(e))
+            log("note: variant %s left out: %s" % (v, e))
+    if not variants:
+        raise RuntimeError("no Mitsuba variant works: " + "; ".join(notes))
+    log("Mitsuba variants: %s (references: %s)" % (", ".join(variants), variants[0]))
 
-    digest = file_digest(gltf)
-    log("references (%d spp in passes of %d, seeds from %d; cached under %s):" % (ref_spp, pass_spp, REF_SEED, refs))
-    t_key = "tessera_%s_%dx%d_%d_%d_%s" % (digest, width, height, ref_spp, pass_spp, a.mis_heuristic)
-    m_key = "mitsuba_%s_%dx%d_%d_%d_%s" % (digest, width, height, ref_spp, pass_spp, variant)
-    t_ref, t_var, t_meta = tessera_reference(t, refs, t_key, ref_spp, pass_spp, not a.no_cache)
-    m_ref, m_var, m_meta = mitsuba_reference(m, refs, m_key, ref_spp, pass_spp, not a.no_cache)
-
-    load_before = load_average()
-    log("equal-spp runs: %dx%d @ %d spp, seed 0, %d repeat(s) (medians), load average %s" % (
-        width, height, spp, repeat, load_before))
-    runs = []
-    for sampler in ("sobol", "independent"):
-        out = os.path.join(a.out, "tessera_%s_%dspp.exr" % (sampler, spp))
-        times = [t.render(out, spp, 0, sampler) for _ in range(repeat)]
-        img = read_exr(out)
-        runs.append({"renderer": "tessera", "config": "sampler=%s mis=%s" % (sampler, a.mis_heuristic),
-                     "process_s": float(np.median([x["process_s"] for x in times])),
-                     "cpu_s": float(np.median([x["cpu_s"] for x in times])),
-                     "render_s": float(np.median([x["render_s"] for x in times])), "warm_s": None,
-                     "image": img, "ref": t_ref, "var": t_var, "ref_meta": t_meta, "file": out})
-        log("  tessera %-11s process %.3f s (CPU %.3f s), render %.3f s" % (
-            sampler, runs[-1]["process_s"], runs[-1]["cpu_s"], runs[-1]["render_s"]))
-    out = os.path.join(a.out, "mitsuba_%dspp.exr" % spp)
-    infos = [m.render(out, spp, 0) for _ in range(repeat)]
-    # The steady state, kernels compiled: a render after the timed one, in a process of its own.
-    warm = m.render(os.path.join(scratch, "warm.exr"), spp, 0, warm=True)
-    runs.append({"renderer": "mitsuba", "config": "%s independent" % variant,
-                 "process_s": float(np.median([x["process_s"] for x in infos])),
-                 "cpu_s": float(np.median([x["cpu_s"] for x in infos])),
-                 "render_s": float(np.median([x["render_s"] for x in infos])),
-                 "warm_s": warm["warm_s"],
-                 "image": read_exr(out), "ref": m_ref, "var": m_var, "ref_meta": m_meta, "file": out})
-    log("  mitsuba %-11s process %.3f s (CPU %.3f s), render %.3f s (warm %.3f s)" % (
-        "independent", runs[-1]["process_s"], runs[-1]["cpu_s"], runs[-1]["render_s"], runs[-1]["warm_s"]))
-    load_after = load_average()
-    mitsuba_run = runs[-1]
-
-    for r in runs:
-        r["relmse_raw"] = relmse(r["image"], r["ref"])
-        r["ref_noise"] = ref_noise(r["var"], r["ref"])
-        r["relmse"] = max(r["relmse_raw"] - r["ref_noise"], 0.0)
-        r["cost_process"] = r["process_s"] * r["relmse"]
-        r["cost_render"] = r["render_s"] * r["relmse"]
-        r["cost_cpu"] = r["cpu_s"] * r["relmse"]
-        r["wall_ratio"] = r["process_s"] / mitsuba_run["process_s"]
-        r["cpu_ratio"] = r["cpu_s"] / mitsuba_run["cpu_s"]
-        r["render_ratio"] = r["render_s"] / mitsuba_run["render_s"]
-
-    # Converged means: Tessera's reference against Mitsuba's.
-    t_mean, m_mean = t_ref.reshape(-1, 3).mean(0), m_ref.reshape(-1, 3).mean(0)
-    agree = 100.0 * (t_mean.mean() - m_mean.mean()) / m_mean.mean()
-    agree_ch = 100.0 * (t_mean - m_mean) / m_mean
-    # Standard error of the image means, from the references' variance estimates.
-    se = 100.0 * np.sqrt(t_var.reshape(-1, 3).sum(0) / t_var.reshape(-1, 3).shape[0] ** 2 +
-                         m_var.reshape(-1, 3).sum(0) / m_var.reshape(-1, 3).shape[0] ** 2) / m_mean
-    cross_raw = relmse(t_ref, m_ref)
-    cross = cross_raw - ref_noise(t_var, m_ref) - ref_noise(m_var, m_ref)
-
-    # -- report -----------------------------------------------------------
-    log("")
-    log("Cornell box %dx%d @ %d spp; references %d spp (Tessera, sobol) and %d spp (Mitsuba); "
-        "load average %s -> %s" % (width, height, spp, t_meta["spp"], m_meta["spp"], load_before, load_after))
-    hdr = "%-8s %-30s %7s %7s %8s %7s %6s %6s %9s %8s %9s %9s" % (
-        "renderer", "configuration", "wall_s", "cpu_s", "render_s", "warm_s", "/M wall", "/M cpu", "relMSE",
-        "ref noise", "wall*rMSE", "cpu*rMSE")
-    log(hdr)
-    log("-" * len(hdr))
-    for r in runs:
-        log("%-8s %-30s %7.2f %7.2f %8.2f %7s %6.2f %6.2f %9.3e %8.1e %9.3e %9.3e" % (
-            r["renderer"], r["config"], r["process_s"], r["cpu_s"], r["render_s"],
-            "%.2f" % r["warm_s"] if r["warm_s"] is not None else "-", r["wall_ratio"], r["cpu_ratio"], r["relmse"],
-            r["ref_noise"], r["cost_process"], r["cost_cpu"]))
-    log("(wall_s, cpu_s: the whole process; render_s: its own account of the render; warm_s: Mitsuba's render "
-        "once its kernels are compiled; /M: ratio to Mitsuba)")
-    log("")
-    log("converged means, Tessera vs Mitsuba: image %+.3f%%; R %+.3f%%, G %+.3f%%, B %+.3f%% "
-        "(standard error %.3f/%.3f/%.3f%%)" % (agree, agree_ch[0], agree_ch[1], agree_ch[2], se[0], se[1], se[2]))
-    log("  Tessera ref mean RGB %s, Mitsuba ref mean RGB %s" % (
-        ", ".join("%.5f" % v for v in t_mean), ", ".join("%.5f" % v for v in m_mean)))
-    log("  per-pixel relMSE between the references: %.2e (raw %.2e, less both references' noise%s)" % (
-        cross, cross_raw, "; <= 0: no difference beyond noise" if cross <= 0 else ""))
-    for note in variant_notes:
-        log("  note: " + note)
+    results = []
+    for sc in scenes:
+        runs, agreement, loads, t_meta = compare_scene(sc, a, variants, env, scratch, refs, repeat, ref_spp, pass_spp)
+        results.append((sc, runs, agreement, loads, t_meta))
 
     csv_path = os.path.join(a.out, "mitsuba_compare.csv")
     with open(csv_path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["renderer", "config", "width", "height", "spp", "repeats", "process_s", "cpu_s", "render_s",
-                    "warm_s", "wall_ratio_vs_mitsuba", "cpu_ratio_vs_mitsuba", "render_ratio_vs_mitsuba", "relmse",
-                    "relmse_raw", "ref_noise", "time_x_relmse_process", "time_x_relmse_cpu", "time_x_relmse_render", "ref_spp", "ref_mean_r", "ref_mean_g",
+        w.writerow(["scene", "renderer", "config", "run", "width", "height", "spp", "repeats", "process_s", "cpu_s",
+                    "render_s", "warm_s", "wall_ratio_vs_mitsuba", "cpu_ratio_vs_mitsuba", "render_ratio_vs_mitsuba",
+                    "ratio_against", "relmse", "relmse_raw", "ref_noise", "time_x_relmse_process",
+                    "time_x_relmse_cpu", "time_x_relmse_render", "nonfinite", "ref_spp", "ref_mean_r", "ref_mean_g",
                     "ref_mean_b", "means_agreement_pct", "agreement_r_pct", "agreement_g_pct", "agreement_b_pct",
-                    "refs_cross_relmse", "mitsuba_version", "loadavg_before", "loadavg_after"])
-        for r in runs:
-            mean = r["ref"].reshape(-1, 3).mean(0)
-            w.writerow([r["renderer"], r["config"], width, height, spp, repeat, "%.4f" % r["process_s"],
-                        "%.4f" % r["cpu_s"], "%.4f" % r["render_s"], "" if r["warm_s"] is None else "%.4f" % r["warm_s"],
-                        "%.4f" % r["wall_ratio"], "%.4f" % r["cpu_ratio"], "%.4f" % r["render_ratio"],
-                        "%.6e" % r["relmse"], "%.6e" % r["relmse_raw"], "%.3e" % r["ref_noise"],
-                        "%.6e" % r["cost_process"], "%.6e" % r["cost_cpu"], "%.6e" % r["cost_render"], r["ref_meta"]["spp"], "%.6f" % mean[0], "%.6f" % mean[1],
-                        "%.6f" % mean[2], "%.4f" % agree, "%.4f" % agree_ch[0], "%.4f" % agree_ch[1],
-                        "%.4f" % agree_ch[2], "%.4e" % cross, mi.__version__, load_before.split()[0],
-                        load_after.split()[0]])
+                    "agreement_se_pct", "means_agree", "refs_cross_relmse", "mitsuba_version", "loadavg_before",
+                    "loadavg_after"])
+        for sc, runs, ag, (load_before, load_after), _ in results:
+            for r in runs:
+                mean = r["ref"].reshape(-1, 3).mean(0)
+                w.writerow([sc.name, r["renderer"], r["config"], r["kind"], sc.width, sc.height, r["spp"], repeat,
+                            "%.4f" % r["process_s"], "%.4f" % r["cpu_s"], "%.4f" % r["render_s"],
+                            "" if r["warm_s"] is None else "%.4f" % r["warm_s"], "%.4f" % r["wall_ratio"],
+                            "%.4f" % r["cpu_ratio"], "%.4f" % r["render_ratio"], r["vs"], "%.6e" % r["relmse"],
+                            "%.6e" % r["relmse_raw"], "%.3e" % r["ref_noise"], "%.6e" % r["cost_process"],
+                            "%.6e" % r["cost_cpu"], "%.6e" % r["cost_render"], r["nonfinite"], r["ref_meta"]["spp"],
+                            "%.6f" % mean[0], "%.6f" % mean[1], "%.6f" % mean[2], "%.4f" % ag["image_pct"],
+                            "%.4f" % ag["channel_pct"][0], "%.4f" % ag["channel_pct"][1],
+                            "%.4f" % ag["channel_pct"][2], "%.4f" % max(ag["se_pct"]), int(ag["ok"]),
+                            "%.4e" % ag["cross"], mi.__version__, load_before.split()[0], load_after.split()[0]])
+    log("")
     log("wrote %s" % csv_path)
-    try:
-        figure(os.path.join(a.out, "mitsuba_compare.png"), runs, t_ref, m_ref)
-        log("wrote %s" % os.path.join(a.out, "mitsuba_compare.png"))
-    except Exception as e:  # the figure is a convenience, never a failure
-        log("note: no figure (%s)" % e)
+    log("")
+    log("summary (Tessera sobol/%s at N spp; wall = whole process, ratios Tessera/Mitsuba):" % a.mis_heuristic)
+    for sc, runs, ag, _, _ in results:
+        tess = runs[0]
+        for v in variants:
+            same = next(r for r in runs if r["kind"] == "equal spp" and r["config"].startswith(v))
+            eq = next(r for r in runs if r["kind"] == "equal time" and r["config"].startswith(v))
+            log("  %-13s %-12s wall x%.2f, CPU x%.2f at %d spp; relMSE at equal time %.2e vs %.2e (x%.2f)" % (
+                sc.name, v, tess["process_s"] / same["process_s"], tess["cpu_s"] / same["cpu_s"], sc.spp,
+                tess["relmse"], eq["relmse"], tess["relmse"] / max(eq["relmse"], 1e-300)))
+        log("  %-13s means %+.3f%% (R %+.3f G %+.3f B %+.3f, SE %.3f%%): %s" % (
+            sc.name, ag["image_pct"], *ag["channel_pct"], max(ag["se_pct"]), "agree" if ag["ok"] else "DISAGREE"))
+    failed = [sc.name for sc, _, ag, _, _ in results if not ag["ok"]]
+    if failed:
+        log("converged means differ by more than %g%% on: %s" % (AGREEMENT_PCT, ", ".join(failed)))
+        return 1
     return 0
 
 

@@ -3,7 +3,8 @@
 buffers, or .glb) to an equivalent Mitsuba 3 scene: one binary PLY per mesh
 primitive and a scene.xml that names them.
 
-Only what the Cornell box uses is translated, with Tessera's own reading of it:
+Only what the Cornell box and the Lambertian scenes of the suite use is
+translated, with Tessera's own reading of it:
   - node hierarchy with TRS or matrix transforms, baked into world-space PLYs;
   - pbrMetallicRoughness -> Tessera's Phong mapping (gltf_material.h); only its
     diffuse part kd = B (1 - m)(1 - 0.04 (1 - r)) has a Mitsuba equivalent
@@ -11,8 +12,11 @@ Only what the Cornell box uses is translated, with Tessera's own reading of it:
     unless --allow-approximations drops the specular lobe with a warning;
   - every BSDF is wrapped in 'twosided': Tessera shades both sides of a surface;
   - emissiveFactor x KHR_materials_emissive_strength -> an 'area' emitter with
-    that radiance, one-sided on the counter-clockwise (front) side as in Tessera
-    (doubleSided emitters are refused: Mitsuba's area emitter has one side);
+    that radiance, one-sided on the counter-clockwise (front) side as in Tessera;
+    a doubleSided emitter becomes two one-sided copies back to back, 1e-5 of
+    the triangle's size apart (Mitsuba's area emitter has one side);
+  - a uniform probe (--probe, .pfm) -> a 'constant' emitter of its radiance
+    (other probes are refused);
   - the first camera of the default scene -> 'perspective' with the same
     position, direction, up and vertical field of view (fov_axis 'y');
   - film: hdrfilm, box reconstruction filter (Tessera jitters uniformly in the
@@ -29,7 +33,7 @@ The XML has <default> parameters spp, width, height, seed (mi.load_file(path,
 spp=...)).  Standard library + numpy only.
 
 usage: gltf_to_mitsuba.py SCENE.gltf|SCENE.glb OUT_DIR [--width W] [--height H] [--spp N]
-                          [--max-depth D] [--rr-depth D] [--allow-approximations]
+                          [--max-depth D] [--rr-depth D] [--allow-approximations] [--probe P.pfm]
 """
 import argparse
 import base64
@@ -176,9 +180,60 @@ def tessera_material(m, allow_approximations, warnings):
     strength = m.get("extensions", {}).get("KHR_materials_emissive_strength", {}).get("emissiveStrength")
     if strength is not None:
         emission = emission * strength
-    if np.max(emission) > 0 and m.get("doubleSided"):
-        raise ExportError("material '%s': double-sided emission has no one-shape Mitsuba equivalent" % name)
-    return kd, emission
+    # Mitsuba's area emitter has one side: a double-sided emitter becomes two
+    # shapes back to back (see export).
+    return kd, emission, bool(m.get("doubleSided")) and np.max(emission) > 0
+
+
+def read_pfm(path):
+    """A PFM as float64 (height, width, 3), rows top first."""
+    with open(path, "rb") as f:
+        data = f.read()
+    parts = data.split(b"\n", 3)
+    if len(parts) < 4 or parts[0].strip() not in (b"PF", b"Pf"):
+        raise ExportError("%s: not a PFM file" % path)
+    channels = 3 if parts[0].strip() == b"PF" else 1
+    width, height = (int(v) for v in parts[1].split())
+    scale = float(parts[2])
+    dtype = "<f4" if scale < 0 else ">f4"
+    if len(parts[3]) < width * height * channels * 4:
+        raise ExportError("%s: truncated" % path)
+    img = np.frombuffer(parts[3], dtype=dtype, count=width * height * channels).astype(np.float64)
+    img = img.reshape(height, width, channels)[::-1] * abs(scale)
+    return np.repeat(img, 3, axis=2) if channels == 1 else img
+
+
+def probe_radiance(path):
+    """The radiance of a uniform probe, for Mitsuba's 'constant' emitter. A
+    probe with any variation would need 'envmap' and its orientation mapped onto
+    CONTRACT's latlong formula; the Lambertian subset of the suite only uses
+    the uniform one, so that is refused rather than exported untested."""
+    if not path.lower().endswith(".pfm"):
+        raise ExportError("probe %s: only uniform .pfm probes are exported" % os.path.basename(path))
+    img = read_pfm(path).reshape(-1, 3)
+    if not np.all(img == img[0]):
+        raise ExportError("probe %s is not uniform: only uniform probes are exported ('constant')" %
+                          os.path.basename(path))
+    return img[0]
+
+
+def sides(positions, normals, indices, double_sided, offset=1e-5):
+    """The shapes one glTF primitive becomes: itself, or for a double-sided
+    emitter two copies back to back, each pushed off the plane along its own
+    facing by `offset` times the triangle's size, so that a ray meets the copy
+    that faces it first."""
+    if not double_sided:
+        return [(positions, normals, indices)]
+    tri = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
+    p = positions[tri]  # (n, 3 corners, xyz)
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    length = np.linalg.norm(cross, axis=1, keepdims=True)
+    facing = cross / np.maximum(length, 1e-300)
+    push = offset * np.sqrt(length)[:, :, None] * facing[:, None, :]
+    flat = np.arange(3 * len(tri), dtype=np.uint32)
+    front = ((p + push).reshape(-1, 3), None, flat)
+    back = ((p - push).reshape(-1, 3), None, flat.reshape(-1, 3)[:, ::-1].reshape(-1))
+    return [front, back]
 
 
 # -- writing Mitsuba ----------------------------------------------------------
@@ -205,12 +260,13 @@ def rgb(v):
 
 
 def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, rr_depth=3,
-           allow_approximations=False):
+           allow_approximations=False, probe=None):
     """Writes OUT_DIR/scene.xml and its PLYs; returns a summary dict (camera, materials, warnings)."""
     doc, buffers = read_gltf(gltf_path)
     os.makedirs(out_dir, exist_ok=True)
     warnings, shapes, camera = [], [], None
     materials = [tessera_material(m, allow_approximations, warnings) for m in doc.get("materials", [])]
+    environment = probe_radiance(probe) if probe else None
     default_material = tessera_material({"name": "default"}, True, [])
     for node, world in walk(doc):
         if "camera" in node and camera is None:
@@ -243,10 +299,11 @@ def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, rr_
             if np.linalg.det(world[:3, :3]) < 0:  # a mirroring transform flips the winding
                 idx = idx.reshape(-1, 3)[:, ::-1].reshape(-1)
             mat = materials[prim["material"]] if "material" in prim else default_material
-            filename = "mesh_%03d.ply" % len(shapes)
-            write_ply(os.path.join(out_dir, filename), p, n, idx)
-            shapes.append({"file": filename, "name": "%s/%d" % (mesh.get("name", "mesh"), k),
-                           "kd": mat[0], "emission": mat[1], "triangles": len(idx) // 3})
+            for side, (sp, sn, sidx) in enumerate(sides(p, n, idx, mat[2])):
+                filename = "mesh_%03d.ply" % len(shapes)
+                write_ply(os.path.join(out_dir, filename), sp, sn, sidx)
+                shapes.append({"file": filename, "name": "%s/%d%s" % (mesh.get("name", "mesh"), k, "/back" if side else ""),
+                               "kd": mat[0], "emission": mat[1], "triangles": len(sidx) // 3})
     if camera is None:
         raise ExportError("%s: no camera in the default scene (Tessera would frame the bounds)" % gltf_path)
     for w in warnings:
@@ -297,10 +354,14 @@ def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, rr_
                     '      <rgb name="radiance" value="%s"/>' % rgb(s["emission"]),
                     '    </emitter>']
         xml += ['  </shape>']
+    if environment is not None:
+        xml += ['  <emitter type="constant">',
+                '    <rgb name="radiance" value="%s"/>' % rgb(environment),
+                '  </emitter>']
     xml += ['</scene>', '']
     with open(os.path.join(out_dir, "scene.xml"), "w") as f:
         f.write("\n".join(xml))
-    return {"camera": camera, "shapes": shapes, "warnings": warnings}
+    return {"camera": camera, "shapes": shapes, "warnings": warnings, "environment": environment}
 
 
 def main():
@@ -313,9 +374,11 @@ def main():
     ap.add_argument("--max-depth", type=int, default=-1)
     ap.add_argument("--rr-depth", type=int, default=3)
     ap.add_argument("--allow-approximations", action="store_true")
+    ap.add_argument("--probe", help="a uniform .pfm probe -> Mitsuba 'constant' emitter")
     a = ap.parse_args()
     try:
-        info = export(a.scene, a.out_dir, a.width, a.height, a.spp, a.max_depth, a.rr_depth, a.allow_approximations)
+        info = export(a.scene, a.out_dir, a.width, a.height, a.spp, a.max_depth, a.rr_depth, a.allow_approximations,
+                      a.probe)
     except (ExportError, OSError, KeyError, ValueError) as e:
         print("gltf_to_mitsuba: %s" % e, file=sys.stderr)
         return 1

@@ -130,7 +130,7 @@ void RedisQueue::resultLoop() {
         std::this_thread::sleep_for(std::chrono::milliseconds(200));
         std::lock_guard<std::mutex> lock(mutex_);
         if (commands_) {
-          std::fprintf(stderr, "tessera-server: Redis lost the streams (%s); resending work in flight\n", r.str.c_str());
+          std::fprintf(stderr, "tessera-server: Redis lost the streams (%s)\n", r.str.c_str());
           commands_.reset();
         }
         continue;
@@ -193,7 +193,7 @@ void RedisQueue::monitorLoop() {
           healthy = false;
         }
         if (!healthy) {
-          std::fprintf(stderr, "tessera-server: Redis connection reset; resending work in flight\n");
+          std::fprintf(stderr, "tessera-server: Redis connection reset\n");
           commands_.reset();
         }
       }
@@ -208,6 +208,8 @@ void RedisQueue::monitorLoop() {
       for (const auto& [taskId, o] : outstanding_) lost.push_back(taskId);
       outstanding_.clear();
       reset = true;
+      // Whatever noticed the failure (this loop, a submit, the result reader), it ends here.
+      std::fprintf(stderr, "tessera-server: reconnected to Redis; resending work in flight (%zu tasks)\n", lost.size());
     }
     for (const std::string& id : lost) listener_->onTaskLost(id, false, "Redis connection was reset");
     if (reset) listener_->onCapacity();
