@@ -7,7 +7,11 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <deque>
+#include <memory>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <thread>
 
 #include "asset_cache.h"
@@ -22,7 +26,37 @@ std::atomic<bool> gStop{false};
 void onTerm(int) { gStop = true; }
 
 using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
 
+// How many tasks wait in memory behind the one rendering. One is enough for
+// the next task to be at hand the moment a render ends: on a loaded machine
+// each Redis round trip waits for redis-server to be scheduled, and a worker
+// that fetched only after finishing sat idle for those waits.
+constexpr size_t kPrefetch = 1;
+constexpr milliseconds kCancelPoll{200};
+constexpr milliseconds kAutoclaimEvery{500};
+
+struct HeldTask {
+  std::string entryId;
+  proto::RenderTask task;
+};
+
+// What the keeper sends, in order: a result or failure (and the entry it
+// answers), or an acknowledgement of an entry that will not be rendered.
+struct Outgoing {
+  std::string entryId;
+  std::string message;  // serialized WorkerToServer; empty: acknowledge and delete the entry
+};
+
+// Three threads besides the heartbeat, each with its own Redis connection:
+//   render (run())   takes the next held task, renders it, hands the result on;
+//   fetcher          keeps kPrefetch tasks in hand (XAUTOCLAIM after a lease,
+//                    else XREADGROUP), so the render thread never waits on Redis;
+//   keeper           posts results, renews the claim on every task held
+//                    (rendering or waiting) every lease/4, and watches their
+//                    jobs' cancel keys every 200 ms.
+// A worker that stops (SIGSTOP, kill -9, a cut link) stops renewing: every
+// task it held, rendering or waiting, is taken over once its lease runs out.
 class FarmWorker {
  public:
   explicit FarmWorker(const FarmWorkerOptions& o)
@@ -40,19 +74,16 @@ class FarmWorker {
     std::fprintf(stderr, "tessera-worker %s: farm worker on %s, server %s, %d threads\n", id_.c_str(),
                  options_.redisUrl.c_str(), options_.serverUrl.c_str(), runner_.threads());
     std::thread heartbeat([this] { heartbeatLoop(); });
-    while (!gStop) {
-      try {
-        if (!redis_) {
-          redis_ = std::make_unique<redis::Connection>(address_, 2.0);
-          redis_->command({"XGROUP", "CREATE", redis::kTaskStream, redis::kTaskGroup, "$", "MKSTREAM"});  // BUSYGROUP is fine
-        }
-        step();
-      } catch (const redis::Error& e) {
-        std::fprintf(stderr, "tessera-worker %s: %s; retrying\n", id_.c_str(), e.what());
-        redis_.reset();
-        std::this_thread::sleep_for(std::chrono::milliseconds(500));
-      }
+    std::thread fetcher([this] { fetchLoop(); });
+    std::thread keeper([this] { keepLoop(); });
+    renderLoop();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      rendering_ = false;  // the keeper drains the outbox, then ends
     }
+    changed_.notify_all();
+    fetcher.join();
+    keeper.join();
     heartbeat.join();
     return 0;
   }
@@ -60,132 +91,228 @@ class FarmWorker {
  private:
   long long leaseMs() const { return std::max(1LL, (long long)(options_.leaseSeconds * 1000)); }
 
-  void step() {
-    // Take over a task whose holder has been silent for a whole lease.
-    if (Clock::now() - lastAutoclaim_ > std::chrono::milliseconds(500)) {
-      lastAutoclaim_ = Clock::now();
-      const redis::Reply r = redis_->command({"XAUTOCLAIM", redis::kTaskStream, redis::kTaskGroup, id_,
-                                              std::to_string(leaseMs()), "0-0", "COUNT", "1"});
-      if (!r.isError() && r.elements.size() >= 2)
-        for (const redis::Reply& entry : r.elements[1].elements)
-          if (entry.elements.size() >= 2) {
+  // -- render thread ---------------------------------------------------------
+  void renderLoop() {
+    for (;;) {
+      HeldTask held;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        // On SIGTERM the tasks already in hand are still rendered: nobody
+        // else could have them before their lease ran out.
+        changed_.wait_for(lock, kCancelPoll, [this] { return !ready_.empty() || gStop; });
+        if (ready_.empty()) {
+          if (gStop) return;
+          continue;
+        }
+        held = std::move(ready_.front());
+        ready_.pop_front();
+        if (canceledJobs_.count(held.task.job_id())) {
+          outbox_.push_back({held.entryId, ""});
+          changed_.notify_all();
+          continue;
+        }
+        current_ = held.entryId;
+        currentJob_ = held.task.job_id();
+        busyTask_ = held.task.task_id();
+        cancelCurrent_ = false;
+      }
+      changed_.notify_all();  // room for the fetcher to fetch the next one
+      proto::WorkerToServer out;
+      bool rendered = false;
+      try {
+        rendered = runner_.run(held.task, cancelCurrent_, *out.mutable_result());
+        if (rendered) out.mutable_result()->set_worker_id(id_);
+      } catch (const std::exception& e) {
+        out.clear_result();
+        auto* failure = out.mutable_failure();
+        failure->set_task_id(held.task.task_id());
+        failure->set_job_id(held.task.job_id());
+        failure->set_worker_id(id_);
+        failure->set_message(e.what());
+        rendered = true;
+      }
+      Outgoing o{held.entryId, ""};
+      if (rendered) out.SerializeToString(&o.message);  // else canceled while rendering: just acknowledge
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        outbox_.push_back(std::move(o));
+        current_.clear();
+        currentJob_.clear();
+        busyTask_.clear();
+        ++tasksDone_;
+      }
+      changed_.notify_all();
+    }
+  }
+
+  // -- fetcher ---------------------------------------------------------------
+  void fetchLoop() {
+    std::unique_ptr<redis::Connection> c;
+    Clock::time_point lastAutoclaim{};
+    while (!gStop) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait_for(lock, kCancelPoll, [this] { return ready_.size() < kPrefetch || gStop; });
+        if (ready_.size() >= kPrefetch || gStop) continue;
+      }
+      try {
+        if (!c) {
+          c = std::make_unique<redis::Connection>(address_, 2.0);
+          c->command({"XGROUP", "CREATE", redis::kTaskStream, redis::kTaskGroup, "$", "MKSTREAM"});  // BUSYGROUP is fine
+        }
+        // Take over a task whose holder has been silent for a whole lease.
+        if (Clock::now() - lastAutoclaim > kAutoclaimEvery) {
+          lastAutoclaim = Clock::now();
+          const redis::Reply r = c->command({"XAUTOCLAIM", redis::kTaskStream, redis::kTaskGroup, id_,
+                                             std::to_string(leaseMs()), "0-0", "COUNT", "1"});
+          if (!r.isError() && r.elements.size() >= 2 && !r.elements[1].elements.empty() &&
+              r.elements[1].elements[0].elements.size() >= 2) {
             ++reclaimed_;
-            process(entry, true);
-            return;
+            accept(*c, r.elements[1].elements[0], true);
+            continue;
           }
+        }
+        const redis::Reply r = c->command({"XREADGROUP", "GROUP", redis::kTaskGroup, id_, "COUNT", "1", "BLOCK",
+                                           "500", "STREAMS", redis::kTaskStream, ">"});
+        if (r.isError()) {  // no group yet: the server (re)creates the streams
+          std::this_thread::sleep_for(milliseconds(200));
+          continue;
+        }
+        if (r.isNil() || r.elements.empty()) continue;
+        for (const redis::Reply& entry : r.elements[0].elements[1].elements) accept(*c, entry, false);
+      } catch (const redis::Error& e) {
+        std::fprintf(stderr, "tessera-worker %s: %s; retrying\n", id_.c_str(), e.what());
+        c.reset();
+        std::this_thread::sleep_for(milliseconds(500));
+      }
     }
-    const redis::Reply r = redis_->command({"XREADGROUP", "GROUP", redis::kTaskGroup, id_, "COUNT", "1", "BLOCK", "500",
-                                            "STREAMS", redis::kTaskStream, ">"});
-    if (r.isError()) {  // no group yet: the server (re)creates the streams
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      return;
-    }
-    if (r.isNil() || r.elements.empty()) return;
-    for (const redis::Reply& entry : r.elements[0].elements[1].elements) process(entry, false);
   }
 
-  bool canceled(redis::Connection& c, const std::string& jobId) {
-    const redis::Reply r = c.command({"EXISTS", std::string(redis::kCancelKeyPrefix) + jobId});
-    return r.integer > 0;
-  }
-
-  void send(const proto::WorkerToServer& m, const std::string& entryId) {
-    std::string bytes;
-    m.SerializeToString(&bytes);
-    redis_->command({"XADD", redis::kResultStream, "*", "msg", bytes, "entry", entryId});
-  }
-
-  void process(const redis::Reply& entry, bool claimed) {
+  // A fetched entry: held for rendering, answered at once (a failure), or
+  // only acknowledged (unreadable, or its job was canceled).
+  void accept(redis::Connection& c, const redis::Reply& entry, bool claimed) {
     const std::string entryId = entry.elements[0].str;
-    proto::RenderTask task;
-    if (!task.ParseFromString(redis::streamField(entry, "task"))) {
-      redis_->command({"XACK", redis::kTaskStream, redis::kTaskGroup, entryId});
-      return;
+    HeldTask held{entryId, {}};
+    Outgoing answer{entryId, ""};
+    bool render = held.task.ParseFromString(redis::streamField(entry, "task"));
+    if (render && isCanceled(c, held.task.job_id())) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      canceledJobs_.insert(held.task.job_id());
+      render = false;
     }
-    if (canceled(*redis_, task.job_id())) {
-      redis_->command({"XACK", redis::kTaskStream, redis::kTaskGroup, entryId});
-      redis_->command({"XDEL", redis::kTaskStream, entryId});
-      return;
-    }
-    if (claimed) {
+    if (render && claimed) {
       // Every delivery but the first was a worker that died or stalled on it.
-      const redis::Reply p = redis_->command({"XPENDING", redis::kTaskStream, redis::kTaskGroup, entryId, entryId, "1"});
-      const long long deliveries = p.elements.empty() || p.elements[0].elements.size() < 4 ? 1 : p.elements[0].elements[3].integer;
+      const redis::Reply p = c.command({"XPENDING", redis::kTaskStream, redis::kTaskGroup, entryId, entryId, "1"});
+      const long long deliveries =
+          p.elements.empty() || p.elements[0].elements.size() < 4 ? 1 : p.elements[0].elements[3].integer;
       if (deliveries > 3) {
         proto::WorkerToServer f;
         auto* failure = f.mutable_failure();
-        failure->set_task_id(task.task_id());
-        failure->set_job_id(task.job_id());
+        failure->set_task_id(held.task.task_id());
+        failure->set_job_id(held.task.job_id());
         failure->set_worker_id(id_);
-        failure->set_message("tile " + std::to_string(task.tile_index()) + " of pass " + std::to_string(task.pass_index()) +
-                             " stalled or killed " + std::to_string(deliveries - 1) + " workers; the scene may crash the renderer");
-        send(f, entryId);
-        return;
+        failure->set_message("tile " + std::to_string(held.task.tile_index()) + " of pass " +
+                             std::to_string(held.task.pass_index()) + " stalled or killed " +
+                             std::to_string(deliveries - 1) + " workers; the scene may crash the renderer");
+        f.SerializeToString(&answer.message);
+        render = false;
       }
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      busyTask_ = task.task_id();
+      if (render) ready_.push_back(std::move(held));
+      else outbox_.push_back(std::move(answer));
     }
-    std::atomic<bool> cancel{false};
-    bool done = false;
-    std::mutex doneMutex;
-    std::condition_variable doneCv;
-    // Renew the claim while rendering (every lease/4), so the task is not taken
-    // over, and watch for a cancel (every 200 ms, whatever the lease). Woken
-    // as soon as the task ends, so a short task does not wait on it.
-    std::thread renew([&] {
-      std::unique_ptr<redis::Connection> c;
-      const std::chrono::milliseconds renewEvery(std::max(100LL, leaseMs() / 4));
-      const auto wake = std::min(renewEvery, std::chrono::milliseconds(200));
-      auto nextRenew = Clock::now();
-      std::unique_lock<std::mutex> lock(doneMutex);
-      while (!doneCv.wait_for(lock, wake, [&] { return done; })) {
-        lock.unlock();
-        try {
-          if (!c) c = std::make_unique<redis::Connection>(address_, 2.0);
-          if (Clock::now() >= nextRenew) {
-            nextRenew = Clock::now() + renewEvery;
-            c->command({"XCLAIM", redis::kTaskStream, redis::kTaskGroup, id_, "0", entryId, "JUSTID"});
+    changed_.notify_all();
+  }
+
+  static bool isCanceled(redis::Connection& c, const std::string& jobId) {
+    return c.command({"EXISTS", std::string(redis::kCancelKeyPrefix) + jobId}).integer > 0;
+  }
+
+  // -- keeper ----------------------------------------------------------------
+  void keepLoop() {
+    std::unique_ptr<redis::Connection> c;
+    const milliseconds renewEvery(std::max(100LL, leaseMs() / 4));
+    auto nextRenew = Clock::now() + renewEvery, nextCancelPoll = Clock::now() + kCancelPoll;
+    for (;;) {
+      std::deque<Outgoing> sending;
+      std::vector<std::string> held, jobs;
+      bool renew = false, poll = false;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait_until(lock, std::min(nextRenew, nextCancelPoll), [this] { return !outbox_.empty() || !rendering_; });
+        if (!rendering_ && outbox_.empty()) return;
+        sending = outbox_;  // removed once sent: a broken connection sends them again
+        const auto now = Clock::now();
+        renew = now >= nextRenew;
+        poll = now >= nextCancelPoll;
+        if (renew || poll) {
+          if (!current_.empty()) {
+            held.push_back(current_);
+            jobs.push_back(currentJob_);
           }
-          if (canceled(*c, task.job_id())) cancel = true;
-        } catch (const redis::Error&) {
-          c.reset();
+          for (const HeldTask& h : ready_) {
+            held.push_back(h.entryId);
+            jobs.push_back(h.task.job_id());
+          }
         }
-        lock.lock();
       }
-    });
-    proto::WorkerToServer out;
-    bool rendered = false;
-    try {
-      rendered = runner_.run(task, cancel, *out.mutable_result());
-      if (rendered) out.mutable_result()->set_worker_id(id_);
-    } catch (const std::exception& e) {
-      auto* failure = out.mutable_failure();
-      failure->set_task_id(task.task_id());
-      failure->set_job_id(task.job_id());
-      failure->set_worker_id(id_);
-      failure->set_message(e.what());
-      rendered = true;
-    }
-    {
-      std::lock_guard<std::mutex> lock(doneMutex);
-      done = true;
-    }
-    doneCv.notify_all();
-    renew.join();
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      busyTask_.clear();
-      ++tasksDone_;
-    }
-    if (rendered) send(out, entryId);
-    else {  // canceled while rendering
-      redis_->command({"XACK", redis::kTaskStream, redis::kTaskGroup, entryId});
-      redis_->command({"XDEL", redis::kTaskStream, entryId});
+      try {
+        if (!c) c = std::make_unique<redis::Connection>(address_, 2.0);
+        for (const Outgoing& o : sending) {
+          // A result goes back to the server, which acknowledges the task once it is stored.
+          if (!o.message.empty()) c->command({"XADD", redis::kResultStream, "*", "msg", o.message, "entry", o.entryId});
+          else {
+            c->command({"XACK", redis::kTaskStream, redis::kTaskGroup, o.entryId});
+            c->command({"XDEL", redis::kTaskStream, o.entryId});
+          }
+          std::lock_guard<std::mutex> lock(mutex_);
+          outbox_.pop_front();
+        }
+        if (renew) {
+          nextRenew = Clock::now() + renewEvery;
+          if (!held.empty()) {
+            std::vector<std::string> cmd = {"XCLAIM", redis::kTaskStream, redis::kTaskGroup, id_, "0"};
+            cmd.insert(cmd.end(), held.begin(), held.end());
+            cmd.push_back("JUSTID");
+            c->command(cmd);
+          }
+        }
+        if (poll) {
+          nextCancelPoll = Clock::now() + kCancelPoll;
+          std::set<std::string> canceled;
+          for (const std::string& job : std::set<std::string>(jobs.begin(), jobs.end()))
+            if (isCanceled(*c, job)) canceled.insert(job);
+          if (!canceled.empty()) dropCanceled(canceled);
+        }
+      } catch (const redis::Error& e) {
+        std::fprintf(stderr, "tessera-worker %s: %s; retrying\n", id_.c_str(), e.what());
+        c.reset();
+        std::this_thread::sleep_for(milliseconds(500));
+      }
     }
   }
 
+  // Stops the render of a canceled job and lets go of its waiting tasks.
+  void dropCanceled(const std::set<std::string>& jobs) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      canceledJobs_.insert(jobs.begin(), jobs.end());
+      if (jobs.count(currentJob_)) cancelCurrent_ = true;
+      for (auto it = ready_.begin(); it != ready_.end();) {
+        if (jobs.count(it->task.job_id())) {
+          outbox_.push_back({it->entryId, ""});
+          it = ready_.erase(it);
+        } else {
+          ++it;
+        }
+      }
+    }
+    changed_.notify_all();
+  }
+
+  // -- heartbeat -------------------------------------------------------------
   void heartbeatLoop() {
     std::unique_ptr<redis::Connection> c;
     const std::string key = std::string(redis::kWorkerKeyPrefix) + id_;
@@ -210,7 +337,7 @@ class FarmWorker {
       } catch (const redis::Error&) {
         c.reset();
       }
-      for (int i = 0; i < 10 && !gStop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      for (int i = 0; i < 10 && !gStop; ++i) std::this_thread::sleep_for(milliseconds(100));
     }
     try {
       if (c) c->command({"DEL", key});
@@ -223,10 +350,15 @@ class FarmWorker {
   AssetCache cache_;
   TaskRunner runner_;
   std::string host_, id_;
-  std::unique_ptr<redis::Connection> redis_;
-  Clock::time_point lastAutoclaim_{};
+
   std::mutex mutex_;
-  std::string busyTask_;
+  std::condition_variable changed_;  // any of the below changed
+  std::deque<HeldTask> ready_;       // fetched, waiting for the render thread
+  std::string current_, currentJob_, busyTask_;
+  std::atomic<bool> cancelCurrent_{false};
+  std::deque<Outgoing> outbox_;
+  std::set<std::string> canceledJobs_;
+  bool rendering_ = true;
   uint64_t tasksDone_ = 0;
   std::atomic<uint64_t> reclaimed_{0};
 };
