@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
 """Farm benchmark (printed, never asserted): samples/s of the same job with
 1 and 2 workers of one thread each, on the embedded queue and on Redis
-Streams (a real redis-server on a free loopback port), run alternately so
-that machine noise hits both alike.
+Streams (a real redis-server on a free loopback port), in pairs of runs in
+alternating order so that machine noise hits both alike; medians and bests.
 
 usage: farm_bench.py BUILD_DIR [--quick] [--out DIR]
 """
 import argparse
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -63,23 +64,29 @@ def main():
     build = os.path.abspath(args.build)
     out = args.out or os.path.join(build, "bench")
     os.makedirs(out, exist_ok=True)
-    spec = {"width": 128, "height": 128, "spp": 16} if args.quick else {"width": 256, "height": 256, "spp": 64}
+    spec = {"width": 128, "height": 128, "spp": 16} if args.quick else {"width": 256, "height": 256, "spp": 256}
     scene = os.path.join(build, "scenes", "probe_scene.glb")
     probe = os.path.join(build, "scenes", "sky.hdr")
+    pairs = 2 if args.quick else 5
     rows = []
     for workers in (1, 2):
-        rate = {}
-        for queue in ("embedded", "redis", "embedded", "redis"):
-            rate.setdefault(queue, []).append(run(build, queue, workers, spec, scene, probe))
+        rate = {"embedded": [], "redis": []}
+        # Pairs in alternating order: whichever runs first in a pair meets a
+        # different machine state (caches, other tenants) than the second.
+        for k in range(pairs):
+            for queue in ("embedded", "redis") if k % 2 == 0 else ("redis", "embedded"):
+                rate[queue].append(run(build, queue, workers, spec, scene, probe))
+        med = {q: statistics.median(v) for q, v in rate.items()}
         best = {q: max(v) for q, v in rate.items()}
-        rows.append((workers, best["embedded"], best["redis"]))
-    print("job %dx%d @ %d spp, workers of one thread, best of 2 each" % (spec["width"], spec["height"], spec["spp"]))
-    print("%-8s %18s %18s %10s" % ("workers", "embedded Msamp/s", "redis Msamp/s", "redis/emb"))
+        rows.append((workers, med["embedded"], med["redis"], best["embedded"], best["redis"]))
+    print("job %dx%d @ %d spp, workers of one thread, %d runs each in alternating order" % (
+        spec["width"], spec["height"], spec["spp"], pairs))
+    print("%-8s %18s %18s %12s %12s" % ("workers", "embedded Msamp/s", "redis Msamp/s", "median r/e", "best r/e"))
     with open(os.path.join(out, "farm_bench.csv"), "w") as f:
-        f.write("workers,embedded_samples_per_s,redis_samples_per_s,ratio\n")
-        for w, e, r in rows:
-            print("%-8d %18.3f %18.3f %10.3f" % (w, e / 1e6, r / 1e6, r / e))
-            f.write("%d,%.1f,%.1f,%.4f\n" % (w, e, r, r / e))
+        f.write("workers,embedded_samples_per_s_median,redis_samples_per_s_median,ratio_median,ratio_best\n")
+        for w, e, r, be, br in rows:
+            print("%-8d %18.3f %18.3f %12.3f %12.3f" % (w, e / 1e6, r / 1e6, r / e, br / be))
+            f.write("%d,%.1f,%.1f,%.4f,%.4f\n" % (w, e, r, r / e, br / be))
     return 0
 
 
