@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -149,6 +150,52 @@ TEST(Distribution1D, AllZeroWeightsMakeAnEmptyDistribution) {
   for (size_t k = 0; k < 3; ++k) EXPECT_EQ(d.pmf(k), 0.0f);
   EXPECT_TRUE(Distribution1D().empty());
   EXPECT_TRUE(Distribution1D(std::vector<double>{}).empty());
+}
+
+// The guide table only shortens the search: every u must land in the cell a
+// binary search over the same cdf picks, on weights with runs of zeros,
+// tiny and huge cells, and at u on and next to every cell boundary.
+TEST(Distribution1D, GuidedSearchPicksTheSameCellAsABinarySearch) {
+  std::vector<std::vector<double>> cases;
+  cases.push_back({1.0, 0.0, 0.0, 3.0, 0.0});
+  cases.push_back({0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 1e-12, 0.0});
+  std::vector<double> hdr;
+  for (int i = 0; i < 1000; ++i) hdr.push_back(i % 7 == 0 ? 0.0 : std::pow(10.0, double((i * 37) % 17) - 8.0));
+  cases.push_back(hdr);
+  cases.push_back(std::vector<double>(4096, 1.0));
+  std::vector<double> spike(513, 1e-9);
+  spike[200] = 1e6;
+  cases.push_back(spike);
+  for (const auto& w : cases) {
+    const Distribution1D d(w);
+    // The same cdf the class builds, searched with upper_bound.
+    std::vector<double> cdf(w.size() + 1, 0.0);
+    for (size_t i = 0; i < w.size(); ++i) cdf[i + 1] = cdf[i] + w[i];
+    const double total = cdf.back();
+    for (size_t i = 1; i < cdf.size(); ++i) cdf[i] /= total;
+    cdf.back() = 1.0;
+    auto reference = [&](float u) {
+      size_t i = size_t(std::max<std::ptrdiff_t>(0, (std::upper_bound(cdf.begin(), cdf.end(), double(u)) - cdf.begin()) - 1));
+      i = std::min(i, w.size() - 1);
+      while (i > 0 && w[i] == 0.0) --i;
+      return i;
+    };
+    std::vector<float> us;
+    for (int k = 0; k < 20000; ++k) us.push_back(float(k) / 20000.0f);
+    for (double c : cdf) {
+      const float f = float(c);
+      for (float u : {std::nextafter(f, 0.0f), f, std::nextafter(f, 1.0f)})
+        if (u >= 0.0f && u < 1.0f) us.push_back(u);
+    }
+    us.push_back(std::nextafter(1.0f, 0.0f));
+    size_t checked = 0;
+    for (float u : us) {
+      const size_t expected = reference(u);
+      ASSERT_EQ(d.sample(u), expected) << "u = " << u << " over " << w.size() << " cells";
+      ++checked;
+    }
+    EXPECT_GT(checked, 20000u);
+  }
 }
 
 TEST(Distribution1D, RejectsNegativeOrNonFiniteWeights) {

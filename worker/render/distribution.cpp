@@ -22,15 +22,33 @@ Distribution1D::Distribution1D(std::vector<double> weights) {
     cdf_[i + 1] /= total_;
   }
   cdf_[n] = 1.0;
+  if (n > uint32_t(-1)) throw std::invalid_argument("Distribution1D: too many weights");
+  guide_.resize(n);
+  size_t i = 0;
+  for (size_t j = 0; j < n; ++j) {
+    const double start = double(j) / double(n);
+    while (i < n && cdf_[i + 1] <= start) ++i;
+    guide_[j] = uint32_t(i);
+  }
+}
+
+size_t Distribution1D::search(double u) const {
+  // Largest i in [0, n] with cdf_[i] <= u (what upper_bound - 1 gives), from
+  // the guide of u's slice; the backward step only matters where u * n
+  // rounded up into the next slice.
+  const size_t n = pmf_.size();
+  if (guide_.empty()) return size_t(std::max<std::ptrdiff_t>(0, (std::upper_bound(cdf_.begin(), cdf_.end(), u) - cdf_.begin()) - 1));
+  size_t i = guide_[std::min(size_t(u * double(n)), n - 1)];
+  while (i > 0 && cdf_[i] > u) --i;
+  while (i < n && cdf_[i + 1] <= u) ++i;
+  return i;
 }
 
 size_t Distribution1D::sample(float u, float* remapped) const {
   // Largest i with cdf_[i] <= u; zero-weight cells have cdf_[i] == cdf_[i+1]
-  // and are skipped because upper_bound lands past them.
+  // and are skipped because the search goes past them.
   const double uu = u;
-  auto it = std::upper_bound(cdf_.begin(), cdf_.end(), uu);
-  size_t i = size_t(std::max<std::ptrdiff_t>(0, (it - cdf_.begin()) - 1));
-  i = std::min(i, pmf_.size() - 1);
+  size_t i = std::min(search(uu), pmf_.size() - 1);
   while (i > 0 && pmf_[i] == 0.0f) --i;  // only reached through rounding at u ~ 1
   if (remapped) {
     const double width = cdf_[i + 1] - cdf_[i];

@@ -2,12 +2,16 @@
 // Discrete distributions (seed DIGEST items 6 and 7).
 //
 // Distribution1D: a cdf P(i) with P(0) = 0 over n non-negative weights; a
-// uniform u picks i with P(i) <= u < P(i+1) by binary search, and the same u,
-// rescaled inside the chosen cell, is returned for reuse (inversion of the
-// piecewise-constant density).
+// uniform u picks the largest i with P(i) <= u, and the same u, rescaled
+// inside the chosen cell, is returned for reuse (inversion of the
+// piecewise-constant density). The search starts from a guide table (Chen &
+// Asau's cutpoint method: for each of n equal slices of [0,1), the cell its
+// start falls in), so it takes a step or two instead of log2(n) cache misses,
+// and finds exactly the cell a binary search would.
 // Distribution2D: a row from the marginal distribution of row sums, then a
 // column from that row's conditional distribution.
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 #include "math.h"
 
@@ -29,7 +33,10 @@ class Distribution1D {
   float pmf(size_t i) const { return pmf_[i]; }
 
  private:
+  size_t search(double u) const;
+
   std::vector<double> cdf_;  // size n+1, cdf_[0] = 0, cdf_[n] = 1
+  std::vector<uint32_t> guide_;  // guide_[j]: largest i with cdf_[i] <= j / n
   std::vector<float> pmf_;
   double total_ = 0.0;
 };
