@@ -5,9 +5,11 @@
 #   BENCH_SKIP_MITSUBA=1  only the render benchmark (no venv, no PyPI)
 # 1. tessera-bench-render: the bundled scenes at a fixed size/spp, against a raw
 #    Embree loop tracing as many rays -> BENCH_OUT/render_bench.{txt,csv}
-# 2. bench/mitsuba/compare.py: Tessera vs Mitsuba 3 on the Cornell box at equal
-#    spp, time and relMSE against each one's converged reference
-#    -> BENCH_OUT/mitsuba_compare.{txt,csv,png}, references cached in BENCH_OUT/refs
+# 2. bench/mitsuba/compare.py: Tessera vs Mitsuba 3 (llvm_ad_rgb and scalar_rgb)
+#    on the Cornell box and the suite's Lambertian scenes, at equal spp and at
+#    equal time, relMSE against each one's converged reference, converged means
+#    within 1% -> BENCH_OUT/mitsuba_compare.{txt,csv}, mitsuba_compare_SCENE.png,
+#    references cached in BENCH_OUT/refs
 # 3. bench/accuracy/run_suite.py: the speed-against-accuracy suite
 # 4. bench/service_bench.py: service overhead, first preview, server RSS
 # 5. bench/farm_bench.py: embedded vs Redis samples/s with 1 and 2 workers
@@ -39,7 +41,7 @@ fi
 if [ "${BENCH_SKIP_MITSUBA:-0}" = 1 ]; then
   echo "== 2. Mitsuba comparison skipped (BENCH_SKIP_MITSUBA=1)"
 else
-  echo "== 2. Tessera vs Mitsuba 3 (Cornell box)"
+  echo "== 2. Tessera vs Mitsuba 3 (Cornell box, the suite's Lambertian scenes)"
   if ! "$root/bench/mitsuba/setup_venv.sh"; then
     echo "bench/run.sh: cannot set up bench/.venv (python3-venv and PyPI are needed; BENCH_SKIP_MITSUBA=1 skips this part)" >&2
     status=1
@@ -60,10 +62,10 @@ if [ -s "$OUT/render_bench.csv" ]; then
 fi
 if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-    { printf "  %-8s %-34s wall %7.2f s (x%5.2f Mitsuba), CPU %7.2f s (x%5.2f)  relMSE %.2e  wall*relMSE %.2e\n",
-        $c["renderer"], $c["config"], $c["process_s"], $c["wall_ratio_vs_mitsuba"], $c["cpu_s"],
-        $c["cpu_ratio_vs_mitsuba"], $c["relmse"], $c["time_x_relmse_process"]; a = $c["means_agreement_pct"] }
-    END { printf "  converged image means, Tessera vs Mitsuba: %+.3f%%\n", a }' "$OUT/mitsuba_compare.csv"
+    { printf "  %-12s %-8s %-34s %-10s %5d spp  wall %7.2f s (x%5.2f %s), CPU %7.2f s  relMSE %.2e\n",
+        $c["scene"], $c["renderer"], $c["config"], $c["run"], $c["spp"], $c["process_s"], $c["wall_ratio_vs_mitsuba"],
+        $c["ratio_against"], $c["cpu_s"], $c["relmse"]; a[$c["scene"]] = $c["means_agreement_pct"] }
+    END { for (s in a) printf "  converged image means, Tessera vs Mitsuba, %s: %+.3f%%\n", s, a[s] }' "$OUT/mitsuba_compare.csv"
 fi
 
 # 3. The speed-against-accuracy suite: every strategy on the suite scenes
