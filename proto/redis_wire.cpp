@@ -75,7 +75,11 @@ Connection::Connection(const Address& address, double timeoutSeconds) {
   redisSetTimeout(context_, commandTimeout);
   if (address.db != 0) {
     Reply r = command({"SELECT", std::to_string(address.db)});
-    if (r.isError()) throw Error("Redis SELECT " + std::to_string(address.db) + ": " + r.str);
+    if (r.isError()) {
+      redisFree(context_);  // the destructor of a half-built object never runs
+      context_ = nullptr;
+      throw Error("Redis SELECT " + std::to_string(address.db) + ": " + r.str);
+    }
   }
 }
 

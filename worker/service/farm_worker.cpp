@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -13,6 +14,7 @@
 #include <optional>
 #include <set>
 #include <thread>
+#include <vector>
 
 #include "asset_cache.h"
 #include "redis_wire.h"
@@ -35,10 +37,16 @@ using std::chrono::milliseconds;
 constexpr size_t kPrefetch = 1;
 constexpr milliseconds kCancelPoll{200};
 constexpr milliseconds kAutoclaimEvery{500};
+// After SIGTERM, how long the keeper keeps trying to post what is left
+// (Redis may be gone): whatever it could not post is taken over after a lease.
+constexpr milliseconds kShutdownDrain{5000};
+// Renders of a task after its first holder lost it; this many and it fails.
+constexpr long long kMaxRestarts = 3;
 
 struct HeldTask {
   std::string entryId;
   proto::RenderTask task;
+  bool reclaimed = false;  // taken over from a worker that went silent
 };
 
 // What the keeper sends, in order: a result or failure (and the entry it
@@ -76,13 +84,13 @@ class FarmWorker {
     std::thread heartbeat([this] { heartbeatLoop(); });
     std::thread fetcher([this] { fetchLoop(); });
     std::thread keeper([this] { keepLoop(); });
-    renderLoop();
+    renderLoop();  // returns after SIGTERM, once the fetcher has stopped and nothing is left in hand
+    fetcher.join();
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      rendering_ = false;  // the keeper drains the outbox, then ends
+      rendering_ = false;  // the keeper posts what is left, then ends
     }
     changed_.notify_all();
-    fetcher.join();
     keeper.join();
     heartbeat.join();
     return 0;
@@ -97,11 +105,12 @@ class FarmWorker {
       HeldTask held;
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        // On SIGTERM the tasks already in hand are still rendered: nobody
-        // else could have them before their lease ran out.
-        changed_.wait_for(lock, kCancelPoll, [this] { return !ready_.empty() || gStop; });
+        // On SIGTERM the tasks already in hand are still rendered, those the
+        // fetcher is still taking too: nobody else could have them before
+        // their lease ran out.
+        changed_.wait_for(lock, kCancelPoll, [this] { return !ready_.empty() || fetcherDone_; });
         if (ready_.empty()) {
-          if (gStop) return;
+          if (fetcherDone_) return;
           continue;
         }
         held = std::move(ready_.front());
@@ -117,6 +126,7 @@ class FarmWorker {
         cancelCurrent_ = false;
       }
       changed_.notify_all();  // room for the fetcher to fetch the next one
+      if (held.reclaimed && failIfItKeepsKillingWorkers(held)) continue;
       proto::WorkerToServer out;
       bool rendered = false;
       try {
@@ -143,6 +153,43 @@ class FarmWorker {
       }
       changed_.notify_all();
     }
+  }
+
+  // A task that kills or stalls every worker that renders it would go round
+  // the farm for ever: each render of a taken-over task is counted in Redis
+  // (before it starts, so a crash cannot lose the count) and the
+  // kMaxRestarts-th fails it. Counting renders rather than deliveries keeps a
+  // task that only waited behind a dying render from being blamed for it.
+  bool failIfItKeepsKillingWorkers(const HeldTask& held) {
+    long long restarts = 0;
+    try {
+      if (!restarts_) restarts_ = std::make_unique<redis::Connection>(address_, 2.0);
+      const std::string key = "tessera:restarts:" + held.entryId;
+      restarts = restarts_->command({"INCR", key}).integer;
+      restarts_->command({"EXPIRE", key, "86400"});
+    } catch (const redis::Error& e) {
+      restarts_.reset();  // render it anyway: a lost count only delays the verdict
+    }
+    if (restarts < kMaxRestarts) return false;
+    proto::WorkerToServer f;
+    auto* failure = f.mutable_failure();
+    failure->set_task_id(held.task.task_id());
+    failure->set_job_id(held.task.job_id());
+    failure->set_worker_id(id_);
+    failure->set_message("tile " + std::to_string(held.task.tile_index()) + " of pass " +
+                         std::to_string(held.task.pass_index()) + " was lost by " + std::to_string(restarts) +
+                         " workers that rendered it (killed or stalled); the scene may crash the renderer");
+    Outgoing o{held.entryId, ""};
+    f.SerializeToString(&o.message);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      outbox_.push_back(std::move(o));
+      current_.clear();
+      currentJob_.clear();
+      busyTask_.clear();
+    }
+    changed_.notify_all();
+    return true;
   }
 
   // -- fetcher ---------------------------------------------------------------
@@ -186,43 +233,31 @@ class FarmWorker {
         std::this_thread::sleep_for(milliseconds(500));
       }
     }
-  }
-
-  // A fetched entry: held for rendering, answered at once (a failure), or
-  // only acknowledged (unreadable, or its job was canceled).
-  void accept(redis::Connection& c, const redis::Reply& entry, bool claimed) {
-    const std::string entryId = entry.elements[0].str;
-    HeldTask held{entryId, {}};
-    Outgoing answer{entryId, ""};
-    bool render = held.task.ParseFromString(redis::streamField(entry, "task"));
-    if (render && isCanceled(c, held.task.job_id())) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      canceledJobs_.insert(held.task.job_id());
-      render = false;
-    }
-    if (render && claimed) {
-      // Every delivery but the first was a worker that died or stalled on it.
-      const redis::Reply p = c.command({"XPENDING", redis::kTaskStream, redis::kTaskGroup, entryId, entryId, "1"});
-      const long long deliveries =
-          p.elements.empty() || p.elements[0].elements.size() < 4 ? 1 : p.elements[0].elements[3].integer;
-      if (deliveries > 3) {
-        proto::WorkerToServer f;
-        auto* failure = f.mutable_failure();
-        failure->set_task_id(held.task.task_id());
-        failure->set_job_id(held.task.job_id());
-        failure->set_worker_id(id_);
-        failure->set_message("tile " + std::to_string(held.task.tile_index()) + " of pass " +
-                             std::to_string(held.task.pass_index()) + " stalled or killed " +
-                             std::to_string(deliveries - 1) + " workers; the scene may crash the renderer");
-        f.SerializeToString(&answer.message);
-        render = false;
-      }
-    }
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (render) ready_.push_back(std::move(held));
-      else outbox_.push_back(std::move(answer));
+      fetcherDone_ = true;
     }
+    changed_.notify_all();
+  }
+
+  // A fetched entry: held for rendering, or only acknowledged (unreadable,
+  // or its job was canceled).
+  void accept(redis::Connection& c, const redis::Reply& entry, bool reclaimed) {
+    const std::string entryId = entry.elements[0].str;
+    HeldTask held{entryId, {}, reclaimed};
+    bool render = held.task.ParseFromString(redis::streamField(entry, "task"));
+    const bool canceled = render && isCanceled(c, held.task.job_id());
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      // Our own task back from XAUTOCLAIM (the keeper was slower than a lease): it is in hand already.
+      if (entryId == current_ ||
+          std::any_of(ready_.begin(), ready_.end(), [&](const HeldTask& h) { return h.entryId == entryId; }) ||
+          std::any_of(outbox_.begin(), outbox_.end(), [&](const Outgoing& o) { return o.entryId == entryId; }))
+        return;
+      if (render && !canceled) ready_.push_back(std::move(held));
+      else if (!canceled) outbox_.push_back({entryId, ""});
+    }
+    if (canceled) dropCanceled({held.task.job_id()}, entryId);
     changed_.notify_all();
   }
 
@@ -235,15 +270,24 @@ class FarmWorker {
     std::unique_ptr<redis::Connection> c;
     const milliseconds renewEvery(std::max(100LL, leaseMs() / 4));
     auto nextRenew = Clock::now() + renewEvery, nextCancelPoll = Clock::now() + kCancelPoll;
+    std::optional<Clock::time_point> giveUpAt;  // set once rendering is over
     for (;;) {
-      std::deque<Outgoing> sending;
+      std::optional<Outgoing> sending;
       std::vector<std::string> held, jobs;
       bool renew = false, poll = false;
       {
         std::unique_lock<std::mutex> lock(mutex_);
         changed_.wait_until(lock, std::min(nextRenew, nextCancelPoll), [this] { return !outbox_.empty() || !rendering_; });
-        if (!rendering_ && outbox_.empty()) return;
-        sending = outbox_;  // removed once sent: a broken connection sends them again
+        if (!rendering_) {
+          if (outbox_.empty()) return;
+          if (!giveUpAt) giveUpAt = Clock::now() + kShutdownDrain;
+          if (Clock::now() > *giveUpAt) {
+            std::fprintf(stderr, "tessera-worker %s: %zu result(s) not posted; their tasks go to another worker after the lease\n",
+                         id_.c_str(), outbox_.size());
+            return;
+          }
+        }
+        if (!outbox_.empty()) sending = outbox_.front();  // removed once sent: a broken connection sends it again
         const auto now = Clock::now();
         renew = now >= nextRenew;
         poll = now >= nextCancelPoll;
@@ -260,12 +304,15 @@ class FarmWorker {
       }
       try {
         if (!c) c = std::make_unique<redis::Connection>(address_, 2.0);
-        for (const Outgoing& o : sending) {
-          // A result goes back to the server, which acknowledges the task once it is stored.
-          if (!o.message.empty()) c->command({"XADD", redis::kResultStream, "*", "msg", o.message, "entry", o.entryId});
-          else {
-            c->command({"XACK", redis::kTaskStream, redis::kTaskGroup, o.entryId});
-            c->command({"XDEL", redis::kTaskStream, o.entryId});
+        if (sending) {
+          if (!sending->message.empty()) {
+            // A result goes back to the server, which acknowledges the task once it is stored.
+            const redis::Reply r =
+                c->command({"XADD", redis::kResultStream, "*", "msg", sending->message, "entry", sending->entryId});
+            if (r.isError()) throw redis::Error("cannot post a result: " + r.str);
+          } else {
+            c->command({"XACK", redis::kTaskStream, redis::kTaskGroup, sending->entryId});
+            c->command({"XDEL", redis::kTaskStream, sending->entryId});
           }
           std::lock_guard<std::mutex> lock(mutex_);
           outbox_.pop_front();
@@ -294,11 +341,13 @@ class FarmWorker {
     }
   }
 
-  // Stops the render of a canceled job and lets go of its waiting tasks.
-  void dropCanceled(const std::set<std::string>& jobs) {
+  // Stops the render of a canceled job and lets go of its waiting tasks (and
+  // of `alsoAcknowledge`, one just fetched).
+  void dropCanceled(const std::set<std::string>& jobs, const std::string& alsoAcknowledge = "") {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       canceledJobs_.insert(jobs.begin(), jobs.end());
+      if (!alsoAcknowledge.empty()) outbox_.push_back({alsoAcknowledge, ""});
       if (jobs.count(currentJob_)) cancelCurrent_ = true;
       for (auto it = ready_.begin(); it != ready_.end();) {
         if (jobs.count(it->task.job_id())) {
@@ -358,7 +407,8 @@ class FarmWorker {
   std::atomic<bool> cancelCurrent_{false};
   std::deque<Outgoing> outbox_;
   std::set<std::string> canceledJobs_;
-  bool rendering_ = true;
+  bool rendering_ = true, fetcherDone_ = false;
+  std::unique_ptr<redis::Connection> restarts_;  // the render thread's, for counting restarts
   uint64_t tasksDone_ = 0;
   std::atomic<uint64_t> reclaimed_{0};
 };
