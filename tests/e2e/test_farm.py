@@ -236,6 +236,44 @@ def test_worker_sigstop_past_the_lease_duplicate_dropped(farm):
     farm.redis.assert_streams_empty()
 
 
+def test_a_task_that_loses_three_workers_fails_its_job(farm):
+    """A task whose renders keep dying (a scene that crashes the renderer,
+    played here by SIGKILLing whoever renders it) must not go round the farm
+    for ever: the third worker lost on it fails the job with a clear message,
+    and the farm stays usable."""
+    s = farm.start_server()
+    c = s.client
+    workers = [farm.add_worker(s) for _ in range(4)]
+    farm.wait_workers(c, [w.id for w in workers])
+    by_id = {w.id: w for w in workers}
+    # One tile: from 8192 spp on, each task is seconds of rendering.
+    spec = dict(scene=c.scene_id(), width=32, height=32, spp=65536, tile=32)
+    job = c.submit(spec)["id"]
+    c.wait_samples(job, 8192, timeout=90)
+
+    def renderer_of(task=None):
+        for w in c.workers():
+            if w["alive"] and w["busy_task"] and (task is None or w["busy_task"] == task) and by_id[w["id"]].alive():
+                return w
+        return None
+    victim = f.wait_for("a worker rendering a task", renderer_of, 30, 0.05)
+    task = victim["busy_task"]
+    for k in range(3):
+        by_id[victim["id"]].kill()
+        if k < 2:
+            victim = f.wait_for("another worker rendering %s after kill %d" % (task, k + 1),
+                                lambda: renderer_of(task), 60, 0.05)
+    st = f.wait_for("the job to fail", lambda: (j := c.job(job))["state"] in ("failed", "done") and j, 90, 0.1)
+    assert st["state"] == "failed", st
+    tile, pass_index = task.split("/")[2], task.split("/")[1]
+    assert "tile %s of pass %s was lost by 3 workers" % (tile, pass_index) in st["error"], st["error"]
+    # The last worker is free for the next job.
+    survivor = [w for w in workers if w.alive()]
+    assert len(survivor) == 1, [w.id for w in workers if w.alive()]
+    small = dict(scene=spec["scene"], **f.FARM_SHORT)
+    finish_same_bits(c, c.submit(small)["id"], small, "job after a failed one", timeout=120)
+
+
 def test_redis_sigkill_and_restart_mid_job(farm):
     farm.redis.stop()
     farm.redis.fsync = "always"  # every write on disk before Redis answers
