@@ -240,36 +240,41 @@ def test_a_task_that_loses_three_workers_fails_its_job(farm):
     """A task whose renders keep dying (a scene that crashes the renderer,
     played here by SIGKILLing whoever renders it) must not go round the farm
     for ever: the third worker lost on it fails the job with a clear message,
-    and the farm stays usable."""
+    and the farm stays usable. One worker at a time, each started once the
+    previous one's lease has run out, so it takes that task over first."""
     s = farm.start_server()
     c = s.client
-    workers = [farm.add_worker(s) for _ in range(4)]
-    farm.wait_workers(c, [w.id for w in workers])
-    by_id = {w.id: w for w in workers}
     # One tile: from 8192 spp on, each task is seconds of rendering.
     spec = dict(scene=c.scene_id(), width=32, height=32, spp=65536, tile=32)
+    worker = farm.add_worker(s)
+    farm.wait_workers(c, [worker.id])
     job = c.submit(spec)["id"]
-    c.wait_samples(job, 8192, timeout=90)
+    c.wait_samples(job, 8192, timeout=120)
 
-    def renderer_of(task=None):
-        for w in c.workers():
-            if w["alive"] and w["busy_task"] and (task is None or w["busy_task"] == task) and by_id[w["id"]].alive():
-                return w
-        return None
-    victim = f.wait_for("a worker rendering a task", renderer_of, 30, 0.05)
-    task = victim["busy_task"]
+    def rendering(w, task=None):
+        def check():
+            st = next((x for x in c.workers() if x["id"] == w.id and x["alive"]), None)
+            return st and st["busy_task"] and (task is None or st["busy_task"] == task) and st["busy_task"]
+        return check
+    def long_task():
+        # Heartbeats are a second apart: a busy task reported twice running, and not
+        # yet part of the job's progress, is one the worker really is rendering.
+        first = rendering(worker)()
+        time.sleep(1.2)
+        again = rendering(worker)()
+        return first and first == again and int(first.split("/")[1]) >= c.job(job)["passes_done"] and first
+    task = f.wait_for("%s rendering a long task" % worker.id, long_task, 60, 0.05)
     for k in range(3):
-        by_id[victim["id"]].kill()
+        worker.kill()
+        time.sleep(LEASE + 0.5)  # its tasks are anybody's now; the oldest is `task`
+        worker = farm.add_worker(s)
         if k < 2:
-            victim = f.wait_for("another worker rendering %s after kill %d" % (task, k + 1),
-                                lambda: renderer_of(task), 60, 0.05)
-    st = f.wait_for("the job to fail", lambda: (j := c.job(job))["state"] in ("failed", "done") and j, 90, 0.1)
+            f.wait_for("%s rendering %s after kill %d" % (worker.id, task, k + 1), rendering(worker, task), 30, 0.05)
+    st = f.wait_for("the job to fail", lambda: (j := c.job(job))["state"] in ("failed", "done") and j, 60, 0.1)
     assert st["state"] == "failed", st
-    tile, pass_index = task.split("/")[2], task.split("/")[1]
+    pass_index, tile = task.split("/")[1], task.split("/")[2]
     assert "tile %s of pass %s was lost by 3 workers" % (tile, pass_index) in st["error"], st["error"]
-    # The last worker is free for the next job.
-    survivor = [w for w in workers if w.alive()]
-    assert len(survivor) == 1, [w.id for w in workers if w.alive()]
+    # The fourth worker is free for the next job.
     small = dict(scene=spec["scene"], **f.FARM_SHORT)
     finish_same_bits(c, c.submit(small)["id"], small, "job after a failed one", timeout=120)
 
