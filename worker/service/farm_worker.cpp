@@ -120,9 +120,7 @@ class FarmWorker {
           changed_.notify_all();
           continue;
         }
-        current_ = held.entryId;
-        currentJob_ = held.task.job_id();
-        busyTask_ = held.task.task_id();
+        current_ = &held;
         cancelCurrent_ = false;
       }
       changed_.notify_all();  // room for the fetcher to fetch the next one
@@ -133,26 +131,34 @@ class FarmWorker {
         rendered = runner_.run(held.task, cancelCurrent_, *out.mutable_result());
         if (rendered) out.mutable_result()->set_worker_id(id_);
       } catch (const std::exception& e) {
-        out.clear_result();
-        auto* failure = out.mutable_failure();
-        failure->set_task_id(held.task.task_id());
-        failure->set_job_id(held.task.job_id());
-        failure->set_worker_id(id_);
-        failure->set_message(e.what());
+        out = failure(held.task, e.what());
         rendered = true;
       }
       Outgoing o{held.entryId, ""};
       if (rendered) out.SerializeToString(&o.message);  // else canceled while rendering: just acknowledge
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        outbox_.push_back(std::move(o));
-        current_.clear();
-        currentJob_.clear();
-        busyTask_.clear();
-        ++tasksDone_;
-      }
-      changed_.notify_all();
+      finishCurrent(std::move(o));
     }
+  }
+
+  proto::WorkerToServer failure(const proto::RenderTask& task, const std::string& message) const {
+    proto::WorkerToServer m;
+    auto* f = m.mutable_failure();
+    f->set_task_id(task.task_id());
+    f->set_job_id(task.job_id());
+    f->set_worker_id(id_);
+    f->set_message(message);
+    return m;
+  }
+
+  // The render thread is done with current_: its answer goes to the keeper.
+  void finishCurrent(Outgoing answer) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      outbox_.push_back(std::move(answer));
+      current_ = nullptr;
+      ++tasksDone_;
+    }
+    changed_.notify_all();
   }
 
   // A task that kills or stalls every worker that renders it would go round
@@ -167,28 +173,16 @@ class FarmWorker {
       const std::string key = "tessera:restarts:" + held.entryId;
       restarts = restarts_->command({"INCR", key}).integer;
       restarts_->command({"EXPIRE", key, "86400"});
-    } catch (const redis::Error& e) {
+    } catch (const redis::Error&) {
       restarts_.reset();  // render it anyway: a lost count only delays the verdict
     }
     if (restarts < kMaxRestarts) return false;
-    proto::WorkerToServer f;
-    auto* failure = f.mutable_failure();
-    failure->set_task_id(held.task.task_id());
-    failure->set_job_id(held.task.job_id());
-    failure->set_worker_id(id_);
-    failure->set_message("tile " + std::to_string(held.task.tile_index()) + " of pass " +
-                         std::to_string(held.task.pass_index()) + " was lost by " + std::to_string(restarts) +
-                         " workers that rendered it (killed or stalled); the scene may crash the renderer");
     Outgoing o{held.entryId, ""};
-    f.SerializeToString(&o.message);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      outbox_.push_back(std::move(o));
-      current_.clear();
-      currentJob_.clear();
-      busyTask_.clear();
-    }
-    changed_.notify_all();
+    failure(held.task, "tile " + std::to_string(held.task.tile_index()) + " of pass " +
+                           std::to_string(held.task.pass_index()) + " was lost by " + std::to_string(restarts) +
+                           " workers that rendered it (killed or stalled); the scene may crash the renderer")
+        .SerializeToString(&o.message);
+    finishCurrent(std::move(o));
     return true;
   }
 
@@ -250,7 +244,7 @@ class FarmWorker {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       // Our own task back from XAUTOCLAIM (the keeper was slower than a lease): it is in hand already.
-      if (entryId == current_ ||
+      if ((current_ && entryId == current_->entryId) ||
           std::any_of(ready_.begin(), ready_.end(), [&](const HeldTask& h) { return h.entryId == entryId; }) ||
           std::any_of(outbox_.begin(), outbox_.end(), [&](const Outgoing& o) { return o.entryId == entryId; }))
         return;
@@ -292,9 +286,9 @@ class FarmWorker {
         renew = now >= nextRenew;
         poll = now >= nextCancelPoll;
         if (renew || poll) {
-          if (!current_.empty()) {
-            held.push_back(current_);
-            jobs.push_back(currentJob_);
+          if (current_) {
+            held.push_back(current_->entryId);
+            jobs.push_back(current_->task.job_id());
           }
           for (const HeldTask& h : ready_) {
             held.push_back(h.entryId);
@@ -348,7 +342,7 @@ class FarmWorker {
       std::lock_guard<std::mutex> lock(mutex_);
       canceledJobs_.insert(jobs.begin(), jobs.end());
       if (!alsoAcknowledge.empty()) outbox_.push_back({alsoAcknowledge, ""});
-      if (jobs.count(currentJob_)) cancelCurrent_ = true;
+      if (current_ && jobs.count(current_->task.job_id())) cancelCurrent_ = true;
       for (auto it = ready_.begin(); it != ready_.end();) {
         if (jobs.count(it->task.job_id())) {
           outbox_.push_back({it->entryId, ""});
@@ -377,7 +371,7 @@ class FarmWorker {
         hb.set_tasks_reclaimed(reclaimed_);
         {
           std::lock_guard<std::mutex> lock(mutex_);
-          hb.set_busy_task_id(busyTask_);
+          if (current_) hb.set_busy_task_id(current_->task.task_id());
           hb.set_tasks_done(tasksDone_);
         }
         std::string bytes;
@@ -403,7 +397,7 @@ class FarmWorker {
   std::mutex mutex_;
   std::condition_variable changed_;  // any of the below changed
   std::deque<HeldTask> ready_;       // fetched, waiting for the render thread
-  std::string current_, currentJob_, busyTask_;
+  const HeldTask* current_ = nullptr;  // the render thread's, while it renders
   std::atomic<bool> cancelCurrent_{false};
   std::deque<Outgoing> outbox_;
   std::set<std::string> canceledJobs_;
