@@ -148,20 +148,14 @@ class Mitsuba:
         return info
 
 
-def pick_variant(requested, xml, env, scratch):
-    """llvm_ad_rgb if a tiny render works with it, else scalar_rgb (with the reason)."""
-    candidates = ["llvm_ad_rgb", "scalar_rgb"] if requested == "auto" else [requested]
-    reasons = []
-    for v in candidates:
-        try:
-            Mitsuba(xml, 16, 16, v, env).render(os.path.join(scratch, "probe_%s.exr" % v), 1, 0)
-            return v, reasons
-        except (RuntimeError, ValueError) as e:
-            lines = [l.strip() for l in str(e).splitlines() if l.strip()]
-            errors = [l for l in lines if re.search(r"error|exception|cannot|could not", l, re.I)]
-            reasons.append("%s failed: %s" % (v, " | ".join(errors[:2] or lines[-3:])[:600]))
-            log("note: " + reasons[-1])
-    raise RuntimeError("no Mitsuba variant works: " + "; ".join(reasons))
+def check_variant(variant, xml, env, scratch):
+    """Raises RuntimeError, with the reason in a line, if a tiny render fails with `variant`."""
+    try:
+        Mitsuba(xml, 16, 16, variant, env).render(os.path.join(scratch, "probe_%s.exr" % variant), 1, 0)
+    except (RuntimeError, ValueError) as e:
+        lines = [l.strip() for l in str(e).splitlines() if l.strip()]
+        errors = [l for l in lines if re.search(r"error|exception|cannot|could not", l, re.I)]
+        raise RuntimeError("%s failed: %s" % (variant, " | ".join(errors[:2] or lines[-3:])[:600]))
 
 
 # -- references ---------------------------------------------------------------
@@ -172,12 +166,20 @@ def file_digest(path):
     return h.hexdigest()[:12]
 
 
+def reference_files(refs, key, use_cache):
+    """(mean.exr, variance.npy, meta.json) paths of a reference, and its
+    (mean, variance, meta) when cached."""
+    paths = os.path.join(refs, key + ".exr"), os.path.join(refs, key + "_var.npy"), os.path.join(refs, key + ".json")
+    if use_cache and all(os.path.exists(p) for p in paths):
+        log("  cached: %s" % paths[0])
+        return paths, (read_exr(paths[0]), np.load(paths[1]), json.load(open(paths[2])))
+    return paths, None
+
+
 def tessera_reference(t, refs, key, ref_spp, pass_spp, use_cache):
-    mean_path, var_path = os.path.join(refs, key + ".exr"), os.path.join(refs, key + "_var.npy")
-    meta_path = os.path.join(refs, key + ".json")
-    if use_cache and all(os.path.exists(p) for p in (mean_path, var_path, meta_path)):
-        log("  cached: %s" % mean_path)
-        return read_exr(mean_path), np.load(var_path), json.load(open(meta_path))
+    (mean_path, var_path, meta_path), cached = reference_files(refs, key, use_cache)
+    if cached:
+        return cached
     passes = max(2, ref_spp // pass_spp)
     mean = m2 = None
     tmp = os.path.join(refs, key + "_pass.exr")
@@ -201,11 +203,9 @@ def tessera_reference(t, refs, key, ref_spp, pass_spp, use_cache):
 
 
 def mitsuba_reference(m, refs, key, ref_spp, pass_spp, use_cache):
-    mean_path, var_path = os.path.join(refs, key + ".exr"), os.path.join(refs, key + "_var.npy")
-    meta_path = os.path.join(refs, key + ".json")
-    if use_cache and all(os.path.exists(p) for p in (mean_path, var_path, meta_path)):
-        log("  cached: %s" % mean_path)
-        return read_exr(mean_path), np.load(var_path), json.load(open(meta_path))
+    (mean_path, var_path, meta_path), cached = reference_files(refs, key, use_cache)
+    if cached:
+        return cached
     passes = max(2, ref_spp // pass_spp)
     info = m.render(mean_path, pass_spp, REF_SEED, passes=passes, variance=var_path)
     meta = {"spp": passes * pass_spp, "passes": passes, "sampler": "independent", "seconds": info["process_s"],
@@ -230,11 +230,19 @@ def timed_runs(render, repeat):
 
 def equal_time_spp(t_full, t_quarter, spp, budget):
     """Mitsuba's spp that takes `budget` seconds of process time, from a line
-    through its two timings (spp and spp/4): start-up plus a cost per sample."""
+    through its two timings (spp and spp/4): start-up plus a cost per sample.
+    Where the two timings differ by less than their noise (tiny renders that
+    are all start-up), the line says nothing: the whole time is taken as the
+    cost of the samples, which errs towards fewer spp, and never more than
+    16x spp."""
     quarter = max(1, spp // 4)
-    per_spp = max((t_full - t_quarter) / max(spp - quarter, 1), 1e-9)
-    startup = t_full - per_spp * spp
-    return max(1, int(round((budget - startup) / per_spp))), startup, per_spp
+    if t_full - t_quarter > 0.05 * t_full:
+        per_spp = (t_full - t_quarter) / max(spp - quarter, 1)
+        startup = t_full - per_spp * spp
+    else:
+        per_spp, startup = t_full / spp, 0.0
+    n = int(round((budget - startup) / per_spp))
+    return min(max(1, n), 16 * spp), startup, per_spp
 
 
 def compare_scene(sc, a, variants, env, scratch, refs, repeat, ref_spp, pass_spp):
@@ -450,7 +458,8 @@ def main():
     variants, notes = [], []
     for v in a.variants.split(","):
         try:
-            variants.append(pick_variant(v, os.path.join(scratch, "cornell", "scene.xml"), env, scratch)[0])
+            check_variant(v, os.path.join(scratch, "cornell", "scene.xml"), env, scratch)
+            variants.append(v)
         except RuntimeError as e:
             notes.append(str(e))
             log("note: variant %s left out: %s" % (v, e))
