@@ -178,6 +178,18 @@ class Client:
                 raise AssertionError("job %s has %d spp after %.0f s" % (job_id, st["samples_done"], timeout))
             time.sleep(0.005)
 
+    def wait_saved(self, job_id, at_least, timeout=60.0):
+        """Waits until the job's checkpoint on disk holds `at_least` spp
+        (checkpoints are written behind the film); returns the job status."""
+        deadline = time.time() + timeout
+        while True:
+            st = self.job(job_id)
+            if st["samples_saved"] >= at_least:
+                return st
+            if time.time() > deadline:
+                raise AssertionError("no checkpoint of %d spp after %.0f s: %s" % (at_least, timeout, st))
+            time.sleep(0.005)
+
     def exr_bytes(self, job_id):
         r = self.get("/api/v1/jobs/%s/image.exr" % job_id)
         assert r.status == 200, r

@@ -66,12 +66,8 @@ def test_server_kill9_and_restart_resumes(start_server):
     spec = dict(scene=scene, **t.LONG)
     job = c.submit(spec)["id"]
     c.wait_samples(job, 4)
-    # Checkpoints are written behind the film: wait for one on disk (the
-    # writer keeps order, so the finished job's files are there too).
-    deadline = time.time() + 60
-    while (before := c.job(job))["samples_saved"] < 4:
-        assert time.time() < deadline, "no checkpoint written: %s" % before
-        time.sleep(0.005)
+    # The store writes in order: with this checkpoint on disk, the finished job's files are there too.
+    before = c.wait_saved(job, 4)
     first.kill()  # SIGKILL: no chance to save anything more
     assert before["state"] == "running" and before["samples_done"] < 128, before
     assert before["samples_saved"] <= before["samples_done"], before

@@ -79,6 +79,19 @@ def farm(request):
     fm.close(passed)
 
 
+def long_job_on_workers(farm, count, samples=2):
+    """A server and `count` farm workers running a FARM_LONG job that has
+    `samples` spp done: (client, workers, spec, job id)."""
+    s = farm.start_server()
+    c = s.client
+    workers = [farm.add_worker(s) for _ in range(count)]
+    farm.wait_workers(c, [w.id for w in workers])
+    spec = dict(scene=c.scene_id(), **f.FARM_LONG)
+    job = c.submit(spec)["id"]
+    c.wait_samples(job, samples)
+    return c, workers, spec, job
+
+
 def held_task(farm, workers, timeout=30.0):
     """Stops (SIGSTOP) a worker that holds a task entry, and returns (entry, worker)
     once that entry has stayed unacknowledged under it: it really was holding it."""
@@ -185,13 +198,7 @@ def test_server_local_workers_join_the_farm(farm):
 
 
 def test_worker_kill9_its_task_is_reclaimed_after_the_lease(farm):
-    s = farm.start_server()
-    c = s.client
-    workers = [farm.add_worker(s) for _ in range(3)]
-    farm.wait_workers(c, [w.id for w in workers])
-    spec = dict(scene=c.scene_id(), **f.FARM_LONG)
-    job = c.submit(spec)["id"]
-    c.wait_samples(job, 2)
+    c, workers, spec, job = long_job_on_workers(farm, 3)
 
     entry, victim = held_task(farm, workers)
     killed_at = time.time()
@@ -206,13 +213,7 @@ def test_worker_kill9_its_task_is_reclaimed_after_the_lease(farm):
 
 
 def test_worker_sigstop_past_the_lease_duplicate_dropped(farm):
-    s = farm.start_server()
-    c = s.client
-    workers = [farm.add_worker(s) for _ in range(3)]
-    farm.wait_workers(c, [w.id for w in workers])
-    spec = dict(scene=c.scene_id(), **f.FARM_LONG)
-    job = c.submit(spec)["id"]
-    c.wait_samples(job, 2)
+    c, workers, spec, job = long_job_on_workers(farm, 3)
 
     entry, victim = held_task(farm, workers)  # SIGSTOPped, holding `entry`
     stopped_at = time.time()
@@ -316,7 +317,7 @@ def test_server_kill9_and_restart_mid_job(farm):
     spec = dict(scene=c.scene_id(), **f.FARM_LONG)
     job = c.submit(spec)["id"]
     c.wait_samples(job, 16)
-    before = f.wait_for("a checkpoint on disk", lambda: (st := c.job(job))["samples_saved"] >= 16 and st, 60, 0.005)
+    before = c.wait_saved(job, 16)
     first.kill()
     assert before["state"] == "running" and before["samples_done"] < spec["spp"], before
 
