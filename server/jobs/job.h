@@ -3,9 +3,9 @@
 // schedule, the Film that stitches the results, and what is in flight.
 #include <atomic>
 #include <chrono>
-#include <memory>
 #include <deque>
 #include <map>
+#include <memory>
 #include <set>
 #include <string>
 #include <utility>

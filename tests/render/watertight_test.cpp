@@ -7,7 +7,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <string>
 #include <utility>
 #include <vector>
 
@@ -19,12 +18,13 @@ namespace {
 struct Aim {
   const char* what;
   std::vector<vec3> points;
+  double allowedMisses;  // fraction of the rays
 };
 
 // Every vertex, every edge midpoint and every edge's 1/3 point of the
 // scene's triangles: where neighbours meet.
 std::vector<Aim> sharedFeatures(const Scene& scene) {
-  Aim vertices{"vertices", {}}, midpoints{"edge midpoints", {}}, thirds{"edge thirds", {}};
+  Aim vertices{"vertices", {}, 0.005}, midpoints{"edge midpoints", {}, 0.0}, thirds{"edge thirds", {}, 0.0};
   for (const Triangle& t : scene.triangles)
     for (int e = 0; e < 3; ++e) {
       const vec3 a = scene.positions[t.v[e]], b = scene.positions[t.v[(e + 1) % 3]];
@@ -50,7 +50,7 @@ void expectEveryRayHits(const Scene& scene, const vec3& eye, const char* shape) 
       if (!scene.intersect(eye, dir, std::numeric_limits<float>::infinity(), hit, rays)) ++misses;
       if (!scene.occluded(eye, dir, std::numeric_limits<float>::infinity(), rays)) ++misses;
     }
-    const size_t allowed = std::string(aim.what) == "vertices" ? aim.points.size() / 100 : 0;  // 0.5% of 2 rays each
+    const size_t allowed = size_t(aim.allowedMisses * double(2 * aim.points.size()));  // two rays per point
     EXPECT_LE(misses, allowed) << shape << ": " << misses << " of " << 2 * aim.points.size()
                                << " rays aimed at its " << aim.what << " went through it";
   }
