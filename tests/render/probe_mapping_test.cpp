@@ -272,7 +272,8 @@ void expectCameraRaysSeeContractTexels(const MappingCase& c, float rotationDeg) 
         if (c.mapping == ProbeMapping::Angular && worldToProbe(w, rotationDeg).z > 0.995) continue;  // the singular back point
         int tx, ty;
         if (!contractTexel(c, w, rotationDeg, tx, ty, 0.01)) continue;
-        Sampler sampler(SamplerKind::Independent, 1, 0, 0);
+        const PixelSampler pixel(SamplerKind::Independent, 1, 0);
+        Sampler sampler(pixel, 0);
         PathCounters counters;
         const Color L = pathRadiance(*scene, IntegratorSettings{}, ray, sampler, counters);
         ++checked;

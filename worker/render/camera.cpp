@@ -41,12 +41,10 @@ Camera Camera::framing(const vec3& lo, const vec3& hi, float aspect) {
   return c;
 }
 
-Ray Camera::generateRay(float x, float y, int width, int height) const {
+ImagePlane Camera::imagePlane(int width, int height) const {
   const float tanHalf = std::tan(0.5f * yfov);
   const float aspect = float(width) / float(height);
-  const float sx = (2.0f * x / float(width) - 1.0f) * tanHalf * aspect;
-  const float sy = (1.0f - 2.0f * y / float(height)) * tanHalf;
-  return Ray{position, glm::normalize(forward + sx * right + sy * up)};
+  return ImagePlane{position, right, up, forward, tanHalf * aspect, tanHalf, 1.0f / float(width), 1.0f / float(height)};
 }
 
 }  // namespace tessera

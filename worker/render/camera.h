@@ -10,6 +10,20 @@ struct Ray {
   vec3 direction;  // unit length
 };
 
+// A camera's rays for one image size, with the per-image constants worked out
+// once: the loop over pixels calls ray() for every sample.
+struct ImagePlane {
+  vec3 position, right, up, forward;
+  float xScale, yScale;  // tan(yfov / 2) * aspect, tan(yfov / 2)
+  float invWidth, invHeight;
+
+  Ray ray(float x, float y) const {
+    const float sx = (2.0f * x * invWidth - 1.0f) * xScale;
+    const float sy = (1.0f - 2.0f * y * invHeight) * yScale;
+    return Ray{position, glm::normalize(forward + sx * right + sy * up)};
+  }
+};
+
 struct Camera {
   vec3 position{0.0f};
   vec3 right{1, 0, 0}, up{0, 1, 0}, forward{0, 0, -1};  // orthonormal; looks along forward
@@ -22,7 +36,8 @@ struct Camera {
   // Looks along -Z at the bounding sphere of [lo, hi] so that it fills the view.
   static Camera framing(const vec3& lo, const vec3& hi, float aspect);
 
-  Ray generateRay(float x, float y, int width, int height) const;
+  ImagePlane imagePlane(int width, int height) const;
+  Ray generateRay(float x, float y, int width, int height) const { return imagePlane(width, height).ray(x, y); }
 };
 
 }  // namespace tessera

@@ -120,12 +120,20 @@ void Environment::texelOf(vec2 st, int& x, int& y) const {
   y = std::clamp(int(std::floor(st.y * height_)), 0, height_ - 1);
 }
 
-Color Environment::eval(const vec3& worldDirection) const {
+Color Environment::eval(const vec3& worldDirection) const { return lookup(worldDirection).radiance; }
+
+float Environment::pdf(const vec3& worldDirection) const { return lookup(worldDirection).pdf; }
+
+Environment::Lookup Environment::lookup(const vec3& worldDirection) const {
   const vec2 st = directionToImage(mapping_, toProbe(worldDirection));
-  if (mapping_ == ProbeMapping::Angular && imageJacobian(mapping_, st) <= 0.0f) return Color(0.0f);
   int x, y;
   texelOf(st, x, y);
-  return texel(x, y);
+  const float pmf = integratedLuminance_ > 0.0f ? distribution_.pmf(size_t(x), size_t(y)) : 0.0f;
+  if (mapping_ == ProbeMapping::LatLong)
+    return Lookup{texel(x, y), pmf > 0.0f ? pmf / latlongTexelSolidAngle(y) : 0.0f};
+  const float j = imageJacobian(mapping_, st);
+  if (j <= 0.0f) return Lookup{Color(0.0f), 0.0f};  // outside the disk
+  return Lookup{texel(x, y), pmf > 0.0f ? pmf * float(width_) * float(height_) / j : 0.0f};
 }
 
 std::optional<EnvironmentSample> Environment::sample(vec2 u) const {
@@ -151,18 +159,6 @@ std::optional<EnvironmentSample> Environment::sample(vec2 u) const {
   }
   if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
   return EnvironmentSample{toWorld(local), texel(int(cell.col), int(cell.row)), pdf};
-}
-
-float Environment::pdf(const vec3& worldDirection) const {
-  if (integratedLuminance_ <= 0.0f) return 0.0f;
-  const vec2 st = directionToImage(mapping_, toProbe(worldDirection));
-  int x, y;
-  texelOf(st, x, y);
-  const float pmf = distribution_.pmf(size_t(x), size_t(y));
-  if (pmf <= 0.0f) return 0.0f;
-  if (mapping_ == ProbeMapping::LatLong) return pmf / latlongTexelSolidAngle(y);
-  const float j = imageJacobian(mapping_, st);
-  return j > 0.0f ? pmf * float(width_) * float(height_) / j : 0.0f;
 }
 
 }  // namespace tessera

@@ -40,6 +40,12 @@ class Environment {
   Color eval(const vec3& worldDirection) const;
   std::optional<EnvironmentSample> sample(vec2 u) const;
   float pdf(const vec3& worldDirection) const;
+  // eval and pdf of one direction, mapped to the image once.
+  struct Lookup {
+    Color radiance;
+    float pdf;
+  };
+  Lookup lookup(const vec3& worldDirection) const;
 
   // ∫ luminance(L) dω, the environment's share in light selection.
   float integratedLuminance() const { return integratedLuminance_; }

@@ -77,10 +77,10 @@ Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const
     if (!scene.intersect(origin, dir, kInfinity, hit, counters.rays)) {
       // Escaped: the environment (seed item 1, "no hit -> S += T Lenv(w)").
       if (scene.environment) {
-        const Color le = scene.environment->eval(dir);
-        if (!isBlack(le)) {
-          const float w = emissionWeight(fromCamera ? 0.0f : lights.pdfEnvironment(scene, dir));
-          radiance += throughput * le * w;
+        const Environment::Lookup env = scene.environment->lookup(dir);
+        if (!isBlack(env.radiance)) {
+          const float w = emissionWeight(fromCamera ? 0.0f : lights.selectionProbabilityOfEnvironment() * env.pdf);
+          radiance += throughput * env.radiance * w;
         }
       }
       break;
@@ -121,13 +121,13 @@ Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const
     if (sampleLights) {
       const std::optional<LightSample> ls = lights.sample(scene, hit.p, uChoice.x, uLightPoint);
       if (ls && glm::dot(ng, ls->wi) > 0.0f) {
-        const Color f = evalPhong(brdf, ns, wo, ls->wi);
-        if (!isBlack(f) && visible(scene, spawnOrigin, *ls, counters.rays)) {
+        const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
+        if (!isBlack(fr.f) && visible(scene, spawnOrigin, *ls, counters.rays)) {
           // Delta lights: light sampling is the only technique, weight 1.
           float w = 1.0f;
           if (!ls->isDelta && settings.strategy == Strategy::Mis)
-            w = misWeight(settings.heuristic, ls->pdf, rho * pdfPhong(brdf, ns, wo, ls->wi));
-          radiance += throughput * f * ls->Li * (glm::dot(ns, ls->wi) * w / ls->pdf);
+            w = misWeight(settings.heuristic, ls->pdf, rho * fr.pdf);
+          radiance += throughput * fr.f * ls->Li * (glm::dot(ns, ls->wi) * w / ls->pdf);
         }
       }
     }

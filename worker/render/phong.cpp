@@ -43,29 +43,38 @@ bool PhongBrdf::enforceEnergyConservation() {
   return changed;
 }
 
-Color evalPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi) {
+PhongEval evalPhongWithPdf(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi) {
+  const LobeProbabilities p = lobeProbabilities(brdf);
   const float cosI = glm::dot(n, wi), cosO = glm::dot(n, wo);
-  if (cosI <= 0.0f || cosO <= 0.0f) return Color(0.0f);
-  Color f = brdf.kd * kInvPi;
-  if (!isBlack(brdf.ks)) {
-    const float cosAlpha = cosToMirror(n, wo, wi);
-    f += brdf.ks * ((brdf.exponent + 2.0f) / kTwoPi * powCos(cosAlpha, brdf.exponent));
-  }
-  return f;
+  // cos^e(alpha), shared by the glossy term of fr and the glossy lobe's pdf.
+  const float lobe = p.glossy > 0.0f ? powCos(cosToMirror(n, wo, wi), brdf.exponent) : 0.0f;
+  PhongEval r;
+  r.pdf = p.diffuse * cosineHemispherePdf(cosI) + p.glossy * ((brdf.exponent + 1.0f) / kTwoPi * lobe);
+  r.f = Color(0.0f);
+  if (cosI > 0.0f && cosO > 0.0f) r.f = brdf.kd * kInvPi + brdf.ks * ((brdf.exponent + 2.0f) / kTwoPi * lobe);
+  return r;
+}
+
+Color evalPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi) {
+  return evalPhongWithPdf(brdf, n, wo, wi).f;
 }
 
 float pdfPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi) {
-  const LobeProbabilities p = lobeProbabilities(brdf);
-  float pdf = 0.0f;
-  if (p.diffuse > 0.0f) pdf += p.diffuse * cosineHemispherePdf(glm::dot(n, wi));
-  if (p.glossy > 0.0f) pdf += p.glossy * phongLobePdf(cosToMirror(n, wo, wi), brdf.exponent);
-  return pdf;
+  return evalPhongWithPdf(brdf, n, wo, wi).pdf;
 }
 
 std::optional<BrdfSample> samplePhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, float uLobe,
                                       vec2 u) {
   const LobeProbabilities p = lobeProbabilities(brdf);
   if (p.diffuse + p.glossy <= 0.0f || glm::dot(n, wo) <= 0.0f) return std::nullopt;
+
+  if (p.glossy <= 0.0f) {
+    // Lambertian: fr cos / pdf = (kd / pi) cos / (cos / pi) = kd exactly.
+    const vec3 wi = Frame(n).toWorld(squareToCosineHemisphere(u));
+    const float cosI = glm::dot(n, wi);
+    if (!(cosI > 0.0f)) return std::nullopt;
+    return BrdfSample{wi, brdf.kd, cosineHemispherePdf(cosI)};
+  }
 
   vec3 wi;
   if (uLobe < p.diffuse) {
@@ -76,9 +85,9 @@ std::optional<BrdfSample> samplePhong(const PhongBrdf& brdf, const vec3& n, cons
   const float cosI = glm::dot(n, wi);
   if (cosI <= 0.0f) return std::nullopt;  // below the surface: fr = 0, the sample is wasted
 
-  const float pdf = pdfPhong(brdf, n, wo, wi);
-  if (!(pdf > 0.0f)) return std::nullopt;
-  return BrdfSample{wi, evalPhong(brdf, n, wo, wi) * (cosI / pdf), pdf};
+  const PhongEval e = evalPhongWithPdf(brdf, n, wo, wi);
+  if (!(e.pdf > 0.0f)) return std::nullopt;
+  return BrdfSample{wi, e.f * (cosI / e.pdf), e.pdf};
 }
 
 float phongReflectance(const PhongBrdf& brdf) {

@@ -38,6 +38,13 @@ Color evalPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3
 // samplePhong then rejects: such a sample is wasted, not redrawn).
 float pdfPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi);
 
+// Both of the above for one direction: they share cos^e(alpha), the costly part.
+struct PhongEval {
+  Color f;
+  float pdf;
+};
+PhongEval evalPhongWithPdf(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi);
+
 // uLobe picks the lobe, u the direction. nullopt: the surface absorbs or the
 // proposed direction is below the surface.
 std::optional<BrdfSample> samplePhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, float uLobe,

@@ -15,14 +15,16 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   out.samples = samples;
   out.sum.assign(rect.pixelCount() * 3, 0.0);
   out.sumSquares.assign(out.sum.size(), 0.0);
+  const ImagePlane plane = camera.imagePlane(settings.width, settings.height);
   for (int y = rect.y0; y < rect.y1; ++y)
     for (int x = rect.x0; x < rect.x1; ++x) {
       const uint32_t pixel = uint32_t(y) * uint32_t(settings.width) + uint32_t(x);
       const size_t o = (size_t(y - rect.y0) * rect.width() + (x - rect.x0)) * 3;
+      const PixelSampler pixelSampler(settings.sampler, settings.seed, pixel);
       for (uint32_t s = samples.begin; s < samples.end; ++s) {
-        Sampler sampler(settings.sampler, settings.seed, pixel, s);
+        Sampler sampler(pixelSampler, s);
         const vec2 jitter = sampler.get2D();
-        const Ray ray = camera.generateRay(float(x) + jitter.x, float(y) + jitter.y, settings.width, settings.height);
+        const Ray ray = plane.ray(float(x) + jitter.x, float(y) + jitter.y);
         const Color L = pathRadiance(scene, settings.integrator, ray, sampler, out.counters);
         if (!isFinite(L)) {
           ++out.nonFinite;  // a bug to find, never accumulated

@@ -23,9 +23,6 @@ uint32_t laineKarrasPermutation(uint32_t x, uint32_t seed) {
   return x;
 }
 
-uint32_t nestedUniformScramble(uint32_t x, uint32_t seed) {
-  return reverseBits(laineKarrasPermutation(reverseBits(x), seed));
-}
 
 // Second Sobol dimension: direction numbers v_k = v_{k-1} ^ (v_{k-1} >> 1)
 // (the Pascal matrix mod 2); the first dimension is the van der Corput
@@ -56,30 +53,40 @@ uint32_t reversedSobolDimension1(uint32_t index) {
 
 }  // namespace
 
-// Camera pair + 2 vertices x 4 pairs.
-constexpr uint32_t kSobolPairs = 9;
-
-uint64_t Sampler::pixelKey(uint64_t seed, uint32_t pixelIndex) {
-  return mix64(mix64(seed) ^ (uint64_t(pixelIndex) * 0xd6e8feb86659fd93ull + 0x2545f4914f6cdd1dull));
+PixelSampler::PixelSampler(SamplerKind kind, uint64_t seed, uint32_t pixelIndex)
+    : kind_(kind), key_(mix64(mix64(seed) ^ (uint64_t(pixelIndex) * 0xd6e8feb86659fd93ull + 0x2545f4914f6cdd1dull))) {
+  if (kind == SamplerKind::Independent) return;  // only the key is used
+  for (uint32_t pair = 0; pair < kSobolPairs; ++pair) {
+    const uint64_t h0 = mix64(key_ ^ (uint64_t(pair) * 0x9e3779b97f4a7c15ull));
+    const uint64_t h1 = mix64(h0 ^ 0x6a09e667f3bcc909ull);
+    pairs_[pair] = {uint32_t(h0), uint32_t(h0 >> 32), uint32_t(h1)};
+  }
 }
+
+Sampler::Sampler(const PixelSampler& pixel, uint32_t sampleIndex)
+    : pixel_(pixel), sampleIndex_(sampleIndex), reversedSampleIndex_(reverseBits(sampleIndex)) {}
 
 vec2 Sampler::pairAt(uint32_t pairIndex) const {
   // Past the first pairs (pixel jitter, the first vertices' light, lobe and
   // direction choices) stratification no longer pays for itself: deep bounces
   // use the cheaper independent hash.
-  if (kind_ == SamplerKind::Independent || pairIndex >= kSobolPairs) {
-    const uint64_t h = mix64(key_ ^ mix64((uint64_t(sampleIndex_) << 32) | pairIndex));
+  if (pixel_.kind_ == SamplerKind::Independent || pairIndex >= kSobolPairs) {
+    // splitmix64: state key + i * gamma, with i = (pair, sample) as one 64-bit
+    // counter whose low half is the sample, so consecutive samples are
+    // consecutive states (a gamma with 32 low zero bits would correlate them).
+    const uint64_t counter = (uint64_t(pairIndex) << 32) | sampleIndex_;
+    const uint64_t h = mix64(pixel_.key_ + counter * 0x9e3779b97f4a7c15ull);
     return vec2(toUnitFloat(uint32_t(h)), toUnitFloat(uint32_t(h >> 32)));
   }
-  // Shuffle the sample index per (pixel, pair) so pairs are decorrelated, then
-  // Owen-scramble each coordinate with its own seed:
+  // Shuffle the sample index per (pixel, pair) so pairs are decorrelated,
+  //   i' = NUS(i) = reverseBits(LK(reverseBits(i))),
+  // then Owen-scramble (NUS) each coordinate with its own seed:
   //   x = NUS(reverseBits(i')) = reverseBits(LK(i')),
   //   y = NUS(sobol1(i'))      = reverseBits(LK(reversed sobol1(i'))).
-  const uint64_t h0 = mix64(key_ ^ (uint64_t(pairIndex) * 0x9e3779b97f4a7c15ull));
-  const uint64_t h1 = mix64(h0 ^ 0x6a09e667f3bcc909ull);
-  const uint32_t shuffled = nestedUniformScramble(sampleIndex_, uint32_t(h0));
-  const uint32_t x = reverseBits(laineKarrasPermutation(shuffled, uint32_t(h0 >> 32)));
-  const uint32_t y = reverseBits(laineKarrasPermutation(reversedSobolDimension1(shuffled), uint32_t(h1)));
+  const PixelSampler::PairSeeds& seeds = pixel_.pairs_[pairIndex];
+  const uint32_t shuffled = reverseBits(laineKarrasPermutation(reversedSampleIndex_, seeds.shuffle));
+  const uint32_t x = reverseBits(laineKarrasPermutation(shuffled, seeds.scrambleX));
+  const uint32_t y = reverseBits(laineKarrasPermutation(reversedSobolDimension1(shuffled), seeds.scrambleY));
   return vec2(toUnitFloat(x), toUnitFloat(y));
 }
 
@@ -98,7 +105,8 @@ vec2 Sampler::get2D() {
 
 float Sampler::value(SamplerKind kind, uint64_t seed, uint32_t pixelIndex, uint32_t sampleIndex,
                      uint32_t dimension) {
-  Sampler s(kind, seed, pixelIndex, sampleIndex);
+  const PixelSampler pixel(kind, seed, pixelIndex);
+  const Sampler s(pixel, sampleIndex);
   const vec2 pair = s.pairAt(dimension / 2);
   return (dimension & 1u) ? pair.y : pair.x;
 }

@@ -19,10 +19,35 @@ namespace tessera {
 
 enum class SamplerKind { Sobol, Independent };
 
+// Pairs of dimensions drawn from scrambled Sobol points: the camera pair and
+// two vertices x 4 pairs. Deeper pairs use the cheaper independent hash.
+constexpr uint32_t kSobolPairs = 9;
+
+// What all samples of one pixel share: the pixel's hash key and the shuffle and
+// scramble seeds of its Sobol pairs. Hashed once per pixel rather than once per
+// pair per sample: a render loops over many samples of each pixel.
+class PixelSampler {
+ public:
+  PixelSampler(SamplerKind kind, uint64_t seed, uint32_t pixelIndex);
+
+  SamplerKind kind() const { return kind_; }
+
+ private:
+  friend class Sampler;
+  struct PairSeeds {
+    uint32_t shuffle, scrambleX, scrambleY;
+  };
+
+  SamplerKind kind_;
+  uint64_t key_;
+  PairSeeds pairs_[kSobolPairs];
+};
+
+// The sample values of one sample of a pixel, dimension after dimension. Holds
+// a reference: the PixelSampler must outlive it.
 class Sampler {
  public:
-  Sampler(SamplerKind kind, uint64_t seed, uint32_t pixelIndex, uint32_t sampleIndex)
-      : kind_(kind), key_(pixelKey(seed, pixelIndex)), sampleIndex_(sampleIndex) {}
+  Sampler(const PixelSampler& pixel, uint32_t sampleIndex);
 
   // Next dimension, in [0, 1).
   float get1D();
@@ -36,12 +61,11 @@ class Sampler {
                      uint32_t dimension);
 
  private:
-  static uint64_t pixelKey(uint64_t seed, uint32_t pixelIndex);
   vec2 pairAt(uint32_t pairIndex) const;
 
-  SamplerKind kind_;
-  uint64_t key_;
+  const PixelSampler& pixel_;
   uint32_t sampleIndex_;
+  uint32_t reversedSampleIndex_;  // the first step of every pair's shuffle
   uint32_t dimension_ = 0;
 };
 

@@ -137,6 +137,7 @@ bool Scene::occluded(const vec3& o, const vec3& d, float tMax, RayCounters& c) c
 
 vec2 Scene::insideTriangle(float b1, float b2) {
   constexpr float kInset = 1e-5f;
+  if (b1 >= kInset && b2 >= kInset && 1.0f - b1 - b2 >= kInset) return vec2(b1, b2);  // the usual case
   const float b0 = std::max(1.0f - b1 - b2, kInset);
   b1 = std::max(b1, kInset);
   b2 = std::max(b2, kInset);
