@@ -53,7 +53,7 @@ size_t Distribution1D::sample(float u, float* remapped) const {
   if (remapped) {
     const double width = cdf_[i + 1] - cdf_[i];
     double r = width > 0.0 ? (uu - cdf_[i]) / width : 0.0;
-    *remapped = float(std::min(std::max(r, 0.0), double(0x1.fffffep-1f)));
+    *remapped = float(std::min(std::max(r, 0.0), double(kOneMinusEpsilon)));
   }
   return i;
 }

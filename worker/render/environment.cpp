@@ -147,8 +147,11 @@ std::optional<EnvironmentSample> Environment::sample(vec2 u) const {
     const double cos0 = rowCos_[cell.row], cos1 = rowCos_[cell.row + 1];
     const double cosTheta = cos0 + (cos1 - cos0) * cell.offset.y;
     const double sinTheta = std::sqrt(std::max(0.0, 1.0 - cosTheta * cosTheta));
-    const double phi = (double(cell.col + cell.offset.x) / width_ - 0.5) * 2.0 * kPi;
-    local = vec3(float(sinTheta * std::sin(phi)), float(cosTheta), float(-sinTheta * std::cos(phi)));
+    // cos(theta) needs double near the poles; phi does not (float resolves a
+    // texel of a 2^20-wide probe), and float sincos is a third of the cost.
+    const float phi = ((float(cell.col) + cell.offset.x) / float(width_) - 0.5f) * kTwoPi;
+    const float sinPhi = std::sin(phi), cosPhi = std::cos(phi);
+    local = vec3(float(sinTheta) * sinPhi, float(cosTheta), -float(sinTheta) * cosPhi);
     pdf = cell.pmf / latlongTexelSolidAngle(int(cell.row));
   } else {
     const vec2 st((cell.col + cell.offset.x) / width_, (cell.row + cell.offset.y) / height_);

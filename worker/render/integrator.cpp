@@ -111,9 +111,8 @@ Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const
 
     // The same dimensions every vertex, whatever the strategy.
     const vec2 uLightPoint = sampler.get2D();
-    const vec2 uChoice = sampler.get2D();  // x: which light, y: which lobe
+    const vec2 uChoice = sampler.get2D();  // x: which light; y: survival, then which lobe
     const vec2 uDirection = sampler.get2D();
-    const float uSurvive = sampler.get2D().x;
 
     const vec3 spawnOrigin = offsetRayOrigin(hit.p, ng);
 
@@ -132,11 +131,14 @@ Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const
       }
     }
 
-    // Russian roulette: continue with probability rho.
-    if (uSurvive >= rho) break;
+    // Russian roulette: continue with probability rho. Given survival,
+    // uChoice.y / rho is again uniform in [0, 1) and independent of the
+    // decision, so it can pick the lobe: one dimension fewer per vertex.
+    if (uChoice.y >= rho) break;
+    const float uLobe = std::min(uChoice.y / rho, kOneMinusEpsilon);
 
     // Sample the BRDF for the continuation ray (shared by direct and indirect light).
-    const std::optional<BrdfSample> bs = samplePhong(brdf, ns, wo, uChoice.y, uDirection);
+    const std::optional<BrdfSample> bs = samplePhong(brdf, ns, wo, uLobe, uDirection);
     if (!bs || glm::dot(ng, bs->wi) <= 0.0f) break;  // wasted sample: fr = 0 below the surface
     throughput *= bs->weight / rho;
     brdfTechniquePdf = rho * bs->pdf;

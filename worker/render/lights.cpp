@@ -73,7 +73,7 @@ void LightSet::build(const Scene& scene) {
 
 std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u) const {
   if (entries_.empty()) return std::nullopt;
-  const size_t k = selection_.sample(uSelect);
+  const size_t k = entries_.size() == 1 ? 0 : selection_.sample(uSelect);
   const float pSelect = selection_.pmf(k);
   const Entry& e = entries_[k];
   LightSample s;

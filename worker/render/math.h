@@ -17,6 +17,8 @@ using Color = glm::vec3;  // linear RGB radiance or reflectance
 constexpr float kPi = 3.14159265358979323846f;
 constexpr float kInvPi = 1.0f / kPi;
 constexpr float kTwoPi = 2.0f * kPi;
+// The largest float below 1: where a rescaled uniform must stay in [0, 1).
+constexpr float kOneMinusEpsilon = 0x1.fffffep-1f;
 
 inline float luminance(const Color& c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 inline float maxComponent(const Color& c) { return std::max(c.r, std::max(c.g, c.b)); }

@@ -20,8 +20,9 @@ namespace tessera {
 enum class SamplerKind { Sobol, Independent };
 
 // Pairs of dimensions drawn from scrambled Sobol points: the camera pair and
-// two vertices x 4 pairs. Deeper pairs use the cheaper independent hash.
-constexpr uint32_t kSobolPairs = 9;
+// three vertices x 3 pairs (the integrator's light point, light and lobe
+// choice, direction). Deeper pairs use the cheaper independent hash.
+constexpr uint32_t kSobolPairs = 10;
 
 // What all samples of one pixel share: the pixel's hash key and the shuffle and
 // scramble seeds of its Sobol pairs. Hashed once per pixel rather than once per
