@@ -15,7 +15,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # sqrt and friends inline without the errno branch; nothing here reads errno after maths.
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
 
-# Every dependency is a Debian 12 package (see tools/debian-packages.txt).
+# Every dependency is a Debian 12 package (see docker/debian-packages.txt).
 find_package(PkgConfig REQUIRED)
 find_package(embree 3.13 REQUIRED)
 find_package(glm REQUIRED)

@@ -1,0 +1,102 @@
+// The Sobol sampler's promise: in every pixel, the first 2^m samples of each
+// of its first kSobolPairs dimension pairs form a (0, m, 2)-net, i.e. every
+// elementary box [a/2^i, (a+1)/2^i) x [b/2^j, (b+1)/2^j) with i + j = m holds
+// exactly one point. Owen scrambling and the per-pixel shuffle must keep that
+// (a wrong scramble, a shuffle that is not a bijection of each 2^m-block, or
+// a pair drawn twice from one dimension breaks it). Beyond the Sobol pairs
+// the values are hashed and must not be stratified: the same count test finds
+// empty boxes there, as i.i.d. points leave about 1/e of them empty.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "render/sampler.h"
+
+using namespace tessera;
+
+namespace {
+
+vec2 pairOf(SamplerKind kind, uint64_t seed, uint32_t pixel, uint32_t sample, uint32_t pairIndex) {
+  const PixelSampler px(kind, seed, pixel);
+  Sampler s(px, sample);
+  vec2 v(0.0f);
+  for (uint32_t p = 0; p <= pairIndex; ++p) v = s.get2D();
+  return v;
+}
+
+// Number of elementary boxes of shape 2^i x 2^(m-i) that do not hold exactly one point.
+int boxesOffByOne(const std::vector<vec2>& points, int m) {
+  int bad = 0;
+  for (int i = 0; i <= m; ++i) {
+    const uint32_t nx = 1u << i, ny = 1u << (m - i);
+    std::vector<int> count(size_t(nx) * ny, 0);
+    for (const vec2& p : points) {
+      const uint32_t cx = uint32_t(p.x * float(nx)), cy = uint32_t(p.y * float(ny));
+      ++count[size_t(cy) * nx + cx];
+    }
+    for (int c : count) bad += c != 1;
+  }
+  return bad;
+}
+
+}  // namespace
+
+TEST(SobolSampler, EveryPairIsANetInEveryPixel) {
+  const int m = 8;  // 256 samples
+  for (uint32_t pixel : {0u, 1u, 77u, 65535u})
+    for (uint32_t pair = 0; pair < kSobolPairs; ++pair) {
+      std::vector<vec2> pts;
+      for (uint32_t s = 0; s < (1u << m); ++s) pts.push_back(pairOf(SamplerKind::Sobol, 7, pixel, s, pair));
+      EXPECT_EQ(boxesOffByOne(pts, m), 0) << "pixel " << pixel << " pair " << pair;
+      // Every power-of-two prefix too: a progressive pass ends on one.
+      for (int k = 1; k < m; ++k) {
+        const std::vector<vec2> prefix(pts.begin(), pts.begin() + (1 << k));
+        EXPECT_EQ(boxesOffByOne(prefix, k), 0) << "pixel " << pixel << " pair " << pair << " first " << (1 << k);
+      }
+    }
+}
+
+TEST(SobolSampler, SecondBlockIsANetToo) {
+  // Samples 256..511 (a later pass) are a net of their own.
+  const int m = 8;
+  for (uint32_t pair = 0; pair < kSobolPairs; ++pair) {
+    std::vector<vec2> pts;
+    for (uint32_t s = 256; s < 512; ++s) pts.push_back(pairOf(SamplerKind::Sobol, 3, 12, s, pair));
+    EXPECT_EQ(boxesOffByOne(pts, m), 0) << "pair " << pair;
+  }
+}
+
+TEST(SobolSampler, HashedPairsAndTheIndependentSamplerAreNotStratified) {
+  // 256 i.i.d. points in 256 boxes leave ~162 per shape without exactly one
+  // point (1 - 1/e of them); a net none.
+  const int m = 8;
+  for (SamplerKind kind : {SamplerKind::Sobol, SamplerKind::Independent}) {
+    const uint32_t pair = kind == SamplerKind::Sobol ? kSobolPairs : 0;
+    std::vector<vec2> pts;
+    for (uint32_t s = 0; s < (1u << m); ++s) pts.push_back(pairOf(kind, 7, 5, s, pair));
+    EXPECT_GT(boxesOffByOne(pts, m), 9 * 60) << (kind == SamplerKind::Sobol ? "hashed pair" : "independent");
+  }
+}
+
+TEST(SobolSampler, PixelsAreDecorrelated) {
+  // The same sample index in two pixels gives different points in each pair.
+  for (uint32_t pair = 0; pair < kSobolPairs + 2; ++pair) {
+    int same = 0;
+    for (uint32_t s = 0; s < 64; ++s)
+      same += pairOf(SamplerKind::Sobol, 7, 10, s, pair) == pairOf(SamplerKind::Sobol, 7, 11, s, pair);
+    EXPECT_EQ(same, 0) << "pair " << pair;
+  }
+}
+
+TEST(SobolSampler, ValueIsThePureFunctionTheSamplerWalks) {
+  for (SamplerKind kind : {SamplerKind::Sobol, SamplerKind::Independent}) {
+    const PixelSampler px(kind, 99, 1234);
+    Sampler s(px, 17);
+    for (uint32_t d = 0; d < 2 * (kSobolPairs + 3); d += 2) {
+      const vec2 v = s.get2D();
+      EXPECT_EQ(v.x, Sampler::value(kind, 99, 1234, 17, d));
+      EXPECT_EQ(v.y, Sampler::value(kind, 99, 1234, 17, d + 1));
+    }
+  }
+}
