@@ -11,8 +11,9 @@ RUN apt-get update \
 COPY . /src
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
  && cmake --build /build --target tessera-server tessera-worker web \
- && mkdir -p /opt/tessera/bin \
+ && mkdir -p /opt/tessera/bin /opt/tessera/lib \
  && cp /build/bin/tessera-server /build/bin/tessera-worker /opt/tessera/bin/ \
+ && cp /build/lib/libtessera_image_io.so /opt/tessera/lib/ \
  && cp -r /build/web /opt/tessera/web
 
 FROM debian:12-slim AS runtime

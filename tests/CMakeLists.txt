@@ -34,6 +34,8 @@ endfunction()
 
 tessera_test_folder(render)
 tessera_test_folder(cli)
+# The CLI tests read the worker's EXRs through OpenImageIO themselves.
+target_link_libraries(cli_tests PRIVATE PkgConfig::OIIO)
 
 # End-to-end tests (pytest): real tessera-server and worker processes over
 # real HTTP on loopback. One ctest entry per test file.

@@ -45,7 +45,16 @@ if(TESSERA_LTO)
   endif()
 endif()
 target_link_libraries(tessera_render PUBLIC tessera_film embree glm::glm TinyGLTF::TinyGLTF
-  TBB::tbb PkgConfig::OIIO Threads::Threads)
+  TBB::tbb Threads::Threads ${CMAKE_DL_LIBS})
+
+# Image reading through OpenImageIO, a module the render core loads on the
+# first image it reads (render/image_reader_module.h): BUILD/lib, found from
+# BUILD/bin. Every user of the render core gets it built.
+add_library(tessera_image_io MODULE render/oiio_image_reader.cpp)
+target_include_directories(tessera_image_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/render)
+target_link_libraries(tessera_image_io PRIVATE PkgConfig::OIIO)
+set_target_properties(tessera_image_io PROPERTIES CXX_VISIBILITY_PRESET hidden PREFIX "lib" OUTPUT_NAME tessera_image_io)
+add_dependencies(tessera_render tessera_image_io)
 
 # The worker side of the service: tasks in, tile results out.
 add_library(tessera_worker_service STATIC

@@ -19,7 +19,9 @@ import tessera_farm as f
 
 SOURCE_DIR = os.environ.get("TESSERA_SOURCE_DIR") or os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 DOCKER_DIR = os.path.join(SOURCE_DIR, "docker")
-BINARIES = {"tessera-server": t.SERVER_BIN, "tessera-worker": t.WORKER_BIN}
+BINARIES = {"tessera-server": t.SERVER_BIN, "tessera-worker": t.WORKER_BIN,
+            # the worker's image reader, loaded on the first image it reads
+            "libtessera_image_io.so": os.path.join(t.BIN_DIR, "..", "lib", "libtessera_image_io.so")}
 # Libraries that debian:12-slim already has.
 BASE_PACKAGES = {"libc6", "libstdc++6", "libgcc-s1", "zlib1g"}
 
@@ -414,3 +416,33 @@ def test_runtime_packages_cover_the_binaries_libraries():
     stages = dockerfile_stages()
     hc = stage_settings(stages, "server")["HEALTHCHECK"]
     assert "curl" not in hc or "curl" in second, "the healthcheck needs curl in the runtime image"
+
+
+def test_build_stage_install_reads_images(tmp_path):
+    """The build stage's mkdir/cp commands, replayed with /build -> this build and
+    /opt/tessera -> a temporary folder: the installed worker finds its image
+    module (lib/ beside bin/) and renders a scene with a probe."""
+    build_stage = next(s for s in dockerfile_stages() if s[0] == "build")
+    install = [cmd for word, arg in build_stage[2] if word == "RUN"
+               for cmd in shell_commands(arg) if cmd[0] in ("mkdir", "cp")]
+    assert any("libtessera_image_io.so" in " ".join(c) for c in install), "the build stage does not install the image module"
+    build = os.path.abspath(os.path.join(t.BIN_DIR, ".."))
+    opt = str(tmp_path / "opt")
+    for cmd in install:
+        argv = [a.replace("/opt/tessera", opt) if a.startswith("/opt/tessera") else
+                a.replace("/build", build, 1) if a.startswith("/build") else a for a in cmd]
+        subprocess.run(argv, check=True, timeout=60)
+    env = {k: v for k, v in os.environ.items() if k != "TESSERA_IMAGE_IO_MODULE"}
+    out = str(tmp_path / "probe.exr")
+    p = subprocess.run([os.path.join(opt, "bin", "tessera-worker"), "render", os.path.join(t.SCENES_DIR, "probe_scene.glb"),
+                        "--probe", os.path.join(t.SCENES_DIR, "sky.hdr"), "--width", "8", "--height", "8", "--spp", "1",
+                        "--quiet", "-o", out], capture_output=True, timeout=60, env=env)
+    assert p.returncode == 0, p.stderr.decode()
+    assert os.path.getsize(out) > 0
+    # Without the module, reading the probe fails with one clear line, exit 1 (not a bad input).
+    os.remove(os.path.join(opt, "lib", "libtessera_image_io.so"))
+    p = subprocess.run([os.path.join(opt, "bin", "tessera-worker"), "render", os.path.join(t.SCENES_DIR, "probe_scene.glb"),
+                        "--probe", os.path.join(t.SCENES_DIR, "sky.hdr"), "--width", "8", "--height", "8", "--spp", "1",
+                        "--quiet", "-o", out], capture_output=True, timeout=60, env=env)
+    err = p.stderr.decode()
+    assert p.returncode != 0 and "cannot load libtessera_image_io.so" in err, (p.returncode, err)

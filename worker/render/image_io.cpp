@@ -1,61 +1,86 @@
 #include "image_io.h"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+#include <limits.h>
+#include <unistd.h>
 
 #include <algorithm>
-#include <cmath>
-#include <memory>
+#include <cstdlib>
+#include <mutex>
+#include <stdexcept>
 
 #include "errors.h"
+#include "image_reader_module.h"
 
 namespace tessera {
 
 namespace {
 
-FloatImage readFrom(OIIO::ImageInput& in, const std::string& source) {
-  const OIIO::ImageSpec& spec = in.spec();
-  const int64_t pixels = int64_t(spec.width) * spec.height;
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-    throw InputError(source, "image has no pixels");
-  if (pixels > (int64_t(1) << 28) || spec.depth > 1)
-    throw InputError(source, "image too large (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ")");
-  FloatImage img;
-  img.width = spec.width;
-  img.height = spec.height;
-  img.channels = spec.nchannels;
-  img.pixels.resize(size_t(pixels) * spec.nchannels);
-  if (!in.read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
-    std::string err = in.geterror();
-    throw InputError(source, "cannot decode image: " + (err.empty() ? std::string("truncated or corrupt") : err));
-  }
-  return img;
+std::string executableDirectory() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  std::string path(buf, size_t(n));
+  const size_t slash = path.rfind('/');
+  return slash == std::string::npos ? "." : path.substr(0, slash);
+}
+
+// Where the module is looked for: $TESSERA_IMAGE_IO_MODULE alone when it is
+// set, else the lib/ folder beside the executable's bin/ (BUILD/lib,
+// /opt/tessera/lib), then beside the executable itself.
+std::vector<std::string> moduleCandidates() {
+  if (const char* env = std::getenv("TESSERA_IMAGE_IO_MODULE"); env && *env) return {env};
+  std::vector<std::string> c;
+  const std::string dir = executableDirectory();
+  c.push_back(dir + "/../lib/" + kImageReaderModuleFile);
+  c.push_back(dir + "/" + kImageReaderModuleFile);
+  return c;
+}
+
+const ImageReaderModule& imageReader() {
+  static const ImageReaderModule* module = nullptr;
+  static std::string failure;
+  static std::once_flag once;
+  std::call_once(once, [] {
+    std::string tried;
+    for (const std::string& path : moduleCandidates()) {
+      void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+      if (!handle) {
+        tried += "\n  " + path + ": " + dlerror();
+        continue;
+      }
+      using Entry = const ImageReaderModule* (*)();
+      if (auto entry = reinterpret_cast<Entry>(dlsym(handle, kImageReaderModuleSymbol))) {
+        module = entry();
+        return;  // stays loaded for the life of the process
+      }
+      tried += "\n  " + path + ": no " + kImageReaderModuleSymbol;
+      dlclose(handle);
+    }
+    failure = std::string("cannot load ") + kImageReaderModuleFile + ", which reads images (install it in the lib/ folder beside bin/, or name it in TESSERA_IMAGE_IO_MODULE); tried:" + tried;
+  });
+  if (!module) throw std::runtime_error(failure);
+  return *module;
+}
+
+FloatImage orThrow(ImageReadResult r, const std::string& source) {
+  if (!r.error.empty()) throw InputError(source, r.error);
+  return std::move(r.image);
 }
 
 }  // namespace
 
-FloatImage readImageFile(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) {
-    std::string err = OIIO::geterror();
-    throw InputError(path, "cannot open image: " + (err.empty() ? std::string("unknown format") : err));
-  }
-  return readFrom(*in, path);
-}
+FloatImage readImageFile(const std::string& path) { return orThrow(imageReader().readFile(path), path); }
 
 FloatImage readImageMemory(const std::vector<unsigned char>& bytes, const std::string& nameHint,
                            const std::string& source) {
-  OIIO::Filesystem::IOMemReader reader(bytes.data(), bytes.size());
-  auto in = OIIO::ImageInput::open(nameHint, nullptr, &reader);
-  if (!in) {
-    std::string err = OIIO::geterror();
-    throw InputError(source, "cannot open image: " + (err.empty() ? std::string("unknown format") : err));
-  }
-  return readFrom(*in, source);
+  return orThrow(imageReader().readMemory(bytes, nameHint), source);
 }
 
 bool isEightBitFormat(const std::string& nameHint) {
-  std::string ext = OIIO::Filesystem::extension(nameHint);
+  const size_t dot = nameHint.rfind('.'), slash = nameHint.rfind('/');
+  const bool hasExtension = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  std::string ext = hasExtension ? nameHint.substr(dot) : std::string();
   std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
 }

@@ -1,0 +1,33 @@
+#pragma once
+// The boundary between the render core and libtessera_image_io.so, the module
+// that reads images through OpenImageIO. OpenImageIO drags in some 260 shared
+// libraries whose symbol binding costs every process 0.2 s at start-up (60%
+// of it in the dynamic linker): the render core loads the module on the
+// first image it reads, so a scene without textures or probe, the server's
+// validation children and most tests never pay for it.
+//
+// Both sides are built together by one compiler, so C++ types cross the
+// boundary; exceptions do not (errors come back as text).
+#include <string>
+#include <vector>
+
+#include "image_io.h"
+
+namespace tessera {
+
+struct ImageReadResult {
+  FloatImage image;
+  std::string error;  // empty: success
+};
+
+struct ImageReaderModule {
+  ImageReadResult (*readFile)(const std::string& path);
+  ImageReadResult (*readMemory)(const std::vector<unsigned char>& bytes, const std::string& nameHint);
+};
+
+}  // namespace tessera
+
+// The module's one exported symbol.
+extern "C" const tessera::ImageReaderModule* tessera_image_reader_module();
+constexpr const char* kImageReaderModuleSymbol = "tessera_image_reader_module";
+constexpr const char* kImageReaderModuleFile = "libtessera_image_io.so";
