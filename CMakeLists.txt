@@ -14,6 +14,10 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # sqrt and friends inline without the errno branch; nothing here reads errno after maths.
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
+# No fused multiply-adds the source did not write: where the target has FMA
+# (aarch64, -march=x86-64-v3) contraction depends on inlining, which differs
+# between binaries, and the same sample must give the same bits everywhere.
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 
 # Every dependency is a Debian 12 package (see docker/debian-packages.txt).
 find_package(PkgConfig REQUIRED)

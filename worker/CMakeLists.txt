@@ -33,7 +33,8 @@ target_include_directories(tessera_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Link-time optimisation inlines the sampler, the BRDF and the warps into the
 # integrator's loop across files: 4-7% fewer instructions per path, measured
 # with callgrind on the bundled scenes. It changes no result: without
-# -ffast-math or FMA contraction, inlining leaves every float operation as it was.
+# -ffast-math, and with -ffp-contract=off (top-level CMakeLists.txt), inlining
+# leaves every float operation as it was.
 option(TESSERA_LTO "Link-time optimisation of the render core" ON)
 if(TESSERA_LTO)
   include(CheckIPOSupported)

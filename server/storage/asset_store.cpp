@@ -42,10 +42,6 @@ std::string lower(std::string s) {
   return s;
 }
 
-bool endsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 std::string uniqueTempDir(const std::string& dataDir) {
   static std::atomic<unsigned> counter{0};
   const std::string dir = dataDir + "/tmp/upload-" + std::to_string(getpid()) + "-" + std::to_string(counter++);

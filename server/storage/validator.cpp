@@ -7,10 +7,12 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <thread>
 
 #include "files.h"
+#include "render/errors.h"  // the worker's exit statuses
 #include "service_error.h"
 
 namespace tessera {
@@ -58,6 +60,13 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
   if (WIFSIGNALED(status))
     throw unprocessable(displayName + ": the file crashed the parser (signal " + std::to_string(WTERMSIG(status)) +
                         "); it is rejected");
+  if (WIFEXITED(status) && WEXITSTATUS(status) == kExitInstallationError) {
+    // Not the upload's fault: the server's own install is incomplete. The log
+    // gets the details (paths), the client a 500 that says so.
+    std::fprintf(stderr, "tessera-server: validating %s: %s", displayName.c_str(), err.c_str());
+    throw ServiceError(500, "internal", "the server cannot validate " + displayName +
+                                            ": its installation is incomplete (see the server's log)");
+  }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     while (!err.empty() && (err.back() == '\n' || err.back() == '\r')) err.pop_back();
     const std::string prefix = "tessera-worker: ";

@@ -138,3 +138,24 @@ def test_upload_over_the_size_limit_is_413(start_server):
     # Under the limit still works.
     assert s.client.upload_scene(read_bytes(scene_path("cornell.glb")))["triangles"] == 36
     assert json.loads(s.client.get("/api/v1/jobs").body) == {"jobs": []}
+
+
+def test_probe_upload_on_a_broken_install_is_a_server_error(start_server, monkeypatch, tmp_path):
+    """Binaries copied without lib/libtessera_image_io.so: a probe upload is the
+    server's fault (500, told so, details in its log), not a rejected file (422),
+    and nothing is stored. Scenes without images still validate."""
+    import shutil
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    for name in ("tessera-server", "tessera-worker"):
+        shutil.copy2(os.path.join(t.BIN_DIR, name), bin_dir / name)
+    monkeypatch.setattr(t, "SERVER_BIN", str(bin_dir / "tessera-server"))
+    monkeypatch.delenv("TESSERA_IMAGE_IO_MODULE", raising=False)
+    s = start_server(workers=0)
+    err = assert_error(s.client.post("/api/v1/probes", read_bytes(scene_path("sky.hdr")), "application/octet-stream"),
+                       500, "internal")
+    assert "installation is incomplete" in err["message"], err
+    assert str(tmp_path) not in err["message"], "the client is not shown the server's paths: %s" % err
+    assert "cannot load libtessera_image_io.so" in s.log()
+    assert stored_ids(s, "probes") == []
+    assert s.client.upload_scene(read_bytes(scene_path("cornell.glb")))["triangles"] == 36

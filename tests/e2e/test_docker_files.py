@@ -439,10 +439,21 @@ def test_build_stage_install_reads_images(tmp_path):
                         "--quiet", "-o", out], capture_output=True, timeout=60, env=env)
     assert p.returncode == 0, p.stderr.decode()
     assert os.path.getsize(out) > 0
-    # Without the module, reading the probe fails with one clear line, exit 1 (not a bad input).
-    os.remove(os.path.join(opt, "lib", "libtessera_image_io.so"))
-    p = subprocess.run([os.path.join(opt, "bin", "tessera-worker"), "render", os.path.join(t.SCENES_DIR, "probe_scene.glb"),
-                        "--probe", os.path.join(t.SCENES_DIR, "sky.hdr"), "--width", "8", "--height", "8", "--spp", "1",
-                        "--quiet", "-o", out], capture_output=True, timeout=60, env=env)
+    # Moved elsewhere and named in TESSERA_IMAGE_IO_MODULE, it is found there.
+    moved = str(tmp_path / "elsewhere.so")
+    shutil.move(os.path.join(opt, "lib", "libtessera_image_io.so"), moved)
+    render = [os.path.join(opt, "bin", "tessera-worker"), "render", os.path.join(t.SCENES_DIR, "probe_scene.glb"),
+              "--probe", os.path.join(t.SCENES_DIR, "sky.hdr"), "--width", "8", "--height", "8", "--spp", "1",
+              "--quiet", "-o", out]
+    p = subprocess.run(render, capture_output=True, timeout=60, env=dict(env, TESSERA_IMAGE_IO_MODULE=moved))
+    assert p.returncode == 0, p.stderr.decode()
+    # Without it, reading the probe fails with one clear line and exit 3
+    # (a broken installation, not bad input: that is exit 2).
+    p = subprocess.run(render, capture_output=True, timeout=60, env=env)
     err = p.stderr.decode()
-    assert p.returncode != 0 and "cannot load libtessera_image_io.so" in err, (p.returncode, err)
+    assert p.returncode == 3, (p.returncode, err)
+    assert err.count("\n") == 1 and "broken installation: cannot load libtessera_image_io.so" in err, err
+    # A farm worker checks at start, before it takes any work.
+    p = subprocess.run([os.path.join(opt, "bin", "tessera-worker"), "--server", "http://127.0.0.1:9",
+                        "--queue", "redis://127.0.0.1:9"], capture_output=True, timeout=60, env=env)
+    assert p.returncode == 3 and "broken installation" in p.stderr.decode(), (p.returncode, p.stderr.decode())

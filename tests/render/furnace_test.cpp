@@ -277,5 +277,58 @@ TEST_P(InsideEmittingSphere, RendersLeOverOneMinusAlbedo) {
 INSTANTIATE_TEST_SUITE_P(Strategies, InsideEmittingSphere, ::testing::ValuesIn(allStrategies()),
                          [](const auto& info) { return info.param.name; });
 
+// ---------------------------------------------------------------------------
+// (c) Russian roulette changes no mean, with both Phong lobes in play.
+//
+// Inside the emitting sphere of (b), now with walls of kd = (0.6, 0.1, 0.1)
+// and ks = 0.1 (e = 50): the lobe probabilities (0.86 / 0.14, by the max
+// channel) are far from proportional to the green reflectances (0.1 / 0.1),
+// so the green channel is only right if each lobe is drawn with exactly its
+// probability. Roulette from the first vertex (survival rho = 0.7, whose
+// uniform also picks the lobe, rescaled) must give the mean of the same
+// estimator without roulette. Both stop at 40 vertices (throughput below
+// 0.7^40 = 6e-7 there), the same truncation, so the two means are equal in
+// expectation; the check is kSigmas combined standard errors. Picking the
+// lobe with the survival number unscaled draws the glossy lobe never (green
+// off by ~10%, 20 sigma).
+class RussianRoulette : public ::testing::TestWithParam<Strategy> {};
+
+TEST_P(RussianRoulette, KeepsTheMeanWithTwoLobes) {
+  SceneBuilder b;
+  Material m;
+  m.kdFactor = Color(0.6f, 0.1f, 0.1f);
+  m.ksConstant = Color(0.1f);
+  m.exponent = 50.0f;
+  m.emission = Color(0.5f);
+  m.doubleSided = false;
+  b.addSphere(vec3(0.0f), 1.0f, b.addMaterial(m), 48, /*inward=*/true);
+  Camera cam;
+  cam.yfov = 1.2f;
+  b.setCamera(cam);
+  const auto scene = b.build();
+
+  const int size = 16;
+  RegionEstimate est[2];
+  for (int k = 0; k < 2; ++k) {
+    FurnaceCase c{GetParam(), MisHeuristic::Balance, k == 0 ? 0 : 1000, ""};
+    RenderSettings settings = furnaceSettings(c, size, 64, 4242 + k);
+    settings.integrator.maxDepth = 40;
+    const Film film = renderImage(*scene, settings, 16, 0);
+    ASSERT_EQ(film.nonFinite(), 0u);
+    std::vector<size_t> all(size_t(size) * size);
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    est[k] = estimateRegion(film, all);
+  }
+  for (int ch = 0; ch < 3; ++ch) {
+    const double sigma = std::sqrt(est[0].variance[ch] + est[1].variance[ch]);
+    EXPECT_LT(std::abs(est[0].mean[ch] - est[1].mean[ch]), kSigmas * sigma + kRoundingRelative)
+        << strategyName(GetParam()) << " channel " << ch << ": with roulette " << est[0].mean[ch] << ", without "
+        << est[1].mean[ch] << ", sigma " << sigma;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Strategies, RussianRoulette, ::testing::Values(Strategy::Bsdf, Strategy::Mis),
+                         [](const auto& info) { return std::string(strategyName(info.param)); });
+
 }  // namespace
 }  // namespace tessera

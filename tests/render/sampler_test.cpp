@@ -8,6 +8,7 @@
 // empty boxes there, as i.i.d. points leave about 1/e of them empty.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -98,5 +99,42 @@ TEST(SobolSampler, ValueIsThePureFunctionTheSamplerWalks) {
       EXPECT_EQ(v.x, Sampler::value(kind, 99, 1234, 17, d));
       EXPECT_EQ(v.y, Sampler::value(kind, 99, 1234, 17, d + 1));
     }
+  }
+}
+
+TEST(SobolSampler, PairsOfOneSampleAreUncorrelated) {
+  // Every coordinate of every pair (the Sobol ones and the first hashed ones)
+  // against every coordinate of every other pair, over N samples of a pixel:
+  // for independent uniforms the correlation coefficient has standard
+  // deviation 1/sqrt(N); 5 of those bound all 1,000-odd checks (two-sided
+  // 5.7e-7 each). Pairs drawn from one seed would correlate fully.
+  const uint32_t n = 4096, pairs = kSobolPairs + 2;
+  const double bound = 5.0 / std::sqrt(double(n));
+  for (uint32_t pixel : {3u, 4000u}) {
+    std::vector<std::vector<double>> coord(2 * pairs, std::vector<double>(n));
+    const PixelSampler px(SamplerKind::Sobol, 11, pixel);
+    for (uint32_t s = 0; s < n; ++s) {
+      Sampler sampler(px, s);
+      for (uint32_t p = 0; p < pairs; ++p) {
+        const vec2 v = sampler.get2D();
+        coord[2 * p][s] = v.x;
+        coord[2 * p + 1][s] = v.y;
+      }
+    }
+    auto correlation = [&](const std::vector<double>& a, const std::vector<double>& b) {
+      double ma = 0, mb = 0;
+      for (uint32_t i = 0; i < n; ++i) ma += a[i] / n, mb += b[i] / n;
+      double sab = 0, saa = 0, sbb = 0;
+      for (uint32_t i = 0; i < n; ++i) {
+        sab += (a[i] - ma) * (b[i] - mb);
+        saa += (a[i] - ma) * (a[i] - ma);
+        sbb += (b[i] - mb) * (b[i] - mb);
+      }
+      return sab / std::sqrt(saa * sbb);
+    };
+    for (uint32_t i = 0; i < 2 * pairs; ++i)
+      for (uint32_t j = i + 1; j < 2 * pairs; ++j)
+        EXPECT_LT(std::abs(correlation(coord[i], coord[j])), bound)
+            << "pixel " << pixel << ": dimension " << i << " against " << j;
   }
 }

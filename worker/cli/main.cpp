@@ -10,6 +10,7 @@
 
 #include "redis_wire.h"
 #include "render/errors.h"
+#include "render/image_io.h"
 #include "arguments.h"
 #include "farm_worker.h"
 #include "pipe_worker.h"
@@ -66,6 +67,11 @@ int main(int argc, char** argv) {
       o.leaseSeconds = args.getReal("--lease-seconds", 30.0);
       if (o.leaseSeconds <= 0) throw tessera::InputError("command line", "--lease-seconds must be > 0");
       o.workerId = args.get("--worker-id", "");
+      // A farm worker lives long, so it loads the image reader now: with a
+      // broken install it stops here instead of failing the jobs it takes.
+      // (An embedded worker stays lazy: tessera-server restarts a worker
+      // that exits, and a job with images then fails with this message.)
+      tessera::loadImageReader();
       return tessera::runFarmWorker(o);
     }
     std::fprintf(stderr, "tessera-worker: nothing to do: use 'render', or --server URL --queue redis://HOST:PORT\n");
@@ -74,6 +80,9 @@ int main(int argc, char** argv) {
   } catch (const tessera::InputError& e) {
     std::fprintf(stderr, "tessera-worker: %s\n", e.what());
     return 2;
+  } catch (const tessera::InstallationError& e) {
+    std::fprintf(stderr, "tessera-worker: broken installation: %s\n", e.what());
+    return tessera::kExitInstallationError;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tessera-worker: internal error: %s\n", e.what());
     return 1;

@@ -18,4 +18,13 @@ class InputError : public std::runtime_error {
   std::string source_, problem_;
 };
 
+// A part of Tessera itself is missing or does not match (the image reader
+// module): not the user's input. The CLI exits 3 on it, and the server's
+// validator answers 500 rather than rejecting the upload.
+class InstallationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+constexpr int kExitInstallationError = 3;
+
 }  // namespace tessera

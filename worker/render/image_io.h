@@ -16,6 +16,11 @@ struct FloatImage {
   float at(int x, int y, int c) const { return pixels[(size_t(y) * width + x) * channels + c]; }
 };
 
+// Loads the OpenImageIO module now rather than on the first image read
+// (image_reader_module.h); throws InstallationError if it cannot. Long-running
+// workers call it at start, so a broken install stops them before they take work.
+void loadImageReader();
+
 // Reads the first subimage, mip level 0, as float. `source` names the input in errors.
 FloatImage readImageFile(const std::string& path);
 // Reads from memory; `nameHint` carries the extension that picks the format (".png").

@@ -8,6 +8,7 @@
 //
 // Both sides are built together by one compiler, so C++ types cross the
 // boundary; exceptions do not (errors come back as text).
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -21,13 +22,17 @@ struct ImageReadResult {
 };
 
 struct ImageReaderModule {
+  // The layout this side was built with: a module from another build (an
+  // upgrade in place under a running worker) is refused, not trusted.
+  size_t resultSize, imageSize, stringSize;
   ImageReadResult (*readFile)(const std::string& path);
   ImageReadResult (*readMemory)(const std::vector<unsigned char>& bytes, const std::string& nameHint);
 };
 
 }  // namespace tessera
 
-// The module's one exported symbol.
-extern "C" const tessera::ImageReaderModule* tessera_image_reader_module();
-constexpr const char* kImageReaderModuleSymbol = "tessera_image_reader_module";
+// The module's one exported symbol; its name carries the interface version
+// (bump it when ImageReaderModule changes).
+extern "C" const tessera::ImageReaderModule* tessera_image_reader_module_v1();
+constexpr const char* kImageReaderModuleSymbol = "tessera_image_reader_module_v1";
 constexpr const char* kImageReaderModuleFile = "libtessera_image_io.so";

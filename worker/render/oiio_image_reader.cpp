@@ -52,12 +52,12 @@ ImageReadResult readMemory(const std::vector<unsigned char>& bytes, const std::s
   return in ? readFrom(*in) : openFailure();
 }
 
-const ImageReaderModule kModule{readFile, readMemory};
+const ImageReaderModule kModule{sizeof(ImageReadResult), sizeof(FloatImage), sizeof(std::string), readFile, readMemory};
 
 }  // namespace
 
 }  // namespace tessera
 
-extern "C" __attribute__((visibility("default"))) const tessera::ImageReaderModule* tessera_image_reader_module() {
+extern "C" __attribute__((visibility("default"))) const tessera::ImageReaderModule* tessera_image_reader_module_v1() {
   return &tessera::kModule;
 }

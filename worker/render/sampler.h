@@ -41,7 +41,7 @@ class PixelSampler {
 
   SamplerKind kind_;
   uint64_t key_;
-  PairSeeds pairs_[kSobolPairs];
+  PairSeeds pairs_[kSobolPairs]{};  // unused (zero) for the Independent kind
 };
 
 // The sample values of one sample of a pixel, dimension after dimension. Holds
@@ -49,6 +49,7 @@ class PixelSampler {
 class Sampler {
  public:
   Sampler(const PixelSampler& pixel, uint32_t sampleIndex);
+  Sampler(PixelSampler&&, uint32_t) = delete;  // it would dangle
 
   // Next dimension, in [0, 1).
   float get1D();
