@@ -3,10 +3,11 @@
 //
 // For each scene it renders a fixed size and spp on all cores (the offline
 // CLI's code path, renderImage), then, in the same process, traces exactly as
-// many incoherent rays as the path tracer did (rtcIntersect1 for its intersect
-// count, rtcOccluded1 for its occluded count) twice:
+// many rays as the path tracer did (rtcIntersect1 for its intersect count,
+// rtcOccluded1 for its occluded count), taken from the path tracer's own rays
+// (recorded from a few-spp render of the same image, ray_pool.h), twice:
 //   raw Embree:    a loop with no Tessera code in it, on an RTCScene of its own
-//                  (raw_embree.h), from pre-generated ray arrays;
+//                  (raw_embree.h), from the recorded ray arrays;
 //   Scene wrapper: the same rays through Scene::intersect / Scene::occluded,
 //                  i.e. with the hit-point reconstruction the integrator pays for.
 // efficiency = path tracer rays/s / raw Embree rays/s (for the same mix of
@@ -35,6 +36,9 @@
 #include "render/scene_builder.h"
 
 namespace {
+
+// Samples per pixel of the render whose rays are recorded for the raw harness.
+constexpr uint32_t kRecordedSpp = 4;
 
 struct Options {
   std::string scenesDir;
@@ -233,8 +237,9 @@ Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind s
                                            (unsigned long long)film.nonFinite());
 
     if (rep == 0) {  // ray counts are deterministic: generate the pools once
-      intersectPool = bench::makeIntersectRays(*scene, std::min<uint64_t>(opt.poolRays, row.intersect), 1);
-      occludedPool = bench::makeOccludedRays(*scene, std::min<uint64_t>(opt.poolRays, std::max<uint64_t>(row.occluded, 1)), 2);
+      bench::RayPools pools = bench::recordPathTracerRays(*scene, settings, std::min(opt.spp, kRecordedSpp), opt.poolRays);
+      intersectPool = std::move(pools.intersect);
+      occludedPool = std::move(pools.occluded);
       raw.intersect(intersectPool, std::min<uint64_t>(intersectPool.size(), 1 << 16), opt.threads);  // warm-up
       raw.occluded(occludedPool, std::min<uint64_t>(occludedPool.size(), 1 << 16), opt.threads);
     }

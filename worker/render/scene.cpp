@@ -5,7 +5,16 @@
 #include <limits>
 #include <stdexcept>
 
+#include "ray_recording.h"
+
 namespace tessera {
+
+thread_local RayRecording* detail::currentRayRecording = nullptr;
+
+__attribute__((noinline)) void detail::appendRay(RayRecording& r, std::vector<RecordedRay> RayRecording::*kind,
+                                                 const vec3& o, const vec3& d, float tMax) {
+  if ((r.*kind).size() < r.limit) (r.*kind).push_back({o, d, tMax});
+}
 
 Scene::Scene() = default;
 
@@ -88,6 +97,7 @@ Camera Scene::cameraFor(int width, int height) const {
 
 bool Scene::intersect(const vec3& o, const vec3& d, float tMax, SurfacePoint& hit, RayCounters& c) const {
   ++c.intersect;
+  recordRay(&RayRecording::intersect, o, d, tMax);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
@@ -117,6 +127,7 @@ bool Scene::intersect(const vec3& o, const vec3& d, float tMax, SurfacePoint& hi
 
 bool Scene::occluded(const vec3& o, const vec3& d, float tMax, RayCounters& c) const {
   ++c.occluded;
+  recordRay(&RayRecording::occluded, o, d, tMax);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay ray;
