@@ -1,0 +1,78 @@
+// The benchmark's ray recording (render/ray_recording.h): while a
+// ScopedRayRecording lives, the thread's Scene::intersect/occluded calls are
+// kept, exactly the rays the render counts, in the order traced, up to the
+// limit; outside the scope, and on other threads, nothing is kept.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "render/ray_recording.h"
+#include "render/render.h"
+#include "render/scene_builder.h"
+
+namespace tessera {
+namespace {
+
+std::unique_ptr<Scene> litBox() {
+  SceneBuilder b;
+  Material wall;
+  wall.kdFactor = Color(0.5f);
+  Material light;
+  light.emission = Color(4.0f);
+  b.addSphere(vec3(0.0f), 1.0f, b.addMaterial(wall), 16, /*inward=*/true);
+  b.addSphere(vec3(0.0f, 0.6f, 0.0f), 0.1f, b.addMaterial(light), 8);
+  Camera cam;
+  cam.yfov = 1.0f;
+  b.setCamera(cam);
+  return b.build();
+}
+
+TEST(RayRecording, KeepsExactlyTheRaysTheRenderTraces) {
+  const auto scene = litBox();
+  RenderSettings s;
+  s.width = s.height = 8;
+  const Camera cam = cameraFor(*scene, s);
+  const TileRect tile{0, 0, 8, 8};
+  RayRecording rec;
+  rec.limit = size_t(1) << 30;
+  TileResult r;
+  {
+    const ScopedRayRecording scope(rec);
+    r = renderTile(*scene, cam, s, tile, SampleRange{0, 4});
+  }
+  EXPECT_GT(r.counters.rays.occluded, 0u);
+  EXPECT_EQ(rec.intersect.size(), r.counters.rays.intersect);
+  EXPECT_EQ(rec.occluded.size(), r.counters.rays.occluded);
+  // The first ray is pixel (0, 0)'s first camera ray.
+  const Ray first = cam.generateRay(0.0f, 0.0f, 8, 8);
+  EXPECT_EQ(rec.intersect[0].origin, first.origin);
+  EXPECT_GT(glm::dot(rec.intersect[0].direction, first.direction), 0.99f);
+
+  // Out of scope: nothing more is kept.
+  renderTile(*scene, cam, s, tile, SampleRange{0, 4});
+  EXPECT_EQ(rec.intersect.size(), r.counters.rays.intersect);
+
+  // The limit caps each kind.
+  RayRecording capped;
+  capped.limit = 10;
+  {
+    const ScopedRayRecording scope(capped);
+    renderTile(*scene, cam, s, tile, SampleRange{0, 4});
+  }
+  EXPECT_EQ(capped.intersect.size(), 10u);
+  EXPECT_EQ(capped.occluded.size(), 10u);
+
+  // Another thread's rays are not this thread's recording.
+  RayRecording mine;
+  mine.limit = size_t(1) << 30;
+  {
+    const ScopedRayRecording scope(mine);
+    std::thread other([&] { renderTile(*scene, cam, s, tile, SampleRange{0, 4}); });
+    other.join();
+  }
+  EXPECT_TRUE(mine.intersect.empty());
+  EXPECT_TRUE(mine.occluded.empty());
+}
+
+}  // namespace
+}  // namespace tessera
