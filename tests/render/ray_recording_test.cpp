@@ -8,6 +8,7 @@
 
 #include "render/ray_recording.h"
 #include "render/render.h"
+#include "render/sampler.h"
 #include "render/scene_builder.h"
 
 namespace tessera {
@@ -33,8 +34,7 @@ TEST(RayRecording, KeepsExactlyTheRaysTheRenderTraces) {
   s.width = s.height = 8;
   const Camera cam = cameraFor(*scene, s);
   const TileRect tile{0, 0, 8, 8};
-  RayRecording rec;
-  rec.limit = size_t(1) << 30;
+  RayRecording rec;  // no limit
   TileResult r;
   {
     const ScopedRayRecording scope(rec);
@@ -43,10 +43,13 @@ TEST(RayRecording, KeepsExactlyTheRaysTheRenderTraces) {
   EXPECT_GT(r.counters.rays.occluded, 0u);
   EXPECT_EQ(rec.intersect.size(), r.counters.rays.intersect);
   EXPECT_EQ(rec.occluded.size(), r.counters.rays.occluded);
-  // The first ray is pixel (0, 0)'s first camera ray.
-  const Ray first = cam.generateRay(0.0f, 0.0f, 8, 8);
+  // The first ray is pixel (0, 0)'s first camera ray, jitter included.
+  const PixelSampler pixel(s.sampler, s.seed, 0);
+  Sampler sampler(pixel, 0);
+  const vec2 jitter = sampler.get2D();
+  const Ray first = cam.generateRay(jitter.x, jitter.y, 8, 8);
   EXPECT_EQ(rec.intersect[0].origin, first.origin);
-  EXPECT_GT(glm::dot(rec.intersect[0].direction, first.direction), 0.99f);
+  EXPECT_EQ(rec.intersect[0].direction, first.direction);
 
   // Out of scope: nothing more is kept.
   renderTile(*scene, cam, s, tile, SampleRange{0, 4});
@@ -64,7 +67,6 @@ TEST(RayRecording, KeepsExactlyTheRaysTheRenderTraces) {
 
   // Another thread's rays are not this thread's recording.
   RayRecording mine;
-  mine.limit = size_t(1) << 30;
   {
     const ScopedRayRecording scope(mine);
     std::thread other([&] { renderTile(*scene, cam, s, tile, SampleRange{0, 4}); });

@@ -79,7 +79,7 @@ Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const
       if (scene.environment) {
         const Environment::Lookup env = scene.environment->lookup(dir);
         if (!isBlack(env.radiance)) {
-          const float w = emissionWeight(fromCamera ? 0.0f : lights.selectionProbabilityOfEnvironment() * env.pdf);
+          const float w = emissionWeight(fromCamera ? 0.0f : lights.pdfEnvironment(env.pdf));
           radiance += throughput * env.radiance * w;
         }
       }

@@ -148,11 +148,6 @@ float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, con
   return selection_.pmf(size_t(k)) * dist2 / (scene.triangleArea(tri) * cosY);
 }
 
-float LightSet::pdfEnvironment(const Scene& scene, const vec3& w) const {
-  if (environmentEntry_ < 0) return 0.0f;
-  return selection_.pmf(size_t(environmentEntry_)) * scene.environment->pdf(w);
-}
-
 float LightSet::selectionProbabilityOfTriangle(uint32_t tri) const {
   const int32_t k = tri < triangleEntry_.size() ? triangleEntry_[tri] : -1;
   return k < 0 ? 0.0f : selection_.pmf(size_t(k));

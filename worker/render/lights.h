@@ -33,8 +33,9 @@ class LightSet {
   // pdf (solid angle at x, selection included) that light sampling from x
   // produces the point y on emissive triangle `tri` with unit geometric normal ny.
   float pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny) const;
-  // pdf (solid angle, selection included) that light sampling picks direction w on the environment.
-  float pdfEnvironment(const Scene& scene, const vec3& w) const;
+  // pdf (solid angle, selection included) that light sampling picks a direction
+  // whose pdf within the environment's own sampling is environmentPdf.
+  float pdfEnvironment(float environmentPdf) const { return selectionProbabilityOfEnvironment() * environmentPdf; }
 
   // The selection probability of each light kind, for tests.
   float selectionProbabilityOfTriangle(uint32_t tri) const;

@@ -46,12 +46,14 @@ bool PhongBrdf::enforceEnergyConservation() {
 PhongEval evalPhongWithPdf(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi) {
   const LobeProbabilities p = lobeProbabilities(brdf);
   const float cosI = glm::dot(n, wi), cosO = glm::dot(n, wo);
-  // cos^e(alpha), shared by the glossy term of fr and the glossy lobe's pdf.
-  const float lobe = p.glossy > 0.0f ? powCos(cosToMirror(n, wo, wi), brdf.exponent) : 0.0f;
+  // The glossy lobe's pdf (e + 1) / (2 pi) cos^e(alpha) also gives the glossy
+  // term of fr, (e + 2) / (2 pi) cos^e(alpha): one pow for both.
+  const float lobePdf = p.glossy > 0.0f ? phongLobePdf(cosToMirror(n, wo, wi), brdf.exponent) : 0.0f;
   PhongEval r;
-  r.pdf = p.diffuse * cosineHemispherePdf(cosI) + p.glossy * ((brdf.exponent + 1.0f) / kTwoPi * lobe);
+  r.pdf = p.diffuse * cosineHemispherePdf(cosI) + p.glossy * lobePdf;
   r.f = Color(0.0f);
-  if (cosI > 0.0f && cosO > 0.0f) r.f = brdf.kd * kInvPi + brdf.ks * ((brdf.exponent + 2.0f) / kTwoPi * lobe);
+  if (cosI > 0.0f && cosO > 0.0f)
+    r.f = brdf.kd * kInvPi + brdf.ks * ((brdf.exponent + 2.0f) / (brdf.exponent + 1.0f) * lobePdf);
   return r;
 }
 

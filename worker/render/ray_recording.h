@@ -6,6 +6,7 @@
 // a ScopedRayRecording lives on the calling thread; the cost then is one
 // thread-local test per ray.
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "math.h"
@@ -19,7 +20,7 @@ struct RecordedRay {
 
 struct RayRecording {
   std::vector<RecordedRay> intersect, occluded;
-  size_t limit = 0;  // per kind; rays beyond it are not kept
+  size_t limit = SIZE_MAX;  // per kind; rays beyond it are not kept
 };
 
 namespace detail {

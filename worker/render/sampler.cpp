@@ -23,7 +23,6 @@ uint32_t laineKarrasPermutation(uint32_t x, uint32_t seed) {
   return x;
 }
 
-
 // Second Sobol dimension: direction numbers v_k = v_{k-1} ^ (v_{k-1} >> 1)
 // (the Pascal matrix mod 2); the first dimension is the van der Corput
 // sequence, reverseBits(index). The generator matrix is applied a byte at a

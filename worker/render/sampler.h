@@ -31,8 +31,6 @@ class PixelSampler {
  public:
   PixelSampler(SamplerKind kind, uint64_t seed, uint32_t pixelIndex);
 
-  SamplerKind kind() const { return kind_; }
-
  private:
   friend class Sampler;
   struct PairSeeds {
