@@ -114,4 +114,87 @@ TraceResult RawEmbreeScene::occluded(const std::vector<CompactRay>& pool, uint64
   });
 }
 
+
+namespace {
+
+RTCRay8& rayOf(RTCRayHit8& p) { return p.ray; }
+RTCRay8& rayOf(RTCRay8& p) { return p; }
+
+// Packets of eight consecutive pool rays, as Scene::intersectPacket and
+// occludedPacket trace a wave's rays: the ceiling of the packet path.
+template <typename Packet, typename Call>
+TraceResult tracePackets8(const std::vector<CompactRay>& pool, uint64_t count, int threads, Call call) {
+  TraceResult result;
+  result.rays = count;
+  if (pool.empty() || count == 0) return result;
+  const uint64_t poolSize = pool.size();
+  std::atomic<uint64_t> hits{0};
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  const double cpuStart = processCpuSeconds();
+  const auto start = std::chrono::steady_clock::now();
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, count, kGrain), [&](const tbb::blocked_range<uint64_t>& r) {
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      uint64_t local = 0;
+      uint64_t i = r.begin() % poolSize;
+      for (uint64_t n = r.begin(); n < r.end(); n += 8) {
+        alignas(32) Packet packet;
+        alignas(32) int valid[8];
+        RTCRay8& ray = rayOf(packet);
+        for (int k = 0; k < 8; ++k) {
+          const CompactRay& cr = pool[i];
+          valid[k] = n + k < r.end() ? -1 : 0;
+          ray.org_x[k] = cr.org[0];
+          ray.org_y[k] = cr.org[1];
+          ray.org_z[k] = cr.org[2];
+          ray.dir_x[k] = cr.dir[0];
+          ray.dir_y[k] = cr.dir[1];
+          ray.dir_z[k] = cr.dir[2];
+          ray.tnear[k] = 0.0f;
+          ray.tfar[k] = cr.tfar;
+          ray.mask[k] = 0xffffffffu;
+          ray.flags[k] = 0;
+          ray.time[k] = 0.0f;
+          if (++i == poolSize) i = 0;
+        }
+        local += call(valid, context, packet);
+      }
+      hits.fetch_add(local, std::memory_order_relaxed);
+    });
+  });
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.cpuSeconds = processCpuSeconds() - cpuStart;
+  result.hits = hits.load();
+  return result;
+}
+
+}  // namespace
+
+TraceResult RawEmbreeScene::intersect8(const std::vector<CompactRay>& pool, uint64_t count, int threads) const {
+  RTCScene scene = scene_;
+  return tracePackets8<RTCRayHit8>(pool, count, threads, [scene](const int* valid, RTCIntersectContext& context,
+                                                                 RTCRayHit8& p) {
+    for (int k = 0; k < 8; ++k) {
+      p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect8(valid, scene, &context, &p);
+    uint64_t hits = 0;
+    for (int k = 0; k < 8; ++k) hits += valid[k] && p.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    return hits;
+  });
+}
+
+TraceResult RawEmbreeScene::occluded8(const std::vector<CompactRay>& pool, uint64_t count, int threads) const {
+  RTCScene scene = scene_;
+  return tracePackets8<RTCRay8>(pool, count, threads, [scene](const int* valid, RTCIntersectContext& context,
+                                                              RTCRay8& p) {
+    rtcOccluded8(valid, scene, &context, &p);
+    uint64_t blocked = 0;
+    for (int k = 0; k < 8; ++k) blocked += valid[k] && p.tfar[k] < 0.0f;
+    return blocked;
+  });
+}
+
 }  // namespace bench

@@ -3,8 +3,8 @@
 // tracer's ray rate is measured against. It knows nothing of Tessera: it
 // takes plain float/uint32 arrays, builds its own RTCDevice and RTCScene with
 // the same flags as Scene::commit() (robust traversal, high build quality),
-// and traces pre-generated rays with rtcIntersect1 / rtcOccluded1 in a TBB
-// parallel_for, so that neither random numbers nor shading are timed.
+// and traces pre-generated rays with rtcIntersect1 / rtcOccluded1 (or their
+// packets of eight) in a TBB parallel_for, so that neither random numbers nor shading are timed.
 #include <embree3/rtcore.h>
 
 #include <time.h>
@@ -52,6 +52,10 @@ class RawEmbreeScene {
   // structure and the Embree call happens per ray.
   TraceResult intersect(const std::vector<CompactRay>& pool, uint64_t count, int threads) const;
   TraceResult occluded(const std::vector<CompactRay>& pool, uint64_t count, int threads) const;
+  // The same through rtcIntersect8 / rtcOccluded8, eight consecutive pool
+  // rays per packet: the ceiling for the path tracer's packet calls.
+  TraceResult intersect8(const std::vector<CompactRay>& pool, uint64_t count, int threads) const;
+  TraceResult occluded8(const std::vector<CompactRay>& pool, uint64_t count, int threads) const;
 
  private:
   RTCDevice device_ = nullptr;

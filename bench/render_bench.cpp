@@ -12,7 +12,11 @@
 //                  i.e. with the hit-point reconstruction the integrator pays for.
 // efficiency = path tracer rays/s / raw Embree rays/s (for the same mix of
 // intersect and occluded rays): the share of render time that tracing alone
-// would take at raw speed. Each measurement is repeated; medians are reported.
+// would take at raw speed. The path tracer itself traces its waves in packets
+// of eight (path_wave.h), so the same rays are also traced raw through
+// rtcIntersect8 / rtcOccluded8, eight consecutive recorded rays a packet: the
+// share of render time that its own kind of tracing takes. Each measurement
+// is repeated; medians are reported.
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
@@ -172,6 +176,7 @@ struct Row {
   double renderMs = 0, renderMsMin = 0, renderMsMax = 0;
   uint64_t paths = 0, intersect = 0, occluded = 0;
   double rawIntersectS = 0, rawOccludedS = 0, wrapIntersectS = 0, wrapOccludedS = 0;
+  double raw8IntersectS = 0, raw8OccludedS = 0;  // packets of eight, as the path tracer traces
   double renderCpuS = 0, rawCpuS = 0;  // CPU seconds: render; raw intersect + occluded
   double rawHitFraction = 0, rawBlockedFraction = 0;
 
@@ -182,6 +187,8 @@ struct Row {
   double raysPerPath() const { return paths ? double(rays()) / paths : 0.0; }
   static double rate(uint64_t n, double s) { return s > 0 ? n / s : 0.0; }
   double rawMix() const { return rate(rays(), rawIntersectS + rawOccludedS); }
+  double raw8Mix() const { return rate(rays(), raw8IntersectS + raw8OccludedS); }
+  double efficiency8() const { return raw8Mix() > 0 ? raysPerS() / raw8Mix() : 0.0; }
   double wrapMix() const { return rate(rays(), wrapIntersectS + wrapOccludedS); }
   double efficiency() const { return rawMix() > 0 ? raysPerS() / rawMix() : 0.0; }
   double efficiencyCpu() const { return renderCpuS > 0 ? rawCpuS / renderCpuS : 0.0; }
@@ -219,7 +226,7 @@ Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind s
   bench::flattenGeometry(*scene, positions, indices);
   const bench::RawEmbreeScene raw(positions, indices);
 
-  std::vector<double> renderMs, ri, ro, wi, wo, renderCpu, rawCpu;
+  std::vector<double> renderMs, ri, ro, wi, wo, r8i, r8o, renderCpu, rawCpu;
   std::vector<bench::CompactRay> intersectPool, occludedPool;
   row.load = loadAverage();
   for (int rep = 0; rep < opt.repeat; ++rep) {
@@ -247,6 +254,10 @@ Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind s
     const bench::TraceResult b = raw.occluded(occludedPool, row.occluded, opt.threads);
     const bench::TraceResult c = wrappedTrace(*scene, intersectPool, row.intersect, opt.threads, false);
     const bench::TraceResult d = wrappedTrace(*scene, occludedPool, row.occluded, opt.threads, true);
+    const bench::TraceResult e = raw.intersect8(intersectPool, row.intersect, opt.threads);
+    const bench::TraceResult f = raw.occluded8(occludedPool, row.occluded, opt.threads);
+    r8i.push_back(e.seconds);
+    r8o.push_back(f.seconds);
     ri.push_back(a.seconds);
     ro.push_back(b.seconds);
     wi.push_back(c.seconds);
@@ -260,6 +271,8 @@ Row benchScene(const Options& opt, const SceneSpec& spec, tessera::SamplerKind s
   row.renderMsMax = *std::max_element(renderMs.begin(), renderMs.end());
   row.rawIntersectS = median(ri);
   row.rawOccludedS = median(ro);
+  row.raw8IntersectS = median(r8i);
+  row.raw8OccludedS = median(r8o);
   row.wrapIntersectS = median(wi);
   row.wrapOccludedS = median(wo);
   row.renderCpuS = median(renderCpu);
@@ -278,10 +291,15 @@ void print(const Options& opt, const Row& r) {
               "  (%.0f%% hit, %.0f%% blocked)\n",
               M(Row::rate(r.intersect, r.rawIntersectS)), M(Row::rate(r.occluded, r.rawOccludedS)), M(r.rawMix()),
               100 * r.rawHitFraction, 100 * r.rawBlockedFraction);
+  std::printf("  raw packets   intersect %7.2f Mrays/s  occluded %7.2f Mrays/s  same mix %7.2f Mrays/s"
+              "  (rtcIntersect8 / rtcOccluded8)\n",
+              M(Row::rate(r.intersect, r.raw8IntersectS)), M(Row::rate(r.occluded, r.raw8OccludedS)), M(r.raw8Mix()));
   std::printf("  Scene wrapper intersect %7.2f Mrays/s  occluded %7.2f Mrays/s  same mix %7.2f Mrays/s\n",
               M(Row::rate(r.intersect, r.wrapIntersectS)), M(Row::rate(r.occluded, r.wrapOccludedS)), M(r.wrapMix()));
-  std::printf("  efficiency    %.1f%% of raw Embree rays/s (tracing alone would take %.1f of the %.1f ms)\n",
-              100 * r.efficiency(), (r.rawIntersectS + r.rawOccludedS) * 1e3, r.renderMs);
+  std::printf("  efficiency    %.1f%% of raw Embree rays/s (tracing alone would take %.1f of the %.1f ms);"
+              " %.1f%% of raw packets (%.1f ms)\n",
+              100 * r.efficiency(), (r.rawIntersectS + r.rawOccludedS) * 1e3, r.renderMs, 100 * r.efficiency8(),
+              (r.raw8IntersectS + r.raw8OccludedS) * 1e3);
   std::printf("  CPU time      render %.2f s (%.3f Mpaths per CPU-second), raw Embree %.2f s: efficiency %.1f%%\n\n",
               r.renderCpuS, M(r.pathsPerCpuS()), r.rawCpuS, 100 * r.efficiencyCpu());
 }
@@ -292,11 +310,13 @@ void writeCsv(const Options& opt, const std::vector<Row>& rows, int threads) {
   f << "scene,sampler,triangles,width,height,spp,threads,repeats,render_ms,render_ms_min,render_ms_max,mpaths_per_s,"
        "mrays_per_s,intersect_rays,occluded_rays,rays_per_path,raw_intersect_mrays_s,raw_occluded_mrays_s,"
        "raw_mix_mrays_s,wrapped_intersect_mrays_s,wrapped_occluded_mrays_s,wrapped_mix_mrays_s,efficiency,"
-       "render_cpu_s,raw_cpu_s,mpaths_per_cpu_s,efficiency_cpu,loadavg_1m\n";
+       "render_cpu_s,raw_cpu_s,mpaths_per_cpu_s,efficiency_cpu,loadavg_1m,raw8_intersect_mrays_s,raw8_occluded_mrays_s,"
+       "raw8_mix_mrays_s,efficiency_packets8\n";
   for (const Row& r : rows) {
     char line[1024];
     std::snprintf(line, sizeof line,
-                  "%s,%s,%zu,%d,%d,%u,%d,%d,%.3f,%.3f,%.3f,%.4f,%.4f,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%s\n",
+                  "%s,%s,%zu,%d,%d,%u,%d,%d,%.3f,%.3f,%.3f,%.4f,%.4f,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%s,"
+                  "%.4f,%.4f,%.4f,%.4f\n",
                   r.scene.c_str(), r.sampler.c_str(), r.triangles, opt.width, opt.height, opt.spp, threads, opt.repeat, r.renderMs,
                   r.renderMsMin, r.renderMsMax, r.pathsPerS() * 1e-6, r.raysPerS() * 1e-6,
                   (unsigned long long)r.intersect, (unsigned long long)r.occluded, r.raysPerPath(),
@@ -304,7 +324,8 @@ void writeCsv(const Options& opt, const std::vector<Row>& rows, int threads) {
                   r.rawMix() * 1e-6, Row::rate(r.intersect, r.wrapIntersectS) * 1e-6,
                   Row::rate(r.occluded, r.wrapOccludedS) * 1e-6, r.wrapMix() * 1e-6, r.efficiency(), r.renderCpuS,
                   r.rawCpuS, r.pathsPerCpuS() * 1e-6, r.efficiencyCpu(),
-                  r.load.substr(0, r.load.find(' ')).c_str());
+                  r.load.substr(0, r.load.find(' ')).c_str(), Row::rate(r.intersect, r.raw8IntersectS) * 1e-6,
+                  Row::rate(r.occluded, r.raw8OccludedS) * 1e-6, r.raw8Mix() * 1e-6, r.efficiency8());
     f << line;
   }
 }

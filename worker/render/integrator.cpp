@@ -38,116 +38,132 @@ float misWeight(MisHeuristic h, float pa, float pb) {
   return sum > 0.0f ? pa / sum : 0.0f;
 }
 
-bool visible(const Scene& scene, const vec3& origin, const LightSample& ls, RayCounters& rays) {
-  if (!std::isfinite(ls.distance)) return !scene.occluded(origin, ls.wi, kInfinity, rays);
+// The segment from a shading point (already lifted off its surface) to the
+// light sample, stopping just short of an area light's surface.
+ShadowRay shadowRayTo(const vec3& origin, const LightSample& ls, const Color& contribution) {
+  if (!std::isfinite(ls.distance)) return {origin, ls.wi, kInfinity, contribution};
   vec3 target = ls.point;
   if (!ls.isDelta) {
     // Lift the light point off its own surface, towards the shading point.
     const vec3 n = glm::dot(ls.normal, ls.wi) < 0.0f ? ls.normal : -ls.normal;
     target = offsetRayOrigin(ls.point, n);
   }
-  return !scene.occluded(origin, target - origin, 1.0f - kShadowEpsilon, rays);
+  return {origin, target - origin, 1.0f - kShadowEpsilon, contribution};
 }
 
 }  // namespace
 
-Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const Ray& cameraRay, Sampler& sampler,
-                   PathCounters& counters) {
-  ++counters.paths;
-  const LightSet& lights = scene.lights();
-  const bool sampleLights = settings.strategy != Strategy::Bsdf && !lights.empty();
+PathState startPath(const Ray& cameraRay) {
+  PathState path;
+  path.ray = cameraRay;
+  return path;
+}
 
-  Color radiance(0.0f), throughput(1.0f);
-  vec3 origin = cameraRay.origin, dir = cameraRay.direction;
-  // How the current ray was made: by the camera, or by BRDF sampling at
-  // previousPoint with effective pdf rho * p_brdf (Russian roulette included).
-  bool fromCamera = true;
-  float brdfTechniquePdf = 0.0f;
-  vec3 previousPoint(0.0f);
+bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
+                Sampler& sampler, ShadowRay& shadow) {
+  const LightSet& lights = scene.lights();
+  const vec3 dir = path.ray.direction;
 
   // Weight of emission that the current ray found by itself.
   auto emissionWeight = [&](float lightTechniquePdf) {
-    if (fromCamera || settings.strategy == Strategy::Bsdf) return 1.0f;
+    if (path.fromCamera || settings.strategy == Strategy::Bsdf) return 1.0f;
     if (settings.strategy == Strategy::Light) return 0.0f;  // light sampling already counted it
-    return misWeight(settings.heuristic, brdfTechniquePdf, lightTechniquePdf);
+    return misWeight(settings.heuristic, path.brdfTechniquePdf, lightTechniquePdf);
   };
 
-  for (int depth = 0;; ++depth) {
-    SurfacePoint hit;
-    if (!scene.intersect(origin, dir, kInfinity, hit, counters.rays)) {
-      // Escaped: the environment (seed item 1, "no hit -> S += T Lenv(w)").
-      if (scene.environment) {
-        const Environment::Lookup env = scene.environment->lookup(dir);
-        if (!isBlack(env.radiance)) {
-          const float w = emissionWeight(fromCamera ? 0.0f : lights.pdfEnvironment(env.pdf));
-          radiance += throughput * env.radiance * w;
-        }
-      }
-      break;
-    }
-
-    // Emission found by this ray; the light technique's pdf of the same
-    // point is converted from area to solid angle at previousPoint.
-    const Color le = scene.emittedTowards(hit, -dir);
-    if (!isBlack(le)) {
-      const float w = emissionWeight(fromCamera ? 0.0f : lights.pdfTriangle(scene, hit.triangle, previousPoint, hit.p, hit.ng));
-      radiance += throughput * le * w;
-    }
-    if (depth >= settings.maxDepth) break;
-
-    // Shading frame on the side of the viewer; a shading normal that would
-    // see the viewer from below the surface is replaced by the geometric one.
-    const vec3 wo = -dir;
-    const bool front = glm::dot(hit.ng, wo) > 0.0f;
-    const vec3 ng = front ? hit.ng : -hit.ng;
-    vec3 ns = front ? hit.ns : -hit.ns;
-    if (glm::dot(ns, wo) <= 0.0f) ns = ng;
-
-    const PhongBrdf brdf = scene.brdfAt(hit);
-    const float reflectance = phongReflectance(brdf);
-    if (reflectance <= 0.0f) break;  // a black surface absorbs everything
-    // Survival probability: 1 on the first vertices (any 0 < rho <= 1 is unbiased), then the reflectance.
-    const float rho = depth < settings.rrStartDepth ? 1.0f : reflectance;
-
-    // The same dimensions every vertex, whatever the strategy.
-    const vec2 uLightPoint = sampler.get2D();
-    const vec2 uChoice = sampler.get2D();  // x: which light; y: survival, then which lobe
-    const vec2 uDirection = sampler.get2D();
-
-    const vec3 spawnOrigin = offsetRayOrigin(hit.p, ng);
-
-    // Sample a light: one shadow ray (seed items 2, 4, 5).
-    if (sampleLights) {
-      const std::optional<LightSample> ls = lights.sample(scene, hit.p, uChoice.x, uLightPoint);
-      if (ls && glm::dot(ng, ls->wi) > 0.0f) {
-        const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
-        if (!isBlack(fr.f) && visible(scene, spawnOrigin, *ls, counters.rays)) {
-          // Delta lights: light sampling is the only technique, weight 1.
-          float w = 1.0f;
-          if (!ls->isDelta && settings.strategy == Strategy::Mis)
-            w = misWeight(settings.heuristic, ls->pdf, rho * fr.pdf);
-          radiance += throughput * fr.f * ls->Li * (glm::dot(ns, ls->wi) * w / ls->pdf);
-        }
+  path.alive = false;  // until a continuation ray is sampled
+  if (!hit) {
+    // Escaped: the environment (seed item 1, "no hit -> S += T Lenv(w)").
+    if (scene.environment) {
+      const Environment::Lookup env = scene.environment->lookup(dir);
+      if (!isBlack(env.radiance)) {
+        const float w = emissionWeight(path.fromCamera ? 0.0f : lights.pdfEnvironment(env.pdf));
+        path.radiance += path.throughput * env.radiance * w;
       }
     }
-
-    // Russian roulette: continue with probability rho. Given survival,
-    // uChoice.y / rho is again uniform in [0, 1) and independent of the
-    // decision, so it can pick the lobe: one dimension fewer per vertex.
-    if (uChoice.y >= rho) break;
-    const float uLobe = std::min(uChoice.y / rho, kOneMinusEpsilon);
-
-    // Sample the BRDF for the continuation ray (shared by direct and indirect light).
-    const std::optional<BrdfSample> bs = samplePhong(brdf, ns, wo, uLobe, uDirection);
-    if (!bs || glm::dot(ng, bs->wi) <= 0.0f) break;  // wasted sample: fr = 0 below the surface
-    throughput *= bs->weight / rho;
-    brdfTechniquePdf = rho * bs->pdf;
-    previousPoint = hit.p;
-    fromCamera = false;
-    origin = spawnOrigin;
-    dir = bs->wi;
+    return false;
   }
-  return radiance;
+
+  // Emission found by this ray; the light technique's pdf of the same
+  // point is converted from area to solid angle at previousPoint.
+  const Color le = scene.emittedTowards(*hit, -dir);
+  if (!isBlack(le)) {
+    const float w = emissionWeight(
+        path.fromCamera ? 0.0f : lights.pdfTriangle(scene, hit->triangle, path.previousPoint, hit->p, hit->ng));
+    path.radiance += path.throughput * le * w;
+  }
+  if (path.depth >= settings.maxDepth) return false;
+
+  // Shading frame on the side of the viewer; a shading normal that would
+  // see the viewer from below the surface is replaced by the geometric one.
+  const vec3 wo = -dir;
+  const bool front = glm::dot(hit->ng, wo) > 0.0f;
+  const vec3 ng = front ? hit->ng : -hit->ng;
+  vec3 ns = front ? hit->ns : -hit->ns;
+  if (glm::dot(ns, wo) <= 0.0f) ns = ng;
+
+  const PhongBrdf brdf = scene.brdfAt(*hit);
+  const float reflectance = phongReflectance(brdf);
+  if (reflectance <= 0.0f) return false;  // a black surface absorbs everything
+  // Survival probability: 1 on the first vertices (any 0 < rho <= 1 is unbiased), then the reflectance.
+  const float rho = path.depth < settings.rrStartDepth ? 1.0f : reflectance;
+
+  // The same dimensions every vertex, whatever the strategy.
+  const vec2 uLightPoint = sampler.get2D();
+  const vec2 uChoice = sampler.get2D();  // x: which light; y: survival, then which lobe
+  const vec2 uDirection = sampler.get2D();
+
+  const vec3 spawnOrigin = offsetRayOrigin(hit->p, ng);
+
+  // Sample a light: one shadow ray (seed items 2, 4, 5).
+  bool hasShadow = false;
+  if (settings.strategy != Strategy::Bsdf && !lights.empty()) {
+    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uChoice.x, uLightPoint);
+    if (ls && glm::dot(ng, ls->wi) > 0.0f) {
+      const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
+      if (!isBlack(fr.f)) {
+        // Delta lights: light sampling is the only technique, weight 1.
+        float w = 1.0f;
+        if (!ls->isDelta && settings.strategy == Strategy::Mis)
+          w = misWeight(settings.heuristic, ls->pdf, rho * fr.pdf);
+        shadow = shadowRayTo(spawnOrigin, *ls, path.throughput * fr.f * ls->Li * (glm::dot(ns, ls->wi) * w / ls->pdf));
+        hasShadow = true;
+      }
+    }
+  }
+
+  // Russian roulette: continue with probability rho. Given survival,
+  // uChoice.y / rho is again uniform in [0, 1) and independent of the
+  // decision, so it can pick the lobe: one dimension fewer per vertex.
+  if (uChoice.y >= rho) return hasShadow;
+  const float uLobe = std::min(uChoice.y / rho, kOneMinusEpsilon);
+
+  // Sample the BRDF for the continuation ray (shared by direct and indirect light).
+  const std::optional<BrdfSample> bs = samplePhong(brdf, ns, wo, uLobe, uDirection);
+  if (!bs || glm::dot(ng, bs->wi) <= 0.0f) return hasShadow;  // wasted sample: fr = 0 below the surface
+  path.throughput *= bs->weight / rho;
+  path.brdfTechniquePdf = rho * bs->pdf;
+  path.previousPoint = hit->p;
+  path.fromCamera = false;
+  path.ray = Ray{spawnOrigin, bs->wi};
+  ++path.depth;
+  path.alive = true;
+  return hasShadow;
+}
+
+Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const Ray& cameraRay, Sampler& sampler,
+                   PathCounters& counters) {
+  ++counters.paths;
+  PathState path = startPath(cameraRay);
+  while (path.alive) {
+    SurfacePoint hit;
+    const bool found = scene.intersect(path.ray.origin, path.ray.direction, kInfinity, hit, counters.rays);
+    ShadowRay shadow;
+    if (extendPath(scene, settings, path, found ? &hit : nullptr, sampler, shadow) &&
+        !scene.occluded(shadow.origin, shadow.direction, shadow.tMax, counters.rays))
+      path.radiance += shadow.contribution;
+  }
+  return path.radiance;
 }
 
 }  // namespace tessera

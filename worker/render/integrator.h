@@ -10,6 +10,7 @@
 // (rho * p_brdf) is part of both MIS weights.
 #include <optional>
 #include <string>
+#include "camera.h"
 #include "sampler.h"
 #include "scene.h"
 
@@ -32,7 +33,42 @@ struct IntegratorSettings {
   int rrStartDepth = 3;
 };
 
-// Radiance along the camera ray, one sample.
+// What a path carries from one ray to the next: the loop variables of the
+// seed's path tracer. A path is advanced one vertex at a time, so that a tile
+// can trace the rays of many paths together (path_wave.h) with the same maths
+// as the one-path loop below.
+struct PathState {
+  Color radiance{0.0f}, throughput{1.0f};
+  Ray ray;  // the ray to trace next
+  int depth = 0;
+  bool alive = true;
+  // How `ray` was made: by the camera, or by BRDF sampling at previousPoint
+  // with effective pdf rho * p_brdf (Russian roulette included).
+  bool fromCamera = true;
+  float brdfTechniquePdf = 0.0f;
+  vec3 previousPoint{0.0f};
+};
+
+// A shadow ray of next-event estimation and the radiance it adds when nothing
+// blocks the segment origin + t direction, t in (0, tMax).
+struct ShadowRay {
+  vec3 origin, direction;
+  float tMax;
+  Color contribution;
+};
+
+PathState startPath(const Ray& cameraRay);
+
+// One vertex: adds what the traced ray found (emission, or the environment
+// when `hit` is null), samples a light, then either ends the path or sets
+// its next ray. Returns whether the light sample left a shadow ray in
+// `shadow` (not when it contributes nothing). The caller adds the shadow
+// ray's contribution if it is unblocked, before the next call: the additions
+// keep the loop's order.
+bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
+                Sampler& sampler, ShadowRay& shadow);
+
+// Radiance along the camera ray, one sample, tracing one ray at a time.
 Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const Ray& cameraRay, Sampler& sampler,
                    PathCounters& counters);
 

@@ -6,7 +6,17 @@
 #include <algorithm>
 #include <cmath>
 
+#include "path_wave.h"
+
 namespace tessera {
+
+namespace {
+
+// Paths per wave: enough that packets stay full until the last few vertices
+// of the longest paths, few enough that the wave's states stay in cache.
+constexpr size_t kWaveSize = 256;
+
+}  // namespace
 
 TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSettings& settings, const TileRect& rect,
                       SampleRange samples) {
@@ -15,27 +25,49 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   out.samples = samples;
   out.sum.assign(rect.pixelCount() * 3, 0.0);
   out.sumSquares.assign(out.sum.size(), 0.0);
+  if (samples.end <= samples.begin) return out;
   const ImagePlane plane = camera.imagePlane(settings.width, settings.height);
+
+  std::vector<PixelSampler> pixelSamplers;
+  pixelSamplers.reserve(rect.pixelCount());
   for (int y = rect.y0; y < rect.y1; ++y)
-    for (int x = rect.x0; x < rect.x1; ++x) {
-      const uint32_t pixel = uint32_t(y) * uint32_t(settings.width) + uint32_t(x);
-      const size_t o = (size_t(y - rect.y0) * rect.width() + (x - rect.x0)) * 3;
-      const PixelSampler pixelSampler(settings.sampler, settings.seed, pixel);
-      for (uint32_t s = samples.begin; s < samples.end; ++s) {
-        Sampler sampler(pixelSampler, s);
-        const vec2 jitter = sampler.get2D();
-        const Ray ray = plane.ray(float(x) + jitter.x, float(y) + jitter.y);
-        const Color L = pathRadiance(scene, settings.integrator, ray, sampler, out.counters);
-        if (!isFinite(L)) {
-          ++out.nonFinite;  // a bug to find, never accumulated
-          continue;
-        }
-        for (int k = 0; k < 3; ++k) {
-          out.sum[o + k] += double(L[k]);
-          out.sumSquares[o + k] += double(L[k]) * double(L[k]);
-        }
+    for (int x = rect.x0; x < rect.x1; ++x)
+      pixelSamplers.emplace_back(settings.sampler, settings.seed, uint32_t(y) * uint32_t(settings.width) + uint32_t(x));
+
+  // Samples in the order (pixel, sample index), cut into waves; each wave's
+  // radiance is accumulated in that same order, so the sums do not depend on
+  // the wave size.
+  const uint32_t spp = samples.end - samples.begin;
+  const size_t total = rect.pixelCount() * spp;
+  std::vector<PathState> paths;
+  std::vector<Sampler> samplers;
+  paths.reserve(std::min(total, kWaveSize));
+  samplers.reserve(std::min(total, kWaveSize));
+  for (size_t first = 0; first < total; first += kWaveSize) {
+    const size_t count = std::min(kWaveSize, total - first);
+    paths.clear();
+    samplers.clear();
+    for (size_t j = first; j < first + count; ++j) {
+      const size_t local = j / spp;
+      const int x = rect.x0 + int(local % size_t(rect.width())), y = rect.y0 + int(local / size_t(rect.width()));
+      Sampler& sampler = samplers.emplace_back(pixelSamplers[local], samples.begin + uint32_t(j % spp));
+      const vec2 jitter = sampler.get2D();
+      paths.push_back(startPath(plane.ray(float(x) + jitter.x, float(y) + jitter.y)));
+    }
+    traceWave(scene, settings.integrator, paths.data(), samplers.data(), count, out.counters);
+    for (size_t j = first; j < first + count; ++j) {
+      const Color& L = paths[j - first].radiance;
+      if (!isFinite(L)) {
+        ++out.nonFinite;  // a bug to find, never accumulated
+        continue;
+      }
+      const size_t o = (j / spp) * 3;
+      for (int k = 0; k < 3; ++k) {
+        out.sum[o + k] += double(L[k]);
+        out.sumSquares[o + k] += double(L[k]) * double(L[k]);
       }
     }
+  }
   return out;
 }
 

@@ -116,13 +116,72 @@ bool Scene::intersect(const vec3& o, const vec3& d, float tMax, SurfacePoint& hi
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(rtcScene_, &context, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-  const vec2 b = insideTriangle(rh.hit.u, rh.hit.v);
-  hit = surfacePoint(rh.hit.primID, b.x, b.y);
+  makeHit(rh.hit.primID, rh.hit.u, rh.hit.v, d, hit);
+  return true;
+}
+
+void Scene::makeHit(uint32_t tri, float u, float v, const vec3& d, SurfacePoint& hit) const {
+  const vec2 b = insideTriangle(u, v);
+  hit = surfacePoint(tri, b.x, b.y);
   if (!(glm::dot(hit.ng, hit.ng) > 0.0f)) {
     // A sliver whose normal underflowed: face the ray.
     hit.ng = hit.ns = -d;
   }
-  return true;
+}
+
+namespace {
+
+// Lanes [0, count) valid, the rest left out of the traversal.
+template <typename Packet>
+void fillPacket(Packet& ray, int valid[Scene::kPacketSize], const Scene::Segment* rays, int count) {
+  for (int k = 0; k < Scene::kPacketSize; ++k) {
+    valid[k] = k < count ? -1 : 0;
+    const Scene::Segment& r = rays[k < count ? k : 0];
+    ray.org_x[k] = r.origin.x;
+    ray.org_y[k] = r.origin.y;
+    ray.org_z[k] = r.origin.z;
+    ray.dir_x[k] = r.direction.x;
+    ray.dir_y[k] = r.direction.y;
+    ray.dir_z[k] = r.direction.z;
+    ray.tnear[k] = 0.0f;
+    ray.tfar[k] = r.tMax;
+    ray.mask[k] = 0xffffffffu;
+    ray.flags[k] = 0;
+    ray.time[k] = 0.0f;
+  }
+}
+
+}  // namespace
+
+void Scene::intersectPacket(const Segment* rays, int count, SurfacePoint* hits, bool* found, RayCounters& c) const {
+  c.intersect += uint64_t(count);
+  for (int k = 0; k < count; ++k) recordRay(&RayRecording::intersect, rays[k].origin, rays[k].direction, rays[k].tMax);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  alignas(32) RTCRayHit8 rh;
+  alignas(32) int valid[kPacketSize];
+  fillPacket(rh.ray, valid, rays, count);
+  for (int k = 0; k < kPacketSize; ++k) {
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect8(valid, rtcScene_, &context, &rh);
+  for (int k = 0; k < count; ++k) {
+    found[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    if (found[k]) makeHit(rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k], rays[k].direction, hits[k]);
+  }
+}
+
+void Scene::occludedPacket(const Segment* rays, int count, bool* blocked, RayCounters& c) const {
+  c.occluded += uint64_t(count);
+  for (int k = 0; k < count; ++k) recordRay(&RayRecording::occluded, rays[k].origin, rays[k].direction, rays[k].tMax);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  alignas(32) RTCRay8 ray;
+  alignas(32) int valid[kPacketSize];
+  fillPacket(ray, valid, rays, count);
+  rtcOccluded8(valid, rtcScene_, &context, &ray);
+  for (int k = 0; k < count; ++k) blocked[k] = ray.tfar[k] < 0.0f;  // Embree sets tfar = -inf on a hit
 }
 
 bool Scene::occluded(const vec3& o, const vec3& d, float tMax, RayCounters& c) const {

@@ -78,6 +78,19 @@ class Scene {
   bool intersect(const vec3& origin, const vec3& dir, float tMax, SurfacePoint& hit, RayCounters& c) const;
   bool occluded(const vec3& origin, const vec3& dir, float tMax, RayCounters& c) const;
 
+  // Up to kPacketSize rays at once, through Embree's packet traversal
+  // (rtcIntersect8 / rtcOccluded8): 1.3x (nearest hit) to 1.7x (occlusion)
+  // the rays/s of one-ray calls on the path tracer's incoherent rays. Each
+  // lane does the same arithmetic as a one-ray call, so each ray gets the
+  // same hit, bit for bit (tests/render/packet_trace_test.cpp).
+  static constexpr int kPacketSize = 8;
+  struct Segment {
+    vec3 origin, direction;
+    float tMax;
+  };
+  void intersectPacket(const Segment* rays, int count, SurfacePoint* hits, bool* found, RayCounters& c) const;
+  void occludedPacket(const Segment* rays, int count, bool* blocked, RayCounters& c) const;
+
   SurfacePoint surfacePoint(uint32_t tri, float b1, float b2) const;
   // Barycentrics pulled a relative 1e-5 inside the triangle. A point exactly on
   // an edge also lies on the plane of the neighbour that shares it, and a ray
@@ -95,6 +108,8 @@ class Scene {
   std::vector<vec3> triangleNormals_;
   std::vector<uint8_t> flatShading_;  // the three vertex normals are equal: no interpolation needed
   std::vector<float> triangleAreas_;
+  // The SurfacePoint of an Embree hit on triangle `tri` at barycentrics (u, v), for a ray along d.
+  void makeHit(uint32_t tri, float u, float v, const vec3& d, SurfacePoint& hit) const;
   RTCDevice device_ = nullptr;
   RTCScene rtcScene_ = nullptr;
   vec3 lo_{0.0f}, hi_{0.0f};

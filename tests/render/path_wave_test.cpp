@@ -1,0 +1,203 @@
+// Tracing a tile's paths together (path_wave.h) changes how rays reach Embree,
+// never what any sample computes: the packet calls give every ray the hit of
+// a one-ray call, bit for bit, and a wave gives every sample the radiance
+// that pathRadiance gives it alone, so a tile's sums are the same bits either
+// way, with the same ray counts, for every strategy and both samplers.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "render/path_wave.h"
+#include "render/render.h"
+#include "render/scene_builder.h"
+
+namespace tessera {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Every kind of vertex and light: diffuse and glossy walls, an area light, a
+// point, a spot and a sun, and a sky with a bright patch (importance sampled).
+std::unique_ptr<Scene> everythingScene() {
+  SceneBuilder b;
+  Material white;
+  white.kdFactor = Color(0.7f);
+  Material glossy;
+  glossy.kdFactor = Color(0.1f, 0.3f, 0.2f);
+  glossy.ksConstant = Color(0.5f);
+  glossy.exponent = 200.0f;
+  Material light;
+  light.kdFactor = Color(0.0f);
+  light.emission = Color(6.0f, 5.0f, 4.0f);
+  const uint32_t w = b.addMaterial(white), g = b.addMaterial(glossy), l = b.addMaterial(light);
+  b.addQuad(vec3(-1, 0, 1), vec3(2, 0, 0), vec3(0, 0, -2), w);  // floor
+  b.addQuad(vec3(-1, 0, -1), vec3(2, 0, 0), vec3(0, 2, 0), g);  // back wall, glossy
+  b.addQuad(vec3(-1, 0, 1), vec3(0, 0, -2), vec3(0, 2, 0), w);  // left wall
+  b.addQuad(vec3(-0.3f, 1.9f, -0.3f), vec3(0.6f, 0, 0), vec3(0, 0, 0.6f), l);
+  b.addSphere(vec3(0.3f, 0.4f, -0.2f), 0.4f, g, 12);
+  PunctualLight point;
+  point.position = vec3(0.6f, 1.2f, 0.5f);
+  point.intensity = Color(1.0f, 2.0f, 3.0f);
+  b.addPunctualLight(point);
+  PunctualLight spot;
+  spot.type = PunctualType::Spot;
+  spot.position = vec3(-0.5f, 1.5f, 0.8f);
+  spot.direction = glm::normalize(vec3(0.3f, -1.0f, -0.4f));
+  spot.cosInner = 0.9f;
+  spot.cosOuter = 0.7f;
+  spot.intensity = Color(3.0f);
+  b.addPunctualLight(spot);
+  PunctualLight sun;
+  sun.type = PunctualType::Directional;
+  sun.direction = glm::normalize(vec3(0.2f, -1.0f, -0.3f));
+  sun.intensity = Color(0.5f);
+  b.addPunctualLight(sun);
+  FloatImage sky;
+  sky.width = 16;
+  sky.height = 8;
+  sky.channels = 3;
+  sky.pixels.assign(16 * 8 * 3, 0.3f);
+  for (int c = 0; c < 3; ++c) sky.pixels[(2 * 16 + 5) * 3 + c] = 500.0f;
+  b.setEnvironment(Environment(sky, EnvironmentOptions{}, "test sky"));
+  Camera cam;
+  cam.position = vec3(0, 1, 3.5f);
+  cam.yfov = 0.9f;
+  b.setCamera(cam);
+  return b.build();
+}
+
+// The tile rendered one path at a time through pathRadiance, in renderTile's order.
+TileResult onePathAtATime(const Scene& scene, const Camera& camera, const RenderSettings& s, const TileRect& rect,
+                          SampleRange samples) {
+  TileResult out;
+  out.sum.assign(rect.pixelCount() * 3, 0.0);
+  out.sumSquares.assign(out.sum.size(), 0.0);
+  const ImagePlane plane = camera.imagePlane(s.width, s.height);
+  for (int y = rect.y0; y < rect.y1; ++y)
+    for (int x = rect.x0; x < rect.x1; ++x) {
+      const PixelSampler pixel(s.sampler, s.seed, uint32_t(y * s.width + x));
+      const size_t o = (size_t(y - rect.y0) * rect.width() + (x - rect.x0)) * 3;
+      for (uint32_t i = samples.begin; i < samples.end; ++i) {
+        Sampler sampler(pixel, i);
+        const vec2 jitter = sampler.get2D();
+        const Color L = pathRadiance(scene, s.integrator, plane.ray(float(x) + jitter.x, float(y) + jitter.y),
+                                     sampler, out.counters);
+        if (!isFinite(L)) {
+          ++out.nonFinite;
+          continue;
+        }
+        for (int k = 0; k < 3; ++k) {
+          out.sum[o + k] += double(L[k]);
+          out.sumSquares[o + k] += double(L[k]) * double(L[k]);
+        }
+      }
+    }
+  return out;
+}
+
+bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATime) {
+  const auto scene = everythingScene();
+  for (Strategy strategy : {Strategy::Mis, Strategy::Bsdf, Strategy::Light})
+    for (SamplerKind sampler : {SamplerKind::Sobol, SamplerKind::Independent}) {
+      RenderSettings s;
+      s.width = 37;
+      s.height = 23;
+      s.seed = 7;
+      s.sampler = sampler;
+      s.integrator.strategy = strategy;
+      s.integrator.rrStartDepth = 1;  // paths of very different lengths: waves thin out unevenly
+      const Camera camera = cameraFor(*scene, s);
+      // A whole tile of 37x23 pixels x 11 samples spans many waves, the last one partial.
+      const TileRect rect{0, 0, 37, 23};
+      const SampleRange samples{3, 14};
+      const TileResult wave = renderTile(*scene, camera, s, rect, samples);
+      const TileResult alone = onePathAtATime(*scene, camera, s, rect, samples);
+      const std::string what = std::string(strategyName(strategy)) + (sampler == SamplerKind::Sobol ? "/sobol" : "/independent");
+      EXPECT_TRUE(sameBits(wave.sum, alone.sum)) << what;
+      EXPECT_TRUE(sameBits(wave.sumSquares, alone.sumSquares)) << what;
+      EXPECT_EQ(wave.nonFinite, alone.nonFinite) << what;
+      EXPECT_EQ(wave.counters.paths, alone.counters.paths) << what;
+      EXPECT_EQ(wave.counters.rays.intersect, alone.counters.rays.intersect) << what;
+      EXPECT_EQ(wave.counters.rays.occluded, alone.counters.rays.occluded) << what;
+      if (strategy != Strategy::Bsdf) {
+        EXPECT_GT(wave.counters.rays.occluded, 0u) << what;  // shadow rays were traced
+      }
+    }
+}
+
+TEST(PathWave, AWaveOfOnePathIsThatPath) {
+  const auto scene = everythingScene();
+  RenderSettings s;
+  const Camera camera = cameraFor(*scene, s);
+  const ImagePlane plane = camera.imagePlane(s.width, s.height);
+  const PixelSampler pixel(s.sampler, s.seed, 1234);
+  for (uint32_t i = 0; i < 32; ++i) {
+    Sampler a(pixel, i), b(pixel, i);
+    const vec2 ja = a.get2D(), jb = b.get2D();
+    PathCounters ca, cb;
+    const Color alone = pathRadiance(*scene, s.integrator, plane.ray(100.0f + ja.x, 300.0f + ja.y), a, ca);
+    PathState path = startPath(plane.ray(100.0f + jb.x, 300.0f + jb.y));
+    traceWave(*scene, s.integrator, &path, &b, 1, cb);
+    EXPECT_EQ(std::memcmp(&alone, &path.radiance, sizeof(Color)), 0) << "sample " << i;
+    EXPECT_FALSE(path.alive);
+    EXPECT_EQ(a.dimension(), b.dimension()) << "both drew the same numbers";
+    EXPECT_EQ(ca.rays.intersect, cb.rays.intersect);
+  }
+}
+
+bool sameHit(const SurfacePoint& a, const SurfacePoint& b) {
+  return std::memcmp(&a.p, &b.p, sizeof(vec3)) == 0 && std::memcmp(&a.ng, &b.ng, sizeof(vec3)) == 0 &&
+         std::memcmp(&a.ns, &b.ns, sizeof(vec3)) == 0 && std::memcmp(&a.uv, &b.uv, sizeof(vec2)) == 0 &&
+         a.triangle == b.triangle && a.material == b.material;
+}
+
+TEST(PathWave, PacketCallsGiveEachRayItsOneRayResult) {
+  const auto scene = everythingScene();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  size_t hits = 0, misses = 0, blocked = 0, clear = 0;
+  for (int round = 0; round < 4000; ++round) {
+    const int n = 1 + round % Scene::kPacketSize;  // partial packets too
+    Scene::Segment rays[Scene::kPacketSize];
+    for (int k = 0; k < n; ++k) {
+      // Origins inside and around the box; bounded and unbounded segments.
+      rays[k].origin = vec3(1.5f * u(rng), 1.0f + 1.5f * u(rng), 1.5f * u(rng));
+      rays[k].direction = vec3(u(rng), u(rng), u(rng));
+      rays[k].tMax = (k % 3 == 0) ? kInf : 0.5f + u(rng) * 0.4f;
+    }
+    SurfacePoint packetHits[Scene::kPacketSize];
+    bool found[Scene::kPacketSize], packetBlocked[Scene::kPacketSize];
+    RayCounters packetCounters, oneCounters;
+    scene->intersectPacket(rays, n, packetHits, found, packetCounters);
+    scene->occludedPacket(rays, n, packetBlocked, packetCounters);
+    for (int k = 0; k < n; ++k) {
+      SurfacePoint one;
+      const bool oneFound = scene->intersect(rays[k].origin, rays[k].direction, rays[k].tMax, one, oneCounters);
+      ASSERT_EQ(found[k], oneFound) << "round " << round << " lane " << k;
+      if (oneFound) {
+        EXPECT_TRUE(sameHit(packetHits[k], one)) << "round " << round << " lane " << k;
+      }
+      (oneFound ? hits : misses)++;
+      const bool oneBlocked = scene->occluded(rays[k].origin, rays[k].direction, rays[k].tMax, oneCounters);
+      ASSERT_EQ(packetBlocked[k], oneBlocked) << "round " << round << " lane " << k;
+      (oneBlocked ? blocked : clear)++;
+    }
+    EXPECT_EQ(packetCounters.intersect, oneCounters.intersect);
+    EXPECT_EQ(packetCounters.occluded, oneCounters.occluded);
+  }
+  // Both outcomes are well represented, so the comparison means something.
+  EXPECT_GT(hits, 2000u);
+  EXPECT_GT(misses, 2000u);
+  EXPECT_GT(blocked, 2000u);
+  EXPECT_GT(clear, 2000u);
+}
+
+}  // namespace
+}  // namespace tessera

@@ -1,0 +1,61 @@
+#include "path_wave.h"
+
+#include <algorithm>
+#include <limits>
+#include <vector>
+
+namespace tessera {
+
+void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState* paths, Sampler* samplers,
+               size_t count, PathCounters& counters) {
+  constexpr int kPacket = Scene::kPacketSize;
+  constexpr float kInfinity = std::numeric_limits<float>::infinity();
+  counters.paths += count;
+
+  std::vector<uint32_t> active(count);
+  for (size_t i = 0; i < count; ++i) active[i] = uint32_t(i);
+  // At most one shadow ray per live path and round.
+  std::vector<ShadowRay> shadows(count);
+  std::vector<uint32_t> shadowOwners(count);
+
+  while (!active.empty()) {
+    // Every live path's next ray, a packet at a time; each path then takes
+    // its vertex and may leave a shadow ray.
+    size_t shadowCount = 0;
+    for (size_t first = 0; first < active.size(); first += kPacket) {
+      const int n = int(std::min<size_t>(kPacket, active.size() - first));
+      Scene::Segment rays[kPacket];
+      for (int k = 0; k < n; ++k) {
+        const Ray& r = paths[active[first + k]].ray;
+        rays[k] = {r.origin, r.direction, kInfinity};
+      }
+      SurfacePoint hits[kPacket];
+      bool found[kPacket];
+      scene.intersectPacket(rays, n, hits, found, counters.rays);
+      for (int k = 0; k < n; ++k) {
+        const uint32_t i = active[first + k];
+        if (extendPath(scene, settings, paths[i], found[k] ? &hits[k] : nullptr, samplers[i], shadows[shadowCount]))
+          shadowOwners[shadowCount++] = i;
+      }
+    }
+
+    // The shadow rays: an unblocked one adds its light before its path's next vertex.
+    for (size_t first = 0; first < shadowCount; first += kPacket) {
+      const int n = int(std::min<size_t>(kPacket, shadowCount - first));
+      Scene::Segment rays[kPacket];
+      for (int k = 0; k < n; ++k) {
+        const ShadowRay& s = shadows[first + k];
+        rays[k] = {s.origin, s.direction, s.tMax};
+      }
+      bool blocked[kPacket];
+      scene.occludedPacket(rays, n, blocked, counters.rays);
+      for (int k = 0; k < n; ++k)
+        if (!blocked[k]) paths[shadowOwners[first + k]].radiance += shadows[first + k].contribution;
+    }
+
+    active.erase(std::remove_if(active.begin(), active.end(), [&](uint32_t i) { return !paths[i].alive; }),
+                 active.end());
+  }
+}
+
+}  // namespace tessera
