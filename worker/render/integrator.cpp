@@ -40,15 +40,22 @@ float misWeight(MisHeuristic h, float pa, float pb) {
 
 // The segment from a shading point (already lifted off its surface) to the
 // light sample, stopping just short of an area light's surface.
-ShadowRay shadowRayTo(const vec3& origin, const LightSample& ls, const Color& contribution) {
-  if (!std::isfinite(ls.distance)) return {origin, ls.wi, kInfinity, contribution};
+// Written in place: the caller keeps it in the wave's array.
+void shadowRayTo(const vec3& origin, const LightSample& ls, ShadowRay& shadow) {
+  shadow.origin = origin;
+  if (!std::isfinite(ls.distance)) {
+    shadow.direction = ls.wi;
+    shadow.tMax = kInfinity;
+    return;
+  }
   vec3 target = ls.point;
   if (!ls.isDelta) {
     // Lift the light point off its own surface, towards the shading point.
     const vec3 n = glm::dot(ls.normal, ls.wi) < 0.0f ? ls.normal : -ls.normal;
     target = offsetRayOrigin(ls.point, n);
   }
-  return {origin, target - origin, 1.0f - kShadowEpsilon, contribution};
+  shadow.direction = target - origin;
+  shadow.tMax = 1.0f - kShadowEpsilon;
 }
 
 }  // namespace
@@ -126,7 +133,8 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
         float w = 1.0f;
         if (!ls->isDelta && settings.strategy == Strategy::Mis)
           w = misWeight(settings.heuristic, ls->pdf, rho * fr.pdf);
-        shadow = shadowRayTo(spawnOrigin, *ls, path.throughput * fr.f * ls->Li * (glm::dot(ns, ls->wi) * w / ls->pdf));
+        shadowRayTo(spawnOrigin, *ls, shadow);
+        shadow.contribution = path.throughput * fr.f * ls->Li * (glm::dot(ns, ls->wi) * w / ls->pdf);
         hasShadow = true;
       }
     }
@@ -145,7 +153,8 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   path.brdfTechniquePdf = rho * bs->pdf;
   path.previousPoint = hit->p;
   path.fromCamera = false;
-  path.ray = Ray{spawnOrigin, bs->wi};
+  path.ray.origin = spawnOrigin;
+  path.ray.direction = bs->wi;
   ++path.depth;
   path.alive = true;
   return hasShadow;

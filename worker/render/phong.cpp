@@ -75,7 +75,7 @@ std::optional<BrdfSample> samplePhong(const PhongBrdf& brdf, const vec3& n, cons
     const vec3 wi = Frame(n).toWorld(squareToCosineHemisphere(u));
     const float cosI = glm::dot(n, wi);
     if (!(cosI > 0.0f)) return std::nullopt;
-    return BrdfSample{wi, brdf.kd, cosineHemispherePdf(cosI)};
+    return std::optional<BrdfSample>(std::in_place, wi, brdf.kd, cosineHemispherePdf(cosI));
   }
 
   vec3 wi;
@@ -89,7 +89,7 @@ std::optional<BrdfSample> samplePhong(const PhongBrdf& brdf, const vec3& n, cons
 
   const PhongEval e = evalPhongWithPdf(brdf, n, wo, wi);
   if (!(e.pdf > 0.0f)) return std::nullopt;
-  return BrdfSample{wi, e.f * (cosI / e.pdf), e.pdf};
+  return std::optional<BrdfSample>(std::in_place, wi, e.f * (cosI / e.pdf), e.pdf);
 }
 
 float phongReflectance(const PhongBrdf& brdf) {

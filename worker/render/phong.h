@@ -25,6 +25,9 @@ struct PhongBrdf {
 };
 
 struct BrdfSample {
+  // A constructor, so that std::optional builds the sample in place: copying
+  // a finished temporary into the optional stalled on store forwarding.
+  BrdfSample(const vec3& wi_, const Color& weight_, float pdf_) : wi(wi_), weight(weight_), pdf(pdf_) {}
   vec3 wi;
   Color weight;  // fr * cos(n, wi) / pdf
   float pdf;     // mixture pdf, solid angle

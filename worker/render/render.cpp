@@ -28,12 +28,6 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   if (samples.end <= samples.begin) return out;
   const ImagePlane plane = camera.imagePlane(settings.width, settings.height);
 
-  std::vector<PixelSampler> pixelSamplers;
-  pixelSamplers.reserve(rect.pixelCount());
-  for (int y = rect.y0; y < rect.y1; ++y)
-    for (int x = rect.x0; x < rect.x1; ++x)
-      pixelSamplers.emplace_back(settings.sampler, settings.seed, uint32_t(y) * uint32_t(settings.width) + uint32_t(x));
-
   // Samples in the order (pixel, sample index), cut into waves; each wave's
   // radiance is accumulated in that same order, so the sums do not depend on
   // the wave size.
@@ -41,16 +35,27 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   const size_t total = rect.pixelCount() * spp;
   std::vector<PathState> paths;
   std::vector<Sampler> samplers;
+  // The seeds of the wave's pixels only (a wave spans at most kWaveSize + 1
+  // of them): a tile may be the whole image. Never reallocated while the
+  // samplers refer to them.
+  std::vector<PixelSampler> pixelSamplers;
   paths.reserve(std::min(total, kWaveSize));
   samplers.reserve(std::min(total, kWaveSize));
+  pixelSamplers.reserve(std::min(total, kWaveSize) + 1);
   for (size_t first = 0; first < total; first += kWaveSize) {
     const size_t count = std::min(kWaveSize, total - first);
     paths.clear();
     samplers.clear();
+    pixelSamplers.clear();
+    const size_t firstPixel = first / spp, lastPixel = (first + count - 1) / spp;
+    for (size_t local = firstPixel; local <= lastPixel; ++local) {
+      const int x = rect.x0 + int(local % size_t(rect.width())), y = rect.y0 + int(local / size_t(rect.width()));
+      pixelSamplers.emplace_back(settings.sampler, settings.seed, uint32_t(y) * uint32_t(settings.width) + uint32_t(x));
+    }
     for (size_t j = first; j < first + count; ++j) {
       const size_t local = j / spp;
       const int x = rect.x0 + int(local % size_t(rect.width())), y = rect.y0 + int(local / size_t(rect.width()));
-      Sampler& sampler = samplers.emplace_back(pixelSamplers[local], samples.begin + uint32_t(j % spp));
+      Sampler& sampler = samplers.emplace_back(pixelSamplers[local - firstPixel], samples.begin + uint32_t(j % spp));
       const vec2 jitter = sampler.get2D();
       paths.push_back(startPath(plane.ray(float(x) + jitter.x, float(y) + jitter.y)));
     }

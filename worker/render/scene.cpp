@@ -122,7 +122,7 @@ bool Scene::intersect(const vec3& o, const vec3& d, float tMax, SurfacePoint& hi
 
 void Scene::makeHit(uint32_t tri, float u, float v, const vec3& d, SurfacePoint& hit) const {
   const vec2 b = insideTriangle(u, v);
-  hit = surfacePoint(tri, b.x, b.y);
+  fillSurfacePoint(tri, b.x, b.y, hit);
   if (!(glm::dot(hit.ng, hit.ng) > 0.0f)) {
     // A sliver whose normal underflowed: face the ray.
     hit.ng = hit.ns = -d;
@@ -215,11 +215,10 @@ vec2 Scene::insideTriangle(float b1, float b2) {
   return vec2(b1 / sum, b2 / sum);
 }
 
-SurfacePoint Scene::surfacePoint(uint32_t tri, float b1, float b2) const {
+void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp) const {
   const Triangle& t = triangles[tri];
   const float b0 = 1.0f - b1 - b2;
   const vec3 &p0 = positions[t.v[0]], &p1 = positions[t.v[1]], &p2 = positions[t.v[2]];
-  SurfacePoint sp;
   sp.triangle = tri;
   sp.material = &materials[t.material];
   sp.p = b0 * p0 + b1 * p1 + b2 * p2;
@@ -235,7 +234,6 @@ SurfacePoint Scene::surfacePoint(uint32_t tri, float b1, float b2) const {
   // winding is what defines the emitting side, so the shading normal follows it.
   if (glm::dot(sp.ns, sp.ng) < 0.0f) sp.ns = -sp.ns;
   sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
-  return sp;
 }
 
 PhongBrdf Scene::brdfAt(const SurfacePoint& sp) const {

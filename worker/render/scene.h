@@ -91,7 +91,13 @@ class Scene {
   void intersectPacket(const Segment* rays, int count, SurfacePoint* hits, bool* found, RayCounters& c) const;
   void occludedPacket(const Segment* rays, int count, bool* blocked, RayCounters& c) const;
 
-  SurfacePoint surfacePoint(uint32_t tri, float b1, float b2) const;
+  SurfacePoint surfacePoint(uint32_t tri, float b1, float b2) const {
+    SurfacePoint sp;
+    fillSurfacePoint(tri, b1, b2, sp);
+    return sp;
+  }
+  // The same, written in place (a hit's point is built where the caller keeps it).
+  void fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp) const;
   // Barycentrics pulled a relative 1e-5 inside the triangle. A point exactly on
   // an edge also lies on the plane of the neighbour that shares it, and a ray
   // spawned there (offset along its own normal only) could meet that
