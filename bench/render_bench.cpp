@@ -3,20 +3,21 @@
 //
 // For each scene it renders a fixed size and spp on all cores (the offline
 // CLI's code path, renderImage), then, in the same process, traces exactly as
-// many rays as the path tracer did (rtcIntersect1 for its intersect count,
-// rtcOccluded1 for its occluded count), taken from the path tracer's own rays
-// (recorded from a few-spp render of the same image, ray_pool.h), twice:
-//   raw Embree:    a loop with no Tessera code in it, on an RTCScene of its own
-//                  (raw_embree.h), from the recorded ray arrays;
+// many rays as the path tracer did (its intersect count of nearest-hit rays,
+// its occluded count of shadow rays), taken from the path tracer's own rays
+// (recorded from a few-spp render of the same image, ray_pool.h), three ways:
+//   raw Embree:    rtcIntersect1 / rtcOccluded1 in a loop with no Tessera
+//                  code in it, on an RTCScene of its own (raw_embree.h);
+//   raw packets:   the same through rtcIntersect8 / rtcOccluded8, eight
+//                  consecutive recorded rays a packet, as the path tracer
+//                  traces its waves (path_wave.h);
 //   Scene wrapper: the same rays through Scene::intersect / Scene::occluded,
-//                  i.e. with the hit-point reconstruction the integrator pays for.
+//                  one by one, with the hit-point reconstruction.
 // efficiency = path tracer rays/s / raw Embree rays/s (for the same mix of
-// intersect and occluded rays): the share of render time that tracing alone
-// would take at raw speed. The path tracer itself traces its waves in packets
-// of eight (path_wave.h), so the same rays are also traced raw through
-// rtcIntersect8 / rtcOccluded8, eight consecutive recorded rays a packet: the
-// share of render time that its own kind of tracing takes. Each measurement
-// is repeated; medians are reported.
+// intersect and occluded rays): the share of render time that one-ray tracing
+// alone would take. Against the raw packets, the share that the path tracer's
+// own kind of tracing takes. Each measurement is repeated; medians are
+// reported.
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>

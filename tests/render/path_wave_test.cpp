@@ -102,34 +102,49 @@ bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
+struct TileCase {
+  const char* what;
+  TileRect rect;
+  SampleRange samples;
+  int maxDepth;
+};
+
 TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATime) {
   const auto scene = everythingScene();
-  for (Strategy strategy : {Strategy::Mis, Strategy::Bsdf, Strategy::Light})
-    for (SamplerKind sampler : {SamplerKind::Sobol, SamplerKind::Independent}) {
-      RenderSettings s;
-      s.width = 37;
-      s.height = 23;
-      s.seed = 7;
-      s.sampler = sampler;
-      s.integrator.strategy = strategy;
-      s.integrator.rrStartDepth = 1;  // paths of very different lengths: waves thin out unevenly
-      const Camera camera = cameraFor(*scene, s);
-      // A whole tile of 37x23 pixels x 11 samples spans many waves, the last one partial.
-      const TileRect rect{0, 0, 37, 23};
-      const SampleRange samples{3, 14};
-      const TileResult wave = renderTile(*scene, camera, s, rect, samples);
-      const TileResult alone = onePathAtATime(*scene, camera, s, rect, samples);
-      const std::string what = std::string(strategyName(strategy)) + (sampler == SamplerKind::Sobol ? "/sobol" : "/independent");
-      EXPECT_TRUE(sameBits(wave.sum, alone.sum)) << what;
-      EXPECT_TRUE(sameBits(wave.sumSquares, alone.sumSquares)) << what;
-      EXPECT_EQ(wave.nonFinite, alone.nonFinite) << what;
-      EXPECT_EQ(wave.counters.paths, alone.counters.paths) << what;
-      EXPECT_EQ(wave.counters.rays.intersect, alone.counters.rays.intersect) << what;
-      EXPECT_EQ(wave.counters.rays.occluded, alone.counters.rays.occluded) << what;
-      if (strategy != Strategy::Bsdf) {
-        EXPECT_GT(wave.counters.rays.occluded, 0u) << what;  // shadow rays were traced
+  const TileCase cases[] = {
+      // The whole 37x23 image x 11 samples: many waves, the last one partial.
+      {"whole image, samples 3-13", TileRect{0, 0, 37, 23}, SampleRange{3, 14}, 256},
+      // A tile away from the origin, in a first pass of one sample per pixel.
+      {"inner tile, sample 0", TileRect{5, 3, 29, 20}, SampleRange{0, 1}, 256},
+      // Paths cut by the depth limit.
+      {"inner tile, max depth 2", TileRect{11, 7, 20, 23}, SampleRange{1, 5}, 2},
+  };
+  for (const TileCase& c : cases)
+    for (Strategy strategy : {Strategy::Mis, Strategy::Bsdf, Strategy::Light})
+      for (SamplerKind sampler : {SamplerKind::Sobol, SamplerKind::Independent}) {
+        RenderSettings s;
+        s.width = 37;
+        s.height = 23;
+        s.seed = 7;
+        s.sampler = sampler;
+        s.integrator.strategy = strategy;
+        s.integrator.rrStartDepth = 1;  // paths of very different lengths: waves thin out unevenly
+        s.integrator.maxDepth = c.maxDepth;
+        const Camera camera = cameraFor(*scene, s);
+        const TileResult wave = renderTile(*scene, camera, s, c.rect, c.samples);
+        const TileResult alone = onePathAtATime(*scene, camera, s, c.rect, c.samples);
+        const std::string what = std::string(c.what) + ", " + strategyName(strategy) +
+                                 (sampler == SamplerKind::Sobol ? ", sobol" : ", independent");
+        EXPECT_TRUE(sameBits(wave.sum, alone.sum)) << what;
+        EXPECT_TRUE(sameBits(wave.sumSquares, alone.sumSquares)) << what;
+        EXPECT_EQ(wave.nonFinite, alone.nonFinite) << what;
+        EXPECT_EQ(wave.counters.paths, alone.counters.paths) << what;
+        EXPECT_EQ(wave.counters.rays.intersect, alone.counters.rays.intersect) << what;
+        EXPECT_EQ(wave.counters.rays.occluded, alone.counters.rays.occluded) << what;
+        if (strategy != Strategy::Bsdf) {
+          EXPECT_GT(wave.counters.rays.occluded, 0u) << what;  // shadow rays were traced
+        }
       }
-    }
 }
 
 TEST(PathWave, AWaveOfOnePathIsThatPath) {
@@ -149,6 +164,7 @@ TEST(PathWave, AWaveOfOnePathIsThatPath) {
     EXPECT_FALSE(path.alive);
     EXPECT_EQ(a.dimension(), b.dimension()) << "both drew the same numbers";
     EXPECT_EQ(ca.rays.intersect, cb.rays.intersect);
+    EXPECT_EQ(ca.rays.occluded, cb.rays.occluded);
   }
 }
 

@@ -1,9 +1,13 @@
 // Rays aimed exactly at the vertices and edges a closed mesh's triangles
 // share must hit it: a ray that slips through a crack between two triangles
 // is a light leak ("no light leaks through touching geometry"). This is what
-// Scene's RTC_SCENE_FLAG_ROBUST buys, for 15-20% of render time.
+// Scene's RTC_SCENE_FLAG_ROBUST buys, for 15-20% of render time. The
+// renderer traces in packets of eight (Scene::intersectPacket), so the same
+// rays go through both kinds of call, and there too, where neighbours tie,
+// the two must pick the same triangle.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -41,18 +45,37 @@ std::vector<Aim> sharedFeatures(const Scene& scene) {
 // 5-7% of the edge rays (measured on the sphere below), so a vertex bound of
 // 0.5% holds with RTC_SCENE_FLAG_ROBUST and fails without it.
 void expectEveryRayHits(const Scene& scene, const vec3& eye, const char* shape) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
   RayCounters rays;
   for (const Aim& aim : sharedFeatures(scene)) {
-    size_t misses = 0;
-    for (const vec3& p : aim.points) {
-      const vec3 dir = glm::normalize(p - eye);
-      SurfacePoint hit;
-      if (!scene.intersect(eye, dir, std::numeric_limits<float>::infinity(), hit, rays)) ++misses;
-      if (!scene.occluded(eye, dir, std::numeric_limits<float>::infinity(), rays)) ++misses;
+    size_t misses = 0, packetMisses = 0, disagreements = 0;
+    for (size_t first = 0; first < aim.points.size(); first += Scene::kPacketSize) {
+      const int n = int(std::min<size_t>(Scene::kPacketSize, aim.points.size() - first));
+      Scene::Segment packet[Scene::kPacketSize];
+      for (int k = 0; k < n; ++k) packet[k] = {eye, glm::normalize(aim.points[first + k] - eye), kInf};
+      // The renderer traces in packets (path_wave.h); the one-ray calls must agree with them.
+      SurfacePoint packetHits[Scene::kPacketSize];
+      bool found[Scene::kPacketSize], blocked[Scene::kPacketSize];
+      scene.intersectPacket(packet, n, packetHits, found, rays);
+      scene.occludedPacket(packet, n, blocked, rays);
+      for (int k = 0; k < n; ++k) {
+        SurfacePoint hit;
+        const bool oneFound = scene.intersect(eye, packet[k].direction, kInf, hit, rays);
+        if (!oneFound) ++misses;
+        if (!scene.occluded(eye, packet[k].direction, kInf, rays)) ++misses;
+        if (!found[k]) ++packetMisses;
+        if (!blocked[k]) ++packetMisses;
+        if (found[k] != oneFound || (oneFound && (hit.triangle != packetHits[k].triangle || hit.p != packetHits[k].p)))
+          ++disagreements;
+      }
     }
     const size_t allowed = size_t(aim.allowedMisses * double(2 * aim.points.size()));  // two rays per point
     EXPECT_LE(misses, allowed) << shape << ": " << misses << " of " << 2 * aim.points.size()
                                << " rays aimed at its " << aim.what << " went through it";
+    EXPECT_LE(packetMisses, allowed) << shape << ": " << packetMisses << " of " << 2 * aim.points.size()
+                                     << " packet rays aimed at its " << aim.what << " went through it";
+    EXPECT_EQ(disagreements, 0u) << shape << ": " << disagreements << " of " << aim.points.size()
+                                 << " rays aimed at its " << aim.what << " hit differently one by one and in packets";
   }
 }
 

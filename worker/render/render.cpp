@@ -35,13 +35,12 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   const size_t total = rect.pixelCount() * spp;
   std::vector<PathState> paths;
   std::vector<Sampler> samplers;
-  // The seeds of the wave's pixels only (a wave spans at most kWaveSize + 1
-  // of them): a tile may be the whole image. Never reallocated while the
-  // samplers refer to them.
+  // The seeds of the wave's pixels only (at most one per path): a tile may
+  // be the whole image. Never reallocated while the samplers refer to them.
   std::vector<PixelSampler> pixelSamplers;
   paths.reserve(std::min(total, kWaveSize));
   samplers.reserve(std::min(total, kWaveSize));
-  pixelSamplers.reserve(std::min(total, kWaveSize) + 1);
+  pixelSamplers.reserve(std::min(total, kWaveSize));
   for (size_t first = 0; first < total; first += kWaveSize) {
     const size_t count = std::min(kWaveSize, total - first);
     paths.clear();

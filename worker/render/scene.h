@@ -79,10 +79,12 @@ class Scene {
   bool occluded(const vec3& origin, const vec3& dir, float tMax, RayCounters& c) const;
 
   // Up to kPacketSize rays at once, through Embree's packet traversal
-  // (rtcIntersect8 / rtcOccluded8): 1.3x (nearest hit) to 1.7x (occlusion)
-  // the rays/s of one-ray calls on the path tracer's incoherent rays. Each
-  // lane does the same arithmetic as a one-ray call, so each ray gets the
-  // same hit, bit for bit (tests/render/packet_trace_test.cpp).
+  // (rtcIntersect8 / rtcOccluded8), which on the path tracer's incoherent
+  // rays gives 1.2-1.3x (nearest hit) and 1.4-1.7x (occlusion) the rays/s of
+  // one-ray calls (tessera-bench-render, "raw packets"). Each lane does the
+  // arithmetic of a one-ray call: with this Embree, each ray gets the same
+  // hit bit for bit, ties at shared edges and vertices included
+  // (path_wave_test.cpp, watertight_test.cpp check it).
   static constexpr int kPacketSize = 8;
   struct Segment {
     vec3 origin, direction;
