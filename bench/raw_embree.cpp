@@ -15,12 +15,14 @@ namespace {
 // Rays per task: large enough that scheduling costs nothing next to traversal.
 constexpr uint64_t kGrain = 4096;
 
-template <typename PerRay>
-TraceResult traceAll(const std::vector<CompactRay>& pool, uint64_t count, int threads, PerRay perRay) {
+// Traces rays [0, count) of `pool` (cyclically) on `threads` threads, timed.
+// traceRange(context, first, end, poolIndex) traces rays first..end-1, the
+// first being pool[poolIndex], and returns how many hit or were blocked.
+template <typename TraceRange>
+TraceResult timedTrace(const std::vector<CompactRay>& pool, uint64_t count, int threads, TraceRange traceRange) {
   TraceResult result;
   result.rays = count;
   if (pool.empty() || count == 0) return result;
-  const uint64_t poolSize = pool.size();
   std::atomic<uint64_t> hits{0};
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   const double cpuStart = processCpuSeconds();
@@ -29,19 +31,62 @@ TraceResult traceAll(const std::vector<CompactRay>& pool, uint64_t count, int th
     tbb::parallel_for(tbb::blocked_range<uint64_t>(0, count, kGrain), [&](const tbb::blocked_range<uint64_t>& r) {
       RTCIntersectContext context;
       rtcInitIntersectContext(&context);  // RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT, as in Scene
-      uint64_t local = 0;
-      uint64_t i = r.begin() % poolSize;
-      for (uint64_t n = r.begin(); n < r.end(); ++n) {
-        local += perRay(context, pool[i]) ? 1 : 0;
-        if (++i == poolSize) i = 0;
-      }
-      hits.fetch_add(local, std::memory_order_relaxed);
+      hits.fetch_add(traceRange(context, r.begin(), r.end(), r.begin() % pool.size()), std::memory_order_relaxed);
     });
   });
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.cpuSeconds = processCpuSeconds() - cpuStart;
   result.hits = hits.load();
   return result;
+}
+
+// One ray per call: perRay(context, ray) says whether it hit or was blocked.
+template <typename PerRay>
+TraceResult traceAll(const std::vector<CompactRay>& pool, uint64_t count, int threads, PerRay perRay) {
+  return timedTrace(pool, count, threads, [&](RTCIntersectContext& context, uint64_t first, uint64_t end, uint64_t i) {
+    uint64_t local = 0;
+    for (uint64_t n = first; n < end; ++n) {
+      local += perRay(context, pool[i]) ? 1 : 0;
+      if (++i == pool.size()) i = 0;
+    }
+    return local;
+  });
+}
+
+RTCRay8& rayOf(RTCRayHit8& p) { return p.ray; }
+RTCRay8& rayOf(RTCRay8& p) { return p; }
+
+// Packets of eight consecutive pool rays, as Scene::intersectPacket and
+// occludedPacket trace a wave's rays: the ceiling of the packet path.
+// perPacket(valid, context, packet) returns the valid lanes that hit or were blocked.
+template <typename Packet, typename PerPacket>
+TraceResult tracePackets8(const std::vector<CompactRay>& pool, uint64_t count, int threads, PerPacket perPacket) {
+  return timedTrace(pool, count, threads, [&](RTCIntersectContext& context, uint64_t first, uint64_t end, uint64_t i) {
+    uint64_t local = 0;
+    for (uint64_t n = first; n < end; n += 8) {
+      alignas(32) Packet packet;
+      alignas(32) int valid[8];
+      RTCRay8& ray = rayOf(packet);
+      for (int k = 0; k < 8; ++k) {
+        const CompactRay& cr = pool[i];
+        valid[k] = n + k < end ? -1 : 0;
+        ray.org_x[k] = cr.org[0];
+        ray.org_y[k] = cr.org[1];
+        ray.org_z[k] = cr.org[2];
+        ray.dir_x[k] = cr.dir[0];
+        ray.dir_y[k] = cr.dir[1];
+        ray.dir_z[k] = cr.dir[2];
+        ray.tnear[k] = 0.0f;
+        ray.tfar[k] = cr.tfar;
+        ray.mask[k] = 0xffffffffu;
+        ray.flags[k] = 0;
+        ray.time[k] = 0.0f;
+        if (++i == pool.size()) i = 0;
+      }
+      local += perPacket(valid, context, packet);
+    }
+    return local;
+  });
 }
 
 }  // namespace
@@ -114,62 +159,6 @@ TraceResult RawEmbreeScene::occluded(const std::vector<CompactRay>& pool, uint64
   });
 }
 
-
-namespace {
-
-RTCRay8& rayOf(RTCRayHit8& p) { return p.ray; }
-RTCRay8& rayOf(RTCRay8& p) { return p; }
-
-// Packets of eight consecutive pool rays, as Scene::intersectPacket and
-// occludedPacket trace a wave's rays: the ceiling of the packet path.
-template <typename Packet, typename Call>
-TraceResult tracePackets8(const std::vector<CompactRay>& pool, uint64_t count, int threads, Call call) {
-  TraceResult result;
-  result.rays = count;
-  if (pool.empty() || count == 0) return result;
-  const uint64_t poolSize = pool.size();
-  std::atomic<uint64_t> hits{0};
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  const double cpuStart = processCpuSeconds();
-  const auto start = std::chrono::steady_clock::now();
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, count, kGrain), [&](const tbb::blocked_range<uint64_t>& r) {
-      RTCIntersectContext context;
-      rtcInitIntersectContext(&context);
-      uint64_t local = 0;
-      uint64_t i = r.begin() % poolSize;
-      for (uint64_t n = r.begin(); n < r.end(); n += 8) {
-        alignas(32) Packet packet;
-        alignas(32) int valid[8];
-        RTCRay8& ray = rayOf(packet);
-        for (int k = 0; k < 8; ++k) {
-          const CompactRay& cr = pool[i];
-          valid[k] = n + k < r.end() ? -1 : 0;
-          ray.org_x[k] = cr.org[0];
-          ray.org_y[k] = cr.org[1];
-          ray.org_z[k] = cr.org[2];
-          ray.dir_x[k] = cr.dir[0];
-          ray.dir_y[k] = cr.dir[1];
-          ray.dir_z[k] = cr.dir[2];
-          ray.tnear[k] = 0.0f;
-          ray.tfar[k] = cr.tfar;
-          ray.mask[k] = 0xffffffffu;
-          ray.flags[k] = 0;
-          ray.time[k] = 0.0f;
-          if (++i == poolSize) i = 0;
-        }
-        local += call(valid, context, packet);
-      }
-      hits.fetch_add(local, std::memory_order_relaxed);
-    });
-  });
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.cpuSeconds = processCpuSeconds() - cpuStart;
-  result.hits = hits.load();
-  return result;
-}
-
-}  // namespace
 
 TraceResult RawEmbreeScene::intersect8(const std::vector<CompactRay>& pool, uint64_t count, int threads) const {
   RTCScene scene = scene_;
