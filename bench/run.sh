@@ -56,9 +56,10 @@ echo
 echo "== summary (load average now $(cut -d' ' -f1-3 /proc/loadavg))"
 if [ -s "$OUT/render_bench.csv" ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-    { printf "  %-19s %-11s %4dx%-4d %3d spp %8.1f ms %6.3f Mpaths/s %6.2f Mrays/s  raw Embree %6.2f Mrays/s  efficiency %5.1f%% (CPU time %5.1f%%)\n",
+    { printf "  %-19s %-11s %4dx%-4d %3d spp %8.1f ms %6.3f Mpaths/s %6.2f Mrays/s  raw Embree %6.2f Mrays/s  efficiency %5.1f%% (CPU time %5.1f%%; of raw packets %5.1f%%)\n",
         $c["scene"], $c["sampler"], $c["width"], $c["height"], $c["spp"], $c["render_ms"], $c["mpaths_per_s"],
-        $c["mrays_per_s"], $c["raw_mix_mrays_s"], 100 * $c["efficiency"], 100 * $c["efficiency_cpu"] }' "$OUT/render_bench.csv"
+        $c["mrays_per_s"], $c["raw_mix_mrays_s"], 100 * $c["efficiency"], 100 * $c["efficiency_cpu"],
+        100 * $c["efficiency_packets8"] }' "$OUT/render_bench.csv"
 fi
 if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
