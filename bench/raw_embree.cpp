@@ -1,5 +1,7 @@
 #include "raw_embree.h"
 
+#include "render/embree_device.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -92,7 +94,7 @@ TraceResult tracePackets8(const std::vector<CompactRay>& pool, uint64_t count, i
 }  // namespace
 
 RawEmbreeScene::RawEmbreeScene(const std::vector<float>& positions, const std::vector<uint32_t>& indices) {
-  device_ = rtcNewDevice("verbose=0");
+  device_ = rtcNewDevice(tessera::embreeKernels().config.c_str());  // Scene's kernels
   if (!device_) throw std::runtime_error("raw Embree: cannot create a device");
   scene_ = rtcNewScene(device_);
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);

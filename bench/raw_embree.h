@@ -1,10 +1,12 @@
 #pragma once
 // The raw Embree harness of tessera-bench-render: the ceiling that the path
-// tracer's ray rate is measured against. It knows nothing of Tessera: it
-// takes plain float/uint32 arrays, builds its own RTCDevice and RTCScene with
-// the same flags as Scene::commit() (robust traversal, high build quality),
-// and traces pre-generated rays with rtcIntersect1 / rtcOccluded1 (or their
-// packets of eight) in a TBB parallel_for, so that neither random numbers nor shading are timed.
+// tracer's ray rate is measured against. It knows nothing of Tessera's
+// scenes: it takes plain float/uint32 arrays, builds its own RTCDevice and
+// RTCScene with the same kernels and flags as Scene::commit()
+// (embree_device.h, robust traversal, high build quality), and traces
+// pre-generated rays with rtcIntersect1 / rtcOccluded1 (or their packets of
+// eight) in a TBB parallel_for, so that neither random numbers nor shading
+// are timed.
 #include <embree3/rtcore.h>
 
 #include <time.h>

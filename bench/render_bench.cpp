@@ -36,6 +36,7 @@
 
 #include "ray_pool.h"
 #include "raw_embree.h"
+#include "render/embree_device.h"
 #include "render/gltf_loader.h"
 #include "render/render.h"
 #include "render/scene_builder.h"
@@ -337,8 +338,8 @@ int main(int argc, char** argv) {
   try {
     const Options opt = parse(argc, argv);
     const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
-    std::printf("tessera-bench-render: %d thread(s), %d repeat(s) (medians), load average %s\n\n", threads,
-                opt.repeat, loadAverage().c_str());
+    std::printf("tessera-bench-render: %d thread(s), %d repeat(s) (medians), Embree %s kernels, load average %s\n\n",
+                threads, opt.repeat, tessera::embreeKernels().isa.c_str(), loadAverage().c_str());
     std::vector<Row> rows;
     for (const SceneSpec& spec : kScenes) {
       if (!opt.only.empty() && std::find(opt.only.begin(), opt.only.end(), spec.file) == opt.only.end()) continue;

@@ -41,6 +41,11 @@ services:
     command: ["--server", "http://server:8080", "--queue", "redis://redis:6379",
               "--lease-seconds", "30", "--cache", "/cache",
               "--token-file", "/run/secrets/tessera_token"]
+    # Every worker traces with Embree's AVX2 kernels by default, so hosts of
+    # different CPU generations give the same bits; set the widest set all
+    # hosts share if one lacks AVX2 (README, "Run a farm").
+    # environment:
+    #   TESSERA_EMBREE_ISA: sse4.2
     secrets:
       - tessera_token
     depends_on:

@@ -28,6 +28,7 @@ add_library(tessera_render STATIC
   render/gltf_material.cpp
   render/integrator.cpp
   render/path_wave.cpp
+  render/embree_device.cpp
   render/render.cpp
 )
 target_include_directories(tessera_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

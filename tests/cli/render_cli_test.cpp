@@ -292,6 +292,31 @@ TEST(RenderCli, VarianceAddsChannels) {
 
 // ---------------------------------------------------------------- bad scene files
 
+TEST(RenderCli, TheReportNamesTheEmbreeKernels) {
+  const fs::path dir = scratch();
+  unsetenv("TESSERA_EMBREE_ISA");
+  std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
+  args.erase(std::find(args.begin(), args.end(), "--quiet"));
+  const RunResult r = runWorker(args);
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  __builtin_cpu_init();
+  const std::string expected = __builtin_cpu_supports("avx2") ? "Embree avx2 kernels" : "Embree native kernels";
+  EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+}
+
+// A TESSERA_EMBREE_ISA the worker cannot honour is this machine's
+// configuration, not the user's scene: exit 3, one line, no image.
+TEST(RenderCli, UnknownEmbreeIsaExits3) {
+  const fs::path dir = scratch();
+  setenv("TESSERA_EMBREE_ISA", "avx1024", 1);
+  const RunResult r = runWorker(smallRender(scene("cornell.glb"), (dir / "out.exr").string()));
+  unsetenv("TESSERA_EMBREE_ISA");
+  EXPECT_EQ(r.exitCode, 3) << r.err;
+  EXPECT_EQ(countChar(r.err, '\n'), 1u) << r.err;
+  EXPECT_NE(r.err.find("TESSERA_EMBREE_ISA=avx1024"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out.exr"));
+}
+
 TEST(RenderCli, MissingSceneFile) {
   const fs::path dir = scratch();
   const std::string missing = (dir / "no_such_scene.glb").string();

@@ -181,7 +181,10 @@ def test_farm_across_namespaces_survives_a_cut_link(net):
                        lambda: redis.pending().get(entry) != vname, 4 * LEASE + 15, 0.05)
             f.wait_for("the cut-off worker to drop out of GET /api/v1/workers",
                        lambda: vname not in {x["id"] for x in c.workers()}, 10, 0.1)
-            assert c.job(job)["state"] == "running"
+            # The cut fails nothing; the remaining worker may even have
+            # finished the job by now (the drop-out waits for a heartbeat to
+            # expire), so "done" is as good as "running".
+            assert c.job(job)["state"] in ("running", "done"), c.job(job)
         finally:
             ip("-n", net.ns(vname), "link", "set", "eth0", "up")
         cut = time.time() - cut_at

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "redis_wire.h"
+#include "render/embree_device.h"
 #include "render/errors.h"
 #include "render/image_io.h"
 #include "arguments.h"
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
       // (An embedded worker stays lazy: tessera-server restarts a worker
       // that exits, and a job with images then fails with this message.)
       tessera::loadImageReader();
+      tessera::embreeKernels();  // and a TESSERA_EMBREE_ISA it cannot honour
       return tessera::runFarmWorker(o);
     }
     std::fprintf(stderr, "tessera-worker: nothing to do: use 'render', or --server URL --queue redis://HOST:PORT\n");

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "arguments.h"
+#include "render/embree_device.h"
 #include "render/errors.h"
 #include "render/gltf_loader.h"
 #include "render/image_io.h"
@@ -157,10 +158,11 @@ int runRenderCommand(int argc, char** argv) {
                  (unsigned long long)film.nonFinite());
   if (!quiet)
     std::fprintf(stderr,
-                 "rendered %dx%d at %u spp (%s) in %.3f s (load %.3f s): %.3f Mpaths/s, %.3f Mrays/s, %.2f rays/path -> %s\n",
+                 "rendered %dx%d at %u spp (%s) in %.3f s (load %.3f s): %.3f Mpaths/s, %.3f Mrays/s, %.2f rays/path, "
+                 "Embree %s kernels -> %s\n",
                  settings.width, settings.height, settings.spp, strategyName(settings.integrator.strategy),
                  renderSeconds, loadSeconds, counters.paths / renderSeconds * 1e-6, rays / renderSeconds * 1e-6,
-                 counters.paths ? double(rays) / counters.paths : 0.0, output.c_str());
+                 counters.paths ? double(rays) / counters.paths : 0.0, embreeKernels().isa.c_str(), output.c_str());
   return 0;
 }
 

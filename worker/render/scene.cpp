@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "embree_device.h"
 #include "ray_recording.h"
 
 namespace tessera {
@@ -55,7 +56,7 @@ void Scene::commit() {
     flatShading_[i] = n0 == n1 && n1 == n2 && std::abs(glm::dot(n0, n0) - 1.0f) < 1e-6f;
   }
 
-  device_ = rtcNewDevice("verbose=0");
+  device_ = rtcNewDevice(embreeKernels().config.c_str());
   if (!device_) throw std::runtime_error("Embree: cannot create a device");
   rtcScene_ = rtcNewScene(device_);
   // Robust traversal: no missed hits along shared edges, so no light leaks
