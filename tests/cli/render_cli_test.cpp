@@ -300,7 +300,8 @@ TEST(RenderCli, TheReportNamesTheEmbreeKernels) {
   const RunResult r = runWorker(args);
   ASSERT_EQ(r.exitCode, 0) << r.err;
   __builtin_cpu_init();
-  const std::string expected = __builtin_cpu_supports("avx2") ? "Embree avx2 kernels" : "Embree native kernels";
+  // x86-64-v3: what Embree's AVX2 kernels need.
+  const std::string expected = __builtin_cpu_supports("x86-64-v3") ? "Embree avx2 kernels" : "Embree native kernels";
   EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
 }
 
@@ -313,7 +314,7 @@ TEST(RenderCli, UnknownEmbreeIsaExits3) {
   unsetenv("TESSERA_EMBREE_ISA");
   EXPECT_EQ(r.exitCode, 3) << r.err;
   EXPECT_EQ(countChar(r.err, '\n'), 1u) << r.err;
-  EXPECT_NE(r.err.find("TESSERA_EMBREE_ISA=avx1024"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("configuration error: TESSERA_EMBREE_ISA=avx1024"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out.exr"));
 }
 

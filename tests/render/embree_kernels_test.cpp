@@ -35,9 +35,10 @@ class ScopedIsa {
   std::optional<std::string> previous_;
 };
 
+// What Embree's AVX2 kernels need (x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, F16C).
 bool cpuHasAvx2() {
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi2");
+  return __builtin_cpu_supports("x86-64-v3");
 }
 
 TEST(EmbreeKernels, AreAvx2ByDefaultWhereTheCpuHasIt) {
@@ -61,7 +62,7 @@ TEST(EmbreeKernels, UnknownNamesAreRefusedWithTheName) {
     try {
       embreeKernels();
       ADD_FAILURE() << "accepted TESSERA_EMBREE_ISA='" << bad << "'";
-    } catch (const InstallationError& e) {
+    } catch (const ConfigurationError& e) {
       EXPECT_NE(std::string(e.what()).find(std::string("TESSERA_EMBREE_ISA=") + bad), std::string::npos) << e.what();
     }
   }
@@ -69,10 +70,9 @@ TEST(EmbreeKernels, UnknownNamesAreRefusedWithTheName) {
 
 TEST(EmbreeKernels, ASetTheCpuLacksIsRefused) {
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl"))
-    GTEST_SKIP() << "this CPU has AVX-512: every named set is available";
+  if (__builtin_cpu_supports("x86-64-v4")) GTEST_SKIP() << "this CPU has AVX-512: every named set is available";
   const ScopedIsa isa("avx512");
-  EXPECT_THROW(embreeKernels(), InstallationError);
+  EXPECT_THROW(embreeKernels(), ConfigurationError);
 }
 
 // A small lit box, rendered to one tile's sums.

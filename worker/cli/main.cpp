@@ -82,6 +82,9 @@ int main(int argc, char** argv) {
   } catch (const tessera::InputError& e) {
     std::fprintf(stderr, "tessera-worker: %s\n", e.what());
     return 2;
+  } catch (const tessera::ConfigurationError& e) {
+    std::fprintf(stderr, "tessera-worker: configuration error: %s\n", e.what());
+    return tessera::kExitInstallationError;
   } catch (const tessera::InstallationError& e) {
     std::fprintf(stderr, "tessera-worker: broken installation: %s\n", e.what());
     return tessera::kExitInstallationError;

@@ -8,22 +8,19 @@ namespace tessera {
 
 namespace {
 
-// Embree silently falls back to SSE2 for a name it does not know and for a
-// set the CPU lacks, so both are checked here.
+// Embree falls back to SSE2 without a word for a name it does not know, and
+// refuses a set the CPU lacks only when the device is made: both are checked
+// here, with the features Embree 3.13 requires for each set.
 bool cpuHas(const std::string& isa) {
 #if defined(__x86_64__) || defined(__i386__)
   __builtin_cpu_init();
-  const bool avx = __builtin_cpu_supports("avx");
-  const bool avx2 = avx && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-                    __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
+  const bool sse42 = __builtin_cpu_supports("sse4.2") && __builtin_cpu_supports("popcnt");
   if (isa == "sse2") return __builtin_cpu_supports("sse2");
-  if (isa == "sse4.2") return __builtin_cpu_supports("sse4.2");
-  if (isa == "avx") return avx;
-  if (isa == "avx2") return avx2;
-  if (isa == "avx512")
-    return avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-           __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512bw") &&
-           __builtin_cpu_supports("avx512vl");
+  if (isa == "sse4.2") return sse42;
+  if (isa == "avx") return sse42 && __builtin_cpu_supports("avx");
+  // x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, F16C, MOVBE; v4 adds AVX-512 F, BW, CD, DQ, VL.
+  if (isa == "avx2") return __builtin_cpu_supports("x86-64-v3");
+  if (isa == "avx512") return __builtin_cpu_supports("x86-64-v4");
 #endif
   (void)isa;
   return false;
@@ -41,10 +38,10 @@ EmbreeKernels embreeKernels() {
   if (requested == "native") return {"native", "verbose=0"};
   if (requested != "avx512" && requested != "avx2" && requested != "avx" && requested != "sse4.2" &&
       requested != "sse2")
-    throw InstallationError("TESSERA_EMBREE_ISA=" + requested +
-                            ": unknown; expected native, avx512, avx2, avx, sse4.2 or sse2");
+    throw ConfigurationError("TESSERA_EMBREE_ISA=" + requested +
+                             ": unknown; expected native, avx512, avx2, avx, sse4.2 or sse2");
   if (!cpuHas(requested))
-    throw InstallationError("TESSERA_EMBREE_ISA=" + requested + ": this CPU does not have " + requested);
+    throw ConfigurationError("TESSERA_EMBREE_ISA=" + requested + ": this CPU does not have " + requested);
   return {requested, "verbose=0,isa=" + requested};
 }
 

@@ -5,9 +5,10 @@
 // hits on random triangles, nearly all of them between AVX2 and SSE). A farm
 // of mixed CPUs keeps CONTRACT's bit-identical EXR only if every worker uses
 // the same kernels, so Tessera pins them instead of letting each machine
-// pick its widest:
-//   TESSERA_EMBREE_ISA unset: AVX2 where the CPU has it (x86-64 CPUs since
-//     2013-2015), otherwise Embree's own choice;
+// pick its widest. (Even then, CPUs of different vendors can differ: the
+// kernels refine approximate reciprocals, whose tables are the vendor's.)
+//   TESSERA_EMBREE_ISA unset: AVX2 where the CPU has it (most x86-64 CPUs
+//     since 2013-2015), otherwise Embree's own choice;
 //   TESSERA_EMBREE_ISA=avx512|avx2|avx|sse4.2|sse2: that set, which the CPU
 //     must have (pick the widest one every machine of the farm has);
 //   TESSERA_EMBREE_ISA=native: Embree's own choice, the fastest here, bits
@@ -21,8 +22,8 @@ struct EmbreeKernels {
   std::string config;  // the rtcNewDevice configuration string
 };
 
-// Reads TESSERA_EMBREE_ISA; throws InstallationError (errors.h) for a name it
-// does not know or an instruction set this CPU lacks.
+// Reads TESSERA_EMBREE_ISA; throws ConfigurationError (errors.h) for a name
+// it does not know or an instruction set this CPU lacks.
 EmbreeKernels embreeKernels();
 
 }  // namespace tessera

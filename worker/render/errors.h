@@ -25,6 +25,12 @@ class InstallationError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+// A setting of this machine Tessera cannot honour (TESSERA_EMBREE_ISA): also
+// exit 3 and a 500, reported as a configuration error.
+class ConfigurationError : public InstallationError {
+ public:
+  using InstallationError::InstallationError;
+};
 constexpr int kExitInstallationError = 3;
 
 }  // namespace tessera

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "embree_device.h"
+#include "errors.h"
 #include "ray_recording.h"
 
 namespace tessera {
@@ -56,8 +57,13 @@ void Scene::commit() {
     flatShading_[i] = n0 == n1 && n1 == n2 && std::abs(glm::dot(n0, n0) - 1.0f) < 1e-6f;
   }
 
-  device_ = rtcNewDevice(embreeKernels().config.c_str());
-  if (!device_) throw std::runtime_error("Embree: cannot create a device");
+  const EmbreeKernels kernels = embreeKernels();
+  device_ = rtcNewDevice(kernels.config.c_str());
+  if (!device_) {
+    if (rtcGetDeviceError(nullptr) == RTC_ERROR_UNSUPPORTED_CPU)
+      throw ConfigurationError("Embree refuses its " + kernels.isa + " kernels on this CPU (TESSERA_EMBREE_ISA)");
+    throw std::runtime_error("Embree: cannot create a device");
+  }
   rtcScene_ = rtcNewScene(device_);
   // Robust traversal: no missed hits along shared edges, so no light leaks
   // through the cracks between touching triangles.
