@@ -32,6 +32,10 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   // radiance is accumulated in that same order, so the sums do not depend on
   // the wave size.
   const uint32_t spp = samples.end - samples.begin;
+  // Image coordinates of the tile's pixel number `local` (row-major in the tile).
+  const auto imagePixel = [&](size_t local) {
+    return glm::ivec2(rect.x0 + int(local % size_t(rect.width())), rect.y0 + int(local / size_t(rect.width())));
+  };
   const size_t total = rect.pixelCount() * spp;
   std::vector<PathState> paths;
   std::vector<Sampler> samplers;
@@ -48,15 +52,15 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
     pixelSamplers.clear();
     const size_t firstPixel = first / spp, lastPixel = (first + count - 1) / spp;
     for (size_t local = firstPixel; local <= lastPixel; ++local) {
-      const int x = rect.x0 + int(local % size_t(rect.width())), y = rect.y0 + int(local / size_t(rect.width()));
-      pixelSamplers.emplace_back(settings.sampler, settings.seed, uint32_t(y) * uint32_t(settings.width) + uint32_t(x));
+      const glm::ivec2 p = imagePixel(local);
+      pixelSamplers.emplace_back(settings.sampler, settings.seed, uint32_t(p.y) * uint32_t(settings.width) + uint32_t(p.x));
     }
     for (size_t j = first; j < first + count; ++j) {
       const size_t local = j / spp;
-      const int x = rect.x0 + int(local % size_t(rect.width())), y = rect.y0 + int(local / size_t(rect.width()));
+      const glm::ivec2 p = imagePixel(local);
       Sampler& sampler = samplers.emplace_back(pixelSamplers[local - firstPixel], samples.begin + uint32_t(j % spp));
       const vec2 jitter = sampler.get2D();
-      paths.push_back(startPath(plane.ray(float(x) + jitter.x, float(y) + jitter.y)));
+      paths.push_back(startPath(plane.ray(float(p.x) + jitter.x, float(p.y) + jitter.y)));
     }
     traceWave(scene, settings.integrator, paths.data(), samplers.data(), count, out.counters);
     for (size_t j = first; j < first + count; ++j) {

@@ -158,11 +158,17 @@ void fillPacket(Packet& ray, int valid[Scene::kPacketSize], const Scene::Segment
   }
 }
 
+// Counts and records a packet's rays, as the one-ray calls do one by one.
+void countAndRecord(uint64_t& counter, std::vector<RecordedRay> RayRecording::*kind, const Scene::Segment* rays,
+                    int count) {
+  counter += uint64_t(count);
+  for (int k = 0; k < count; ++k) recordRay(kind, rays[k].origin, rays[k].direction, rays[k].tMax);
+}
+
 }  // namespace
 
 void Scene::intersectPacket(const Segment* rays, int count, SurfacePoint* hits, bool* found, RayCounters& c) const {
-  c.intersect += uint64_t(count);
-  for (int k = 0; k < count; ++k) recordRay(&RayRecording::intersect, rays[k].origin, rays[k].direction, rays[k].tMax);
+  countAndRecord(c.intersect, &RayRecording::intersect, rays, count);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   alignas(32) RTCRayHit8 rh;
@@ -180,8 +186,7 @@ void Scene::intersectPacket(const Segment* rays, int count, SurfacePoint* hits, 
 }
 
 void Scene::occludedPacket(const Segment* rays, int count, bool* blocked, RayCounters& c) const {
-  c.occluded += uint64_t(count);
-  for (int k = 0; k < count; ++k) recordRay(&RayRecording::occluded, rays[k].origin, rays[k].direction, rays[k].tMax);
+  countAndRecord(c.occluded, &RayRecording::occluded, rays, count);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   alignas(32) RTCRay8 ray;

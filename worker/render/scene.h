@@ -80,8 +80,9 @@ class Scene {
 
   // Up to kPacketSize rays at once, through Embree's packet traversal
   // (rtcIntersect8 / rtcOccluded8), which on the path tracer's incoherent
-  // rays gives 1.2-1.3x (nearest hit) and 1.4-1.7x (occlusion) the rays/s of
-  // one-ray calls (tessera-bench-render, "raw packets"). Each lane does the
+  // rays gives 1.2-1.4x (nearest hit) and 1.6-1.8x (occlusion) the rays/s of
+  // one-ray calls in the Cornell boxes, 1.0-1.1x in the probe scene, where
+  // half the rays miss (tessera-bench-render, "raw packets"). Each lane does the
   // arithmetic of a one-ray call: with this Embree, each ray gets the same
   // hit bit for bit, ties at shared edges and vertices included
   // (path_wave_test.cpp, watertight_test.cpp check it).
