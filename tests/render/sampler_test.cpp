@@ -68,6 +68,25 @@ TEST(SobolSampler, SecondBlockIsANetToo) {
   }
 }
 
+TEST(SobolSampler, AMillionSamplesAreStillANet) {
+  // Column k of the second dimension's generator matrix only shows in prefixes
+  // of more than 2^k samples: 2^20 samples check the first 21 columns (a
+  // wrong column would leave boxes empty and others doubled).
+  const int m = 20;
+  for (uint32_t pair : {0u, 1u, kSobolPairs - 1}) {
+    std::vector<vec2> pts;
+    pts.reserve(1u << m);
+    const PixelSampler px(SamplerKind::Sobol, 11, 4321);
+    for (uint32_t s = 0; s < (1u << m); ++s) {
+      Sampler sampler(px, s);
+      vec2 v(0.0f);
+      for (uint32_t p = 0; p <= pair; ++p) v = sampler.get2D();
+      pts.push_back(v);
+    }
+    EXPECT_EQ(boxesOffByOne(pts, m), 0) << "pair " << pair;
+  }
+}
+
 TEST(SobolSampler, HashedPairsAndTheIndependentSamplerAreNotStratified) {
   // 256 i.i.d. points in 256 boxes leave ~162 per shape without exactly one
   // point (1 - 1/e of them); a net none.
@@ -98,6 +117,42 @@ TEST(SobolSampler, ValueIsThePureFunctionTheSamplerWalks) {
       const vec2 v = s.get2D();
       EXPECT_EQ(v.x, Sampler::value(kind, 99, 1234, 17, d));
       EXPECT_EQ(v.y, Sampler::value(kind, 99, 1234, 17, d + 1));
+    }
+  }
+}
+
+TEST(SobolSampler, PairsComputedAheadAreThePairsDrawnOneByOne) {
+  // computeAhead scrambles many samples' pairs together (eight lanes at a
+  // time in AVX2 registers where the CPU has them): every value must be the
+  // bits get2D computes alone. Samplers at different depths, one mid-pair
+  // (an odd dimension), pairs past the Sobol ones, group sizes that are not
+  // multiples of eight and groups wider than one batch of lanes.
+  for (SamplerKind kind : {SamplerKind::Sobol, SamplerKind::Independent}) {
+    for (int groupSize : {1, 7, 8, 13, 30}) {
+      for (uint32_t round = 0; round < kSobolPairs + 2; ++round) {
+        std::vector<PixelSampler> pixels;
+        for (int i = 0; i < groupSize; ++i) pixels.emplace_back(kind, 5, uint32_t(1000 + 37 * i));
+        std::vector<Sampler> ahead, alone;
+        std::vector<Sampler*> group;
+        for (int i = 0; i < groupSize; ++i) {
+          const uint32_t sample = uint32_t(3 * i + 1) * 0x9e3779b9u;
+          ahead.emplace_back(pixels[size_t(i)], sample);
+          alone.emplace_back(pixels[size_t(i)], sample);
+        }
+        for (int i = 0; i < groupSize; ++i) {
+          // Sampler i has drawn round + i % 3 pairs; every fifth also one single value.
+          for (uint32_t p = 0; p < round + uint32_t(i % 3); ++p) ahead[size_t(i)].get2D(), alone[size_t(i)].get2D();
+          if (i % 5 == 4) ahead[size_t(i)].get1D(), alone[size_t(i)].get1D();
+          group.push_back(&ahead[size_t(i)]);
+        }
+        Sampler::computeAhead(group.data(), groupSize, Sampler::kAheadPairs);
+        for (int i = 0; i < groupSize; ++i)
+          for (uint32_t p = 0; p < Sampler::kAheadPairs + 1; ++p) {  // one past what was computed ahead
+            const vec2 a = ahead[size_t(i)].get2D(), b = alone[size_t(i)].get2D();
+            ASSERT_EQ(a.x, b.x) << "group " << groupSize << " round " << round << " sampler " << i << " pair " << p;
+            ASSERT_EQ(a.y, b.y) << "group " << groupSize << " round " << round << " sampler " << i << " pair " << p;
+          }
+      }
     }
   }
 }

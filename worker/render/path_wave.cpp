@@ -32,6 +32,12 @@ void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState
       SurfacePoint hits[kPacket];
       bool found[kPacket];
       scene.intersectPacket(rays, n, hits, found, counters.rays);
+      // The paths that found a surface draw a vertex's pairs next.
+      Sampler* drawing[kPacket];
+      int drawingCount = 0;
+      for (int k = 0; k < n; ++k)
+        if (found[k]) drawing[drawingCount++] = &samplers[active[first + k]];
+      Sampler::computeAhead(drawing, drawingCount, Sampler::kAheadPairs);
       for (int k = 0; k < n; ++k) {
         const uint32_t i = active[first + k];
         if (extendPath(scene, settings, paths[i], found[k] ? &hits[k] : nullptr, samplers[i], shadows[shadowCount]))

@@ -15,6 +15,8 @@ namespace {
 // Paths per wave: enough that packets stay full until the last few vertices
 // of the longest paths, few enough that the wave's states stay in cache.
 constexpr size_t kWaveSize = 256;
+// Samplers whose jitter is computed together (Sampler::computeAhead).
+constexpr size_t kJitterGroup = 16;
 
 }  // namespace
 
@@ -55,11 +57,18 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
       const glm::ivec2 p = imagePixel(local);
       pixelSamplers.emplace_back(settings.sampler, settings.seed, uint32_t(p.y) * uint32_t(settings.width) + uint32_t(p.x));
     }
+    for (size_t j = first; j < first + count; ++j)
+      samplers.emplace_back(pixelSamplers[j / spp - firstPixel], samples.begin + uint32_t(j % spp));
+    // The camera rays' pixel jitter, the first pair of every sample.
+    for (size_t k = 0; k < count; k += kJitterGroup) {
+      Sampler* group[kJitterGroup];
+      const size_t n = std::min(kJitterGroup, count - k);
+      for (size_t i = 0; i < n; ++i) group[i] = &samplers[k + i];
+      Sampler::computeAhead(group, int(n), 1);
+    }
     for (size_t j = first; j < first + count; ++j) {
-      const size_t local = j / spp;
-      const glm::ivec2 p = imagePixel(local);
-      Sampler& sampler = samplers.emplace_back(pixelSamplers[local - firstPixel], samples.begin + uint32_t(j % spp));
-      const vec2 jitter = sampler.get2D();
+      const glm::ivec2 p = imagePixel(j / spp);
+      const vec2 jitter = samplers[j - first].get2D();
       paths.push_back(startPath(plane.ray(float(p.x) + jitter.x, float(p.y) + jitter.y)));
     }
     traceWave(scene, settings.integrator, paths.data(), samplers.data(), count, out.counters);

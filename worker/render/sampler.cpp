@@ -1,5 +1,10 @@
 #include "sampler.h"
 
+#include <algorithm>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace tessera {
 
 namespace {
@@ -23,31 +28,91 @@ uint32_t laineKarrasPermutation(uint32_t x, uint32_t seed) {
   return x;
 }
 
-// Second Sobol dimension: direction numbers v_k = v_{k-1} ^ (v_{k-1} >> 1)
-// (the Pascal matrix mod 2); the first dimension is the van der Corput
-// sequence, reverseBits(index). The generator matrix is applied a byte at a
-// time from tables, and stored bit-reversed because the Owen scramble below
-// works on reversed bits anyway (reversal is linear over XOR).
-struct SobolSecondDimensionTables {
-  uint32_t reversed[4][256];
-  SobolSecondDimensionTables() {
-    uint32_t v[32];
-    v[0] = 1u << 31;
-    for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
-    for (int byte = 0; byte < 4; ++byte)
-      for (uint32_t b = 0; b < 256; ++b) {
-        uint32_t x = 0;
-        for (int bit = 0; bit < 8; ++bit)
-          if (b & (1u << bit)) x ^= v[8 * byte + bit];
-        reversed[byte][b] = reverseBits(x);
-      }
-  }
-};
-const SobolSecondDimensionTables kSobol1;
-
+// Second Sobol dimension, bit-reversed (the Owen scramble below works on
+// reversed bits anyway). Its generator matrix, v_k = v_{k-1} ^ (v_{k-1} >> 1),
+// is the Pascal matrix mod 2: the five-fold Kronecker power of [[1,0],[1,1]]
+// (Lucas' theorem), so applying it to the index takes one shift-and-xor per
+// level of bits, with no tables to gather from. (Checked against the direction
+// numbers for all 2^32 indices when it replaced a table lookup.) The first
+// dimension is the van der Corput sequence, reverseBits(index).
 uint32_t reversedSobolDimension1(uint32_t index) {
-  return kSobol1.reversed[0][index & 0xffu] ^ kSobol1.reversed[1][(index >> 8) & 0xffu] ^
-         kSobol1.reversed[2][(index >> 16) & 0xffu] ^ kSobol1.reversed[3][index >> 24];
+  uint32_t x = index;
+  x ^= (x >> 1) & 0x55555555u;
+  x ^= (x >> 2) & 0x33333333u;
+  x ^= (x >> 4) & 0x0f0f0f0fu;
+  x ^= (x >> 8) & 0x00ff00ffu;
+  x ^= (x >> 16) & 0x0000ffffu;
+  return x;
+}
+
+// pairAt's scrambled Sobol pairs for `lanes` independent inputs.
+void scrambledSobolPairsScalar(const uint32_t* reversedIndex, const uint32_t* shuffleSeed, const uint32_t* seedX,
+                               const uint32_t* seedY, int lanes, uint32_t* x, uint32_t* y) {
+  for (int l = 0; l < lanes; ++l) {
+    const uint32_t shuffled = reverseBits(laineKarrasPermutation(reversedIndex[l], shuffleSeed[l]));
+    x[l] = reverseBits(laineKarrasPermutation(shuffled, seedX[l]));
+    y[l] = reverseBits(laineKarrasPermutation(reversedSobolDimension1(shuffled), seedY[l]));
+  }
+}
+
+#if defined(__x86_64__)
+// Helpers inlined into the AVX2 function below only: no ABI crosses them.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+// The same, eight lanes at a time in AVX2 registers. Integer arithmetic only,
+// so each lane is the scalar code's bits. Lanes are read and written up to a
+// multiple of eight.
+__attribute__((target("avx2"), always_inline)) inline __m256i laineKarrasPermutation8(__m256i x, __m256i seed) {
+  x = _mm256_xor_si256(x, _mm256_mullo_epi32(x, _mm256_set1_epi32(0x3d20adea)));
+  x = _mm256_add_epi32(x, seed);
+  x = _mm256_mullo_epi32(x, _mm256_or_si256(_mm256_srli_epi32(seed, 16), _mm256_set1_epi32(1)));
+  x = _mm256_xor_si256(x, _mm256_mullo_epi32(x, _mm256_set1_epi32(0x05526c56)));
+  return _mm256_xor_si256(x, _mm256_mullo_epi32(x, _mm256_set1_epi32(0x53a22864)));
+}
+
+__attribute__((target("avx2"), always_inline)) inline __m256i reverseBits8(__m256i x) {
+  // Reverse the bits of each byte through nibble tables, then the bytes of each lane.
+  const __m256i reversedNibble = _mm256_setr_epi8(0, 8, 4, 12, 2, 10, 6, 14, 1, 9, 5, 13, 3, 11, 7, 15,  //
+                                                  0, 8, 4, 12, 2, 10, 6, 14, 1, 9, 5, 13, 3, 11, 7, 15);
+  const __m256i reversedNibbleHigh = _mm256_slli_epi16(reversedNibble, 4);  // no carry: entries < 16
+  const __m256i lowNibbles = _mm256_set1_epi8(0x0f);
+  const __m256i lo = _mm256_and_si256(x, lowNibbles);
+  const __m256i hi = _mm256_and_si256(_mm256_srli_epi16(x, 4), lowNibbles);
+  const __m256i bytes = _mm256_or_si256(_mm256_shuffle_epi8(reversedNibbleHigh, lo), _mm256_shuffle_epi8(reversedNibble, hi));
+  const __m256i byteOrder = _mm256_setr_epi8(3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12,  //
+                                             3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12);
+  return _mm256_shuffle_epi8(bytes, byteOrder);
+}
+
+__attribute__((target("avx2"), always_inline)) inline __m256i reversedSobolDimension1_8(__m256i x) {
+  x = _mm256_xor_si256(x, _mm256_and_si256(_mm256_srli_epi32(x, 1), _mm256_set1_epi32(0x55555555)));
+  x = _mm256_xor_si256(x, _mm256_and_si256(_mm256_srli_epi32(x, 2), _mm256_set1_epi32(0x33333333)));
+  x = _mm256_xor_si256(x, _mm256_and_si256(_mm256_srli_epi32(x, 4), _mm256_set1_epi32(0x0f0f0f0f)));
+  x = _mm256_xor_si256(x, _mm256_and_si256(_mm256_srli_epi32(x, 8), _mm256_set1_epi32(0x00ff00ff)));
+  return _mm256_xor_si256(x, _mm256_and_si256(_mm256_srli_epi32(x, 16), _mm256_set1_epi32(0x0000ffff)));
+}
+
+__attribute__((target("avx2"))) void scrambledSobolPairsAvx2(const uint32_t* reversedIndex, const uint32_t* shuffleSeed,
+                                                             const uint32_t* seedX, const uint32_t* seedY, int lanes,
+                                                             uint32_t* x, uint32_t* y) {
+  for (int l = 0; l < lanes; l += 8) {
+    const __m256i shuffled = reverseBits8(laineKarrasPermutation8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(reversedIndex + l)), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(shuffleSeed + l))));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(x + l), reverseBits8(laineKarrasPermutation8(shuffled, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(seedX + l)))));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(y + l),
+                        reverseBits8(laineKarrasPermutation8(reversedSobolDimension1_8(shuffled), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(seedY + l)))));
+  }
+}
+#pragma GCC diagnostic pop
+#endif
+
+// Lanes are read and written up to a multiple of eight.
+void scrambledSobolPairs(const uint32_t* reversedIndex, const uint32_t* shuffleSeed, const uint32_t* seedX,
+                         const uint32_t* seedY, int lanes, uint32_t* x, uint32_t* y) {
+#if defined(__x86_64__)
+  static const bool hasAvx2 = __builtin_cpu_supports("avx2");
+  if (hasAvx2) return scrambledSobolPairsAvx2(reversedIndex, shuffleSeed, seedX, seedY, lanes, x, y);
+#endif
+  scrambledSobolPairsScalar(reversedIndex, shuffleSeed, seedX, seedY, lanes, x, y);
 }
 
 }  // namespace
@@ -97,9 +162,42 @@ float Sampler::get1D() {
 
 vec2 Sampler::get2D() {
   if (dimension_ & 1u) ++dimension_;  // keep pairs aligned so they stay stratified
-  const vec2 pair = pairAt(dimension_ / 2);
+  const uint32_t pairIndex = dimension_ / 2;
   dimension_ += 2;
-  return pair;
+  const uint32_t k = pairIndex - aheadFirst_;
+  return k < aheadCount_ ? ahead_[k] : pairAt(pairIndex);
+}
+
+void Sampler::computeAhead(Sampler* const* samplers, int count, uint32_t pairs) {
+  constexpr int kMaxLanes = 64;
+  uint32_t reversedIndex[kMaxLanes], shuffle[kMaxLanes], seedX[kMaxLanes], seedY[kMaxLanes];
+  vec2* target[kMaxLanes];
+  pairs = std::min(pairs, kAheadPairs);
+  for (int first = 0; first < count;) {
+    int lanes = 0;
+    for (; first < count && lanes + int(pairs) <= kMaxLanes; ++first) {
+      Sampler& s = *samplers[first];
+      s.aheadFirst_ = (s.dimension_ + 1) / 2;
+      s.aheadCount_ = pairs;
+      for (uint32_t j = 0; j < pairs; ++j) {
+        const uint32_t pairIndex = s.aheadFirst_ + j;
+        if (s.pixel_.kind_ == SamplerKind::Independent || pairIndex >= kSobolPairs) {
+          s.ahead_[j] = s.pairAt(pairIndex);
+          continue;
+        }
+        const PixelSampler::PairSeeds& seeds = s.pixel_.pairs_[pairIndex];
+        reversedIndex[lanes] = s.reversedSampleIndex_;
+        shuffle[lanes] = seeds.shuffle;
+        seedX[lanes] = seeds.scrambleX;
+        seedY[lanes] = seeds.scrambleY;
+        target[lanes++] = &s.ahead_[j];
+      }
+    }
+    for (int l = lanes; l % 8 != 0; ++l) reversedIndex[l] = shuffle[l] = seedX[l] = seedY[l] = 0;
+    uint32_t x[kMaxLanes], y[kMaxLanes];
+    scrambledSobolPairs(reversedIndex, shuffle, seedX, seedY, lanes, x, y);
+    for (int l = 0; l < lanes; ++l) *target[l] = vec2(toUnitFloat(x[l]), toUnitFloat(y[l]));
+  }
 }
 
 float Sampler::value(SamplerKind kind, uint64_t seed, uint32_t pixelIndex, uint32_t sampleIndex,

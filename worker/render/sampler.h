@@ -56,6 +56,13 @@ class Sampler {
 
   uint32_t dimension() const { return dimension_; }
 
+  // Works out the next `pairs` (at most kAheadPairs) pairs of each sampler
+  // ahead of their draws, all at once: the same values get2D would compute,
+  // but eight samples' scrambles run side by side in vector registers where
+  // the CPU has AVX2. A wave calls this for the paths about to take a vertex.
+  static constexpr uint32_t kAheadPairs = 3;
+  static void computeAhead(Sampler* const* samplers, int count, uint32_t pairs);
+
   // The pure function behind the sampler, for tests.
   static float value(SamplerKind kind, uint64_t seed, uint32_t pixelIndex, uint32_t sampleIndex,
                      uint32_t dimension);
@@ -67,6 +74,9 @@ class Sampler {
   uint32_t sampleIndex_;
   uint32_t reversedSampleIndex_;  // the first step of every pair's shuffle
   uint32_t dimension_ = 0;
+  // Pairs [aheadFirst_, aheadFirst_ + aheadCount_) computed by computeAhead.
+  uint32_t aheadFirst_ = 0, aheadCount_ = 0;
+  vec2 ahead_[kAheadPairs];
 };
 
 // splitmix64 finaliser: a bijection with full avalanche.
