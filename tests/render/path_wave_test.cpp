@@ -158,7 +158,7 @@ TEST(PathWave, AWaveOfOnePathIsThatPath) {
     const vec2 ja = a.get2D(), jb = b.get2D();
     PathCounters ca, cb;
     const Color alone = pathRadiance(*scene, s.integrator, plane.ray(100.0f + ja.x, 300.0f + ja.y), a, ca);
-    PathState path = startPath(plane.ray(100.0f + jb.x, 300.0f + jb.y));
+    PathState path(plane.ray(100.0f + jb.x, 300.0f + jb.y));
     traceWave(*scene, s.integrator, &path, &b, 1, cb);
     EXPECT_EQ(std::memcmp(&alone, &path.radiance, sizeof(Color)), 0) << "sample " << i;
     EXPECT_FALSE(path.alive);

@@ -60,12 +60,6 @@ void shadowRayTo(const vec3& origin, const LightSample& ls, ShadowRay& shadow) {
 
 }  // namespace
 
-PathState startPath(const Ray& cameraRay) {
-  PathState path;
-  path.ray = cameraRay;
-  return path;
-}
-
 bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
                 Sampler& sampler, ShadowRay& shadow) {
   const LightSet& lights = scene.lights();
@@ -163,7 +157,7 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
 Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const Ray& cameraRay, Sampler& sampler,
                    PathCounters& counters) {
   ++counters.paths;
-  PathState path = startPath(cameraRay);
+  PathState path(cameraRay);
   while (path.alive) {
     SurfacePoint hit;
     const bool found = scene.intersect(path.ray.origin, path.ray.direction, kInfinity, hit, counters.rays);

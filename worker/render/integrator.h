@@ -38,6 +38,10 @@ struct IntegratorSettings {
 // can trace the rays of many paths together (path_wave.h) with the same maths
 // as the one-path loop below.
 struct PathState {
+  // A path starting along a camera ray. (Built where it is stored: a copy of
+  // a freshly written state stalls on store forwarding.)
+  explicit PathState(const Ray& cameraRay) : ray(cameraRay) {}
+
   Color radiance{0.0f}, throughput{1.0f};
   Ray ray;  // the ray to trace next
   int depth = 0;
@@ -56,8 +60,6 @@ struct ShadowRay {
   float tMax;
   Color contribution;
 };
-
-PathState startPath(const Ray& cameraRay);
 
 // One vertex: adds what the traced ray found (emission, or the environment
 // when `hit` is null), samples a light, then either ends the path or sets

@@ -6,17 +6,32 @@
 
 namespace tessera {
 
+namespace {
+
+struct WaveScratch {
+  std::vector<uint32_t> active, shadowOwners;
+  std::vector<ShadowRay> shadows;
+};
+
+}  // namespace
+
 void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState* paths, Sampler* samplers,
                size_t count, PathCounters& counters) {
   constexpr int kPacket = Scene::kPacketSize;
   constexpr float kInfinity = std::numeric_limits<float>::infinity();
   counters.paths += count;
 
-  std::vector<uint32_t> active(count);
+  // The wave's bookkeeping, kept per thread: a wave is too short to pay for
+  // allocating (and zeroing) it afresh.
+  thread_local WaveScratch scratch;
+  std::vector<uint32_t>& active = scratch.active;
+  active.resize(count);
   for (size_t i = 0; i < count; ++i) active[i] = uint32_t(i);
   // At most one shadow ray per live path and round.
-  std::vector<ShadowRay> shadows(count);
-  std::vector<uint32_t> shadowOwners(count);
+  if (scratch.shadows.size() < count) scratch.shadows.resize(count);
+  if (scratch.shadowOwners.size() < count) scratch.shadowOwners.resize(count);
+  ShadowRay* shadows = scratch.shadows.data();
+  uint32_t* shadowOwners = scratch.shadowOwners.data();
 
   while (!active.empty()) {
     // Every live path's next ray, a packet at a time; each path then takes

@@ -10,7 +10,7 @@
 
 namespace tessera {
 
-// Runs paths[0, count), started with startPath, until every one has ended;
+// Runs paths[0, count), started on camera rays, until every one has ended;
 // path i draws its numbers from samplers[i]. Their radiance is left in the
 // states.
 void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState* paths, Sampler* samplers,

@@ -69,7 +69,7 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
     for (size_t j = first; j < first + count; ++j) {
       const glm::ivec2 p = imagePixel(j / spp);
       const vec2 jitter = samplers[j - first].get2D();
-      paths.push_back(startPath(plane.ray(float(p.x) + jitter.x, float(p.y) + jitter.y)));
+      paths.emplace_back(plane.ray(float(p.x) + jitter.x, float(p.y) + jitter.y));
     }
     traceWave(scene, settings.integrator, paths.data(), samplers.data(), count, out.counters);
     for (size_t j = first; j < first + count; ++j) {
