@@ -22,8 +22,12 @@ translated, with Tessera's own reading of it:
   - film: hdrfilm, box reconstruction filter (Tessera jitters uniformly in the
     pixel and weighs every sample alike), independent sampler;
   - integrator 'path' with max_depth = -1 (unbounded: Tessera's only limit is a
-    256-vertex safety net) and rr_depth = 3: Russian roulette from the fourth
-    vertex on, Tessera's --rr-depth 3 default. Mitsuba's survival probability
+    256-vertex safety net) and rr_depth = 4: Russian roulette from the fourth
+    vertex on, as Tessera's --rr-depth 3 default. (The two count differently:
+    Tessera's depth of a vertex starts at 0 for the first hit, while Mitsuba
+    has counted the first hit as 1 when it decides; Mitsuba's rr_depth is
+    Tessera's plus one, which --rr-depth here takes in Tessera's count.)
+    Mitsuba's survival probability
     is min(max throughput, 0.95) where Tessera's is the surface's reflectance,
     and Mitsuba's MIS uses the power heuristic where Tessera's default is the
     balance heuristic: all are unbiased, so the converged images agree, but
@@ -259,9 +263,10 @@ def rgb(v):
     return "%.9g, %.9g, %.9g" % tuple(float(c) for c in v)
 
 
-def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, rr_depth=3,
+def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, tessera_rr_depth=3,
            allow_approximations=False, probe=None):
-    """Writes OUT_DIR/scene.xml and its PLYs; returns a summary dict (camera, materials, warnings)."""
+    """Writes OUT_DIR/scene.xml and its PLYs; returns a summary dict (camera, materials, warnings).
+    tessera_rr_depth: Tessera's --rr-depth, the number of vertices that always survive."""
     doc, buffers = read_gltf(gltf_path)
     os.makedirs(out_dir, exist_ok=True)
     warnings, shapes, camera = [], [], None
@@ -318,7 +323,7 @@ def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, rr_
            '  <default name="seed" value="0"/>',
            '  <integrator type="path">',
            '    <integer name="max_depth" value="%d"/>' % max_depth,
-           '    <integer name="rr_depth" value="%d"/>' % rr_depth,
+           '    <integer name="rr_depth" value="%d"/>' % (tessera_rr_depth + 1),
            '  </integrator>',
            '  <sensor type="perspective">',
            '    <string name="fov_axis" value="y"/>',
@@ -372,7 +377,7 @@ def main():
     ap.add_argument("--height", type=int, default=256)
     ap.add_argument("--spp", type=int, default=256)
     ap.add_argument("--max-depth", type=int, default=-1)
-    ap.add_argument("--rr-depth", type=int, default=3)
+    ap.add_argument("--rr-depth", type=int, default=3, help="in Tessera's count (Mitsuba's rr_depth is one more)")
     ap.add_argument("--allow-approximations", action="store_true")
     ap.add_argument("--probe", help="a uniform .pfm probe -> Mitsuba 'constant' emitter")
     a = ap.parse_args()
