@@ -12,6 +12,7 @@ target_link_libraries(tessera_film PUBLIC PkgConfig::OPENEXR PkgConfig::PNG)
 # binary, the tests and the benchmarks link it.
 add_library(tessera_render STATIC
   render/sampler.cpp
+  render/scrambled_sobol.cpp
   render/distribution.cpp
   render/warp.cpp
   render/phong.cpp
