@@ -25,8 +25,9 @@ translated, with Tessera's own reading of it:
     256-vertex safety net) and rr_depth = 4: Russian roulette from the fourth
     vertex on, as Tessera's --rr-depth 3 default. (The two count differently:
     Tessera's depth of a vertex starts at 0 for the first hit, while Mitsuba
-    has counted the first hit as 1 when it decides; Mitsuba's rr_depth is
-    Tessera's plus one, which --rr-depth here takes in Tessera's count.)
+    has counted the first hit as 1 when it decides, in its 'path' plugin,
+    which is the one exported; Mitsuba's rr_depth is Tessera's plus one, and
+    --rr-depth here takes Tessera's count.)
     Mitsuba's survival probability
     is min(max throughput, 0.95) where Tessera's is the surface's reflectance,
     and Mitsuba's MIS uses the power heuristic where Tessera's default is the

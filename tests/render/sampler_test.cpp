@@ -70,7 +70,7 @@ TEST(SobolSampler, SecondBlockIsANetToo) {
 
 TEST(SobolSampler, AMillionSamplesAreStillANet) {
   // Column k of the second dimension's generator matrix only shows in prefixes
-  // of more than 2^k samples: 2^20 samples check the first 21 columns (a
+  // of more than 2^k samples: 2^20 samples check the first 20 columns (a
   // wrong column would leave boxes empty and others doubled).
   const int m = 20;
   for (uint32_t pair : {0u, 1u, kSobolPairs - 1}) {
@@ -85,6 +85,35 @@ TEST(SobolSampler, AMillionSamplesAreStillANet) {
     }
     EXPECT_EQ(boxesOffByOne(pts, m), 0) << "pair " << pair;
   }
+}
+
+TEST(SobolSampler, ValuesAreTheOnesImagesWereRenderedWith) {
+  // The values themselves, as the sampler gave them when the scrambles were
+  // moved into vector code (and before): a change anywhere in the arithmetic
+  // changes every image, even where it keeps every net a net (a wrong high
+  // column of the generator matrix, say). Sample indices with high bits set
+  // reach the columns the net tests cannot.
+  struct Golden {
+    SamplerKind kind;
+    uint64_t seed;
+    uint32_t pixel, sample, dimension;
+    float value;
+  };
+  const Golden golden[] = {
+      {SamplerKind::Sobol, 0ull, 0u, 0x00000000u, 0u, 0x1.a26d84p-1},
+      {SamplerKind::Sobol, 0ull, 0u, 0x00000001u, 1u, 0x1.eb3812p-1},
+      {SamplerKind::Sobol, 7ull, 12345u, 0x0000004du, 4u, 0x1.c9c1c2p-1},
+      {SamplerKind::Sobol, 7ull, 12345u, 0x00100003u, 9u, 0x1.2c2dep-2},
+      {SamplerKind::Sobol, 42ull, 999u, 0x80000001u, 3u, 0x1.68234p-6},
+      {SamplerKind::Sobol, 42ull, 999u, 0xfffffffeu, 18u, 0x1.40ca52p-1},
+      {SamplerKind::Sobol, 3ull, 65535u, 0x12345678u, 19u, 0x1.3a01c4p-2},
+      {SamplerKind::Sobol, 3ull, 65535u, 0x12345678u, 20u, 0x1.2674e8p-1},
+      {SamplerKind::Independent, 5ull, 1u, 0x00000002u, 3u, 0x1.dce8f4p-1},
+      {SamplerKind::Independent, 5ull, 1u, 0xdeadbeefu, 40u, 0x1.b7f318p-1},
+  };
+  for (const Golden& g : golden)
+    EXPECT_EQ(Sampler::value(g.kind, g.seed, g.pixel, g.sample, g.dimension), g.value)
+        << "seed " << g.seed << " pixel " << g.pixel << " sample " << g.sample << " dimension " << g.dimension;
 }
 
 TEST(SobolSampler, HashedPairsAndTheIndependentSamplerAreNotStratified) {

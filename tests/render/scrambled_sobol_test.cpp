@@ -1,10 +1,15 @@
 // The sampler's scrambles run in AVX2 registers where the CPU has them and in
 // scalar code elsewhere: both must give every lane the same bits, whatever
-// the number of lanes, and write nothing past the last one.
+// the number of lanes, and neither read nor write past the last one.
 #include <gtest/gtest.h>
+
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <stdexcept>
 #include <vector>
 
 #include "render/sampler.h"
@@ -14,15 +19,38 @@ using namespace tessera;
 
 namespace {
 
+// An array of `count` values that ends where an unreadable page begins: a
+// read past its end faults instead of going unnoticed.
+class GuardedArray {
+ public:
+  explicit GuardedArray(size_t count) : count_(count) {
+    page_ = size_t(sysconf(_SC_PAGESIZE));
+    bytes_ = ((count * sizeof(uint32_t) + page_ - 1) / page_ + 1) * page_;
+    base_ = static_cast<char*>(mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0));
+    if (base_ == MAP_FAILED) throw std::runtime_error("mmap failed");
+    if (mprotect(base_ + bytes_ - page_, page_, PROT_NONE) != 0) throw std::runtime_error("mprotect failed");
+  }
+  ~GuardedArray() { munmap(base_, bytes_); }
+  GuardedArray(const GuardedArray&) = delete;
+  GuardedArray& operator=(const GuardedArray&) = delete;
+  uint32_t* data() { return reinterpret_cast<uint32_t*>(base_ + bytes_ - page_) - count_; }
+  uint32_t& operator[](size_t i) { return data()[i]; }
+
+ private:
+  size_t count_, page_ = 0, bytes_ = 0;
+  char* base_ = nullptr;
+};
+
 struct Inputs {
-  std::vector<uint32_t> reversedIndex, shuffle, seedX, seedY;
-  explicit Inputs(int lanes, uint64_t seed) {
+  GuardedArray reversedIndex, shuffle, seedX, seedY;
+  Inputs(int lanes, uint64_t seed)
+      : reversedIndex(size_t(lanes)), shuffle(size_t(lanes)), seedX(size_t(lanes)), seedY(size_t(lanes)) {
     for (int l = 0; l < lanes; ++l) {
       const uint64_t a = mix64(seed + 2 * uint64_t(l)), b = mix64(seed + 2 * uint64_t(l) + 1);
-      reversedIndex.push_back(scrambled_sobol::reverseBits(uint32_t(a)));
-      shuffle.push_back(uint32_t(a >> 32));
-      seedX.push_back(uint32_t(b));
-      seedY.push_back(uint32_t(b >> 32));
+      reversedIndex[size_t(l)] = scrambled_sobol::reverseBits(uint32_t(a));
+      shuffle[size_t(l)] = uint32_t(a >> 32);
+      seedX[size_t(l)] = uint32_t(b);
+      seedY[size_t(l)] = uint32_t(b >> 32);
     }
   }
 };
@@ -35,7 +63,7 @@ TEST(ScrambledSobol, VectorLanesAreTheScalarBits) {
   std::vector<uint32_t> x0(80), y0(80);
   bool vectorsRan = false;
   for (int lanes = 0; lanes <= 70; ++lanes) {
-    const Inputs in(lanes, 1000 + uint64_t(lanes));
+    Inputs in(lanes, 1000 + uint64_t(lanes));
     scrambled_sobol::pairsOneByOne(in.reversedIndex.data(), in.shuffle.data(), in.seedX.data(), in.seedY.data(),
                                    lanes, x0.data(), y0.data());
     for (int l = 0; l < lanes; ++l) {

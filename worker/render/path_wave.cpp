@@ -47,7 +47,8 @@ void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState
       SurfacePoint hits[kPacket];
       bool found[kPacket];
       scene.intersectPacket(rays, n, hits, found, counters.rays);
-      // The paths that found a surface draw a vertex's pairs next.
+      // The paths that found a surface draw a vertex's pairs next (all but
+      // those that end there before drawing: wasted work, not wrong values).
       Sampler* drawing[kPacket];
       int drawingCount = 0;
       for (int k = 0; k < n; ++k)

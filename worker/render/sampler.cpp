@@ -52,7 +52,7 @@ vec2 Sampler::get2D() {
 }
 
 void Sampler::computeAhead(Sampler* const* samplers, int count, uint32_t pairs) {
-  constexpr int kMaxLanes = 64;  // a packet's 8 samplers x 3 pairs fit, in whole groups of eight
+  constexpr int kMaxLanes = 64;  // a packet's 8 samplers x 3 pairs fit in one batch
   uint32_t reversedIndex[kMaxLanes], shuffle[kMaxLanes], seedX[kMaxLanes], seedY[kMaxLanes];
   vec2* target[kMaxLanes];
   pairs = std::min(pairs, kAheadPairs);
