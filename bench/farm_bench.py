@@ -16,7 +16,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from service_bench import Server, free_port  # noqa: E402
+from service_bench import Server, free_port, request  # noqa: E402
 
 
 class Redis:
@@ -35,6 +35,16 @@ class Redis:
         self.proc.wait(timeout=30)
 
 
+def wait_for_workers(server, count, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        listed = request(server.url + "/api/v1/workers")["workers"]
+        if sum(1 for w in listed if w.get("alive")) >= count:
+            return
+        time.sleep(0.05)
+    raise RuntimeError("fewer than %d workers alive after %.0f s" % (count, timeout))
+
+
 def run(build, queue, workers, spec, scene, probe):
     with tempfile.TemporaryDirectory() as data:
         redis = Redis(data) if queue == "redis" else None
@@ -42,8 +52,14 @@ def run(build, queue, workers, spec, scene, probe):
         server = Server(build, data, workers=workers, extra=extra)
         try:
             job = dict(spec, scene=server.upload(scene, "scenes"), probe=server.upload(probe, "probes"))
-            if redis:
-                time.sleep(1.5)  # the local farm workers announce themselves
+            # Both queues' workers start (the farm's announce themselves over
+            # Redis) and render a 1-spp pass of the job first, before the clock
+            # starts: an embedded worker loads the image reader with its first
+            # probe (0.3-0.5 s here) where a farm worker loads it at start, and
+            # a short timed job would count that against one queue only. The
+            # pass has a tile for every worker.
+            wait_for_workers(server, workers)
+            server.job(dict(job, spp=1, tile=16))
             _, done = server.job(job)
         finally:
             server.stop()
