@@ -40,6 +40,7 @@
 #include "render/gltf_loader.h"
 #include "render/render.h"
 #include "render/scene_builder.h"
+#include "render/scrambled_sobol.h"
 
 namespace {
 
@@ -338,8 +339,11 @@ int main(int argc, char** argv) {
   try {
     const Options opt = parse(argc, argv);
     const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
-    std::printf("tessera-bench-render: %d thread(s), %d repeat(s) (medians), Embree %s kernels, load average %s\n\n",
-                threads, opt.repeat, tessera::embreeKernels().isa.c_str(), loadAverage().c_str());
+    std::printf(
+        "tessera-bench-render: %d thread(s), %d repeat(s) (medians), Embree %s kernels, Sobol scrambles %s, load "
+        "average %s\n\n",
+        threads, opt.repeat, tessera::embreeKernels().isa.c_str(),
+        tessera::scrambled_sobol::pairsRunInVectors() ? "in AVX2 registers" : "one by one", loadAverage().c_str());
     std::vector<Row> rows;
     for (const SceneSpec& spec : kScenes) {
       if (!opt.only.empty() && std::find(opt.only.begin(), opt.only.end(), spec.file) == opt.only.end()) continue;

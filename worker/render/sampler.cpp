@@ -52,6 +52,8 @@ vec2 Sampler::get2D() {
 }
 
 void Sampler::computeAhead(Sampler* const* samplers, int count, uint32_t pairs) {
+  // Without vector registers get2D computes each pair as fast on its own.
+  if (!scrambled_sobol::pairsRunInVectors()) return;
   constexpr int kMaxLanes = 64;  // a packet's 8 samplers x 3 pairs fit in one batch
   uint32_t reversedIndex[kMaxLanes], shuffle[kMaxLanes], seedX[kMaxLanes], seedY[kMaxLanes];
   vec2* target[kMaxLanes];

@@ -59,7 +59,8 @@ class Sampler {
   // Works out the next `pairs` (at most kAheadPairs) pairs of each sampler
   // ahead of their draws, all at once: the same values get2D would compute,
   // but eight samples' scrambles run side by side in vector registers where
-  // the CPU has AVX2. A wave calls this for the paths about to take a vertex.
+  // the CPU has AVX2 (elsewhere it does nothing). A wave calls this for the
+  // paths about to take a vertex.
   static constexpr uint32_t kAheadPairs = 3;
   static void computeAhead(Sampler* const* samplers, int count, uint32_t pairs);
 

@@ -113,11 +113,19 @@ void pairsOneByOne(const uint32_t* reversedIndex, const uint32_t* shuffleSeed, c
   for (int l = 0; l < lanes; ++l) pair(reversedIndex[l], shuffleSeed[l], seedX[l], seedY[l], x[l], y[l]);
 }
 
+bool pairsRunInVectors() {
+#if defined(__x86_64__)
+  static const bool hasAvx2 = __builtin_cpu_supports("avx2");
+  return hasAvx2;
+#else
+  return false;
+#endif
+}
+
 bool pairsInVectors(const uint32_t* reversedIndex, const uint32_t* shuffleSeed, const uint32_t* seedX,
                     const uint32_t* seedY, int lanes, uint32_t* x, uint32_t* y) {
 #if defined(__x86_64__)
-  static const bool hasAvx2 = __builtin_cpu_supports("avx2");
-  if (!hasAvx2) return false;
+  if (!pairsRunInVectors()) return false;
   int l = 0;
   for (; l + 8 <= lanes; l += 8)
     eightPairs(reversedIndex + l, shuffleSeed + l, seedX + l, seedY + l, x + l, y + l);

@@ -18,6 +18,10 @@ void pair(uint32_t reversedIndex, uint32_t shuffleSeed, uint32_t seedX, uint32_t
 void pairs(const uint32_t* reversedIndex, const uint32_t* shuffleSeed, const uint32_t* seedX, const uint32_t* seedY,
            int lanes, uint32_t* x, uint32_t* y);
 
+// Whether pairs() runs in vector registers on this CPU (otherwise working
+// pairs out ahead buys nothing).
+bool pairsRunInVectors();
+
 // The two ways pairs() can go, for tests: one pair at a time, and in vector
 // registers (false, and nothing written, where the CPU lacks AVX2 or the
 // build is not for x86-64).
