@@ -85,7 +85,7 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
       // (Kept off the edges: a light touching a wall must not aim shadow rays at the wall's plane.)
       const vec2 uniform = squareToUniformTriangle(u);
       const vec2 b = Scene::insideTriangle(uniform.x, uniform.y);
-      const SurfacePoint y = scene.surfacePoint(e.index, b.x, b.y);
+      const SurfacePoint y = scene.emitterPoint(e.index, b.x, b.y);
       vec3 d = y.p - x;
       const float dist2 = glm::dot(d, d);
       if (!(dist2 > 0.0f)) return std::nullopt;

@@ -248,6 +248,18 @@ void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp)
   sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
 }
 
+SurfacePoint Scene::emitterPoint(uint32_t tri, float b1, float b2) const {
+  const Triangle& t = triangles[tri];
+  const float b0 = 1.0f - b1 - b2;
+  SurfacePoint sp;
+  sp.triangle = tri;
+  sp.material = &materials[t.material];
+  sp.p = b0 * positions[t.v[0]] + b1 * positions[t.v[1]] + b2 * positions[t.v[2]];
+  sp.ng = sp.ns = triangleNormals_[tri];
+  sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
+  return sp;
+}
+
 PhongBrdf Scene::brdfAt(const SurfacePoint& sp) const {
   const Material& m = *sp.material;
   PhongBrdf brdf;

@@ -101,6 +101,10 @@ class Scene {
   }
   // The same, written in place (a hit's point is built where the caller keeps it).
   void fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp) const;
+  // A point sampled on an emitter: what emission needs (position, geometric
+  // normal, texture coordinates, material), without interpolating the shading
+  // normal, which nothing reads there (ns is set to ng).
+  SurfacePoint emitterPoint(uint32_t tri, float b1, float b2) const;
   // Barycentrics pulled a relative 1e-5 inside the triangle. A point exactly on
   // an edge also lies on the plane of the neighbour that shares it, and a ray
   // spawned there (offset along its own normal only) could meet that
