@@ -13,7 +13,7 @@
 #include "render/embree_device.h"
 #include "render/errors.h"
 #include "render/render.h"
-#include "render/scene_builder.h"
+#include "lit_room.h"
 
 namespace tessera {
 namespace {
@@ -75,20 +75,9 @@ TEST(EmbreeKernels, ASetTheCpuLacksIsRefused) {
   EXPECT_THROW(embreeKernels(), ConfigurationError);
 }
 
-// A small lit box, rendered to one tile's sums.
+// A small lit room, rendered to one tile's sums.
 std::vector<double> renderSums() {
-  SceneBuilder b;
-  Material wall;
-  wall.kdFactor = Color(0.6f);
-  Material light;
-  light.emission = Color(5.0f);
-  b.addSphere(vec3(0.0f), 1.0f, b.addMaterial(wall), 24, /*inward=*/true);
-  b.addSphere(vec3(0.2f, 0.5f, 0.1f), 0.15f, b.addMaterial(light), 12);
-  Camera cam;
-  cam.position = vec3(0.0f, 0.0f, 0.8f);
-  cam.yfov = 1.2f;
-  b.setCamera(cam);
-  const auto scene = b.build();  // the Embree device is made here, with the kernels in force
+  const auto scene = litRoom();  // the Embree device is made here, with the kernels in force
   RenderSettings s;
   s.width = s.height = 24;
   return renderTile(*scene, cameraFor(*scene, s), s, TileRect{0, 0, 24, 24}, SampleRange{0, 4}).sum;

@@ -9,27 +9,14 @@
 #include "render/ray_recording.h"
 #include "render/render.h"
 #include "render/sampler.h"
-#include "render/scene_builder.h"
+
+#include "lit_room.h"
 
 namespace tessera {
 namespace {
 
-std::unique_ptr<Scene> litBox() {
-  SceneBuilder b;
-  Material wall;
-  wall.kdFactor = Color(0.5f);
-  Material light;
-  light.emission = Color(4.0f);
-  b.addSphere(vec3(0.0f), 1.0f, b.addMaterial(wall), 16, /*inward=*/true);
-  b.addSphere(vec3(0.0f, 0.6f, 0.0f), 0.1f, b.addMaterial(light), 8);
-  Camera cam;
-  cam.yfov = 1.0f;
-  b.setCamera(cam);
-  return b.build();
-}
-
 TEST(RayRecording, KeepsExactlyTheRaysTheRenderTraces) {
-  const auto scene = litBox();
+  const auto scene = litRoom();
   RenderSettings s;
   s.width = s.height = 8;
   const Camera cam = cameraFor(*scene, s);

@@ -15,8 +15,6 @@ namespace {
 // Paths per wave: enough that packets stay full until the last few vertices
 // of the longest paths, few enough that the wave's states stay in cache.
 constexpr size_t kWaveSize = 256;
-// Samplers whose jitter is computed together (Sampler::computeAhead).
-constexpr size_t kJitterGroup = 16;
 
 }  // namespace
 
@@ -60,12 +58,9 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
     for (size_t j = first; j < first + count; ++j)
       samplers.emplace_back(pixelSamplers[j / spp - firstPixel], samples.begin + uint32_t(j % spp));
     // The camera rays' pixel jitter, the first pair of every sample.
-    for (size_t k = 0; k < count; k += kJitterGroup) {
-      Sampler* group[kJitterGroup];
-      const size_t n = std::min(kJitterGroup, count - k);
-      for (size_t i = 0; i < n; ++i) group[i] = &samplers[k + i];
-      Sampler::computeAhead(group, int(n), 1);
-    }
+    Sampler* wave[kWaveSize];
+    for (size_t i = 0; i < count; ++i) wave[i] = &samplers[i];
+    Sampler::computeAhead(wave, int(count), 1);
     for (size_t j = first; j < first + count; ++j) {
       const glm::ivec2 p = imagePixel(j / spp);
       const vec2 jitter = samplers[j - first].get2D();

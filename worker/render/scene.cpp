@@ -227,17 +227,25 @@ vec2 Scene::insideTriangle(float b1, float b2) {
   return vec2(b1 / sum, b2 / sum);
 }
 
-void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp) const {
+// Inlined into both callers: out of line, the call cost 1% of a render's instructions.
+__attribute__((always_inline)) inline void Scene::fillPointGeometry(uint32_t tri, float b1, float b2,
+                                                                    SurfacePoint& sp) const {
   const Triangle& t = triangles[tri];
   const float b0 = 1.0f - b1 - b2;
-  const vec3 &p0 = positions[t.v[0]], &p1 = positions[t.v[1]], &p2 = positions[t.v[2]];
   sp.triangle = tri;
   sp.material = &materials[t.material];
-  sp.p = b0 * p0 + b1 * p1 + b2 * p2;
+  sp.p = b0 * positions[t.v[0]] + b1 * positions[t.v[1]] + b2 * positions[t.v[2]];
   sp.ng = triangleNormals_[tri];
+  sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
+}
+
+void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp) const {
+  fillPointGeometry(tri, b1, b2, sp);
+  const Triangle& t = triangles[tri];
   if (flatShading_[tri]) {
     sp.ns = normals[t.v[0]];
   } else {
+    const float b0 = 1.0f - b1 - b2;
     const vec3 n = b0 * normals[t.v[0]] + b1 * normals[t.v[1]] + b2 * normals[t.v[2]];
     const float nlen2 = glm::dot(n, n);
     sp.ns = nlen2 > 1e-24f && std::isfinite(nlen2) ? n * (1.0f / std::sqrt(nlen2)) : sp.ng;
@@ -245,18 +253,12 @@ void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp)
   // Interpolated normals on the back of the triangle are mis-authored: the
   // winding is what defines the emitting side, so the shading normal follows it.
   if (glm::dot(sp.ns, sp.ng) < 0.0f) sp.ns = -sp.ns;
-  sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
 }
 
 SurfacePoint Scene::emitterPoint(uint32_t tri, float b1, float b2) const {
-  const Triangle& t = triangles[tri];
-  const float b0 = 1.0f - b1 - b2;
   SurfacePoint sp;
-  sp.triangle = tri;
-  sp.material = &materials[t.material];
-  sp.p = b0 * positions[t.v[0]] + b1 * positions[t.v[1]] + b2 * positions[t.v[2]];
-  sp.ng = sp.ns = triangleNormals_[tri];
-  sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
+  fillPointGeometry(tri, b1, b2, sp);
+  sp.ns = sp.ng;
   return sp;
 }
 

@@ -121,6 +121,9 @@ class Scene {
   std::vector<vec3> triangleNormals_;
   std::vector<uint8_t> flatShading_;  // the three vertex normals are equal: no interpolation needed
   std::vector<float> triangleAreas_;
+  // Position, geometric normal, texture coordinates and material at
+  // barycentrics (b1, b2): all of a SurfacePoint but the shading normal.
+  void fillPointGeometry(uint32_t tri, float b1, float b2, SurfacePoint& sp) const;
   // The SurfacePoint of an Embree hit on triangle `tri` at barycentrics (u, v), for a ray along d.
   void makeHit(uint32_t tri, float u, float v, const vec3& d, SurfacePoint& hit) const;
   RTCDevice device_ = nullptr;
