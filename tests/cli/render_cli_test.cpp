@@ -7,6 +7,7 @@
 #include <OpenImageIO/imageio.h>
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -45,7 +46,7 @@ struct RunResult {
 
 // fork + execv with stdout and stderr captured through pipes (read with poll,
 // so neither pipe can fill up and block the child).
-RunResult runWorker(const std::vector<std::string>& args) {
+RunResult runWorker(const std::vector<std::string>& args, rlim_t addressSpaceLimit = RLIM_INFINITY) {
   std::vector<std::string> argvStrings = {workerBinary()};
   argvStrings.insert(argvStrings.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -65,6 +66,10 @@ RunResult runWorker(const std::vector<std::string>& args) {
     close(errPipe[1]);
     const int devnull = open("/dev/null", O_RDONLY);
     if (devnull >= 0) dup2(devnull, 0);
+    if (addressSpaceLimit != RLIM_INFINITY) {
+      const rlimit limit{addressSpaceLimit, addressSpaceLimit};
+      setrlimit(RLIMIT_AS, &limit);
+    }
     execv(argv[0], argv.data());
     _exit(127);
   }
@@ -138,8 +143,8 @@ std::string pfm(int w, int h, const std::vector<float>& rgbTopFirst) {
 // Asserts the contract for bad input: exit 2, exactly one line on stderr,
 // which names `file` and contains each of `problemWords` (case-insensitive).
 void expectBadInput(const std::vector<std::string>& args, const std::string& file,
-                    const std::vector<std::string>& problemWords) {
-  const RunResult r = runWorker(args);
+                    const std::vector<std::string>& problemWords, rlim_t addressSpaceLimit = RLIM_INFINITY) {
+  const RunResult r = runWorker(args, addressSpaceLimit);
   std::string cmd;
   for (const auto& a : args) cmd += " " + a;
   SCOPED_TRACE("tessera-worker" + cmd);
@@ -322,6 +327,55 @@ TEST(RenderCli, MissingSceneFile) {
   const fs::path dir = scratch();
   const std::string missing = (dir / "no_such_scene.glb").string();
   expectBadInput(smallRender(missing, (dir / "out.exr").string()), missing, {});
+  EXPECT_FALSE(fs::exists(dir / "out.exr"));
+}
+
+TEST(RenderCli, ADirectoryIsNotAScene) {
+  const fs::path dir = scratch();
+  expectBadInput(smallRender(dir.string(), (dir / "out.exr").string()), dir.string(), {"directory"});
+}
+
+// A zero-scale camera node used to give NaN camera rays, and Embree aborted
+// the process on them: now the camera is skipped with a warning.
+TEST(RenderCli, ZeroScaleCameraIsSkippedNotACrash) {
+  const fs::path dir = scratch();
+  std::string text = readBytes(scene("cornell.gltf"));
+  const std::string key = "\"camera\": 0,";
+  const size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos) << "cornell.gltf has no camera node";
+  text.insert(at + key.size(), " \"scale\": [0, 0, 0],");
+  const fs::path p = dir / "zero_scale_camera.gltf";
+  writeBytes(p, text);
+  std::vector<std::string> args = smallRender(p.string(), (dir / "out.exr").string());
+  args.erase(std::find(args.begin(), args.end(), "--quiet"));
+  const RunResult r = runWorker(args);
+  EXPECT_FALSE(r.signaled) << r.err;
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.err.find("camera"), std::string::npos) << r.err;
+  expectImage(dir / "out.exr", 32, 32, 3);
+}
+
+// Coordinates that are finite as doubles but whose difference overflows a
+// float gave NaN rays too; the CLI bounds them like the job API (+-1e12).
+TEST(RenderCli, CameraOverrideBeyondTheBoundIsRefused) {
+  const fs::path dir = scratch();
+  for (const char* position : {"1e39,0,0", "3e38,0,0", "1e13,0,0"}) {
+    std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
+    args.insert(args.end(), {"--camera-position", position, "--camera-look-at", "-3e38,0,0"});
+    expectBadInput(args, "command line", {"--camera-position", "1e12"});
+  }
+  EXPECT_FALSE(fs::exists(dir / "out.exr"));
+}
+
+// An image whose film cannot fit is refused at once, with the size it needs,
+// instead of failing (or being killed) after the render. The limit here is
+// the process's address space, set for the child: 1 GiB against the ~24 GiB
+// a 16384 x 16384 film needs.
+TEST(RenderCli, AnImageTooLargeForMemoryIsRefusedBeforeRendering) {
+  const fs::path dir = scratch();
+  expectBadInput({"render", scene("cornell.glb"), "--width", "16384", "--height", "16384", "--spp", "1", "-o",
+                  (dir / "out.exr").string()},
+                 "command line", {"16384x16384", "GiB"}, rlim_t(1) << 30);
   EXPECT_FALSE(fs::exists(dir / "out.exr"));
 }
 

@@ -13,12 +13,14 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
 
 #include "render/errors.h"
+#include "render/scene_builder.h"
 #include "stats/statistics.h"
 
 namespace tessera {
@@ -431,6 +433,30 @@ TEST(EnvironmentLatLong, IntegratedLuminanceIsTheSumOverTexelsOfLuminanceTimesSo
     }
     EXPECT_NEAR(env.integratedLuminance(), expected, 1e-5 * expected) << p.name;
   }
+}
+
+// Texels near float's largest value (finite, so accepted): their integral,
+// 4 pi x 3.4e38, overflows a float. It must stay finite, and a scene lit by
+// the probe must still build its light selection.
+TEST(EnvironmentLatLong, HugeFiniteTexelsKeepAFiniteIntegral) {
+  FloatImage img;
+  img.width = 4;
+  img.height = 2;
+  img.channels = 3;
+  const float big = 3.4e38f;
+  for (int i = 0; i < 8; ++i) img.pixels.insert(img.pixels.end(), {big, big, big});
+  const Environment env(img, EnvironmentOptions{}, "huge 4x2");
+  EXPECT_TRUE(std::isfinite(env.integratedLuminance()));
+  EXPECT_NEAR(env.integratedLuminance(), 4.0 * M_PI * double(big), 1e-5 * 4.0 * M_PI * double(big));
+  const float expectedPdf = 1.0f / (4.0f * kPi);
+  EXPECT_NEAR(env.pdf(vec3(0, 1, 0)), expectedPdf, 1e-5f * expectedPdf);
+
+  SceneBuilder b;
+  b.addQuad(vec3(-1, 0, -1), vec3(2, 0, 0), vec3(0, 0, 2), b.addMaterial(Material{}));
+  b.setEnvironment(env);
+  std::unique_ptr<Scene> scene;
+  ASSERT_NO_THROW(scene = b.build());
+  EXPECT_FLOAT_EQ(scene->lights().selectionProbabilityOfEnvironment(), 1.0f);
 }
 
 TEST(EnvironmentRotation, TurnsTheProbeAboutPlusYByTheRightHandRule) {

@@ -24,6 +24,7 @@
 #include "render/gltf_loader.h"
 #include "render/gltf_material.h"
 #include "render/image_io.h"
+#include "render/render.h"
 #include "render/scene_builder.h"
 
 namespace tessera {
@@ -835,6 +836,63 @@ TEST(GltfLoaderFeatures, TriangleStripsAndFans) {
   expectVecNear(corner(2, 2), vec3(0, 2, 0), 0, "strip triangle 2");
   for (size_t f = 3; f < 6; ++f) expectVecNear(corner(f, 0), vec3(0, 0, 1), 0, "fan centre");
   EXPECT_TRUE(s->warnings.empty()) << allWarnings(*s);
+}
+
+// A camera node of zero scale has no view direction, and one at 3e38 cannot
+// be framed: both are skipped with a warning (a NaN camera ray aborts
+// Embree), and the default framing camera takes over.
+TEST(GltfLoaderHostile, DegenerateCamerasAreSkipped) {
+  const fs::path dir = scratch();
+  const std::vector<std::string> nodes = {R"({"camera":0,"scale":[0,0,0]})", R"({"camera":0,"translation":[3e38,0,0]})",
+                                          R"({"camera":0,"matrix":[0,0,0,0, 0,0,0,0, 0,0,0,0, 0,0,0,0]})"};
+  for (const std::string& node : nodes) {
+    SCOPED_TRACE(node);
+    OneTriangle t;
+    const std::string body = t.mesh() + R"(,
+"cameras":[{"type":"perspective","perspective":{"yfov":0.5,"znear":0.1}}],
+"nodes":[{"mesh":0},)" + node + R"(],"scenes":[{"nodes":[0,1]}])";
+    const std::string p = (dir / "cam.gltf").string();
+    writeText(p, t.g.document(body));
+    const auto s = load(p);
+    EXPECT_FALSE(s->camera.has_value());
+    EXPECT_TRUE(anyWarningContains(*s, "camera")) << allWarnings(*s);
+    RenderSettings settings;
+    settings.width = settings.height = 8;
+    EXPECT_TRUE(cameraFor(*s, settings).isUsable());
+  }
+}
+
+// Vertices past +-1e15 (here 3e38, finite) would make the scene's extent and
+// its framing distance overflow: their triangles are dropped like triangles
+// with a NaN vertex, and the bounds are those of the triangles kept.
+TEST(GltfLoaderHostile, FarAwayTrianglesAndLightsAreDropped) {
+  const fs::path dir = scratch();
+  MiniGltf g;
+  const int pos = g.positions({vec3(0, 0, 0), vec3(1, 0, 0), vec3(0, 1, 0), vec3(3e38f, 0, 0), vec3(-3e38f, 1, 0)});
+  const int idx = g.indices({0, 1, 2, 3, 4, 2});
+  const std::string body = R"("meshes":[{"primitives":[{"attributes":{"POSITION":)" + std::to_string(pos) +
+                           R"(},"indices":)" + std::to_string(idx) + R"(}]}],
+"extensionsUsed":["KHR_lights_punctual"],
+"extensions":{"KHR_lights_punctual":{"lights":[{"name":"far","type":"point","intensity":1}]}},
+"nodes":[{"mesh":0},{"translation":[1e20,0,0],"extensions":{"KHR_lights_punctual":{"light":0}}}],
+"scenes":[{"nodes":[0,1]}])";
+  const std::string p = (dir / "far.gltf").string();
+  writeText(p, g.document(body));
+  const auto s = load(p);
+  EXPECT_EQ(s->triangles.size(), 1u);
+  EXPECT_TRUE(anyWarningContains(*s, "1 triangle(s)")) << allWarnings(*s);
+  EXPECT_TRUE(s->punctualLights.empty());
+  EXPECT_TRUE(anyWarningContains(*s, "light 'far'")) << allWarnings(*s);
+  expectVecNear(s->boundsMin(), vec3(0, 0, 0), 0.0f, "bounds min");
+  expectVecNear(s->boundsMax(), vec3(1, 1, 0), 0.0f, "bounds max");
+  RenderSettings settings;
+  settings.width = settings.height = 8;
+  EXPECT_TRUE(cameraFor(*s, settings).isUsable());
+}
+
+TEST(GltfLoaderHostile, ADirectoryIsNotAScene) {
+  const fs::path dir = scratch();
+  expectInputError([&] { load(dir.string()); }, dir.string(), {"directory"});
 }
 
 TEST(GltfLoaderFeatures, FirstCameraOfTheDefaultScene) {

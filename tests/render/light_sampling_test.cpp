@@ -356,5 +356,34 @@ TEST(PointLight, IsADeltaLightWhosePdfIsItsSelectionProbability) {
   EXPECT_GE(stats::normalTwoSidedP((delta - n * q) / std::sqrt(n * q * (1 - q))), 0.01) << delta << " of " << n;
 }
 
+// A light of absurd but finite intensity, and a directional light over a
+// scene so wide that pi r^2 overflows a float: their powers must stay finite
+// (the selection distribution refuses an infinite weight), and their share of
+// selection must be what the powers say.
+TEST(LightSelection, PowersThatOverflowAFloatStayFinite) {
+  const Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(1.0f)};
+  PunctualLight bright;
+  bright.type = PunctualType::Point;
+  bright.position = vec3(0.0f, 3.0f, 0.0f);
+  bright.intensity = Color(1e38f);
+  std::unique_ptr<Scene> scene;
+  ASSERT_NO_THROW(scene = buildScene({quad}, {bright}));
+  // 4 pi 1e38 against pi: the quad's share is about 2.5e-39, below float's
+  // normal range; the point light's is 1 to float precision.
+  EXPECT_FLOAT_EQ(scene->lights().selectionProbabilityOfPunctual(0), 1.0f);
+
+  PunctualLight sun;
+  sun.type = PunctualType::Directional;
+  sun.direction = vec3(0, -1, 0);
+  // A far-away quad makes the scene's radius about 8.7e14, so pi r^2 is
+  // 2.4e30, and times this irradiance 2.4e40: past float's 3.4e38.
+  sun.intensity = Color(1e10f);
+  const Patch far{vec3(1e15f, 1e15f, 1e15f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(1.0f)};
+  ASSERT_NO_THROW(scene = buildScene({quad, far}, {sun}));
+  const float pSun = scene->lights().selectionProbabilityOfPunctual(0);
+  EXPECT_TRUE(std::isfinite(pSun));
+  EXPECT_FLOAT_EQ(pSun, 1.0f);
+}
+
 }  // namespace
 }  // namespace tessera

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <exception>
 #include <fstream>
+#include <new>
 #include <string>
 
 #include <unistd.h>
@@ -88,6 +89,9 @@ int main(int argc, char** argv) {
   } catch (const tessera::InstallationError& e) {
     std::fprintf(stderr, "tessera-worker: broken installation: %s\n", e.what());
     return tessera::kExitInstallationError;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "tessera-worker: out of memory (a smaller image, or fewer threads, needs less)\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tessera-worker: internal error: %s\n", e.what());
     return 1;

@@ -1,8 +1,14 @@
 #include "render_command.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "arguments.h"
 #include "render/embree_device.h"
@@ -34,6 +40,27 @@ std::string extensionOf(const std::string& path) {
 }
 
 // "x,y,z" -> vec3 (as float, as the service's proto carries it).
+// The film (sums, squares, counts: 52 bytes a pixel) and the output image
+// (up to 28 bytes a pixel with variance, and the writer's copy) are held at
+// once: a size this machine (or the process's address-space limit) cannot
+// hold is refused before rendering rather than failing at the end.
+void requireMemoryFor(int width, int height) {
+  const double needed = double(width) * double(height) * 96.0;
+  double available = std::numeric_limits<double>::infinity();
+  const long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
+  if (pages > 0 && pageSize > 0) available = double(pages) * double(pageSize);
+  rlimit limit{};
+  if (getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY)
+    available = std::min(available, double(limit.rlim_cur));
+  if (needed > available) {
+    char message[200];
+    std::snprintf(message, sizeof message,
+                  "a %dx%d image needs about %.1f GiB of memory to render; this machine has %.1f GiB", width,
+                  height, needed / (1 << 30), available / (1 << 30));
+    throw InputError("command line", message);
+  }
+}
+
 vec3 parseVector(const std::string& text, const std::string& flag) {
   vec3 v;
   const char* p = text.c_str();
@@ -41,6 +68,9 @@ vec3 parseVector(const std::string& text, const std::string& flag) {
     char* end = nullptr;
     const double x = std::strtod(p, &end);
     if (end == p || !std::isfinite(x)) throw InputError("command line", flag + " expects x,y,z, got '" + text + "'");
+    // The job API's bound: far inside single precision, so that a direction
+    // between two such points is still finite.
+    if (std::abs(x) > 1e12) throw InputError("command line", flag + " coordinates must lie within +-1e12");
     v[i] = float(x);
     p = end;
     if (i < 2) {
@@ -110,8 +140,11 @@ int runRenderCommand(int argc, char** argv) {
     if (!envOptions.mapping) throw InputError("command line", "unknown --probe-mapping '" + *m + "' (latlong or angular)");
   }
   envOptions.rotationDeg = float(args.getReal("--probe-rotation", 0.0));
+  if (!std::isfinite(envOptions.rotationDeg)) throw InputError("command line", "--probe-rotation is too large for single precision");
   envOptions.intensity = float(args.getReal("--probe-intensity", 1.0));
+  if (!std::isfinite(envOptions.intensity)) throw InputError("command line", "--probe-intensity is too large for single precision");
   if (envOptions.intensity < 0.0f) throw InputError("command line", "--probe-intensity must be >= 0");
+  requireMemoryFor(settings.width, settings.height);
 
   const auto start = std::chrono::steady_clock::now();
   SceneBuilder builder;

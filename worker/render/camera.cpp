@@ -32,13 +32,20 @@ Camera Camera::lookAt(const vec3& position, const vec3& target, const vec3& up, 
 
 Camera Camera::framing(const vec3& lo, const vec3& hi, float aspect) {
   Camera c;
-  const vec3 centre = 0.5f * (lo + hi);
+  const vec3 centre = 0.5f * lo + 0.5f * hi;
   const float radius = std::max(0.5f * glm::length(hi - lo), 1e-3f);
   c.yfov = 2.0f * std::atan(std::tan(0.5f * 0.8f));  // 45.8 degrees
   const float halfFov = 0.5f * std::min(c.yfov, 2.0f * std::atan(std::tan(0.5f * c.yfov) * aspect));
   const float distance = radius / std::sin(halfFov);
   c.position = centre + vec3(0.0f, 0.0f, distance);
   return c;
+}
+
+bool Camera::isUsable() const {
+  auto unit = [](const vec3& v) { return std::abs(glm::dot(v, v) - 1.0f) < 1e-3f; };  // false for NaN
+  return isUsableCoordinate(position) && unit(right) && unit(up) && unit(forward) &&
+         std::abs(glm::dot(right, up)) < 1e-3f && std::abs(glm::dot(up, forward)) < 1e-3f &&
+         std::abs(glm::dot(forward, right)) < 1e-3f && yfov > 0.0f && yfov < kPi;
 }
 
 ImagePlane Camera::imagePlane(int width, int height) const {

@@ -36,6 +36,10 @@ struct Camera {
   // Looks along -Z at the bounding sphere of [lo, hi] so that it fills the view.
   static Camera framing(const vec3& lo, const vec3& hi, float aspect);
 
+  // Finite, within +-kMaxCoordinate, with an orthonormal basis: what a
+  // degenerate node transform (a zero scale) or an overflow breaks.
+  bool isUsable() const;
+
   ImagePlane imagePlane(int width, int height) const;
   Ray generateRay(float x, float y, int width, int height) const { return imagePlane(width, height).ray(x, y); }
 };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "errors.h"
@@ -86,7 +87,9 @@ Environment::Environment(const FloatImage& image, const EnvironmentOptions& opti
       total += w;
     }
   }
-  integratedLuminance_ = float(total);
+  // Rounded to float as it always was (the light powers, and so the bits of
+  // images, depend on it), but kept in double where a float would overflow.
+  integratedLuminance_ = total <= double(std::numeric_limits<float>::max()) ? double(float(total)) : total;
   distribution_ = Distribution2D(weights, size_t(width_), size_t(height_));
 }
 

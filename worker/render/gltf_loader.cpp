@@ -217,7 +217,12 @@ class Converter {
       warn("camera '" + cam.name + "' has an invalid yfov; using 0.8 rad");
       yfov = 0.8f;
     }
-    builder_.setCamera(Camera::fromMatrix(world, yfov));
+    const Camera camera = Camera::fromMatrix(world, yfov);
+    if (!camera.isUsable()) {
+      warn("camera '" + cam.name + "' has a degenerate or non-finite transform, or lies beyond +-1e15; it is skipped");
+      return;
+    }
+    builder_.setCamera(camera);
   }
 
   void addLight(int index, const mat4& world) {
@@ -245,6 +250,10 @@ class Converter {
       p.type = PunctualType::Directional;
     } else {
       warn("light '" + l.name + "' has unknown type '" + l.type + "'; it is skipped");
+      return;
+    }
+    if (p.type != PunctualType::Directional && !isUsableCoordinate(p.position)) {
+      warn("light '" + l.name + "' is at a non-finite position or beyond +-1e15; it is skipped");
       return;
     }
     if (l.range > 0.0) warn("light '" + l.name + "': range is ignored (inverse-square falloff everywhere)");
@@ -431,9 +440,12 @@ void loadFrom(const std::vector<unsigned char>& bytes, const std::string& baseDi
 }  // namespace
 
 void loadGltfFile(const std::string& path, SceneBuilder& builder, const GltfLoadOptions& options) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(path, "is a directory, not a .glb or .gltf file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "cannot open file");
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw InputError(path, "cannot read file");
   std::string dir = fs::path(path).parent_path().string();
   if (dir.empty()) dir = ".";
   loadFrom(bytes, dir, path, builder, options);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 
 #include "scene.h"
@@ -15,16 +16,30 @@ float sceneRadius(const Scene& scene) {
   return std::max(0.5f * glm::length(scene.boundsMax() - scene.boundsMin()), 1e-3f);
 }
 
-float punctualPower(const PunctualLight& l, float radius) {
+// The product of float factors, left to right, rounded as float arithmetic
+// rounds it (each step's double product of two floats is exact, so rounding
+// it to float is the float multiply), but carried on in double where a float
+// would overflow: a light of absurd but finite intensity, or a directional
+// light over a vast scene, still gets a finite power.
+double floatProduct(std::initializer_list<float> factors) {
+  double p = 1.0;
+  for (float f : factors) {
+    p *= double(f);
+    if (std::abs(p) <= double(std::numeric_limits<float>::max())) p = double(float(p));
+  }
+  return p;
+}
+
+double punctualPower(const PunctualLight& l, float radius) {
   const float lum = luminance(l.intensity);
   switch (l.type) {
     case PunctualType::Point:
-      return 4.0f * kPi * lum;
+      return floatProduct({4.0f, kPi, lum});
     case PunctualType::Spot:
-      return 2.0f * kPi * (1.0f - 0.5f * (l.cosInner + l.cosOuter)) * lum;
+      return floatProduct({2.0f, kPi, 1.0f - 0.5f * (l.cosInner + l.cosOuter), lum});
     case PunctualType::Directional:
     default:
-      return kPi * radius * radius * lum;
+      return floatProduct({kPi, radius, radius, lum});
   }
 }
 

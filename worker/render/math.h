@@ -23,6 +23,14 @@ constexpr float kOneMinusEpsilon = 0x1.fffffep-1f;
 inline float luminance(const Color& c) { return 0.2126f * c.r + 0.7152f * c.g + 0.0722f * c.b; }
 inline float maxComponent(const Color& c) { return std::max(c.r, std::max(c.g, c.b)); }
 inline bool isFinite(const Color& c) { return std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b); }
+
+// Scene geometry, lights and cameras must lie within +-kMaxCoordinate: past
+// it, a scene's extent, the distance at which it is framed and the squared
+// distances of light sampling overflow single precision.
+constexpr float kMaxCoordinate = 1e15f;
+inline bool isUsableCoordinate(const vec3& p) {
+  return std::abs(p.x) <= kMaxCoordinate && std::abs(p.y) <= kMaxCoordinate && std::abs(p.z) <= kMaxCoordinate;
+}
 inline bool isBlack(const Color& c) { return c.r <= 0.0f && c.g <= 0.0f && c.b <= 0.0f; }
 
 // Orthonormal frame with n as the local z axis (Duff et al. 2017, branchless).

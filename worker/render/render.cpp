@@ -1,11 +1,15 @@
 #include "render.h"
 
+#include "errors.h"
+
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 
+#include "errors.h"
 #include "path_wave.h"
 
 namespace tessera {
@@ -84,10 +88,19 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
 }
 
 Camera cameraFor(const Scene& scene, const RenderSettings& settings) {
-  if (settings.camera)
-    return Camera::lookAt(settings.camera->position, settings.camera->lookAt, settings.camera->up,
-                          settings.camera->yfovDeg * kPi / 180.0f);
-  return scene.cameraFor(settings.width, settings.height);
+  if (settings.camera) {
+    const Camera c = Camera::lookAt(settings.camera->position, settings.camera->lookAt, settings.camera->up,
+                                    settings.camera->yfovDeg * kPi / 180.0f);
+    // Checked here, not only where the numbers are parsed: positions that
+    // differ as doubles can coincide as floats, and a NaN ray aborts Embree.
+    if (!c.isUsable())
+      throw InputError("camera", "the camera override is degenerate in single precision (position and look-at "
+                                 "coincide, or a coordinate lies beyond +-1e15)");
+    return c;
+  }
+  const Camera c = scene.cameraFor(settings.width, settings.height);
+  if (!c.isUsable()) throw InputError("scene", "the scene is too large to frame with the default camera; give it a camera");
+  return c;
 }
 
 Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSize, int threads,
@@ -97,21 +110,23 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
   const std::vector<SampleRange> passes = passSchedule(settings.spp);
   Film film(settings.width, settings.height);
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  std::vector<TileResult> results(tiles.size());
+  // Each tile goes into the film as soon as it is done: within a pass every
+  // pixel gets exactly one addition, so the order of the tiles does not
+  // change the bits, and no pass's worth of tile buffers is held at once.
+  std::mutex filmMutex;
   for (size_t p = 0; p < passes.size(); ++p) {
     arena.execute([&] {
       tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
-        results[i] = renderTile(scene, camera, settings, tiles[i], passes[p]);
+        const TileResult r = renderTile(scene, camera, settings, tiles[i], passes[p]);
+        const std::lock_guard<std::mutex> lock(filmMutex);
+        film.add(r);
+        if (counters) {
+          counters->paths += r.counters.paths;
+          counters->rays.intersect += r.counters.rays.intersect;
+          counters->rays.occluded += r.counters.rays.occluded;
+        }
       });
     });
-    for (const TileResult& r : results) {
-      film.add(r);
-      if (counters) {
-        counters->paths += r.counters.paths;
-        counters->rays.intersect += r.counters.rays.intersect;
-        counters->rays.occluded += r.counters.rays.occluded;
-      }
-    }
     if (onPass) onPass(film, RenderProgress{p, passes.size(), passes[p].end});
   }
   return film;

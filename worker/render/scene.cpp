@@ -31,16 +31,19 @@ void Scene::commit() {
 
   lo_ = vec3(std::numeric_limits<float>::max());
   hi_ = vec3(-std::numeric_limits<float>::max());
-  for (const vec3& p : positions) {
+  // Over the vertices of triangles only: the vertices of dropped triangles
+  // (non-finite, or too far out) stay in the vertex array.
+  bool any = false;
+  auto include = [&](const vec3& p) {
     lo_ = glm::min(lo_, p);
     hi_ = glm::max(hi_, p);
-  }
+    any = true;
+  };
+  for (const Triangle& t : triangles)
+    for (uint32_t v : t.v) include(positions[v]);
   for (const PunctualLight& l : punctualLights)
-    if (l.type != PunctualType::Directional) {
-      lo_ = glm::min(lo_, l.position);
-      hi_ = glm::max(hi_, l.position);
-    }
-  if (positions.empty() && punctualLights.empty()) lo_ = hi_ = vec3(0.0f);
+    if (l.type != PunctualType::Directional) include(l.position);
+  if (!any) lo_ = hi_ = vec3(0.0f);
 
   triangleNormals_.resize(triangles.size());
   triangleAreas_.resize(triangles.size());

@@ -32,14 +32,13 @@ void SceneBuilder::addMesh(const std::vector<vec3>& positions, const std::vector
     if (!(std::isfinite(uv.x) && std::isfinite(uv.y))) uv = vec2(0.0f);
     s.uvs.push_back(uv);
   }
-  auto finite = [](const vec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); };
   for (size_t i = 0; i < indices.size(); i += 3) {
     Triangle t;
     bool ok = true;
     for (int k = 0; k < 3; ++k) {
       if (indices[i + k] >= positions.size()) throw std::invalid_argument("addMesh: index out of range");
       t.v[k] = base + indices[i + k];
-      ok = ok && finite(positions[indices[i + k]]);
+      ok = ok && isUsableCoordinate(positions[indices[i + k]]);
     }
     t.material = material;
     if (ok)
@@ -91,7 +90,7 @@ void SceneBuilder::warn(const std::string& message) { scene_->warnings.push_back
 
 std::unique_ptr<Scene> SceneBuilder::build() {
   if (droppedTriangles_ > 0)
-    warn(std::to_string(droppedTriangles_) + " triangle(s) with non-finite vertices dropped");
+    warn(std::to_string(droppedTriangles_) + " triangle(s) with a vertex that is not finite or lies beyond +-1e15 dropped");
   scene_->commit();
   return std::move(scene_);
 }
