@@ -141,7 +141,7 @@ int run(int argc, char** argv) {
 
   httplib::Server server;
   // SSE streams hold a thread each: more than the library's default pool.
-  server.new_task_queue = [] { return new httplib::ThreadPool(64); };
+  server.new_task_queue = [] { return new httplib::ThreadPool(tessera::kHttpThreads); };
   installApi(server, assets, scheduler, queue, limits, api, gStopping);
   if (!server.bind_to_port(host.c_str(), port)) throw InputError("command line", "cannot listen on " + listen);
 

@@ -23,5 +23,6 @@ inline ServiceError badRequest(const std::string& m) { return ServiceError(400, 
 inline ServiceError notFound(const std::string& m) { return ServiceError(404, "not_found", m); }
 inline ServiceError tooLarge(const std::string& m) { return ServiceError(413, "too_large", m); }
 inline ServiceError unprocessable(const std::string& m) { return ServiceError(422, "invalid", m); }
+inline ServiceError unavailable(const std::string& m) { return ServiceError(503, "unavailable", m); }
 
 }  // namespace tessera

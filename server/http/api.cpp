@@ -169,7 +169,7 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     json body;
     try {
       body = json::parse(req.body);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse errors, and numbers past double's range (1e400)
       throw badRequest(std::string("the body is not valid JSON: ") + e.what());
     }
     const JobSpec spec = JobSpec::parse(body, limits, assets);
@@ -210,9 +210,17 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     res.set_header("Cache-Control", "no-store");
     res.set_content(*exr, "image/x-exr");
   }));
-  server.Get(R"(/api/v1/jobs/([^/]+)/events)", guarded([&scheduler, &stopping](const Request& req, Response& res) {
+  auto openStreams = std::make_shared<std::atomic<int>>(0);
+  server.Get(R"(/api/v1/jobs/([^/]+)/events)", guarded([&scheduler, &stopping, openStreams,
+                                                          maxStreams = options.maxEventStreams](const Request& req,
+                                                                                                Response& res) {
     const std::string id = req.matches[1];
     if (!scheduler.status(id)) throw notFound("job '" + id + "' does not exist");
+    if (openStreams->fetch_add(1) >= maxStreams) {
+      openStreams->fetch_sub(1);
+      res.set_header("Retry-After", "5");
+      throw unavailable(std::to_string(maxStreams) + " event streams are open already; close one, or poll GET /api/v1/jobs/" + id);
+    }
     auto next = std::make_shared<size_t>(0);
     res.set_header("Cache-Control", "no-store");
     res.set_chunked_content_provider("text/event-stream", [&scheduler, &stopping, id, next](size_t, httplib::DataSink& sink) {
@@ -232,7 +240,7 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
         }
       }
       return false;
-    });
+    }, [openStreams](bool) { openStreams->fetch_sub(1); });  // however the stream ended
   }));
 
   server.Get("/api/v1/workers", guarded([&queue](const Request&, Response& res) {

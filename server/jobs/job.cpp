@@ -34,7 +34,7 @@ nlohmann::json Job::statusJson() const {
   j["tiles_total"] = taskCount();
   j["elapsed_s"] = elapsedSeconds();
   j["error"] = error.empty() ? nlohmann::json(nullptr) : nlohmann::json(error);
-  j["nonfinite_samples"] = film.nonFinite();
+  j["nonfinite_samples"] = nonFiniteSamples;
   j["duplicates_dropped"] = duplicates;
   return j;
 }

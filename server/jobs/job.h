@@ -41,7 +41,12 @@ struct Job {
 
   std::vector<TileRect> tiles;
   std::vector<SampleRange> passes;
+  // Held in memory only while it is needed (52 bytes a pixel): empty until
+  // the first result, and again once the job has ended, when it is on disk
+  // (filmOnDisk) and reloaded for an image request. Scheduler::filmLocked.
   Film film;
+  bool filmOnDisk = false;
+  uint64_t nonFiniteSamples = 0;
   // Passes already added to the film, per tile: results are added to a tile
   // strictly in pass order, so the sums are the same bits however they arrive.
   std::vector<uint32_t> tilePasses;

@@ -1,6 +1,7 @@
 #include "job_spec.h"
 
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "service_error.h"
@@ -44,7 +45,9 @@ double real(const json& body, const char* name, double fallback) {
   if (!v) return fallback;
   if (!v->is_number()) throw badRequest(std::string("'") + name + "' must be a number");
   const double d = v->get<double>();
-  if (!std::isfinite(d)) throw unprocessable(std::string("'") + name + "' must be finite");
+  // Workers take it as a float: a double beyond float's range would become inf there.
+  if (!std::isfinite(d) || std::abs(d) > double(std::numeric_limits<float>::max()))
+    throw unprocessable(std::string("'") + name + "' must be finite in single precision");
   return d;
 }
 
@@ -94,10 +97,14 @@ JobCamera parseCamera(const json& cam) {
   c.up = vector3(cam, "up", std::array<double, 3>{0, 1, 0});
   c.yfovDeg = real(cam, "yfov_deg", 45.0);
   if (!(c.yfovDeg > 0.0 && c.yfovDeg < 180.0)) throw unprocessable("'camera.yfov_deg' must be between 0 and 180");
-  double d2 = 0, u2 = 0;
+  // In single precision, as the workers build the camera: points that
+  // differ as doubles can coincide as floats, and the view direction
+  // between them would be NaN.
+  float d2 = 0, u2 = 0;
   for (int i = 0; i < 3; ++i) {
-    d2 += (c.lookAt[i] - c.position[i]) * (c.lookAt[i] - c.position[i]);
-    u2 += c.up[i] * c.up[i];
+    const float d = float(c.lookAt[i]) - float(c.position[i]), u = float(c.up[i]);
+    d2 += d * d;
+    u2 += u * u;
   }
   if (!(d2 > 0)) throw unprocessable("'camera.look_at' must differ from 'camera.position'");
   if (!(u2 > 0)) throw unprocessable("'camera.up' must not be zero");
@@ -148,7 +155,18 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.maxDepth = int(integer(body, "max_depth", 256, 0, 100000));
   s.rrDepth = int(integer(body, "rr_depth", 3, 0, 100000));
   const std::string mapping = text(body, "probe_mapping", "");
-  if (!mapping.empty()) s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});
+  if (!mapping.empty()) {
+    s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});
+    // The upload recorded the probe's size: a mapping it cannot take is known now, not when a worker fails.
+    if (const auto probe = s.probe.empty() ? std::nullopt : assets.probe(s.probe)) {
+      const int w = probe->width, h = probe->height;
+      const std::string size = std::to_string(w) + "x" + std::to_string(h);
+      if (mapping == "angular" && w != h)
+        throw unprocessable("probe_mapping 'angular' needs a square probe; probe '" + s.probe + "' is " + size);
+      if (mapping == "latlong" && w != 2 * h && !(w == 1 && h == 1))
+        throw unprocessable("probe_mapping 'latlong' needs a 2:1 probe; probe '" + s.probe + "' is " + size);
+    }
+  }
   s.probeRotationDeg = real(body, "probe_rotation_deg", 0.0);
   s.probeIntensity = real(body, "probe_intensity", 1.0);
   if (s.probeIntensity < 0) throw unprocessable("'probe_intensity' must be >= 0");

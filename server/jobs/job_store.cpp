@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include "render/image_write.h"
 #include "storage/files.h"
@@ -21,18 +22,41 @@ void append(std::string& out, const std::vector<T>& v) {
   out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
 }
 
-template <class T>
-bool take(const std::string& in, size_t& pos, std::vector<T>& v) {
-  uint64_t n;
-  if (pos + 8 > in.size()) return false;
-  std::memcpy(&n, in.data() + pos, 8);
-  pos += 8;
-  if (n > (in.size() - pos) / sizeof(T)) return false;
-  v.resize(size_t(n));
-  std::memcpy(v.data(), in.data() + pos, size_t(n) * sizeof(T));
-  pos += size_t(n) * sizeof(T);
-  return true;
-}
+// checkpoint.bin: the magic, then sums, squares, counts and tile passes, each
+// a uint64 count and the elements, then the non-finite count. Read in place
+// (a film is 52 bytes a pixel: gigabytes for a large image), so that the
+// parts not wanted are skipped rather than read.
+class CheckpointReader {
+ public:
+  explicit CheckpointReader(const std::string& path) : in_(path, std::ios::binary) {
+    char magic[8];
+    ok_ = in_.read(magic, 8) && std::memcmp(magic, kMagic, 8) == 0;
+    in_.seekg(0, std::ios::end);
+    size_ = uint64_t(in_.tellg());
+    in_.seekg(8);
+  }
+  template <class T>
+  bool take(std::vector<T>* v) {  // null: skip it
+    uint64_t n = 0;
+    if (!ok_ || !in_.read(reinterpret_cast<char*>(&n), 8)) return ok_ = false;
+    const uint64_t at = uint64_t(in_.tellg());
+    if (n > (size_ - at) / sizeof(T)) return ok_ = false;
+    if (v) {
+      v->resize(size_t(n));
+      ok_ = bool(in_.read(reinterpret_cast<char*>(v->data()), std::streamsize(n * sizeof(T))));
+    } else {
+      ok_ = bool(in_.seekg(std::streamoff(at + n * sizeof(T))));
+    }
+    return ok_;
+  }
+  bool takeCount(uint64_t& n) { return ok_ = ok_ && bool(in_.read(reinterpret_cast<char*>(&n), 8)); }
+  bool ok() const { return ok_; }
+
+ private:
+  std::ifstream in_;
+  uint64_t size_ = 0;
+  bool ok_ = false;
+};
 }  // namespace
 
 JobStore::JobStore(std::string dataDir) : dataDir_(std::move(dataDir)) {
@@ -157,16 +181,30 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
     } catch (const std::exception&) {
     }
     if (!s.state.is_object()) s.state = nlohmann::json::object();
-    if (readFile(entry.path().string() + "/checkpoint.bin", bytes) && bytes.size() >= 8 &&
-        std::memcmp(bytes.data(), kMagic, 8) == 0) {
-      size_t pos = 8;
-      s.hasCheckpoint = take(bytes, pos, s.sum) && take(bytes, pos, s.sumSq) && take(bytes, pos, s.counts) &&
-                        take(bytes, pos, s.tilePasses) && pos + 8 <= bytes.size();
-      if (s.hasCheckpoint) std::memcpy(&s.nonFinite, bytes.data() + pos, 8);
-    }
+    CheckpointReader checkpoint(entry.path().string() + "/checkpoint.bin");
+    s.hasCheckpoint = checkpoint.take<double>(nullptr) && checkpoint.take<double>(nullptr) &&
+                      checkpoint.take<uint32_t>(nullptr) && checkpoint.take(&s.tilePasses) &&
+                      checkpoint.takeCount(s.nonFinite);
+    if (!s.hasCheckpoint) s.tilePasses.clear();
     out.push_back(std::move(s));
   }
   return out;
+}
+
+std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int height) {
+  flush();  // the latest checkpoint may still be queued
+  CheckpointReader checkpoint(dir(jobId) + "/checkpoint.bin");
+  std::vector<double> sum, sumSq;
+  std::vector<uint32_t> counts;
+  uint64_t nonFinite = 0;
+  if (!(checkpoint.take(&sum) && checkpoint.take(&sumSq) && checkpoint.take(&counts) &&
+        checkpoint.take<uint32_t>(nullptr) && checkpoint.takeCount(nonFinite)))
+    return std::nullopt;
+  try {
+    return Film(width, height, std::move(sum), std::move(sumSq), std::move(counts), nonFinite);
+  } catch (const std::invalid_argument&) {
+    return std::nullopt;
+  }
 }
 
 }  // namespace tessera

@@ -12,6 +12,7 @@
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -36,15 +37,19 @@ class JobStore {
   std::string finalImagePath(const std::string& jobId) const;
   std::string scratchPath(const std::string& jobId, const std::string& name) const;
 
+  // A job as found on disk at start, without its film: the sums stay on
+  // disk until a result or an image request needs them (loadFilm).
   struct Stored {
     std::string id;
     nlohmann::json spec, state;
     bool hasCheckpoint = false;
-    std::vector<double> sum, sumSq;
-    std::vector<uint32_t> counts, tilePasses;
+    std::vector<uint32_t> tilePasses;
     uint64_t nonFinite = 0;
   };
   std::vector<Stored> loadAll() const;
+  // The film of the job's latest checkpoint (after the writes queued so far
+  // have landed); nothing if there is none or it does not match the size.
+  std::optional<Film> loadFilm(const std::string& jobId, int width, int height);
 
  private:
   std::string dir(const std::string& jobId) const { return dataDir_ + "/jobs/" + jobId; }

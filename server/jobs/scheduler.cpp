@@ -43,9 +43,30 @@ std::shared_ptr<Job> Scheduler::makeJob(const std::string& id, const JobSpec& sp
   job->sequence = sequence;
   job->tiles = tileGrid(spec.width, spec.height, spec.tile);
   job->passes = passSchedule(spec.spp);
-  job->film = Film(spec.width, spec.height);
   job->tilePasses.assign(job->tiles.size(), 0);
-  return job;
+  return job;  // no film yet: filmLocked makes it when it is first needed
+}
+
+Film& Scheduler::filmLocked(Job& job) {
+  if (job.film.width() > 0) return job.film;
+  std::optional<Film> saved;
+  if (job.filmOnDisk) saved = store_.loadFilm(job.id, job.spec.width, job.spec.height);
+  if (saved) {
+    job.film = std::move(*saved);
+  } else {
+    if (job.filmOnDisk) std::fprintf(stderr, "tessera-server: the checkpoint of %s is unreadable\n", job.id.c_str());
+    job.film = Film(job.spec.width, job.spec.height);
+  }
+  if (isTerminal(job.state)) {
+    residentEndedFilms_.push_back(job.id);
+    while (residentEndedFilms_.size() > kResidentEndedFilms) {
+      auto old = jobs_.find(residentEndedFilms_.front());
+      residentEndedFilms_.pop_front();
+      if (old != jobs_.end() && old->second.get() != &job && isTerminal(old->second->state) && old->second->filmOnDisk)
+        old->second->film = Film();
+    }
+  }
+  return job.film;
 }
 
 void Scheduler::restore() {
@@ -60,8 +81,10 @@ void Scheduler::restore() {
       auto job = makeJob(s.id, spec, sequence);
       nextSequence_ = std::max(nextSequence_, sequence + 1);
       if (s.hasCheckpoint) {
-        job->film.assign(std::move(s.sum), std::move(s.sumSq), std::move(s.counts), s.nonFinite);
+        // The film stays on disk until a result or an image request needs it.
         if (s.tilePasses.size() != job->tiles.size()) throw std::runtime_error("checkpoint does not match the tiles");
+        job->filmOnDisk = true;
+        job->nonFiniteSamples = s.nonFinite;
         job->tilePasses = s.tilePasses;
         job->passesComplete = *std::min_element(job->tilePasses.begin(), job->tilePasses.end());
         for (uint32_t p : job->tilePasses) job->tasksAccepted += p;
@@ -211,7 +234,8 @@ void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& res
   tile.sum.assign(result.sum().begin(), result.sum().end());
   tile.sumSquares.assign(result.sum_squares().begin(), result.sum_squares().end());
   tile.nonFinite = result.non_finite();
-  job.film.add(tile);
+  filmLocked(job).add(tile);
+  job.nonFiniteSamples += tile.nonFinite;
   ++job.tilePasses[key.second];
   ++job.tasksAccepted;
   const uint64_t samples = uint64_t(tile.rect.pixelCount()) * tile.samples.count();
@@ -287,7 +311,7 @@ void Scheduler::passCompletedLocked(Job& job) {
                                    {"samples_per_pixel", job.samplesDone()},
                                    {"spp", job.spec.spp},
                                    {"elapsed_s", job.elapsedSeconds()},
-                                   {"error_estimate", job.film.estimatedRelativeError()},
+                                   {"error_estimate", filmLocked(job).estimatedRelativeError()},
                                    {"tiles_done", job.tasksAccepted},
                                    {"tiles_total", job.taskCount()}};
   publishLocked(job, "progress", progress);
@@ -309,7 +333,18 @@ void Scheduler::finishLocked(Job& job, JobState state, const std::string& error)
   job.early.clear();
   if (state != JobState::Done) queue_.cancelJob(job.id);
   try {
-    if (state == JobState::Done) store_.saveFinalImage(job);
+    if (state == JobState::Done) {
+      filmLocked(job);  // a job that was complete on disk when the server started
+      store_.saveFinalImage(job);
+    }
+    // An ended job's film goes to disk and out of memory; a cancelled or
+    // failed one may hold tiles of an unfinished pass, which its checkpoint
+    // keeps (a done one's last checkpoint is its last pass already).
+    if (job.film.width() > 0) {
+      if (state != JobState::Done) store_.saveCheckpoint(job);
+      job.film = Film();
+      job.filmOnDisk = true;
+    }
     store_.saveState(job);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tessera-server: cannot store job %s: %s\n", job.id.c_str(), e.what());
@@ -393,7 +428,8 @@ std::optional<std::vector<unsigned char>> Scheduler::previewPng(const std::strin
   auto cached = job.previewPngs.find(key);
   if (cached != job.previewPngs.end()) return cached->second;
   if (job.previewPngs.size() > 8) job.previewPngs.clear();
-  auto png = encodePng(job.film.width(), job.film.height(), job.film.mean(), exposure);
+  const Film& film = filmLocked(job);
+  auto png = encodePng(film.width(), film.height(), film.mean(), exposure);
   job.previewPngs[key] = png;
   return png;
 }
@@ -405,6 +441,7 @@ std::optional<std::string> Scheduler::imageExr(const std::string& id) {
   Job& job = *it->second;
   std::string bytes;
   if (job.state == JobState::Done && readFile(store_.finalImagePath(id), bytes)) return bytes;
+  filmLocked(job);
   ExrLayers layers = JobStore::imageLayers(job);
   lock.unlock();
   static std::atomic<unsigned> counter{0};

@@ -69,6 +69,11 @@ class Scheduler : public WorkQueue::Listener {
   void passCompletedLocked(Job& job);
   void finishLocked(Job& job, JobState state, const std::string& error);
   void publishLocked(Job& job, const std::string& type, nlohmann::json data);
+  // The job's film, loaded from its checkpoint or made empty if not held.
+  // Ended jobs' films are reloaded for image requests, and only the last
+  // kResidentEndedFilms of them stay in memory.
+  Film& filmLocked(Job& job);
+  static constexpr size_t kResidentEndedFilms = 2;
 
   WorkQueue& queue_;
   JobStore& store_;
@@ -76,6 +81,7 @@ class Scheduler : public WorkQueue::Listener {
   mutable std::mutex mutex_;
   std::condition_variable eventsCv_;
   std::map<std::string, std::shared_ptr<Job>> jobs_;
+  std::deque<std::string> residentEndedFilms_;  // most recently loaded last
   uint64_t nextSequence_ = 1;
 
   // Metrics.

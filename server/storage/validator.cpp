@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <thread>
 
 #include "files.h"
@@ -17,16 +18,49 @@
 
 namespace tessera {
 
+namespace {
+
+std::string readAll(int fd) {
+  std::string bytes;
+  char buf[8192];
+  ::lseek(fd, 0, SEEK_SET);
+  for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;) bytes.append(buf, size_t(n));
+  return bytes;
+}
+
+// The worker's own error line ("tessera-worker: FILE: problem"), without its
+// prefix; libraries (libpng) may have written lines of their own around it.
+std::string workerErrorLine(const std::string& stderrText) {
+  const std::string prefix = "tessera-worker: ";
+  std::string last;
+  size_t start = 0;
+  while (start < stderrText.size()) {
+    size_t end = stderrText.find('\n', start);
+    if (end == std::string::npos) end = stderrText.size();
+    std::string line = stderrText.substr(start, end - start);
+    while (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.rfind(prefix, 0) == 0) return line.substr(prefix.size());
+    if (!line.empty()) last = line;
+    start = end + 1;
+  }
+  return last;
+}
+
+}  // namespace
+
 nlohmann::json validateAsset(const ValidatorOptions& options, const std::string& kind, const std::string& path,
                              const std::string& displayName) {
-  const std::string outPath = path + ".validate.out", errPath = path + ".validate.err";
+  // The validator's output goes to anonymous files (tmpfile: already
+  // unlinked), not beside the upload, where a name could collide with one of
+  // the user's files.
+  std::unique_ptr<FILE, int (*)(FILE*)> outFile(std::tmpfile(), &std::fclose), errFile(std::tmpfile(), &std::fclose);
+  if (!outFile || !errFile) throw std::runtime_error("cannot make the validator's output files");
+  const int out = ::fileno(outFile.get()), err = ::fileno(errFile.get());
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error("cannot start the validator");
   if (pid == 0) {
-    const int out = ::open(outPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    const int err = ::open(errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
     const int in = ::open("/dev/null", O_RDONLY);
-    if (out < 0 || err < 0 || in < 0) ::_exit(126);
+    if (in < 0) ::_exit(126);
     ::dup2(in, STDIN_FILENO);
     ::dup2(out, STDOUT_FILENO);
     ::dup2(err, STDERR_FILENO);
@@ -51,11 +85,8 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  std::string out, err;
-  readFile(outPath, out);
-  readFile(errPath, err);
-  ::unlink(outPath.c_str());
-  ::unlink(errPath.c_str());
+  const std::string output = readAll(out);
+  std::string message = readAll(err);
   if (timedOut) throw unprocessable(displayName + ": validation took longer than the limit; the file is rejected");
   if (WIFSIGNALED(status))
     throw unprocessable(displayName + ": the file crashed the parser (signal " + std::to_string(WTERMSIG(status)) +
@@ -63,24 +94,22 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
   if (WIFEXITED(status) && WEXITSTATUS(status) == kExitInstallationError) {
     // Not the upload's fault: the server's own install is incomplete. The log
     // gets the details (paths), the client a 500 that says so.
-    std::fprintf(stderr, "tessera-server: validating %s: %s", displayName.c_str(), err.c_str());
+    std::fprintf(stderr, "tessera-server: validating %s: %s", displayName.c_str(), message.c_str());
     throw ServiceError(500, "internal", "the server cannot validate " + displayName +
                                             ": its installation is incomplete (see the server's log)");
   }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    while (!err.empty() && (err.back() == '\n' || err.back() == '\r')) err.pop_back();
-    const std::string prefix = "tessera-worker: ";
-    if (err.rfind(prefix, 0) == 0) err = err.substr(prefix.size());
+    message = workerErrorLine(message);
     // The validator names its temporary path; the client knows the file by its own name.
-    for (size_t at; (at = err.find(path)) != std::string::npos;) err.replace(at, path.size(), displayName);
+    for (size_t at; (at = message.find(path)) != std::string::npos;) message.replace(at, path.size(), displayName);
     // Nor does the client need the server's folders: paths are shown relative to the upload.
     const std::string folder = path.substr(0, path.rfind('/') + 1);
-    for (size_t at; !folder.empty() && (at = err.find(folder)) != std::string::npos;) err.erase(at, folder.size());
-    if (err.empty()) err = displayName + ": rejected (exit " + std::to_string(WEXITSTATUS(status)) + ")";
-    throw unprocessable(err);
+    for (size_t at; !folder.empty() && (at = message.find(folder)) != std::string::npos;) message.erase(at, folder.size());
+    if (message.empty()) message = displayName + ": rejected (exit " + std::to_string(WEXITSTATUS(status)) + ")";
+    throw unprocessable(message);
   }
   try {
-    return nlohmann::json::parse(out);
+    return nlohmann::json::parse(output);
   } catch (const std::exception&) {
     throw std::runtime_error("the validator printed no result for " + displayName);
   }

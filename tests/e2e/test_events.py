@@ -75,3 +75,45 @@ def test_failed_job_gets_a_failed_event(server, client):
     good = client.scene_id("cornell_glossy.glb")
     ok = client.submit(dict(scene=good, **t.SMALL))["id"]
     assert client.wait_job(ok)["state"] == "done"
+
+
+def test_event_streams_past_the_limit_are_refused_and_the_api_stays_up(start_server):
+    # Each open stream holds one of the server's 64 HTTP threads; at most 32
+    # are let open, so that 70 listeners cannot starve the rest of the API.
+    import http.client
+    import time
+    s = start_server(workers=0)  # the job stays queued: its stream never ends by itself
+    c = s.client
+    job = c.submit(dict(scene=c.scene_id(), **t.SMALL))["id"]
+    host, port = s.url[len("http://"):].split(":")
+    streams, refused = [], []
+    try:
+        for _ in range(40):
+            conn = http.client.HTTPConnection(host, int(port), timeout=10)
+            conn.request("GET", "/api/v1/jobs/%s/events" % job)
+            r = conn.getresponse()
+            if r.status == 200:
+                streams.append((conn, r))
+            else:
+                refused.append((r.status, r.getheader("Retry-After"), r.read()))
+                conn.close()
+        assert len(streams) == 32, "%d streams open, %d refused" % (len(streams), len(refused))
+        assert all(st == 503 and ra for st, ra, _ in refused), refused[:2]
+        assert b"event streams" in refused[0][2], refused[0][2]
+        t0 = time.time()
+        assert c.healthy() and c.job(job)["state"] == "queued"
+        assert time.time() - t0 < 5, "the API answered slowly with 32 streams open"
+    finally:
+        for conn, _ in streams:
+            conn.close()
+    # Closed streams give their places back (the server notices at its next keep-alive, within a second or two).
+    deadline = time.time() + 15
+    while True:
+        conn = http.client.HTTPConnection(host, int(port), timeout=10)
+        conn.request("GET", "/api/v1/jobs/%s/events" % job)
+        status = conn.getresponse().status
+        conn.close()
+        if status == 200:
+            break
+        assert time.time() < deadline, "closed streams were not released"
+        time.sleep(0.2)

@@ -47,8 +47,15 @@ def job(patch):
     def send(c, ids):
         spec = dict(scene=ids["scene"], width=32, height=24, spp=8)
         spec.update(patch)
+        if spec.get("probe") == "from setup":
+            spec["probe"] = ids["probe"]
         return c.post_json("/api/v1/jobs", spec)
     return send
+
+
+def job_with_probe(patch):
+    """A job on the probe the test uploads first (for names starting probe_setting)."""
+    return job(dict(patch, probe="from setup"))
 
 
 def raw_job(body):
@@ -84,6 +91,14 @@ CASES = [
     ("unknown_scene_id", job({"scene": "1" * 64}), 404, "scene"),
     ("unknown_probe_id", job({"probe": "2" * 64}), 404, "probe"),
     ("unknown_job_delete", lambda c, ids: c.delete("/api/v1/jobs/jnotajobnotajob0"), 404),
+    ("json_number_past_double", raw_job(b'{"scene": "x", "width": 1e400}'), 400, "json"),
+    # Distinct as doubles, one point as floats (what workers use): a NaN view direction.
+    ("camera_points_coincide_in_float",
+     job({"camera": {"position": [1, 1, 1], "look_at": [1, 1, 1.000000000001]}}), 422, "look_at"),
+    ("probe_setting_intensity_past_float", job_with_probe({"probe_intensity": 1e300}), 422, "single precision"),
+    ("probe_setting_rotation_past_float", job_with_probe({"probe_rotation_deg": -1e300}), 422, "single precision"),
+    ("probe_setting_angular_mapping_of_a_2to1_probe", job_with_probe({"probe_mapping": "angular"}), 422, "square"),
+    ("probe_too_bright_for_float", probe_upload(pfm(2, 1, [3.4e38] * 6)), 422, "too bright"),
 ]
 
 
@@ -98,6 +113,8 @@ def test_hostile_input(start_server, name, send, status, word):
     s = start_server(workers=1)
     c = s.client
     ids = {"scene": c.scene_id()}
+    if name.startswith("probe_setting"):
+        ids["probe"] = c.upload_probe(read_bytes(scene_path("sky.hdr")))["id"]
     spec = dict(scene=ids["scene"], **t.LONG)
     bystander = c.submit(spec)["id"]
     c.wait_samples(bystander, 1)
@@ -120,3 +137,35 @@ def test_hostile_input(start_server, name, send, status, word):
                        "job running during %s (state then: %s)" % (name, during))
     # Good input still works afterwards.
     assert c.upload_probe(read_bytes(scene_path("sky.pfm")))["width"] == 256
+
+
+def test_upload_file_names_that_the_validator_once_used_are_kept(client):
+    # The validator wrote its output beside the upload as <main>.validate.out
+    # and deleted it afterwards, taking a user's file of that name with it.
+    gltf, blob = t.split_gltf(read_bytes(scene_path("cornell.gltf")), "buffer.bin")
+    extra = b"a user's notes"
+    files = [("scene", "scene.gltf", gltf), ("buffer", "buffer.bin", blob),
+             ("notes", "scene.gltf.validate.out", extra), ("log", "scene.gltf.validate.err", extra)]
+    info = client.upload_scene_multipart(files)
+    assert sorted(info["files"]) == sorted(f[1] for f in files), info
+    for name in ("scene.gltf.validate.out", "scene.gltf.validate.err"):
+        r = client.get("/api/v1/scenes/%s/files/%s" % (info["id"], name))
+        assert r.status == 200 and r.body == extra, (name, r)
+
+
+def test_scene_with_a_zero_scale_camera_renders_with_a_warning(client):
+    # Its camera has no view direction: skipped with a warning at upload (it
+    # used to pass, then abort every worker on NaN rays), and the job renders
+    # with the default framing camera.
+    text = read_bytes(scene_path("cornell.gltf")).decode()
+    key = '"camera": 0,'
+    assert key in text
+    body = text.replace(key, key + ' "scale": [0, 0, 0],', 1).encode()
+    r = client.post("/api/v1/scenes", body, "model/gltf+json")
+    assert r.status == 201, r
+    info = r.json()
+    assert any("camera" in w for w in info["warnings"]), info
+    job = client.submit(dict(scene=info["id"], width=16, height=16, spp=2))["id"]
+    st = client.wait_job(job)
+    assert st["state"] == "done", st
+    assert client.rgb(job).max() > 0

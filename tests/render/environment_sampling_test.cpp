@@ -435,22 +435,33 @@ TEST(EnvironmentLatLong, IntegratedLuminanceIsTheSumOverTexelsOfLuminanceTimesSo
   }
 }
 
-// Texels near float's largest value (finite, so accepted): their integral,
-// 4 pi x 3.4e38, overflows a float. It must stay finite, and a scene lit by
-// the probe must still build its light selection.
-TEST(EnvironmentLatLong, HugeFiniteTexelsKeepAFiniteIntegral) {
-  FloatImage img;
-  img.width = 4;
-  img.height = 2;
-  img.channels = 3;
-  const float big = 3.4e38f;
-  for (int i = 0; i < 8; ++i) img.pixels.insert(img.pixels.end(), {big, big, big});
-  const Environment env(img, EnvironmentOptions{}, "huge 4x2");
-  EXPECT_TRUE(std::isfinite(env.integratedLuminance()));
-  EXPECT_NEAR(env.integratedLuminance(), 4.0 * M_PI * double(big), 1e-5 * 4.0 * M_PI * double(big));
-  const float expectedPdf = 1.0f / (4.0f * kPi);
-  EXPECT_NEAR(env.pdf(vec3(0, 1, 0)), expectedPdf, 1e-5f * expectedPdf);
+// Texels near float's largest value are finite, so the reader accepts them,
+// but every light sample of such a probe would overflow (radiance / pdf is of
+// the order of the luminance integral, here 4 pi x 3.4e38): refused with a
+// clear error. A bright probe well inside the range still builds, its light
+// selection too.
+TEST(EnvironmentLatLong, AProbeTooBrightForSinglePrecisionIsRefused) {
+  auto constantImage = [](float v) {
+    FloatImage img;
+    img.width = 4;
+    img.height = 2;
+    img.channels = 3;
+    for (int i = 0; i < 8; ++i) img.pixels.insert(img.pixels.end(), {v, v, v});
+    return img;
+  };
+  try {
+    const Environment env(constantImage(3.4e38f), EnvironmentOptions{}, "huge 4x2");
+    ADD_FAILURE() << "a probe integrating to 4e39 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("huge 4x2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("too bright"), std::string::npos) << e.what();
+  }
+  EnvironmentOptions brighter;
+  brighter.intensity = 1e30f;
+  EXPECT_THROW(Environment(constantImage(1e9f), brighter, "scaled"), InputError);
 
+  const Environment env(constantImage(1e30f), EnvironmentOptions{}, "bright 4x2");
+  EXPECT_NEAR(env.integratedLuminance(), 4.0 * M_PI * 1e30, 1e-5 * 4.0 * M_PI * 1e30);
   SceneBuilder b;
   b.addQuad(vec3(-1, 0, -1), vec3(2, 0, 0), vec3(0, 0, 2), b.addMaterial(Material{}));
   b.setEnvironment(env);

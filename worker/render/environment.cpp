@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <sstream>
 
 #include "errors.h"
@@ -54,6 +53,12 @@ Environment::Environment(const FloatImage& image, const EnvironmentOptions& opti
           throw InputError(source, msg.str());
         }
         c[k] = v * options.intensity;
+        if (!std::isfinite(c[k])) {
+          std::ostringstream msg;
+          msg << "probe texel (" << x << ", " << y << ") times the intensity " << options.intensity
+              << " overflows single precision";
+          throw InputError(source, msg.str());
+        }
       }
       texels_[size_t(y) * width_ + x] = c;
     }
@@ -87,9 +92,16 @@ Environment::Environment(const FloatImage& image, const EnvironmentOptions& opti
       total += w;
     }
   }
-  // Rounded to float as it always was (the light powers, and so the bits of
-  // images, depend on it), but kept in double where a float would overflow.
-  integratedLuminance_ = total <= double(std::numeric_limits<float>::max()) ? double(float(total)) : total;
+  // A path's estimate is of the order of this integral: past 1e32, light
+  // sampling's radiance / pdf (and the pixel sums) would overflow floats.
+  constexpr double kMaxIntegratedLuminance = 1e32;
+  if (total > kMaxIntegratedLuminance) {
+    std::ostringstream msg;
+    msg << "the probe's luminance integrates to " << total
+        << " over the sphere, too bright to render in single precision (at most 1e32; scale it down)";
+    throw InputError(source, msg.str());
+  }
+  integratedLuminance_ = float(total);
   distribution_ = Distribution2D(weights, size_t(width_), size_t(height_));
 }
 

@@ -48,7 +48,7 @@ class Environment {
   Lookup lookup(const vec3& worldDirection) const;
 
   // ∫ luminance(L) dω, the environment's share in light selection.
-  double integratedLuminance() const { return integratedLuminance_; }
+  float integratedLuminance() const { return integratedLuminance_; }
   ProbeMapping mapping() const { return mapping_; }
   int width() const { return width_; }
   int height() const { return height_; }
@@ -67,7 +67,7 @@ class Environment {
   Distribution2D distribution_;
   std::vector<double> rowCos_;          // latlong: cos(theta) at the row boundaries, height + 1
   std::vector<float> rowSolidAngle_;    // latlong: solid angle of one texel of each row
-  double integratedLuminance_ = 0.0;
+  float integratedLuminance_ = 0.0f;
 };
 
 }  // namespace tessera

@@ -9,12 +9,23 @@ namespace tessera {
 class InputError : public std::runtime_error {
  public:
   InputError(const std::string& source, const std::string& problem)
-      : std::runtime_error(source.empty() ? problem : source + ": " + problem),
-        source_(source), problem_(problem) {}
+      : std::runtime_error(source.empty() ? oneLine(problem) : source + ": " + oneLine(problem)),
+        source_(source), problem_(oneLine(problem)) {}
   const std::string& source() const { return source_; }
   const std::string& problem() const { return problem_; }
 
  private:
+  // The CLI's contract is one line: libraries' messages (OpenImageIO's,
+  // tinygltf's) can hold several.
+  static std::string oneLine(std::string text) {
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+    for (size_t at; (at = text.find_first_of("\r\n")) != std::string::npos;) {
+      const size_t end = text.find_first_not_of("\r\n", at);
+      text.replace(at, end == std::string::npos ? std::string::npos : end - at, "; ");
+    }
+    return text;
+  }
+
   std::string source_, problem_;
 };
 

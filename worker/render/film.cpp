@@ -10,6 +10,15 @@ Film::Film(int width, int height)
     : width_(width), height_(height), sum_(size_t(width) * height * 3, 0.0), sumSq_(sum_.size(), 0.0),
       counts_(size_t(width) * height, 0) {}
 
+Film::Film(int width, int height, std::vector<double> sum, std::vector<double> sumSq, std::vector<uint32_t> counts,
+           uint64_t nonFinite)
+    : width_(width), height_(height), sum_(std::move(sum)), sumSq_(std::move(sumSq)), counts_(std::move(counts)),
+      nonFinite_(nonFinite) {
+  const size_t pixels = size_t(width) * size_t(height);
+  if (sum_.size() != 3 * pixels || sumSq_.size() != 3 * pixels || counts_.size() != pixels)
+    throw std::invalid_argument("checkpoint does not match the film size");
+}
+
 void Film::add(const TileResult& t) {
   const TileRect& r = t.rect;
   if (r.x0 < 0 || r.y0 < 0 || r.x1 > width_ || r.y1 > height_ || r.x0 >= r.x1 || r.y0 >= r.y1 ||
@@ -72,15 +81,6 @@ ExrLayers Film::toExr(bool withVariance) const {
   }
   e.metadata["nonfinite_samples"] = std::to_string(nonFinite_);
   return e;
-}
-
-void Film::assign(std::vector<double> sum, std::vector<double> sumSq, std::vector<uint32_t> counts, uint64_t nonFinite) {
-  if (sum.size() != sum_.size() || sumSq.size() != sumSq_.size() || counts.size() != counts_.size())
-    throw std::invalid_argument("checkpoint does not match the film size");
-  sum_ = std::move(sum);
-  sumSq_ = std::move(sumSq);
-  counts_ = std::move(counts);
-  nonFinite_ = nonFinite;
 }
 
 }  // namespace tessera

@@ -13,6 +13,9 @@ class Film {
  public:
   Film() = default;
   Film(int width, int height);
+  // A checkpoint's film. Throws std::invalid_argument if the sizes do not match.
+  Film(int width, int height, std::vector<double> sum, std::vector<double> sumSq, std::vector<uint32_t> counts,
+       uint64_t nonFinite);
 
   // Adds one tile of one pass. Throws std::invalid_argument if the tile does not fit.
   void add(const TileResult& tile);
@@ -33,8 +36,7 @@ class Film {
   const std::vector<double>& sums() const { return sum_; }
   const std::vector<double>& sumSquares() const { return sumSq_; }
   const std::vector<uint32_t>& counts() const { return counts_; }
-  // Restores a checkpoint.
-  void assign(std::vector<double> sum, std::vector<double> sumSq, std::vector<uint32_t> counts, uint64_t nonFinite);
+
 
  private:
   int width_ = 0, height_ = 0;
