@@ -659,6 +659,19 @@ TEST(RenderCli, UnwritableOutput) {
                  out, {});
 }
 
+// Found before the render, not after it: without --quiet, stderr holds the
+// error line only (expectBadInput refuses progress output), for a folder that
+// does not exist and for an output path that is a folder.
+TEST(RenderCli, AnUnwritableOutputIsFoundBeforeRendering) {
+  const fs::path dir = scratch();
+  fs::create_directories(dir / "taken.png");
+  const std::string missingFolder = (dir / "no_such_dir" / "out.png").string(), folder = (dir / "taken.png").string();
+  expectBadInput({"render", scene("cornell.glb"), "--width", "8", "--height", "8", "--spp", "1", "-o", missingFolder},
+                 missingFolder, {"does not exist"});
+  expectBadInput({"render", scene("cornell.glb"), "--width", "8", "--height", "8", "--spp", "1", "-o", folder}, folder,
+                 {"directory"});
+}
+
 // ---------------------------------------------------------------- determinism
 
 namespace {

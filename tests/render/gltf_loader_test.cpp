@@ -637,6 +637,65 @@ TEST(GltfLoaderHostile, ExternalImageOutsideTheFolder) {
   }
 }
 
+// What the loader repairs, it says: a scene that renders differently from
+// what its author wrote, without a word, is a bug hunt for them.
+TEST(GltfLoaderHostile, RepairsComeWithAWarning) {
+  const fs::path dir = scratch();
+  std::vector<std::pair<std::string, std::string>> cases;  // body, the warning's words
+  {
+    MiniGltf g;  // seven indices: two triangles and one left over
+    const int pos = g.positions({vec3(0, 0, 0), vec3(1, 0, 0), vec3(0, 1, 0), vec3(1, 1, 0)});
+    const int idx = g.indices({0, 1, 2, 1, 3, 2, 0});
+    cases.push_back({g.document(R"("meshes":[{"primitives":[{"attributes":{"POSITION":)" + std::to_string(pos) +
+                                R"(},"indices":)" + std::to_string(idx) +
+                                R"(}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}])"),
+                     "not whole triangles"});
+  }
+  OneTriangle t;
+  const std::string nodes = R"(,"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}])";
+  cases.push_back({t.g.document(t.mesh() + nodes + R"(,"scene":7)"), "default scene 7"});
+  cases.push_back({t.g.document(t.mesh(",\"material\":0") +
+                                R"(,"materials":[{"name":"m","extras":{"phong":{"kd":[0.5],"ks":[0.1,0.1,0.1],"exponent":10}}}])" +
+                                nodes),
+                   "extras.phong kd"});
+  cases.push_back({t.g.document(t.mesh(",\"material\":0") +
+                                R"(,"materials":[{"name":"m","extras":{"phong":{"kd":[0.5,0.5,0.5],"ks":"red","exponent":10}}}])" +
+                                nodes),
+                   "extras.phong ks"});
+  cases.push_back({t.g.document(t.mesh(",\"material\":0") +
+                                R"(,"materials":[{"name":"m","extras":{"phong":{"kd":[0.5,0.5,0.5],"ks":[0,0,0],"exponent":"high"}}}])" +
+                                nodes),
+                   "exponent is not a number"});
+  cases.push_back({t.g.document(t.mesh() + R"(,"nodes":[{"mesh":0,"rotation":[0,0,0,0]}],"scenes":[{"nodes":[0]}])"),
+                   "quaternion"});
+  cases.push_back({t.g.document(t.mesh(",\"mode\":9") + nodes), "not a glTF mode"});
+  {
+    // A texture on a primitive without TEXCOORD_0 (OneTriangle has none).
+    const std::vector<unsigned char> png = encodePng(2, 2, std::vector<float>(12, 0.5f), 0.0f);
+    std::ofstream(dir / "tex.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+    cases.push_back({t.g.document(t.mesh(",\"material\":0") + R"(,
+"materials":[{"name":"textured","pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}],
+"textures":[{"source":0}],"images":[{"uri":"tex.png"}])" + nodes),
+                     "without TEXCOORD_0"});
+  }
+  for (size_t i = 0; i < cases.size(); ++i) {
+    SCOPED_TRACE(cases[i].second);
+    const std::string p = (dir / ("case" + std::to_string(i) + ".gltf")).string();
+    writeText(p, cases[i].first);
+    const auto s = load(p);
+    EXPECT_TRUE(anyWarningContains(*s, cases[i].second)) << allWarnings(*s);
+  }
+  // The repairs themselves are unchanged: the whole triangles are kept.
+  const auto seven = load((dir / "case0.gltf").string());
+  EXPECT_EQ(seven->triangles.size(), 2u);
+  // A valid phong block gives no warning.
+  const std::string ok = (dir / "ok.gltf").string();
+  writeText(ok, t.g.document(t.mesh(",\"material\":0") +
+                             R"(,"materials":[{"name":"m","extras":{"phong":{"kd":[0.5,0.5,0.5],"ks":[0.1,0.1,0.1],"exponent":10}}}])" +
+                             nodes));
+  EXPECT_TRUE(load(ok)->warnings.empty()) << allWarnings(*load(ok));
+}
+
 TEST(GltfLoaderHostile, MemoryLoadWithoutFolderRefusesExternalFiles) {
   OneTriangle t;
   const fs::path dir = scratch();

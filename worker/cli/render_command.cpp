@@ -33,13 +33,27 @@ void printRenderUsage() {
 
 namespace {
 
+namespace fs = std::filesystem;
+
 std::string extensionOf(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
+  std::string ext = fs::path(path).extension().string();
   for (char& c : ext) c = char(std::tolower((unsigned char)c));
   return ext;
 }
 
 // "x,y,z" -> vec3 (as float, as the service's proto carries it).
+// Checked before rendering, so that a typo in the path does not cost the
+// render: the image is written only at the end.
+void requireWritableOutput(const std::string& output) {
+  std::error_code ec;
+  if (fs::is_directory(output, ec)) throw InputError(output, "is a directory");
+  fs::path folder = fs::path(output).parent_path();
+  if (folder.empty()) folder = ".";
+  if (!fs::is_directory(folder, ec)) throw InputError(output, "its folder " + folder.string() + " does not exist");
+  if (::access(folder.c_str(), W_OK) != 0) throw InputError(output, "its folder " + folder.string() + " is not writable");
+  if (fs::exists(output, ec) && ::access(output.c_str(), W_OK) != 0) throw InputError(output, "is not writable");
+}
+
 // The film (sums, squares, counts: 52 bytes a pixel) and the output image
 // (up to 28 bytes a pixel with variance, and the writer's copy) are held at
 // once: a size this machine (or the process's address-space limit) cannot
@@ -97,6 +111,7 @@ int runRenderCommand(int argc, char** argv) {
   if (output.empty()) throw InputError("command line", "missing -o OUT.exr or -o OUT.png");
   const std::string outExt = extensionOf(output);
   if (outExt != ".exr" && outExt != ".png") throw InputError(output, "output must end in .exr or .png");
+  requireWritableOutput(output);
 
   RenderSettings settings;
   settings.width = int(args.getInt("--width", 512, 1, 16384));

@@ -144,7 +144,11 @@ class Converter {
     materialIds_.assign(model_.materials.size(), UINT32_MAX);
     std::vector<int> roots;
     if (!model_.scenes.empty()) {
-      const int s = model_.defaultScene >= 0 && size_t(model_.defaultScene) < model_.scenes.size() ? model_.defaultScene : 0;
+      const bool given = model_.defaultScene != -1;  // tinygltf's "no 'scene' field"
+      const bool exists = model_.defaultScene >= 0 && size_t(model_.defaultScene) < model_.scenes.size();
+      if (given && !exists)
+        warn("the default scene " + std::to_string(model_.defaultScene) + " does not exist; scene 0 is rendered");
+      const int s = exists ? model_.defaultScene : 0;
       roots = model_.scenes[size_t(s)].nodes;
     } else {
       std::vector<bool> isChild(model_.nodes.size(), false);
@@ -162,7 +166,7 @@ class Converter {
  private:
   void warn(const std::string& w) { builder_.warn(w); }
 
-  mat4 localTransform(const tinygltf::Node& n) const {
+  mat4 localTransform(const tinygltf::Node& n) {
     if (n.matrix.size() == 16) {
       mat4 m;
       for (int i = 0; i < 16; ++i) glm::value_ptr(m)[i] = float(n.matrix[size_t(i)]);  // column-major, as glTF
@@ -173,6 +177,9 @@ class Converter {
       t[3] = vec4(float(n.translation[0]), float(n.translation[1]), float(n.translation[2]), 1.0f);
     if (n.rotation.size() == 4) {
       const glm::quat q(float(n.rotation[3]), float(n.rotation[0]), float(n.rotation[1]), float(n.rotation[2]));
+      const float len = glm::length(q);
+      if (!(len > 0.0f) || !std::isfinite(len))
+        warn("node '" + n.name + "': its rotation quaternion has no direction (zero or non-finite); no rotation is used");
       r = glm::mat4_cast(glm::normalize(q));
     }
     if (n.scale.size() == 3) {
@@ -332,7 +339,9 @@ class Converter {
       const std::string who = "mesh '" + mesh.name + "'";
       if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
           prim.mode != TINYGLTF_MODE_TRIANGLE_FAN && prim.mode != -1) {
-        warn(who + ": primitive mode " + std::to_string(prim.mode) + " (points or lines) is ignored");
+        const bool pointsOrLines = prim.mode >= TINYGLTF_MODE_POINTS && prim.mode <= TINYGLTF_MODE_LINE_STRIP;
+        warn(who + ": primitive mode " + std::to_string(prim.mode) +
+             (pointsOrLines ? " (points or lines)" : " (not a glTF mode)") + " is ignored");
         continue;
       }
       if (!prim.targets.empty()) warn(who + ": morph targets are ignored");
@@ -357,7 +366,12 @@ class Converter {
       }
       for (uint32_t i : idx)
         if (i >= p.size()) throw InputError(source_, who + ": index " + std::to_string(i) + " is out of range");
+      if ((prim.mode == TINYGLTF_MODE_TRIANGLES || prim.mode == -1) && idx.size() % 3 != 0)
+        warn(who + ": " + std::to_string(idx.size()) + " indices are not whole triangles; the last " +
+             std::to_string(idx.size() % 3) + " are ignored");
       idx = toTriangleList(idx, prim.mode);
+      if (uv.empty() && materialUsesTexture(prim.material))
+        warn(who + ": a texture without TEXCOORD_0; it is sampled at uv (0, 0)");
 
       for (vec3& v : p) v = vec3(world * vec4(v, 1.0f));
       for (vec3& v : n) {
@@ -370,6 +384,12 @@ class Converter {
         for (size_t i = 0; i + 2 < idx.size(); i += 3) std::swap(idx[i + 1], idx[i + 2]);
       builder_.addMesh(p, n, uv, idx, materialFor(prim.material));
     }
+  }
+
+  bool materialUsesTexture(int index) const {
+    if (index < 0 || size_t(index) >= model_.materials.size()) return false;
+    const tinygltf::Material& gm = model_.materials[size_t(index)];
+    return gm.pbrMetallicRoughness.baseColorTexture.index >= 0 || gm.emissiveTexture.index >= 0;
   }
 
   static std::vector<uint32_t> toTriangleList(const std::vector<uint32_t>& idx, int mode) {

@@ -51,8 +51,20 @@ Material convertGltfMaterial(const tinygltf::Material& m, std::vector<std::strin
   if (m.extras.IsObject() && m.extras.Has("phong")) {
     const tinygltf::Value& ph = m.extras.Get("phong");
     PhongBrdf brdf;
-    brdf.kd = glm::max(colorFrom(ph.Get("kd"), Color(0.0f)), Color(0.0f));
-    brdf.ks = glm::max(colorFrom(ph.Get("ks"), Color(0.0f)), Color(0.0f));
+    // Missing, malformed or negative parameters become 0, with a word: a
+    // black lobe the author did not mean is otherwise hard to find.
+    auto color = [&](const char* name) {
+      if (!ph.Has(name)) return Color(0.0f);
+      const Color c = colorFrom(ph.Get(name), Color(-1.0f));  // -1: not [r, g, b] of numbers
+      if (isFinite(c) && c.r >= 0.0f && c.g >= 0.0f && c.b >= 0.0f) return c;
+      warnings.push_back(who + ": extras.phong " + name +
+                         " must be [r, g, b] of finite numbers >= 0; invalid or negative parts are 0");
+      return isFinite(c) ? glm::max(c, Color(0.0f)) : Color(0.0f);
+    };
+    brdf.kd = color("kd");
+    brdf.ks = color("ks");
+    if (ph.Has("exponent") && !ph.Get("exponent").IsNumber())
+      warnings.push_back(who + ": extras.phong exponent is not a number; using 0");
     brdf.exponent = ph.Has("exponent") && ph.Get("exponent").IsNumber() ? float(ph.Get("exponent").GetNumberAsDouble()) : 0.0f;
     if (!std::isfinite(brdf.exponent) || brdf.exponent < 0.0f) {
       warnings.push_back(who + ": extras.phong exponent must be >= 0; using 0");
