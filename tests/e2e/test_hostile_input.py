@@ -169,3 +169,15 @@ def test_scene_with_a_zero_scale_camera_renders_with_a_warning(client):
     st = client.wait_job(job)
     assert st["state"] == "done", st
     assert client.rgb(job).max() > 0
+
+
+def test_a_job_error_names_the_asset_not_the_servers_folders(server, client):
+    # Finite in single precision, so the server takes it; times the sky's
+    # texels it overflows, which only the worker finds out.
+    probe = client.upload_probe(read_bytes(scene_path("sky.hdr")))["id"]
+    job = client.submit(dict(scene=client.scene_id(), probe=probe, width=16, height=16, spp=1,
+                             probe_intensity=3e38))["id"]
+    st = client.wait_job(job)
+    assert st["state"] == "failed", st
+    assert "probe " + probe in st["error"] and "overflows" in st["error"], st["error"]
+    assert server.data_dir not in st["error"] and "/probes/" not in st["error"], st["error"]

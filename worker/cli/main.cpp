@@ -90,7 +90,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "tessera-worker: broken installation: %s\n", e.what());
     return tessera::kExitInstallationError;
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "tessera-worker: out of memory (a smaller image, or fewer threads, needs less)\n");
+    std::fprintf(stderr,
+                 "tessera-worker: out of memory: the scene or the image is too large for this machine "
+                 "(or for the process's memory limit)\n");
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tessera-worker: internal error: %s\n", e.what());

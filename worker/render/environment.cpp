@@ -24,7 +24,7 @@ ProbeMapping chooseMapping(const EnvironmentOptions& options, int width, int hei
   if (width == height && width > 1) return ProbeMapping::Angular;
   if (width == 1 && height == 1) return ProbeMapping::LatLong;
   throw InputError(source, "cannot infer the probe mapping from a " + std::to_string(width) + "x" +
-                               std::to_string(height) + " image: use 2:1 (latlong) or 1:1 (angular), or name the mapping");
+                               std::to_string(height) + " image: a probe must be 2:1 (latlong) or square (angular)");
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <thread>
 
+#include "render/errors.h"
 #include "render/gltf_loader.h"
 #include "render/render.h"
 #include "render/scene_builder.h"
@@ -29,6 +30,23 @@ TaskRunner::TaskRunner(std::function<std::string(const proto::AssetRef&)> resolv
       threads_(threads > 0 ? threads : int(std::max(1u, std::thread::hardware_concurrency()))),
       arena_(threads_) {}
 
+void TaskRunner::loadAsset(const proto::AssetRef& ref, const std::function<void(const std::string&)>& load) {
+  const std::string path = resolve_(ref);
+  try {
+    load(path);
+  } catch (const InputError& e) {
+    // The job's error reaches its client: it names the asset as they
+    // uploaded it, not the folder this worker keeps it in.
+    std::string message = e.what();
+    const std::string name = std::string(ref.kind() == proto::AssetRef::PROBE ? "probe " : "scene ") + ref.id() +
+                             " (" + ref.file_name() + ")";
+    for (size_t at; (at = message.find(path)) != std::string::npos;) message.replace(at, path.size(), name);
+    const std::string folder = path.substr(0, path.rfind('/') + 1);
+    for (size_t at; !folder.empty() && (at = message.find(folder)) != std::string::npos;) message.erase(at, folder.size());
+    throw InputError("", message);
+  }
+}
+
 std::shared_ptr<const Scene> TaskRunner::sceneFor(const proto::RenderTask& task) {
   const std::string key = cacheKey(task);
   for (auto it = cache_.begin(); it != cache_.end(); ++it)
@@ -37,9 +55,11 @@ std::shared_ptr<const Scene> TaskRunner::sceneFor(const proto::RenderTask& task)
       return cache_.front().second;
     }
   SceneBuilder builder;
-  loadGltfFile(resolve_(task.scene()), builder);
+  loadAsset(task.scene(), [&](const std::string& path) { loadGltfFile(path, builder); });
   if (task.has_probe())
-    builder.setEnvironment(Environment::load(resolve_(task.probe().probe()), environmentOptionsFromTask(task)));
+    loadAsset(task.probe().probe(), [&](const std::string& path) {
+      builder.setEnvironment(Environment::load(path, environmentOptionsFromTask(task)));
+    });
   std::shared_ptr<const Scene> scene = builder.build();
   cache_.emplace_front(key, scene);
   if (cache_.size() > kCachedScenes) cache_.pop_back();

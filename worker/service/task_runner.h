@@ -28,6 +28,8 @@ class TaskRunner {
 
  private:
   std::shared_ptr<const Scene> sceneFor(const proto::RenderTask& task);
+  // Runs load on the asset's local path; its input errors name the asset by id and file name instead.
+  void loadAsset(const proto::AssetRef& ref, const std::function<void(const std::string&)>& load);
 
   std::function<std::string(const proto::AssetRef&)> resolve_;
   int threads_;
