@@ -949,6 +949,17 @@ TEST(GltfLoaderHostile, FarAwayTrianglesAndLightsAreDropped) {
   EXPECT_TRUE(cameraFor(*s, settings).isUsable());
 }
 
+TEST(GltfLoaderHostile, AGlbOfAnotherContainerVersion) {
+  const fs::path dir = scratch();
+  std::ifstream in(generated("cornell.glb"), std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 12u);
+  bytes[4] = 1;  // the little-endian version field, 2 in a glTF 2.0 GLB
+  const std::string p = (dir / "version1.glb").string();
+  writeText(p, bytes);
+  expectInputError([&] { load(p); }, p, {"version 1"});
+}
+
 TEST(GltfLoaderHostile, ADirectoryIsNotAScene) {
   const fs::path dir = scratch();
   expectInputError([&] { load(dir.string()); }, dir.string(), {"directory"});

@@ -442,6 +442,11 @@ void loadFrom(const std::vector<unsigned char>& bytes, const std::string& baseDi
   bool ok;
   if (looksBinary(bytes)) {
     if (bytes.size() > UINT32_MAX) throw InputError(source, "file too large");
+    // tinygltf reads a GLB of any version number; only 2 is glTF 2.0.
+    const uint32_t version =
+        bytes.size() >= 8 ? uint32_t(bytes[4]) | uint32_t(bytes[5]) << 8 | uint32_t(bytes[6]) << 16 | uint32_t(bytes[7]) << 24 : 0;
+    if (bytes.size() >= 8 && version != 2)
+      throw InputError(source, "GLB container version " + std::to_string(version) + " (glTF 2.0 is version 2)");
     ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), access.baseDir);
   } else {
     ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
