@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <regex>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -98,7 +101,23 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
                 req.get_header_value("Content-Type").rfind("application/x-www-form-urlencoded", 0) == 0
                     ? "form-encoded bodies are limited to 8 KiB: send files as application/octet-stream or multipart/form-data"
                     : "the request body is larger than the server accepts (--max-upload-mb)");
-    else if (res.status == 404) sendError(res, 404, "not_found", "no such endpoint: " + req.method + " " + req.path);
+    else if (res.status == 404) {
+      // A known endpoint asked with another method is a 405 that says which ones it takes.
+      static const std::vector<std::pair<std::regex, const char*>> routes = {
+          {std::regex("/api/v1/(scenes|probes)"), "POST"},
+          {std::regex("/api/v1/(scenes|probes)/[^/]+(/data|/files/[^/]+)?"), "GET"},
+          {std::regex("/api/v1/jobs"), "GET, POST"},
+          {std::regex("/api/v1/jobs/[^/]+"), "GET, DELETE"},
+          {std::regex("/api/v1/jobs/[^/]+/(image\\.png|image\\.exr|events)"), "GET"},
+          {std::regex("/api/v1/workers|/healthz|/metrics"), "GET"}};
+      for (const auto& [pattern, allowed] : routes)
+        if (std::regex_match(req.path, pattern)) {
+          res.set_header("Allow", allowed);
+          sendError(res, 405, "method_not_allowed", req.method + " " + req.path + ": allowed are " + allowed);
+          return;
+        }
+      sendError(res, 404, "not_found", "no such endpoint: " + req.method + " " + req.path);
+    }
     else sendError(res, res.status, "error", "HTTP error " + std::to_string(res.status));
   });
 

@@ -133,6 +133,20 @@ def test_unknown_job_ids_404(client):
         assert "does not exist" in err["message"], (path, err)
 
 
+def test_a_known_endpoint_with_another_method_is_405(client):
+    job = client.submit(dict(scene=client.scene_id(), **t.SMALL))["id"]
+    for method, path, allowed in [("PUT", "/api/v1/jobs/" + job, "GET, DELETE"),
+                                  ("POST", "/api/v1/jobs/%s/image.exr" % job, "GET"),
+                                  ("DELETE", "/api/v1/jobs", "GET, POST"),
+                                  ("GET", "/api/v1/scenes", "POST"),
+                                  ("POST", "/healthz", "GET")]:
+        r = client.request(method, path, body=b"" if method in ("PUT", "POST") else None)
+        err = assert_error(r, 405, "method_not_allowed")
+        assert r.header("Allow") == allowed, (method, path, r.header("Allow"))
+        assert method in err["message"] and allowed in err["message"], err
+    assert_error(client.request("GET", "/api/v1/nothing/here"), 404, "not_found")
+
+
 def test_images_while_running_and_after(client):
     spec = dict(scene=client.scene_id(), **t.LONG)
     job = client.submit(spec)["id"]
