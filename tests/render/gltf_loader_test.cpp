@@ -960,6 +960,29 @@ TEST(GltfLoaderHostile, AGlbOfAnotherContainerVersion) {
   expectInputError([&] { load(p); }, p, {"version 1"});
 }
 
+// 3000 nodes instancing one mesh of 30000 triangles: a 0.5 MB file asking for
+// 9e7 triangles (some 13 GB). Refused from the accessors' declared counts,
+// before any mesh is expanded.
+TEST(GltfLoaderHostile, InstancingPastTheTriangleLimitIsRefused) {
+  const fs::path dir = scratch();
+  MiniGltf g;
+  const int pos = g.positions({vec3(0, 0, 0), vec3(1, 0, 0), vec3(0, 1, 0)});
+  std::vector<uint32_t> indices;
+  for (int i = 0; i < 30000; ++i) indices.insert(indices.end(), {0, 1, 2});
+  const int idx = g.indices(indices);
+  std::string nodes, roots;
+  for (int i = 0; i < 3000; ++i) {
+    nodes += std::string(i ? "," : "") + "{\"mesh\":0}";
+    roots += std::string(i ? "," : "") + std::to_string(i);
+  }
+  const std::string body = R"("meshes":[{"primitives":[{"attributes":{"POSITION":)" + std::to_string(pos) +
+                           R"(},"indices":)" + std::to_string(idx) + R"(}]}],"nodes":[)" + nodes +
+                           R"(],"scenes":[{"nodes":[)" + roots + "]}]";
+  const std::string p = (dir / "instanced.gltf").string();
+  writeText(p, g.document(body));
+  expectInputError([&] { load(p); }, p, {"90000000 triangles", "at most"});
+}
+
 TEST(GltfLoaderHostile, ADirectoryIsNotAScene) {
   const fs::path dir = scratch();
   expectInputError([&] { load(dir.string()); }, dir.string(), {"directory"});

@@ -158,6 +158,11 @@ class Converter {
       for (size_t i = 0; i < model_.nodes.size(); ++i)
         if (!isChild[i]) roots.push_back(int(i));
     }
+    const uint64_t triangles = instancedTriangleCount(roots);
+    if (triangles > kMaxTriangles)
+      throw InputError(source_, "the scene expands to " + std::to_string(triangles) +
+                                    " triangles through its nodes' mesh instances; at most " +
+                                    std::to_string(kMaxTriangles) + " are rendered");
     for (int r : roots) visit(r, mat4(1.0f), 0);
     if (builder_.scene().triangles.empty() && builder_.scene().punctualLights.empty())
       warn("the scene has no triangles and no lights");
@@ -165,6 +170,43 @@ class Converter {
 
  private:
   void warn(const std::string& w) { builder_.warn(w); }
+
+  // Each triangle costs some 150 bytes in the scene and Embree's BVH: a small
+  // file that instances a big mesh many times could ask for terabytes, so the
+  // count (from the accessors' declared sizes, before any data is read) is
+  // checked first.
+  static constexpr uint64_t kMaxTriangles = uint64_t(1) << 26;
+
+  uint64_t instancedTriangleCount(const std::vector<int>& roots) const {
+    std::vector<uint64_t> perMesh(model_.meshes.size(), 0);
+    for (size_t m = 0; m < model_.meshes.size(); ++m)
+      for (const tinygltf::Primitive& prim : model_.meshes[m].primitives) {
+        int accessor = prim.indices;
+        if (accessor < 0) {
+          auto pos = prim.attributes.find("POSITION");
+          accessor = pos == prim.attributes.end() ? -1 : pos->second;
+        }
+        const bool triangles = prim.mode == TINYGLTF_MODE_TRIANGLES || prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP ||
+                               prim.mode == TINYGLTF_MODE_TRIANGLE_FAN || prim.mode == -1;
+        if (!triangles || accessor < 0 || size_t(accessor) >= model_.accessors.size()) continue;
+        const uint64_t count = uint64_t(model_.accessors[size_t(accessor)].count);
+        const bool list = prim.mode == TINYGLTF_MODE_TRIANGLES || prim.mode == -1;
+        perMesh[m] += list ? count / 3 : count;  // strips and fans: one triangle per index past the second
+      }
+    uint64_t total = 0;
+    std::vector<bool> seen(model_.nodes.size(), false);
+    std::vector<int> stack(roots.begin(), roots.end());
+    while (!stack.empty()) {  // each node once: cycles and shared children are the visit's errors to report
+      const int n = stack.back();
+      stack.pop_back();
+      if (n < 0 || size_t(n) >= model_.nodes.size() || seen[size_t(n)]) continue;
+      seen[size_t(n)] = true;
+      const tinygltf::Node& node = model_.nodes[size_t(n)];
+      if (node.mesh >= 0 && size_t(node.mesh) < perMesh.size()) total += perMesh[size_t(node.mesh)];
+      stack.insert(stack.end(), node.children.begin(), node.children.end());
+    }
+    return total;
+  }
 
   mat4 localTransform(const tinygltf::Node& n) {
     if (n.matrix.size() == 16) {
