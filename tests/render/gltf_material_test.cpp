@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <string>
 #include <vector>
 
@@ -135,6 +137,33 @@ TEST(GltfMaterial, DefaultPbrIsARoughMetalOfBaseColorOne) {
   EXPECT_EQ(brdf.kd, Color(0.0f));
   EXPECT_EQ(brdf.ks, Color(1.0f));
   EXPECT_EQ(brdf.exponent, 0.0f);
+}
+
+TEST(GltfMaterial, FactorsOutsideTheUnitRangeAreClampedWithAWarning) {
+  struct Case {
+    std::vector<double> base;
+    double metallic, roughness;
+    Color kd;  // with metallic 0, roughness 1: kd is the clamped base colour
+    const char* word;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Case cases[] = {{{-1.0, 0.5, 2.0, 1.0}, 0.0, 1.0, Color(0.0f, 0.5f, 1.0f), "baseColorFactor"},
+                        {{1e39, nan, 0.5, 1.0}, 0.0, 1.0, Color(1.0f, 0.0f, 0.5f), "baseColorFactor"},
+                        {{0.5, 0.5, 0.5, 1.0}, -0.5, 1.0, Color(0.5f), "metallicFactor"},
+                        {{0.5, 0.5, 0.5, 1.0}, 0.0, 7.0, Color(0.5f), "roughnessFactor"}};
+  for (const Case& c : cases) {
+    tinygltf::Material g;
+    g.name = "odd";
+    g.pbrMetallicRoughness.baseColorFactor = c.base;
+    g.pbrMetallicRoughness.metallicFactor = c.metallic;
+    g.pbrMetallicRoughness.roughnessFactor = c.roughness;
+    std::vector<std::string> warnings;
+    const Material m = convertGltfMaterial(g, warnings);
+    ASSERT_EQ(warnings.size(), 1u) << c.word;
+    EXPECT_NE(warnings[0].find(c.word), std::string::npos) << warnings[0];
+    EXPECT_TRUE(isFinite(m.kdFactor)) << c.word;
+    EXPECT_EQ(m.kdFactor, c.kd) << c.word;
+  }
 }
 
 }  // namespace

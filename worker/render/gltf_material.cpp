@@ -44,6 +44,18 @@ Material convertGltfMaterial(const tinygltf::Material& m, std::vector<std::strin
     p.baseColor = Color(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]), float(pbr.baseColorFactor[2]));
   p.metallic = float(pbr.metallicFactor);
   p.roughness = float(pbr.roughnessFactor);
+  // glTF's ranges are [0, 1]; the mapping clamps to them, and says so here.
+  auto inUnitRange = [](float x) { return x >= 0.0f && x <= 1.0f; };  // false for NaN
+  if (!inUnitRange(p.baseColor.r) || !inUnitRange(p.baseColor.g) || !inUnitRange(p.baseColor.b)) {
+    warnings.push_back(who + ": baseColorFactor outside [0, 1] is clamped to it");
+    for (int k = 0; k < 3; ++k)
+      if (std::isnan(p.baseColor[k])) p.baseColor[k] = 0.0f;
+  }
+  if (!inUnitRange(p.metallic) || !inUnitRange(p.roughness)) {
+    warnings.push_back(who + ": metallicFactor or roughnessFactor outside [0, 1] is clamped to it");
+    if (std::isnan(p.metallic)) p.metallic = 0.0f;
+    if (std::isnan(p.roughness)) p.roughness = 0.0f;
+  }
   Material mat = phongFromMetallicRoughness(p);
   mat.name = m.name;
   mat.doubleSided = m.doubleSided;
