@@ -137,8 +137,8 @@ void JobStore::saveCheckpoint(const Job& job) {
   saveState(job);
 }
 
-ExrLayers JobStore::imageLayers(const Job& job) {
-  ExrLayers layers = job.film.toExr(false);
+ExrLayers JobStore::imageLayers(const Job& job, const Film& film) {
+  ExrLayers layers = film.toExr(false);
   layers.metadata["strategy"] = job.spec.strategy;
   layers.metadata["spp"] = std::to_string(job.spec.spp);
   layers.metadata["seed"] = std::to_string(job.spec.seed);

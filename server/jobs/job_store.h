@@ -33,7 +33,8 @@ class JobStore {
   void saveCheckpoint(const Job& job);  // checkpoint.bin, then state.json
   void saveFinalImage(const Job& job);  // image.exr
   // The EXR of the job's current mean, with the same attributes as image.exr.
-  static ExrLayers imageLayers(const Job& job);
+  static ExrLayers imageLayers(const Job& job) { return imageLayers(job, job.film); }
+  static ExrLayers imageLayers(const Job& job, const Film& film);
   std::string finalImagePath(const std::string& jobId) const;
   std::string scratchPath(const std::string& jobId, const std::string& name) const;
 

@@ -47,24 +47,45 @@ std::shared_ptr<Job> Scheduler::makeJob(const std::string& id, const JobSpec& sp
   return job;  // no film yet: filmLocked makes it when it is first needed
 }
 
-Film& Scheduler::filmLocked(Job& job) {
-  if (job.film.width() > 0) return job.film;
-  std::optional<Film> saved;
-  if (job.filmOnDisk) saved = store_.loadFilm(job.id, job.spec.width, job.spec.height);
-  if (saved) {
-    job.film = std::move(*saved);
-  } else {
-    if (job.filmOnDisk) std::fprintf(stderr, "tessera-server: the checkpoint of %s is unreadable\n", job.id.c_str());
+std::optional<Film> Scheduler::loadFilmLocked(Job& job) {
+  std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height);
+  if (!film) std::fprintf(stderr, "tessera-server: the checkpoint of %s cannot be read back\n", job.id.c_str());
+  return film;
+}
+
+Film* Scheduler::filmLocked(Job& job) {
+  if (job.film.width() > 0) return &job.film;
+  if (!job.filmOnDisk) {
     job.film = Film(job.spec.width, job.spec.height);
+    return &job.film;
   }
-  if (isTerminal(job.state)) {
-    residentEndedFilms_.push_back(job.id);
-    while (residentEndedFilms_.size() > kResidentEndedFilms) {
-      auto old = jobs_.find(residentEndedFilms_.front());
-      residentEndedFilms_.pop_front();
-      if (old != jobs_.end() && old->second.get() != &job && isTerminal(old->second->state) && old->second->filmOnDisk)
-        old->second->film = Film();
-    }
+  std::optional<Film> saved = loadFilmLocked(job);
+  if (!saved) {
+    // Going on with an empty film would lose the passes the tiles count as done.
+    finishLocked(job, JobState::Failed, "its checkpoint cannot be read back from the server's disk");
+    return nullptr;
+  }
+  job.film = std::move(*saved);
+  return &job.film;
+}
+
+const Film& Scheduler::filmForImageLocked(Job& job, Film& scratch) {
+  if (job.film.width() > 0) return job.film;
+  std::optional<Film> saved = job.filmOnDisk ? loadFilmLocked(job) : std::nullopt;
+  if (!saved) {
+    scratch = Film(job.spec.width, job.spec.height);  // no results (or none readable): black
+    return scratch;
+  }
+  if (!isTerminal(job.state)) {  // a resumed job before its next result: not kept for this
+    scratch = std::move(*saved);
+    return scratch;
+  }
+  job.film = std::move(*saved);
+  residentEndedFilms_.push_back(job.id);
+  while (residentEndedFilms_.size() > kResidentEndedFilms) {
+    auto old = jobs_.find(residentEndedFilms_.front());
+    residentEndedFilms_.pop_front();
+    if (old != jobs_.end() && old->second.get() != &job && isTerminal(old->second->state)) old->second->film = Film();
   }
   return job.film;
 }
@@ -234,7 +255,9 @@ void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& res
   tile.sum.assign(result.sum().begin(), result.sum().end());
   tile.sumSquares.assign(result.sum_squares().begin(), result.sum_squares().end());
   tile.nonFinite = result.non_finite();
-  filmLocked(job).add(tile);
+  Film* film = filmLocked(job);
+  if (!film) return;
+  film->add(tile);
   job.nonFiniteSamples += tile.nonFinite;
   ++job.tilePasses[key.second];
   ++job.tasksAccepted;
@@ -311,7 +334,7 @@ void Scheduler::passCompletedLocked(Job& job) {
                                    {"samples_per_pixel", job.samplesDone()},
                                    {"spp", job.spec.spp},
                                    {"elapsed_s", job.elapsedSeconds()},
-                                   {"error_estimate", filmLocked(job).estimatedRelativeError()},
+                                   {"error_estimate", job.film.estimatedRelativeError()},  // held: a result just came
                                    {"tiles_done", job.tasksAccepted},
                                    {"tiles_total", job.taskCount()}};
   publishLocked(job, "progress", progress);
@@ -321,7 +344,17 @@ void Scheduler::passCompletedLocked(Job& job) {
   if (job.passesComplete == job.passes.size()) finishLocked(job, JobState::Done, "");
 }
 
-void Scheduler::finishLocked(Job& job, JobState state, const std::string& error) {
+void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
+  if (state == JobState::Done && job.film.width() == 0) {
+    // A job that was complete on disk when the server started: its final image needs the film.
+    std::optional<Film> saved = job.filmOnDisk ? loadFilmLocked(job) : std::nullopt;
+    if (saved) {
+      job.film = std::move(*saved);
+    } else {
+      state = JobState::Failed;
+      error = "its checkpoint cannot be read back from the server's disk";
+    }
+  }
   job.state = state;
   job.error = error;
   if (job.clockRunning) {
@@ -333,10 +366,7 @@ void Scheduler::finishLocked(Job& job, JobState state, const std::string& error)
   job.early.clear();
   if (state != JobState::Done) queue_.cancelJob(job.id);
   try {
-    if (state == JobState::Done) {
-      filmLocked(job);  // a job that was complete on disk when the server started
-      store_.saveFinalImage(job);
-    }
+    if (state == JobState::Done) store_.saveFinalImage(job);
     // An ended job's film goes to disk and out of memory; a cancelled or
     // failed one may hold tiles of an unfinished pass, which its checkpoint
     // keeps (a done one's last checkpoint is its last pass already).
@@ -428,7 +458,8 @@ std::optional<std::vector<unsigned char>> Scheduler::previewPng(const std::strin
   auto cached = job.previewPngs.find(key);
   if (cached != job.previewPngs.end()) return cached->second;
   if (job.previewPngs.size() > 8) job.previewPngs.clear();
-  const Film& film = filmLocked(job);
+  Film scratch;
+  const Film& film = filmForImageLocked(job, scratch);
   auto png = encodePng(film.width(), film.height(), film.mean(), exposure);
   job.previewPngs[key] = png;
   return png;
@@ -441,8 +472,8 @@ std::optional<std::string> Scheduler::imageExr(const std::string& id) {
   Job& job = *it->second;
   std::string bytes;
   if (job.state == JobState::Done && readFile(store_.finalImagePath(id), bytes)) return bytes;
-  filmLocked(job);
-  ExrLayers layers = JobStore::imageLayers(job);
+  Film scratch;
+  ExrLayers layers = JobStore::imageLayers(job, filmForImageLocked(job, scratch));
   lock.unlock();
   static std::atomic<unsigned> counter{0};
   const std::string tmp = store_.scratchPath(id, "preview-" + std::to_string(counter++) + ".exr");

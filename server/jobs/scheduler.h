@@ -67,12 +67,17 @@ class Scheduler : public WorkQueue::Listener {
   proto::RenderTask taskFor(const Job& job, TaskKey key) const;
   void acceptLocked(Job& job, TaskKey key, const proto::TaskResult& result);
   void passCompletedLocked(Job& job);
-  void finishLocked(Job& job, JobState state, const std::string& error);
+  void finishLocked(Job& job, JobState state, std::string error);
   void publishLocked(Job& job, const std::string& type, nlohmann::json data);
-  // The job's film, loaded from its checkpoint or made empty if not held.
-  // Ended jobs' films are reloaded for image requests, and only the last
-  // kResidentEndedFilms of them stay in memory.
-  Film& filmLocked(Job& job);
+  // The job's film for results: held from the first result until the job
+  // ends, loaded from the checkpoint of a job resumed after a restart. Null
+  // if that checkpoint cannot be read back (the job has failed then).
+  Film* filmLocked(Job& job);
+  // The film to make an image of: the held one, or one read from the
+  // checkpoint (only the last kResidentEndedFilms of ended jobs stay loaded),
+  // or black in `scratch` for a job without results.
+  const Film& filmForImageLocked(Job& job, Film& scratch);
+  std::optional<Film> loadFilmLocked(Job& job);
   static constexpr size_t kResidentEndedFilms = 2;
 
   WorkQueue& queue_;

@@ -56,6 +56,9 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
   std::unique_ptr<FILE, int (*)(FILE*)> outFile(std::tmpfile(), &std::fclose), errFile(std::tmpfile(), &std::fclose);
   if (!outFile || !errFile) throw std::runtime_error("cannot make the validator's output files");
   const int out = ::fileno(outFile.get()), err = ::fileno(errFile.get());
+  // Not inherited by the server's other children (local workers it restarts meanwhile).
+  ::fcntl(out, F_SETFD, FD_CLOEXEC);
+  ::fcntl(err, F_SETFD, FD_CLOEXEC);
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error("cannot start the validator");
   if (pid == 0) {

@@ -26,8 +26,13 @@ def test_queued_and_ended_jobs_hold_no_film(start_server):
     jobs = [c.submit(dict(scene=scene, **BIG))["id"] for _ in range(3)]
     # Three films would be 2.6 GB; a quarter of one film is the allowance.
     assert rss_mb(first.proc.pid) < base + FILM_MB / 4, "queued jobs hold films"
+    # An image of a job without results is black, made for the request only.
+    png = c.get("/api/v1/jobs/%s/image.png" % jobs[0])
+    assert png.status == 200 and t.png_size(png.body) == (4096, 4096)
+    assert rss_mb(first.proc.pid) < base + FILM_MB / 4, "a preview kept the queued job's film"
     for j in jobs:
         assert c.delete("/api/v1/jobs/" + j).status == 200
+        assert c.get("/api/v1/jobs/%s/image.png" % j).status == 200
     assert rss_mb(first.proc.pid) < base + FILM_MB / 4, "canceled jobs hold films"
     first.kill()
 

@@ -470,6 +470,28 @@ TEST(EnvironmentLatLong, AProbeTooBrightForSinglePrecisionIsRefused) {
   EXPECT_FLOAT_EQ(scene->lights().selectionProbabilityOfEnvironment(), 1.0f);
 }
 
+// Angles are taken modulo 360 before they are turned into radians: 2e38
+// degrees (finite, so accepted) times pi used to overflow, and every lookup
+// was NaN. Whole turns change no bit.
+TEST(EnvironmentRotation, AnglesAreReducedModulo360) {
+  for (const Probe& p : kProbes) {
+    for (const float degrees : {397.0f, -683.0f, 2e38f, -3.4e38f}) {
+      Probe huge = p, reduced = p;
+      huge.rotationDeg = degrees;
+      reduced.rotationDeg = float(std::fmod(double(degrees), 360.0));
+      const Environment a = makeEnvironment(huge), b = makeEnvironment(reduced);
+      stats::Rng rng(0x21);
+      for (int i = 0; i < 2000; ++i) {
+        const vec3 w = rng.direction();
+        const Color c = a.eval(w);
+        ASSERT_TRUE(isFinite(c)) << p.name << " at " << degrees << " degrees";
+        ASSERT_EQ(c, b.eval(w)) << p.name << " at " << degrees << " degrees";
+        ASSERT_EQ(a.pdf(w), b.pdf(w)) << p.name;
+      }
+    }
+  }
+}
+
 TEST(EnvironmentRotation, TurnsTheProbeAboutPlusYByTheRightHandRule) {
   for (const Probe& p : kProbes) {
     Probe unrotated = p;

@@ -36,7 +36,9 @@ Environment::Environment(const FloatImage& image, const EnvironmentOptions& opti
     throw InputError(source, "probe intensity must be finite and >= 0");
   if (!std::isfinite(options.rotationDeg)) throw InputError(source, "probe rotation must be finite");
   mapping_ = chooseMapping(options, width_, height_, source);
-  const float rot = options.rotationDeg * kPi / 180.0f;
+  // Reduced first: a huge (finite) angle times pi would overflow. For
+  // |angle| < 360 the reduction is exact, so the usual bits are unchanged.
+  const float rot = float(std::fmod(double(options.rotationDeg), 360.0)) * kPi / 180.0f;
   cosRot_ = std::cos(rot);
   sinRot_ = std::sin(rot);
 

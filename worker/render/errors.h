@@ -9,8 +9,8 @@ namespace tessera {
 class InputError : public std::runtime_error {
  public:
   InputError(const std::string& source, const std::string& problem)
-      : std::runtime_error(source.empty() ? oneLine(problem) : source + ": " + oneLine(problem)),
-        source_(source), problem_(oneLine(problem)) {}
+      : std::runtime_error(source.empty() ? oneLine(problem) : oneLine(source) + ": " + oneLine(problem)),
+        source_(oneLine(source)), problem_(oneLine(problem)) {}
   const std::string& source() const { return source_; }
   const std::string& problem() const { return problem_; }
 
@@ -19,6 +19,7 @@ class InputError : public std::runtime_error {
   // tinygltf's) can hold several.
   static std::string oneLine(std::string text) {
     while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+    text.erase(0, text.find_first_not_of("\r\n") == std::string::npos ? text.size() : text.find_first_not_of("\r\n"));
     for (size_t at; (at = text.find_first_of("\r\n")) != std::string::npos;) {
       const size_t end = text.find_first_not_of("\r\n", at);
       text.replace(at, end == std::string::npos ? std::string::npos : end - at, "; ");

@@ -37,7 +37,6 @@ class Film {
   const std::vector<double>& sumSquares() const { return sumSq_; }
   const std::vector<uint32_t>& counts() const { return counts_; }
 
-
  private:
   int width_ = 0, height_ = 0;
   std::vector<double> sum_, sumSq_;

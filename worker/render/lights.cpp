@@ -25,7 +25,8 @@ double floatProduct(std::initializer_list<float> factors) {
   double p = 1.0;
   for (float f : factors) {
     p *= double(f);
-    if (std::abs(p) <= double(std::numeric_limits<float>::max())) p = double(float(p));
+    // float(p) rounds as the float multiply would, to FLT_MAX just past it too.
+    if (std::isfinite(float(p))) p = double(float(p));
   }
   return p;
 }

@@ -1,7 +1,5 @@
 #include "render.h"
 
-#include "errors.h"
-
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
