@@ -41,8 +41,12 @@ void RedisQueue::resetStreams(redis::Connection& c) {
   runId_ = runIdOf(c);
   // The server's checkpoints are the truth; Redis holds only work in flight.
   c.command({"DEL", redis::kTaskStream, redis::kResultStream});
-  c.command({"XGROUP", "CREATE", redis::kTaskStream, redis::kTaskGroup, "$", "MKSTREAM"});
-  c.command({"XGROUP", "CREATE", redis::kResultStream, redis::kResultGroup, "$", "MKSTREAM"});
+  // From the start ("0"), not from the end ("$"): a worker still finishing a
+  // task of before the reset may add its result between the DEL and the
+  // group's creation, and with "$" that entry would never be read, nor deleted.
+  // (Read now, it is stored if its pass is still missing: same bits.)
+  c.command({"XGROUP", "CREATE", redis::kTaskStream, redis::kTaskGroup, "0", "MKSTREAM"});
+  c.command({"XGROUP", "CREATE", redis::kResultStream, redis::kResultGroup, "0", "MKSTREAM"});
   ++generation_;
 }
 
