@@ -52,12 +52,9 @@ void RedisQueue::resetStreams(redis::Connection& c) {
 
 void RedisQueue::start(Listener* listener) {
   listener_ = listener;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    commands_ = connectRetrying(options_.address, stopping_);
-    if (!commands_) return;
-    resetStreams(*commands_);
-  }
+  // Returns at once: the monitor connects (and keeps retrying) in the
+  // background, so the API answers, and SIGTERM is heard, while Redis is
+  // unreachable. Until then there are no free slots and jobs wait queued.
   results_ = std::thread([this] { resultLoop(); });
   monitor_ = std::thread([this] { monitorLoop(); });
 }
@@ -133,6 +130,10 @@ void RedisQueue::resultLoop() {
         // The group vanished (Redis restarted empty): the monitor recreates the streams.
         std::this_thread::sleep_for(std::chrono::milliseconds(200));
         std::lock_guard<std::mutex> lock(mutex_);
+        // Unless the monitor has just done so: recreating them deletes the
+        // stream this read was blocked on, and Redis answers it with an error
+        // too. Taking that for a loss reset the streams again, for ever.
+        if (generation != generation_) continue;  // the loop's top reconnects
         if (commands_) {
           std::fprintf(stderr, "tessera-server: Redis lost the streams (%s)\n", r.str.c_str());
           commands_.reset();
@@ -180,8 +181,8 @@ void RedisQueue::resultLoop() {
 
 void RedisQueue::monitorLoop() {
   std::unique_ptr<redis::Connection> c;
-  while (!stopping_) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  for (bool first = true; !stopping_; first = false) {
+    if (!first) std::this_thread::sleep_for(std::chrono::milliseconds(500));
     std::vector<std::string> lost;
     bool reset = false;
     bool healthy;
@@ -213,7 +214,10 @@ void RedisQueue::monitorLoop() {
       outstanding_.clear();
       reset = true;
       // Whatever noticed the failure (this loop, a submit, the result reader), it ends here.
-      std::fprintf(stderr, "tessera-server: reconnected to Redis; resending work in flight (%zu tasks)\n", lost.size());
+      if (first)
+        std::fprintf(stderr, "tessera-server: connected to Redis\n");
+      else
+        std::fprintf(stderr, "tessera-server: reconnected to Redis; resending work in flight (%zu tasks)\n", lost.size());
     }
     for (const std::string& id : lost) listener_->onTaskLost(id, false, "Redis connection was reset");
     if (reset) listener_->onCapacity();

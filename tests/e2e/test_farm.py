@@ -309,6 +309,45 @@ def test_redis_sigkill_and_restart_mid_job(farm):
     finish_same_bits(c, c.submit(small)["id"], small, "job after the Redis restart")
 
 
+def test_a_redis_restart_resets_the_streams_once(farm):
+    # Recreating the streams deletes the one the result reader is blocked on,
+    # and Redis answers that read with an error: the server once took that for
+    # another loss and reset again, twice a second, for ever.
+    s = farm.start_server()
+    c = s.client
+    workers = [farm.add_worker(s)]
+    farm.wait_workers(c, [w.id for w in workers])
+    farm.redis.kill()
+    time.sleep(0.5)
+    farm.redis.start()
+    f.wait_for("the server to notice the Redis restart", lambda: "resending work in flight" in s.log(), 10, 0.1)
+    time.sleep(4)  # eight of the monitor's rounds
+    assert s.log().count("resending work in flight") == 1, s.log()[-2000:]
+    dels = [l for l in farm.redis.cli("INFO", "commandstats").splitlines() if l.startswith("cmdstat_del:")]
+    assert dels and dels[0].startswith("cmdstat_del:calls=1,"), dels
+    spec = dict(scene=c.scene_id(), **f.FARM_SHORT)
+    finish_same_bits(c, c.submit(spec)["id"], spec, "job after the Redis restart")
+
+
+def test_the_api_answers_and_sigterm_stops_while_redis_is_unreachable(farm):
+    farm.redis.stop()
+    s = farm.start_server()  # its start waits for /healthz: the API answers without Redis
+    c = s.client
+    spec = dict(scene=c.scene_id(), **f.FARM_SHORT)
+    job = c.submit(spec)["id"]
+    time.sleep(1)
+    assert c.job(job)["state"] == "queued"
+    farm.redis.start()
+    w = farm.add_worker(s)
+    farm.wait_workers(c, [w.id])
+    finish_same_bits(c, job, spec, "job submitted while Redis was down")
+    farm.redis.stop()
+    t0 = time.time()
+    s.proc.send_signal(signal.SIGTERM)
+    assert s.proc.wait(timeout=10) == 0
+    assert time.time() - t0 < 10
+
+
 def test_server_kill9_and_restart_mid_job(farm):
     first = farm.start_server()
     c = first.client
