@@ -429,6 +429,33 @@ def test_worker_downloads_each_asset_once_while_cached(farm):
     assert not [n for n in os.listdir(cache) if ".part." in n]
 
 
+def test_a_cached_file_changed_on_disk_is_downloaded_again(farm):
+    # A worker trusted its cache entry once it was complete: an edited file
+    # (here the red wall's colour, same length) rendered wrong pixels in a
+    # job marked done. Each process now checks an entry against its id first.
+    import glob
+    s = farm.start_server()
+    c = s.client
+    cache = os.path.join(farm.dir, "cache-shared")
+    w = farm.add_worker(s, cache=cache)
+    farm.wait_workers(c, [w.id])
+    spec = dict(scene=c.scene_id(), **f.FARM_SHORT)
+    finish_same_bits(c, c.submit(spec)["id"], spec, "before the cache was changed")
+    w.stop()
+    cached = [p for p in glob.glob(cache + "/scene-*/*") if not p.endswith(".complete")]
+    assert len(cached) == 1, cached
+    data = t.read_bytes(cached[0])
+    assert data.count(b"[0.63, 0.065") == 1, "cornell.glb's red wall colour moved: update this test"
+    with open(cached[0], "wb") as out:
+        out.write(data.replace(b"[0.63, 0.065", b"[0.13, 0.865"))
+    w.start()
+    farm.wait_workers(c, [w.id])
+    again = dict(spec, seed=7)
+    finish_same_bits(c, c.submit(again)["id"], again, "after the cached scene was changed")
+    assert "does not match its id; downloading it again" in w.log(), w.log()
+    assert t.read_bytes(cached[0]) == data, "the entry was not replaced by a good copy"
+
+
 def cpu_seconds(pid):
     with open("/proc/%d/stat" % pid) as stat:
         fields = stat.read().rsplit(")", 1)[1].split()

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -30,6 +31,30 @@ void writeFile(const std::string& path, const std::string& bytes) {
     if (!out) throw std::runtime_error("cannot write " + tmp);
   }
   fs::rename(tmp, path);
+}
+
+// Whether the files of a cache entry hash to `id`: those .complete lists (one
+// name a line), or, in an entry of an older worker with an empty .complete,
+// all the others.
+bool matchesId(const std::string& dir, const std::string& id) {
+  std::vector<std::string> names;
+  {
+    std::ifstream list(dir + "/.complete");
+    for (std::string line; std::getline(list, line);)
+      if (isPlainName(line)) names.push_back(line);
+  }
+  std::error_code ec;
+  if (names.empty())
+    for (const auto& entry : fs::directory_iterator(dir, ec))
+      if (entry.is_regular_file() && entry.path().filename() != ".complete")
+        names.push_back(entry.path().filename().string());
+  std::vector<NamedBytes> files;
+  for (const std::string& name : names) {
+    std::ifstream in(dir + "/" + name, std::ios::binary);
+    if (!in) return false;
+    files.push_back({name, std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>())});
+  }
+  return !ec && !files.empty() && contentId(files) == id;
 }
 
 }  // namespace
@@ -59,8 +84,16 @@ std::string AssetCache::pathFor(const proto::AssetRef& ref) {
   const std::string complete = dir + "/.complete";
   std::error_code ec;
   if (fs::exists(complete)) {
-    fs::last_write_time(complete, fs::file_time_type::clock::now(), ec);  // LRU: touched on use
-    return dir + "/" + ref.file_name();
+    // Checked against its id once per process: a cached file changed on disk
+    // (by hand, or a bad disk) would otherwise render wrong pixels in a job
+    // marked done. A mismatch is dropped and downloaded again.
+    if (verified_.count(dir) || matchesId(dir, ref.id())) {
+      verified_.insert(dir);
+      fs::last_write_time(complete, fs::file_time_type::clock::now(), ec);  // LRU: touched on use
+      return dir + "/" + ref.file_name();
+    }
+    std::fprintf(stderr, "tessera-worker: cached asset %s does not match its id; downloading it again\n", ref.id().c_str());
+    fs::remove_all(dir, ec);
   }
 
   std::vector<NamedBytes> files;
@@ -82,11 +115,14 @@ std::string AssetCache::pathFor(const proto::AssetRef& ref) {
   fs::remove_all(staging, ec);
   fs::create_directories(staging);
   for (const NamedBytes& f : files) writeFile(staging + "/" + f.name, f.bytes);
-  writeFile(staging + "/.complete", "");
+  std::string list;
+  for (const NamedBytes& f : files) list += f.name + "\n";
+  writeFile(staging + "/.complete", list);  // the entry's files, for the check on later use
   if (fs::exists(dir) && !fs::exists(complete)) fs::remove_all(dir, ec);  // a crashed download
   fs::rename(staging, dir, ec);
   if (ec) fs::remove_all(staging, ec);
   if (!fs::exists(complete)) throw std::runtime_error("cannot store asset " + ref.id() + " in the cache");
+  verified_.insert(dir);
   evict(dir);
   return dir + "/" + ref.file_name();
 }

@@ -5,6 +5,7 @@
 // limit. An asset still cached is never downloaded again.
 #include <cstdint>
 #include <mutex>
+#include <set>
 #include <string>
 
 #include "tessera.pb.h"
@@ -34,6 +35,7 @@ class AssetCache {
   AssetCacheOptions options_;
   std::mutex mutex_;
   uint64_t downloads_ = 0;
+  std::set<std::string> verified_;  // entries checked against their id by this process
 };
 
 }  // namespace tessera
