@@ -29,10 +29,10 @@ class Farm:
         self.workers = []
         self.extra = []
 
-    def start_server(self, lease=LEASE, workers=0, data_dir=None, port=None, extra_args=()):
+    def start_server(self, lease=LEASE, workers=0, data_dir=None, port=None, extra_args=(), token=None):
         args = ["--queue", self.redis.url, "--lease-seconds", str(lease)] + list(extra_args)
         s = t.Server(workers=workers, data_dir=data_dir or os.path.join(self.dir, "data"), extra_args=args,
-                     port=port)
+                     port=port, token=token)
         self.servers.append(s)
         s.start()
         return s
@@ -454,6 +454,25 @@ def test_a_cached_file_changed_on_disk_is_downloaded_again(farm):
     finish_same_bits(c, c.submit(again)["id"], again, "after the cached scene was changed")
     assert "does not match its id; downloading it again" in w.log(), w.log()
     assert t.read_bytes(cached[0]) == data, "the entry was not replaced by a good copy"
+
+
+def test_a_worker_whose_token_the_server_refuses_stops_at_start(farm):
+    # It used to join the farm and fail every job it touched (its asset
+    # downloads answered 401): now it asks the server once and stops, exit 3.
+    s = farm.start_server(token="the-right-token-0123456789")
+    bad = os.path.join(farm.dir, "bad-token")
+    with open(bad, "w") as out:
+        out.write("a-wrong-token-0123456789\n")
+    w = farm.add_worker(s, token_file=bad)
+    assert w.proc.wait(timeout=20) == 3, w.log()
+    assert "refuses this worker's token" in w.log(), w.log()
+    good = os.path.join(farm.dir, "good-token")
+    with open(good, "w") as out:
+        out.write("the-right-token-0123456789\n")
+    ok = farm.add_worker(s, token_file=good)
+    farm.wait_workers(s.client, [ok.id])
+    spec = dict(scene=s.client.scene_id(), **f.FARM_SHORT)
+    finish_same_bits(s.client, s.client.submit(spec)["id"], spec, "job on the worker with the right token")
 
 
 def cpu_seconds(pid):

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "content_id.h"
+#include "render/errors.h"
 
 namespace tessera {
 
@@ -73,6 +74,23 @@ std::string AssetCache::fetch(const std::string& path) const {
   if (!res) throw std::runtime_error("cannot reach the server at " + options_.serverUrl + " for " + path);
   if (res->status != 200) throw std::runtime_error("GET " + path + " answered " + std::to_string(res->status));
   return res->body;
+}
+
+void AssetCache::checkAccess() const {
+  httplib::Client client(options_.serverUrl);
+  client.set_connection_timeout(5);
+  client.set_read_timeout(10);
+  httplib::Headers headers;
+  if (!options_.token.empty()) headers.emplace("Authorization", "Bearer " + options_.token);
+  auto res = client.Get("/api/v1/workers", headers);
+  if (!res) {
+    // The server may come up after its workers: that is not a mistake.
+    std::fprintf(stderr, "tessera-worker: the server at %s does not answer yet\n", options_.serverUrl.c_str());
+    return;
+  }
+  if (res->status == 401 || res->status == 403)
+    throw ConfigurationError("the server at " + options_.serverUrl + " refuses this worker's token (HTTP " +
+                             std::to_string(res->status) + "): check --token-file");
 }
 
 std::string AssetCache::pathFor(const proto::AssetRef& ref) {

@@ -27,6 +27,10 @@ class AssetCache {
   std::string pathFor(const proto::AssetRef& ref);
 
   uint64_t downloads() const { return downloads_; }
+  // Asks the server once whether it takes this worker's token. Throws
+  // ConfigurationError if it refuses it (a worker that would fail every job
+  // it touched); an unreachable server is only reported.
+  void checkAccess() const;
 
  private:
   std::string fetch(const std::string& path) const;

@@ -79,6 +79,7 @@ class FarmWorker {
   }
 
   int run() {
+    cache_.checkAccess();
     std::fprintf(stderr, "tessera-worker %s: farm worker on %s, server %s, %d threads\n", id_.c_str(),
                  options_.redisUrl.c_str(), options_.serverUrl.c_str(), runner_.threads());
     std::thread heartbeat([this] { heartbeatLoop(); });
