@@ -121,6 +121,9 @@ int run(int argc, char** argv) {
     tessera::RedisQueueOptions r;
     r.address = *redisAddress;
     r.leaseSeconds = q.leaseSeconds;
+    char hostName[256] = {0};
+    ::gethostname(hostName, sizeof hostName - 1);
+    r.owner = std::string(hostName) + ":" + std::filesystem::absolute(dataDir).lexically_normal().string();
     queuePtr = std::make_unique<tessera::RedisQueue>(r);
     if (q.workers > 0) {
       // Local workers join the farm like any other host's.

@@ -25,7 +25,34 @@ std::unique_ptr<redis::Connection> connectRetrying(const redis::Address& a, cons
 
 }  // namespace
 
-RedisQueue::RedisQueue(RedisQueueOptions options) : options_(std::move(options)) {}
+RedisQueue::RedisQueue(RedisQueueOptions options)
+    : options_(std::move(options)), claimValue_(options_.owner + " pid " + std::to_string(getpid())) {}
+
+bool RedisQueue::claim(redis::Connection& c, bool renewing) {
+  constexpr const char* kKey = "tessera:server";
+  constexpr const char* kLapseMs = "3000";
+  const redis::Reply held = c.command({"GET", kKey});
+  const std::string holder = held.type == REDIS_REPLY_STRING ? held.str : "";
+  bool ours = holder == claimValue_;
+  if (!ours && !renewing) {
+    // Free, lapsed, or ours from before a restart on the same folder (another pid).
+    const bool mineBefore = holder.rfind(options_.owner + " pid ", 0) == 0;
+    const redis::Reply set = mineBefore ? c.command({"SET", kKey, claimValue_, "PX", kLapseMs})
+                                        : c.command({"SET", kKey, claimValue_, "NX", "PX", kLapseMs});
+    ours = set.type == REDIS_REPLY_STATUS;
+  }
+  if (ours) {
+    c.command({"PEXPIRE", kKey, kLapseMs});
+    return true;
+  }
+  const auto now = std::chrono::steady_clock::now();
+  if (renewing || now - lastClaimNotice_ > std::chrono::seconds(10)) {
+    std::fprintf(stderr, "tessera-server: another server (%s) %s this Redis; %s\n", holder.c_str(),
+                 renewing ? "has taken over" : "uses", "waiting until its claim lapses (3 s after it stops)");
+    lastClaimNotice_ = now;
+  }
+  return false;
+}
 
 RedisQueue::~RedisQueue() { stop(); }
 
@@ -63,6 +90,15 @@ void RedisQueue::stop() {
   if (stopping_.exchange(true)) return;
   if (results_.joinable()) results_.join();
   if (monitor_.joinable()) monitor_.join();
+  // A clean stop hands the Redis over at once rather than after the lapse.
+  std::lock_guard<std::mutex> lock(mutex_);
+  try {
+    if (commands_ && claimed_) {
+      const redis::Reply held = commands_->command({"GET", "tessera:server"});
+      if (held.type == REDIS_REPLY_STRING && held.str == claimValue_) commands_->command({"DEL", "tessera:server"});
+    }
+  } catch (const redis::Error&) {
+  }
 }
 
 size_t RedisQueue::freeSlots() const {
@@ -118,6 +154,10 @@ void RedisQueue::resultLoop() {
   const std::string consumer = "server-" + std::to_string(getpid());
   uint64_t generation = 0;
   while (!stopping_) {
+    if (!claimed_) {  // another server's results, or streams not made yet
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      continue;
+    }
     try {
       if (!c || generation != generation_) {
         c = connectRetrying(options_.address, stopping_);
@@ -193,7 +233,7 @@ void RedisQueue::monitorLoop() {
         // A quiet connection can be dead, or Redis restarted (even with AOF it may
         // have lost the last entries): a new run id resets the streams.
         try {
-          if (runIdOf(*commands_) != runId_) healthy = false;
+          if (runIdOf(*commands_) != runId_ || !claim(*commands_, true)) healthy = false;
         } catch (const redis::Error&) {
           healthy = false;
         }
@@ -205,9 +245,16 @@ void RedisQueue::monitorLoop() {
     }
     if (!healthy) {
       // Reconnect without the lock: the API keeps answering (with no free slots) meanwhile.
+      claimed_ = false;
       std::unique_ptr<redis::Connection> fresh = connectRetrying(options_.address, stopping_);
       if (!fresh) continue;
-      resetStreams(*fresh);
+      try {
+        if (!claim(*fresh, false)) continue;  // another server's Redis for now: its streams stay as they are
+        resetStreams(*fresh);
+      } catch (const redis::Error& e) {
+        continue;
+      }
+      claimed_ = true;
       std::lock_guard<std::mutex> lock(mutex_);
       commands_ = std::move(fresh);
       for (const auto& [taskId, o] : outstanding_) lost.push_back(taskId);

@@ -12,6 +12,11 @@
 //   Redis memory stays flat.
 // - Redis holds only work in flight: on start, and after a lost connection,
 //   the streams are recreated and the scheduler hands the tasks out again.
+// - One server per Redis: a server claims the key tessera:server (its host
+//   and data folder, renewed every half second, lapsing after 3 s). A second
+//   server waits, and says so in its log, instead of deleting the first
+//   one's streams and reading its results. The same server restarted on the
+//   same folder takes its claim back at once.
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -27,6 +32,7 @@ struct RedisQueueOptions {
   redis::Address address;
   double leaseSeconds = 30;
   int tasksPerThread = 3;  // enough to hide a Redis round trip behind each task
+  std::string owner;       // this server's host and data folder: its claim on the Redis
 };
 
 class RedisQueue : public WorkQueue {
@@ -55,6 +61,9 @@ class RedisQueue : public WorkQueue {
     std::string entryId, jobId;
   };
   void resetStreams(redis::Connection& c);
+  // Takes or renews the claim; false (with a line in the log now and then)
+  // while another server holds it.
+  bool claim(redis::Connection& c, bool renewing);
   static std::string runIdOf(redis::Connection& c);
   void resultLoop();
   void monitorLoop();
@@ -71,6 +80,9 @@ class RedisQueue : public WorkQueue {
   std::string runId_;  // of the Redis server the streams were made on
   std::atomic<bool> stopping_{false};
   std::atomic<uint64_t> generation_{0};  // bumped when the streams are recreated
+  std::atomic<bool> claimed_{false};      // the result reader reads only while this server holds the claim
+  std::string claimValue_;                // owner + pid
+  std::chrono::steady_clock::time_point lastClaimNotice_{};
   std::thread results_, monitor_;
 };
 

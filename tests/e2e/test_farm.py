@@ -456,6 +456,27 @@ def test_a_cached_file_changed_on_disk_is_downloaded_again(farm):
     assert t.read_bytes(cached[0]) == data, "the entry was not replaced by a good copy"
 
 
+def test_a_second_server_on_the_same_redis_waits_for_the_first(farm):
+    # It used to delete the first server's streams and read its results:
+    # both hung. Now it waits for the first one's claim on the Redis to lapse.
+    a = farm.start_server()
+    workers = [farm.add_worker(a) for _ in range(2)]
+    farm.wait_workers(a.client, [w.id for w in workers])
+    spec = dict(scene=a.client.scene_id(), **f.FARM_LONG)
+    job_a = a.client.submit(spec)["id"]
+    a.client.wait_samples(job_a, 2)
+    b = farm.start_server(data_dir=os.path.join(farm.dir, "data-b"))
+    small = dict(scene=b.client.scene_id(), **f.FARM_SHORT)
+    job_b = b.client.submit(small)["id"]
+    f.wait_for("the second server to say why it waits", lambda: "another server" in b.log(), 10, 0.1)
+    assert a.data_dir in b.log(), b.log()[-1000:]
+    finish_same_bits(a.client, job_a, spec, "the first server's job while a second one waits")
+    assert b.client.job(job_b)["state"] == "queued"
+    a.stop()  # a clean stop hands the Redis over at once
+    finish_same_bits(b.client, job_b, small, "the second server's job once the first stopped")
+    farm.redis.assert_streams_empty()
+
+
 def test_a_worker_whose_token_the_server_refuses_stops_at_start(farm):
     # It used to join the farm and fail every job it touched (its asset
     # downloads answered 401): now it asks the server once and stops, exit 3.
