@@ -34,7 +34,9 @@ bool RedisQueue::claim(redis::Connection& c, bool renewing) {
   const redis::Reply held = c.command({"GET", kKey});
   const std::string holder = held.type == REDIS_REPLY_STRING ? held.str : "";
   bool ours = holder == claimValue_;
-  if (!ours && !renewing) {
+  // Renewing, an empty key means ours lapsed (this process was paused past
+  // 3 s) and nobody took it: take it again without resetting anything.
+  if (!ours && (!renewing || holder.empty())) {
     // Free, lapsed, or ours from before a restart on the same folder (another pid).
     const bool mineBefore = holder.rfind(options_.owner + " pid ", 0) == 0;
     const redis::Reply set = mineBefore ? c.command({"SET", kKey, claimValue_, "PX", kLapseMs})

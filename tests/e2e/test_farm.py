@@ -477,6 +477,20 @@ def test_a_second_server_on_the_same_redis_waits_for_the_first(farm):
     farm.redis.assert_streams_empty()
 
 
+def test_a_server_paused_past_its_claim_takes_it_back_quietly(farm):
+    s = farm.start_server()
+    c = s.client
+    w = farm.add_worker(s)
+    farm.wait_workers(c, [w.id])
+    s.proc.send_signal(signal.SIGSTOP)
+    time.sleep(4)  # its claim on the Redis lapses after 3 s
+    s.proc.send_signal(signal.SIGCONT)
+    time.sleep(1.5)
+    assert "another server" not in s.log() and "resending work in flight" not in s.log(), s.log()[-1500:]
+    spec = dict(scene=c.scene_id(), **f.FARM_SHORT)
+    finish_same_bits(c, c.submit(spec)["id"], spec, "job after the server was paused")
+
+
 def test_a_worker_whose_token_the_server_refuses_stops_at_start(farm):
     # It used to join the farm and fail every job it touched (its asset
     # downloads answered 401): now it asks the server once and stops, exit 3.
