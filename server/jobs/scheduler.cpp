@@ -47,6 +47,10 @@ std::shared_ptr<Job> Scheduler::makeJob(const std::string& id, const JobSpec& sp
   return job;  // no film yet: filmLocked makes it when it is first needed
 }
 
+namespace {
+const char* const kUnreadableCheckpoint = "its checkpoint cannot be read back from the server's disk";
+}  // namespace
+
 std::optional<Film> Scheduler::loadFilmLocked(Job& job) {
   std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height);
   if (!film) std::fprintf(stderr, "tessera-server: the checkpoint of %s cannot be read back\n", job.id.c_str());
@@ -62,7 +66,7 @@ Film* Scheduler::filmLocked(Job& job) {
   std::optional<Film> saved = loadFilmLocked(job);
   if (!saved) {
     // Going on with an empty film would lose the passes the tiles count as done.
-    finishLocked(job, JobState::Failed, "its checkpoint cannot be read back from the server's disk");
+    finishLocked(job, JobState::Failed, kUnreadableCheckpoint);
     return nullptr;
   }
   job.film = std::move(*saved);
@@ -352,7 +356,7 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
       job.film = std::move(*saved);
     } else {
       state = JobState::Failed;
-      error = "its checkpoint cannot be read back from the server's disk";
+      error = kUnreadableCheckpoint;
     }
   }
   job.state = state;
