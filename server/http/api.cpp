@@ -94,7 +94,21 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
-  server.set_error_handler([](const Request& req, Response& res) {
+  // Every route is registered through `route`, which also keeps its pattern
+  // and method for the error handler's 405s.
+  struct Route {
+    std::regex pattern;
+    std::string method;
+  };
+  auto routes = std::make_shared<std::vector<Route>>();
+  auto route = [&server, routes](const std::string& method, const std::string& pattern,
+                                 httplib::Server::Handler handler) {
+    routes->push_back({std::regex(pattern), method});
+    if (method == "GET") server.Get(pattern, std::move(handler));
+    else if (method == "POST") server.Post(pattern, std::move(handler));
+    else server.Delete(pattern, std::move(handler));
+  };
+  server.set_error_handler([routes](const Request& req, Response& res) {
     if (!res.body.empty()) return;
     if (res.status == 413)
       sendError(res, 413, "too_large",
@@ -102,34 +116,33 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
                     ? "form-encoded bodies are limited to 8 KiB: send files as application/octet-stream or multipart/form-data"
                     : "the request body is larger than the server accepts (--max-upload-mb)");
     else if (res.status == 404) {
-      // A known endpoint asked with another method is a 405 that says which ones it takes.
-      static const std::vector<std::pair<std::regex, const char*>> routes = {
-          {std::regex("/api/v1/(scenes|probes)"), "POST"},
-          {std::regex("/api/v1/(scenes|probes)/[^/]+(/data|/files/[^/]+)?"), "GET"},
-          {std::regex("/api/v1/jobs"), "GET, POST"},
-          {std::regex("/api/v1/jobs/[^/]+"), "GET, DELETE"},
-          {std::regex("/api/v1/jobs/[^/]+/(image\\.png|image\\.exr|events)"), "GET"},
-          {std::regex("/api/v1/workers|/healthz|/metrics"), "GET"}};
-      for (const auto& [pattern, allowed] : routes)
-        if (std::regex_match(req.path, pattern)) {
-          res.set_header("Allow", allowed);
-          sendError(res, 405, "method_not_allowed", req.method + " " + req.path + ": allowed are " + allowed);
-          return;
-        }
-      sendError(res, 404, "not_found", "no such endpoint: " + req.method + " " + req.path);
+      // A path a route matches, asked with another method, is a 405 naming the methods it takes.
+      std::string allowed;
+      for (const char* method : {"GET", "POST", "DELETE"})
+        for (const Route& r : *routes)
+          if (r.method == method && std::regex_match(req.path, r.pattern)) {
+            allowed += (allowed.empty() ? "" : ", ") + std::string(method);
+            break;
+          }
+      if (!allowed.empty()) {
+        res.set_header("Allow", allowed);
+        sendError(res, 405, "method_not_allowed", req.method + " " + req.path + ": allowed are " + allowed);
+      } else {
+        sendError(res, 404, "not_found", "no such endpoint: " + req.method + " " + req.path);
+      }
     }
     else sendError(res, res.status, "error", "HTTP error " + std::to_string(res.status));
   });
 
-  server.Get("/healthz", [](const Request&, Response& res) { res.set_content("ok\n", "text/plain"); });
+  route("GET", "/healthz", [](const Request&, Response& res) { res.set_content("ok\n", "text/plain"); });
 
-  server.Get("/metrics", guarded([&scheduler, &queue](const Request&, Response& res) {
+  route("GET", "/metrics", guarded([&scheduler, &queue](const Request&, Response& res) {
     res.set_content(prometheusMetrics(scheduler.metrics(), queue.workers(), queue.name()) + queue.metricsText(),
                     "text/plain; version=0.0.4");
   }));
 
   // ---- Assets
-  server.Post("/api/v1/scenes", guarded([&assets](const Request& req, Response& res) {
+  route("POST", "/api/v1/scenes", guarded([&assets](const Request& req, Response& res) {
     std::vector<UploadedFile> files;
     if (req.is_multipart_form_data()) {
       for (const auto& [field, part] : req.files) {
@@ -144,7 +157,7 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     res.set_header("Location", "/api/v1/scenes/" + info.id);
     sendJson(res, 201, info.toJson());
   }));
-  server.Post("/api/v1/probes", guarded([&assets](const Request& req, Response& res) {
+  route("POST", "/api/v1/probes", guarded([&assets](const Request& req, Response& res) {
     std::string body = req.body;
     if (req.is_multipart_form_data()) {
       body.clear();
@@ -155,34 +168,34 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     res.set_header("Location", "/api/v1/probes/" + info.id);
     sendJson(res, 201, info.toJson());
   }));
-  server.Get(R"(/api/v1/scenes/([^/]+))", guarded([&assets](const Request& req, Response& res) {
+  route("GET", R"(/api/v1/scenes/([^/]+))", guarded([&assets](const Request& req, Response& res) {
     auto info = assets.scene(req.matches[1]);
     if (!info) throw notFound("scene '" + std::string(req.matches[1]) + "' does not exist");
     sendJson(res, 200, info->toJson());
   }));
-  server.Get(R"(/api/v1/probes/([^/]+))", guarded([&assets](const Request& req, Response& res) {
+  route("GET", R"(/api/v1/probes/([^/]+))", guarded([&assets](const Request& req, Response& res) {
     auto info = assets.probe(req.matches[1]);
     if (!info) throw notFound("probe '" + std::string(req.matches[1]) + "' does not exist");
     sendJson(res, 200, info->toJson());
   }));
-  server.Get(R"(/api/v1/scenes/([^/]+)/data)", guarded([&assets](const Request& req, Response& res) {
+  route("GET", R"(/api/v1/scenes/([^/]+)/data)", guarded([&assets](const Request& req, Response& res) {
     auto bytes = assets.sceneBytes(req.matches[1]);
     if (!bytes) throw notFound("scene '" + std::string(req.matches[1]) + "' does not exist");
     res.set_content(*bytes, bytes->compare(0, 4, "glTF") == 0 ? "model/gltf-binary" : "model/gltf+json");
   }));
-  server.Get(R"(/api/v1/scenes/([^/]+)/files/([^/]+))", guarded([&assets](const Request& req, Response& res) {
+  route("GET", R"(/api/v1/scenes/([^/]+)/files/([^/]+))", guarded([&assets](const Request& req, Response& res) {
     auto bytes = assets.sceneFile(req.matches[1], req.matches[2]);
     if (!bytes) throw notFound("scene '" + std::string(req.matches[1]) + "' has no file '" + std::string(req.matches[2]) + "'");
     res.set_content(*bytes, "application/octet-stream");
   }));
-  server.Get(R"(/api/v1/probes/([^/]+)/data)", guarded([&assets](const Request& req, Response& res) {
+  route("GET", R"(/api/v1/probes/([^/]+)/data)", guarded([&assets](const Request& req, Response& res) {
     auto bytes = assets.probeBytes(req.matches[1]);
     if (!bytes) throw notFound("probe '" + std::string(req.matches[1]) + "' does not exist");
     res.set_content(*bytes, "application/octet-stream");
   }));
 
   // ---- Jobs
-  server.Post("/api/v1/jobs", guarded([&assets, &scheduler, &limits, options](const Request& req, Response& res) {
+  route("POST", "/api/v1/jobs", guarded([&assets, &scheduler, &limits, options](const Request& req, Response& res) {
     if (req.body.size() > options.maxJsonBytes)
       throw tooLarge("the job description is larger than " + std::to_string(options.maxJsonBytes) + " bytes");
     json body;
@@ -196,20 +209,20 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     res.set_header("Location", "/api/v1/jobs/" + id);
     sendJson(res, 201, *scheduler.status(id));
   }));
-  server.Get("/api/v1/jobs", guarded([&scheduler](const Request&, Response& res) {
+  route("GET", "/api/v1/jobs", guarded([&scheduler](const Request&, Response& res) {
     sendJson(res, 200, {{"jobs", scheduler.list()}});
   }));
-  server.Get(R"(/api/v1/jobs/([^/]+))", guarded([&scheduler](const Request& req, Response& res) {
+  route("GET", R"(/api/v1/jobs/([^/]+))", guarded([&scheduler](const Request& req, Response& res) {
     auto status = scheduler.status(req.matches[1]);
     if (!status) throw notFound("job '" + std::string(req.matches[1]) + "' does not exist");
     sendJson(res, 200, *status);
   }));
-  server.Delete(R"(/api/v1/jobs/([^/]+))", guarded([&scheduler](const Request& req, Response& res) {
+  route("DELETE", R"(/api/v1/jobs/([^/]+))", guarded([&scheduler](const Request& req, Response& res) {
     const std::string id = req.matches[1];
     if (!scheduler.cancel(id)) throw notFound("job '" + id + "' does not exist");
     sendJson(res, 200, *scheduler.status(id));
   }));
-  server.Get(R"(/api/v1/jobs/([^/]+)/image\.png)", guarded([&scheduler](const Request& req, Response& res) {
+  route("GET", R"(/api/v1/jobs/([^/]+)/image\.png)", guarded([&scheduler](const Request& req, Response& res) {
     float exposure = 0.0f;
     if (req.has_param("exposure")) {
       const std::string v = req.get_param_value("exposure");
@@ -223,16 +236,16 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     res.set_header("Cache-Control", "no-store");
     res.set_content(std::string(png->begin(), png->end()), "image/png");
   }));
-  server.Get(R"(/api/v1/jobs/([^/]+)/image\.exr)", guarded([&scheduler](const Request& req, Response& res) {
+  route("GET", R"(/api/v1/jobs/([^/]+)/image\.exr)", guarded([&scheduler](const Request& req, Response& res) {
     auto exr = scheduler.imageExr(req.matches[1]);
     if (!exr) throw notFound("job '" + std::string(req.matches[1]) + "' does not exist");
     res.set_header("Cache-Control", "no-store");
     res.set_content(*exr, "image/x-exr");
   }));
   auto openStreams = std::make_shared<std::atomic<int>>(0);
-  server.Get(R"(/api/v1/jobs/([^/]+)/events)", guarded([&scheduler, &stopping, openStreams,
-                                                          maxStreams = options.maxEventStreams](const Request& req,
-                                                                                                Response& res) {
+  const int maxStreams = options.maxEventStreams;
+  route("GET", R"(/api/v1/jobs/([^/]+)/events)", guarded([&scheduler, &stopping, openStreams, maxStreams](
+                                                             const Request& req, Response& res) {
     const std::string id = req.matches[1];
     if (!scheduler.status(id)) throw notFound("job '" + id + "' does not exist");
     if (openStreams->fetch_add(1) >= maxStreams) {
@@ -262,7 +275,7 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     }, [openStreams](bool) { openStreams->fetch_sub(1); });  // however the stream ended
   }));
 
-  server.Get("/api/v1/workers", guarded([&queue](const Request&, Response& res) {
+  route("GET", "/api/v1/workers", guarded([&queue](const Request&, Response& res) {
     json list = json::array();
     for (const WorkerInfo& w : queue.workers())
       list.push_back({{"id", w.id}, {"host", w.host}, {"pid", w.pid}, {"threads", w.threads}, {"alive", w.alive},
@@ -273,7 +286,7 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
 
   // ---- The page
   const std::string webDir = options.webDir;
-  server.Get(R"(/([A-Za-z0-9_.-]*))", [webDir](const Request& req, Response& res) {
+  route("GET", R"(/([A-Za-z0-9_.-]*))", [webDir](const Request& req, Response& res) {
     std::string name = req.matches[1];
     if (name.empty()) name = "index.html";
     std::string bytes;

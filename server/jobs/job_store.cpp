@@ -50,7 +50,6 @@ class CheckpointReader {
     return ok_;
   }
   bool takeCount(uint64_t& n) { return ok_ = ok_ && bool(in_.read(reinterpret_cast<char*>(&n), 8)); }
-  bool ok() const { return ok_; }
 
  private:
   std::ifstream in_;

@@ -104,10 +104,7 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     message = workerErrorLine(message);
     // The validator names its temporary path; the client knows the file by its own name.
-    for (size_t at; (at = message.find(path)) != std::string::npos;) message.replace(at, path.size(), displayName);
-    // Nor does the client need the server's folders: paths are shown relative to the upload.
-    const std::string folder = path.substr(0, path.rfind('/') + 1);
-    for (size_t at; !folder.empty() && (at = message.find(folder)) != std::string::npos;) message.erase(at, folder.size());
+    message = renamingLocalPath(message, path, displayName);
     if (message.empty()) message = displayName + ": rejected (exit " + std::to_string(WEXITSTATUS(status)) + ")";
     throw unprocessable(message);
   }

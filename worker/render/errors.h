@@ -18,12 +18,11 @@ class InputError : public std::runtime_error {
   // The CLI's contract is one line: libraries' messages (OpenImageIO's,
   // tinygltf's) can hold several.
   static std::string oneLine(std::string text) {
-    while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
-    text.erase(0, text.find_first_not_of("\r\n") == std::string::npos ? text.size() : text.find_first_not_of("\r\n"));
-    for (size_t at; (at = text.find_first_of("\r\n")) != std::string::npos;) {
-      const size_t end = text.find_first_not_of("\r\n", at);
-      text.replace(at, end == std::string::npos ? std::string::npos : end - at, "; ");
-    }
+    const size_t first = text.find_first_not_of("\r\n");
+    if (first == std::string::npos) return "";
+    text = text.substr(first, text.find_last_not_of("\r\n") - first + 1);
+    for (size_t at; (at = text.find_first_of("\r\n")) != std::string::npos;)
+      text.replace(at, text.find_first_not_of("\r\n", at) - at, "; ");  // a run of line breaks: one "; "
     return text;
   }
 
@@ -44,5 +43,17 @@ class ConfigurationError : public InstallationError {
   using InstallationError::InstallationError;
 };
 constexpr int kExitInstallationError = 3;
+
+// An error's text with a file's local path replaced by the name its user
+// knows it by, and any other mention of that file's folder dropped: the
+// server's and workers' folders are not the client's business.
+inline std::string renamingLocalPath(std::string message, const std::string& path, const std::string& name) {
+  for (size_t at; !path.empty() && (at = message.find(path)) != std::string::npos;)
+    message.replace(at, path.size(), name);
+  const std::string folder = path.substr(0, path.rfind('/') + 1);
+  for (size_t at; !folder.empty() && (at = message.find(folder)) != std::string::npos;)
+    message.erase(at, folder.size());
+  return message;
+}
 
 }  // namespace tessera

@@ -64,25 +64,24 @@ AssetCache::AssetCache(AssetCacheOptions options) : options_(std::move(options))
   fs::create_directories(options_.directory);
 }
 
-std::string AssetCache::fetch(const std::string& path) const {
+httplib::Result AssetCache::get(const std::string& path, int connectSeconds, int readSeconds) const {
   httplib::Client client(options_.serverUrl);
-  client.set_connection_timeout(10);
-  client.set_read_timeout(300);
+  client.set_connection_timeout(connectSeconds);
+  client.set_read_timeout(readSeconds);
   httplib::Headers headers;
   if (!options_.token.empty()) headers.emplace("Authorization", "Bearer " + options_.token);
-  auto res = client.Get(path.c_str(), headers);
+  return client.Get(path.c_str(), headers);
+}
+
+std::string AssetCache::fetch(const std::string& path) const {
+  const httplib::Result res = get(path, 10, 300);
   if (!res) throw std::runtime_error("cannot reach the server at " + options_.serverUrl + " for " + path);
   if (res->status != 200) throw std::runtime_error("GET " + path + " answered " + std::to_string(res->status));
   return res->body;
 }
 
 void AssetCache::checkAccess() const {
-  httplib::Client client(options_.serverUrl);
-  client.set_connection_timeout(5);
-  client.set_read_timeout(10);
-  httplib::Headers headers;
-  if (!options_.token.empty()) headers.emplace("Authorization", "Bearer " + options_.token);
-  auto res = client.Get("/api/v1/workers", headers);
+  const httplib::Result res = get("/api/v1/workers", 5, 10);
   if (!res) {
     // The server may come up after its workers: that is not a mistake.
     std::fprintf(stderr, "tessera-worker: the server at %s does not answer yet\n", options_.serverUrl.c_str());

@@ -2,7 +2,10 @@
 // A farm worker's on-disk cache of scenes and probes fetched from the server
 // by content id (GET /api/v1/scenes/{id}, .../files/{name}, /probes/{id}/data),
 // verified against the id, and evicted least-recently-used beyond a size
-// limit. An asset still cached is never downloaded again.
+// limit. An asset still cached is never downloaded again, unless a file of
+// it changed on disk (each process checks an entry once before using it).
+#include <httplib.h>
+
 #include <cstdint>
 #include <mutex>
 #include <set>
@@ -33,6 +36,8 @@ class AssetCache {
   void checkAccess() const;
 
  private:
+  // GET path on the server, with the token if there is one.
+  httplib::Result get(const std::string& path, int connectSeconds, int readSeconds) const;
   std::string fetch(const std::string& path) const;
   void evict(const std::string& keep);
 

@@ -37,13 +37,9 @@ void TaskRunner::loadAsset(const proto::AssetRef& ref, const std::function<void(
   } catch (const InputError& e) {
     // The job's error reaches its client: it names the asset as they
     // uploaded it, not the folder this worker keeps it in.
-    std::string message = e.what();
     const std::string name = std::string(ref.kind() == proto::AssetRef::PROBE ? "probe " : "scene ") + ref.id() +
                              " (" + ref.file_name() + ")";
-    for (size_t at; (at = message.find(path)) != std::string::npos;) message.replace(at, path.size(), name);
-    const std::string folder = path.substr(0, path.rfind('/') + 1);
-    for (size_t at; !folder.empty() && (at = message.find(folder)) != std::string::npos;) message.erase(at, folder.size());
-    throw InputError("", message);
+    throw InputError("", renamingLocalPath(e.what(), path, name));
   }
 }
 
