@@ -46,6 +46,7 @@ struct Job {
   // (filmOnDisk) and reloaded for an image request. Scheduler::filmLocked.
   Film film;
   bool filmOnDisk = false;
+  uint64_t checkpointTicket = 0;  // the store's write of the latest checkpoint (0: on disk at start)
   uint64_t nonFiniteSamples = 0;
   // Passes already added to the film, per tile: results are added to a tile
   // strictly in pass order, so the sums are the same bits however they arrive.

@@ -72,12 +72,15 @@ JobStore::~JobStore() {
   writer_.join();  // drains the queue first
 }
 
-void JobStore::enqueue(std::function<void()> write) {
+uint64_t JobStore::enqueue(std::function<void()> write) {
+  uint64_t ticket;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     queue_.push_back(std::move(write));
+    ticket = ++enqueued_;
   }
   wake_.notify_one();
+  return ticket;
 }
 
 void JobStore::writerLoop() {
@@ -96,13 +99,19 @@ void JobStore::writerLoop() {
     }
     lock.lock();
     busy_ = false;
-    if (queue_.empty()) drained_.notify_all();
+    ++written_;
+    drained_.notify_all();
   }
 }
 
 void JobStore::flush() {
   std::unique_lock<std::mutex> lock(mutex_);
   drained_.wait(lock, [this] { return queue_.empty() && !busy_; });
+}
+
+void JobStore::waitFor(uint64_t ticket) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  drained_.wait(lock, [this, ticket] { return written_ >= ticket; });
 }
 
 void JobStore::saveSpec(const Job& job) {
@@ -120,7 +129,7 @@ void JobStore::saveState(const Job& job) {
   enqueue([path, text = j.dump(1)] { writeFileAtomic(path, text); });
 }
 
-void JobStore::saveCheckpoint(const Job& job) {
+uint64_t JobStore::saveCheckpoint(const Job& job) {
   std::string out(kMagic, 8);
   append(out, job.film.sums());
   append(out, job.film.sumSquares());
@@ -129,11 +138,13 @@ void JobStore::saveCheckpoint(const Job& job) {
   const uint64_t nf = job.film.nonFinite();
   out.append(reinterpret_cast<const char*>(&nf), 8);
   const std::string path = dir(job.id) + "/checkpoint.bin";
-  enqueue([path, bytes = std::move(out), saved = job.samplesSaved, samples = job.samplesDone()] {
-    writeFileAtomic(path, bytes);
-    saved->store(samples);
-  });
+  const uint64_t ticket =
+      enqueue([path, bytes = std::move(out), saved = job.samplesSaved, samples = job.samplesDone()] {
+        writeFileAtomic(path, bytes);
+        saved->store(samples);
+      });
   saveState(job);
+  return ticket;
 }
 
 ExrLayers JobStore::imageLayers(const Job& job, const Film& film) {
@@ -190,14 +201,16 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
   return out;
 }
 
-std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int height) {
-  flush();  // the latest checkpoint may still be queued
-  CheckpointReader checkpoint(dir(jobId) + "/checkpoint.bin");
+std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint) {
+  // Only that write: waiting for the whole queue would also wait for the
+  // final EXR that follows a done job's last checkpoint (seconds, at 4096x4096).
+  waitFor(checkpoint);
+  CheckpointReader reader(dir(jobId) + "/checkpoint.bin");
   std::vector<double> sum, sumSq;
   std::vector<uint32_t> counts;
   uint64_t nonFinite = 0;
-  if (!(checkpoint.take(&sum) && checkpoint.take(&sumSq) && checkpoint.take(&counts) &&
-        checkpoint.take<uint32_t>(nullptr) && checkpoint.takeCount(nonFinite)))
+  if (!(reader.take(&sum) && reader.take(&sumSq) && reader.take(&counts) && reader.take<uint32_t>(nullptr) &&
+        reader.takeCount(nonFinite)))
     return std::nullopt;
   try {
     return Film(width, height, std::move(sum), std::move(sumSq), std::move(counts), nonFinite);

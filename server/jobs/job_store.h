@@ -27,10 +27,14 @@ class JobStore {
   ~JobStore();
   // Waits until every queued write is on disk.
   void flush();
+  // Waits until the write with this ticket (writes are numbered from 1 in
+  // queue order) is on disk; 0 waits for nothing.
+  void waitFor(uint64_t ticket);
 
   void saveSpec(const Job& job);
   void saveState(const Job& job);       // state.json
-  void saveCheckpoint(const Job& job);  // checkpoint.bin, then state.json
+  // checkpoint.bin, then state.json; returns the checkpoint write's ticket (waitFor).
+  uint64_t saveCheckpoint(const Job& job);
   void saveFinalImage(const Job& job);  // image.exr
   // The EXR of the job's current mean, with the same attributes as image.exr.
   static ExrLayers imageLayers(const Job& job) { return imageLayers(job, job.film); }
@@ -48,13 +52,14 @@ class JobStore {
     uint64_t nonFinite = 0;
   };
   std::vector<Stored> loadAll() const;
-  // The film of the job's latest checkpoint (after the writes queued so far
-  // have landed); nothing if there is none or it does not match the size.
-  std::optional<Film> loadFilm(const std::string& jobId, int width, int height);
+  // The film of the job's checkpoint, once the write with ticket `checkpoint`
+  // (saveCheckpoint's) has landed; nothing if there is none or it does not
+  // match the size.
+  std::optional<Film> loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint);
 
  private:
   std::string dir(const std::string& jobId) const { return dataDir_ + "/jobs/" + jobId; }
-  void enqueue(std::function<void()> write);
+  uint64_t enqueue(std::function<void()> write);  // returns the write's ticket
   void writerLoop();
 
   std::string dataDir_;
@@ -62,6 +67,7 @@ class JobStore {
   std::condition_variable wake_, drained_;
   std::deque<std::function<void()>> queue_;
   bool busy_ = false, stopping_ = false;
+  uint64_t enqueued_ = 0, written_ = 0;  // tickets handed out, writes done
   std::thread writer_;
 };
 

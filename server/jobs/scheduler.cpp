@@ -52,7 +52,7 @@ const char* const kUnreadableCheckpoint = "its checkpoint cannot be read back fr
 }  // namespace
 
 std::optional<Film> Scheduler::loadFilmLocked(Job& job) {
-  std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height);
+  std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height, job.checkpointTicket);
   if (!film) std::fprintf(stderr, "tessera-server: the checkpoint of %s cannot be read back\n", job.id.c_str());
   return film;
 }
@@ -328,7 +328,7 @@ void Scheduler::onResult(const proto::TaskResult& result) {
 
 void Scheduler::passCompletedLocked(Job& job) {
   try {
-    store_.saveCheckpoint(job);
+    job.checkpointTicket = store_.saveCheckpoint(job);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tessera-server: checkpoint of %s failed: %s\n", job.id.c_str(), e.what());
   }
@@ -375,7 +375,7 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
     // failed one may hold tiles of an unfinished pass, which its checkpoint
     // keeps (a done one's last checkpoint is its last pass already).
     if (job.film.width() > 0) {
-      if (state != JobState::Done) store_.saveCheckpoint(job);
+      if (state != JobState::Done) job.checkpointTicket = store_.saveCheckpoint(job);
       job.film = Film();
       job.filmOnDisk = true;
     }

@@ -171,7 +171,7 @@ class Converter {
  private:
   void warn(const std::string& w) { builder_.warn(w); }
 
-  // Each triangle costs some 150 bytes in the scene and Embree's BVH: a small
+  // Each triangle costs some 160 bytes in the scene and Embree's BVH: a small
   // file that instances a big mesh many times could ask for terabytes, so the
   // count (from the accessors' declared sizes, before any data is read) is
   // checked first.
