@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include "render/image_write.h"
 #include "storage/files.h"
@@ -22,19 +23,38 @@ void append(std::string& out, const std::vector<T>& v) {
   out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
 }
 
+// A checkpoint kept in memory, read like the file it failed to become.
+class BytesBuffer : public std::streambuf {
+ public:
+  explicit BytesBuffer(const std::string& bytes) {
+    char* base = const_cast<char*>(bytes.data());  // get area only: never written through
+    setg(base, base, base + bytes.size());
+  }
+
+ protected:
+  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
+    const off_type at = dir == std::ios_base::beg ? off : (dir == std::ios_base::cur ? gptr() : egptr()) - eback() + off;
+    if (at < 0 || at > egptr() - eback()) return pos_type(off_type(-1));
+    setg(eback(), eback() + at, egptr());
+    return pos_type(at);
+  }
+  pos_type seekpos(pos_type at, std::ios_base::openmode which) override {
+    return seekoff(off_type(at), std::ios_base::beg, which);
+  }
+};
+
 // checkpoint.bin: the magic, then sums, squares, counts and tile passes, each
 // a uint64 count and the elements, then the non-finite count. Read in place
 // (a film is 52 bytes a pixel: gigabytes for a large image), so that the
 // parts not wanted are skipped rather than read.
 class CheckpointReader {
  public:
-  explicit CheckpointReader(const std::string& path) : in_(path, std::ios::binary) {
-    char magic[8];
-    ok_ = in_.read(magic, 8) && std::memcmp(magic, kMagic, 8) == 0;
-    in_.seekg(0, std::ios::end);
-    size_ = uint64_t(in_.tellg());
-    in_.seekg(8);
+  explicit CheckpointReader(const std::string& path) {
+    auto file = std::make_unique<std::filebuf>();
+    if (file->open(path, std::ios::in | std::ios::binary)) start(std::move(file));
   }
+  // The bytes must outlive the reader.
+  explicit CheckpointReader(const std::string* bytes) { start(std::make_unique<BytesBuffer>(*bytes)); }
   template <class T>
   bool take(std::vector<T>* v) {  // null: skip it
     uint64_t n = 0;
@@ -52,7 +72,19 @@ class CheckpointReader {
   bool takeCount(uint64_t& n) { return ok_ = ok_ && bool(in_.read(reinterpret_cast<char*>(&n), 8)); }
 
  private:
-  std::ifstream in_;
+  void start(std::unique_ptr<std::streambuf> buffer) {
+    buffer_ = std::move(buffer);
+    in_.rdbuf(buffer_.get());
+    char magic[8];
+    ok_ = in_.read(magic, 8) && std::memcmp(magic, kMagic, 8) == 0;
+    if (!ok_) return;
+    in_.seekg(0, std::ios::end);
+    size_ = uint64_t(in_.tellg());
+    in_.seekg(8);
+  }
+
+  std::unique_ptr<std::streambuf> buffer_;
+  std::istream in_{nullptr};
   uint64_t size_ = 0;
   bool ok_ = false;
 };
@@ -70,6 +102,13 @@ JobStore::~JobStore() {
   }
   wake_.notify_all();
   writer_.join();  // drains the queue first
+  for (const auto& [path, bytes] : unwritten_) {
+    try {
+      writeFileAtomic(path, *bytes);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tessera-server: %s: the passes since the last checkpoint on disk are lost\n", e.what());
+    }
+  }
 }
 
 uint64_t JobStore::enqueue(std::function<void()> write) {
@@ -138,11 +177,21 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
   const uint64_t nf = job.film.nonFinite();
   out.append(reinterpret_cast<const char*>(&nf), 8);
   const std::string path = dir(job.id) + "/checkpoint.bin";
-  const uint64_t ticket =
-      enqueue([path, bytes = std::move(out), saved = job.samplesSaved, samples = job.samplesDone()] {
-        writeFileAtomic(path, bytes);
-        saved->store(samples);
-      });
+  auto bytes = std::make_shared<const std::string>(std::move(out));
+  const uint64_t ticket = enqueue([this, path, bytes, saved = job.samplesSaved, samples = job.samplesDone()] {
+    try {
+      writeFileAtomic(path, *bytes);
+    } catch (const std::exception& e) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        unwritten_[path] = bytes;
+      }
+      throw std::runtime_error(std::string(e.what()) + " (the checkpoint stays in memory until a write lands)");
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    unwritten_.erase(path);
+    saved->store(samples);
+  });
   saveState(job);
   return ticket;
 }
@@ -159,8 +208,14 @@ void JobStore::saveFinalImage(const Job& job) {
   ExrLayers layers = imageLayers(job);
   const std::string tmp = dir(job.id) + "/image.tmp.exr", final = finalImagePath(job.id);
   enqueue([tmp, final, layers = std::move(layers)] {
-    writeExr(tmp, layers);
-    fs::rename(tmp, final);
+    try {
+      writeExr(tmp, layers);
+      fs::rename(tmp, final);
+    } catch (...) {
+      std::error_code ignored;
+      fs::remove(tmp, ignored);  // a full disk needs its space back
+      throw;
+    }
   });
 }
 
@@ -205,7 +260,14 @@ std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int 
   // Only that write: waiting for the whole queue would also wait for the
   // final EXR that follows a done job's last checkpoint (seconds, at 4096x4096).
   waitFor(checkpoint);
-  CheckpointReader reader(dir(jobId) + "/checkpoint.bin");
+  const std::string path = dir(jobId) + "/checkpoint.bin";
+  std::shared_ptr<const std::string> kept;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = unwritten_.find(path);
+    if (it != unwritten_.end()) kept = it->second;
+  }
+  CheckpointReader reader = kept ? CheckpointReader(kept.get()) : CheckpointReader(path);
   std::vector<double> sum, sumSq;
   std::vector<uint32_t> counts;
   uint64_t nonFinite = 0;

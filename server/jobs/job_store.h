@@ -8,9 +8,17 @@
 // others take a snapshot of the job and leave the writing (a fsync of a film
 // is tens of milliseconds) to one background thread, in order, so the
 // scheduler keeps handing out work meanwhile.
+//
+// A checkpoint that cannot be written (a full disk, say) stays in memory,
+// and loadFilm reads it there, until a later write of the same job's
+// checkpoint lands: the scheduler drops an ended job's film once it has
+// handed it over, so the failed write would otherwise lose it. The store
+// tries once more at shutdown.
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -53,8 +61,8 @@ class JobStore {
   };
   std::vector<Stored> loadAll() const;
   // The film of the job's checkpoint, once the write with ticket `checkpoint`
-  // (saveCheckpoint's) has landed; nothing if there is none or it does not
-  // match the size.
+  // (saveCheckpoint's) has been tried (its bytes kept in memory if it
+  // failed); nothing if there is none or it does not match the size.
   std::optional<Film> loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint);
 
  private:
@@ -66,6 +74,7 @@ class JobStore {
   std::mutex mutex_;
   std::condition_variable wake_, drained_;
   std::deque<std::function<void()>> queue_;
+  std::map<std::string, std::shared_ptr<const std::string>> unwritten_;  // checkpoint path -> bytes
   bool busy_ = false, stopping_ = false;
   uint64_t enqueued_ = 0, written_ = 0;  // tickets handed out, writes done
   std::thread writer_;

@@ -1,29 +1,48 @@
 #include "files.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+
 #include <filesystem>
-#include <fstream>
 #include <stdexcept>
 
 namespace tessera {
 
+namespace {
+// Closes the descriptor and removes the half-written temporary file, so that
+// a failed write (a full disk, typically) does not leave it there to fill
+// the disk further.
+[[noreturn]] void abandon(int fd, const std::string& tmp, const std::string& what) {
+  const int error = errno;  // before close and unlink can change it
+  if (fd >= 0) ::close(fd);
+  ::unlink(tmp.c_str());
+  throw std::runtime_error(what + " " + tmp + ": " + std::strerror(error));
+}
+}  // namespace
+
 void writeFileAtomic(const std::string& path, const std::string& bytes) {
   const std::string tmp = path + ".tmp." + std::to_string(getpid());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write " + tmp);
+  if (fd < 0) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
   size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (w <= 0) {
-      ::close(fd);
-      throw std::runtime_error("cannot write " + tmp);
-    }
+    if (w < 0 && errno == EINTR) continue;
+    if (w == 0) errno = ENOSPC;  // write(2) made no progress without saying why
+    if (w <= 0) abandon(fd, tmp, "cannot write");
     done += size_t(w);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) throw std::runtime_error("cannot sync " + tmp);
-  if (::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp + " to " + path);
+  if (::fsync(fd) != 0) abandon(fd, tmp, "cannot sync");
+  if (::close(fd) != 0) abandon(-1, tmp, "cannot sync");
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int error = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(error));
+  }
   const std::string dir = std::filesystem::path(path).parent_path().string();
   const int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {
@@ -33,9 +52,31 @@ void writeFileAtomic(const std::string& path, const std::string& bytes) {
 }
 
 bool readFile(const std::string& path, std::string& bytes) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  // Only a file read to its end counts: a folder in its place, or a read
+  // error half way, is no file rather than an empty or a short one. Pipes
+  // count (a token file may be `<(...)` or /dev/stdin).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct stat st;
+  if (::fstat(fd, &st) != 0 || S_ISDIR(st.st_mode)) {
+    ::close(fd);
+    return false;
+  }
+  std::string out;
+  if (S_ISREG(st.st_mode)) out.reserve(size_t(st.st_size));
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      ::close(fd);
+      return false;
+    }
+    if (n == 0) break;
+    out.append(buffer, size_t(n));
+  }
+  ::close(fd);
+  bytes = std::move(out);
   return true;
 }
 

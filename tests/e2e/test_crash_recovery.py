@@ -118,3 +118,28 @@ def test_server_restart_keeps_canceled_and_queued_jobs(start_server):
     assert c.wait_job(queued)["state"] == "done"
     t.assert_same_bits(c.rgb(queued), t.reference_for(small, "cornell.glb"), "job queued before the crash")
     assert c.job(canceled)["state"] == "canceled" and c.job(canceled)["samples_done"] == 0
+
+
+def test_checkpoints_the_disk_refuses_lose_nothing(start_server):
+    """A full disk (here: folders where checkpoint.bin and image.exr go, which
+    rename(2) cannot replace, not even as root) loses no accepted sample: the
+    job finishes, says nothing was saved, and its image, made from the film
+    that the server dropped from the scheduler once it ended, has every bit."""
+    first = start_server(workers=0)
+    c = first.client
+    spec = dict(scene=c.scene_id(), **t.LONG)
+    job = c.submit(spec)["id"]
+    first.stop()
+    job_dir = os.path.join(first.data_dir, "jobs", job)
+    for name in ("checkpoint.bin", "image.exr"):
+        os.makedirs(os.path.join(job_dir, name, "in-the-way"))
+
+    second = start_server(workers=1, data_dir=first.data_dir)
+    c = second.client
+    st = c.wait_job(job, timeout=180)
+    assert st["state"] == "done" and st["samples_done"] == 128, st
+    assert st["samples_saved"] == 0, "no checkpoint landed, and the status must say so: %s" % st
+    t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "job whose checkpoints failed vs offline")
+    assert "stays in memory" in second.log()
+    # No half-written temporary files are left to fill the disk further.
+    assert sorted(os.listdir(job_dir)) == ["checkpoint.bin", "image.exr", "spec.json", "state.json"]
