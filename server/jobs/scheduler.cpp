@@ -116,7 +116,16 @@ void Scheduler::restore() {
         job->samplesSaved->store(job->samplesDone());
       }
       job->elapsedBefore = s.state.value("elapsed_s", 0.0);
-      const std::string state = s.state.value("state", "queued");
+      std::string state = s.state.value("state", "queued");
+      if (state == "done" && job->passesComplete < job->passes.size()) {
+        // state.json landed but the checkpoint it followed did not (a full
+        // disk): the passes missing from disk are rendered again, to the same bits.
+        std::fprintf(stderr,
+                     "tessera-server: job %s ended, but its checkpoint on disk holds %u of its %zu passes: "
+                     "rendering the rest again\n",
+                     s.id.c_str(), job->passesComplete, job->passes.size());
+        state = "queued";
+      }
       if (state == "done" || state == "failed" || state == "canceled") {
         job->state = state == "done" ? JobState::Done : state == "failed" ? JobState::Failed : JobState::Canceled;
         job->error = s.state.value("error", "");

@@ -1,6 +1,7 @@
 """CONTRACT "Guarantees": worker crashes and server restarts (SIGKILL) change
 no bit of a job's final EXR, and nothing accepted is lost."""
 import os
+import shutil
 import signal
 import time
 
@@ -120,26 +121,60 @@ def test_server_restart_keeps_canceled_and_queued_jobs(start_server):
     assert c.job(canceled)["state"] == "canceled" and c.job(canceled)["samples_done"] == 0
 
 
-def test_checkpoints_the_disk_refuses_lose_nothing(start_server):
-    """A full disk (here: folders where checkpoint.bin and image.exr go, which
-    rename(2) cannot replace, not even as root) loses no accepted sample: the
-    job finishes, says nothing was saved, and its image, made from the film
-    that the server dropped from the scheduler once it ended, has every bit."""
+BLOCKED_FILES = ("checkpoint.bin", "image.exr")
+
+
+def finished_while_the_disk_refuses(start_server):
+    """A job that ran while its checkpoints and final image could not be
+    written (folders where checkpoint.bin and image.exr go, which rename(2)
+    cannot replace, not even as root: a full disk, as far as the server
+    knows). Nothing accepted may be lost: the job finishes, says nothing was
+    saved, and its image, made from the film that the scheduler dropped once
+    the job ended, has every bit."""
     first = start_server(workers=0)
     c = first.client
     spec = dict(scene=c.scene_id(), **t.LONG)
     job = c.submit(spec)["id"]
     first.stop()
     job_dir = os.path.join(first.data_dir, "jobs", job)
-    for name in ("checkpoint.bin", "image.exr"):
+    for name in BLOCKED_FILES:
         os.makedirs(os.path.join(job_dir, name, "in-the-way"))
 
-    second = start_server(workers=1, data_dir=first.data_dir)
-    c = second.client
+    server = start_server(workers=1, data_dir=first.data_dir)
+    c = server.client
     st = c.wait_job(job, timeout=180)
     assert st["state"] == "done" and st["samples_done"] == 128, st
     assert st["samples_saved"] == 0, "no checkpoint landed, and the status must say so: %s" % st
     t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "job whose checkpoints failed vs offline")
-    assert "stays in memory" in second.log()
+    assert "stays in memory" in server.log()
     # No half-written temporary files are left to fill the disk further.
     assert sorted(os.listdir(job_dir)) == ["checkpoint.bin", "image.exr", "spec.json", "state.json"]
+    return server, job, spec, job_dir
+
+
+def make_room(job_dir):
+    for name in BLOCKED_FILES:
+        shutil.rmtree(os.path.join(job_dir, name))
+
+
+def test_checkpoints_the_disk_refuses_land_when_it_has_room_again(start_server):
+    server, job, spec, job_dir = finished_while_the_disk_refuses(start_server)
+    make_room(job_dir)
+    server.stop()  # the checkpoint kept in memory is written as the server stops
+    again = start_server(workers=0, data_dir=server.data_dir)
+    st = again.client.job(job)
+    assert st["state"] == "done" and st["samples_done"] == 128 and st["samples_saved"] == 128, st
+    assert not os.path.exists(os.path.join(job_dir, "image.exr"))  # so the image comes from the checkpoint
+    t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "checkpoint written at stop")
+
+
+def test_a_job_that_ended_without_its_checkpoint_renders_the_rest_again(start_server):
+    server, job, spec, job_dir = finished_while_the_disk_refuses(start_server)
+    server.kill()  # the film in memory is gone; state.json says done
+    server.reap_workers()
+    make_room(job_dir)
+    again = start_server(workers=1, data_dir=server.data_dir)
+    st = again.client.wait_job(job, timeout=180)
+    assert st["state"] == "done" and st["samples_done"] == 128 and st["samples_saved"] == 128, st
+    assert "rendering the rest again" in again.log()
+    t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "job rendered again")
