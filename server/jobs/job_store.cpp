@@ -1,5 +1,7 @@
 #include "job_store.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -101,14 +103,10 @@ JobStore::~JobStore() {
     stopping_ = true;
   }
   wake_.notify_all();
-  writer_.join();  // drains the queue first
-  for (const auto& [path, bytes] : unwritten_) {
-    try {
-      writeFileAtomic(path, *bytes);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "tessera-server: %s: the passes since the last checkpoint on disk are lost\n", e.what());
-    }
-  }
+  writer_.join();  // drains the queue first, then tries the refused checkpoints once more
+  for (const auto& [path, checkpoint] : unwritten_)
+    std::fprintf(stderr, "tessera-server: %s was never written: the passes since the checkpoint on disk are lost\n",
+                 path.c_str());
 }
 
 uint64_t JobStore::enqueue(std::function<void()> write) {
@@ -125,8 +123,27 @@ uint64_t JobStore::enqueue(std::function<void()> write) {
 void JobStore::writerLoop() {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    wake_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
-    if (queue_.empty()) return;
+    auto ready = [this] { return stopping_ || !queue_.empty(); };
+    if (unwritten_.empty()) wake_.wait(lock, ready);
+    else wake_.wait_until(lock, nextRetry_, ready);
+    const bool stop = stopping_ && queue_.empty();
+    if (!unwritten_.empty() && (stop || std::chrono::steady_clock::now() >= nextRetry_)) {
+      const std::map<std::string, UnwrittenCheckpoint> refused = unwritten_;
+      lock.unlock();
+      for (const auto& [path, checkpoint] : refused) {
+        try {
+          writeCheckpoint(path, checkpoint);
+          std::fprintf(stderr, "tessera-server: %s written after all\n", path.c_str());
+        } catch (const std::exception&) {  // said when first refused
+        }
+      }
+      lock.lock();
+      // Each try may write gigabytes to a disk that is still full: wait longer each time.
+      retryAfter_ = unwritten_.empty() ? kFirstRetry : std::min(2 * retryAfter_, kLongestRetry);
+      nextRetry_ = std::chrono::steady_clock::now() + retryAfter_;
+    }
+    if (stop) return;
+    if (queue_.empty()) continue;
     std::function<void()> write = std::move(queue_.front());
     queue_.pop_front();
     busy_ = true;
@@ -141,6 +158,22 @@ void JobStore::writerLoop() {
     ++written_;
     drained_.notify_all();
   }
+}
+
+void JobStore::writeCheckpoint(const std::string& path, const UnwrittenCheckpoint& checkpoint) {
+  try {
+    writeFileAtomic(path, *checkpoint.bytes);
+  } catch (const std::exception& e) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (unwritten_.empty()) nextRetry_ = std::chrono::steady_clock::now() + retryAfter_;
+      unwritten_[path] = checkpoint;  // the newest: writes of one path are tried in order, in this thread
+    }
+    throw std::runtime_error(std::string(e.what()) + " (the checkpoint stays in memory until a write lands)");
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  unwritten_.erase(path);
+  checkpoint.saved->store(checkpoint.samples);
 }
 
 void JobStore::flush() {
@@ -177,21 +210,9 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
   const uint64_t nf = job.film.nonFinite();
   out.append(reinterpret_cast<const char*>(&nf), 8);
   const std::string path = dir(job.id) + "/checkpoint.bin";
-  auto bytes = std::make_shared<const std::string>(std::move(out));
-  const uint64_t ticket = enqueue([this, path, bytes, saved = job.samplesSaved, samples = job.samplesDone()] {
-    try {
-      writeFileAtomic(path, *bytes);
-    } catch (const std::exception& e) {
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        unwritten_[path] = bytes;
-      }
-      throw std::runtime_error(std::string(e.what()) + " (the checkpoint stays in memory until a write lands)");
-    }
-    std::lock_guard<std::mutex> lock(mutex_);
-    unwritten_.erase(path);
-    saved->store(samples);
-  });
+  const UnwrittenCheckpoint checkpoint{std::make_shared<const std::string>(std::move(out)), job.samplesSaved,
+                                       job.samplesDone()};
+  const uint64_t ticket = enqueue([this, path, checkpoint] { writeCheckpoint(path, checkpoint); });
   saveState(job);
   return ticket;
 }
@@ -206,24 +227,10 @@ ExrLayers JobStore::imageLayers(const Job& job, const Film& film) {
 
 void JobStore::saveFinalImage(const Job& job) {
   ExrLayers layers = imageLayers(job);
-  const std::string tmp = dir(job.id) + "/image.tmp.exr", final = finalImagePath(job.id);
-  enqueue([tmp, final, layers = std::move(layers)] {
-    try {
-      writeExr(tmp, layers);
-      fs::rename(tmp, final);
-    } catch (...) {
-      std::error_code ignored;
-      fs::remove(tmp, ignored);  // a full disk needs its space back
-      throw;
-    }
-  });
+  enqueue([path = finalImagePath(job.id), layers = std::move(layers)] { writeFileAtomic(path, encodeExr(layers)); });
 }
 
 std::string JobStore::finalImagePath(const std::string& jobId) const { return dir(jobId) + "/image.exr"; }
-
-std::string JobStore::scratchPath(const std::string& jobId, const std::string& name) const {
-  return dir(jobId) + "/" + name;
-}
 
 std::vector<JobStore::Stored> JobStore::loadAll() const {
   std::vector<Stored> out;
@@ -265,7 +272,7 @@ std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int 
   {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = unwritten_.find(path);
-    if (it != unwritten_.end()) kept = it->second;
+    if (it != unwritten_.end()) kept = it->second.bytes;
   }
   CheckpointReader reader = kept ? CheckpointReader(kept.get()) : CheckpointReader(path);
   std::vector<double> sum, sumSq;

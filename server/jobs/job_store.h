@@ -10,10 +10,12 @@
 // scheduler keeps handing out work meanwhile.
 //
 // A checkpoint that cannot be written (a full disk, say) stays in memory,
-// and loadFilm reads it there, until a later write of the same job's
-// checkpoint lands: the scheduler drops an ended job's film once it has
-// handed it over, so the failed write would otherwise lose it. The store
-// tries once more at shutdown.
+// and loadFilm reads it there, until a write of it lands: the scheduler
+// drops an ended job's film once it has handed it over, so the failed write
+// would otherwise lose it. The writer tries again after 5 s, then at
+// doubling intervals up to 5 minutes, and once more at shutdown.
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -48,7 +50,6 @@ class JobStore {
   static ExrLayers imageLayers(const Job& job) { return imageLayers(job, job.film); }
   static ExrLayers imageLayers(const Job& job, const Film& film);
   std::string finalImagePath(const std::string& jobId) const;
-  std::string scratchPath(const std::string& jobId, const std::string& name) const;
 
   // A job as found on disk at start, without its film: the sums stay on
   // disk until a result or an image request needs them (loadFilm).
@@ -66,15 +67,24 @@ class JobStore {
   std::optional<Film> loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint);
 
  private:
+  struct UnwrittenCheckpoint {
+    std::shared_ptr<const std::string> bytes;
+    std::shared_ptr<std::atomic<uint32_t>> saved;  // the job's samplesSaved, set once it lands
+    uint32_t samples = 0;
+  };
   std::string dir(const std::string& jobId) const { return dataDir_ + "/jobs/" + jobId; }
   uint64_t enqueue(std::function<void()> write);  // returns the write's ticket
   void writerLoop();
+  void writeCheckpoint(const std::string& path, const UnwrittenCheckpoint& checkpoint);  // throws if refused
 
   std::string dataDir_;
   std::mutex mutex_;
   std::condition_variable wake_, drained_;
   std::deque<std::function<void()>> queue_;
-  std::map<std::string, std::shared_ptr<const std::string>> unwritten_;  // checkpoint path -> bytes
+  std::map<std::string, UnwrittenCheckpoint> unwritten_;  // by path: what the disk refused
+  static constexpr std::chrono::seconds kFirstRetry{5}, kLongestRetry{300};
+  std::chrono::seconds retryAfter_ = kFirstRetry;
+  std::chrono::steady_clock::time_point nextRetry_;
   bool busy_ = false, stopping_ = false;
   uint64_t enqueued_ = 0, written_ = 0;  // tickets handed out, writes done
   std::thread writer_;

@@ -482,18 +482,19 @@ std::optional<std::string> Scheduler::imageExr(const std::string& id) {
   std::unique_lock<std::mutex> lock(mutex_);
   auto it = jobs_.find(id);
   if (it == jobs_.end()) return std::nullopt;
-  Job& job = *it->second;
-  std::string bytes;
-  if (job.state == JobState::Done && readFile(store_.finalImagePath(id), bytes)) return bytes;
+  const std::shared_ptr<Job> job = it->second;
+  if (job->state == JobState::Done) {
+    // Read without the lock: a large job's image is hundreds of megabytes.
+    // The file is renamed into place whole, so it is there entirely or not yet.
+    lock.unlock();
+    std::string bytes;
+    if (readFile(store_.finalImagePath(id), bytes)) return bytes;
+    lock.lock();  // not written yet (or the disk refused it): made from the film
+  }
   Film scratch;
-  ExrLayers layers = JobStore::imageLayers(job, filmForImageLocked(job, scratch));
+  ExrLayers layers = JobStore::imageLayers(*job, filmForImageLocked(*job, scratch));
   lock.unlock();
-  static std::atomic<unsigned> counter{0};
-  const std::string tmp = store_.scratchPath(id, "preview-" + std::to_string(counter++) + ".exr");
-  writeExr(tmp, layers);
-  readFile(tmp, bytes);
-  std::filesystem::remove(tmp);
-  return bytes;
+  return encodeExr(layers);
 }
 
 bool Scheduler::events(const std::string& id, size_t from, std::vector<JobEvent>& out, bool& terminal,

@@ -160,7 +160,10 @@ def make_room(job_dir):
 def test_checkpoints_the_disk_refuses_land_when_it_has_room_again(start_server):
     server, job, spec, job_dir = finished_while_the_disk_refuses(start_server)
     make_room(job_dir)
-    server.stop()  # the checkpoint kept in memory is written as the server stops
+    # The store tries again 5 s after the first refusal, then 10 s after that.
+    assert server.client.wait_saved(job, 128, timeout=40)["samples_saved"] == 128
+    assert "written after all" in server.log()
+    server.stop()
     again = start_server(workers=0, data_dir=server.data_dir)
     st = again.client.job(job)
     assert st["state"] == "done" and st["samples_done"] == 128 and st["samples_saved"] == 128, st
@@ -175,6 +178,7 @@ def test_a_job_that_ended_without_its_checkpoint_renders_the_rest_again(start_se
     make_room(job_dir)
     again = start_server(workers=1, data_dir=server.data_dir)
     st = again.client.wait_job(job, timeout=180)
-    assert st["state"] == "done" and st["samples_done"] == 128 and st["samples_saved"] == 128, st
+    assert st["state"] == "done" and st["samples_done"] == 128, st
+    again.client.wait_saved(job, 128)  # written behind the job's end
     assert "rendering the rest again" in again.log()
     t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "job rendered again")

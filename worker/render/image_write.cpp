@@ -3,12 +3,15 @@
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <png.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <stdexcept>
 
@@ -21,9 +24,48 @@ float linearToSrgb(float v) {
 
 float srgbToLinear(float v) { return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f); }
 
-void writeExr(const std::string& path, const ExrLayers& layers) {
+namespace {
+// Every byte written and the file closed without error, or an exception
+// naming the path: a full disk must not leave a short image that looks fine.
+void writeBytes(const std::string& path, const char* data, size_t size, const char* kind) {
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) throw std::runtime_error(path + ": cannot write " + kind + ": " + std::strerror(errno));
+  const bool written = std::fwrite(data, 1, size, f) == size;
+  const int error = errno;
+  if (std::fclose(f) != 0 || !written)
+    throw std::runtime_error(path + ": cannot write " + kind + ": " + std::strerror(written ? errno : error));
+}
+}  // namespace
+
+namespace {
+
+// OpenEXR writes through this into memory. Writing a file directly, it
+// flushes its last bytes when the file object is destroyed and swallows an
+// error there: on a nearly full disk a small image came out truncated with
+// no error. In memory nothing can fail late, and the caller writes the bytes
+// with its own checks.
+class MemoryStream : public Imf::OStream {
+ public:
+  explicit MemoryStream(std::string& out) : Imf::OStream("memory"), out_(out) {}
+  void write(const char c[], int n) override {
+    if (at_ + size_t(n) > out_.size()) out_.resize(at_ + size_t(n));
+    std::copy(c, c + n, out_.begin() + std::ptrdiff_t(at_));
+    at_ += size_t(n);
+  }
+  uint64_t tellp() override { return at_; }
+  void seekp(uint64_t pos) override { at_ = size_t(pos); }
+
+ private:
+  std::string& out_;
+  size_t at_ = 0;
+};
+
+}  // namespace
+
+std::string encodeExr(const ExrLayers& layers) {
   const size_t n = size_t(layers.width) * layers.height;
-  if (layers.rgb.size() != n * 3) throw std::runtime_error(path + ": EXR layer size mismatch");
+  if (layers.rgb.size() != n * 3) throw std::runtime_error("EXR layer size mismatch");
+  std::string bytes;
   try {
     Imf::Header header(layers.width, layers.height);
     header.compression() = Imf::ZIP_COMPRESSION;
@@ -39,12 +81,26 @@ void writeExr(const std::string& path, const ExrLayers& layers) {
     if (!layers.variance.empty())
       for (int c = 0; c < 3; ++c) addChannel(varNames[c], layers.variance.data() + c, 3);
     if (!layers.sampleCount.empty()) addChannel("samples", layers.sampleCount.data(), 1);
-    Imf::OutputFile file(path.c_str(), header);
-    file.setFrameBuffer(fb);
-    file.writePixels(layers.height);
+    MemoryStream stream(bytes);
+    {
+      Imf::OutputFile file(stream, header);
+      file.setFrameBuffer(fb);
+      file.writePixels(layers.height);
+    }  // the line offset table is written here
   } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": cannot write EXR: " + e.what());
+    throw std::runtime_error(std::string("cannot encode EXR: ") + e.what());
   }
+  return bytes;
+}
+
+void writeExr(const std::string& path, const ExrLayers& layers) {
+  std::string bytes;
+  try {
+    bytes = encodeExr(layers);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  writeBytes(path, bytes.data(), bytes.size(), "EXR");
 }
 
 namespace {
@@ -90,10 +146,7 @@ std::vector<unsigned char> encodePng(int width, int height, const std::vector<fl
 
 void writePng(const std::string& path, int width, int height, const std::vector<float>& rgb, float exposure) {
   const std::vector<unsigned char> bytes = encodePng(width, height, rgb, exposure);
-  FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) throw std::runtime_error(path + ": cannot write PNG");
-  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(path + ": cannot write PNG");
+  writeBytes(path, reinterpret_cast<const char*>(bytes.data()), bytes.size(), "PNG");
 }
 
 }  // namespace tessera

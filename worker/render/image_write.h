@@ -17,6 +17,8 @@ struct ExrLayers {
   std::map<std::string, std::string> metadata;  // string attributes, stored as "tessera:<key>"
 };
 
+// The EXR file's bytes (float32, zip).
+std::string encodeExr(const ExrLayers& layers);
 // Both throw std::runtime_error naming the path.
 void writeExr(const std::string& path, const ExrLayers& layers);
 void writePng(const std::string& path, int width, int height, const std::vector<float>& rgb, float exposure);
