@@ -458,23 +458,31 @@ std::vector<nlohmann::json> Scheduler::list() const {
 }
 
 std::optional<std::vector<unsigned char>> Scheduler::previewPng(const std::string& id, float exposure) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::unique_lock<std::mutex> lock(mutex_);
   auto it = jobs_.find(id);
   if (it == jobs_.end()) return std::nullopt;
-  Job& job = *it->second;
-  if (job.previewPass != job.passesComplete) {
-    job.previewPngs.clear();
-    job.previewPass = job.passesComplete;
+  const std::shared_ptr<Job> job = it->second;
+  if (job->previewPass != job->passesComplete) {
+    job->previewPngs.clear();
+    job->previewPass = job->passesComplete;
   }
   char key[32];
   std::snprintf(key, sizeof key, "%.3f", exposure);
-  auto cached = job.previewPngs.find(key);
-  if (cached != job.previewPngs.end()) return cached->second;
-  if (job.previewPngs.size() > 8) job.previewPngs.clear();
+  auto cached = job->previewPngs.find(key);
+  if (cached != job->previewPngs.end()) return cached->second;
   Film scratch;
-  const Film& film = filmForImageLocked(job, scratch);
-  auto png = encodePng(film.width(), film.height(), film.mean(), exposure);
-  job.previewPngs[key] = png;
+  const Film& film = filmForImageLocked(*job, scratch);
+  const int width = film.width(), height = film.height();
+  const std::vector<float> mean = film.mean();
+  const uint32_t pass = job->previewPass;
+  lock.unlock();
+  // Encoding takes seconds at 4096x4096: results, status and events go on meanwhile.
+  std::vector<unsigned char> png = encodePng(width, height, mean, exposure);
+  lock.lock();
+  if (job->previewPass == pass) {
+    if (job->previewPngs.size() > 8) job->previewPngs.clear();
+    job->previewPngs[key] = png;
+  }
   return png;
 }
 
