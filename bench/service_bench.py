@@ -4,7 +4,9 @@
     against `tessera-worker render`, run side by side (alternating);
   - first preview: time from POST /jobs to the first `preview` event;
   - memory: the server's RSS idle, and after jobs ran (it must not grow
-    with passes or requests).
+    with passes or requests);
+  - the lock: how long a status request waits while a large job's PNG
+    preview is being encoded (the encoding must not hold the scheduler).
 
 usage: service_bench.py BUILD_DIR [--quick] [--out DIR]
 """
@@ -15,6 +17,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import urllib.request
 
@@ -83,6 +86,39 @@ class Server:
         self.proc.wait(timeout=30)
 
 
+def status_while_encoding(server, scene_id, size):
+    """A size x size, 1-spp job; then three PNG previews of it, each while
+    another thread polls the job's status. Returns (slowest PNG request,
+    slowest status request made meanwhile), in seconds."""
+    job = request(server.url + "/api/v1/jobs", "POST",
+                  json.dumps({"scene": scene_id, "width": size, "height": size, "spp": 1}).encode(),
+                  {"Content-Type": "application/json"})["id"]
+    status_url = server.url + "/api/v1/jobs/" + job
+    while request(status_url)["state"] not in ("done", "failed", "canceled"):
+        time.sleep(0.1)
+    png_url = status_url + "/image.png?exposure=%g"
+    urllib.request.urlopen(png_url % 0.5, timeout=600).read()  # the film is read back once, not timed
+    slowest_png = slowest_status = 0.0
+    for exposure in (1, 2, 3):  # another exposure each time: not from the preview cache
+        stop, worst = threading.Event(), [0.0]
+
+        def poll():
+            while not stop.is_set():
+                start = time.monotonic()
+                request(status_url)
+                worst[0] = max(worst[0], time.monotonic() - start)
+
+        poller = threading.Thread(target=poll)
+        poller.start()
+        start = time.monotonic()
+        urllib.request.urlopen(png_url % exposure, timeout=600).read()
+        slowest_png = max(slowest_png, time.monotonic() - start)
+        stop.set()
+        poller.join()
+        slowest_status = max(slowest_status, worst[0])
+    return slowest_png, slowest_status
+
+
 def offline(build, scene, probe, w, h, spp, out):
     start = time.monotonic()
     subprocess.run([os.path.join(build, "bin", "tessera-worker"), "render", scene, "--probe", probe, "--width", str(w),
@@ -117,6 +153,9 @@ def main():
                 local.append(offline(build, scene, probe, w, h, spp, os.path.join(out, "service_bench_offline.exr")))
             demo_first, _ = server.job({"scene": sid, "probe": pid, "width": 640, "height": 480, "spp": 16})
             after = rss_mb(server.proc.pid)
+            lock_size = 1024 if args.quick else 3072
+            png_s, status_s = status_while_encoding(server, server.upload(os.path.join(build, "scenes", "cornell.glb"),
+                                                                          "scenes"), lock_size)
         finally:
             server.stop()
     best_service, best_local = min(service), min(local)
@@ -129,14 +168,18 @@ def main():
         ("first preview, 640x480 demo-sized job", "%.3f s" % demo_first),
         ("server RSS idle", "%.1f MB" % idle),
         ("server RSS after %d jobs" % (runs + 1), "%.1f MB" % after),
+        ("%dx%d PNG preview (slowest of 3)" % (lock_size, lock_size), "%.3f s" % png_s),
+        ("slowest status request meanwhile", "%.3f s" % status_s),
     ]
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print("%-*s  %s" % (width, k, v))
     with open(os.path.join(out, "service_bench.csv"), "w") as f:
-        f.write("width,height,spp,offline_s,service_s,ratio,first_preview_s,demo_first_preview_s,rss_idle_mb,rss_after_mb\n")
-        f.write("%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f\n" % (w, h, spp, best_local, best_service, best_service / best_local,
-                                                                   min(previews), demo_first, idle, after))
+        f.write("width,height,spp,offline_s,service_s,ratio,first_preview_s,demo_first_preview_s,rss_idle_mb,rss_after_mb,"
+                "lock_png_size,lock_png_s,lock_status_s\n")
+        f.write("%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.1f,%.1f,%d,%.4f,%.4f\n" % (
+            w, h, spp, best_local, best_service, best_service / best_local, min(previews), demo_first, idle, after,
+            lock_size, png_s, status_s))
 
 
 if __name__ == "__main__":
