@@ -82,6 +82,8 @@ const drop = $("drop");
 drop.addEventListener("dragover", (e) => { e.preventDefault(); drop.classList.add("over"); });
 drop.addEventListener("dragleave", () => drop.classList.remove("over"));
 drop.addEventListener("drop", (e) => { e.preventDefault(); drop.classList.remove("over"); upload(e.dataTransfer.files); });
+// A real button (a label cannot take the keyboard focus) opens the file chooser.
+$("choose-files").addEventListener("click", () => $("files").click());
 
 // ---- Jobs
 function jobSpec(strategy) {
@@ -115,76 +117,109 @@ async function submit(strategies) {
 $("job-form").addEventListener("submit", (e) => { e.preventDefault(); submit([null]); });
 $("compare").addEventListener("click", () => submit(["bsdf", "light", "mis"]));
 
+// The jobs table comes from polling GET /jobs; only the jobs in the viewer
+// have an event stream. A stream per job would hold one of the browser's six
+// connections to the server each: six unfinished jobs and every other
+// request of the page (previews, cancel, the list) would wait.
+const terminal = (job) => ["done", "failed", "canceled"].includes(job.state);
 function track(job) {
-  state.jobs.set(job.id, job);
-  if (!state.curves.has(job.id)) state.curves.set(job.id, []);
+  state.jobs.set(job.id, Object.assign(state.jobs.get(job.id) || {}, job));
   renderRows();
-  // Finished jobs too: the server replays their events, then closes the stream.
-  if (state.streams.has(job.id)) return;
-  const es = new EventSource(withToken(`${api}/jobs/${job.id}/events`));
-  state.streams.set(job.id, es);
+}
+
+function stream(id) {
+  if (state.streams.has(id)) return;
+  // The server replays a job's events from its first, so the curve starts afresh.
+  state.curves.set(id, []);
+  const es = new EventSource(withToken(`${api}/jobs/${id}/events`));
+  state.streams.set(id, es);
+  const job = () => state.jobs.get(id) || {};
   es.addEventListener("progress", (e) => {
     const p = JSON.parse(e.data);
-    state.curves.get(job.id).push({ t: p.elapsed_s, spp: p.samples_per_pixel, err: p.error_estimate });
-    Object.assign(state.jobs.get(job.id), { state: "running", samples_done: p.samples_per_pixel,
-      tiles_done: p.tiles_done, tiles_total: p.tiles_total, elapsed_s: p.elapsed_s });
-    renderRows();
+    state.curves.get(id).push({ t: p.elapsed_s, spp: p.samples_per_pixel, err: p.error_estimate });
+    track({ id, state: "running", samples_done: p.samples_per_pixel, tiles_done: p.tiles_done,
+            tiles_total: p.tiles_total, elapsed_s: p.elapsed_s });
     drawChart();
   });
   es.addEventListener("preview", (e) => {
     const p = JSON.parse(e.data);
-    state.pass.set(job.id, p.pass);
-    if (state.shown.includes(job.id)) refreshPreview(job.id);
+    state.pass.set(id, p.pass);
+    if (state.shown.includes(id)) refreshPreview(id);
   });
   for (const end of ["done", "failed", "canceled"]) {
-    es.addEventListener(end, async (e) => {
-      es.close();
-      state.streams.delete(job.id);
+    es.addEventListener(end, (e) => {
+      closeStream(id);
       const data = JSON.parse(e.data);
-      Object.assign(state.jobs.get(job.id), { state: end, error: data.error || null,
-        elapsed_s: data.elapsed_s !== undefined ? data.elapsed_s : state.jobs.get(job.id).elapsed_s });
-      renderRows();
-      if (state.shown.includes(job.id)) refreshPreview(job.id);
+      track({ id, state: end, error: data.error || null,
+              elapsed_s: data.elapsed_s !== undefined ? data.elapsed_s : job().elapsed_s });
+      if (state.shown.includes(id)) refreshPreview(id);
     });
   }
 }
+function closeStream(id) {
+  const es = state.streams.get(id);
+  if (es) es.close();
+  state.streams.delete(id);
+}
 
+// Rows are made once and then updated in place: a row rebuilt on every
+// event would drop a click in progress and the keyboard focus.
+const rowCells = new Map();  // id -> { tr, name, state, bar, spp, time, actions }
+function rowFor(job) {
+  let row = rowCells.get(job.id);
+  if (row) return row;
+  const tr = document.createElement("tr");
+  tr.dataset.job = job.id;
+  tr.tabIndex = 0;
+  tr.addEventListener("click", () => show([job.id]));
+  tr.addEventListener("keydown", (e) => {
+    if (e.target === tr && (e.key === "Enter" || e.key === " ")) { e.preventDefault(); show([job.id]); }
+  });
+  const cell = () => tr.appendChild(document.createElement("td"));
+  row = { tr, name: cell(), state: cell(), bar: document.createElement("progress"), spp: null, time: null, actions: null };
+  cell().appendChild(row.bar);
+  row.spp = cell();
+  row.time = cell();
+  row.actions = cell();
+  const cancelButton = document.createElement("button");
+  cancelButton.textContent = "cancel";
+  cancelButton.addEventListener("click", (e) => { e.stopPropagation(); cancel(job.id); });
+  row.cancel = cancelButton;
+  rowCells.set(job.id, row);
+  return row;
+}
+function setText(el, text) { if (el.textContent !== text) el.textContent = text; }
 function renderRows() {
-  const rows = $("job-rows");
-  rows.textContent = "";
-  for (const job of Array.from(state.jobs.values()).reverse()) {
-    const tr = document.createElement("tr");
-    tr.dataset.job = job.id;
-    if (state.shown.includes(job.id)) tr.classList.add("selected");
-    const cells = [job.id + " (" + job.strategy + ")", job.state + (job.error ? ": " + job.error : "")];
-    for (const text of cells) { const td = document.createElement("td"); td.textContent = text; tr.appendChild(td); }
-    const bar = document.createElement("progress");
-    bar.max = job.tiles_total || 1;
-    bar.value = job.tiles_done || 0;
-    const td = document.createElement("td"); td.appendChild(bar); tr.appendChild(td);
-    for (const text of [`${job.samples_done || 0}/${job.spp}`, (job.elapsed_s || 0).toFixed(1) + " s"]) {
-      const c = document.createElement("td"); c.textContent = text; tr.appendChild(c);
-    }
-    const actions = document.createElement("td");
-    if (!["done", "failed", "canceled"].includes(job.state)) {
-      const b = document.createElement("button");
-      b.textContent = "cancel";
-      b.addEventListener("click", (e) => { e.stopPropagation(); cancel(job.id); });
-      actions.appendChild(b);
-    }
-    tr.appendChild(actions);
-    tr.addEventListener("click", () => show([job.id]));
-    rows.appendChild(tr);
-  }
+  const body = $("job-rows");
+  const jobs = Array.from(state.jobs.values()).reverse();  // newest first
+  jobs.forEach((job, i) => {
+    const row = rowFor(job);
+    row.tr.classList.toggle("selected", state.shown.includes(job.id));
+    setText(row.name, job.id + " (" + job.strategy + ")");
+    setText(row.state, job.state + (job.error ? ": " + job.error : ""));
+    row.bar.max = job.tiles_total || 1;
+    row.bar.value = job.tiles_done || 0;
+    setText(row.spp, `${job.samples_done || 0}/${job.spp}`);
+    setText(row.time, (job.elapsed_s || 0).toFixed(1) + " s");
+    const wantCancel = !terminal(job);
+    if (wantCancel !== row.cancel.isConnected) wantCancel ? row.actions.appendChild(row.cancel) : row.cancel.remove();
+    if (body.children[i] !== row.tr) body.insertBefore(row.tr, body.children[i] || null);
+  });
 }
 
 async function cancel(id) {
   try { track(await call("DELETE", "/jobs/" + id)); } catch (e) { say("job-status", e.message, true); }
 }
-$("cancel").addEventListener("click", () => state.shown.forEach(cancel));
+$("cancel").addEventListener("click", () => {
+  const running = state.shown.filter((id) => !terminal(state.jobs.get(id) || {}));
+  if (!running.length) say("job-status", state.shown.length ? "nothing to cancel: the job has ended" : "no job in the viewer");
+  running.forEach(cancel);
+});
 
 // ---- Viewer
 function show(ids) {
+  for (const id of state.streams.keys()) if (!ids.includes(id)) closeStream(id);
+  ids.forEach(stream);
   state.shown = ids;
   const box = $("previews");
   box.textContent = "";
@@ -206,6 +241,7 @@ function show(ids) {
 function refreshPreview(id) {
   const img = $("preview-" + id);
   if (!img) return;
+  img.onload = () => sizePreview(img);
   const ev = $("exposure").value;
   const pass = state.pass.get(id) || 0;
   img.src = withToken(`${api}/jobs/${id}/image.png?exposure=${ev}&pass=${pass}`);
@@ -218,6 +254,15 @@ function refreshPreview(id) {
     $("download-png").href = withToken(`${api}/jobs/${id}/image.png?exposure=${ev}`);
     $("download-png").download = id + ".png";
   }
+}
+// Small renders are scaled up so that their longer side is at least 320 px,
+// by the same factor both ways: a 3x200 image stays thin instead of being
+// stretched to 320 px wide and 21000 tall.
+function sizePreview(img) {
+  const w = img.naturalWidth, h = img.naturalHeight;
+  if (!w || !h) return;
+  const scale = Math.max(1, 320 / Math.max(w, h));
+  img.style.width = w * scale + "px";
 }
 $("exposure").addEventListener("input", () => {
   $("exposure-value").textContent = $("exposure").value;
@@ -257,15 +302,22 @@ function drawChart() {
   g.setLineDash([]);
 }
 
-// ---- Start: remember the token, list existing jobs.
+// ---- Start: remember the token; list the jobs now and every second and a
+// half while the page is visible (the table's only source besides the
+// viewer's streams).
 $("token").value = localStorage.getItem("tessera-token") || "";
 $("token").addEventListener("change", () => { localStorage.setItem("tessera-token", token()); loadJobs(); });
+let listFailed = false;
 async function loadJobs() {
   try {
     const { jobs } = await call("GET", "/jobs");
     jobs.forEach(track);
+    if (listFailed) say("job-status", "");
+    listFailed = false;
   } catch (e) {
     say("job-status", "cannot list jobs: " + e.message, true);
+    listFailed = true;
   }
 }
 loadJobs();
+setInterval(() => { if (!document.hidden) loadJobs(); }, 1500);

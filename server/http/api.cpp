@@ -1,6 +1,7 @@
 #include "api.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <regex>
@@ -70,6 +71,25 @@ std::string contentTypeFor(const std::string& path) {
 
 std::string sceneNameFor(const std::string& body) {
   return body.size() >= 4 && body.compare(0, 4, "glTF") == 0 ? "scene.glb" : "scene.gltf";
+}
+
+// Tells this server's event ids from those of an earlier run of it.
+const std::string& serverEpoch() {
+  static const std::string epoch = std::to_string(
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  return epoch;
+}
+
+std::string eventId(size_t index) { return serverEpoch() + "-" + std::to_string(index); }
+
+// The index of the first event to send for a Last-Event-ID header: after the
+// one named, if this server named it, else from the start.
+size_t resumeAfter(const std::string& lastEventId) {
+  const std::string prefix = serverEpoch() + "-";
+  if (lastEventId.size() <= prefix.size() || lastEventId.compare(0, prefix.size(), prefix) != 0) return 0;
+  const std::string index = lastEventId.substr(prefix.size());
+  if (index.size() > 18 || index.find_first_not_of("0123456789") != std::string::npos) return 0;
+  return size_t(std::stoull(index)) + 1;
 }
 
 }  // namespace
@@ -253,7 +273,11 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
       res.set_header("Retry-After", "5");
       throw unavailable(std::to_string(maxStreams) + " event streams are open already; close one, or poll GET /api/v1/jobs/" + id);
     }
-    auto next = std::make_shared<size_t>(0);
+    // Event ids are "<this server's start>-<index>": a browser that lost the
+    // connection sends the last one back as Last-Event-ID and resumes after
+    // it; an id from before a restart (whose server numbered another list)
+    // starts over.
+    auto next = std::make_shared<size_t>(resumeAfter(req.get_header_value("Last-Event-ID")));
     res.set_header("Cache-Control", "no-store");
     res.set_chunked_content_provider("text/event-stream", [&scheduler, &stopping, id, next](size_t, httplib::DataSink& sink) {
       while (!stopping) {
@@ -262,7 +286,7 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
         if (!scheduler.events(id, *next, events, terminal, std::chrono::milliseconds(1000))) return false;
         std::string chunk;
         for (const JobEvent& e : events) {
-          chunk += "id: " + std::to_string((*next)++) + "\nevent: " + e.type + "\ndata: " + e.data.dump() + "\n\n";
+          chunk += "id: " + eventId((*next)++) + "\nevent: " + e.type + "\ndata: " + e.data.dump() + "\n\n";
         }
         if (chunk.empty()) chunk = ": keep-alive\n\n";
         if (!sink.is_writable() || !sink.write(chunk.data(), chunk.size())) return false;

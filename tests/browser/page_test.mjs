@@ -98,3 +98,90 @@ test("the page uploads, renders, streams previews and shows the final image", as
     proc.kill("SIGTERM");
   }
 });
+
+// Found by driving the page by hand: with an event stream per unfinished job,
+// six of them took all of Chromium's connections to the server and every
+// other request of the page waited (previews, cancel, the job list); rows
+// rebuilt on every event dropped clicks and the keyboard focus; a thin image
+// was stretched to 320 px wide. Seven jobs at once must leave it responsive.
+test("seven unfinished jobs leave the page responsive, rows stay put, thin images stay thin", async () => {
+  const { proc, url } = await startServer();
+  const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
+  try {
+    const page = await browser.newPage({ viewport: { width: 1200, height: 1000 } });
+    // Count the page's open event streams.
+    await page.addInitScript(() => {
+      const Native = window.EventSource;
+      window.__streams = [];
+      window.EventSource = function (...args) { const es = new Native(...args); window.__streams.push(es); return es; };
+      window.EventSource.prototype = Native.prototype;
+    });
+    const pageErrors = [];
+    page.on("pageerror", (e) => pageErrors.push(e.message));
+    // Listening before the page loads: Playwright intercepts file choosers
+    // only once asked to, and a chooser opened before that is lost.
+    const chooserOpened = new Promise((resolve) => page.once("filechooser", resolve));
+    await page.goto(url + "/");
+    // From the keyboard: the "choose files" button opens the file chooser.
+    await page.focus("#choose-files");
+    await page.keyboard.press("Enter");
+    const chooser = await Promise.race([chooserOpened, new Promise((_, reject) =>
+      setTimeout(() => reject(new Error("Enter on 'choose files' opened no file chooser")), 5000))]);
+    await chooser.setFiles([join(scenes, "cornell.glb")]);
+    await page.waitForFunction(() => document.getElementById("scene-id").textContent !== "none", null, { timeout: 30000 });
+
+    await page.fill("input[name=width]", "32");
+    await page.fill("input[name=height]", "24");
+    await page.fill("input[name=spp]", "65536");  // the most a job may have: unfinished while the test runs
+    for (let i = 1; i <= 7; ++i) {
+      await page.click("#submit-job");
+      await page.waitForFunction((n) => document.querySelectorAll("#job-rows tr").length === n, i, { timeout: 10000 })
+        .catch(async () => { throw new Error(`job ${i} has no row; the page says: ${await page.textContent("#job-status")}`); });
+    }
+    const open = await page.evaluate(() => window.__streams.filter((es) => es.readyState !== 2).length);
+    assert.ok(open <= 1, `the page holds ${open} event streams open for one job in the viewer`);
+    // The viewer's job (the newest) shows its preview.
+    await page.waitForFunction(() => {
+      const img = document.querySelector(".previews img");
+      return img && img.complete && img.naturalWidth === 32;
+    }, null, { timeout: 15000 });
+
+    // A row is the same element after progress events (the running job's
+    // spp and time change meanwhile), and takes the keyboard.
+    const oldest = await page.evaluate(() => { const rows = document.querySelectorAll("#job-rows tr"); return rows[rows.length - 1].dataset.job; });
+    const running = await page.evaluate(async () => (await (await fetch("/api/v1/jobs")).json()).jobs.find((j) => j.state === "running").id);
+    await page.evaluate((id) => { window.__row = document.querySelector(`#job-rows tr[data-job="${id}"]`); window.__time = window.__row.children[4].textContent; }, running);
+    await page.waitForFunction(() => window.__row.children[4].textContent !== window.__time, null, { timeout: 15000 });
+    assert.ok(await page.evaluate((id) => window.__row.isConnected && document.querySelector(`#job-rows tr[data-job="${id}"]`) === window.__row, running),
+              "the row was rebuilt");
+    await page.focus(`#job-rows tr[data-job="${oldest}"]`);
+    await page.keyboard.press("Enter");
+    await page.waitForFunction((id) => document.getElementById("viewer-job").textContent === id, oldest, { timeout: 5000 });
+
+    // Cancel answers at once, for every job, from the rows.
+    for (let i = 0; i < 7; ++i) {
+      const button = await page.$("#job-rows tr button");
+      if (!button) break;
+      await button.click();
+      await page.waitForFunction((n) => document.querySelectorAll("#job-rows tr button").length < n, 7 - i, { timeout: 5000 });
+    }
+    const states = await page.evaluate(async () => (await (await fetch("/api/v1/jobs")).json()).jobs.map((j) => j.state));
+    assert.deepEqual(states, Array(7).fill("canceled"));
+
+    // A 3x200 render is shown 320 px tall and about 5 px wide, not 320 wide.
+    await page.fill("input[name=width]", "3");
+    await page.fill("input[name=height]", "200");
+    await page.fill("input[name=spp]", "4");
+    await page.click("#submit-job");
+    await page.waitForFunction(() => {
+      const img = document.querySelector(".previews img");
+      return img && img.complete && img.naturalWidth === 3 && img.naturalHeight === 200;
+    }, null, { timeout: 30000 });
+    const box = await (await page.$(".previews img")).boundingBox();
+    assert.ok(box.width < 10 && Math.abs(box.height - 320) < 2, `3x200 image shown ${box.width}x${box.height}`);
+    assert.deepEqual(pageErrors, []);
+  } finally {
+    await browser.close();
+    proc.kill("SIGTERM");
+  }
+});

@@ -259,9 +259,10 @@ def gltf_with_buffer_uri(uri):
 # ---------------------------------------------------------------- SSE
 
 
-def sse_events(client, job_id, timeout=120.0, read_timeout=10.0, token=None, query=""):
-    """Reads GET /jobs/{id}/events until the stream ends; returns [(event, data)]."""
-    h = {}
+def sse_events(client, job_id, timeout=120.0, read_timeout=10.0, token=None, query="", headers=None, with_ids=False):
+    """Reads GET /jobs/{id}/events until the stream ends; returns [(event, data)],
+    or [(event, data, id)] with_ids."""
+    h = dict(headers or {})
     tok = client.token if token is None else token
     if tok:
         h["Authorization"] = "Bearer " + tok
@@ -271,7 +272,7 @@ def sse_events(client, job_id, timeout=120.0, read_timeout=10.0, token=None, que
     with urllib.request.urlopen(req, timeout=read_timeout) as r:
         assert r.status == 200
         assert r.headers.get("Content-Type", "").startswith("text/event-stream")
-        name, data = None, []
+        name, data, event_id = None, [], None
         while True:
             assert time.time() < deadline, "SSE stream still open after %.0f s: %s" % (timeout, events)
             line = r.readline()
@@ -280,12 +281,15 @@ def sse_events(client, job_id, timeout=120.0, read_timeout=10.0, token=None, que
             line = line.decode("utf-8").rstrip("\r\n")
             if line == "":
                 if name is not None or data:
-                    events.append((name or "message", json.loads("\n".join(data)) if data else None))
-                name, data = None, []
+                    event = (name or "message", json.loads("\n".join(data)) if data else None)
+                    events.append(event + (event_id,) if with_ids else event)
+                name, data, event_id = None, [], None
             elif line.startswith(":"):
                 continue
             elif line.startswith("event:"):
                 name = line[6:].strip()
+            elif line.startswith("id:"):
+                event_id = line[3:].strip()
             elif line.startswith("data:"):
                 data.append(line[5:].lstrip(" "))
     return events

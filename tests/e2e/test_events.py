@@ -117,3 +117,25 @@ def test_event_streams_past_the_limit_are_refused_and_the_api_stays_up(start_ser
             break
         assert time.time() < deadline, "closed streams were not released"
         time.sleep(0.2)
+
+
+def test_a_stream_resumes_after_the_last_event_id(start_server):
+    """A browser's EventSource sends the id of the last event it saw when it
+    reconnects: the stream goes on after that event, nothing twice (a page
+    that appended every event again drew its chart back from the start). An
+    id this server did not hand out (another run of it numbered another
+    list) starts over."""
+    s = start_server(workers=1)
+    c = s.client
+    job = c.submit(dict(scene=c.scene_id(), **t.SMALL))["id"]
+    c.wait_job(job)
+    full = t.sse_events(c, job, with_ids=True)
+    assert len(full) >= 3 and full[-1][0] == "done", full
+    ids = [i for _, _, i in full]
+    assert None not in ids and len(set(ids)) == len(ids), ids
+    for cut in (1, len(full) // 2, len(full) - 1):
+        rest = t.sse_events(c, job, with_ids=True, headers={"Last-Event-ID": ids[cut - 1]})
+        assert rest == full[cut:], "after %s: %s" % (ids[cut - 1], rest)
+    epoch = ids[0].rsplit("-", 1)[0]
+    for foreign in ("1-0", "0", "", epoch + "-", epoch + "-x", epoch + "-99999999999999999999999"):
+        assert t.sse_events(c, job, with_ids=True, headers={"Last-Event-ID": foreign}) == full, foreign
