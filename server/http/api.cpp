@@ -135,20 +135,27 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
                 req.get_header_value("Content-Type").rfind("application/x-www-form-urlencoded", 0) == 0
                     ? "form-encoded bodies are limited to 8 KiB: send files as application/octet-stream or multipart/form-data"
                     : "the request body is larger than the server accepts (--max-upload-mb)");
-    else if (res.status == 404) {
-      // A path a route matches, asked with another method, is a 405 naming the methods it takes.
+    else if (res.status == 404 || res.status == 400) {
+      // A path a route matches, asked with another method, is a 405 naming
+      // the methods it takes; also when the library refused the request
+      // first (a POST without a body is a 400 before any route sees it).
       std::string allowed;
+      bool methodAllowed = false;
       for (const char* method : {"GET", "POST", "DELETE"})
         for (const Route& r : *routes)
           if (r.method == method && std::regex_match(req.path, r.pattern)) {
             allowed += (allowed.empty() ? "" : ", ") + std::string(method);
+            methodAllowed = methodAllowed || req.method == method;
             break;
           }
-      if (!allowed.empty()) {
+      if (!allowed.empty() && !methodAllowed) {
         res.set_header("Allow", allowed);
         sendError(res, 405, "method_not_allowed", req.method + " " + req.path + ": allowed are " + allowed);
-      } else {
+      } else if (res.status == 404) {
         sendError(res, 404, "not_found", "no such endpoint: " + req.method + " " + req.path);
+      } else {
+        sendError(res, 400, "bad_request",
+                  "malformed request to " + req.method + " " + req.path + " (a POST needs a body with Content-Length)");
       }
     }
     else sendError(res, res.status, "error", "HTTP error " + std::to_string(res.status));

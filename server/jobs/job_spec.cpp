@@ -1,6 +1,7 @@
 #include "job_spec.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <set>
 
@@ -111,6 +112,28 @@ JobCamera parseCamera(const json& cam) {
   return c;
 }
 
+// The worker's own limits on a probe (worker/render/environment.cpp), known
+// here from the upload's statistics: a job that would only fail on a worker
+// is a 422 now. A probe stored by an older server has no statistics.
+void checkProbeIntensity(const JobSpec& s, const ProbeInfo& probe) {
+  const double k = double(float(s.probeIntensity));
+  char text[200];
+  if (probe.brightestTexel * k > double(std::numeric_limits<float>::max())) {
+    std::snprintf(text, sizeof text, "'probe_intensity' %g times the probe's brightest texel (%g) overflows single precision",
+                  s.probeIntensity, probe.brightestTexel);
+    throw unprocessable(text);
+  }
+  const std::string mapping = s.probeMapping.empty() ? probe.mapping : s.probeMapping;
+  const auto integral = probe.luminanceIntegral.find(mapping);
+  // The worker refuses past 1e32; its float products may round the other way at the very edge.
+  constexpr double kMaxIntegratedLuminance = 1e32 * (1.0 - 1e-5);
+  if (integral != probe.luminanceIntegral.end() && integral->second * k > kMaxIntegratedLuminance) {
+    std::snprintf(text, sizeof text, "'probe_intensity' %g makes the probe's luminance integrate to %g over the sphere, "
+                  "too bright to render in single precision (at most 1e32)", s.probeIntensity, integral->second * k);
+    throw unprocessable(text);
+  }
+}
+
 }  // namespace
 
 json JobSpec::toJson() const {
@@ -170,6 +193,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.probeRotationDeg = real(body, "probe_rotation_deg", 0.0);
   s.probeIntensity = real(body, "probe_intensity", 1.0);
   if (s.probeIntensity < 0) throw unprocessable("'probe_intensity' must be >= 0");
+  if (const auto probe = s.probe.empty() ? std::nullopt : assets.probe(s.probe)) checkProbeIntensity(s, *probe);
   if (const json* cam = field(body, "camera")) s.camera = parseCamera(*cam);
   if (s.probe.empty() && (!mapping.empty() || field(body, "probe_rotation_deg") || field(body, "probe_intensity")))
     throw unprocessable("probe settings given without a 'probe'");

@@ -157,7 +157,10 @@ bool Scheduler::cancel(const std::string& id) {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = jobs_.find(id);
     if (it == jobs_.end()) return false;
-    if (!isTerminal(it->second->state)) finishLocked(*it->second, JobState::Canceled, "");
+    if (!isTerminal(it->second->state)) {
+      finishLocked(*it->second, JobState::Canceled, "");
+      dispatchLocked();  // the workers' slots go to the next job now, not at the next result or submit
+    }
   }
   store_.flush();  // the answer promises the cancel survives a restart
   return true;
@@ -308,6 +311,7 @@ void Scheduler::onResult(const proto::TaskResult& result) {
       ++job.duplicates;
       ++duplicates_;
     }
+    dispatchLocked();  // the worker that rendered it has a free slot
     return;
   }
   job.inFlight.erase(key);

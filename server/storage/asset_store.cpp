@@ -21,7 +21,12 @@ nlohmann::json SceneInfo::toJson() const {
 }
 
 nlohmann::json ProbeInfo::toJson() const {
-  return {{"id", id}, {"file", fileName}, {"width", width}, {"height", height}, {"mapping", mapping}};
+  nlohmann::json j = {{"id", id}, {"file", fileName}, {"width", width}, {"height", height}, {"mapping", mapping}};
+  if (!luminanceIntegral.empty()) {
+    j["brightest_texel"] = brightestTexel;
+    j["luminance_integral"] = luminanceIntegral;
+  }
+  return j;
 }
 
 bool isAssetId(const std::string& id) {
@@ -94,6 +99,8 @@ ProbeInfo probeFromJson(const nlohmann::json& j) {
   p.width = j.at("width");
   p.height = j.at("height");
   p.mapping = j.at("mapping");
+  p.brightestTexel = j.value("brightest_texel", 0.0);
+  p.luminanceIntegral = j.value("luminance_integral", std::map<std::string, double>{});
   return p;
 }
 
@@ -168,6 +175,8 @@ ProbeInfo AssetStore::putProbe(const std::string& bytes) {
     info.width = stats.at("width");
     info.height = stats.at("height");
     info.mapping = stats.at("mapping");
+    info.brightestTexel = stats.value("brightest_texel", 0.0);
+    info.luminanceIntegral = stats.value("luminance_integral", std::map<std::string, double>{});
     writeFileAtomic(tmp + "/meta.json", info.toJson().dump(1));
     std::lock_guard<std::mutex> lock(mutex_);
     publish(tmp, dataDir_ + "/probes/" + id);

@@ -5,6 +5,7 @@
 // it is stored; a bad one stores nothing.
 #include <mutex>
 #include <optional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,9 @@ struct ProbeInfo {
   std::string id, fileName;
   int width = 0, height = 0;
   std::string mapping;
+  // At intensity 1; absent (0, empty) for probes stored by an older server.
+  double brightestTexel = 0.0;
+  std::map<std::string, double> luminanceIntegral;  // by mapping, those its size allows
   nlohmann::json toJson() const;
 };
 

@@ -1,6 +1,7 @@
 """CONTRACT "Guarantees": bad input of any kind gets a clear 4xx and changes
 nothing else: the server stays healthy, stores nothing, and a job rendering
 at the same time finishes with the right bits."""
+import json
 import os
 import random
 import struct
@@ -98,6 +99,11 @@ CASES = [
     ("probe_setting_intensity_past_float", job_with_probe({"probe_intensity": 1e300}), 422, "single precision"),
     ("probe_setting_rotation_past_float", job_with_probe({"probe_rotation_deg": -1e300}), 422, "single precision"),
     ("probe_setting_angular_mapping_of_a_2to1_probe", job_with_probe({"probe_mapping": "angular"}), 422, "square"),
+    # Finite floats that no worker could render with this probe (sky.hdr:
+    # brightest texel 4000, luminance integral 17.8): known at submit from
+    # the upload's statistics, not from a failed job.
+    ("probe_setting_intensity_too_bright", job_with_probe({"probe_intensity": 1e31}), 422, "too bright"),
+    ("probe_setting_intensity_overflows_a_texel", job_with_probe({"probe_intensity": 1e38}), 422, "overflows"),
     ("probe_too_bright_for_float", probe_upload(pfm(2, 1, [3.4e38] * 6)), 422, "too bright"),
 ]
 
@@ -173,8 +179,18 @@ def test_scene_with_a_zero_scale_camera_renders_with_a_warning(client):
 
 def test_a_job_error_names_the_asset_not_the_servers_folders(server, client):
     # Finite in single precision, so the server takes it; times the sky's
-    # texels it overflows, which only the worker finds out.
+    # texels it overflows. The server knows that from the upload's statistics,
+    # except for a probe stored by an older server, without them: then only
+    # the worker finds out.
     probe = client.upload_probe(read_bytes(scene_path("sky.hdr")))["id"]
+    meta_path = os.path.join(server.data_dir, "probes", probe, "meta.json")
+    with open(meta_path) as f:
+        meta = json.load(f)
+    assert meta["brightest_texel"] == 4000.0 and set(meta["luminance_integral"]) == {"latlong"}, meta
+    for key in ("brightest_texel", "luminance_integral"):
+        del meta[key]
+    with open(meta_path, "w") as f:
+        json.dump(meta, f)
     job = client.submit(dict(scene=client.scene_id(), probe=probe, width=16, height=16, spp=1,
                              probe_intensity=3e38))["id"]
     st = client.wait_job(job)

@@ -145,6 +145,31 @@ def test_a_known_endpoint_with_another_method_is_405(client):
         assert r.header("Allow") == allowed, (method, path, r.header("Allow"))
         assert method in err["message"] and allowed in err["message"], err
     assert_error(client.request("GET", "/api/v1/nothing/here"), 404, "not_found")
+    # Without a body too: the HTTP library refuses a body-less POST before
+    # any route sees it, which came back as a bare 400.
+    for method, path, allowed in [("POST", "/api/v1/workers", "GET"), ("POST", "/metrics", "GET"),
+                                  ("POST", "/api/v1/jobs/" + job, "GET, DELETE")]:
+        r = client.request(method, path)
+        assert_error(r, 405, "method_not_allowed")
+        assert r.header("Allow") == allowed, (method, path, r.header("Allow"))
+    err = assert_error(client.request("POST", "/api/v1/jobs"), 400, "bad_request")
+    assert "body" in err["message"], err
+
+
+def test_cancelling_a_job_hands_its_worker_to_the_next_at_once(start_server):
+    """A cancelled job's worker slots go to the job waiting behind it then,
+    not at the next result or submit (none may come: the worker sat idle
+    and the waiting job stayed queued)."""
+    s = start_server(workers=1, extra_args=["--threads-per-worker", "1"])
+    c = s.client
+    scene = c.scene_id()
+    running = c.submit(dict(scene=scene, width=64, height=64, spp=65536, tile=64))["id"]
+    c.wait_samples(running, 1)
+    waiting = c.submit(dict(scene=scene, priority=-1, **t.SMALL))["id"]
+    assert c.job(waiting)["state"] == "queued"
+    assert c.delete("/api/v1/jobs/" + running).status == 200
+    st = c.wait_job(waiting, timeout=20)
+    assert st["state"] == "done", st
 
 
 def test_images_while_running_and_after(client):

@@ -669,6 +669,10 @@ TEST(GltfLoaderHostile, RepairsComeWithAWarning) {
   cases.push_back({t.g.document(t.mesh() + R"(,"nodes":[{"mesh":0,"rotation":[0,0,0,0]}],"scenes":[{"nodes":[0]}])"),
                    "quaternion"});
   cases.push_back({t.g.document(t.mesh(",\"mode\":9") + nodes), "not a glTF mode"});
+  cases.push_back({t.g.document("\"meshes\":[{\"name\":\"tri\",\"primitives\":[{\"attributes\":{\"POSITION\":" +
+                                std::to_string(t.pos) + ",\"COLOR_0\":" + std::to_string(t.nrm) +
+                                "},\"indices\":" + std::to_string(t.idx) + "}]}]" + nodes),
+                   "vertex colours (COLOR_0) are ignored"});
   {
     // A texture on a primitive without TEXCOORD_0 (OneTriangle has none).
     const std::vector<unsigned char> png = encodePng(2, 2, std::vector<float>(12, 0.5f), 0.0f);

@@ -387,6 +387,9 @@ class Converter {
         continue;
       }
       if (!prim.targets.empty()) warn(who + ": morph targets are ignored");
+      for (const auto& [attribute, accessor] : prim.attributes)
+        if (attribute.rfind("COLOR_", 0) == 0)
+          warn(who + ": vertex colours (" + attribute + ") are ignored; the material's base colour is used alone");
       auto pos = prim.attributes.find("POSITION");
       if (pos == prim.attributes.end()) throw InputError(source_, who + " has a primitive without POSITION");
       std::vector<vec3> p = readVec3Accessor(model_, pos->second, source_);

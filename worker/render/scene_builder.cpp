@@ -1,5 +1,6 @@
 #include "scene_builder.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -86,7 +87,11 @@ void SceneBuilder::addSphere(const vec3& centre, float radius, uint32_t material
 void SceneBuilder::addPunctualLight(const PunctualLight& light) { scene_->punctualLights.push_back(light); }
 void SceneBuilder::setCamera(const Camera& camera) { scene_->camera = camera; }
 void SceneBuilder::setEnvironment(Environment environment) { scene_->environment = std::move(environment); }
-void SceneBuilder::warn(const std::string& message) { scene_->warnings.push_back(message); }
+void SceneBuilder::warn(const std::string& message) {
+  // Once each: a mesh instanced by a thousand nodes says so once.
+  std::vector<std::string>& w = scene_->warnings;
+  if (std::find(w.begin(), w.end(), message) == w.end()) w.push_back(message);
+}
 
 std::unique_ptr<Scene> SceneBuilder::build() {
   if (droppedTriangles_ > 0)
