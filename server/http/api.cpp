@@ -312,7 +312,10 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
       list.push_back({{"id", w.id}, {"host", w.host}, {"pid", w.pid}, {"threads", w.threads}, {"alive", w.alive},
                       {"seconds_since_heartbeat", w.secondsSinceHeartbeat}, {"busy_task", w.busyTask},
                       {"tasks_done", w.tasksDone}, {"tasks_held", w.tasksHeld}, {"restarts", w.restarts}});
-    sendJson(res, 200, {{"queue", queue.name()}, {"workers", list}});
+    json answer = {{"queue", queue.name()}, {"workers", list}};
+    // What a farm worker started with only --server joins (tessera-worker asks here).
+    if (!queue.url().empty()) answer["queue_url"] = queue.url();
+    sendJson(res, 200, answer);
   }));
 
   // ---- The page

@@ -330,6 +330,11 @@ std::vector<WorkerInfo> RedisQueue::workers() const {
   return workers_;
 }
 
+std::string RedisQueue::url() const {
+  const redis::Address& a = options_.address;
+  return "redis://" + a.host + ":" + std::to_string(a.port) + (a.db ? "/" + std::to_string(a.db) : "");
+}
+
 std::string RedisQueue::metricsText() const {
   const Stats s = stats();
   std::string o;

@@ -47,6 +47,7 @@ class RedisQueue : public WorkQueue {
   void cancelJob(const std::string& jobId) override;
   std::vector<WorkerInfo> workers() const override;
   std::string name() const override { return "redis"; }
+  std::string url() const override;
   std::string metricsText() const override;
 
   struct Stats {

@@ -49,6 +49,8 @@ class WorkQueue {
   virtual void cancelJob(const std::string& jobId) = 0;
   virtual std::vector<WorkerInfo> workers() const = 0;
   virtual std::string name() const = 0;
+  // Where workers on other hosts join this queue; empty if they cannot.
+  virtual std::string url() const { return ""; }
   // Backend-specific lines for GET /metrics (Prometheus text), if any.
   virtual std::string metricsText() const { return ""; }
 };

@@ -198,7 +198,8 @@ class Redis:
 
 
 class FarmWorker:
-    """One `tessera-worker --server URL --queue redis://...` process."""
+    """One `tessera-worker --server URL --queue redis://...` process (no
+    --queue when redis_url is None: the worker asks the server)."""
 
     def __init__(self, worker_id, server_url, redis_url, cache_dir, threads=1, lease=2.0, token_file=None,
                  prefix=(), log_dir=None, extra_args=()):
@@ -216,8 +217,8 @@ class FarmWorker:
         self._logs = []
 
     def args(self):
-        a = [t.WORKER_BIN, "--server", self.server_url, "--queue", self.redis_url, "--threads", str(self.threads),
-             "--cache", self.cache_dir, "--worker-id", self.id]
+        a = [t.WORKER_BIN, "--server", self.server_url] + (["--queue", self.redis_url] if self.redis_url else []) + [
+            "--threads", str(self.threads), "--cache", self.cache_dir, "--worker-id", self.id]
         if self.lease is not None:
             a += ["--lease-seconds", str(self.lease)]
         if self.token_file:

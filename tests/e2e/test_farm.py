@@ -9,6 +9,7 @@ import os
 import shutil
 import signal
 import socket
+import subprocess
 import time
 
 import pytest
@@ -554,3 +555,31 @@ def test_cancel_reaches_farm_workers_quickly(farm):
     small = dict(scene=spec["scene"], **f.FARM_SHORT)
     finish_same_bits(c, c.submit(small)["id"], small, "job after a cancel", timeout=60)
     assert c.job(job)["state"] == "canceled" and c.job(job)["samples_done"] == samples
+
+
+def test_a_worker_given_only_the_server_joins_its_queue(farm):
+    """CONTRACT "Binaries": `tessera-worker --server URL [--queue ...]`.
+    Without --queue a worker asks the server which queue it runs, and joins it."""
+    s = farm.start_server()
+    c = s.client
+    assert c.get_json("/api/v1/workers")["queue_url"] == farm.redis.url
+    w = f.FarmWorker("w-server-only", s.url, None, os.path.join(farm.dir, "cache-server-only"), log_dir=farm.dir)
+    farm.workers.append(w)
+    w.start()
+    farm.wait_workers(c, [w.id])
+    spec = dict(scene=c.scene_id(), **t.SMALL)
+    job = c.submit(spec)["id"]
+    assert c.wait_job(job)["state"] == "done"
+    t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "job on a worker that asked for the queue")
+    assert "joining the server's queue " + farm.redis.url in w.log()
+
+
+def test_a_worker_given_only_an_embedded_server_says_why_it_cannot_join(start_server):
+    s = start_server(workers=0)
+    assert "queue_url" not in s.client.get_json("/api/v1/workers")
+    cache = t.new_tmp_dir("cache-embedded")
+    r = subprocess.run([t.WORKER_BIN, "--server", s.url, "--cache", cache], capture_output=True, timeout=60)
+    err = r.stderr.decode()
+    assert r.returncode == 3, (r.returncode, err)
+    assert "embedded queue" in err and "--queue redis://" in err, err
+    shutil.rmtree(cache, ignore_errors=True)

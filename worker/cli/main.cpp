@@ -16,6 +16,7 @@
 #include "arguments.h"
 #include "farm_worker.h"
 #include "pipe_worker.h"
+#include "queue_discovery.h"
 #include "render_command.h"
 #include "validate_command.h"
 
@@ -26,9 +27,9 @@ int main(int argc, char** argv) {
     if (argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
       tessera::printRenderUsage();
       std::fprintf(stderr,
-                   "       tessera-worker --server http://HOST:PORT --queue redis://HOST:PORT[/DB] [--threads N]\n"
+                   "       tessera-worker --server http://HOST:PORT [--queue redis://HOST:PORT[/DB]] [--threads N]\n"
                    "         [--cache DIR] [--cache-mb MB] [--lease-seconds S] [--token-file FILE] [--worker-id ID]\n"
-                   "                                               (farm tile worker)\n"
+                   "                                               (farm tile worker; the queue defaults to the server's)\n"
                    "       tessera-worker validate scene|probe FILE  (parse an asset, print its statistics as JSON)\n");
       return 0;
     }
@@ -50,18 +51,22 @@ int main(int argc, char** argv) {
       o.serverUrl = *server;
       if (o.serverUrl.rfind("http://", 0) != 0)
         throw tessera::InputError("command line", "--server expects http://HOST:PORT");
-      o.redisUrl = args.get("--queue", "");
-      if (o.redisUrl.empty())
-        throw tessera::InputError("command line", "--server needs --queue redis://HOST:PORT (embedded workers are started by tessera-server)");
-      try {
-        tessera::redis::parseUrl(o.redisUrl);
-      } catch (const std::invalid_argument& e) {
-        throw tessera::InputError("command line", std::string("--queue: ") + e.what());
-      }
       if (auto file = args.get("--token-file")) {
         std::ifstream in(*file);
         if (!in || !std::getline(in, o.token)) throw tessera::InputError(*file, "cannot read the token file");
         while (!o.token.empty() && (o.token.back() == '\r' || o.token.back() == ' ')) o.token.pop_back();
+      }
+      o.redisUrl = args.get("--queue", "");
+      const bool fromServer = o.redisUrl.empty();
+      if (fromServer) {
+        o.redisUrl = tessera::queueOfServer(o.serverUrl, o.token);
+        std::fprintf(stderr, "tessera-worker: joining the server's queue %s\n", o.redisUrl.c_str());
+      }
+      try {
+        tessera::redis::parseUrl(o.redisUrl);
+      } catch (const std::invalid_argument& e) {
+        if (fromServer) throw tessera::ConfigurationError("the server's queue " + o.redisUrl + ": " + e.what());
+        throw tessera::InputError("command line", std::string("--queue: ") + e.what());
       }
       o.cacheDir = args.get("--cache", "tessera-cache");
       o.cacheBytes = uint64_t(args.getInt("--cache-mb", 4096, 1, 1 << 24)) << 20;
@@ -77,7 +82,7 @@ int main(int argc, char** argv) {
       tessera::embreeKernels();  // and a TESSERA_EMBREE_ISA it cannot honour
       return tessera::runFarmWorker(o);
     }
-    std::fprintf(stderr, "tessera-worker: nothing to do: use 'render', or --server URL --queue redis://HOST:PORT\n");
+    std::fprintf(stderr, "tessera-worker: nothing to do: use 'render', or --server URL [--queue redis://HOST:PORT]\n");
     tessera::printRenderUsage();
     return 2;
   } catch (const tessera::InputError& e) {
