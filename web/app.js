@@ -122,8 +122,17 @@ $("compare").addEventListener("click", () => submit(["bsdf", "light", "mis"]));
 // connections to the server each: six unfinished jobs and every other
 // request of the page (previews, cancel, the list) would wait.
 const terminal = (job) => ["done", "failed", "canceled"].includes(job.state);
+// Merges what is known of a job. An ended job stays ended: a list answer
+// sent before it ended, or a stream replaying its history, says "running".
+function merge(job) {
+  const known = state.jobs.get(job.id);
+  if (!known) { state.jobs.set(job.id, { ...job }); return; }
+  const update = terminal(known) && !terminal(job) ? { ...job, state: known.state, error: known.error } : job;
+  if (terminal(known) && !terminal(job)) delete update.samples_done;
+  Object.assign(known, update);
+}
 function track(job) {
-  state.jobs.set(job.id, Object.assign(state.jobs.get(job.id) || {}, job));
+  merge(job);
   renderRows();
 }
 
@@ -133,6 +142,13 @@ function stream(id) {
   state.curves.set(id, []);
   const es = new EventSource(withToken(`${api}/jobs/${id}/events`));
   state.streams.set(id, es);
+  // Refused (the server's stream limit, a token) or gone for good: try again
+  // in a while if the job is still in view, rather than never.
+  es.onerror = () => {
+    if (es.readyState !== EventSource.CLOSED || state.streams.get(id) !== es) return;
+    closeStream(id);
+    setTimeout(() => { if (state.shown.includes(id) && !state.streams.has(id)) stream(id); }, 5000);
+  };
   const job = () => state.jobs.get(id) || {};
   es.addEventListener("progress", (e) => {
     const p = JSON.parse(e.data);
@@ -311,7 +327,13 @@ let listFailed = false;
 async function loadJobs() {
   try {
     const { jobs } = await call("GET", "/jobs");
-    jobs.forEach(track);
+    for (const job of jobs) {
+      const before = (state.jobs.get(job.id) || {}).samples_done;
+      merge(job);
+      // A job in view whose stream is down still gets its newer image.
+      if (state.shown.includes(job.id) && !state.streams.has(job.id) && job.samples_done !== before) refreshPreview(job.id);
+    }
+    renderRows();
     if (listFailed) say("job-status", "");
     listFailed = false;
   } catch (e) {
@@ -319,5 +341,9 @@ async function loadJobs() {
     listFailed = true;
   }
 }
-loadJobs();
-setInterval(() => { if (!document.hidden) loadJobs(); }, 1500);
+// The next poll after the last one answered: a slow server never has a queue of them.
+async function pollJobs() {
+  if (!document.hidden) await loadJobs();
+  setTimeout(pollJobs, 1500);
+}
+pollJobs();

@@ -154,8 +154,10 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
       } else if (res.status == 404) {
         sendError(res, 404, "not_found", "no such endpoint: " + req.method + " " + req.path);
       } else {
+        const bool bodyless = req.method == "POST" && !req.has_header("Content-Length") && !req.has_header("Transfer-Encoding");
         sendError(res, 400, "bad_request",
-                  "malformed request to " + req.method + " " + req.path + " (a POST needs a body with Content-Length)");
+                  "malformed request to " + req.method + " " + req.path +
+                      (bodyless ? " (a POST needs a body with Content-Length)" : ""));
       }
     }
     else sendError(res, res.status, "error", "HTTP error " + std::to_string(res.status));
@@ -285,6 +287,18 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
     // it; an id from before a restart (whose server numbered another list)
     // starts over.
     auto next = std::make_shared<size_t>(resumeAfter(req.get_header_value("Last-Event-ID")));
+    {
+      // Resuming after an ended job's last event: nothing will come. 204
+      // tells an EventSource to stop reconnecting.
+      std::vector<JobEvent> pending;
+      bool terminal = false;
+      if (*next > 0 && scheduler.events(id, *next, pending, terminal, std::chrono::milliseconds(0)) && terminal &&
+          pending.empty()) {
+        openStreams->fetch_sub(1);
+        res.status = 204;
+        return;
+      }
+    }
     res.set_header("Cache-Control", "no-store");
     res.set_chunked_content_provider("text/event-stream", [&scheduler, &stopping, id, next](size_t, httplib::DataSink& sink) {
       while (!stopping) {

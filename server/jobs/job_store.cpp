@@ -127,7 +127,9 @@ void JobStore::writerLoop() {
     if (unwritten_.empty()) wake_.wait(lock, ready);
     else wake_.wait_until(lock, nextRetry_, ready);
     const bool stop = stopping_ && queue_.empty();
-    if (!unwritten_.empty() && (stop || std::chrono::steady_clock::now() >= nextRetry_)) {
+    // Retried when the queue is idle (or at stop): a retry can write for a
+    // long time on a nearly full disk, and loadFilm waits behind the queue.
+    if (!unwritten_.empty() && (stop || (queue_.empty() && std::chrono::steady_clock::now() >= nextRetry_))) {
       const std::map<std::string, UnwrittenCheckpoint> refused = unwritten_;
       lock.unlock();
       for (const auto& [path, checkpoint] : refused) {
@@ -173,6 +175,7 @@ void JobStore::writeCheckpoint(const std::string& path, const UnwrittenCheckpoin
   }
   std::lock_guard<std::mutex> lock(mutex_);
   unwritten_.erase(path);
+  if (unwritten_.empty()) retryAfter_ = kFirstRetry;  // the next refusal is tried again soon, too
   checkpoint.saved->store(checkpoint.samples);
 }
 

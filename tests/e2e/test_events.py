@@ -136,6 +136,10 @@ def test_a_stream_resumes_after_the_last_event_id(start_server):
     for cut in (1, len(full) // 2, len(full) - 1):
         rest = t.sse_events(c, job, with_ids=True, headers={"Last-Event-ID": ids[cut - 1]})
         assert rest == full[cut:], "after %s: %s" % (ids[cut - 1], rest)
+    # After an ended job's last event nothing more will come: 204, which
+    # stops an EventSource from reconnecting for ever.
+    r = c.get("/api/v1/jobs/%s/events" % job, headers={"Last-Event-ID": ids[-1]})
+    assert r.status == 204, r
     epoch = ids[0].rsplit("-", 1)[0]
     for foreign in ("1-0", "0", "", epoch + "-", epoch + "-x", epoch + "-99999999999999999999999"):
         assert t.sse_events(c, job, with_ids=True, headers={"Last-Event-ID": foreign}) == full, foreign

@@ -378,7 +378,8 @@ class Converter {
     const mat3 normalMatrix = glm::transpose(glm::inverse(linear));
     const bool mirrored = glm::determinant(linear) < 0.0f;
     for (const tinygltf::Primitive& prim : mesh.primitives) {
-      const std::string who = "mesh '" + mesh.name + "'";
+      // Unnamed meshes by index: otherwise their (de-duplicated) warnings would merge.
+      const std::string who = mesh.name.empty() ? "mesh " + std::to_string(index) : "mesh '" + mesh.name + "'";
       if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
           prim.mode != TINYGLTF_MODE_TRIANGLE_FAN && prim.mode != -1) {
         const bool pointsOrLines = prim.mode >= TINYGLTF_MODE_POINTS && prim.mode <= TINYGLTF_MODE_LINE_STRIP;

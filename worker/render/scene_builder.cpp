@@ -1,6 +1,5 @@
 #include "scene_builder.h"
 
-#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -89,8 +88,7 @@ void SceneBuilder::setCamera(const Camera& camera) { scene_->camera = camera; }
 void SceneBuilder::setEnvironment(Environment environment) { scene_->environment = std::move(environment); }
 void SceneBuilder::warn(const std::string& message) {
   // Once each: a mesh instanced by a thousand nodes says so once.
-  std::vector<std::string>& w = scene_->warnings;
-  if (std::find(w.begin(), w.end(), message) == w.end()) w.push_back(message);
+  if (warned_.insert(message).second) scene_->warnings.push_back(message);
 }
 
 std::unique_ptr<Scene> SceneBuilder::build() {

@@ -3,6 +3,7 @@
 // environment. The glTF loader and the tests build scenes the same way.
 #include <memory>
 #include <string>
+#include <unordered_set>
 #include <vector>
 #include "scene.h"
 
@@ -36,6 +37,7 @@ class SceneBuilder {
  private:
   std::unique_ptr<Scene> scene_;
   size_t droppedTriangles_ = 0;
+  std::unordered_set<std::string> warned_;
 };
 
 }  // namespace tessera
