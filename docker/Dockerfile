@@ -21,7 +21,11 @@ COPY docker/debian-packages.txt /tmp/debian-packages.txt
 RUN apt-get update \
  && awk '!/^#/ && NF > 1 {print $2}' /tmp/debian-packages.txt | xargs apt-get install -y --no-install-recommends \
  && rm -rf /var/lib/apt/lists/* /tmp/debian-packages.txt \
- && useradd --system --create-home --home-dir /var/lib/tessera --uid 10001 tessera
+ && useradd --system --create-home --home-dir /var/lib/tessera --uid 10001 tessera \
+ && mkdir -p /data /cache && chown tessera:tessera /data /cache
+# A new volume copies its folder from the image, owner included: made here,
+# as the user the images run as (a VOLUME folder the image lacks is root's,
+# and the server could not create /data/scenes).
 COPY --from=build /opt/tessera /opt/tessera
 ENV PATH=/opt/tessera/bin:$PATH
 USER tessera

@@ -1,5 +1,6 @@
 # A Tessera farm: Redis (AOF on), one server, N workers.
 #   echo "$(head -c 24 /dev/urandom | base64)" > docker/tessera-token.txt
+#   chmod 644 docker/tessera-token.txt   # the containers' user (uid 10001) reads it
 #   docker compose -f docker/compose.yaml up --build --scale worker=4
 # The page and the API are then on http://localhost:8080/ (with the token).
 services:
@@ -52,6 +53,8 @@ services:
       server:
         condition: service_healthy
     restart: unless-stopped
+    # On SIGTERM a worker finishes the (up to two) tasks it holds before it exits.
+    stop_grace_period: 60s
 
 secrets:
   tessera_token:

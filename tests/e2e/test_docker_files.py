@@ -457,3 +457,57 @@ def test_build_stage_install_reads_images(tmp_path):
     p = subprocess.run([os.path.join(opt, "bin", "tessera-worker"), "--server", "http://127.0.0.1:9",
                         "--queue", "redis://127.0.0.1:9"], capture_output=True, timeout=60, env=env)
     assert p.returncode == 3 and "broken installation" in p.stderr.decode(), (p.returncode, p.stderr.decode())
+
+
+def stage_chain_instructions(stages, name):
+    """A stage's instructions after those of the stages it is built FROM, in build order."""
+    by_name = {s[0]: s for s in stages}
+    chain = []
+    while name in by_name:
+        chain.append(by_name[name])
+        name = by_name[name][1]
+    return [ins for _, _, instrs in reversed(chain) for ins in instrs]
+
+
+def test_volumes_belong_to_the_user_the_images_run_as():
+    """A new volume copies its folder from the image, owner included; a VOLUME
+    folder the image lacks comes out root's. The images run as a non-root user,
+    so each VOLUME folder must be made and given to that user before USER
+    (found: the server exited on 'Permission denied [/data/scenes]' and
+    restart-looped, and a worker failed every job on its /cache)."""
+    stages = dockerfile_stages()
+    for name in ("server", "worker"):
+        instrs = stage_chain_instructions(stages, name)
+        users = [(i, arg) for i, (word, arg) in enumerate(instrs) if word == "USER"]
+        assert users and users[-1][1] not in ("root", "0"), "stage %s runs as root" % name
+        at, user = users[-1]
+        volumes = [v for word, arg in instrs if word == "VOLUME"
+                   for v in (json.loads(arg) if arg.startswith("[") else arg.split())]
+        assert volumes, "stage %s declares no volume" % name
+        runs_before_user = " ".join(arg for word, arg in instrs[:at] if word == "RUN")
+        for v in volumes:
+            assert re.search(r"mkdir -p [^&]*%s\b" % re.escape(v), runs_before_user), "%s: %s is never made" % (name, v)
+            assert re.search(r"chown %s(:%s)? [^&]*%s\b" % (re.escape(user), re.escape(user), re.escape(v)),
+                             runs_before_user), "%s: %s is not given to %s" % (name, v, user)
+
+
+def test_the_build_context_leaves_out_the_secret_and_the_build_trees():
+    """compose builds from the repository root; COPY . /src would otherwise put
+    the token into an image layer and send hundreds of MB of build trees."""
+    assert compose()["services"]["server"]["build"]["context"] == ".."
+    with open(os.path.join(SOURCE_DIR, ".dockerignore")) as fh:
+        patterns = {line.strip() for line in fh if line.strip() and not line.startswith("#")}
+    for needed in ("docker/tessera-token.txt", "build/", "bench/.venv/", "tests/browser/node_modules/", ".git"):
+        assert needed in patterns, ".dockerignore lacks %s: %s" % (needed, sorted(patterns))
+
+
+def test_a_worker_whose_cache_it_cannot_write_stops_at_once(tmp_path):
+    """A worker that cannot write its cache says so and exits 3 before it takes
+    a task (it failed every job it touched instead)."""
+    in_the_way = tmp_path / "a-file"
+    in_the_way.write_text("not a folder")
+    r = subprocess.run([t.WORKER_BIN, "--server", "http://127.0.0.1:9", "--queue", "redis://127.0.0.1:9",
+                        "--cache", str(in_the_way / "cache")], capture_output=True, timeout=60)
+    err = r.stderr.decode()
+    assert r.returncode == 3, (r.returncode, err)
+    assert "cannot write to the cache folder" in err and "--cache" in err, err

@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -61,7 +63,22 @@ bool matchesId(const std::string& dir, const std::string& id) {
 }  // namespace
 
 AssetCache::AssetCache(AssetCacheOptions options) : options_(std::move(options)) {
-  fs::create_directories(options_.directory);
+  // Writable now, or the worker stops here: it would otherwise take tasks
+  // and fail every job whose assets it has not cached yet (a container's
+  // volume owned by root, the user not).
+  const std::string probe = options_.directory + "/.writable." + std::to_string(::getpid());
+  try {
+    fs::create_directories(options_.directory);
+    std::ofstream out(probe, std::ios::binary);
+    if (!(out << "ok") || !(out.close(), out)) throw std::runtime_error(std::strerror(errno));
+  } catch (const std::exception& e) {
+    std::error_code ignored;
+    fs::remove(probe, ignored);
+    throw ConfigurationError("cannot write to the cache folder " + options_.directory + " (" + e.what() +
+                             "): give --cache a folder this user can write");
+  }
+  std::error_code ignored;
+  fs::remove(probe, ignored);
 }
 
 httplib::Result AssetCache::get(const std::string& path, int connectSeconds, int readSeconds) const {
