@@ -82,7 +82,7 @@ std::array<double, 3> vector3(const json& cam, const char* name, std::optional<s
   for (size_t i = 0; i < 3; ++i) {
     if (!(*v)[i].is_number()) throw badRequest(std::string("'camera.") + name + "' must hold numbers");
     out[i] = (*v)[i].get<double>();
-    if (!std::isfinite(out[i]) || std::abs(out[i]) > 1e12) throw unprocessable(std::string("'camera.") + name + "' must be finite");
+    if (!std::isfinite(out[i]) || std::abs(out[i]) > 1e12) throw unprocessable(std::string("'camera.") + name + "' must be finite and within +-1e12");
   }
   return out;
 }

@@ -9,7 +9,9 @@ data=${TESSERA_DEMO_DATA:-$build/demo-data}
 url="http://$listen"
 "$build/bin/tessera-server" --listen "$listen" --data "$data" --workers 1 &
 server=$!
-trap 'kill $server 2>/dev/null; wait $server 2>/dev/null' INT TERM EXIT
+trap 'kill $server 2>/dev/null; wait $server 2>/dev/null' EXIT
+# Ctrl-C is how the demo ends: a clean stop, not an error.
+trap 'kill $server 2>/dev/null; wait $server 2>/dev/null; exit 0' INT TERM
 for _ in $(seq 100); do
   curl -fs "$url/healthz" >/dev/null 2>&1 && break
   kill -0 $server 2>/dev/null || { echo "demo: the server did not start (is $listen in use? set TESSERA_DEMO_LISTEN)" >&2; exit 1; }
