@@ -70,19 +70,20 @@ def dockerfile_stages():
     return stages
 
 
-def stage_settings(stages, name):
-    """ENTRYPOINT, CMD and HEALTHCHECK of a stage, inherited from its bases."""
+def stage_chain_instructions(stages, name):
+    """A stage's instructions after those of the stages it is built FROM, in build order."""
     by_name = {s[0]: s for s in stages}
     chain = []
     while name in by_name:
         chain.append(by_name[name])
         name = by_name[name][1]
-    out = {}
-    for _, _, instrs in reversed(chain):
-        for word, arg in instrs:
-            if word in ("ENTRYPOINT", "CMD", "HEALTHCHECK"):
-                out[word] = arg
-    return out
+    return [ins for _, _, instrs in reversed(chain) for ins in instrs]
+
+
+def stage_settings(stages, name):
+    """ENTRYPOINT, CMD and HEALTHCHECK of a stage, inherited from its bases."""
+    return {word: arg for word, arg in stage_chain_instructions(stages, name)
+            if word in ("ENTRYPOINT", "CMD", "HEALTHCHECK")}
 
 
 def exec_form(arg):
@@ -457,16 +458,6 @@ def test_build_stage_install_reads_images(tmp_path):
     p = subprocess.run([os.path.join(opt, "bin", "tessera-worker"), "--server", "http://127.0.0.1:9",
                         "--queue", "redis://127.0.0.1:9"], capture_output=True, timeout=60, env=env)
     assert p.returncode == 3 and "broken installation" in p.stderr.decode(), (p.returncode, p.stderr.decode())
-
-
-def stage_chain_instructions(stages, name):
-    """A stage's instructions after those of the stages it is built FROM, in build order."""
-    by_name = {s[0]: s for s in stages}
-    chain = []
-    while name in by_name:
-        chain.append(by_name[name])
-        name = by_name[name][1]
-    return [ins for _, _, instrs in reversed(chain) for ins in instrs]
 
 
 def test_volumes_belong_to_the_user_the_images_run_as():
