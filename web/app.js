@@ -126,10 +126,8 @@ const terminal = (job) => ["done", "failed", "canceled"].includes(job.state);
 // sent before it ended, or a stream replaying its history, says "running".
 function merge(job) {
   const known = state.jobs.get(job.id);
-  if (!known) { state.jobs.set(job.id, { ...job }); return; }
-  const update = terminal(known) && !terminal(job) ? { ...job, state: known.state, error: known.error } : job;
-  if (terminal(known) && !terminal(job)) delete update.samples_done;
-  Object.assign(known, update);
+  if (!known) state.jobs.set(job.id, { ...job });
+  else if (!terminal(known) || terminal(job)) Object.assign(known, job);
 }
 function track(job) {
   merge(job);
