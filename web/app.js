@@ -178,7 +178,7 @@ function closeStream(id) {
 
 // Rows are made once and then updated in place: a row rebuilt on every
 // event would drop a click in progress and the keyboard focus.
-const rowCells = new Map();  // id -> { tr, name, state, bar, spp, time, actions }
+const rowCells = new Map();  // id -> { tr, name, state, bar, spp, time, actions, cancel }
 function rowFor(job) {
   let row = rowCells.get(job.id);
   if (row) return row;
@@ -190,15 +190,11 @@ function rowFor(job) {
     if (e.target === tr && (e.key === "Enter" || e.key === " ")) { e.preventDefault(); show([job.id]); }
   });
   const cell = () => tr.appendChild(document.createElement("td"));
-  row = { tr, name: cell(), state: cell(), bar: document.createElement("progress"), spp: null, time: null, actions: null };
-  cell().appendChild(row.bar);
-  row.spp = cell();
-  row.time = cell();
-  row.actions = cell();
-  const cancelButton = document.createElement("button");
-  cancelButton.textContent = "cancel";
-  cancelButton.addEventListener("click", (e) => { e.stopPropagation(); cancel(job.id); });
-  row.cancel = cancelButton;
+  // In column order: a literal's fields are made left to right.
+  row = { tr, name: cell(), state: cell(), bar: cell().appendChild(document.createElement("progress")),
+          spp: cell(), time: cell(), actions: cell(), cancel: document.createElement("button") };
+  row.cancel.textContent = "cancel";
+  row.cancel.addEventListener("click", (e) => { e.stopPropagation(); cancel(job.id); });
   rowCells.set(job.id, row);
   return row;
 }

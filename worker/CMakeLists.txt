@@ -68,6 +68,7 @@ add_library(tessera_worker_service STATIC
   service/asset_cache.cpp
   service/farm_worker.cpp
   service/queue_discovery.cpp
+  service/server_get.cpp
 )
 target_include_directories(tessera_worker_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/service)
 target_link_libraries(tessera_worker_service PUBLIC tessera_render tessera_proto PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)

@@ -277,28 +277,24 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
                                                              const Request& req, Response& res) {
     const std::string id = req.matches[1];
     if (!scheduler.status(id)) throw notFound("job '" + id + "' does not exist");
+    // Event ids are "<this server's start>-<index>": a browser that lost the
+    // connection sends the last one back as Last-Event-ID and resumes after
+    // it; an id from before a restart (whose server numbered another list)
+    // starts over.
+    const size_t first = resumeAfter(req.get_header_value("Last-Event-ID"));
+    std::vector<JobEvent> pending;
+    bool terminal = false;
+    if (first > 0 && scheduler.events(id, first, pending, terminal, std::chrono::milliseconds(0)) && terminal &&
+        pending.empty()) {
+      res.status = 204;  // after an ended job's last event: nothing will come, and an EventSource stops
+      return;
+    }
     if (openStreams->fetch_add(1) >= maxStreams) {
       openStreams->fetch_sub(1);
       res.set_header("Retry-After", "5");
       throw unavailable(std::to_string(maxStreams) + " event streams are open already; close one, or poll GET /api/v1/jobs/" + id);
     }
-    // Event ids are "<this server's start>-<index>": a browser that lost the
-    // connection sends the last one back as Last-Event-ID and resumes after
-    // it; an id from before a restart (whose server numbered another list)
-    // starts over.
-    auto next = std::make_shared<size_t>(resumeAfter(req.get_header_value("Last-Event-ID")));
-    {
-      // Resuming after an ended job's last event: nothing will come. 204
-      // tells an EventSource to stop reconnecting.
-      std::vector<JobEvent> pending;
-      bool terminal = false;
-      if (*next > 0 && scheduler.events(id, *next, pending, terminal, std::chrono::milliseconds(0)) && terminal &&
-          pending.empty()) {
-        openStreams->fetch_sub(1);
-        res.status = 204;
-        return;
-      }
-    }
+    auto next = std::make_shared<size_t>(first);
     res.set_header("Cache-Control", "no-store");
     res.set_chunked_content_provider("text/event-stream", [&scheduler, &stopping, id, next](size_t, httplib::DataSink& sink) {
       while (!stopping) {

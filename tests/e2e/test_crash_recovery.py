@@ -168,7 +168,7 @@ def test_checkpoints_the_disk_refuses_land_when_it_has_room_again(start_server):
     st = again.client.job(job)
     assert st["state"] == "done" and st["samples_done"] == 128 and st["samples_saved"] == 128, st
     assert not os.path.exists(os.path.join(job_dir, "image.exr"))  # so the image comes from the checkpoint
-    t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "checkpoint written at stop")
+    t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "checkpoint written after all")
 
 
 def test_a_job_that_ended_without_its_checkpoint_renders_the_rest_again(start_server):

@@ -11,8 +11,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 
 namespace tessera {
@@ -35,9 +35,6 @@ void writeBytes(const std::string& path, const char* data, size_t size, const ch
   if (std::fclose(f) != 0 || !written)
     throw std::runtime_error(path + ": cannot write " + kind + ": " + std::strerror(written ? errno : error));
 }
-}  // namespace
-
-namespace {
 
 // OpenEXR writes through this into memory. Writing a file directly, it
 // flushes its last bytes when the file object is destroyed and swallows an

@@ -15,6 +15,7 @@
 
 #include "content_id.h"
 #include "render/errors.h"
+#include "server_get.h"
 
 namespace tessera {
 
@@ -82,12 +83,7 @@ AssetCache::AssetCache(AssetCacheOptions options) : options_(std::move(options))
 }
 
 httplib::Result AssetCache::get(const std::string& path, int connectSeconds, int readSeconds) const {
-  httplib::Client client(options_.serverUrl);
-  client.set_connection_timeout(connectSeconds);
-  client.set_read_timeout(readSeconds);
-  httplib::Headers headers;
-  if (!options_.token.empty()) headers.emplace("Authorization", "Bearer " + options_.token);
-  return client.Get(path.c_str(), headers);
+  return serverGet(options_.serverUrl, options_.token, path, connectSeconds, readSeconds);
 }
 
 std::string AssetCache::fetch(const std::string& path) const {
@@ -104,9 +100,7 @@ void AssetCache::checkAccess() const {
     std::fprintf(stderr, "tessera-worker: the server at %s does not answer yet\n", options_.serverUrl.c_str());
     return;
   }
-  if (res->status == 401 || res->status == 403)
-    throw ConfigurationError("the server at " + options_.serverUrl + " refuses this worker's token (HTTP " +
-                             std::to_string(res->status) + "): check --token-file");
+  requireTokenAccepted(options_.serverUrl, res);
 }
 
 std::string AssetCache::pathFor(const proto::AssetRef& ref) {

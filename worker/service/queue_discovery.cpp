@@ -1,7 +1,5 @@
 #include "queue_discovery.h"
 
-#include <httplib.h>
-
 #include <chrono>
 #include <cstdio>
 #include <thread>
@@ -9,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "render/errors.h"
+#include "server_get.h"
 
 namespace tessera {
 
@@ -44,18 +43,11 @@ std::string asSeenFromHere(const std::string& queueUrl, const std::string& serve
 
 std::string queueOfServer(const std::string& serverUrl, const std::string& token, double patienceSeconds) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(patienceSeconds);
-  httplib::Headers headers;
-  if (!token.empty()) headers.emplace("Authorization", "Bearer " + token);
   bool waited = false;
   for (;;) {
-    httplib::Client client(serverUrl);
-    client.set_connection_timeout(5);
-    client.set_read_timeout(10);
-    const httplib::Result res = client.Get("/api/v1/workers", headers);
+    const httplib::Result res = serverGet(serverUrl, token, "/api/v1/workers", 5, 10);
     if (res) {
-      if (res->status == 401 || res->status == 403)
-        throw ConfigurationError("the server at " + serverUrl + " refuses this worker's token (HTTP " +
-                                 std::to_string(res->status) + "): check --token-file");
+      requireTokenAccepted(serverUrl, res);
       nlohmann::json answer;
       try {
         answer = nlohmann::json::parse(res->body);
