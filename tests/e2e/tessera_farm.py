@@ -185,6 +185,22 @@ class Redis:
             return {}
         return {row[0].decode(): row[1].decode() for row in rows or []}
 
+    def held(self, entry, consumer):
+        """Seconds since `consumer` last claimed or renewed `entry`, or None when
+        it does not hold it, or when a result for it has reached Redis already
+        (the server is storing it and will acknowledge the entry any moment)."""
+        try:
+            rows = self.command("XPENDING", TASKS, TASK_GROUP, entry, entry, "1")
+            results = self.command("XRANGE", RESULTS, "-", "+")
+        except RespError:
+            return None
+        if not rows or rows[0][1].decode() != consumer:
+            return None
+        for _, fields in results or []:
+            if entry.encode() in fields[1::2]:
+                return None
+        return rows[0][2] / 1000.0
+
     def assert_streams_empty(self, timeout=5.0):
         """Acknowledged entries are deleted: both streams end up empty (XLEN 0)."""
         deadline = time.time() + timeout

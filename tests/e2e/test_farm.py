@@ -94,8 +94,9 @@ def long_job_on_workers(farm, count, samples=2):
 
 
 def held_task(farm, workers, timeout=30.0):
-    """Stops (SIGSTOP) a worker that holds a task entry, and returns (entry, worker)
-    once that entry has stayed unacknowledged under it: it really was holding it."""
+    """Stops (SIGSTOP) a worker that holds a task entry, and returns (entry, worker,
+    seconds since it last renewed the entry) once that entry has stayed
+    unacknowledged under it with no result for it posted: it really was holding it."""
     by_id = {w.id: w for w in workers}
     deadline = time.time() + timeout
     while time.time() < deadline:
@@ -106,9 +107,10 @@ def held_task(farm, workers, timeout=30.0):
             continue
         entry, w = held[-1]  # the newest: the likeliest to be still rendering
         w.signal(signal.SIGSTOP)
-        time.sleep(0.3)  # a result it posted just before would be acknowledged by now
-        if farm.redis.pending().get(entry) == w.id:
-            return entry, w
+        time.sleep(0.3)
+        idle = farm.redis.held(entry, w.id)
+        if idle is not None:
+            return entry, w, idle
         w.signal(signal.SIGCONT)
     raise AssertionError("no worker held a task for %.0f s: %s" % (timeout, farm.redis.pending()))
 
@@ -201,13 +203,14 @@ def test_server_local_workers_join_the_farm(farm):
 def test_worker_kill9_its_task_is_reclaimed_after_the_lease(farm):
     c, workers, spec, job = long_job_on_workers(farm, 3)
 
-    entry, victim = held_task(farm, workers)
+    entry, victim, idle = held_task(farm, workers)
     killed_at = time.time()
     victim.kill()  # SIGKILL while it holds the entry
     assert c.job(job)["state"] == "running"
     took = wait_reclaimed(farm, entry, victim, killed_at)
-    # Taken over only once the lease ran out (it was renewed up to ~lease/4 + 0.2 s before SIGSTOP).
-    assert took >= LEASE - 1.2, "entry %s taken over %.2f s after the kill, before the lease" % (entry, took)
+    # Taken over only once a whole lease has passed since the victim's last renewal.
+    assert idle + took >= LEASE - 0.1, "entry %s taken over %.2f s after its last renewal, before the lease" % (
+        entry, idle + took)
     finish_same_bits(c, job, spec, "job with a SIGKILLed farm worker vs offline")
     farm.redis.assert_streams_empty()
     assert c.job(job)["state"] == "done"
@@ -216,11 +219,12 @@ def test_worker_kill9_its_task_is_reclaimed_after_the_lease(farm):
 def test_worker_sigstop_past_the_lease_duplicate_dropped(farm):
     c, workers, spec, job = long_job_on_workers(farm, 3)
 
-    entry, victim = held_task(farm, workers)  # SIGSTOPped, holding `entry`
+    entry, victim, idle = held_task(farm, workers)  # SIGSTOPped, holding `entry`
     stopped_at = time.time()
     try:
         took = wait_reclaimed(farm, entry, victim, stopped_at)
-        assert took >= LEASE - 1.2, "entry %s taken over %.2f s after SIGSTOP, before the lease" % (entry, took)
+        assert idle + took >= LEASE - 0.1, "entry %s taken over %.2f s after its last renewal, before the lease" % (
+            entry, idle + took)
         running = c.job(job)
         assert running["state"] == "running", "the job must outlast the lease: %s" % running
     finally:

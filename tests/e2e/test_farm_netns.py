@@ -125,8 +125,9 @@ def net():
 
 
 def cut_a_worker_holding_a_task(net, redis, workers, timeout=30.0):
-    """Cuts the link of a worker that holds a task entry and returns (entry, worker)
-    once the entry stayed unacknowledged under it: it was not a result in flight."""
+    """Cuts the link of a worker that holds a task entry and returns (entry, worker,
+    seconds since it last renewed the entry) once the entry stayed unacknowledged
+    under it with no result for it in Redis: it was not a result in flight."""
     by_id = {w.id: w for w in workers}
     deadline = time.time() + timeout
     while time.time() < deadline:
@@ -135,8 +136,9 @@ def cut_a_worker_holding_a_task(net, redis, workers, timeout=30.0):
                 continue
             ip("-n", net.ns(owner), "link", "set", "eth0", "down")
             time.sleep(0.3)
-            if redis.pending().get(entry) == owner:
-                return entry, by_id[owner]
+            idle = redis.held(entry, owner)
+            if idle is not None:
+                return entry, by_id[owner], idle
             ip("-n", net.ns(owner), "link", "set", "eth0", "up")
         time.sleep(0.01)
     raise AssertionError("no worker held a task for %.0f s" % timeout)
@@ -172,13 +174,14 @@ def test_farm_across_namespaces_survives_a_cut_link(net):
         spec = dict(scene=c.scene_id(), **f.FARM_LONG)
         job = c.submit(spec)["id"]
         c.wait_samples(job, 2)
-        entry, victim = cut_a_worker_holding_a_task(net, redis, workers)
+        entry, victim, idle = cut_a_worker_holding_a_task(net, redis, workers)
         vname = victim.id
         cut_at = time.time()
         try:
             # The other worker takes the task over once the lease has run out.
             f.wait_for("the task of the cut-off worker to be taken over",
                        lambda: redis.pending().get(entry) != vname, 4 * LEASE + 15, 0.05)
+            took = time.time() - cut_at
             f.wait_for("the cut-off worker to drop out of GET /api/v1/workers",
                        lambda: vname not in {x["id"] for x in c.workers()}, 10, 0.1)
             # The cut fails nothing; the remaining worker may even have
@@ -187,8 +190,8 @@ def test_farm_across_namespaces_survives_a_cut_link(net):
             assert c.job(job)["state"] in ("running", "done"), c.job(job)
         finally:
             ip("-n", net.ns(vname), "link", "set", "eth0", "up")
-        cut = time.time() - cut_at
-        assert cut >= LEASE - 1.2, cut
+        # Taken over only once a whole lease has passed since the victim's last renewal.
+        assert idle + took >= LEASE - 0.1, "taken over %.2f s after the last renewal, before the lease" % (idle + took)
 
         st = c.wait_job(job, timeout=180)
         assert st["state"] == "done" and st["samples_done"] == spec["spp"], st
