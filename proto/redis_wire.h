@@ -29,8 +29,11 @@ struct Address {
   int port = 6379;
   int db = 0;
 };
-// redis://HOST:PORT[/DB]; throws std::invalid_argument.
+// redis://HOST:PORT[/DB], HOST a name, an IPv4 address or a bracketed IPv6
+// address ([::1]); throws std::invalid_argument.
 Address parseUrl(const std::string& url);
+// The URL parseUrl reads back as `a`.
+std::string formatUrl(const Address& a);
 
 class Error : public std::runtime_error {
  public:

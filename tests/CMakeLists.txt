@@ -34,6 +34,10 @@ endfunction()
 
 tessera_test_folder(render)
 tessera_test_folder(cli)
+tessera_test_folder(service)
+target_link_libraries(service_tests PRIVATE tessera_worker_service)
+tessera_test_folder(proto)
+target_link_libraries(proto_tests PRIVATE tessera_proto)
 # The CLI tests read the worker's EXRs through OpenImageIO themselves.
 target_link_libraries(cli_tests PRIVATE PkgConfig::OIIO)
 

@@ -567,7 +567,8 @@ def test_a_worker_given_only_the_server_joins_its_queue(farm):
     s = farm.start_server()
     c = s.client
     assert c.get_json("/api/v1/workers")["queue_url"] == farm.redis.url
-    w = f.FarmWorker("w-server-only", s.url, None, os.path.join(farm.dir, "cache-server-only"), log_dir=farm.dir)
+    # With a trailing slash, as a URL is often pasted: the worker drops it.
+    w = f.FarmWorker("w-server-only", s.url + "/", None, os.path.join(farm.dir, "cache-server-only"), log_dir=farm.dir)
     farm.workers.append(w)
     w.start()
     farm.wait_workers(c, [w.id])
@@ -576,6 +577,23 @@ def test_a_worker_given_only_the_server_joins_its_queue(farm):
     assert c.wait_job(job)["state"] == "done"
     t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "job on a worker that asked for the queue")
     assert "joining the server's queue " + farm.redis.url in w.log()
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--server", "http://127.0.0.1:9/api/v1"], "a path"),
+    (["--server", "http://::1:8080"], "brackets"),
+    (["--server", "https://127.0.0.1:8443"], "TLS"),
+    (["--server", "http://127.0.0.1:9", "--lease-seconds", "0"], "--lease-seconds must be > 0"),
+    (["--server", "http://127.0.0.1:9", "--threads", "-1"], "--threads"),
+])
+def test_a_bad_server_url_or_flag_exits_2_at_once_without_asking_the_server(args, says):
+    """No server listens on port 9: every flag is checked before the worker
+    waits for the server to say which queue it runs (30 s)."""
+    r = subprocess.run([t.WORKER_BIN] + args, capture_output=True, timeout=60)
+    err = r.stderr.decode()
+    assert r.returncode == 2, (r.returncode, err)  # 3 once it had given up on the server
+    assert says in err, err
+    assert "waiting for the server" not in err, err
 
 
 def test_a_worker_given_only_an_embedded_server_says_why_it_cannot_join(start_server):

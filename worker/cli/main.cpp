@@ -17,6 +17,7 @@
 #include "farm_worker.h"
 #include "pipe_worker.h"
 #include "queue_discovery.h"
+#include "server_get.h"
 #include "render_command.h"
 #include "validate_command.h"
 
@@ -48,9 +49,19 @@ int main(int argc, char** argv) {
     }
     if (auto server = args.get("--server")) {
       tessera::FarmWorkerOptions o;
-      o.serverUrl = *server;
-      if (o.serverUrl.rfind("http://", 0) != 0)
-        throw tessera::InputError("command line", "--server expects http://HOST:PORT");
+      try {
+        o.serverUrl = tessera::parseServerUrl(*server).url;
+      } catch (const std::invalid_argument& e) {
+        throw tessera::InputError("command line", std::string("--server: ") + e.what());
+      }
+      // Every flag is checked before the server is asked anything: a typo is
+      // an exit 2 at once, not a wait for a server that may be down.
+      o.cacheDir = args.get("--cache", "tessera-cache");
+      o.cacheBytes = uint64_t(args.getInt("--cache-mb", 4096, 1, 1 << 24)) << 20;
+      o.threads = int(args.getInt("--threads", 0, 0, 4096));
+      o.leaseSeconds = args.getReal("--lease-seconds", 30.0);
+      if (o.leaseSeconds <= 0) throw tessera::InputError("command line", "--lease-seconds must be > 0");
+      o.workerId = args.get("--worker-id", "");
       if (auto file = args.get("--token-file")) {
         std::ifstream in(*file);
         if (!in || !std::getline(in, o.token)) throw tessera::InputError(*file, "cannot read the token file");
@@ -68,12 +79,6 @@ int main(int argc, char** argv) {
         if (fromServer) throw tessera::ConfigurationError("the server's queue " + o.redisUrl + ": " + e.what());
         throw tessera::InputError("command line", std::string("--queue: ") + e.what());
       }
-      o.cacheDir = args.get("--cache", "tessera-cache");
-      o.cacheBytes = uint64_t(args.getInt("--cache-mb", 4096, 1, 1 << 24)) << 20;
-      o.threads = int(args.getInt("--threads", 0, 0, 4096));
-      o.leaseSeconds = args.getReal("--lease-seconds", 30.0);
-      if (o.leaseSeconds <= 0) throw tessera::InputError("command line", "--lease-seconds must be > 0");
-      o.workerId = args.get("--worker-id", "");
       // A farm worker lives long, so it loads the image reader now: with a
       // broken install it stops here instead of failing the jobs it takes.
       // (An embedded worker stays lazy: tessera-server restarts a worker

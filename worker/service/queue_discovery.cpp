@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "redis_wire.h"
 #include "render/errors.h"
 #include "server_get.h"
 
@@ -14,32 +15,25 @@ namespace tessera {
 namespace {
 
 bool isLoopback(const std::string& host) {
-  return host == "localhost" || host == "::1" || host == "0.0.0.0" || host.rfind("127.", 0) == 0;
+  return host == "localhost" || host == "::1" || host == "::" || host == "0.0.0.0" || host.rfind("127.", 0) == 0;
 }
 
-// "scheme://HOST:PORT/..." -> HOST (no IPv6 brackets: neither URL form takes them).
-std::string hostOf(const std::string& url) {
-  const size_t start = url.find("://");
-  if (start == std::string::npos) return "";
-  const size_t from = start + 3, end = url.find_first_of(":/", from);
-  return url.substr(from, end == std::string::npos ? std::string::npos : end - from);
-}
+}  // namespace
 
 // The server names Redis as it reaches it. A loopback address there means
 // Redis runs on the server's host, which this worker reaches by the name it
 // was given for the server.
-std::string asSeenFromHere(const std::string& queueUrl, const std::string& serverUrl) {
-  const std::string redisHost = hostOf(queueUrl), serverHost = hostOf(serverUrl);
-  if (redisHost.empty() || serverHost.empty() || !isLoopback(redisHost) || isLoopback(serverHost)) return queueUrl;
-  const size_t at = queueUrl.find(redisHost);
-  std::string url = queueUrl;
-  url.replace(at, redisHost.size(), serverHost);
-  std::fprintf(stderr, "tessera-worker: the server names its queue %s, on its own host: using %s\n", queueUrl.c_str(),
-               url.c_str());
-  return url;
+std::string queueUrlSeenFrom(const std::string& queueUrl, const std::string& serverHost) {
+  redis::Address redis;
+  try {
+    redis = redis::parseUrl(queueUrl);
+  } catch (const std::invalid_argument&) {
+    return queueUrl;  // the caller's own check of the URL says what is wrong with it
+  }
+  if (!isLoopback(redis.host) || isLoopback(serverHost)) return queueUrl;
+  redis.host = serverHost;
+  return redis::formatUrl(redis);
 }
-
-}  // namespace
 
 std::string queueOfServer(const std::string& serverUrl, const std::string& token, double patienceSeconds) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(patienceSeconds);
@@ -65,7 +59,11 @@ std::string queueOfServer(const std::string& serverUrl, const std::string& token
       if (url.empty())
         throw ConfigurationError("the server at " + serverUrl + " runs a '" + queue +
                                  "' queue but does not say where: give --queue redis://HOST:PORT");
-      return asSeenFromHere(url, serverUrl);
+      const std::string seen = queueUrlSeenFrom(url, parseServerUrl(serverUrl).host);
+      if (seen != url)
+        std::fprintf(stderr, "tessera-worker: the server names its queue %s, on its own host: using %s\n", url.c_str(),
+                     seen.c_str());
+      return seen;
     }
     if (std::chrono::steady_clock::now() >= deadline)
       throw ConfigurationError("the server at " + serverUrl +

@@ -10,6 +10,12 @@ namespace tessera {
 // its workers). Throws ConfigurationError, saying what to do, when it never
 // answers, refuses the token, runs the embedded queue (whose workers it
 // starts itself) or does not say where its queue is.
+// `serverUrl` as parseServerUrl gives it.
 std::string queueOfServer(const std::string& serverUrl, const std::string& token, double patienceSeconds = 30.0);
+
+// The server's queue URL as this host reaches it: a loopback Redis host
+// (Redis beside the server) becomes `serverHost`; any other URL is returned
+// as it is.
+std::string queueUrlSeenFrom(const std::string& queueUrl, const std::string& serverHost);
 
 }  // namespace tessera
