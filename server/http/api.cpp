@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <regex>
 #include <thread>
@@ -46,6 +47,12 @@ httplib::Server::Handler guarded(F f) {
       f(req, res);
     } catch (const ServiceError& e) {
       sendError(res, e.status(), e.code(), e.what());
+    } catch (const StorageError& e) {
+      // Nothing of the request was kept (writes are atomic, half-made
+      // uploads removed); the client may send it again once there is room.
+      sendError(res, 507, "storage",
+                std::string("the server's data disk refuses writes (") + std::strerror(e.error()) +
+                    "): nothing of this request was stored; free space there and send it again");
     } catch (const std::exception& e) {
       sendError(res, 500, "internal", e.what());
     }

@@ -194,7 +194,13 @@ void JobStore::saveSpec(const Job& job) {
   nlohmann::json j = job.spec.toJson();
   j["id"] = job.id;
   j["sequence"] = job.sequence;
-  writeFileAtomic(dir(job.id) + "/spec.json", j.dump(1));
+  try {
+    writeFileAtomic(dir(job.id) + "/spec.json", j.dump(1));
+  } catch (const StorageError&) {
+    std::error_code ec;
+    fs::remove_all(dir(job.id), ec);  // the job was not accepted: no empty folder stays behind
+    throw;
+  }
 }
 
 void JobStore::saveState(const Job& job) {

@@ -65,7 +65,7 @@ void publish(const std::string& tmp, const std::string& finalDir) {
   fs::rename(tmp, finalDir, ec);
   if (ec) {
     fs::remove_all(tmp, ec);
-    if (!fs::exists(finalDir)) throw std::runtime_error("cannot store asset in " + finalDir);
+    if (!fs::exists(finalDir)) throw StorageError("cannot store asset in " + finalDir + ": " + ec.message(), ec.value());
   }
 }
 

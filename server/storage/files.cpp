@@ -21,7 +21,7 @@ namespace {
   const int error = errno;  // before close and unlink can change it
   if (fd >= 0) ::close(fd);
   ::unlink(tmp.c_str());
-  throw std::runtime_error(what + " " + tmp + ": " + std::strerror(error));
+  throw StorageError(what + " " + tmp + ": " + std::strerror(error), error);
 }
 }  // namespace
 
@@ -30,7 +30,7 @@ void writeFileAtomic(const std::string& path, const std::string& bytes) {
   static std::atomic<uint64_t> writes{0};
   const std::string tmp = path + ".tmp." + std::to_string(getpid()) + "." + std::to_string(writes++);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
+  if (fd < 0) throw StorageError("cannot write " + tmp + ": " + std::strerror(errno), errno);
   size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
@@ -44,7 +44,7 @@ void writeFileAtomic(const std::string& path, const std::string& bytes) {
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     const int error = errno;
     ::unlink(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(error));
+    throw StorageError("cannot rename " + tmp + " to " + path + ": " + std::strerror(error), error);
   }
   const std::string dir = std::filesystem::path(path).parent_path().string();
   const int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -83,7 +83,11 @@ bool readFile(const std::string& path, std::string& bytes) {
   return true;
 }
 
-void makeDirectories(const std::string& path) { std::filesystem::create_directories(path); }
+void makeDirectories(const std::string& path) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) throw StorageError("cannot make " + path + ": " + ec.message(), ec.value());
+}
 
 bool isSafeFileName(const std::string& name) {
   if (name.empty() || name.size() > 200 || name == "." || name == "..") return false;

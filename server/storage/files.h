@@ -2,13 +2,25 @@
 // Durable file writes: write to a temporary file beside the target, fsync,
 // rename over the target, fsync the folder. A reader sees the old or the new
 // file, never a torn one, even after SIGKILL or power loss.
+#include <stdexcept>
 #include <string>
 
 namespace tessera {
 
-void writeFileAtomic(const std::string& path, const std::string& bytes);  // throws std::runtime_error
+// The disk refused a write: `error` is the errno (ENOSPC, EROFS, EDQUOT, EIO...).
+// The HTTP layer answers it with 507, whatever the request was.
+class StorageError : public std::runtime_error {
+ public:
+  StorageError(const std::string& what, int error) : std::runtime_error(what), error_(error) {}
+  int error() const { return error_; }
+
+ private:
+  int error_;
+};
+
+void writeFileAtomic(const std::string& path, const std::string& bytes);  // throws StorageError
 bool readFile(const std::string& path, std::string& bytes);
-void makeDirectories(const std::string& path);
+void makeDirectories(const std::string& path);  // throws StorageError
 // A file or folder name from a client: no separators, no "..", printable, not empty.
 bool isSafeFileName(const std::string& name);
 

@@ -3,7 +3,10 @@ no bit of a job's final EXR, and nothing accepted is lost."""
 import os
 import shutil
 import signal
+import subprocess
 import time
+
+import pytest
 
 import tessera_e2e as t
 
@@ -182,3 +185,54 @@ def test_a_job_that_ended_without_its_checkpoint_renders_the_rest_again(start_se
     again.client.wait_saved(job, 128)  # written behind the job's end
     assert "rendering the rest again" in again.log()
     t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "job rendered again")
+
+
+def test_a_full_disk_refuses_new_work_with_507_and_keeps_what_it_had(start_server):
+    """The data folder on a 16 MiB tmpfs, filled to the last byte: a real
+    ENOSPC. Uploads and submissions are refused with 507 and a reason, leave
+    nothing behind, and go through again once there is room; the job accepted
+    before is untouched."""
+    if os.geteuid() != 0:
+        print("SKIPPED: needs root to mount a tmpfs (a disk that can be filled)")
+        pytest.skip("needs root to mount a tmpfs")
+    root = t.new_tmp_dir("full-disk")
+    data = os.path.join(root, "data")
+    os.makedirs(data)
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", data], capture_output=True)
+    if mounted.returncode != 0:
+        print("SKIPPED: cannot mount a tmpfs here: %s" % mounted.stderr.decode(errors="replace"))
+        pytest.skip("cannot mount a tmpfs")
+    try:
+        server = start_server(workers=0, data_dir=data)
+        c = server.client
+        scene = c.scene_id()
+        kept = c.submit(dict(scene=scene, **t.SMALL))["id"]
+        probe = t.read_bytes(t.scene_path("sky.hdr"))
+
+        with open(os.path.join(data, "filler"), "wb") as filler:
+            chunk = b"\0" * (1 << 16)
+            try:
+                while True:
+                    filler.write(chunk)
+                    filler.flush()
+            except OSError:
+                pass
+        for attempt, r in (("POST /jobs", c.post_json("/api/v1/jobs", dict(scene=scene, **t.SMALL))),
+                           ("POST /probes", c.post("/api/v1/probes", probe, "application/octet-stream"))):
+            assert r.status == 507, (attempt, r)
+            error = r.json()["error"]
+            assert error["code"] == "storage" and "refuses writes" in error["message"], (attempt, error)
+            assert "No space left" in error["message"], error
+        # Nothing half-made stays behind, and the job from before is all there is.
+        assert os.listdir(os.path.join(data, "tmp")) == []
+        assert os.listdir(os.path.join(data, "jobs")) == [kept]
+        assert [j["id"] for j in c.get_json("/api/v1/jobs")["jobs"]] == [kept]
+        assert c.job(kept)["state"] == "queued"
+
+        os.unlink(os.path.join(data, "filler"))
+        again = c.submit(dict(scene=scene, **t.SMALL))["id"]
+        assert c.upload_probe(probe)["id"]
+        assert sorted(os.listdir(os.path.join(data, "jobs"))) == sorted([kept, again])
+        server.stop()
+    finally:
+        subprocess.run(["umount", "-l", data], capture_output=True)
