@@ -254,8 +254,10 @@ function refreshPreview(id) {
   img.onload = () => sizePreview(img);
   const ev = $("exposure").value;
   const pass = state.pass.get(id) || 0;
-  img.src = withToken(`${api}/jobs/${id}/image.png?exposure=${ev}&pass=${pass}`);
   const job = state.jobs.get(id) || {};
+  // The spp in the URL too: with the job's stream down, the pass stays put
+  // while the job list reports progress, and an unchanged URL loads nothing.
+  img.src = withToken(`${api}/jobs/${id}/image.png?exposure=${ev}&pass=${pass}&spp=${job.samples_done || 0}`);
   $("caption-" + id).textContent = `${job.strategy || ""} — ${job.samples_done || 0} spp, ${job.state || ""}`;
   img.dataset.pass = String(pass);
   if (state.shown[0] === id) {

@@ -185,3 +185,54 @@ test("seven unfinished jobs leave the page responsive, rows stay put, thin image
     proc.kill("SIGTERM");
   }
 });
+
+// Found in review: with the viewer's stream refused (the server's stream
+// limit, a proxy that buffers), the job list's progress asked for the image
+// again under the URL it already had, and the page showed the first pass for
+// good. Streams refused here by the page's own network layer.
+test("with its event stream refused, the viewer's image still follows the job to its end", async () => {
+  const { proc, url } = await startServer();
+  const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
+  try {
+    const page = await browser.newPage({ viewport: { width: 1200, height: 1000 } });
+    let refused = 0;
+    await page.route("**/events*", (route) => { ++refused; route.fulfill({ status: 503, headers: { "Retry-After": "60" }, body: "busy" }); });
+    await page.goto(url + "/");
+    await page.setInputFiles("#files", [join(scenes, "cornell.glb")]);
+    await page.waitForFunction(() => document.getElementById("scene-id").textContent !== "none", null, { timeout: 30000 });
+    await page.fill("input[name=width]", "64");
+    await page.fill("input[name=height]", "48");
+    await page.fill("input[name=spp]", "1024");
+    await page.click("#submit-job");
+    await page.waitForFunction(() => {
+      const row = document.querySelector("#job-rows tr");
+      return row && /^done/.test(row.children[1].textContent);
+    }, null, { timeout: 120000 });
+    assert.ok(refused >= 1, "no event stream was asked for, so none was refused");
+    // The image shown ends up the finished one, pixel for pixel. (Asked for
+    // again under an unchanged URL, Chromium shows its cached first pass and
+    // still fires "load", so loads alone prove nothing.)
+    const job = await page.evaluate(() => document.querySelector("#job-rows tr").dataset.job);
+    const showsFinal = () => page.evaluate(async (id) => {
+      const img = document.querySelector(".previews img");
+      if (!img || !img.complete || img.naturalWidth !== 64) return false;
+      const pixels = (source) => {
+        const c = document.createElement("canvas");
+        c.width = 64; c.height = 48;
+        const g = c.getContext("2d");
+        g.drawImage(source, 0, 0);
+        return g.getImageData(0, 0, 64, 48).data;
+      };
+      const ev = document.getElementById("exposure").value;
+      const answer = await fetch(`/api/v1/jobs/${id}/image.png?exposure=${ev}`, { cache: "no-store" });
+      const final = pixels(await createImageBitmap(await answer.blob())), shown = pixels(img);
+      return shown.every((v, i) => v === final[i]);
+    }, job);
+    let same = false;
+    for (let i = 0; i < 50 && !(same = await showsFinal()); ++i) await new Promise((r) => setTimeout(r, 300));
+    assert.ok(same, "the page still shows an image from before the job's end");
+  } finally {
+    await browser.close();
+    proc.kill("SIGTERM");
+  }
+});
