@@ -132,14 +132,27 @@ void JobStore::writerLoop() {
     if (!unwritten_.empty() && (stop || (queue_.empty() && std::chrono::steady_clock::now() >= nextRetry_))) {
       const std::map<std::string, UnwrittenCheckpoint> refused = unwritten_;
       lock.unlock();
+      uint64_t written = 0, failed = 0, withoutRoom = 0;
       for (const auto& [path, checkpoint] : refused) {
+        // Not tried without room for it: a try would fill the disk to the
+        // last byte before failing, and every other write meanwhile with it.
+        const std::optional<uint64_t> room = freeBytes(fs::path(path).parent_path().string());
+        if (room && *room < checkpoint.bytes->size() + kRetryHeadroom) {
+          ++withoutRoom;
+          continue;
+        }
         try {
           writeCheckpoint(path, checkpoint);
           std::fprintf(stderr, "tessera-server: %s written after all\n", path.c_str());
+          ++written;
         } catch (const std::exception&) {  // said when first refused
+          ++failed;
         }
       }
       lock.lock();
+      retriesWritten_ += written;
+      retriesRefused_ += failed;
+      retriesWithoutRoom_ += withoutRoom;
       // Each try may write gigabytes to a disk that is still full: wait longer each time.
       retryAfter_ = unwritten_.empty() ? kFirstRetry : std::min(2 * retryAfter_, kLongestRetry);
       nextRetry_ = std::chrono::steady_clock::now() + retryAfter_;
@@ -177,6 +190,17 @@ void JobStore::writeCheckpoint(const std::string& path, const UnwrittenCheckpoin
   unwritten_.erase(path);
   if (unwritten_.empty()) retryAfter_ = kFirstRetry;  // the next refusal is tried again soon, too
   checkpoint.saved->store(checkpoint.samples);
+}
+
+JobStore::Unwritten JobStore::unwritten() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Unwritten u;
+  u.checkpoints = unwritten_.size();
+  for (const auto& [path, checkpoint] : unwritten_) u.bytes += checkpoint.bytes->size();
+  u.retriesWritten = retriesWritten_;
+  u.retriesRefused = retriesRefused_;
+  u.retriesWithoutRoom = retriesWithoutRoom_;
+  return u;
 }
 
 void JobStore::flush() {

@@ -66,6 +66,14 @@ class JobStore {
   // failed); nothing if there is none or it does not match the size.
   std::optional<Film> loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint);
 
+  // What the disk has refused, for GET /metrics.
+  struct Unwritten {
+    size_t checkpoints = 0;
+    uint64_t bytes = 0;
+    uint64_t retriesWritten = 0, retriesRefused = 0, retriesWithoutRoom = 0;
+  };
+  Unwritten unwritten() const;
+
  private:
   struct UnwrittenCheckpoint {
     std::shared_ptr<const std::string> bytes;
@@ -78,13 +86,15 @@ class JobStore {
   void writeCheckpoint(const std::string& path, const UnwrittenCheckpoint& checkpoint);  // throws if refused
 
   std::string dataDir_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::condition_variable wake_, drained_;
   std::deque<std::function<void()>> queue_;
   std::map<std::string, UnwrittenCheckpoint> unwritten_;  // by path: what the disk refused
   static constexpr std::chrono::seconds kFirstRetry{5}, kLongestRetry{300};
+  static constexpr uint64_t kRetryHeadroom = 1 << 20;  // left for the folder, state.json and the rest
   std::chrono::seconds retryAfter_ = kFirstRetry;
   std::chrono::steady_clock::time_point nextRetry_;
+  uint64_t retriesWritten_ = 0, retriesRefused_ = 0, retriesWithoutRoom_ = 0;
   bool busy_ = false, stopping_ = false;
   uint64_t enqueued_ = 0, written_ = 0;  // tickets handed out, writes done
   std::thread writer_;

@@ -546,6 +546,7 @@ SchedulerMetrics Scheduler::metrics() const {
   m.taskSecondsCounts = bucketCounts_;
   m.taskSecondsSum = taskSecondsSum_;
   m.taskCount = taskCount_;
+  m.unwritten = store_.unwritten();
   return m;
 }
 

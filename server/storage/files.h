@@ -2,6 +2,8 @@
 // Durable file writes: write to a temporary file beside the target, fsync,
 // rename over the target, fsync the folder. A reader sees the old or the new
 // file, never a torn one, even after SIGKILL or power loss.
+#include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -21,6 +23,9 @@ class StorageError : public std::runtime_error {
 void writeFileAtomic(const std::string& path, const std::string& bytes);  // throws StorageError
 bool readFile(const std::string& path, std::string& bytes);
 void makeDirectories(const std::string& path);  // throws StorageError
+// Bytes this process may still write on the file system of `dir` (root may
+// use the reserved blocks too); nothing if it cannot tell.
+std::optional<uint64_t> freeBytes(const std::string& dir);
 // A file or folder name from a client: no separators, no "..", printable, not empty.
 bool isSafeFileName(const std::string& name);
 

@@ -1,6 +1,8 @@
 """CONTRACT "Guarantees": worker crashes and server restarts (SIGKILL) change
 no bit of a job's final EXR, and nothing accepted is lost."""
+import contextlib
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -9,6 +11,7 @@ import time
 import pytest
 
 import tessera_e2e as t
+import tessera_farm as f
 
 
 def metric(client, name):
@@ -187,36 +190,61 @@ def test_a_job_that_ended_without_its_checkpoint_renders_the_rest_again(start_se
     t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "job rendered again")
 
 
-def test_a_full_disk_refuses_new_work_with_507_and_keeps_what_it_had(start_server):
-    """The data folder on a 16 MiB tmpfs, filled to the last byte: a real
-    ENOSPC. Uploads and submissions are refused with 507 and a reason, leave
-    nothing behind, and go through again once there is room; the job accepted
-    before is untouched."""
+@contextlib.contextmanager
+def data_on_a_small_tmpfs():
+    """A data folder on a 16 MiB tmpfs, which fill_disk fills to the last
+    byte: a real ENOSPC. Skipped, saying so, where no tmpfs can be mounted."""
     if os.geteuid() != 0:
         print("SKIPPED: needs root to mount a tmpfs (a disk that can be filled)")
         pytest.skip("needs root to mount a tmpfs")
-    root = t.new_tmp_dir("full-disk")
-    data = os.path.join(root, "data")
+    data = os.path.join(t.new_tmp_dir("full-disk"), "data")
     os.makedirs(data)
     mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", data], capture_output=True)
     if mounted.returncode != 0:
         print("SKIPPED: cannot mount a tmpfs here: %s" % mounted.stderr.decode(errors="replace"))
         pytest.skip("cannot mount a tmpfs")
     try:
+        yield data
+    finally:
+        subprocess.run(["umount", "-l", data], capture_output=True)
+
+
+def fill_disk(data):
+    """Fills the file system of `data`; returns the filler's path."""
+    path = os.path.join(data, "filler")
+    with open(path, "wb") as filler:
+        chunk = b"\0" * (1 << 16)
+        try:
+            while True:
+                filler.write(chunk)
+                filler.flush()
+        except OSError:
+            pass
+    return path
+
+
+def retries(client):
+    """tessera_checkpoint_retries_total by outcome."""
+    out = {}
+    for line in client.get("/metrics").body.decode().splitlines():
+        m = re.match(r'tessera_checkpoint_retries_total\{outcome="(\w+)"\} (\S+)$', line)
+        if m:
+            out[m.group(1)] = float(m.group(2))
+    return out
+
+
+def test_a_full_disk_refuses_new_work_with_507_and_keeps_what_it_had(start_server):
+    """Uploads and submissions on a full disk are refused with 507 and a
+    reason, leave nothing behind, and go through again once there is room;
+    the job accepted before is untouched."""
+    with data_on_a_small_tmpfs() as data:
         server = start_server(workers=0, data_dir=data)
         c = server.client
         scene = c.scene_id()
         kept = c.submit(dict(scene=scene, **t.SMALL))["id"]
         probe = t.read_bytes(t.scene_path("sky.hdr"))
 
-        with open(os.path.join(data, "filler"), "wb") as filler:
-            chunk = b"\0" * (1 << 16)
-            try:
-                while True:
-                    filler.write(chunk)
-                    filler.flush()
-            except OSError:
-                pass
+        filler = fill_disk(data)
         for attempt, r in (("POST /jobs", c.post_json("/api/v1/jobs", dict(scene=scene, **t.SMALL))),
                            ("POST /probes", c.post("/api/v1/probes", probe, "application/octet-stream"))):
             assert r.status == 507, (attempt, r)
@@ -229,10 +257,44 @@ def test_a_full_disk_refuses_new_work_with_507_and_keeps_what_it_had(start_serve
         assert [j["id"] for j in c.get_json("/api/v1/jobs")["jobs"]] == [kept]
         assert c.job(kept)["state"] == "queued"
 
-        os.unlink(os.path.join(data, "filler"))
+        os.unlink(filler)
         again = c.submit(dict(scene=scene, **t.SMALL))["id"]
         assert c.upload_probe(probe)["id"]
         assert sorted(os.listdir(os.path.join(data, "jobs"))) == sorted([kept, again])
         server.stop()
-    finally:
-        subprocess.run(["umount", "-l", data], capture_output=True)
+
+
+def test_checkpoints_a_full_disk_refused_wait_for_room_then_land(start_server):
+    """A job that runs on while the disk is full: its checkpoint stays in
+    memory, the retries do not try it while there is no room for it (a try
+    would fill the disk to the last byte again), and once there is room it
+    lands, every bit of it."""
+    with data_on_a_small_tmpfs() as data:
+        server = start_server(workers=1, data_dir=data)
+        c = server.client
+        spec = dict(scene=c.scene_id(), width=64, height=48, spp=1024, tile=16)
+        job = c.submit(spec)["id"]
+        c.wait_samples(job, 2)
+        filler = fill_disk(data)
+        st = c.wait_job(job, timeout=180)
+        assert st["state"] == "done" and st["samples_done"] == 1024, st
+        assert st["samples_saved"] < 1024, st
+        assert f.metric(c, "tessera_checkpoints_unwritten") == 1
+        assert f.metric(c, "tessera_checkpoint_bytes_unwritten") > 64 * 48 * 4 * 3
+        # The first retry comes 5 s after the first refusal: there is still no room.
+        f.wait_for("a retry that finds no room", lambda: retries(c).get("no_room", 0) >= 1, 30, 0.2)
+        assert retries(c)["refused"] == 0 and retries(c)["written"] == 0, retries(c)
+
+        os.unlink(filler)
+        # The next retry comes 10 s after the first.
+        assert c.wait_saved(job, 1024, timeout=40)["samples_saved"] == 1024
+        assert f.metric(c, "tessera_checkpoints_unwritten") == 0
+        assert retries(c)["written"] == 1 and retries(c)["refused"] == 0, retries(c)
+        assert "written after all" in server.log()
+        server.stop()
+        again = start_server(workers=0, data_dir=data)
+        st = again.client.job(job)
+        assert st["state"] == "done" and st["samples_saved"] == 1024, st
+        t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"),
+                           "checkpoint written once the full disk had room")
+        again.stop()
