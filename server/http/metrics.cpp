@@ -27,17 +27,16 @@ std::string prometheusMetrics(const SchedulerMetrics& m, const std::vector<Worke
   for (const WorkerInfo& w : workers) alive += w.alive ? 1 : 0;
   o << "# HELP tessera_workers_connected Workers alive.\n# TYPE tessera_workers_connected gauge\n"
     << "tessera_workers_connected{queue=\"" << queue << "\"} " << alive << "\n";
-  o << "# HELP tessera_checkpoints_unwritten Checkpoints the data disk refused, kept in memory until a write lands.\n"
-       "# TYPE tessera_checkpoints_unwritten gauge\n"
-    << "tessera_checkpoints_unwritten " << m.unwritten.checkpoints << "\n";
-  o << "# HELP tessera_checkpoint_bytes_unwritten Bytes of those checkpoints.\n"
-       "# TYPE tessera_checkpoint_bytes_unwritten gauge\n"
-    << "tessera_checkpoint_bytes_unwritten " << m.unwritten.bytes << "\n";
-  o << "# HELP tessera_checkpoint_retries_total Retries of refused checkpoints: written, refused again, or not tried "
-       "for want of room.\n# TYPE tessera_checkpoint_retries_total counter\n"
-    << "tessera_checkpoint_retries_total{outcome=\"written\"} " << m.unwritten.retriesWritten << "\n"
-    << "tessera_checkpoint_retries_total{outcome=\"refused\"} " << m.unwritten.retriesRefused << "\n"
-    << "tessera_checkpoint_retries_total{outcome=\"no_room\"} " << m.unwritten.retriesWithoutRoom << "\n";
+  o << "# HELP tessera_unwritten_files Checkpoints and final images the data disk refused, kept in memory until a "
+       "write lands.\n# TYPE tessera_unwritten_files gauge\n"
+    << "tessera_unwritten_files " << m.unwritten.files << "\n";
+  o << "# HELP tessera_unwritten_bytes Bytes of those files.\n# TYPE tessera_unwritten_bytes gauge\n"
+    << "tessera_unwritten_bytes " << m.unwritten.bytes << "\n";
+  o << "# HELP tessera_write_retries_total Retries of refused writes: written, refused again, or not tried for want "
+       "of room.\n# TYPE tessera_write_retries_total counter\n"
+    << "tessera_write_retries_total{outcome=\"written\"} " << m.unwritten.retriesWritten << "\n"
+    << "tessera_write_retries_total{outcome=\"refused\"} " << m.unwritten.retriesRefused << "\n"
+    << "tessera_write_retries_total{outcome=\"no_room\"} " << m.unwritten.retriesWithoutRoom << "\n";
   o << "# HELP tessera_task_duration_seconds Render time of a task on its worker.\n"
        "# TYPE tessera_task_duration_seconds histogram\n";
   for (size_t i = 0; i < m.taskSecondsBuckets.size(); ++i)

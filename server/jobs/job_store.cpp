@@ -103,10 +103,11 @@ JobStore::~JobStore() {
     stopping_ = true;
   }
   wake_.notify_all();
-  writer_.join();  // drains the queue first, then tries the refused checkpoints once more
-  for (const auto& [path, checkpoint] : unwritten_)
-    std::fprintf(stderr, "tessera-server: %s was never written: the passes since the checkpoint on disk are lost\n",
-                 path.c_str());
+  writer_.join();  // drains the queue first, then tries the refused writes once more
+  for (const auto& [path, kept] : unwritten_)
+    std::fprintf(stderr, "tessera-server: %s was never written: %s\n", path.c_str(),
+                 kept.isCheckpoint() ? "the passes since the checkpoint on disk are lost"
+                                     : "the image is made from the checkpoint when asked for");
 }
 
 uint64_t JobStore::enqueue(std::function<void()> write) {
@@ -130,19 +131,19 @@ void JobStore::writerLoop() {
     // Retried when the queue is idle (or at stop): a retry can write for a
     // long time on a nearly full disk, and loadFilm waits behind the queue.
     if (!unwritten_.empty() && (stop || (queue_.empty() && std::chrono::steady_clock::now() >= nextRetry_))) {
-      const std::map<std::string, UnwrittenCheckpoint> refused = unwritten_;
+      const std::map<std::string, KeptWrite> refused = unwritten_;
       lock.unlock();
       uint64_t written = 0, failed = 0, withoutRoom = 0;
-      for (const auto& [path, checkpoint] : refused) {
+      for (const auto& [path, kept] : refused) {
         // Not tried without room for it: a try would fill the disk to the
         // last byte before failing, and every other write meanwhile with it.
         const std::optional<uint64_t> room = freeBytes(fs::path(path).parent_path().string());
-        if (room && *room < checkpoint.bytes->size() + kRetryHeadroom) {
+        if (room && *room < kept.bytes->size() + kRetryHeadroom) {
           ++withoutRoom;
           continue;
         }
         try {
-          writeCheckpoint(path, checkpoint);
+          writeOrKeep(path, kept);
           std::fprintf(stderr, "tessera-server: %s written after all\n", path.c_str());
           ++written;
         } catch (const std::exception&) {  // said when first refused
@@ -175,28 +176,29 @@ void JobStore::writerLoop() {
   }
 }
 
-void JobStore::writeCheckpoint(const std::string& path, const UnwrittenCheckpoint& checkpoint) {
+void JobStore::writeOrKeep(const std::string& path, const KeptWrite& write) {
   try {
-    writeFileAtomic(path, *checkpoint.bytes);
+    writeFileAtomic(path, *write.bytes);
   } catch (const std::exception& e) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (unwritten_.empty()) nextRetry_ = std::chrono::steady_clock::now() + retryAfter_;
-      unwritten_[path] = checkpoint;  // the newest: writes of one path are tried in order, in this thread
+      unwritten_[path] = write;  // the newest: writes of one path are tried in order, in this thread
     }
-    throw std::runtime_error(std::string(e.what()) + " (the checkpoint stays in memory until a write lands)");
+    throw std::runtime_error(std::string(e.what()) + " (the " + (write.isCheckpoint() ? "checkpoint" : "image") +
+                             " stays in memory until a write lands)");
   }
   std::lock_guard<std::mutex> lock(mutex_);
   unwritten_.erase(path);
   if (unwritten_.empty()) retryAfter_ = kFirstRetry;  // the next refusal is tried again soon, too
-  checkpoint.saved->store(checkpoint.samples);
+  if (write.isCheckpoint()) write.saved->store(write.samples);
 }
 
 JobStore::Unwritten JobStore::unwritten() const {
   std::lock_guard<std::mutex> lock(mutex_);
   Unwritten u;
-  u.checkpoints = unwritten_.size();
-  for (const auto& [path, checkpoint] : unwritten_) u.bytes += checkpoint.bytes->size();
+  u.files = unwritten_.size();
+  for (const auto& [path, kept] : unwritten_) u.bytes += kept.bytes->size();
   u.retriesWritten = retriesWritten_;
   u.retriesRefused = retriesRefused_;
   u.retriesWithoutRoom = retriesWithoutRoom_;
@@ -243,9 +245,8 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
   const uint64_t nf = job.film.nonFinite();
   out.append(reinterpret_cast<const char*>(&nf), 8);
   const std::string path = dir(job.id) + "/checkpoint.bin";
-  const UnwrittenCheckpoint checkpoint{std::make_shared<const std::string>(std::move(out)), job.samplesSaved,
-                                       job.samplesDone()};
-  const uint64_t ticket = enqueue([this, path, checkpoint] { writeCheckpoint(path, checkpoint); });
+  const KeptWrite checkpoint{std::make_shared<const std::string>(std::move(out)), job.samplesSaved, job.samplesDone()};
+  const uint64_t ticket = enqueue([this, path, checkpoint] { writeOrKeep(path, checkpoint); });
   saveState(job);
   return ticket;
 }
@@ -260,7 +261,9 @@ ExrLayers JobStore::imageLayers(const Job& job, const Film& film) {
 
 void JobStore::saveFinalImage(const Job& job) {
   ExrLayers layers = imageLayers(job);
-  enqueue([path = finalImagePath(job.id), layers = std::move(layers)] { writeFileAtomic(path, encodeExr(layers)); });
+  enqueue([this, path = finalImagePath(job.id), layers = std::move(layers)] {
+    writeOrKeep(path, KeptWrite{std::make_shared<const std::string>(encodeExr(layers)), nullptr, 0});
+  });
 }
 
 std::string JobStore::finalImagePath(const std::string& jobId) const { return dir(jobId) + "/image.exr"; }

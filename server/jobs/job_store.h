@@ -9,11 +9,12 @@
 // is tens of milliseconds) to one background thread, in order, so the
 // scheduler keeps handing out work meanwhile.
 //
-// A checkpoint that cannot be written (a full disk, say) stays in memory,
-// and loadFilm reads it there, until a write of it lands: the scheduler
-// drops an ended job's film once it has handed it over, so the failed write
-// would otherwise lose it. The writer tries again after 5 s, then at
-// doubling intervals up to 5 minutes, and once more at shutdown.
+// A checkpoint or final image that cannot be written (a full disk, say)
+// stays in memory, and loadFilm reads a checkpoint there, until a write of it
+// lands: the scheduler drops an ended job's film once it has handed it over,
+// so the failed write would otherwise lose it. The writer tries again after
+// 5 s, then at doubling intervals up to 5 minutes, and once more at shutdown;
+// not while the disk has no room for it.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -68,28 +69,30 @@ class JobStore {
 
   // What the disk has refused, for GET /metrics.
   struct Unwritten {
-    size_t checkpoints = 0;
+    size_t files = 0;
     uint64_t bytes = 0;
     uint64_t retriesWritten = 0, retriesRefused = 0, retriesWithoutRoom = 0;
   };
   Unwritten unwritten() const;
 
  private:
-  struct UnwrittenCheckpoint {
+  // A checkpoint or a final image the disk refused, kept until a write lands.
+  struct KeptWrite {
     std::shared_ptr<const std::string> bytes;
-    std::shared_ptr<std::atomic<uint32_t>> saved;  // the job's samplesSaved, set once it lands
+    std::shared_ptr<std::atomic<uint32_t>> saved;  // a checkpoint's job's samplesSaved, set once it lands
     uint32_t samples = 0;
+    bool isCheckpoint() const { return saved != nullptr; }
   };
   std::string dir(const std::string& jobId) const { return dataDir_ + "/jobs/" + jobId; }
   uint64_t enqueue(std::function<void()> write);  // returns the write's ticket
   void writerLoop();
-  void writeCheckpoint(const std::string& path, const UnwrittenCheckpoint& checkpoint);  // throws if refused
+  void writeOrKeep(const std::string& path, const KeptWrite& write);  // throws if refused (and keeps it)
 
   std::string dataDir_;
   mutable std::mutex mutex_;
   std::condition_variable wake_, drained_;
   std::deque<std::function<void()>> queue_;
-  std::map<std::string, UnwrittenCheckpoint> unwritten_;  // by path: what the disk refused
+  std::map<std::string, KeptWrite> unwritten_;  // by path: what the disk refused
   static constexpr std::chrono::seconds kFirstRetry{5}, kLongestRetry{300};
   static constexpr uint64_t kRetryHeadroom = 1 << 20;  // left for the folder, state.json and the rest
   std::chrono::seconds retryAfter_ = kFirstRetry;

@@ -29,7 +29,7 @@ struct SchedulerMetrics {
   std::vector<uint64_t> taskSecondsCounts; // cumulative counts per bucket
   double taskSecondsSum = 0;
   uint64_t taskCount = 0;
-  JobStore::Unwritten unwritten;  // checkpoints the disk refused, kept in memory
+  JobStore::Unwritten unwritten;  // checkpoints and images the disk refused, kept in memory
 };
 
 class Scheduler : public WorkQueue::Listener {

@@ -168,12 +168,16 @@ def test_checkpoints_the_disk_refuses_land_when_it_has_room_again(start_server):
     make_room(job_dir)
     # The store tries again 5 s after the first refusal, then 10 s after that.
     assert server.client.wait_saved(job, 128, timeout=40)["samples_saved"] == 128
-    assert "written after all" in server.log()
+    # The final image, refused too, is written in the same round of retries.
+    f.wait_for("image.exr written after all", lambda: os.path.isfile(os.path.join(job_dir, "image.exr")), 10, 0.1)
+    assert server.log().count("written after all") == 2
+    assert f.metric(server.client, "tessera_unwritten_files") == 0
     server.stop()
     again = start_server(workers=0, data_dir=server.data_dir)
     st = again.client.job(job)
     assert st["state"] == "done" and st["samples_done"] == 128 and st["samples_saved"] == 128, st
-    assert not os.path.exists(os.path.join(job_dir, "image.exr"))  # so the image comes from the checkpoint
+    t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "image.exr written after all")
+    os.unlink(os.path.join(job_dir, "image.exr"))  # and the checkpoint, which the image can be made from
     t.assert_same_bits(again.client.rgb(job), t.reference_for(spec, "cornell.glb"), "checkpoint written after all")
 
 
@@ -224,10 +228,10 @@ def fill_disk(data):
 
 
 def retries(client):
-    """tessera_checkpoint_retries_total by outcome."""
+    """tessera_write_retries_total by outcome."""
     out = {}
     for line in client.get("/metrics").body.decode().splitlines():
-        m = re.match(r'tessera_checkpoint_retries_total\{outcome="(\w+)"\} (\S+)$', line)
+        m = re.match(r'tessera_write_retries_total\{outcome="(\w+)"\} (\S+)$', line)
         if m:
             out[m.group(1)] = float(m.group(2))
     return out
@@ -264,11 +268,11 @@ def test_a_full_disk_refuses_new_work_with_507_and_keeps_what_it_had(start_serve
         server.stop()
 
 
-def test_checkpoints_a_full_disk_refused_wait_for_room_then_land(start_server):
-    """A job that runs on while the disk is full: its checkpoint stays in
-    memory, the retries do not try it while there is no room for it (a try
-    would fill the disk to the last byte again), and once there is room it
-    lands, every bit of it."""
+def test_writes_a_full_disk_refused_wait_for_room_then_land(start_server):
+    """A job that runs on while the disk is full: its checkpoint and its final
+    image stay in memory, the retries do not try them while there is no room
+    (a try would fill the disk to the last byte again), and once there is
+    room they land, every bit of them."""
     with data_on_a_small_tmpfs() as data:
         server = start_server(workers=1, data_dir=data)
         c = server.client
@@ -279,8 +283,9 @@ def test_checkpoints_a_full_disk_refused_wait_for_room_then_land(start_server):
         st = c.wait_job(job, timeout=180)
         assert st["state"] == "done" and st["samples_done"] == 1024, st
         assert st["samples_saved"] < 1024, st
-        assert f.metric(c, "tessera_checkpoints_unwritten") == 1
-        assert f.metric(c, "tessera_checkpoint_bytes_unwritten") > 64 * 48 * 4 * 3
+        # The checkpoint and the final image, both refused.
+        f.wait_for("two refused writes kept", lambda: f.metric(c, "tessera_unwritten_files") == 2, 10, 0.1)
+        assert f.metric(c, "tessera_unwritten_bytes") > 64 * 48 * 4 * 3
         # The first retry comes 5 s after the first refusal: there is still no room.
         f.wait_for("a retry that finds no room", lambda: retries(c).get("no_room", 0) >= 1, 30, 0.2)
         assert retries(c)["refused"] == 0 and retries(c)["written"] == 0, retries(c)
@@ -288,9 +293,9 @@ def test_checkpoints_a_full_disk_refused_wait_for_room_then_land(start_server):
         os.unlink(filler)
         # The next retry comes 10 s after the first.
         assert c.wait_saved(job, 1024, timeout=40)["samples_saved"] == 1024
-        assert f.metric(c, "tessera_checkpoints_unwritten") == 0
-        assert retries(c)["written"] == 1 and retries(c)["refused"] == 0, retries(c)
-        assert "written after all" in server.log()
+        f.wait_for("the final image written too", lambda: f.metric(c, "tessera_unwritten_files") == 0, 10, 0.1)
+        assert retries(c)["written"] == 2 and retries(c)["refused"] == 0, retries(c)
+        assert os.path.isfile(os.path.join(data, "jobs", job, "image.exr"))
         server.stop()
         again = start_server(workers=0, data_dir=data)
         st = again.client.job(job)
