@@ -185,6 +185,7 @@ function rowFor(job) {
   const tr = document.createElement("tr");
   tr.dataset.job = job.id;
   tr.tabIndex = 0;
+  tr.title = "Enter or click: show this job";
   tr.addEventListener("click", () => show([job.id]));
   tr.addEventListener("keydown", (e) => {
     if (e.target === tr && (e.key === "Enter" || e.key === " ")) { e.preventDefault(); show([job.id]); }
@@ -194,6 +195,7 @@ function rowFor(job) {
   row = { tr, name: cell(), state: cell(), bar: cell().appendChild(document.createElement("progress")),
           spp: cell(), time: cell(), actions: cell(), cancel: document.createElement("button") };
   row.cancel.textContent = "cancel";
+  row.cancel.setAttribute("aria-label", "cancel job " + job.id);
   row.cancel.addEventListener("click", (e) => { e.stopPropagation(); cancel(job.id); });
   rowCells.set(job.id, row);
   return row;
@@ -204,7 +206,11 @@ function renderRows() {
   const jobs = Array.from(state.jobs.values()).reverse();  // newest first
   jobs.forEach((job, i) => {
     const row = rowFor(job);
-    row.tr.classList.toggle("selected", state.shown.includes(job.id));
+    const shown = state.shown.includes(job.id);
+    row.tr.classList.toggle("selected", shown);
+    // The viewed rows, for a screen reader as for the eye.
+    if (shown) row.tr.setAttribute("aria-current", "true");
+    else row.tr.removeAttribute("aria-current");
     setText(row.name, job.id + " (" + job.strategy + ")");
     setText(row.state, job.state + (job.error ? ": " + job.error : ""));
     row.bar.max = job.tiles_total || 1;

@@ -157,6 +157,11 @@ test("seven unfinished jobs leave the page responsive, rows stay put, thin image
     await page.focus(`#job-rows tr[data-job="${oldest}"]`);
     await page.keyboard.press("Enter");
     await page.waitForFunction((id) => document.getElementById("viewer-job").textContent === id, oldest, { timeout: 5000 });
+    // And says so to a screen reader: that row alone is the current one.
+    await page.waitForFunction((id) => {
+      const current = Array.from(document.querySelectorAll("#job-rows tr[aria-current=true]")).map((tr) => tr.dataset.job);
+      return current.length === 1 && current[0] === id;
+    }, oldest, { timeout: 5000 });
 
     // Cancel answers at once, for every job, from the rows.
     for (let i = 0; i < 7; ++i) {
