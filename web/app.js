@@ -325,10 +325,16 @@ function drawChart() {
 // viewer's streams).
 $("token").value = localStorage.getItem("tessera-token") || "";
 $("token").addEventListener("change", () => { localStorage.setItem("tessera-token", token()); loadJobs(); });
-let listFailed = false;
+let listFailure = "";  // the message shown while listing fails
+let listsAsked = 0, listApplied = 0;
 async function loadJobs() {
+  const asked = ++listsAsked;
   try {
     const { jobs } = await call("GET", "/jobs");
+    // A token change asks while a poll is out: an older answer that comes
+    // last would step running jobs back.
+    if (asked < listApplied) return;
+    listApplied = asked;
     for (const job of jobs) {
       const before = (state.jobs.get(job.id) || {}).samples_done;
       merge(job);
@@ -336,11 +342,14 @@ async function loadJobs() {
       if (state.shown.includes(job.id) && !state.streams.has(job.id) && job.samples_done !== before) refreshPreview(job.id);
     }
     renderRows();
-    if (listFailed) say("job-status", "");
-    listFailed = false;
+    // Cleared only if nothing else (a submit's answer) has been said since.
+    if (listFailure && $("job-status").textContent === listFailure) say("job-status", "");
+    listFailure = "";
   } catch (e) {
-    say("job-status", "cannot list jobs: " + e.message, true);
-    listFailed = true;
+    // Said once, not every poll: a status region is read out on each change.
+    const message = "cannot list jobs: " + e.message;
+    if (message !== listFailure) say("job-status", message, true);
+    listFailure = message;
   }
 }
 // The next poll after the last one answered: a slow server never has a queue of them.

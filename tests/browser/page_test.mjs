@@ -241,3 +241,43 @@ test("with its event stream refused, the viewer's image still follows the job to
     proc.kill("SIGTERM");
   }
 });
+
+// Found in review: while the job list failed, every poll (1.5 s) wrote its
+// error over the status line, hiding a submit's answer, and the first poll
+// that worked again blanked that answer.
+test("a failing job list says so once and leaves a submit's answer standing", async () => {
+  const { proc, url } = await startServer();
+  const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
+  try {
+    const page = await browser.newPage({ viewport: { width: 1200, height: 1000 } });
+    await page.goto(url + "/");
+    await page.setInputFiles("#files", [join(scenes, "cornell.glb")]);
+    await page.waitForFunction(() => document.getElementById("scene-id").textContent !== "none", null, { timeout: 30000 });
+    let listing = 0;
+    const failList = (route) => {
+      if (route.request().method() !== "GET") return route.continue();
+      ++listing;
+      return route.fulfill({ status: 500, contentType: "application/json",
+                             body: JSON.stringify({ error: { code: "internal", message: "list broken" } }) });
+    };
+    await page.route(/\/api\/v1\/jobs$/, failList);
+    await page.waitForFunction(() => /cannot list jobs/.test(document.getElementById("job-status").textContent), null, { timeout: 10000 });
+    await page.fill("input[name=width]", "16");
+    await page.fill("input[name=height]", "16");
+    await page.fill("input[name=spp]", "4");
+    await page.click("#submit-job");
+    await page.waitForFunction(() => /^submitted /.test(document.getElementById("job-status").textContent), null, { timeout: 10000 });
+    const polls = listing;
+    while (listing < polls + 2) await new Promise((r) => setTimeout(r, 200));  // two more failed polls
+    assert.match(await page.textContent("#job-status"), /^submitted /, "a failed poll wrote over the submit's answer");
+    await page.unroute(/\/api\/v1\/jobs$/, failList);
+    await page.waitForResponse((r) => /\/api\/v1\/jobs$/.test(r.url()) && r.request().method() === "GET" && r.status() === 200,
+                               { timeout: 10000 });
+    await page.waitForFunction(() => document.querySelectorAll("#job-rows tr").length === 1, null, { timeout: 10000 });
+    await new Promise((r) => setTimeout(r, 200));  // the answer handled
+    assert.match(await page.textContent("#job-status"), /^submitted /, "the first poll that worked blanked the submit's answer");
+  } finally {
+    await browser.close();
+    proc.kill("SIGTERM");
+  }
+});
