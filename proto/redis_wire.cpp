@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <optional>
 
+#include "host_port.h"
+
 namespace tessera::redis {
 
 Address parseUrl(const std::string& url) {
@@ -18,34 +20,19 @@ Address parseUrl(const std::string& url) {
     if (db.empty() || *end != '\0' || a.db < 0) throw std::invalid_argument("bad Redis database in '" + url + "'");
     rest = rest.substr(0, slash);
   }
-  // HOST[:PORT], or [IPv6]:PORT, where the brackets keep the address's colons apart.
-  std::optional<std::string> port;
-  if (!rest.empty() && rest[0] == '[') {
-    const size_t close = rest.find(']');
-    if (close == std::string::npos || close == 1 || (close + 1 < rest.size() && rest[close + 1] != ':'))
-      throw std::invalid_argument("bad IPv6 address in '" + url + "': expected redis://[ADDRESS]:PORT");
-    a.host = rest.substr(1, close - 1);
-    if (close + 1 < rest.size()) port = rest.substr(close + 2);
-  } else {
-    const size_t colon = rest.rfind(':');
-    if (colon != std::string::npos) {
-      port = rest.substr(colon + 1);
-      rest = rest.substr(0, colon);
-    }
-    if (!rest.empty()) a.host = rest;
-  }
-  if (port) {
-    char* end = nullptr;
-    a.port = int(std::strtol(port->c_str(), &end, 10));
-    if (*end != '\0' || a.port <= 0 || a.port > 65535) throw std::invalid_argument("bad Redis port in '" + url + "'");
+  const std::optional<HostPort> hp = splitHostPort(rest);
+  if (!hp) throw std::invalid_argument("bad IPv6 address in '" + url + "': expected redis://[ADDRESS]:PORT");
+  if (!hp->host.empty()) a.host = hp->host;
+  if (hp->port) {
+    const std::optional<int> port = parsePort(*hp->port);
+    if (!port) throw std::invalid_argument("bad Redis port in '" + url + "'");
+    a.port = *port;
   }
   return a;
 }
 
 std::string formatUrl(const Address& a) {
-  const bool ipv6 = a.host.find(':') != std::string::npos;
-  return "redis://" + (ipv6 ? "[" + a.host + "]" : a.host) + ":" + std::to_string(a.port) +
-         (a.db ? "/" + std::to_string(a.db) : "");
+  return "redis://" + joinHostPort(a.host, a.port) + (a.db ? "/" + std::to_string(a.db) : "");
 }
 
 namespace {

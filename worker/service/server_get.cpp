@@ -1,10 +1,10 @@
 #include "server_get.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <optional>
 #include <stdexcept>
 
+#include "host_port.h"
 #include "render/errors.h"
 
 namespace tessera {
@@ -19,29 +19,19 @@ ServerAddress parseServerUrl(const std::string& url) {
   if (!rest.empty() && rest.back() == '/') rest.pop_back();
   if (rest.find_first_of("/?#") != std::string::npos) throw bad("a path: the worker finds the API itself");
   if (rest.find('@') != std::string::npos) throw bad("user info: give the token with --token-file");
+  if (rest.find('[') != 0 && std::count(rest.begin(), rest.end(), ':') > 1)
+    throw bad("an IPv6 address goes in brackets: http://[ADDRESS]:PORT");
+  const std::optional<HostPort> hp = splitHostPort(rest);
+  if (!hp) throw bad("an IPv6 address goes in brackets: http://[ADDRESS]:PORT");
   ServerAddress a;
-  std::optional<std::string> port;
-  if (!rest.empty() && rest[0] == '[') {
-    const size_t close = rest.find(']');
-    if (close == std::string::npos || close == 1 || (close + 1 < rest.size() && rest[close + 1] != ':'))
-      throw bad("an IPv6 address goes in brackets: http://[ADDRESS]:PORT");
-    a.host = rest.substr(1, close - 1);
-    if (close + 1 < rest.size()) port = rest.substr(close + 2);
-  } else {
-    if (std::count(rest.begin(), rest.end(), ':') > 1) throw bad("an IPv6 address goes in brackets: http://[ADDRESS]:PORT");
-    const size_t colon = rest.find(':');
-    a.host = rest.substr(0, colon);
-    if (colon != std::string::npos) port = rest.substr(colon + 1);
-  }
+  a.host = hp->host;
   if (a.host.empty()) throw bad("no host");
-  if (port) {
-    char* end = nullptr;
-    const long p = std::strtol(port->c_str(), &end, 10);
-    if (port->empty() || *end != '\0' || p <= 0 || p > 65535) throw bad("the port must be 1-65535");
-    a.port = int(p);
+  if (hp->port) {
+    const std::optional<int> port = parsePort(*hp->port);
+    if (!port) throw bad("the port must be 1-65535");
+    a.port = *port;
   }
-  const bool ipv6 = a.host.find(':') != std::string::npos;
-  a.url = scheme + (ipv6 ? "[" + a.host + "]" : a.host) + ":" + std::to_string(a.port);
+  a.url = scheme + joinHostPort(a.host, a.port);
   return a;
 }
 
