@@ -102,8 +102,11 @@ class Redis:
     """One redis-server process: own port, own --dir, AOF on (`fsync`: the
     --appendfsync policy; "always" costs a few ms per write on this disk)."""
 
-    def __init__(self, directory, host="127.0.0.1", port=None, prefix=(), fsync="everysec"):
+    def __init__(self, directory, host="127.0.0.1", port=None, prefix=(), fsync="everysec", bind=None):
+        """host: where the test reaches it; bind: the addresses it listens on
+        (default: host)."""
         self.fsync = fsync
+        self.bind = bind or host
         self.dir = directory
         os.makedirs(directory, exist_ok=True)
         self.host = host
@@ -119,7 +122,7 @@ class Redis:
     def start(self, timeout=20.0):
         for _ in range(5 if self.port is None else 1):
             port = self.port or t.free_port()
-            args = self.prefix + [REDIS_SERVER, "--port", str(port), "--bind", self.host, "--dir", self.dir,
+            args = self.prefix + [REDIS_SERVER, "--port", str(port), "--bind", self.bind, "--dir", self.dir,
                                   "--appendonly", "yes", "--appendfsync", self.fsync, "--save", "",
                                   "--protected-mode", "no", "--daemonize", "no", "--logfile", self.log_path]
             self.proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,

@@ -3,7 +3,8 @@ network namespace of their own, joined by veth pairs on a bridge that lives
 in a namespace too (the test's own 10.77.N.0/24; the only interface in the
 root namespace is the test's veth into that bridge, so the test can talk to
 the server). One worker's link is cut mid-job and restored: the job still
-ends with the bits of the offline render.
+ends with the bits of the offline render. And a worker given only the
+server's URL finds Redis that the server names by a loopback address.
 
 Needs root (ip netns); skips with a message otherwise. The namespaces are
 removed whatever happens.
@@ -210,6 +211,48 @@ def test_farm_across_namespaces_survives_a_cut_link(net):
             print("---- tessera-server log ----\n" + server.log()[-6000:])
             for w in workers:
                 print("---- worker %s log ----\n%s" % (w.id, w.log()))
+            print("---- redis log ----\n" + redis.log())
+        else:
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def test_a_worker_given_only_the_server_reaches_redis_beside_it(net):
+    """Redis on the server's host, named by the server as redis://127.0.0.1:
+    a worker on another host, given only the server's URL, joins the same
+    Redis at the server's address (README "Run a farm")."""
+    d = t.new_tmp_dir("farm-netns-beside")
+    srv = net.addr(20)
+    redis = f.Redis(os.path.join(d, "redis"), host=srv, port=6379, prefix=net.exec_prefix("srv"),
+                    bind="127.0.0.1 " + srv)
+    server = t.Server(workers=0, data_dir=os.path.join(d, "data"), token=TOKEN, host=srv, port=8080,
+                      prefix=net.exec_prefix("srv"), extra_args=["--queue", "redis://127.0.0.1:6379"])
+    token_file = os.path.join(d, "worker-token")
+    with open(token_file, "w") as fh:
+        fh.write(TOKEN + "\n")
+    worker = f.FarmWorker("w1", "http://%s:8080/" % srv, None, os.path.join(d, "cache-w1"), token_file=token_file,
+                          prefix=net.exec_prefix("w1"), log_dir=d)
+    passed = False
+    try:
+        redis.start()
+        server.start()
+        c = server.client
+        assert c.get_json("/api/v1/workers")["queue_url"] == "redis://127.0.0.1:6379"
+        worker.start()
+        f.wait_for("w1 in GET /api/v1/workers", lambda: "w1" in {x["id"] for x in c.workers() if x["alive"]}, 30, 0.1)
+        assert "using redis://%s:6379" % srv in worker.log(), worker.log()
+        spec = dict(scene=c.scene_id(), **t.SMALL)
+        job = c.submit(spec)["id"]
+        st = c.wait_job(job, timeout=120)
+        assert st["state"] == "done", st
+        t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "job on a worker that found Redis")
+        passed = True
+    finally:
+        worker.stop(timeout=5)
+        server.stop()
+        redis.stop()
+        if not passed:
+            print("---- tessera-server log ----\n" + server.log()[-6000:])
+            print("---- worker w1 log ----\n" + worker.log())
             print("---- redis log ----\n" + redis.log())
         else:
             shutil.rmtree(d, ignore_errors=True)
