@@ -38,11 +38,20 @@ async function startServer() {
   throw new Error("tessera-server did not start");
 }
 
-test("the page uploads, renders, streams previews and shows the final image", async () => {
+// A fresh server (one local worker) and a Chromium page; both go when `body` ends.
+async function onPage(body) {
   const { proc, url } = await startServer();
   const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
   try {
-    const page = await browser.newPage({ viewport: { width: 1200, height: 1000 } });
+    await body(await browser.newPage({ viewport: { width: 1200, height: 1000 } }), url);
+  } finally {
+    await browser.close();
+    proc.kill("SIGTERM");
+  }
+}
+
+test("the page uploads, renders, streams previews and shows the final image", async () => {
+  await onPage(async (page, url) => {
     const consoleErrors = [];
     page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
     await page.goto(url + "/");
@@ -93,10 +102,7 @@ test("the page uploads, renders, streams previews and shows the final image", as
     await page.screenshot({ path: join(shotDir, "page.png"), fullPage: true });
     console.log(`screenshot: ${join(shotDir, "page.png")}`);
     assert.deepEqual(consoleErrors, []);
-  } finally {
-    await browser.close();
-    proc.kill("SIGTERM");
-  }
+  });
 });
 
 // Found by driving the page by hand: with an event stream per unfinished job,
@@ -105,10 +111,7 @@ test("the page uploads, renders, streams previews and shows the final image", as
 // rebuilt on every event dropped clicks and the keyboard focus; a thin image
 // was stretched to 320 px wide. Seven jobs at once must leave it responsive.
 test("seven unfinished jobs leave the page responsive, rows stay put, thin images stay thin", async () => {
-  const { proc, url } = await startServer();
-  const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
-  try {
-    const page = await browser.newPage({ viewport: { width: 1200, height: 1000 } });
+  await onPage(async (page, url) => {
     // Count the page's open event streams.
     await page.addInitScript(() => {
       const Native = window.EventSource;
@@ -185,10 +188,7 @@ test("seven unfinished jobs leave the page responsive, rows stay put, thin image
     const box = await (await page.$(".previews img")).boundingBox();
     assert.ok(box.width < 10 && Math.abs(box.height - 320) < 2, `3x200 image shown ${box.width}x${box.height}`);
     assert.deepEqual(pageErrors, []);
-  } finally {
-    await browser.close();
-    proc.kill("SIGTERM");
-  }
+  });
 });
 
 // Found in review: with the viewer's stream refused (the server's stream
@@ -196,10 +196,7 @@ test("seven unfinished jobs leave the page responsive, rows stay put, thin image
 // again under the URL it already had, and the page showed the first pass for
 // good. Streams refused here by the page's own network layer.
 test("with its event stream refused, the viewer's image still follows the job to its end", async () => {
-  const { proc, url } = await startServer();
-  const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
-  try {
-    const page = await browser.newPage({ viewport: { width: 1200, height: 1000 } });
+  await onPage(async (page, url) => {
     let refused = 0;
     await page.route("**/events*", (route) => { ++refused; route.fulfill({ status: 503, headers: { "Retry-After": "60" }, body: "busy" }); });
     await page.goto(url + "/");
@@ -236,20 +233,14 @@ test("with its event stream refused, the viewer's image still follows the job to
     let same = false;
     for (let i = 0; i < 50 && !(same = await showsFinal()); ++i) await new Promise((r) => setTimeout(r, 300));
     assert.ok(same, "the page still shows an image from before the job's end");
-  } finally {
-    await browser.close();
-    proc.kill("SIGTERM");
-  }
+  });
 });
 
 // Found in review: while the job list failed, every poll (1.5 s) wrote its
 // error over the status line, hiding a submit's answer, and the first poll
 // that worked again blanked that answer.
 test("a failing job list says so once and leaves a submit's answer standing", async () => {
-  const { proc, url } = await startServer();
-  const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
-  try {
-    const page = await browser.newPage({ viewport: { width: 1200, height: 1000 } });
+  await onPage(async (page, url) => {
     await page.goto(url + "/");
     await page.setInputFiles("#files", [join(scenes, "cornell.glb")]);
     await page.waitForFunction(() => document.getElementById("scene-id").textContent !== "none", null, { timeout: 30000 });
@@ -276,8 +267,5 @@ test("a failing job list says so once and leaves a submit's answer standing", as
     await page.waitForFunction(() => document.querySelectorAll("#job-rows tr").length === 1, null, { timeout: 10000 });
     await new Promise((r) => setTimeout(r, 200));  // the answer handled
     assert.match(await page.textContent("#job-status"), /^submitted /, "the first poll that worked blanked the submit's answer");
-  } finally {
-    await browser.close();
-    proc.kill("SIGTERM");
-  }
+  });
 });

@@ -287,7 +287,8 @@ class FarmWorker:
 
 
 def metric(client, name):
-    """A metric's value from GET /metrics (None if absent)."""
+    """A metric's value from GET /metrics (None if absent); `name` may carry
+    its labels as the server writes them: 'm{outcome="written"}'."""
     for line in client.get("/metrics").body.decode().splitlines():
         if line.startswith(name + " "):
             return float(line.split()[1])

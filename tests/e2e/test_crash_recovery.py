@@ -2,7 +2,6 @@
 no bit of a job's final EXR, and nothing accepted is lost."""
 import contextlib
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -227,14 +226,9 @@ def fill_disk(data):
     return path
 
 
-def retries(client):
-    """tessera_write_retries_total by outcome."""
-    out = {}
-    for line in client.get("/metrics").body.decode().splitlines():
-        m = re.match(r'tessera_write_retries_total\{outcome="(\w+)"\} (\S+)$', line)
-        if m:
-            out[m.group(1)] = float(m.group(2))
-    return out
+def retries(client, outcome):
+    """tessera_write_retries_total for one outcome."""
+    return f.metric(client, 'tessera_write_retries_total{outcome="%s"}' % outcome)
 
 
 def test_a_full_disk_refuses_new_work_with_507_and_keeps_what_it_had(start_server):
@@ -287,14 +281,14 @@ def test_writes_a_full_disk_refused_wait_for_room_then_land(start_server):
         f.wait_for("two refused writes kept", lambda: f.metric(c, "tessera_unwritten_files") == 2, 10, 0.1)
         assert f.metric(c, "tessera_unwritten_bytes") > 64 * 48 * 4 * 3
         # The first retry comes 5 s after the first refusal: there is still no room.
-        f.wait_for("a retry that finds no room", lambda: retries(c).get("no_room", 0) >= 1, 30, 0.2)
-        assert retries(c)["refused"] == 0 and retries(c)["written"] == 0, retries(c)
+        f.wait_for("a retry that finds no room", lambda: retries(c, "no_room") >= 1, 30, 0.2)
+        assert retries(c, "refused") == 0 and retries(c, "written") == 0
 
         os.unlink(filler)
         # The next retry comes 10 s after the first.
         assert c.wait_saved(job, 1024, timeout=40)["samples_saved"] == 1024
         f.wait_for("the final image written too", lambda: f.metric(c, "tessera_unwritten_files") == 0, 10, 0.1)
-        assert retries(c)["written"] == 2 and retries(c)["refused"] == 0, retries(c)
+        assert retries(c, "written") == 2 and retries(c, "refused") == 0
         assert os.path.isfile(os.path.join(data, "jobs", job, "image.exr"))
         server.stop()
         again = start_server(workers=0, data_dir=data)

@@ -3,28 +3,26 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 namespace tessera::redis {
 namespace {
 
+void expectAddress(const std::string& url, const std::string& host, int port, int db) {
+  const Address a = parseUrl(url);
+  EXPECT_EQ(a.host, host) << url;
+  EXPECT_EQ(a.port, port) << url;
+  EXPECT_EQ(a.db, db) << url;
+}
+
 TEST(RedisUrl, HostPortAndDatabase) {
-  const Address a = parseUrl("redis://10.0.0.1:6380/2");
-  EXPECT_EQ(a.host, "10.0.0.1");
-  EXPECT_EQ(a.port, 6380);
-  EXPECT_EQ(a.db, 2);
-  const Address defaults = parseUrl("redis://redis-host");
-  EXPECT_EQ(defaults.host, "redis-host");
-  EXPECT_EQ(defaults.port, 6379);
-  EXPECT_EQ(defaults.db, 0);
+  expectAddress("redis://10.0.0.1:6380/2", "10.0.0.1", 6380, 2);
+  expectAddress("redis://redis-host", "redis-host", 6379, 0);
 }
 
 TEST(RedisUrl, BracketedIpv6KeepsItsColons) {
-  const Address a = parseUrl("redis://[::1]:6390/3");
-  EXPECT_EQ(a.host, "::1");
-  EXPECT_EQ(a.port, 6390);
-  EXPECT_EQ(a.db, 3);
-  const Address noPort = parseUrl("redis://[2001:db8::2]");
-  EXPECT_EQ(noPort.host, "2001:db8::2");
-  EXPECT_EQ(noPort.port, 6379);
+  expectAddress("redis://[::1]:6390/3", "::1", 6390, 3);
+  expectAddress("redis://[2001:db8::2]", "2001:db8::2", 6379, 0);
 }
 
 TEST(RedisUrl, RefusesWhatItCannotRead) {
@@ -38,10 +36,7 @@ TEST(RedisUrl, FormatReadsBackTheSameAddress) {
   for (const char* url : {"redis://10.0.0.1:6380/2", "redis://[::1]:6390", "redis://host:6379"}) {
     const Address a = parseUrl(url);
     EXPECT_EQ(formatUrl(a), url);
-    const Address back = parseUrl(formatUrl(a));
-    EXPECT_EQ(back.host, a.host);
-    EXPECT_EQ(back.port, a.port);
-    EXPECT_EQ(back.db, a.db);
+    expectAddress(formatUrl(a), a.host, a.port, a.db);
   }
 }
 

@@ -49,8 +49,10 @@ int main(int argc, char** argv) {
     }
     if (auto server = args.get("--server")) {
       tessera::FarmWorkerOptions o;
+      tessera::ServerAddress address;
       try {
-        o.serverUrl = tessera::parseServerUrl(*server).url;
+        address = tessera::parseServerUrl(*server);
+        o.serverUrl = address.url;
       } catch (const std::invalid_argument& e) {
         throw tessera::InputError("command line", std::string("--server: ") + e.what());
       }
@@ -70,7 +72,7 @@ int main(int argc, char** argv) {
       o.redisUrl = args.get("--queue", "");
       const bool fromServer = o.redisUrl.empty();
       if (fromServer) {
-        o.redisUrl = tessera::queueOfServer(o.serverUrl, o.token);
+        o.redisUrl = tessera::queueOfServer(address, o.token);
         std::fprintf(stderr, "tessera-worker: joining the server's queue %s\n", o.redisUrl.c_str());
       }
       try {

@@ -35,7 +35,8 @@ std::string queueUrlSeenFrom(const std::string& queueUrl, const std::string& ser
   return redis::formatUrl(redis);
 }
 
-std::string queueOfServer(const std::string& serverUrl, const std::string& token, double patienceSeconds) {
+std::string queueOfServer(const ServerAddress& server, const std::string& token, double patienceSeconds) {
+  const std::string& serverUrl = server.url;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(patienceSeconds);
   bool waited = false;
   for (;;) {
@@ -59,7 +60,7 @@ std::string queueOfServer(const std::string& serverUrl, const std::string& token
       if (url.empty())
         throw ConfigurationError("the server at " + serverUrl + " runs a '" + queue +
                                  "' queue but does not say where: give --queue redis://HOST:PORT");
-      const std::string seen = queueUrlSeenFrom(url, parseServerUrl(serverUrl).host);
+      const std::string seen = queueUrlSeenFrom(url, server.host);
       if (seen != url)
         std::fprintf(stderr, "tessera-worker: the server names its queue %s, on its own host: using %s\n", url.c_str(),
                      seen.c_str());

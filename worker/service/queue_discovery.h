@@ -4,14 +4,15 @@
 // only the server's address (and its token).
 #include <string>
 
+#include "server_get.h"
+
 namespace tessera {
 
 // Waits up to `patienceSeconds` for the server to answer (it may start after
 // its workers). Throws ConfigurationError, saying what to do, when it never
 // answers, refuses the token, runs the embedded queue (whose workers it
 // starts itself) or does not say where its queue is.
-// `serverUrl` as parseServerUrl gives it.
-std::string queueOfServer(const std::string& serverUrl, const std::string& token, double patienceSeconds = 30.0);
+std::string queueOfServer(const ServerAddress& server, const std::string& token, double patienceSeconds = 30.0);
 
 // The server's queue URL as this host reaches it: a loopback Redis host
 // (Redis beside the server) becomes `serverHost`; any other URL is returned
