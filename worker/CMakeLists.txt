@@ -16,6 +16,7 @@ add_library(tessera_render STATIC
   render/distribution.cpp
   render/warp.cpp
   render/phong.cpp
+  render/pbr_mapping.cpp
   render/texture.cpp
   render/probe_mapping.cpp
   render/environment.cpp
@@ -26,6 +27,7 @@ add_library(tessera_render STATIC
   render/camera.cpp
   render/gltf_loader.cpp
   render/gltf_accessor.cpp
+  render/tangent_frames.cpp
   render/gltf_material.cpp
   render/integrator.cpp
   render/path_wave.cpp

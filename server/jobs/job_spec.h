@@ -36,6 +36,7 @@ struct JobSpec {
   int priority = 0;
   int maxDepth = 256, rrDepth = 3;
   std::optional<JobCamera> camera;  // none: the scene's camera
+  std::string lightUnits = "photometric";  // or "watts": how the scene's punctual lights are read
 
   nlohmann::json toJson() const;
   // Throws ServiceError: 400 for malformed JSON or wrong types, 404 for unknown

@@ -275,7 +275,7 @@ TEST(GltfLoader, LambertianMapping) {
     EXPECT_EQ(m->ksConstant, Color(0.0f)) << name;
     EXPECT_EQ(m->ksTint, Color(0.0f)) << name;
     EXPECT_EQ(m->exponent, 0.0f) << name;
-    EXPECT_EQ(m->baseColorTexture, -1) << name;
+    EXPECT_EQ(m->baseColorTexture.index, -1) << name;
     EXPECT_FALSE(m->isEmissive()) << name;
     EXPECT_FALSE(m->doubleSided) << name;
   }
@@ -612,7 +612,7 @@ TEST(GltfLoaderHostile, ExternalImageOutsideTheFolder) {
   const auto s = load(inside);
   ASSERT_EQ(s->textures.size(), 1u);
   EXPECT_EQ(s->textures[0].width(), 2);
-  EXPECT_EQ(s->materials[s->triangles[0].material].baseColorTexture, 0);
+  EXPECT_EQ(s->materials[s->triangles[0].material].baseColorTexture.index, 0);
 
   const std::string outside = (dir / "scene" / "outside.gltf").string();
   writeText(outside, doc("../tex.png"));
@@ -670,9 +670,9 @@ TEST(GltfLoaderHostile, RepairsComeWithAWarning) {
                    "quaternion"});
   cases.push_back({t.g.document(t.mesh(",\"mode\":9") + nodes), "not a glTF mode"});
   cases.push_back({t.g.document("\"meshes\":[{\"name\":\"tri\",\"primitives\":[{\"attributes\":{\"POSITION\":" +
-                                std::to_string(t.pos) + ",\"COLOR_0\":" + std::to_string(t.nrm) +
+                                std::to_string(t.pos) + ",\"COLOR_1\":" + std::to_string(t.nrm) +
                                 "},\"indices\":" + std::to_string(t.idx) + "}]}]" + nodes),
-                   "vertex colours (COLOR_0) are ignored"});
+                   "vertex colours COLOR_1 are ignored"});
   {
     // A texture on a primitive without TEXCOORD_0 (OneTriangle has none).
     const std::vector<unsigned char> png = encodePng(2, 2, std::vector<float>(12, 0.5f), 0.0f);
@@ -737,7 +737,7 @@ TEST(GltfLoaderHostile, UnsupportedExtensionsWarn) {
   const std::string body = t.mesh(",\"material\":0") + R"(,
 "extensionsUsed":["EXT_tessera_imaginary","KHR_materials_clearcoat"],
 "materials":[{"name":"coated","extensions":{"KHR_materials_clearcoat":{"clearcoatFactor":1}},
-              "normalTexture":{"index":0}, "alphaMode":"BLEND"}],
+              "occlusionTexture":{"index":0}, "alphaMode":"GLOSSY"}],
 "nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}])";
   const std::string p = (dir / "ext.gltf").string();
   writeText(p, t.g.document(body));
@@ -746,8 +746,8 @@ TEST(GltfLoaderHostile, UnsupportedExtensionsWarn) {
   EXPECT_TRUE(anyWarningContains(*s, "EXT_tessera_imaginary")) << allWarnings(*s);
   EXPECT_TRUE(anyWarningContains(*s, "KHR_materials_clearcoat")) << allWarnings(*s);
   EXPECT_TRUE(anyWarningContains(*s, "coated")) << allWarnings(*s);
-  EXPECT_TRUE(anyWarningContains(*s, "normalTexture")) << allWarnings(*s);
-  EXPECT_TRUE(anyWarningContains(*s, "BLEND")) << allWarnings(*s);
+  EXPECT_TRUE(anyWarningContains(*s, "occlusionTexture")) << allWarnings(*s);
+  EXPECT_TRUE(anyWarningContains(*s, "GLOSSY")) << allWarnings(*s);
 
   // Lines and points are skipped with a warning, not silently.
   OneTriangle l;
@@ -806,7 +806,8 @@ TEST(GltfLoaderFeatures, PunctualLightsFollowTheNodeHierarchy) {
   EXPECT_EQ(bulb.type, PunctualType::Point);
   // (1,2,3) + R_y(90) (2 * (1,0,0)) = (1,2,3) + (0,0,-2); the node's own rotation changes nothing.
   expectVecNear(bulb.position, vec3(1, 2, 1), 1e-5f, "point light position");
-  expectColorNear(bulb.intensity, Color(40.0f, 20.0f, 10.0f), 1e-4f, "point intensity = colour x intensity");
+  // Candela and lux become W/sr and W/m^2 at 683 lm/W.
+  expectColorNear(bulb.intensity, Color(40.0f, 20.0f, 10.0f) / 683.0f, 1e-6f, "point intensity = colour x intensity / 683");
 
   const PunctualLight& spot = *byName["spot"];
   EXPECT_EQ(spot.type, PunctualType::Spot);
@@ -814,7 +815,7 @@ TEST(GltfLoaderFeatures, PunctualLightsFollowTheNodeHierarchy) {
   expectVecNear(spot.direction, vec3(0, -1, 0), 1e-5f, "spot direction");
   EXPECT_NEAR(spot.cosInner, std::cos(0.2f), 1e-6f);
   EXPECT_NEAR(spot.cosOuter, std::cos(0.5f), 1e-6f);
-  expectColorNear(spot.intensity, Color(10.0f), 1e-5f, "spot intensity (default colour white)");
+  expectColorNear(spot.intensity, Color(10.0f / 683.0f), 1e-7f, "spot intensity (default colour white)");
 
   const PunctualLight& sun = *byName["sun"];
   EXPECT_EQ(sun.type, PunctualType::Directional);
@@ -822,8 +823,16 @@ TEST(GltfLoaderFeatures, PunctualLightsFollowTheNodeHierarchy) {
   const vec3 local(0.0f, -std::sin(0.785398163f), -std::cos(0.785398163f));
   expectVecNear(sun.direction, glm::normalize(vec3(3, 0.5f, 7) * local), 1e-5f, "directional direction");
   EXPECT_NEAR(glm::length(sun.direction), 1.0f, 1e-5f);
+  expectColorNear(sun.intensity, Color(3.0f / 683.0f), 1e-7f, "directional: 3 lux = 3/683 W/m^2");
 
   EXPECT_TRUE(anyWarningContains(*s, "range")) << allWarnings(*s);
+
+  // Files written in watts keep their numbers.
+  GltfLoadOptions watts;
+  watts.lightUnits = LightUnits::Watts;
+  const auto w = load(p, watts);
+  for (const PunctualLight& l : w->punctualLights)
+    if (l.name == "bulb") expectColorNear(l.intensity, Color(40.0f, 20.0f, 10.0f), 1e-5f, "watts: as written");
 }
 
 TEST(GltfLoaderFeatures, MeshTransformsFromTheHierarchy) {
@@ -1080,7 +1089,7 @@ TEST_F(GltfLoaderOutsideData, CornellBoxVinc3r) {
   }
   size_t textured = 0, named = 0;
   for (const Material& m : s->materials) {
-    if (m.baseColorTexture >= 0) ++textured;
+    if (m.baseColorTexture.index >= 0) ++textured;
     if (m.name != "default") ++named;
     EXPECT_FALSE(m.doubleSided) << m.name;
   }
@@ -1099,7 +1108,8 @@ TEST_F(GltfLoaderOutsideData, CubesPointLight) {
   const PunctualLight& l = s->punctualLights[0];
   EXPECT_EQ(l.type, PunctualType::Point);
   expectVecNear(l.position, vec3(-0.52f, 3.77f, -0.83f), 0.01f, "point light position (rotation ignored)");
-  expectColorNear(l.intensity, Color(79.577f), 0.01f, "point light intensity");
+  // 79.577 cd at 683 lm/W (CONTRACT: photometric units).
+  expectColorNear(l.intensity, Color(79.577f / 683.0f), 1e-5f, "point light intensity");
 }
 
 TEST_F(GltfLoaderOutsideData, BoxAndBoxTextured) {
@@ -1117,7 +1127,7 @@ TEST_F(GltfLoaderOutsideData, BoxAndBoxTextured) {
   EXPECT_EQ(tex->textures[0].width(), 256);
   EXPECT_EQ(tex->textures[0].height(), 256);
   bool textured = false;
-  for (const Material& m : tex->materials) textured = textured || m.baseColorTexture == 0;
+  for (const Material& m : tex->materials) textured = textured || m.baseColorTexture.index == 0;
   EXPECT_TRUE(textured);
   // Texture coordinates up to (6, 1) are kept (REPEAT wraps them at lookup).
   float maxU = 0.0f;
@@ -1162,7 +1172,7 @@ TEST_F(GltfLoaderOutsideData, EmissiveStrengthTestGltfAndGlbAgree) {
     EXPECT_EQ(a->materials[i].emission, b->materials[i].emission);
     EXPECT_EQ(a->materials[i].kdFactor, b->materials[i].kdFactor);
     EXPECT_EQ(a->materials[i].doubleSided, b->materials[i].doubleSided);
-    EXPECT_EQ(a->materials[i].baseColorTexture >= 0, b->materials[i].baseColorTexture >= 0);
+    EXPECT_EQ(a->materials[i].baseColorTexture.index >= 0, b->materials[i].baseColorTexture.index >= 0);
   }
   for (size_t t = 0; t < a->triangles.size(); ++t) EXPECT_EQ(a->triangles[t].material, b->triangles[t].material);
   // Five emitters [0.1, 0.5, 0.9] x 1, 2, 4, 8, 16.
@@ -1197,7 +1207,7 @@ TEST_F(GltfLoaderOutsideData, LightsPunctualLamp) {
     seen.insert(l.name);
     auto it = expected.find(l.name);
     ASSERT_NE(it, expected.end()) << "unexpected light " << l.name;
-    expectColorNear(l.intensity, it->second, 1e-3f, "intensity of " + l.name);
+    expectColorNear(l.intensity, it->second / 683.0f, 2e-6f, "intensity of " + l.name + " (cd at 683 lm/W)");
   }
   EXPECT_EQ(seen.size(), 5u);
   // The light named "Point" hangs from "Point_Orientation", whose matrix puts it at
@@ -1212,7 +1222,7 @@ TEST_F(GltfLoaderOutsideData, LightsPunctualLamp) {
   EXPECT_TRUE(anyWarningContains(*s, "KHR_materials_transmission")) << allWarnings(*s);
   // An emissiveTexture with emissiveFactor [1,1,1].
   bool emissiveTextured = false;
-  for (const Material& m : s->materials) emissiveTextured = emissiveTextured || m.emissionTexture >= 0;
+  for (const Material& m : s->materials) emissiveTextured = emissiveTextured || m.emissionTexture.index >= 0;
   EXPECT_TRUE(emissiveTextured);
   // About 1.9 m tall, in metres.
   EXPECT_GT(s->boundsMax().y - s->boundsMin().y, 1.0f);
@@ -1239,7 +1249,7 @@ TEST_F(GltfLoaderOutsideData, EmissionStrengthBlenderIo) {
   expectColorNear(plain->emission, Color(0.9f, 0.8f, 0.7f), 1e-5f, "no strength extension");
   const Material* textured = materialNamed(*s, "pbrEmissiveStrengthTexture");
   ASSERT_NE(textured, nullptr);
-  EXPECT_GE(textured->emissionTexture, 0);
+  EXPECT_GE(textured->emissionTexture.index, 0);
 }
 
 TEST_F(GltfLoaderOutsideData, EverySceneInSourcesLoads) {

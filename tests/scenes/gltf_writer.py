@@ -5,6 +5,9 @@ import json
 import math
 import struct
 
+# Photometric to radiometric, as Blender's glTF importer (and Tessera) convert.
+LUMENS_PER_WATT = 683.0
+
 
 class GltfWriter:
     def __init__(self):
@@ -81,6 +84,9 @@ class GltfWriter:
 
     def light(self, kind, position=(0, 0, 0), color=(1, 1, 1), intensity=1.0, direction=None,
               inner=0.0, outer=math.pi / 4):
+        """`intensity` in W/sr (point, spot) or W/m^2 (directional); the file
+        gets candela or lux, as KHR_lights_punctual says, at 683 lm/W."""
+        intensity = intensity * LUMENS_PER_WATT
         ext = self.doc.setdefault("extensions", {}).setdefault("KHR_lights_punctual", {"lights": []})
         self.extensions.add("KHR_lights_punctual")
         light = {"type": kind, "color": list(color), "intensity": intensity}

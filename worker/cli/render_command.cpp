@@ -26,7 +26,8 @@ void printRenderUsage() {
                "         [--spp N] [--strategy mis|bsdf|light] [--mis-heuristic balance|power] [--seed S]\n"
                "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
                "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
-               "         [--tile PX] [--max-depth D] [--rr-depth D] [--variance] [--quiet]\n"
+               "         [--tile PX] [--max-depth D] [--rr-depth D] [--light-units photometric|watts]\n"
+               "         [--variance] [--quiet]\n"
                "         [--camera-position X,Y,Z --camera-look-at X,Y,Z [--camera-up X,Y,Z] [--camera-yfov DEG]]\n"
                "         -o OUT.(exr|png)\n");
 }
@@ -103,7 +104,7 @@ int runRenderCommand(int argc, char** argv) {
                        {"--probe", "--width", "--height", "--spp", "--strategy", "--mis-heuristic", "--seed",
                         "--sampler", "--probe-mapping", "--probe-rotation", "--probe-intensity", "--exposure",
                         "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output", "--camera-position",
-                        "--camera-look-at", "--camera-up", "--camera-yfov"},
+                        "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units"},
                        {"--variance", "--quiet"});
   if (args.positional().size() != 1) throw InputError("command line", "expected exactly one scene file");
   const std::string scenePath = args.positional()[0];
@@ -159,11 +160,16 @@ int runRenderCommand(int argc, char** argv) {
   envOptions.intensity = float(args.getReal("--probe-intensity", 1.0));
   if (!std::isfinite(envOptions.intensity)) throw InputError("command line", "--probe-intensity is too large for single precision");
   if (envOptions.intensity < 0.0f) throw InputError("command line", "--probe-intensity must be >= 0");
+  GltfLoadOptions gltfOptions;
+  const std::string units = args.get("--light-units", "photometric");
+  const std::optional<LightUnits> lightUnits = parseLightUnits(units);
+  if (!lightUnits) throw InputError("command line", "unknown --light-units '" + units + "' (photometric or watts)");
+  gltfOptions.lightUnits = *lightUnits;
   requireMemoryFor(settings.width, settings.height);
 
   const auto start = std::chrono::steady_clock::now();
   SceneBuilder builder;
-  loadGltfFile(scenePath, builder);
+  loadGltfFile(scenePath, builder, gltfOptions);
   if (auto probe = args.get("--probe")) builder.setEnvironment(Environment::load(*probe, envOptions));
   std::unique_ptr<Scene> scene = builder.build();
   if (!quiet)

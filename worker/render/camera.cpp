@@ -37,8 +37,11 @@ Camera Camera::framing(const vec3& lo, const vec3& hi, float aspect) {
   c.yfov = 2.0f * std::atan(std::tan(0.5f * 0.8f));  // 45.8 degrees
   const float halfFov = 0.5f * std::min(c.yfov, 2.0f * std::atan(std::tan(0.5f * c.yfov) * aspect));
   const float distance = radius / std::sin(halfFov);
-  c.position = centre + vec3(0.0f, 0.0f, distance);
-  return c;
+  // Raised and turned 25 degrees each way from +Z: a flat model seen from
+  // straight ahead vanishes edge-on, and a box reads as a square.
+  constexpr float kTurn = 25.0f * kPi / 180.0f;
+  const vec3 away(std::sin(kTurn) * std::cos(kTurn), std::sin(kTurn), std::cos(kTurn) * std::cos(kTurn));
+  return lookAt(centre + distance * away, centre, vec3(0, 1, 0), c.yfov);
 }
 
 bool Camera::isUsable() const {

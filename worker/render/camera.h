@@ -33,7 +33,8 @@ struct Camera {
   static Camera fromMatrix(const mat4& cameraToWorld, float yfov);
   // At `position`, looking at `target`, with `up` as near vertical as it can be.
   static Camera lookAt(const vec3& position, const vec3& target, const vec3& up, float yfov);
-  // Looks along -Z at the bounding sphere of [lo, hi] so that it fills the view.
+  // Looks at the bounding sphere of [lo, hi] so that it fills the view, from
+  // the +Z side, raised and turned 25 degrees towards +Y and +X.
   static Camera framing(const vec3& lo, const vec3& hi, float aspect);
 
   // Finite, within +-kMaxCoordinate, with an orthonormal basis: what a

@@ -2,6 +2,7 @@
 
 #include <tiny_gltf.h>
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
@@ -17,6 +18,7 @@
 #include "gltf_accessor.h"
 #include "gltf_material.h"
 #include "image_io.h"
+#include "tangent_frames.h"
 
 namespace tessera {
 
@@ -115,15 +117,26 @@ std::string imageNameHint(const std::vector<unsigned char>& b) {
   return "image.unknown";
 }
 
-const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength"};
+const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
+                                                    "KHR_texture_transform", "EXT_mesh_gpu_instancing"};
+
+// What a material asks of a texture (glTF's textureInfo and normalTextureInfo alike).
+struct TextureUse {
+  int index, texCoord;
+  const tinygltf::ExtensionMap& extensions;
+};
+
+// How a texture's texels are read: sRGB colour (alpha kept for MASK and
+// BLEND materials), or linear data (metallic-roughness, normals).
+enum class TexelEncoding { Srgb, SrgbWithAlpha, Linear };
 
 // ---- Model -> scene.
 class Converter {
  public:
   // `loaderWarnings`: what tinygltf reported (e.g. why an image could not be read).
   Converter(const tinygltf::Model& model, const std::string& source, SceneBuilder& builder,
-            const std::string& loaderWarnings = "")
-      : model_(model), source_(source), builder_(builder), loaderWarnings_(loaderWarnings) {}
+            const GltfLoadOptions& options, const std::string& loaderWarnings = "")
+      : model_(model), source_(source), builder_(builder), options_(options), loaderWarnings_(loaderWarnings) {}
 
   void run() {
     for (const std::string& ext : model_.extensionsRequired)
@@ -202,10 +215,65 @@ class Converter {
       if (n < 0 || size_t(n) >= model_.nodes.size() || seen[size_t(n)]) continue;
       seen[size_t(n)] = true;
       const tinygltf::Node& node = model_.nodes[size_t(n)];
-      if (node.mesh >= 0 && size_t(node.mesh) < perMesh.size()) total += perMesh[size_t(node.mesh)];
+      if (node.mesh >= 0 && size_t(node.mesh) < perMesh.size()) total += perMesh[size_t(node.mesh)] * instanceCount(node);
       stack.insert(stack.end(), node.children.begin(), node.children.end());
     }
     return total;
+  }
+
+  // EXT_mesh_gpu_instancing: the node's mesh is drawn once per instance,
+  // at node transform x instance transform. The count is the accessors'
+  // declared one (checked against the triangle limit before anything is read).
+  static const tinygltf::Value* instancingAttributes(const tinygltf::Node& node) {
+    auto ext = node.extensions.find("EXT_mesh_gpu_instancing");
+    if (ext == node.extensions.end() || !ext->second.Has("attributes")) return nullptr;
+    const tinygltf::Value& a = ext->second.Get("attributes");
+    return a.IsObject() ? &a : nullptr;
+  }
+
+  uint64_t instanceCount(const tinygltf::Node& node) const {
+    const tinygltf::Value* a = instancingAttributes(node);
+    if (!a) return 1;
+    uint64_t count = 0;
+    bool any = false;
+    for (const char* name : {"TRANSLATION", "ROTATION", "SCALE"})
+      if (a->Has(name) && a->Get(name).IsNumber()) {
+        const int acc = a->Get(name).GetNumberAsInt();
+        const uint64_t c = acc >= 0 && size_t(acc) < model_.accessors.size() ? model_.accessors[size_t(acc)].count : 0;
+        count = any ? std::min(count, c) : c;
+        any = true;
+      }
+    return any ? count : 1;
+  }
+
+  std::vector<mat4> instanceTransforms(const tinygltf::Node& node, const std::string& who) {
+    const tinygltf::Value* a = instancingAttributes(node);
+    if (!a) return {mat4(1.0f)};
+    auto read = [&](const char* name, int components) -> std::vector<vec4> {
+      if (!a->Has(name) || !a->Get(name).IsNumber()) return {};
+      const int acc = a->Get(name).GetNumberAsInt();
+      if (components == 4) return readVec4Accessor(model_, acc, source_);
+      std::vector<vec4> out;
+      for (const vec3& v : readVec3Accessor(model_, acc, source_)) out.emplace_back(v, 0.0f);
+      return out;
+    };
+    const std::vector<vec4> t = read("TRANSLATION", 3), r = read("ROTATION", 4), s = read("SCALE", 3);
+    const size_t count = size_t(instanceCount(node));
+    if ((!t.empty() && t.size() != count) || (!r.empty() && r.size() != count) || (!s.empty() && s.size() != count))
+      warn(who + ": EXT_mesh_gpu_instancing attributes differ in count; " + std::to_string(count) + " instances are drawn");
+    std::vector<mat4> out(count, mat4(1.0f));
+    for (size_t i = 0; i < count; ++i) {
+      mat4 tm(1.0f), rm(1.0f), sm(1.0f);
+      if (!t.empty()) tm[3] = vec4(vec3(t[i]), 1.0f);
+      if (!r.empty()) {
+        const glm::quat q(r[i].w, r[i].x, r[i].y, r[i].z);
+        const float len = glm::length(q);
+        if (len > 0.0f && std::isfinite(len)) rm = glm::mat4_cast(q / len);
+      }
+      if (!s.empty()) sm = glm::scale(mat4(1.0f), vec3(s[i]));
+      out[i] = tm * rm * sm;
+    }
+    return out;
   }
 
   mat4 localTransform(const tinygltf::Node& n) {
@@ -244,7 +312,9 @@ class Converter {
       throw InputError(source_, "node " + std::to_string(index) + " has more than one parent (glTF nodes must form trees)");
     const tinygltf::Node& node = model_.nodes[size_t(index)];
     const mat4 world = parent * localTransform(node);
-    if (node.mesh >= 0) addMesh(node.mesh, world);
+    if (node.mesh >= 0)
+      for (const mat4& instance : instanceTransforms(node, node.name.empty() ? "node " + std::to_string(index) : "node '" + node.name + "'"))
+        addMesh(node.mesh, world * instance);
     if (node.camera >= 0) addCamera(node.camera, world);
     auto light = node.extensions.find("KHR_lights_punctual");
     if (light != node.extensions.end() && light->second.Has("light")) addLight(light->second.Get("light").GetNumberAsInt(), world);
@@ -281,7 +351,10 @@ class Converter {
     p.name = l.name;
     Color color(1.0f);
     if (l.color.size() >= 3) color = Color(float(l.color[0]), float(l.color[1]), float(l.color[2]));
-    p.intensity = color * float(l.intensity);
+    // Photometric (candela, lux) to radiometric at 683 lm/W unless the file is in watts (gltf_loader.h).
+    // (In double: a file written as watts x 683 reads back the watts exactly.)
+    const double scale = options_.lightUnits == LightUnits::Photometric ? 1.0 / double(kLumensPerWatt) : 1.0;
+    p.intensity = color * float(l.intensity * scale);
     if (!isFinite(p.intensity) || p.intensity.r < 0 || p.intensity.g < 0 || p.intensity.b < 0) {
       warn("light '" + l.name + "' has a negative or non-finite intensity; it is skipped");
       return;
@@ -309,15 +382,54 @@ class Converter {
     builder_.addPunctualLight(p);
   }
 
-  int textureFor(const tinygltf::TextureInfo& info, bool srgb, const std::string& who) {
-    if (info.index < 0) return -1;
-    if (size_t(info.index) >= model_.textures.size()) throw InputError(source_, who + " names a missing texture");
-    if (info.texCoord != 0) warn(who + " uses TEXCOORD_" + std::to_string(info.texCoord) + "; TEXCOORD_0 is used instead");
-    if (info.extensions.count("KHR_texture_transform")) warn(who + ": KHR_texture_transform is ignored");
-    const auto key = std::make_pair(info.index, srgb);
+  TextureRef textureFor(const TextureUse& info, TexelEncoding encoding, const std::string& who) {
+    TextureRef ref;
+    if (info.index < 0) return ref;
+    ref.texCoord = info.texCoord;
+    readTextureTransform(info.extensions, ref, who);
+    if (ref.texCoord != 0 && ref.texCoord != 1) {
+      warn(who + " uses TEXCOORD_" + std::to_string(ref.texCoord) + "; only TEXCOORD_0 and _1 are read, TEXCOORD_0 is used instead");
+      ref.texCoord = 0;
+    }
+    ref.index = textureIndex(info.index, encoding, who);
+    return ref;
+  }
+
+  // KHR_texture_transform: uv' = T(offset) R(rotation) S(scale) uv, as the extension's GLSL writes it.
+  void readTextureTransform(const tinygltf::ExtensionMap& extensions, TextureRef& ref, const std::string& who) {
+    auto ext = extensions.find("KHR_texture_transform");
+    if (ext == extensions.end()) return;
+    const tinygltf::Value& v = ext->second;
+    auto pair = [&](const char* name, vec2 fallback) {
+      if (!v.Has(name)) return fallback;
+      const tinygltf::Value& a = v.Get(name);
+      if (!a.IsArray() || a.ArrayLen() != 2 || !a.Get(0).IsNumber() || !a.Get(1).IsNumber()) {
+        warn(who + ": KHR_texture_transform " + name + " is not two numbers; ignored");
+        return fallback;
+      }
+      return vec2(float(a.Get(0).GetNumberAsDouble()), float(a.Get(1).GetNumberAsDouble()));
+    };
+    const vec2 offset = pair("offset", vec2(0.0f)), scale = pair("scale", vec2(1.0f));
+    const float rotation = v.Has("rotation") && v.Get("rotation").IsNumber() ? float(v.Get("rotation").GetNumberAsDouble()) : 0.0f;
+    if (v.Has("texCoord") && v.Get("texCoord").IsNumber()) ref.texCoord = v.Get("texCoord").GetNumberAsInt();
+    if (!std::isfinite(offset.x + offset.y + scale.x + scale.y + rotation)) {
+      warn(who + ": KHR_texture_transform has non-finite numbers; ignored");
+      return;
+    }
+    const float c = std::cos(rotation), s = std::sin(rotation);
+    // Columns of R S: R = [c -s; s c] in the column-major GLSL of the extension (mat3(c, s, 0, -s, c, 0, ...)).
+    ref.column0 = vec2(c, s) * scale.x;
+    ref.column1 = vec2(-s, c) * scale.y;
+    ref.offset = offset;
+    ref.transformed = true;
+  }
+
+  int textureIndex(int textureId, TexelEncoding encoding, const std::string& who) {
+    if (size_t(textureId) >= model_.textures.size()) throw InputError(source_, who + " names a missing texture");
+    const auto key = std::make_pair(textureId, encoding);
     auto cached = textureIds_.find(key);
     if (cached != textureIds_.end()) return cached->second;
-    const tinygltf::Texture& tex = model_.textures[size_t(info.index)];
+    const tinygltf::Texture& tex = model_.textures[size_t(textureId)];
     if (tex.source < 0 || size_t(tex.source) >= model_.images.size()) {
       warn(who + ": texture has no image; ignored");
       return textureIds_[key] = -1;
@@ -345,8 +457,9 @@ class Converter {
       sampler.nearest = s.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST;
     }
     // 8-bit colour images are sRGB-encoded; float images are linear already.
-    const bool decodeSrgb = srgb && isEightBitFormat(imageNameHint(img.image));
-    return textureIds_[key] = builder_.addTexture(Texture(decoded, decodeSrgb, sampler));
+    const bool decodeSrgb = encoding != TexelEncoding::Linear && isEightBitFormat(imageNameHint(img.image));
+    return textureIds_[key] =
+               builder_.addTexture(Texture(decoded, decodeSrgb, sampler, encoding == TexelEncoding::SrgbWithAlpha));
   }
 
   uint32_t materialFor(int index) {
@@ -366,8 +479,19 @@ class Converter {
     Material m = convertGltfMaterial(gm, warnings);
     for (const std::string& w : warnings) warn(w);
     const std::string who = "material '" + gm.name + "'";
-    m.baseColorTexture = textureFor(gm.pbrMetallicRoughness.baseColorTexture, true, who + " baseColorTexture");
-    if (m.isEmissive()) m.emissionTexture = textureFor(gm.emissiveTexture, true, who + " emissiveTexture");
+    const auto& pbr = gm.pbrMetallicRoughness;
+    const auto use = [](const auto& info) { return TextureUse{info.index, info.texCoord, info.extensions}; };
+    m.baseColorTexture = textureFor(use(pbr.baseColorTexture),
+                                    m.hasCoverage() ? TexelEncoding::SrgbWithAlpha : TexelEncoding::Srgb,
+                                    who + " baseColorTexture");
+    if (m.isEmissive()) m.emissionTexture = textureFor(use(gm.emissiveTexture), TexelEncoding::Srgb, who + " emissiveTexture");
+    // extras.phong sets the lobes directly: no per-hit metallic-roughness then.
+    const bool phongGiven = gm.extras.IsObject() && gm.extras.Has("phong");
+    if (!phongGiven)
+      m.metallicRoughnessTexture = textureFor(use(pbr.metallicRoughnessTexture), TexelEncoding::Linear, who + " metallicRoughnessTexture");
+    else if (pbr.metallicRoughnessTexture.index >= 0)
+      warn(who + ": metallicRoughnessTexture is ignored under extras.phong");
+    m.normalTexture = textureFor(use(gm.normalTexture), TexelEncoding::Linear, who + " normalTexture");
     return materialIds_[size_t(index)] = builder_.addMaterial(m);
   }
 
@@ -389,8 +513,10 @@ class Converter {
       }
       if (!prim.targets.empty()) warn(who + ": morph targets are ignored");
       for (const auto& [attribute, accessor] : prim.attributes)
-        if (attribute.rfind("COLOR_", 0) == 0)
-          warn(who + ": vertex colours (" + attribute + ") are ignored; the material's base colour is used alone");
+        if (attribute.rfind("COLOR_", 0) == 0 && attribute != "COLOR_0")
+          warn(who + ": vertex colours " + attribute + " are ignored; COLOR_0 is the one glTF multiplies in");
+      const uint32_t material = materialFor(prim.material);
+      const Material& mat = builder_.scene().materials[material];
       auto pos = prim.attributes.find("POSITION");
       if (pos == prim.attributes.end()) throw InputError(source_, who + " has a primitive without POSITION");
       std::vector<vec3> p = readVec3Accessor(model_, pos->second, source_);
@@ -402,6 +528,25 @@ class Converter {
       if (tc != prim.attributes.end()) uv = readVec2Accessor(model_, tc->second, source_);
       if (!n.empty() && n.size() != p.size()) throw InputError(source_, who + ": NORMAL count differs from POSITION count");
       if (!uv.empty() && uv.size() != p.size()) throw InputError(source_, who + ": TEXCOORD_0 count differs from POSITION count");
+      VertexExtras extras;
+      if (auto c = prim.attributes.find("COLOR_0"); c != prim.attributes.end()) {
+        extras.colors = readColorAccessor(model_, c->second, source_);
+        if (extras.colors.size() != p.size()) throw InputError(source_, who + ": COLOR_0 count differs from POSITION count");
+      }
+      const bool wantsTexCoord1 = mat.baseColorTexture.texCoord == 1 || mat.metallicRoughnessTexture.texCoord == 1 ||
+                                  mat.normalTexture.texCoord == 1 || mat.emissionTexture.texCoord == 1;
+      if (auto t1 = prim.attributes.find("TEXCOORD_1"); wantsTexCoord1 && t1 != prim.attributes.end()) {
+        extras.uvs1 = readVec2Accessor(model_, t1->second, source_);
+        if (extras.uvs1.size() != p.size()) throw InputError(source_, who + ": TEXCOORD_1 count differs from POSITION count");
+      } else if (wantsTexCoord1) {
+        warn(who + ": a texture names TEXCOORD_1, which the mesh lacks; it is sampled at uv (0, 0)");
+      }
+      const bool normalMapped = mat.normalTexture.used();
+      auto tan = prim.attributes.find("TANGENT");
+      if (normalMapped && tan != prim.attributes.end()) {
+        extras.tangents = readVec4Accessor(model_, tan->second, source_);
+        if (extras.tangents.size() != p.size()) throw InputError(source_, who + ": TANGENT count differs from POSITION count");
+      }
 
       std::vector<uint32_t> idx;
       if (prim.indices >= 0) {
@@ -418,6 +563,8 @@ class Converter {
       idx = toTriangleList(idx, prim.mode);
       if (uv.empty() && materialUsesTexture(prim.material))
         warn(who + ": a texture without TEXCOORD_0; it is sampled at uv (0, 0)");
+      if (normalMapped && extras.tangents.empty() && uv.empty())
+        warn(who + ": a normal map without TANGENT or TEXCOORD_0 to make tangents from; the map is not applied");
 
       for (vec3& v : p) v = vec3(world * vec4(v, 1.0f));
       for (vec3& v : n) {
@@ -425,17 +572,27 @@ class Converter {
         const float len = glm::length(v);
         v = len > 0.0f ? v / len : vec3(0.0f);
       }
+      // The tangent is a direction on the surface: the linear part carries it.
+      // A mirror turns the frame's handedness, so the bitangent sign turns too.
+      for (vec4& t : extras.tangents) {
+        const vec3 d = linear * vec3(t);
+        const float len = glm::length(d);
+        t = vec4(len > 0.0f ? d / len : vec3(0.0f), (t.w < 0.0f) != mirrored ? -1.0f : 1.0f);
+      }
       // A mirroring transform turns counter-clockwise into clockwise: swap to keep the front side.
       if (mirrored)
         for (size_t i = 0; i + 2 < idx.size(); i += 3) std::swap(idx[i + 1], idx[i + 2]);
-      builder_.addMesh(p, n, uv, idx, materialFor(prim.material));
+      // In world space, after the transform: the frame comes out world-space and right-handed as it is.
+      if (normalMapped && extras.tangents.empty() && !uv.empty()) extras.tangents = generateTangents(p, n, uv, idx);
+      builder_.addMesh(p, n, uv, idx, material, extras);
     }
   }
 
   bool materialUsesTexture(int index) const {
     if (index < 0 || size_t(index) >= model_.materials.size()) return false;
     const tinygltf::Material& gm = model_.materials[size_t(index)];
-    return gm.pbrMetallicRoughness.baseColorTexture.index >= 0 || gm.emissiveTexture.index >= 0;
+    return gm.pbrMetallicRoughness.baseColorTexture.index >= 0 || gm.emissiveTexture.index >= 0 ||
+           gm.pbrMetallicRoughness.metallicRoughnessTexture.index >= 0 || gm.normalTexture.index >= 0;
   }
 
   static std::vector<uint32_t> toTriangleList(const std::vector<uint32_t>& idx, int mode) {
@@ -458,10 +615,12 @@ class Converter {
   const tinygltf::Model& model_;
   std::string source_;
   SceneBuilder& builder_;
+  const GltfLoadOptions& options_;
   std::string loaderWarnings_;
   std::vector<uint32_t> materialIds_;
   uint32_t defaultMaterial_ = UINT32_MAX;
-  std::map<std::pair<int, bool>, int> textureIds_;
+  std::map<std::pair<int, TexelEncoding>, int> textureIds_;
+
   std::set<int> onPath_;
   std::set<int> visited_;
 };
@@ -505,10 +664,16 @@ void loadFrom(const std::vector<unsigned char>& bytes, const std::string& baseDi
       if (c == '\n') c = ';';
     throw InputError(source, "invalid glTF: " + msg);
   }
-  Converter(model, source, builder, warn).run();
+  Converter(model, source, builder, options, warn).run();
 }
 
 }  // namespace
+
+std::optional<LightUnits> parseLightUnits(const std::string& name) {
+  if (name == "photometric") return LightUnits::Photometric;
+  if (name == "watts") return LightUnits::Watts;
+  return std::nullopt;
+}
 
 void loadGltfFile(const std::string& path, SceneBuilder& builder, const GltfLoadOptions& options) {
   std::error_code ec;

@@ -5,13 +5,24 @@
 // of the default scene, materials per gltf_material.h, baseColor and emissive
 // textures through OpenImageIO, KHR_lights_punctual. Whatever is ignored comes
 // back as a warning in Scene::warnings.
+#include <optional>
 #include <string>
 #include <vector>
 #include "scene_builder.h"
 
 namespace tessera {
 
+// How KHR_lights_punctual intensities are read. The extension says candela
+// (point, spot) and lux (directional), photometric units; emission is
+// radiometric. Photometric ones become radiometric at 683 lm/W, as Blender's
+// importer does by default (683 lux = 1 W/m^2, 683 cd = 1 W/sr). `Watts`
+// reads them as W/sr and W/m^2, for files written that way.
+enum class LightUnits { Photometric, Watts };
+constexpr float kLumensPerWatt = 683.0f;
+std::optional<LightUnits> parseLightUnits(const std::string& name);
+
 struct GltfLoadOptions {
+  LightUnits lightUnits = LightUnits::Photometric;
   // Files a .gltf names must lie inside its own folder (no "..", no absolute
   // paths, no links out). The server always sets this; the CLI does too by default.
   bool sandboxExternalFiles = true;

@@ -5,11 +5,6 @@
 
 namespace tessera {
 
-float phongExponentFromRoughness(float roughness) {
-  const float a = std::max(roughness * roughness, 1e-4f);
-  return std::clamp(2.0f / (a * a) - 2.0f, 0.0f, 1e4f);
-}
-
 Material phongFromMetallicRoughness(const PbrParameters& pbr) {
   const float m = std::clamp(pbr.metallic, 0.0f, 1.0f), r = std::clamp(pbr.roughness, 0.0f, 1.0f);
   const float f = 0.04f * (1.0f - r);
@@ -18,6 +13,7 @@ Material phongFromMetallicRoughness(const PbrParameters& pbr) {
   mat.ksConstant = Color(f * (1.0f - m));
   mat.ksTint = glm::clamp(pbr.baseColor, 0.0f, 1.0f) * m;
   mat.exponent = phongExponentFromRoughness(r);
+  mat.pbr = {glm::clamp(pbr.baseColor, 0.0f, 1.0f), m, r};
   return mat;
 }
 
@@ -104,10 +100,28 @@ Material convertGltfMaterial(const tinygltf::Material& m, std::vector<std::strin
     warnings.push_back(who + ": emission must be finite and >= 0; set to 0");
     mat.emission = Color(0.0f);
   }
-  if (m.normalTexture.index >= 0) warnings.push_back(who + ": normalTexture is ignored");
-  if (m.occlusionTexture.index >= 0) warnings.push_back(who + ": occlusionTexture is ignored");
-  if (pbr.metallicRoughnessTexture.index >= 0) warnings.push_back(who + ": metallicRoughnessTexture is ignored");
-  if (m.alphaMode != "OPAQUE") warnings.push_back(who + ": alphaMode " + m.alphaMode + " is ignored (rendered opaque)");
+  // Ambient occlusion is what a path tracer computes; a baked map would count it twice.
+  if (m.occlusionTexture.index >= 0) warnings.push_back(who + ": occlusionTexture is ignored (the path tracer computes occlusion)");
+  mat.normalScale = float(m.normalTexture.scale);
+  if (!std::isfinite(mat.normalScale)) {
+    warnings.push_back(who + ": normalTexture scale is not finite; using 1");
+    mat.normalScale = 1.0f;
+  }
+
+  mat.alpha = pbr.baseColorFactor.size() >= 4 ? float(pbr.baseColorFactor[3]) : 1.0f;
+  if (!(mat.alpha >= 0.0f && mat.alpha <= 1.0f)) {
+    warnings.push_back(who + ": baseColorFactor alpha outside [0, 1] is clamped to it");
+    mat.alpha = std::isnan(mat.alpha) ? 1.0f : std::clamp(mat.alpha, 0.0f, 1.0f);
+  }
+  mat.alphaCutoff = float(m.alphaCutoff);
+  if (!std::isfinite(mat.alphaCutoff)) mat.alphaCutoff = 0.5f;
+  if (m.alphaMode == "MASK") {
+    mat.alphaMode = AlphaMode::Mask;
+  } else if (m.alphaMode == "BLEND") {
+    mat.alphaMode = AlphaMode::Blend;
+  } else if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty()) {
+    warnings.push_back(who + ": unknown alphaMode '" + m.alphaMode + "'; rendered opaque");
+  }
   return mat;
 }
 

@@ -63,7 +63,7 @@ void LightSet::build(const Scene& scene) {
     const float area = scene.triangleArea(i);
     if (!(area > 0.0f) || !std::isfinite(area)) continue;  // degenerate: never hit, never sampled
     Color e = m.emission;
-    if (m.emissionTexture >= 0) e *= scene.textures[size_t(m.emissionTexture)].average();
+    if (m.emissionTexture.used()) e *= scene.textures[size_t(m.emissionTexture.index)].average();
     const double p = double(kPi) * area * luminance(e) * (m.doubleSided ? 2.0 : 1.0);
     if (!(p > 0.0)) continue;
     triangleEntry_[i] = int32_t(entries_.size());

@@ -1,11 +1,13 @@
 #include "scene.h"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
 #include "embree_device.h"
+#include "pbr_mapping.h"
 #include "errors.h"
 #include "ray_recording.h"
 
@@ -85,6 +87,13 @@ void Scene::commit() {
                                                               3 * sizeof(uint32_t), triangles.size()));
     for (size_t i = 0; i < triangles.size(); ++i)
       for (int k = 0; k < 3; ++k) ib[3 * i + k] = triangles[i].v[k];
+    hasCoverage_ = std::any_of(materials.begin(), materials.end(), [](const Material& m) { return m.hasCoverage(); });
+    if (hasCoverage_) {
+      // Shadow rays see through cut-outs too: the same filter for both queries.
+      rtcSetGeometryUserData(geom, this);
+      rtcSetGeometryIntersectFilterFunction(geom, &Scene::coverageFilter);
+      rtcSetGeometryOccludedFilterFunction(geom, &Scene::coverageFilter);
+    }
     rtcCommitGeometry(geom);
     rtcAttachGeometry(rtcScene_, geom);
     rtcReleaseGeometry(geom);
@@ -240,6 +249,7 @@ __attribute__((always_inline)) inline void Scene::fillPointGeometry(uint32_t tri
   sp.p = b0 * positions[t.v[0]] + b1 * positions[t.v[1]] + b2 * positions[t.v[2]];
   sp.ng = triangleNormals_[tri];
   sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
+  sp.barycentric = vec2(b1, b2);
 }
 
 void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp) const {
@@ -253,9 +263,98 @@ void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp)
     const float nlen2 = glm::dot(n, n);
     sp.ns = nlen2 > 1e-24f && std::isfinite(nlen2) ? n * (1.0f / std::sqrt(nlen2)) : sp.ng;
   }
+  if (sp.material->normalTexture.used()) sp.ns = normalMapped(sp, sp.ns);
   // Interpolated normals on the back of the triangle are mis-authored: the
   // winding is what defines the emitting side, so the shading normal follows it.
   if (glm::dot(sp.ns, sp.ng) < 0.0f) sp.ns = -sp.ns;
+}
+
+vec3 Scene::normalMapped(const SurfacePoint& sp, const vec3& ns) const {
+  const Triangle& t = triangles[sp.triangle];
+  const float b1 = sp.barycentric.x, b2 = sp.barycentric.y, b0 = 1.0f - b1 - b2;
+  const vec4 tw = b0 * tangents[t.v[0]] + b1 * tangents[t.v[1]] + b2 * tangents[t.v[2]];
+  // Gram-Schmidt against the interpolated normal; bitangent = cross(N, T) * w (glTF).
+  vec3 tangent = vec3(tw) - glm::dot(vec3(tw), ns) * ns;
+  const float len2 = glm::dot(tangent, tangent);
+  if (!(len2 > 1e-20f) || !std::isfinite(len2)) return ns;  // no usable tangent here
+  tangent *= 1.0f / std::sqrt(len2);
+  const vec3 bitangent = glm::cross(ns, tangent) * (tw.w < 0.0f ? -1.0f : 1.0f);
+  const Material& m = *sp.material;
+  const Color c = textures[size_t(m.normalTexture.index)].lookup(textureCoordinates(m.normalTexture, sp));
+  const vec3 local((2.0f * c.r - 1.0f) * m.normalScale, (2.0f * c.g - 1.0f) * m.normalScale, 2.0f * c.b - 1.0f);
+  const vec3 n = local.x * tangent + local.y * bitangent + local.z * ns;
+  const float n2 = glm::dot(n, n);
+  return n2 > 1e-20f && std::isfinite(n2) ? n * (1.0f / std::sqrt(n2)) : ns;
+}
+
+vec2 Scene::textureCoordinates(const TextureRef& ref, const SurfacePoint& sp) const {
+  vec2 uv = sp.uv;
+  if (ref.texCoord == 1 && !uvs1.empty()) {
+    const Triangle& t = triangles[sp.triangle];
+    const float b1 = sp.barycentric.x, b2 = sp.barycentric.y, b0 = 1.0f - b1 - b2;
+    uv = b0 * uvs1[t.v[0]] + b1 * uvs1[t.v[1]] + b2 * uvs1[t.v[2]];
+  }
+  return ref.apply(uv);
+}
+
+vec4 Scene::vertexColor(const SurfacePoint& sp) const {
+  if (colors.empty()) return vec4(1.0f);
+  const Triangle& t = triangles[sp.triangle];
+  const float b1 = sp.barycentric.x, b2 = sp.barycentric.y, b0 = 1.0f - b1 - b2;
+  return b0 * colors[t.v[0]] + b1 * colors[t.v[1]] + b2 * colors[t.v[2]];
+}
+
+float Scene::alphaAt(uint32_t tri, vec2 b) const {
+  const Material& m = materials[triangles[tri].material];
+  if (!m.hasCoverage()) return 1.0f;
+  SurfacePoint sp;
+  fillPointGeometry(tri, b.x, b.y, sp);
+  float a = m.alpha * vertexColor(sp).a;
+  if (m.baseColorTexture.used()) a *= textures[size_t(m.baseColorTexture.index)].alpha(textureCoordinates(m.baseColorTexture, sp));
+  return a;
+}
+
+namespace {
+
+// A uniform number in [0, 1) from the bits of a ray and the primitive it
+// meets: stochastic transparency that is the same for the same ray however
+// it is traced (one ray or a packet, any thread), so images stay bit-identical.
+float coverageHash(float ox, float oy, float oz, float dx, float dy, float dz, uint32_t prim) {
+  uint64_t h = 0x9E3779B97F4A7C15ull ^ prim;
+  for (float f : {ox, oy, oz, dx, dy, dz}) {
+    uint32_t bits;
+    std::memcpy(&bits, &f, 4);
+    h ^= bits;
+    // splitmix64's finaliser: every input bit reaches every output bit.
+    h += 0x9E3779B97F4A7C15ull;
+    h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
+    h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+    h ^= h >> 31;
+  }
+  return float(h >> 40) * 0x1p-24f;
+}
+
+}  // namespace
+
+void Scene::coverageFilter(const RTCFilterFunctionNArguments* args) {
+  const Scene& scene = *static_cast<const Scene*>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const uint32_t prim = RTCHitN_primID(args->hit, args->N, i);
+    const Material& m = scene.materials[scene.triangles[prim].material];
+    if (!m.hasCoverage()) continue;
+    const float a = scene.alphaAt(prim, vec2(RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i)));
+    bool pass;
+    if (m.alphaMode == AlphaMode::Mask) {
+      pass = !(a >= m.alphaCutoff);
+    } else {
+      RTCRayN* r = args->ray;
+      const unsigned N = args->N;
+      pass = coverageHash(RTCRayN_org_x(r, N, i), RTCRayN_org_y(r, N, i), RTCRayN_org_z(r, N, i),
+                          RTCRayN_dir_x(r, N, i), RTCRayN_dir_y(r, N, i), RTCRayN_dir_z(r, N, i), prim) >= a;
+    }
+    if (pass) args->valid[i] = 0;  // not a hit: traversal goes on behind it
+  }
 }
 
 SurfacePoint Scene::emitterPoint(uint32_t tri, float b1, float b2) const {
@@ -269,7 +368,15 @@ PhongBrdf Scene::brdfAt(const SurfacePoint& sp) const {
   const Material& m = *sp.material;
   PhongBrdf brdf;
   Color base(1.0f);
-  if (m.baseColorTexture >= 0) base = textures[size_t(m.baseColorTexture)].lookup(sp.uv);
+  if (m.baseColorTexture.used())
+    base = textures[size_t(m.baseColorTexture.index)].lookup(textureCoordinates(m.baseColorTexture, sp));
+  if (!colors.empty()) base *= vec3(vertexColor(sp));
+  if (m.metallicRoughnessTexture.used()) {
+    // Metallic and roughness vary per hit: the glTF -> Phong mapping is made here.
+    const Color mr =
+        textures[size_t(m.metallicRoughnessTexture.index)].lookup(textureCoordinates(m.metallicRoughnessTexture, sp));
+    return phongFromMetallicRoughness(m.pbr.baseColor * base, m.pbr.metallic * mr.b, m.pbr.roughness * mr.g);
+  }
   brdf.kd = m.kdFactor * base;
   brdf.ks = m.ksConstant + m.ksTint * base;
   brdf.exponent = m.exponent;
@@ -279,7 +386,7 @@ PhongBrdf Scene::brdfAt(const SurfacePoint& sp) const {
 Color Scene::emissionAt(const SurfacePoint& sp) const {
   const Material& m = *sp.material;
   Color e = m.emission;
-  if (m.emissionTexture >= 0) e *= textures[size_t(m.emissionTexture)].lookup(sp.uv);
+  if (m.emissionTexture.used()) e *= textures[size_t(m.emissionTexture.index)].lookup(textureCoordinates(m.emissionTexture, sp));
   return e;
 }
 

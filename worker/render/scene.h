@@ -41,6 +41,7 @@ struct SurfacePoint {
   vec3 ng;  // unit geometric normal, counter-clockwise winding (the emitting side)
   vec3 ns;  // unit interpolated shading normal, on the side of ng
   vec2 uv;
+  vec2 barycentric;  // (b1, b2) on the triangle: what the optional vertex attributes are read with
   uint32_t triangle;
   const Material* material;
 };
@@ -56,6 +57,13 @@ class Scene {
   std::vector<vec3> positions;
   std::vector<vec3> normals;  // per vertex; zero where the mesh has none
   std::vector<vec2> uvs;      // per vertex
+  // Optional per-vertex attributes, empty unless some mesh needs them (a
+  // feature the scene does not use costs it nothing): COLOR_0 (RGBA, 1 where
+  // a mesh has none), TEXCOORD_1 (where a texture names it), and tangents
+  // (xyz, w = bitangent sign) where a material has a normal map.
+  std::vector<vec4> colors;
+  std::vector<vec2> uvs1;
+  std::vector<vec4> tangents;
   std::vector<Triangle> triangles;
   std::vector<Material> materials;
   std::vector<Texture> textures;
@@ -112,6 +120,11 @@ class Scene {
   static vec2 insideTriangle(float b1, float b2);
   float triangleArea(uint32_t tri) const { return triangleAreas_[tri]; }
   PhongBrdf brdfAt(const SurfacePoint& sp) const;
+  // Coverage of a MASK or BLEND material at a point on triangle `tri` (1 for opaque ones).
+  float alphaAt(uint32_t tri, vec2 barycentric) const;
+  // The texture coordinates a texture reference reads at sp (its set, transformed).
+  vec2 textureCoordinates(const TextureRef& ref, const SurfacePoint& sp) const;
+  vec4 vertexColor(const SurfacePoint& sp) const;
   Color emissionAt(const SurfacePoint& sp) const;
   // Emitted radiance leaving sp towards direction w (unit), honouring one-sided emitters.
   Color emittedTowards(const SurfacePoint& sp, const vec3& w) const;
@@ -126,6 +139,12 @@ class Scene {
   void fillPointGeometry(uint32_t tri, float b1, float b2, SurfacePoint& sp) const;
   // The SurfacePoint of an Embree hit on triangle `tri` at barycentrics (u, v), for a ray along d.
   void makeHit(uint32_t tri, float u, float v, const vec3& d, SurfacePoint& hit) const;
+  // The shading normal bent by the material's normal map (tangent space).
+  vec3 normalMapped(const SurfacePoint& sp, const vec3& ns) const;
+  // Embree filters for cut-outs and stochastic transparency, installed only
+  // when some material is MASK or BLEND.
+  static void coverageFilter(const RTCFilterFunctionNArguments* args);
+  bool hasCoverage_ = false;
   RTCDevice device_ = nullptr;
   RTCScene rtcScene_ = nullptr;
   vec3 lo_{0.0f}, hi_{0.0f};

@@ -7,6 +7,26 @@ namespace tessera {
 
 SceneBuilder::SceneBuilder() : scene_(std::make_unique<Scene>()) {}
 
+namespace {
+
+// Appends a mesh's `count` values of an optional attribute (its own, or
+// `fallback` where it has none) once any mesh has had it; the vertices
+// before the first such mesh get `fallback` then.
+template <typename T>
+void appendAttribute(std::vector<T>& scene, const std::vector<T>& mesh, size_t verticesBefore, size_t count,
+                     const T& fallback) {
+  if (scene.empty() && mesh.empty()) return;
+  if (scene.empty()) scene.assign(verticesBefore, fallback);
+  for (size_t i = 0; i < count; ++i) {
+    T v = i < mesh.size() ? mesh[i] : fallback;
+    bool finite = true;
+    for (int k = 0; k < int(v.length()); ++k) finite = finite && std::isfinite(v[k]);
+    scene.push_back(finite ? v : fallback);
+  }
+}
+
+}  // namespace
+
 uint32_t SceneBuilder::addMaterial(const Material& m) {
   scene_->materials.push_back(m);
   return uint32_t(scene_->materials.size() - 1);
@@ -18,7 +38,8 @@ int SceneBuilder::addTexture(Texture t) {
 }
 
 void SceneBuilder::addMesh(const std::vector<vec3>& positions, const std::vector<vec3>& normals,
-                           const std::vector<vec2>& uvs, const std::vector<uint32_t>& indices, uint32_t material) {
+                           const std::vector<vec2>& uvs, const std::vector<uint32_t>& indices, uint32_t material,
+                           const VertexExtras& extras) {
   if (indices.size() % 3 != 0) throw std::invalid_argument("addMesh: index count is not a multiple of 3");
   if (material >= scene_->materials.size()) throw std::invalid_argument("addMesh: unknown material");
   Scene& s = *scene_;
@@ -32,6 +53,9 @@ void SceneBuilder::addMesh(const std::vector<vec3>& positions, const std::vector
     if (!(std::isfinite(uv.x) && std::isfinite(uv.y))) uv = vec2(0.0f);
     s.uvs.push_back(uv);
   }
+  appendAttribute(s.colors, extras.colors, base, positions.size(), vec4(1.0f));
+  appendAttribute(s.uvs1, extras.uvs1, base, positions.size(), vec2(0.0f));
+  appendAttribute(s.tangents, extras.tangents, base, positions.size(), vec4(0.0f, 0.0f, 0.0f, 1.0f));
   for (size_t i = 0; i < indices.size(); i += 3) {
     Triangle t;
     bool ok = true;

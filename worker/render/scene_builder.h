@@ -9,6 +9,15 @@
 
 namespace tessera {
 
+// The per-vertex attributes a mesh may carry beyond position, normal and
+// uv; each empty where the mesh has none (Scene keeps an attribute only once
+// some mesh has it).
+struct VertexExtras {
+  std::vector<vec4> colors;    // COLOR_0, RGBA
+  std::vector<vec2> uvs1;      // TEXCOORD_1
+  std::vector<vec4> tangents;  // world space, w = bitangent sign
+};
+
 class SceneBuilder {
  public:
   SceneBuilder();
@@ -19,7 +28,8 @@ class SceneBuilder {
   // A world-space indexed triangle mesh; normals and uvs may be empty.
   // Triangles with a non-finite vertex are dropped with a warning.
   void addMesh(const std::vector<vec3>& positions, const std::vector<vec3>& normals,
-               const std::vector<vec2>& uvs, const std::vector<uint32_t>& indices, uint32_t material);
+               const std::vector<vec2>& uvs, const std::vector<uint32_t>& indices, uint32_t material,
+               const VertexExtras& extras = {});
 
   // A parallelogram corner + s*edgeU + t*edgeV; its front (emitting) side is cross(edgeU, edgeV).
   void addQuad(const vec3& corner, const vec3& edgeU, const vec3& edgeV, uint32_t material);

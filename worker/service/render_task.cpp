@@ -45,6 +45,14 @@ EnvironmentOptions environmentOptionsFromTask(const proto::RenderTask& t) {
   return o;
 }
 
+GltfLoadOptions gltfOptionsFromTask(const proto::RenderTask& t) {
+  GltfLoadOptions o;
+  const std::optional<LightUnits> units = parseLightUnits(t.light_units().empty() ? "photometric" : t.light_units());
+  if (!units) throw InputError("task", "unknown light units '" + t.light_units() + "'");
+  o.lightUnits = *units;
+  return o;
+}
+
 TileRect rectFromTask(const proto::RenderTask& t) {
   return TileRect{int(t.x0()), int(t.y0()), int(t.x1()), int(t.y1())};
 }

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "render/environment.h"
+#include "render/gltf_loader.h"
 #include "render/render.h"
 #include "tessera.pb.h"
 
@@ -12,6 +13,7 @@ namespace tessera {
 // Throws InputError("task", ...) for unknown names.
 RenderSettings settingsFromTask(const proto::RenderTask& task);
 EnvironmentOptions environmentOptionsFromTask(const proto::RenderTask& task);
+GltfLoadOptions gltfOptionsFromTask(const proto::RenderTask& task);
 TileRect rectFromTask(const proto::RenderTask& task);
 
 // Where assets live under a data directory: DIR/scenes/<id>/<file_name>.

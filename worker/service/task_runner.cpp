@@ -17,7 +17,7 @@ namespace {
 constexpr size_t kCachedScenes = 2;
 
 std::string cacheKey(const proto::RenderTask& t) {
-  std::string key = t.scene().id();
+  std::string key = t.scene().id() + "|" + t.light_units();
   if (t.has_probe())
     key += "|" + t.probe().probe().id() + "|" + t.probe().mapping() + "|" + std::to_string(t.probe().rotation_deg()) +
            "|" + std::to_string(t.probe().intensity());
@@ -51,7 +51,7 @@ std::shared_ptr<const Scene> TaskRunner::sceneFor(const proto::RenderTask& task)
       return cache_.front().second;
     }
   SceneBuilder builder;
-  loadAsset(task.scene(), [&](const std::string& path) { loadGltfFile(path, builder); });
+  loadAsset(task.scene(), [&](const std::string& path) { loadGltfFile(path, builder, gltfOptionsFromTask(task)); });
   if (task.has_probe())
     loadAsset(task.probe().probe(), [&](const std::string& path) {
       builder.setEnvironment(Environment::load(path, environmentOptionsFromTask(task)));
