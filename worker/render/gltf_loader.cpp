@@ -417,9 +417,11 @@ class Converter {
       return;
     }
     const float c = std::cos(rotation), s = std::sin(rotation);
-    // Columns of R S: R = [c -s; s c] in the column-major GLSL of the extension (mat3(c, s, 0, -s, c, 0, ...)).
-    ref.column0 = vec2(c, s) * scale.x;
-    ref.column1 = vec2(-s, c) * scale.y;
+    // Columns of R S with R = [c s; -s c]: "counter-clockwise" as the image
+    // is seen, v running down it. (Khronos' TextureTransformTest marks this
+    // direction correct; the other is its red "opposite direction" marker.)
+    ref.column0 = vec2(c, -s) * scale.x;
+    ref.column1 = vec2(s, c) * scale.y;
     ref.offset = offset;
     ref.transformed = true;
   }
