@@ -1207,6 +1207,84 @@ TEST_F(GltfLoaderOutsideData, EverySceneInSourcesLoads) {
   }
 }
 
+// The Khronos feature models (SOURCES.md): each loads without refusal,
+// models what it tests, says nothing about it being unsupported, and renders
+// finite under a uniform sky.
+TEST_F(GltfLoaderOutsideData, KhronosFeatureModelsAreModelledAndRenderFinite) {
+  struct Model {
+    const char* path;
+    std::function<void(const Scene&)> check;
+  };
+  const auto anyMaterial = [](const Scene& s, const std::function<bool(const Material&)>& f) {
+    return std::any_of(s.materials.begin(), s.materials.end(), f);
+  };
+  const std::vector<Model> models = {
+      {"NormalTangentTest/glTF-Binary/NormalTangentTest.glb",
+       [&](const Scene& s) {
+         EXPECT_TRUE(anyMaterial(s, [](const Material& m) { return m.normalTexture.used(); }));
+         EXPECT_EQ(s.tangents.size(), s.positions.size()) << "generated: the file has no TANGENT";
+       }},
+      {"NormalTangentMirrorTest/glTF-Binary/NormalTangentMirrorTest.glb",
+       [&](const Scene& s) {
+         EXPECT_EQ(s.tangents.size(), s.positions.size());
+         EXPECT_TRUE(std::any_of(s.tangents.begin(), s.tangents.end(), [](const vec4& t) { return t.w < 0.0f; }))
+             << "mirrored uvs: some frames are left-handed";
+       }},
+      {"AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb",
+       [&](const Scene& s) {
+         EXPECT_TRUE(anyMaterial(s, [](const Material& m) { return m.alphaMode == AlphaMode::Mask; }));
+         EXPECT_TRUE(anyMaterial(s, [](const Material& m) { return m.alphaMode == AlphaMode::Blend; }));
+       }},
+      {"VertexColorTest/glTF-Binary/VertexColorTest.glb",
+       [&](const Scene& s) { EXPECT_EQ(s.colors.size(), s.positions.size()); }},
+      {"TextureTransformTest/glTF/TextureTransformTest.gltf",
+       [&](const Scene& s) {
+         EXPECT_TRUE(anyMaterial(s, [](const Material& m) { return m.baseColorTexture.transformed; }));
+       }},
+      {"TextureSettingsTest/glTF-Binary/TextureSettingsTest.glb", [&](const Scene& s) { EXPECT_FALSE(s.textures.empty()); }},
+      {"SimpleInstancing/glTF-Binary/SimpleInstancing.glb",
+       [&](const Scene& s) { EXPECT_EQ(s.triangles.size(), 125u * 12u) << "125 instances of a 12-triangle cube"; }},
+      {"SimpleSparseAccessor/glTF/SimpleSparseAccessor.gltf",
+       [&](const Scene& s) {
+         // The sparse list lifts three vertices of the flat strip (its min/max say y up to 4).
+         EXPECT_NEAR(s.boundsMax().y, 4.0f, 1e-5f);
+       }},
+      {"TransmissionTest/glTF-Binary/TransmissionTest.glb", [&](const Scene& s) { EXPECT_GT(s.triangles.size(), 0u); }},
+      {"LightsPunctualLamp/glTF/LightsPunctualLamp.gltf",
+       [&](const Scene& s) {
+         EXPECT_TRUE(anyMaterial(s, [](const Material& m) { return m.metallicRoughnessTexture.used(); }));
+         EXPECT_TRUE(anyMaterial(s, [](const Material& m) { return m.normalTexture.used(); }));
+       }},
+  };
+  for (const Model& m : models) {
+    SCOPED_TRACE(m.path);
+    const std::string p = scenePath(m.path);
+    if (!fs::exists(p)) {
+      ADD_FAILURE() << "SOURCES.md lists " << p << " but it is missing";
+      continue;
+    }
+    SceneBuilder builder;
+    loadGltfFile(p, builder);
+    builder.setEnvironment(Environment::constant(Color(1.0f)));
+    const auto s = builder.build();
+    m.check(*s);
+    for (const std::string& w : s->warnings) {
+      for (const char* feature : {"TEXCOORD", "normalTexture", "metallicRoughness", "alphaMode", "COLOR_0",
+                                  "KHR_texture_transform", "EXT_mesh_gpu_instancing", "sparse"})
+        EXPECT_EQ(w.find(feature), std::string::npos) << "a warning about a modelled feature: " << w;
+    }
+    RenderSettings settings;
+    settings.width = settings.height = 16;
+    settings.spp = 2;
+    PathCounters counters;
+    const Film film = renderImage(*s, settings, 16, 1, {}, &counters);
+    const std::vector<float> mean = film.mean();
+    EXPECT_EQ(film.nonFinite(), 0u) << "no sample may be NaN or infinite";
+    EXPECT_TRUE(std::all_of(mean.begin(), mean.end(), [](float v) { return std::isfinite(v) && v >= 0.0f; }));
+    EXPECT_TRUE(std::any_of(mean.begin(), mean.end(), [](float v) { return v > 0.0f; }));
+  }
+}
+
 TEST_F(GltfLoaderOutsideData, EveryProbeLoadsAsAnEnvironment) {
   size_t probes = 0;
   for (const auto& e : fs::directory_iterator(root_ / "probes")) {
