@@ -59,6 +59,12 @@ struct Material {
   TextureRef emissionTexture;
   bool doubleSided = false;  // emits from both sides
 
+  // Set by Scene::commit: the surface needs more than the base colour at
+  // TEXCOORD_0 (vertex colours, a second set, a transform, a
+  // metallic-roughness or normal texture), so hits keep their barycentrics
+  // and brdfAt takes its longer path.
+  bool surfaceDetail = false;
+
   bool isEmissive() const { return maxComponent(emission) > 0.0f; }
   bool hasCoverage() const { return alphaMode != AlphaMode::Opaque; }
 };

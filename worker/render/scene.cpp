@@ -47,6 +47,11 @@ void Scene::commit() {
     if (l.type != PunctualType::Directional) include(l.position);
   if (!any) lo_ = hi_ = vec3(0.0f);
 
+  for (Material& m : materials) {
+    const auto detailed = [](const TextureRef& r) { return r.used() && (r.transformed || r.texCoord != 0); };
+    m.surfaceDetail = m.metallicRoughnessTexture.used() || m.normalTexture.used() || !colors.empty() ||
+                      detailed(m.baseColorTexture) || detailed(m.emissionTexture);
+  }
   triangleNormals_.resize(triangles.size());
   triangleAreas_.resize(triangles.size());
   flatShading_.resize(triangles.size());
@@ -249,7 +254,9 @@ __attribute__((always_inline)) inline void Scene::fillPointGeometry(uint32_t tri
   sp.p = b0 * positions[t.v[0]] + b1 * positions[t.v[1]] + b2 * positions[t.v[2]];
   sp.ng = triangleNormals_[tri];
   sp.uv = b0 * uvs[t.v[0]] + b1 * uvs[t.v[1]] + b2 * uvs[t.v[2]];
-  sp.barycentric = vec2(b1, b2);
+  // Only for materials that read the optional attributes: the two stores
+  // cost the seed's materials 0.7% of a Cornell box's instructions (callgrind).
+  if (sp.material->surfaceDetail) [[unlikely]] sp.barycentric = vec2(b1, b2);
 }
 
 void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp) const {
@@ -263,13 +270,13 @@ void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp)
     const float nlen2 = glm::dot(n, n);
     sp.ns = nlen2 > 1e-24f && std::isfinite(nlen2) ? n * (1.0f / std::sqrt(nlen2)) : sp.ng;
   }
-  if (sp.material->normalTexture.used()) sp.ns = normalMapped(sp, sp.ns);
+  if (sp.material->surfaceDetail && sp.material->normalTexture.used()) sp.ns = normalMapped(sp, sp.ns);
   // Interpolated normals on the back of the triangle are mis-authored: the
   // winding is what defines the emitting side, so the shading normal follows it.
   if (glm::dot(sp.ns, sp.ng) < 0.0f) sp.ns = -sp.ns;
 }
 
-vec3 Scene::normalMapped(const SurfacePoint& sp, const vec3& ns) const {
+__attribute__((noinline)) vec3 Scene::normalMapped(const SurfacePoint& sp, const vec3& ns) const {
   const Triangle& t = triangles[sp.triangle];
   const float b1 = sp.barycentric.x, b2 = sp.barycentric.y, b0 = 1.0f - b1 - b2;
   const vec4 tw = b0 * tangents[t.v[0]] + b1 * tangents[t.v[1]] + b2 * tangents[t.v[2]];
@@ -287,7 +294,7 @@ vec3 Scene::normalMapped(const SurfacePoint& sp, const vec3& ns) const {
   return n2 > 1e-20f && std::isfinite(n2) ? n * (1.0f / std::sqrt(n2)) : ns;
 }
 
-vec2 Scene::textureCoordinates(const TextureRef& ref, const SurfacePoint& sp) const {
+__attribute__((noinline)) vec2 Scene::textureCoordinates(const TextureRef& ref, const SurfacePoint& sp) const {
   vec2 uv = sp.uv;
   if (ref.texCoord == 1 && !uvs1.empty()) {
     const Triangle& t = triangles[sp.triangle];
@@ -309,6 +316,7 @@ float Scene::alphaAt(uint32_t tri, vec2 b) const {
   if (!m.hasCoverage()) return 1.0f;
   SurfacePoint sp;
   fillPointGeometry(tri, b.x, b.y, sp);
+  sp.barycentric = b;
   float a = m.alpha * vertexColor(sp).a;
   if (m.baseColorTexture.used()) a *= textures[size_t(m.baseColorTexture.index)].alpha(textureCoordinates(m.baseColorTexture, sp));
   return a;
@@ -365,6 +373,20 @@ SurfacePoint Scene::emitterPoint(uint32_t tri, float b1, float b2) const {
 }
 
 PhongBrdf Scene::brdfAt(const SurfacePoint& sp) const {
+  const Material& m = *sp.material;
+  // The seed's materials (constant, or a base colour texture on TEXCOORD_0)
+  // take the short path; whatever else a glTF material asks for, the long one.
+  if (m.surfaceDetail) return detailedBrdfAt(sp);
+  PhongBrdf brdf;
+  Color base(1.0f);
+  if (m.baseColorTexture.used()) base = textures[size_t(m.baseColorTexture.index)].lookup(sp.uv);
+  brdf.kd = m.kdFactor * base;
+  brdf.ks = m.ksConstant + m.ksTint * base;
+  brdf.exponent = m.exponent;
+  return brdf;
+}
+
+__attribute__((noinline)) PhongBrdf Scene::detailedBrdfAt(const SurfacePoint& sp) const {
   const Material& m = *sp.material;
   PhongBrdf brdf;
   Color base(1.0f);

@@ -41,7 +41,8 @@ struct SurfacePoint {
   vec3 ng;  // unit geometric normal, counter-clockwise winding (the emitting side)
   vec3 ns;  // unit interpolated shading normal, on the side of ng
   vec2 uv;
-  vec2 barycentric;  // (b1, b2) on the triangle: what the optional vertex attributes are read with
+  vec2 barycentric;  // (b1, b2) on the triangle, for the optional vertex attributes; set only where
+                     // the material reads them (Material::surfaceDetail)
   uint32_t triangle;
   const Material* material;
 };
@@ -120,6 +121,7 @@ class Scene {
   static vec2 insideTriangle(float b1, float b2);
   float triangleArea(uint32_t tri) const { return triangleAreas_[tri]; }
   PhongBrdf brdfAt(const SurfacePoint& sp) const;
+  PhongBrdf detailedBrdfAt(const SurfacePoint& sp) const;
   // Coverage of a MASK or BLEND material at a point on triangle `tri` (1 for opaque ones).
   float alphaAt(uint32_t tri, vec2 barycentric) const;
   // The texture coordinates a texture reference reads at sp (its set, transformed).
