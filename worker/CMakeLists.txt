@@ -16,6 +16,7 @@ add_library(tessera_render STATIC
   render/distribution.cpp
   render/warp.cpp
   render/phong.cpp
+  render/dielectric.cpp
   render/texture.cpp
   render/probe_mapping.cpp
   render/environment.cpp
