@@ -1209,7 +1209,12 @@ TEST_F(GltfLoaderOutsideData, LightsPunctualLamp) {
       expectVecNear(l.position, vec3(0.04622f, 0.90780f, 0.00670f), 1e-4f, "light 'Point'");
     }
   EXPECT_TRUE(found);
-  EXPECT_TRUE(anyWarningContains(*s, "KHR_materials_transmission")) << allWarnings(*s);
+  // The lamp's shade uses KHR_materials_transmission, which is read (no
+  // warning names it), but with a transmissionTexture (ignored, with a
+  // warning) and metallicFactor 1 (its metallicRoughnessTexture ignored),
+  // so metal covers the transmission: no glass.
+  EXPECT_FALSE(anyWarningContains(*s, "KHR_materials_transmission")) << allWarnings(*s);
+  EXPECT_TRUE(anyWarningContains(*s, "transmissionTexture is ignored")) << allWarnings(*s);
   // An emissiveTexture with emissiveFactor [1,1,1].
   bool emissiveTextured = false;
   for (const Material& m : s->materials) emissiveTextured = emissiveTextured || m.emissionTexture >= 0;

@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
+#include <map>
 
 #include <string>
 #include <vector>
@@ -164,6 +166,88 @@ TEST(GltfMaterial, FactorsOutsideTheUnitRangeAreClampedWithAWarning) {
     EXPECT_TRUE(isFinite(m.kdFactor)) << c.word;
     EXPECT_EQ(m.kdFactor, c.kd) << c.word;
   }
+}
+
+// ---- KHR_materials_transmission, _ior and _volume (material.h's glass fields).
+
+tinygltf::Value object(std::map<std::string, tinygltf::Value> members) { return tinygltf::Value(std::move(members)); }
+tinygltf::Value number(double x) { return tinygltf::Value(x); }
+tinygltf::Value rgb(double r, double g, double b) {
+  return tinygltf::Value(tinygltf::Value::Array{number(r), number(g), number(b)});
+}
+
+tinygltf::Material glassGltf(double transmission, double metallic, double roughness) {
+  tinygltf::Material g;
+  g.name = "glass";
+  g.pbrMetallicRoughness.baseColorFactor = {0.9, 0.8, 0.2, 1.0};
+  g.pbrMetallicRoughness.metallicFactor = metallic;
+  g.pbrMetallicRoughness.roughnessFactor = roughness;
+  g.extensions["KHR_materials_transmission"] = object({{"transmissionFactor", number(transmission)}});
+  return g;
+}
+
+TEST(GltfMaterial, TransmissionWithoutVolumeIsThinWalledGlassTintedByTheBaseColour) {
+  std::vector<std::string> warnings;
+  const Material m = convertGltfMaterial(glassGltf(1.0, 0.0, 0.25), warnings);
+  EXPECT_TRUE(warnings.empty()) << warnings[0];
+  EXPECT_TRUE(m.isGlass());
+  EXPECT_EQ(m.transmission, 1.0f);
+  EXPECT_EQ(m.ior, 1.5f) << "glTF's default";
+  EXPECT_EQ(m.glassRoughness, 0.25f);
+  EXPECT_TRUE(m.thinWalled);
+  EXPECT_EQ(m.attenuation, Color(0.0f));
+  EXPECT_EQ(m.transmissionTint, Color(0.9f, 0.8f, 0.2f));
+}
+
+TEST(GltfMaterial, MetalCoversTransmissionAsItCoversTheDiffuseBase) {
+  std::vector<std::string> warnings;
+  EXPECT_FLOAT_EQ(convertGltfMaterial(glassGltf(0.8, 0.5, 0.0), warnings).transmission, 0.4f);
+  EXPECT_FALSE(convertGltfMaterial(glassGltf(1.0, 1.0, 0.0), warnings).isGlass());
+  EXPECT_FALSE(convertGltfMaterial(glassGltf(0.0, 0.0, 0.0), warnings).isGlass());
+  EXPECT_TRUE(warnings.empty());
+}
+
+TEST(GltfMaterial, IorAndVolumeGiveAnAbsorbingMedium) {
+  tinygltf::Material g = glassGltf(1.0, 0.0, 0.0);
+  g.extensions["KHR_materials_ior"] = object({{"ior", number(1.33)}});
+  g.extensions["KHR_materials_volume"] =
+      object({{"thicknessFactor", number(0.1)}, {"attenuationDistance", number(2.0)},
+              {"attenuationColor", rgb(0.5, 1.0, 0.25)}});
+  std::vector<std::string> warnings;
+  const Material m = convertGltfMaterial(g, warnings);
+  EXPECT_TRUE(warnings.empty()) << warnings[0];
+  EXPECT_FLOAT_EQ(m.ior, 1.33f);
+  EXPECT_FALSE(m.thinWalled);
+  // Over attenuationDistance the medium keeps attenuationColor: exp(-sigma 2) = colour.
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::exp(-m.attenuation[k] * 2.0f), Color(0.5f, 1.0f, 0.25f)[k], 1e-6f);
+  EXPECT_EQ(m.attenuation.g, 0.0f);
+}
+
+TEST(GltfMaterial, VolumeOfThicknessZeroIsThinWalledAndUnattenuated) {
+  tinygltf::Material g = glassGltf(1.0, 0.0, 0.0);
+  g.extensions["KHR_materials_volume"] =
+      object({{"attenuationDistance", number(1.0)}, {"attenuationColor", rgb(0.5, 0.5, 0.5)}});
+  std::vector<std::string> warnings;
+  const Material m = convertGltfMaterial(g, warnings);
+  EXPECT_TRUE(m.thinWalled);
+  EXPECT_EQ(m.attenuation, Color(0.0f));
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("thicknessFactor"), std::string::npos) << warnings[0];
+}
+
+TEST(GltfMaterial, TransmissionTextureAndBadNumbersAreNamedInWarnings) {
+  tinygltf::Material g = glassGltf(1.0, 0.0, 0.0);
+  g.extensions["KHR_materials_transmission"] =
+      object({{"transmissionFactor", number(1.0)}, {"transmissionTexture", object({{"index", tinygltf::Value(0)}})}});
+  g.extensions["KHR_materials_ior"] = object({{"ior", number(0.5)}});
+  std::vector<std::string> warnings;
+  const Material m = convertGltfMaterial(g, warnings);
+  EXPECT_EQ(m.ior, 1.5f);
+  ASSERT_EQ(warnings.size(), 2u);
+  std::string all = warnings[0] + "\n" + warnings[1];
+  EXPECT_NE(all.find("transmissionTexture"), std::string::npos) << all;
+  EXPECT_NE(all.find("ior"), std::string::npos) << all;
+  EXPECT_EQ(all.find("not supported and is ignored"), std::string::npos) << "the extensions are read: " << all;
 }
 
 }  // namespace

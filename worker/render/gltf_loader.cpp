@@ -115,7 +115,9 @@ std::string imageNameHint(const std::vector<unsigned char>& b) {
   return "image.unknown";
 }
 
-const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength"};
+const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
+                                                    "KHR_materials_transmission", "KHR_materials_ior",
+                                                    "KHR_materials_volume"};
 
 // ---- Model -> scene.
 class Converter {

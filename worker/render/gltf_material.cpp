@@ -34,6 +34,82 @@ Color colorFrom(const tinygltf::Value& v, Color fallback) {
   return c;
 }
 
+// A number member of an extension object, or `fallback` when absent; a
+// present value that is not a number (or not finite) is named in a warning.
+float numberIn(const tinygltf::Value& ext, const char* key, float fallback, const std::string& who,
+               const std::string& extName, std::vector<std::string>& warnings) {
+  if (!ext.IsObject() || !ext.Has(key)) return fallback;
+  const tinygltf::Value& v = ext.Get(key);
+  const double x = v.IsNumber() ? v.GetNumberAsDouble() : NAN;
+  if (!std::isfinite(x)) {
+    warnings.push_back(who + ": " + extName + " " + key + " is not a finite number; using the default");
+    return fallback;
+  }
+  return float(x);
+}
+
+// KHR_materials_transmission, _ior and _volume -> the dielectric part of the
+// material (material.h, dielectric.h). glTF mixes metal over the dielectric
+// base, and transmission replaces the dielectric's diffuse part: the
+// dielectric's share is transmissionFactor (1 - metallic), its roughness the
+// material's, its tint the base colour.
+void convertGlass(const tinygltf::Material& m, const PbrParameters& p, const std::string& who, Material& mat,
+                  std::vector<std::string>& warnings) {
+  const auto find = [&](const char* name) -> const tinygltf::Value* {
+    const auto it = m.extensions.find(name);
+    return it == m.extensions.end() ? nullptr : &it->second;
+  };
+  const tinygltf::Value* transmission = find("KHR_materials_transmission");
+  const tinygltf::Value* ior = find("KHR_materials_ior");
+  const tinygltf::Value* volume = find("KHR_materials_volume");
+
+  if (ior) {
+    // glTF allows ior >= 1 (and 0, a legacy spelling of "infinitely reflective", not modelled).
+    const float eta = numberIn(*ior, "ior", 1.5f, who, "KHR_materials_ior", warnings);
+    mat.ior = eta >= 1.0f ? eta : 1.5f;
+    if (eta < 1.0f) warnings.push_back(who + ": KHR_materials_ior ior below 1 is not supported; using 1.5");
+  }
+  if (!transmission) return;
+  const float t = numberIn(*transmission, "transmissionFactor", 0.0f, who, "KHR_materials_transmission", warnings);
+  if (t < 0.0f || t > 1.0f) warnings.push_back(who + ": transmissionFactor outside [0, 1] is clamped to it");
+  if (transmission->Has("transmissionTexture"))
+    warnings.push_back(who + ": transmissionTexture is ignored (transmissionFactor is used everywhere)");
+  const float metallic = std::clamp(p.metallic, 0.0f, 1.0f);
+  mat.transmission = std::clamp(t, 0.0f, 1.0f) * (1.0f - metallic);
+  mat.glassRoughness = std::clamp(p.roughness, 0.0f, 1.0f);
+  mat.transmissionTint = glm::clamp(p.baseColor, 0.0f, 1.0f);
+
+  if (!volume) return;
+  const std::string v = "KHR_materials_volume";
+  const float thickness = numberIn(*volume, "thicknessFactor", 0.0f, who, v, warnings);
+  if (volume->Has("thicknessTexture"))
+    warnings.push_back(who + ": thicknessTexture is ignored (only whether the thickness is 0 matters here)");
+  // Thickness 0 is glTF's thin-walled surface; any other thickness is a
+  // closed surface bounding the medium, rendered by tracing through it.
+  mat.thinWalled = !(thickness > 0.0f);
+  const float distance = numberIn(*volume, "attenuationDistance", INFINITY, who, v, warnings);
+  const Color colour = volume->Has("attenuationColor") ? colorFrom(volume->Get("attenuationColor"), Color(-1.0f))
+                                                       : Color(1.0f);
+  if (!(distance > 0.0f)) {
+    warnings.push_back(who + ": " + v + " attenuationDistance must be > 0; no attenuation");
+    return;
+  }
+  if (!isFinite(colour) || glm::any(glm::lessThan(colour, Color(0.0f))) ||
+      glm::any(glm::greaterThan(colour, Color(1.0f)))) {
+    warnings.push_back(who + ": " + v + " attenuationColor must be [r, g, b] in [0, 1]; no attenuation");
+    return;
+  }
+  // Beer-Lambert: a path of length attenuationDistance keeps attenuationColor,
+  // so sigma = -ln(colour) / distance (0 at infinite distance). A black
+  // channel absorbs everything: a huge but finite sigma keeps 0 * sigma at 0.
+  for (int k = 0; k < 3; ++k)
+    mat.attenuation[k] = std::min(-std::log(std::max(colour[k], 1e-30f)) / distance, 1e30f);
+  if (!mat.thinWalled) return;
+  if (maxComponent(mat.attenuation) > 0.0f)
+    warnings.push_back(who + ": " + v + " attenuation needs thicknessFactor > 0; the thin-walled surface is not attenuated");
+  mat.attenuation = Color(0.0f);
+}
+
 }  // namespace
 
 Material convertGltfMaterial(const tinygltf::Material& m, std::vector<std::string>& warnings) {
@@ -96,10 +172,14 @@ Material convertGltfMaterial(const tinygltf::Material& m, std::vector<std::strin
     if (name == "KHR_materials_emissive_strength") {
       if (value.Has("emissiveStrength") && value.Get("emissiveStrength").IsNumber())
         mat.emission *= float(value.Get("emissiveStrength").GetNumberAsDouble());
+    } else if (name == "KHR_materials_transmission" || name == "KHR_materials_ior" ||
+               name == "KHR_materials_volume") {
+      // Read below, together: they describe one BSDF.
     } else {
       warnings.push_back(who + ": extension " + name + " is not supported and is ignored");
     }
   }
+  convertGlass(m, p, who, mat, warnings);
   if (!isFinite(mat.emission) || mat.emission.r < 0 || mat.emission.g < 0 || mat.emission.b < 0) {
     warnings.push_back(who + ": emission must be finite and >= 0; set to 0");
     mat.emission = Color(0.0f);

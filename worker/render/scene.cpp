@@ -276,6 +276,22 @@ PhongBrdf Scene::brdfAt(const SurfacePoint& sp) const {
   return brdf;
 }
 
+GlassBsdf Scene::glassAt(const SurfacePoint& sp, bool outside) const {
+  const Material& m = *sp.material;
+  GlassBsdf g;
+  Color base(1.0f);
+  if (m.baseColorTexture >= 0) base = textures[size_t(m.baseColorTexture)].lookup(sp.uv);
+  g.phong.kd = m.kdFactor * base;
+  g.phong.ks = m.ksConstant + m.ksTint * base;
+  g.phong.exponent = m.exponent;
+  g.dielectric.eta = m.thinWalled || outside ? m.ior : 1.0f / m.ior;
+  g.dielectric.alpha = m.glassRoughness * m.glassRoughness;
+  g.dielectric.thin = m.thinWalled;
+  g.dielectric.tint = m.transmissionTint * base;
+  g.weight = std::min(m.transmission, 1.0f);
+  return g;
+}
+
 Color Scene::emissionAt(const SurfacePoint& sp) const {
   const Material& m = *sp.material;
   Color e = m.emission;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "dielectric.h"
 #include "counters.h"
 #include "environment.h"
 #include "lights.h"
@@ -112,6 +113,9 @@ class Scene {
   static vec2 insideTriangle(float b1, float b2);
   float triangleArea(uint32_t tri) const { return triangleAreas_[tri]; }
   PhongBrdf brdfAt(const SurfacePoint& sp) const;
+  // A glass material's BSDF at sp (sp.material->isGlass()), for a viewer on
+  // the front (`outside`: the side of ng) or the back of the surface.
+  GlassBsdf glassAt(const SurfacePoint& sp, bool outside) const;
   Color emissionAt(const SurfacePoint& sp) const;
   // Emitted radiance leaving sp towards direction w (unit), honouring one-sided emitters.
   Color emittedTowards(const SurfacePoint& sp, const vec3& w) const;
