@@ -3,7 +3,11 @@
 //    reflection, and the same value from either side of one refraction;
 //  - the rough BSDF: sampleDielectric draws directions with density
 //    evalDielectric's pdf (chi-square), with weights f cos / pdf, is
-//    reciprocal, and reflects plus transmits at most what arrives.
+//    reciprocal, and reflects plus transmits at most what arrives;
+//  - the integrator: non-absorbing glass in a uniform sky renders the sky
+//    (smooth and thin-walled exactly, rough up to the microfacet model's own
+//    energy loss) for every strategy, and a slab with Beer-Lambert
+//    absorption transmits what the geometric series of its two interfaces says.
 #include "render/dielectric.h"
 
 #include <gtest/gtest.h>
@@ -15,6 +19,9 @@
 #include <string>
 #include <vector>
 
+#include "render/integrator.h"
+#include "render/render.h"
+#include "render/scene_builder.h"
 #include "stats/statistics.h"
 
 namespace tessera {
@@ -322,6 +329,198 @@ TEST(DielectricReflectance, IsNeverZeroForASurfaceThatReflects) {
   EXPECT_FLOAT_EQ(dielectricReflectance(b), 0.9f);
   b.tint = Color(1.0f);
   EXPECT_FLOAT_EQ(dielectricReflectance(b), 1.0f);
+}
+
+// ---------------------------------------------------------------------------
+// (d) Furnace: glass in a uniform sky of radiance 1.
+//
+// Smooth glass and a smooth thin sheet scatter exactly what arrives
+// (F + (1 - F) = 1, and the 1 / eta^2 of entering cancels the eta^2 of
+// leaving), and every path leaves the sphere to the sky: each sample is
+// 1 up to float rounding, for every strategy (light sampling takes no sample
+// at a delta vertex, and the sky found after one has weight 1). Rough glass
+// scatters with sampled weights G2 / G1(wo) <= 1 at each vertex (single-
+// scattering microfacets lose the light that would scatter between them):
+// E[L] <= 1, and below 1 by that loss only, which at roughness 0.3 the test
+// of ScattersAtMostTheEnergyThatArrives puts under 1% at 45 deg and a few
+// percent at 75: the band [0.96, 1] with kSigmas standard errors.
+// Half smooth glass, half white Lambertian (albedo 1) keeps the sky too, in
+// expectation (each escaping path entered as often as it left, so the eta^2
+// cancel, and every weight is 1): it checks the choice of the component and
+// the mixture pdf (1 - w) p_phong of light sampling's MIS weights. Its
+// Lambertian bounces waste the directions between the shading normal's and
+// the facet's horizons, (1 - cos 2.7 deg) / 2 = 6e-4 of them a bounce
+// (furnace_test.cpp): the band [0.99, 1].
+
+struct GlassCase {
+  const char* name;
+  float roughness;
+  bool thin;
+  float transmission;  // the rest is white Lambertian
+  float lowest;        // expected mean in [lowest, 1]
+};
+const GlassCase kGlass[] = {
+    {"Smooth", 0.0f, false, 1.0f, 1.0f},       {"Rough", 0.3f, false, 1.0f, 0.96f},
+    {"ThinSmooth", 0.0f, true, 1.0f, 1.0f},    {"ThinRough", 0.3f, true, 1.0f, 0.96f},
+    {"HalfLambertian", 0.0f, false, 0.5f, 0.99f},
+};
+
+struct FurnaceParam {
+  GlassCase glass;
+  Strategy strategy;
+};
+void PrintTo(const FurnaceParam& p, std::ostream* os) { *os << p.glass.name << ", " << strategyName(p.strategy); }
+
+std::vector<FurnaceParam> furnaceParams() {
+  std::vector<FurnaceParam> p;
+  for (const GlassCase& g : kGlass)
+    for (Strategy s : {Strategy::Mis, Strategy::Bsdf, Strategy::Light}) p.push_back({g, s});
+  return p;
+}
+
+Material glassMaterial(float roughness, bool thin, Color attenuation = Color(0.0f)) {
+  Material m;
+  m.kdFactor = Color(0.0f);
+  m.transmission = 1.0f;
+  m.ior = 1.5f;
+  m.glassRoughness = roughness;
+  m.thinWalled = thin;
+  m.attenuation = attenuation;
+  return m;
+}
+
+class GlassSphereInUniformSky : public ::testing::TestWithParam<FurnaceParam> {};
+
+TEST_P(GlassSphereInUniformSky, RendersTheSky) {
+  const GlassCase& g = GetParam().glass;
+  SceneBuilder b;
+  Material m = glassMaterial(g.roughness, g.thin);
+  m.transmission = g.transmission;
+  m.kdFactor = Color(1.0f);
+  b.addSphere(vec3(0.0f), 1.0f, b.addMaterial(m), 48);
+  b.setEnvironment(Environment::constant(Color(1.0f)));
+  Camera cam;
+  cam.position = vec3(0.0f, 0.0f, 3.0f);
+  cam.yfov = 0.8f;
+  b.setCamera(cam);
+  const auto scene = b.build();
+
+  const int size = 24;
+  RenderSettings s;
+  s.width = s.height = size;
+  s.spp = 64;
+  s.seed = 2024;
+  s.sampler = SamplerKind::Independent;
+  s.integrator.strategy = GetParam().strategy;
+  const Film film = renderImage(*scene, s, 16, 0);
+  ASSERT_EQ(film.nonFinite(), 0u);
+
+  // The pixels that see only the sky, or only the sphere within 0.9 of its
+  // radius: there the incidence stays below 64 deg outside and 37 deg inside
+  // (below the critical 41.8 deg by more than the facets tilt the shading
+  // normals, 2.7 deg), so no delta direction lands on the wrong side of a
+  // facet, where it would be wasted. (Nearer the rim some are, and that
+  // loss is the tessellation's, not the BSDF's.)
+  auto hitsSphere = [&](float x, float y, float r) {
+    const Ray ray = cam.generateRay(x, y, size, size);
+    const float bq = glm::dot(ray.origin, ray.direction);
+    const float cq = glm::dot(ray.origin, ray.origin) - r * r;
+    return bq * bq - cq > 0.0f && -bq > 0.0f;
+  };
+  auto allCorners = [&](int x, int y, float r, bool hit) {
+    return hitsSphere(x, y, r) == hit && hitsSphere(x + 1, y, r) == hit && hitsSphere(x, y + 1, r) == hit &&
+           hitsSphere(x + 1, y + 1, r) == hit;
+  };
+  std::vector<size_t> pixels;
+  size_t onSphere = 0;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const bool inner = allCorners(x, y, 0.9f, true), sky = allCorners(x, y, 1.01f, false);
+      if (inner || sky) pixels.push_back(size_t(y) * size + x);
+      onSphere += inner;
+    }
+  ASSERT_GT(onSphere, 150u);
+
+  // Per channel: the mean over those pixels and its variance (independent pixels).
+  const auto& sum = film.sums();
+  const auto& sumSq = film.sumSquares();
+  const auto& counts = film.counts();
+  for (int k = 0; k < 3; ++k) {
+    double mean = 0.0, var = 0.0, lo = 1e30, hi = -1e30;
+    for (size_t p : pixels) {
+      const double n = counts[p], m = sum[p * 3 + k] / n;
+      mean += m;
+      var += std::max(0.0, (sumSq[p * 3 + k] - n * m * m) / (n - 1.0)) / n;
+      lo = std::min(lo, m);
+      hi = std::max(hi, m);
+    }
+    const double N = double(pixels.size());
+    mean /= N;
+    var /= N * N;
+    const double slack = kSigmas * std::sqrt(var) + 1e-5;
+    EXPECT_GE(mean, g.lowest - slack) << g.name << " channel " << k << ": mean " << mean << " sigma " << std::sqrt(var);
+    EXPECT_LE(mean, 1.0 + slack) << g.name << " channel " << k << ": mean " << mean << " sigma " << std::sqrt(var);
+    if (g.roughness == 0.0f && g.transmission == 1.0f) {
+      // Every sample is 1: no pixel may differ.
+      EXPECT_NEAR(lo, 1.0, 1e-4) << g.name;
+      EXPECT_NEAR(hi, 1.0, 1e-4) << g.name;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Strategies, GlassSphereInUniformSky, ::testing::ValuesIn(furnaceParams()),
+                         [](const ::testing::TestParamInfo<FurnaceParam>& info) {
+                           return std::string(info.param.glass.name) + "_" + strategyName(info.param.strategy);
+                         });
+
+// ---------------------------------------------------------------------------
+// (e) Beer-Lambert through a slab.
+//
+// A smooth absorbing slab of thickness d between two quads (outward
+// normals +z and -z), in a sky of radiance 1, seen along -z at normal
+// incidence: the ray stays on the axis, every interface reflects
+// F = ((eta - 1) / (eta + 1))^2, and each crossing keeps T = exp(-sigma d).
+// The first reflection returns F; light that enters, crosses the slab
+// j + 1 times with j internal reflections between, and leaves (through the
+// back for even j, the front for odd j, into the sky either way) returns
+// (1 - F)^2 T (F T)^j. Summed:
+//   L = F + (1 - F)^2 T / (1 - F T)   per channel.
+// (Without the attenuation of the reflected segments the odd terms would
+// have T instead of T^(j+1); without the radiance scaling 1 / eta^2 and its
+// inverse on leaving, the transmitted terms would be off by eta^2.)
+
+TEST(BeerLambert, SlabTransmitsTheGeometricSeriesOfItsInterfaces) {
+  const float d = 0.5f;
+  const Color sigma(0.3f, 1.0f, 4.0f);
+  SceneBuilder b;
+  const uint32_t glass = b.addMaterial(glassMaterial(0.0f, false, sigma));
+  b.addQuad(vec3(-5, -5, d), vec3(10, 0, 0), vec3(0, 10, 0), glass);  // front, normal +z
+  b.addQuad(vec3(-5, -5, 0), vec3(0, 10, 0), vec3(10, 0, 0), glass);  // back, normal -z
+  b.setEnvironment(Environment::constant(Color(1.0f)));
+  const auto scene = b.build();
+  ASSERT_EQ(scene->triangles.size(), 4u);
+
+  IntegratorSettings settings;
+  const PixelSampler pixel(SamplerKind::Independent, 77, 0);
+  const int n = 200000;
+  double sum[3] = {0, 0, 0}, sumSq[3] = {0, 0, 0};
+  for (int i = 0; i < n; ++i) {
+    Sampler sampler(pixel, uint32_t(i));
+    PathCounters counters;
+    const Color L = pathRadiance(*scene, settings, Ray{vec3(0.3f, 0.2f, 4.0f), vec3(0, 0, -1)}, sampler, counters);
+    for (int k = 0; k < 3; ++k) {
+      sum[k] += L[k];
+      sumSq[k] += double(L[k]) * L[k];
+    }
+  }
+  const double F = 0.04;
+  for (int k = 0; k < 3; ++k) {
+    const double T = std::exp(-double(sigma[k]) * d);
+    const double expected = F + (1 - F) * (1 - F) * T / (1 - F * T);
+    const double mean = sum[k] / n, var = (sumSq[k] / n - mean * mean) / n;
+    EXPECT_NEAR(mean, expected, kSigmas * std::sqrt(var) + 1e-5)
+        << "channel " << k << ": T " << T << ", sigma of the mean " << std::sqrt(var);
+  }
 }
 
 }  // namespace

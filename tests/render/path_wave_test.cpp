@@ -21,7 +21,9 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 
 // Every kind of vertex and light: diffuse and glossy walls, an area light, a
 // point, a spot and a sun, and a sky with a bright patch (importance sampled).
-std::unique_ptr<Scene> everythingScene() {
+// With `glass`, also glass of every kind: a smooth absorbing volume, a rough
+// volume, a rough thin sheet and a half-Phong, half-glass mixture.
+std::unique_ptr<Scene> everythingScene(bool glass = false) {
   SceneBuilder b;
   Material white;
   white.kdFactor = Color(0.7f);
@@ -38,6 +40,25 @@ std::unique_ptr<Scene> everythingScene() {
   b.addQuad(vec3(-1, 0, 1), vec3(0, 0, -2), vec3(0, 2, 0), w);  // left wall
   b.addQuad(vec3(-0.3f, 1.9f, -0.3f), vec3(0.6f, 0, 0), vec3(0, 0, 0.6f), l);
   b.addSphere(vec3(0.3f, 0.4f, -0.2f), 0.4f, g, 12);
+  if (glass) {
+    Material smooth;
+    smooth.transmission = 1.0f;
+    smooth.thinWalled = false;
+    smooth.attenuation = Color(0.5f, 1.0f, 2.0f);
+    Material rough = smooth;
+    rough.glassRoughness = 0.4f;
+    Material sheet;
+    sheet.transmission = 1.0f;
+    sheet.glassRoughness = 0.3f;
+    sheet.transmissionTint = Color(0.9f, 0.6f, 0.3f);
+    Material mixed = glossy;
+    mixed.transmission = 0.5f;
+    mixed.thinWalled = false;
+    b.addSphere(vec3(-0.5f, 0.3f, 0.3f), 0.3f, b.addMaterial(smooth), 12);
+    b.addSphere(vec3(0.1f, 1.2f, 0.2f), 0.25f, b.addMaterial(rough), 10);
+    b.addSphere(vec3(0.6f, 0.3f, 0.5f), 0.25f, b.addMaterial(mixed), 10);
+    b.addQuad(vec3(-0.8f, 0.1f, 0.9f), vec3(0.5f, 0, 0), vec3(0, 0.8f, -0.2f), b.addMaterial(sheet));
+  }
   PunctualLight point;
   point.position = vec3(0.6f, 1.2f, 0.5f);
   point.intensity = Color(1.0f, 2.0f, 3.0f);
@@ -109,8 +130,7 @@ struct TileCase {
   int maxDepth;
 };
 
-TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATime) {
-  const auto scene = everythingScene();
+void expectWaveEqualsOnePathAtATime(const Scene& scene) {
   const TileCase cases[] = {
       // The whole 37x23 image x 11 samples: many waves, the last one partial.
       {"whole image, samples 3-13", TileRect{0, 0, 37, 23}, SampleRange{3, 14}, 256},
@@ -130,9 +150,9 @@ TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATime) {
         s.integrator.strategy = strategy;
         s.integrator.rrStartDepth = 1;  // paths of very different lengths: waves thin out unevenly
         s.integrator.maxDepth = c.maxDepth;
-        const Camera camera = cameraFor(*scene, s);
-        const TileResult wave = renderTile(*scene, camera, s, c.rect, c.samples);
-        const TileResult alone = onePathAtATime(*scene, camera, s, c.rect, c.samples);
+        const Camera camera = cameraFor(scene, s);
+        const TileResult wave = renderTile(scene, camera, s, c.rect, c.samples);
+        const TileResult alone = onePathAtATime(scene, camera, s, c.rect, c.samples);
         const std::string what = std::string(c.what) + ", " + strategyName(strategy) +
                                  (sampler == SamplerKind::Sobol ? ", sobol" : ", independent");
         EXPECT_TRUE(sameBits(wave.sum, alone.sum)) << what;
@@ -145,6 +165,18 @@ TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATime) {
           EXPECT_GT(wave.counters.rays.occluded, 0u) << what;  // shadow rays were traced
         }
       }
+}
+
+TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATime) { expectWaveEqualsOnePathAtATime(*everythingScene()); }
+
+// Glass adds delta vertices (no shadow ray), transmitted rays and Beer-Lambert
+// attenuation: still one extendPath for both loops.
+TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATimeWithGlass) {
+  const auto scene = everythingScene(/*glass=*/true);
+  size_t glass = 0;
+  for (const Triangle& t : scene->triangles) glass += scene->materials[t.material].isGlass();
+  ASSERT_GT(glass, 0u);
+  expectWaveEqualsOnePathAtATime(*scene);
 }
 
 TEST(PathWave, AWaveOfOnePathIsThatPath) {

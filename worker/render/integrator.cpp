@@ -1,5 +1,7 @@
 #include "integrator.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "phong.h"
@@ -58,6 +60,191 @@ void shadowRayTo(const vec3& origin, const LightSample& ls, ShadowRay& shadow) {
   shadow.tMax = 1.0f - kShadowEpsilon;
 }
 
+// Weight of emission that the current ray found by itself, given the light
+// technique's pdf of the same point (solid angle at previousPoint).
+float emissionWeight(const IntegratorSettings& settings, const PathState& path, float lightTechniquePdf) {
+  if (path.fromCameraOrDelta || settings.strategy == Strategy::Bsdf) return 1.0f;
+  if (settings.strategy == Strategy::Light) return 0.0f;  // light sampling already counted it
+  return misWeight(settings.heuristic, path.brdfTechniquePdf, lightTechniquePdf);
+}
+
+// Emission found by the ray that reached `hit`; the light technique's pdf of
+// the same point is converted from area to solid angle at previousPoint.
+void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, PathState& path,
+                      const SurfacePoint& hit) {
+  const Color le = scene.emittedTowards(hit, -path.ray.direction);
+  if (!isBlack(le)) {
+    const float w = emissionWeight(settings, path,
+                                   path.fromCameraOrDelta ? 0.0f
+                                                          : scene.lights().pdfTriangle(scene, hit.triangle,
+                                                                                       path.previousPoint, hit.p,
+                                                                                       hit.ng));
+    path.radiance += path.throughput * le * w;
+  }
+}
+
+// Shading frame on the side of the viewer wo; a shading normal that would
+// see the viewer from below the surface is replaced by the geometric one.
+struct ShadingFrame {
+  vec3 ng, ns;
+};
+ShadingFrame shadingFrame(const SurfacePoint& hit, const vec3& wo, bool front) {
+  const vec3 ng = front ? hit.ng : -hit.ng;
+  vec3 ns = front ? hit.ns : -hit.ns;
+  if (glm::dot(ns, wo) <= 0.0f) ns = ng;
+  return {ng, ns};
+}
+
+// Beer-Lambert transmittance exp(-sigma d) per channel; a channel that does
+// not absorb passes everything, even over an infinite distance.
+Color transmittance(const Color& sigma, float distance) {
+  Color t(1.0f);
+  for (int k = 0; k < 3; ++k)
+    if (sigma[k] > 0.0f) t[k] = std::exp(-sigma[k] * distance);
+  return t;
+}
+
+// The glass mixture (1 - w) Phong + w dielectric without its delta lobes:
+// value and density of the directions that BSDF sampling keeps. A direction
+// on which the shading and the geometric normal disagree about the side is
+// one that sampling wastes (and a surface cannot scatter into): zero. The
+// Phong part lives above the surface only (samplePhong wastes proposals
+// below it), the dielectric's on both sides.
+struct MixtureEval {
+  Color f{0.0f};
+  float pdf = 0.0f;
+};
+MixtureEval evalGlass(const GlassBsdf& g, const ShadingFrame& fr, const vec3& wo, const vec3& wi) {
+  MixtureEval e;
+  const float cosG = glm::dot(fr.ng, wi), cosS = glm::dot(fr.ns, wi);
+  if (!(cosG * cosS > 0.0f)) return e;
+  const float w = g.weight;
+  if (w < 1.0f && cosG > 0.0f) {
+    const PhongEval p = evalPhongWithPdf(g.phong, fr.ns, wo, wi);
+    e.f = (1.0f - w) * p.f;
+    e.pdf = (1.0f - w) * p.pdf;
+  }
+  if (!g.dielectric.isSmooth()) {
+    const DielectricEval d = evalDielectric(g.dielectric, fr.ns, wo, wi);
+    e.f += w * d.f;
+    e.pdf += w * d.pdf;
+  }
+  return e;
+}
+
+// A vertex on glass (Material::isGlass). The same steps as the Phong vertex
+// in extendPath, with three differences: delta lobes (smooth or thin-walled
+// transmission, mirror reflection) take no light sample and hand their
+// continuation ray weight 1; transmitted rays leave from the far side; and
+// the segment just travelled inside a volume is attenuated (Beer-Lambert).
+bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, PathState& path,
+                       const SurfacePoint& hit, Sampler& sampler, ShadowRay& shadow) {
+  const LightSet& lights = scene.lights();
+  const Material& m = *hit.material;
+  const vec3 wo = -path.ray.direction;
+  const bool front = glm::dot(hit.ng, wo) > 0.0f;
+
+  // The volume lies on the back of ng: a ray that meets the back has come
+  // from the ray's origin through the inside.
+  if (!m.thinWalled && !front)
+    path.throughput *= transmittance(m.attenuation, glm::length(hit.p - path.ray.origin));
+  addEmissionFound(scene, settings, path, hit);
+  if (path.depth >= settings.maxDepth) return false;
+
+  const ShadingFrame fr = shadingFrame(hit, wo, front);
+  const GlassBsdf g = scene.glassAt(hit, front);
+  const float w = g.weight;
+  const bool smooth = g.dielectric.isSmooth();
+  // The mixture's reflectance, > 0 whenever either part scatters (seed item 1).
+  const float reflectance =
+      std::min(1.0f, (1.0f - w) * phongReflectance(g.phong) + w * dielectricReflectance(g.dielectric));
+  if (reflectance <= 0.0f) return false;
+  const float rho = path.depth < settings.rrStartDepth ? 1.0f : reflectance;
+
+  // The same dimensions as a Phong vertex draws.
+  const vec2 uLightPoint = sampler.get2D();
+  const vec2 uChoice = sampler.get2D();
+  const vec2 uDirection = sampler.get2D();
+
+  // A ray leaving on the viewer's side starts above the surface, a transmitted one below.
+  auto spawnOrigin = [&](const vec3& wi) { return offsetRayOrigin(hit.p, glm::dot(fr.ng, wi) > 0.0f ? fr.ng : -fr.ng); };
+
+  // Sample a light through the non-delta parts only: a delta lobe has
+  // probability 0 of scattering towards a sampled light. Shadow rays are
+  // blocked by any surface, glass included (no transparent shadows: light
+  // through glass arrives by BSDF sampling, with caustics, or not at all).
+  bool hasShadow = false;
+  if (settings.strategy != Strategy::Bsdf && !lights.empty() && (w < 1.0f || !smooth)) {
+    const std::optional<LightSample> ls = lights.sample(scene, hit.p, uChoice.x, uLightPoint);
+    if (ls) {
+      const MixtureEval e = evalGlass(g, fr, wo, ls->wi);
+      if (!isBlack(e.f)) {
+        float wLight = 1.0f;
+        if (!ls->isDelta && settings.strategy == Strategy::Mis)
+          wLight = misWeight(settings.heuristic, ls->pdf, rho * e.pdf);
+        shadowRayTo(spawnOrigin(ls->wi), *ls, shadow);
+        shadow.contribution =
+            path.throughput * e.f * ls->Li * (std::abs(glm::dot(fr.ns, ls->wi)) * wLight / ls->pdf);
+        // A light inside the volume: its light travels ls->distance inside.
+        if (!m.thinWalled && glm::dot(hit.ng, ls->wi) < 0.0f)
+          shadow.contribution *= transmittance(m.attenuation, ls->distance);
+        hasShadow = true;
+      }
+    }
+  }
+
+  // Russian roulette, then the component: uChoice.y / rho, uniform again
+  // given survival, picks the dielectric with probability w, and what is left
+  // of it, rescaled, picks the lobe within the component.
+  if (uChoice.y >= rho) return hasShadow;
+  const float uLobe = std::min(uChoice.y / rho, kOneMinusEpsilon);
+
+  vec3 wi;
+  Color weight;
+  float pdf = 0.0f;
+  bool delta = false;
+  if (uLobe < w) {
+    const float uInner = std::min(uLobe / w, kOneMinusEpsilon);
+    const std::optional<DielectricSample> ds = sampleDielectric(g.dielectric, fr.ns, wo, uInner, uDirection);
+    if (!ds) return hasShadow;
+    wi = ds->wi;
+    // The side the lobe meant must be the geometric side too, else wasted.
+    if ((glm::dot(fr.ng, wi) < 0.0f) != ds->transmitted || glm::dot(fr.ng, wi) == 0.0f) return hasShadow;
+    if (ds->delta) {
+      // Selected with probability w, scattered with weight w f / (w p): the w cancels.
+      weight = ds->weight;
+      delta = true;
+    } else if (w == 1.0f) {
+      weight = ds->weight;
+      pdf = ds->pdf;
+    } else {
+      const MixtureEval e = evalGlass(g, fr, wo, wi);
+      if (!(e.pdf > 0.0f)) return hasShadow;
+      weight = e.f * (std::abs(glm::dot(fr.ns, wi)) / e.pdf);
+      pdf = e.pdf;
+    }
+  } else {
+    const float uInner = std::min((uLobe - w) / (1.0f - w), kOneMinusEpsilon);
+    const std::optional<BrdfSample> bs = samplePhong(g.phong, fr.ns, wo, uInner, uDirection);
+    if (!bs || glm::dot(fr.ng, bs->wi) <= 0.0f) return hasShadow;
+    wi = bs->wi;
+    const MixtureEval e = evalGlass(g, fr, wo, wi);
+    if (!(e.pdf > 0.0f)) return hasShadow;
+    weight = e.f * (glm::dot(fr.ns, wi) / e.pdf);
+    pdf = e.pdf;
+  }
+  if (isBlack(weight)) return hasShadow;
+  path.throughput *= weight / rho;
+  path.brdfTechniquePdf = rho * pdf;
+  path.previousPoint = hit.p;
+  path.fromCameraOrDelta = delta;
+  path.ray.origin = spawnOrigin(wi);
+  path.ray.direction = wi;
+  ++path.depth;
+  path.alive = true;
+  return hasShadow;
+}
+
 }  // namespace
 
 bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
@@ -65,43 +252,30 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   const LightSet& lights = scene.lights();
   const vec3 dir = path.ray.direction;
 
-  // Weight of emission that the current ray found by itself.
-  auto emissionWeight = [&](float lightTechniquePdf) {
-    if (path.fromCamera || settings.strategy == Strategy::Bsdf) return 1.0f;
-    if (settings.strategy == Strategy::Light) return 0.0f;  // light sampling already counted it
-    return misWeight(settings.heuristic, path.brdfTechniquePdf, lightTechniquePdf);
-  };
-
   path.alive = false;  // until a continuation ray is sampled
   if (!hit) {
     // Escaped: the environment (seed item 1, "no hit -> S += T Lenv(w)").
     if (scene.environment) {
       const Environment::Lookup env = scene.environment->lookup(dir);
       if (!isBlack(env.radiance)) {
-        const float w = emissionWeight(path.fromCamera ? 0.0f : lights.pdfEnvironment(env.pdf));
+        const float w =
+            emissionWeight(settings, path, path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(env.pdf));
         path.radiance += path.throughput * env.radiance * w;
       }
     }
     return false;
   }
+  // Glass has a vertex of its own: decided once here, so that a scene
+  // without glass takes exactly the Phong steps below.
+  if (hit->material->isGlass()) return extendPathAtGlass(scene, settings, path, *hit, sampler, shadow);
 
-  // Emission found by this ray; the light technique's pdf of the same
-  // point is converted from area to solid angle at previousPoint.
-  const Color le = scene.emittedTowards(*hit, -dir);
-  if (!isBlack(le)) {
-    const float w = emissionWeight(
-        path.fromCamera ? 0.0f : lights.pdfTriangle(scene, hit->triangle, path.previousPoint, hit->p, hit->ng));
-    path.radiance += path.throughput * le * w;
-  }
+  addEmissionFound(scene, settings, path, *hit);
   if (path.depth >= settings.maxDepth) return false;
 
-  // Shading frame on the side of the viewer; a shading normal that would
-  // see the viewer from below the surface is replaced by the geometric one.
   const vec3 wo = -dir;
   const bool front = glm::dot(hit->ng, wo) > 0.0f;
-  const vec3 ng = front ? hit->ng : -hit->ng;
-  vec3 ns = front ? hit->ns : -hit->ns;
-  if (glm::dot(ns, wo) <= 0.0f) ns = ng;
+  const ShadingFrame fr = shadingFrame(*hit, wo, front);
+  const vec3 &ng = fr.ng, &ns = fr.ns;
 
   const PhongBrdf brdf = scene.brdfAt(*hit);
   const float reflectance = phongReflectance(brdf);
@@ -146,7 +320,7 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   path.throughput *= bs->weight / rho;
   path.brdfTechniquePdf = rho * bs->pdf;
   path.previousPoint = hit->p;
-  path.fromCamera = false;
+  path.fromCameraOrDelta = false;
   path.ray.origin = spawnOrigin;
   path.ray.direction = bs->wi;
   ++path.depth;

@@ -8,6 +8,9 @@
 // Russian roulette at every vertex with survival probability rho (the
 // surface's reflectance), whose effect on the BRDF technique's pdf
 // (rho * p_brdf) is part of both MIS weights.
+// Glass (dielectric.h) has delta lobes: no light sample goes through them,
+// and what their continuation rays find counts with weight 1, as for a
+// camera ray (seed DIGEST item 4), in every strategy.
 #include <optional>
 #include <string>
 #include "camera.h"
@@ -46,9 +49,11 @@ struct PathState {
   Ray ray;  // the ray to trace next
   int depth = 0;
   bool alive = true;
-  // How `ray` was made: by the camera, or by BRDF sampling at previousPoint
-  // with effective pdf rho * p_brdf (Russian roulette included).
-  bool fromCamera = true;
+  // How `ray` was made: by the camera or a delta lobe (glass), which no
+  // light sample can reproduce, so that the emission it finds has weight 1
+  // in every strategy; or by BSDF sampling at previousPoint with effective
+  // pdf rho * p_brdf (Russian roulette included).
+  bool fromCameraOrDelta = true;
   float brdfTechniquePdf = 0.0f;
   vec3 previousPoint{0.0f};
 };
