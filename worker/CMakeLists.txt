@@ -17,6 +17,7 @@ add_library(tessera_render STATIC
   render/warp.cpp
   render/phong.cpp
   render/pbr_mapping.cpp
+  render/dielectric.cpp
   render/texture.cpp
   render/probe_mapping.cpp
   render/environment.cpp

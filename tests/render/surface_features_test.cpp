@@ -268,6 +268,9 @@ TEST(MetallicRoughnessTexture, MakesTheMappingPerHit) {
 TEST(TextureRef, TransformAndSecondTexCoordSet) {
   SceneBuilder b;
   Material m;
+  // A texture read through TEXCOORD_1: the surface keeps its barycentrics for it.
+  m.baseColorTexture.index = b.addTexture(Texture(constantImage(1, 1, {1, 1, 1}), false, {}));
+  m.baseColorTexture.texCoord = 1;
   const uint32_t id = b.addMaterial(m);
   VertexExtras extras;
   extras.uvs1 = {vec2(10, 20), vec2(11, 20), vec2(10, 21)};

@@ -118,7 +118,9 @@ std::string imageNameHint(const std::vector<unsigned char>& b) {
 }
 
 const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
-                                                    "KHR_texture_transform", "EXT_mesh_gpu_instancing"};
+                                                    "KHR_texture_transform", "EXT_mesh_gpu_instancing",
+                                                    "KHR_materials_transmission", "KHR_materials_ior",
+                                                    "KHR_materials_volume"};
 
 // What a material asks of a texture (glTF's textureInfo and normalTextureInfo alike).
 struct TextureUse {

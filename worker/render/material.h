@@ -7,6 +7,9 @@
 // extras.phong (kdFactor = kd, ksConstant = ks, ksTint = 0). A
 // metallicRoughnessTexture makes metallic and roughness vary per hit, so the
 // mapping is then made per hit from the factors kept in `pbr`.
+// Glass (dielectric.h): with transmission t > 0 the surface is the mixture
+// (1 - t) * that Phong BRDF + t * a dielectric of index `ior`, GGX alpha =
+// glassRoughness^2, transmitting transmissionTint * B.
 #include <string>
 #include "math.h"
 #include "phong.h"
@@ -59,6 +62,18 @@ struct Material {
   TextureRef emissionTexture;
   bool doubleSided = false;  // emits from both sides
 
+  float transmission = 0.0f;      // the dielectric's share in [0, 1]: transmissionFactor (1 - metallic)
+  float transmissionFactor = 0.0f;  // glTF's, for the share per hit under a metallicRoughnessTexture
+  float ior = 1.5f;               // of the inside, the outside being vacuum (1)
+  float glassRoughness = 0.0f;    // glTF roughness of the dielectric lobe
+  Color transmissionTint{1.0f};   // times B
+  // Thin-walled (glTF without KHR_materials_volume): a sheet with the same
+  // medium on both sides. Otherwise the surface bounds a volume on the back
+  // of its geometric normal, absorbing with Beer-Lambert's coefficient:
+  // transmittance exp(-attenuation * distance) per channel.
+  bool thinWalled = true;
+  Color attenuation{0.0f};  // per unit length, finite, >= 0
+
   // Set by Scene::commit: the surface needs more than the base colour at
   // TEXCOORD_0 (vertex colours, a second set, a transform, a
   // metallic-roughness or normal texture), so hits keep their barycentrics
@@ -66,6 +81,8 @@ struct Material {
   bool surfaceDetail = false;
 
   bool isEmissive() const { return maxComponent(emission) > 0.0f; }
+  // Per hit, a metallic-roughness texture can uncover the dielectric under a metal factor of 1.
+  bool isGlass() const { return transmission > 0.0f || (transmissionFactor > 0.0f && metallicRoughnessTexture.used()); }
   bool hasCoverage() const { return alphaMode != AlphaMode::Opaque; }
 };
 

@@ -405,6 +405,30 @@ __attribute__((noinline)) PhongBrdf Scene::detailedBrdfAt(const SurfacePoint& sp
   return brdf;
 }
 
+GlassBsdf Scene::glassAt(const SurfacePoint& sp, bool outside) const {
+  const Material& m = *sp.material;
+  GlassBsdf g;
+  g.phong = brdfAt(sp);
+  Color base(1.0f);
+  if (m.baseColorTexture.used())
+    base = textures[size_t(m.baseColorTexture.index)].lookup(textureCoordinates(m.baseColorTexture, sp));
+  if (!colors.empty()) base *= vec3(vertexColor(sp));
+  float roughness = m.glassRoughness, weight = m.transmission;
+  if (m.metallicRoughnessTexture.used()) {
+    // As brdfAt: metallic and roughness per hit, and metal covers the dielectric base.
+    const Color mr =
+        textures[size_t(m.metallicRoughnessTexture.index)].lookup(textureCoordinates(m.metallicRoughnessTexture, sp));
+    roughness = std::clamp(m.pbr.roughness * mr.g, 0.0f, 1.0f);
+    weight = m.transmissionFactor * (1.0f - std::clamp(m.pbr.metallic * mr.b, 0.0f, 1.0f));
+  }
+  g.dielectric.eta = m.thinWalled || outside ? m.ior : 1.0f / m.ior;
+  g.dielectric.alpha = roughness * roughness;
+  g.dielectric.thin = m.thinWalled;
+  g.dielectric.tint = m.transmissionTint * base;
+  g.weight = std::min(weight, 1.0f);
+  return g;
+}
+
 Color Scene::emissionAt(const SurfacePoint& sp) const {
   const Material& m = *sp.material;
   Color e = m.emission;

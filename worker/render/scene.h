@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "dielectric.h"
 #include "counters.h"
 #include "environment.h"
 #include "lights.h"
@@ -127,6 +128,9 @@ class Scene {
   // The texture coordinates a texture reference reads at sp (its set, transformed).
   vec2 textureCoordinates(const TextureRef& ref, const SurfacePoint& sp) const;
   vec4 vertexColor(const SurfacePoint& sp) const;
+  // A glass material's BSDF at sp (sp.material->isGlass()), for a viewer on
+  // the front (`outside`: the side of ng) or the back of the surface.
+  GlassBsdf glassAt(const SurfacePoint& sp, bool outside) const;
   Color emissionAt(const SurfacePoint& sp) const;
   // Emitted radiance leaving sp towards direction w (unit), honouring one-sided emitters.
   Color emittedTowards(const SurfacePoint& sp, const vec3& w) const;
