@@ -5,6 +5,7 @@
 #include "render/distribution.h"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -287,6 +288,114 @@ TEST(Distribution2D, RejectsASizeMismatchAndInvalidWeights) {
   EXPECT_THROW(Distribution2D(w, 4, 3), std::exception);
   w[5] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(Distribution2D(w, 4, 3), std::exception);
+}
+
+// Rows a light probe has: a sun of one cell amid a dim sky (in the middle
+// and at either end), a uniform row, zeros and tiny weights.
+std::vector<std::vector<double>> probeLikeRows(size_t n) {
+  std::vector<std::vector<double>> rows;
+  for (size_t sunAt : {n / 2, size_t(0), n - 1}) {
+    std::vector<double> sky(n);
+    for (size_t i = 0; i < n; ++i) sky[i] = 0.2 + 0.8 * double((i * 2654435761u) % 1000u) / 1000.0;
+    sky[sunAt] = 1e7;
+    rows.push_back(sky);
+  }
+  rows.push_back(std::vector<double>(n, 1.0));
+  std::vector<double> sparse(n, 0.0);
+  for (size_t i = 0; i < n; i += 5) sparse[i] = i % 3 == 0 ? 1e-12 : 3.0;
+  rows.push_back(sparse);
+  return rows;
+}
+
+// The table that Distribution1D would build: a double cdf, searched by
+// upper_bound. The conditional rows of Distribution2D are stored as floats
+// rounded so that every float u picks the same cell as this.
+struct DoubleCdf {
+  std::vector<double> cdf;
+  explicit DoubleCdf(const std::vector<double>& w) : cdf(w.size() + 1, 0.0) {
+    for (size_t i = 0; i < w.size(); ++i) cdf[i + 1] = cdf[i] + w[i];
+    const double total = cdf.back();
+    for (size_t i = 1; i < cdf.size(); ++i) cdf[i] /= total;
+    cdf.back() = 1.0;
+  }
+  size_t cell(float u) const {
+    const auto above = std::upper_bound(cdf.begin(), cdf.end(), double(u));
+    return std::min(size_t(std::max<std::ptrdiff_t>(0, (above - cdf.begin()) - 1)), cdf.size() - 2);
+  }
+};
+
+TEST(Distribution2D, EveryFloatUPicksTheColumnADoubleCdfPicks) {
+  for (const std::vector<double>& row : probeLikeRows(4096)) {
+    const Distribution2D d(row, row.size(), 1);  // one row: the column is the conditional's pick
+    const DoubleCdf reference(row);
+    std::vector<float> us;
+    for (int k = 0; k < 20000; ++k) us.push_back(float(k) / 20000.0f);
+    for (double c : reference.cdf) {  // on and next to every boundary
+      const float f = float(c);
+      for (float u : {std::nextafter(f, 0.0f), f, std::nextafter(f, 1.0f)})
+        if (u >= 0.0f && u < 1.0f) us.push_back(u);
+    }
+    for (float u : us) ASSERT_EQ(d.sample(vec2(u, 0.5f)).col, reference.cell(u)) << "u = " << u;
+  }
+}
+
+// pmf is the density of sample() for the table as stored: over the 2^24
+// equally spaced u of [0, 1) (every float u above 1/2), each column is picked
+// by a share within one spacing of its pmf, the sun's neighbours included.
+TEST(Distribution2D, EachColumnsPmfIsTheShareOfUniformUThatPickIt) {
+  constexpr uint32_t kSteps = 1u << 24;
+  for (const std::vector<double>& row : probeLikeRows(4096)) {
+    const Distribution2D d(row, row.size(), 1);
+    std::vector<uint32_t> picked(row.size(), 0);
+    for (uint32_t k = 0; k < kSteps; ++k) ++picked[d.sample(vec2(float(k) * 0x1p-24f, 0.5f)).col];
+    double sum = 0.0;
+    for (size_t i = 0; i < row.size(); ++i) {
+      const double pmf = d.pmf(i, 0), share = double(picked[i]) / kSteps;
+      ASSERT_NEAR(pmf, share, 0x1p-24 + 0x1p-23 * pmf) << "column " << i << " of weight " << row[i];
+      if (row[i] == 0.0) {
+        ASSERT_EQ(pmf, 0.0f);
+      }
+      sum += pmf;
+    }
+    EXPECT_NEAR(sum, 1.0, double(row.size()) * 0x1p-24);
+  }
+}
+
+// Rows are built on TBB's threads: the table must not depend on how many.
+TEST(Distribution2D, TableIsTheSameWhateverTheThreadCount) {
+  const size_t width = 1000, height = 300;
+  std::vector<double> w(width * height);
+  for (size_t i = 0; i < w.size(); ++i) w[i] = (i * 7919) % 13 == 0 ? 0.0 : double((i * 2654435761u) % 997u) + 0.5;
+  auto build = [&](int threads) {
+    tbb::task_arena arena(threads);
+    Distribution2D d;
+    arena.execute([&] { d = Distribution2D(w, width, height); });
+    return d;
+  };
+  const Distribution2D one = build(1), several = build(4);
+  stats::Rng rng(0xd2d3);
+  for (int i = 0; i < 100000; ++i) {
+    const vec2 u = rng.uniform2();
+    const Distribution2D::Cell a = one.sample(u), b = several.sample(u);
+    ASSERT_EQ(a.col, b.col);
+    ASSERT_EQ(a.row, b.row);
+    ASSERT_EQ(a.offset, b.offset);
+    ASSERT_EQ(a.pmf, b.pmf);
+  }
+  for (size_t r = 0; r < height; ++r)
+    for (size_t c = 0; c < width; ++c) ASSERT_EQ(one.pmf(c, r), several.pmf(c, r));
+}
+
+// One float of cdf a cell and a guide entry per eight cells, besides the
+// marginal over rows (16 bytes a row).
+TEST(Distribution2D, HoldsAboutFourAndAHalfBytesACell) {
+  for (const auto& [width, height] : {std::pair<size_t, size_t>{1024, 512}, {512, 512}, {4096, 16}}) {
+    const Distribution2D d(width, height, [&](size_t row, double* out) {
+      for (size_t c = 0; c < width; ++c) out[c] = double((row * 31 + c * 17) % 101);
+    });
+    const double perCell = double(d.memoryBytes()) / double(width * height);
+    EXPECT_LE(perCell, 4.0 + 4.0 / Distribution2D::kCellsPerGuide + 24.0 / double(width)) << width << "x" << height;
+  }
 }
 
 }  // namespace
