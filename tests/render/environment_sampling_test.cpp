@@ -33,8 +33,9 @@ struct Probe {
   int width, height;
   std::optional<ProbeMapping> mapping;
   float rotationDeg;
-  // Texels 1e4 times brighter than the rest: (x, y) pairs.
+  // Texels `brightFactor` times brighter than the rest: (x, y) pairs.
   std::vector<std::pair<int, int>> bright;
+  float brightFactor = 1e4f;
 };
 
 void PrintTo(const Probe& p, std::ostream* os) { *os << p.name; }
@@ -52,7 +53,7 @@ FloatImage makeImage(const Probe& p) {
       float v = 0.2f + 0.8f * float((h >> 8) % 1000u) / 1000.0f;
       if (p.width * p.height > 4 && (x + 2 * y) % 7 == 3) v = 0.0f;  // black texels are never sampled
       for (const auto& b : p.bright)
-        if (b.first == x && b.second == y) v *= 1e4f;
+        if (b.first == x && b.second == y) v *= p.brightFactor;
       const Color c = v * Color(1.0f, 0.6f + 0.1f * float(x % 3), 0.3f + 0.2f * float(y % 2));
       for (int k = 0; k < 3; ++k) img.pixels[(size_t(y) * p.width + x) * 3 + size_t(k)] = c[k];
     }
@@ -77,6 +78,10 @@ const Probe kProbes[] = {
     {"Angular3x3", 3, 3, std::nullopt, 0.0f, {}},
     {"AngularHdr16x16", 16, 16, std::nullopt, 0.0f, {{8, 8}, {1, 8}, {12, 3}}},
     {"AngularHdr16x16Rotated37", 16, 16, ProbeMapping::Angular, 37.0f, {{8, 8}, {1, 8}, {12, 3}}},
+    // A sun of one texel, a million times the sky: the sky beside it in its
+    // row keeps its own share (the conditional tables are floats).
+    {"LatLongSun64x32", 64, 32, std::nullopt, 0.0f, {{41, 9}}, 1e6f},
+    {"AngularSun32x32", 32, 32, std::nullopt, 0.0f, {{20, 11}}, 1e6f},
 };
 constexpr int kChi2Runs = int(std::size(kProbes));
 const double kAlpha = stats::sidakAlpha(0.01, kChi2Runs);
@@ -577,6 +582,40 @@ TEST(EnvironmentSamplingEdgeCases, AllBlackMapHasNoSamplesAndZeroPdf) {
   EXPECT_EQ(env.integratedLuminance(), 0.0f);
   EXPECT_FALSE(env.sample(vec2(0.3f, 0.6f)).has_value());
   EXPECT_EQ(env.pdf(vec3(0, 1, 0)), 0.0f);
+}
+
+// What a probe costs to keep: 12 bytes a texel of RGB, a float of cdf a
+// texel and the rest of the sampling table (distribution.h): at most 20
+// bytes a texel, for both mappings.
+TEST(EnvironmentMemory, HoldsAtMostTwentyBytesATexel) {
+  for (const Probe& p : {Probe{"LatLong1024x512", 1024, 512, std::nullopt, 0.0f, {{300, 100}}, 1e6f},
+                         Probe{"Angular512x512", 512, 512, std::nullopt, 0.0f, {{200, 300}}, 1e6f}}) {
+    const Environment env = makeEnvironment(p);
+    const double texels = double(p.width) * p.height;
+    EXPECT_LE(double(env.memoryBytes()), 20.0 * texels) << p.name << ": " << env.memoryBytes() / texels << " bytes a texel";
+    EXPECT_GE(double(env.memoryBytes()), 16.0 * texels) << p.name << ": the count misses an array";
+  }
+}
+
+// The environment keeps RGB: a grey image is read as grey, and an alpha
+// channel is dropped.
+TEST(EnvironmentTexels, OneAndFourChannelImagesAreReadAsRgb) {
+  FloatImage grey, rgba;
+  grey.width = rgba.width = 4;
+  grey.height = rgba.height = 2;
+  grey.channels = 1;
+  rgba.channels = 4;
+  for (int i = 0; i < 8; ++i) {
+    grey.pixels.push_back(float(i + 1));
+    rgba.pixels.insert(rgba.pixels.end(), {float(i + 1), 0.5f, 0.25f, 0.0f});
+  }
+  const Environment g(grey, EnvironmentOptions{}, "grey"), c(rgba, EnvironmentOptions{}, "rgba");
+  // Texel (1, 0) (the second of row 0) lies around phi = -pi/2 + pi/4, near the top.
+  const vec3 d = glm::normalize(vec3(-0.3f, 1.0f, -0.3f));
+  EXPECT_EQ(g.eval(d), Color(2.0f));
+  EXPECT_EQ(c.eval(d), Color(2.0f, 0.5f, 0.25f));
+  // The alpha of 0 must not have made the probe black.
+  EXPECT_GT(c.integratedLuminance(), 0.0f);
 }
 
 }  // namespace

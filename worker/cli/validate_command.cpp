@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -33,8 +34,7 @@ int runValidateCommand(int argc, char** argv) {
            {"cameras", scene->cameraCount},
            {"warnings", scene->warnings}};
   } else {
-    const FloatImage image = readImageFile(path);
-    const Environment env(image, EnvironmentOptions{}, path);
+    FloatImage image = readImageFile(path);
     // What the server needs to refuse, at submit, a probe_intensity that no
     // worker could render: the brightest texel (times the intensity it must
     // stay a float) and the luminance integral of each mapping the probe's
@@ -43,17 +43,21 @@ int runValidateCommand(int argc, char** argv) {
     for (int y = 0; y < image.height; ++y)
       for (int x = 0; x < image.width; ++x)
         for (int k = 0; k < 3; ++k) brightest = std::max(brightest, image.at(x, y, image.channels >= 3 ? k : 0));
+    // Only a one-texel probe fits both mappings (2:1 is latlong's alone,
+    // square angular's): only then is the image copied for the second one.
+    std::optional<FloatImage> copy;
+    if (probeMappingFits(ProbeMapping::LatLong, image.width, image.height) &&
+        probeMappingFits(ProbeMapping::Angular, image.width, image.height))
+      copy = image;
+    const Environment env(std::move(image), EnvironmentOptions{}, path);
     nlohmann::json integrals = nlohmann::json::object();
-    for (const ProbeMapping mapping : {ProbeMapping::LatLong, ProbeMapping::Angular}) {
-      if (mapping == env.mapping()) {
-        integrals[probeMappingName(mapping)] = env.integratedLuminance();
-        continue;
-      }
+    integrals[probeMappingName(env.mapping())] = env.integratedLuminance();
+    if (copy) {
       EnvironmentOptions other;
-      other.mapping = mapping;
+      other.mapping = env.mapping() == ProbeMapping::LatLong ? ProbeMapping::Angular : ProbeMapping::LatLong;
       try {
-        integrals[probeMappingName(mapping)] = Environment(image, other, path).integratedLuminance();
-      } catch (const InputError&) {  // a mapping this size cannot take
+        integrals[probeMappingName(*other.mapping)] = Environment(std::move(*copy), other, path).integratedLuminance();
+      } catch (const InputError&) {  // too bright read that way
       }
     }
     out = {{"width", env.width()},

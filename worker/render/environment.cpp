@@ -12,10 +12,10 @@ namespace {
 
 ProbeMapping chooseMapping(const EnvironmentOptions& options, int width, int height, const std::string& source) {
   if (options.mapping) {
-    if (*options.mapping == ProbeMapping::LatLong && width != 2 * height && !(width == 1 && height == 1))
+    if (*options.mapping == ProbeMapping::LatLong && !probeMappingFits(ProbeMapping::LatLong, width, height))
       throw InputError(source, "latlong probe must be 2:1 (got " + std::to_string(width) + "x" +
                                    std::to_string(height) + ")");
-    if (*options.mapping == ProbeMapping::Angular && width != height)
+    if (*options.mapping == ProbeMapping::Angular && !probeMappingFits(ProbeMapping::Angular, width, height))
       throw InputError(source, "angular probe must be square (got " + std::to_string(width) + "x" +
                                    std::to_string(height) + ")");
     return *options.mapping;
@@ -29,9 +29,11 @@ ProbeMapping chooseMapping(const EnvironmentOptions& options, int width, int hei
 
 }  // namespace
 
-Environment::Environment(const FloatImage& image, const EnvironmentOptions& options, const std::string& source)
+Environment::Environment(FloatImage&& image, const EnvironmentOptions& options, const std::string& source)
     : width_(image.width), height_(image.height) {
   if (width_ <= 0 || height_ <= 0) throw InputError(source, "probe has no pixels");
+  if (image.channels <= 0 || image.pixels.size() != size_t(width_) * height_ * size_t(image.channels))
+    throw InputError(source, "probe's pixels do not match its size");
   if (!std::isfinite(options.intensity) || options.intensity < 0.0f)
     throw InputError(source, "probe intensity must be finite and >= 0");
   if (!std::isfinite(options.rotationDeg)) throw InputError(source, "probe rotation must be finite");
@@ -42,28 +44,36 @@ Environment::Environment(const FloatImage& image, const EnvironmentOptions& opti
   cosRot_ = std::cos(rot);
   sinRot_ = std::sin(rot);
 
-  texels_.resize(size_t(width_) * height_);
+  // The decoded pixels become the texels: a probe of millions of texels is
+  // held once, not once as read and again as kept.
+  const size_t count = size_t(width_) * height_;
+  if (image.channels == 3) {
+    texels_ = std::move(image.pixels);
+  } else {
+    texels_.resize(count * 3);
+    for (size_t i = 0; i < count; ++i)
+      for (int k = 0; k < 3; ++k) texels_[i * 3 + k] = image.pixels[i * image.channels + (image.channels >= 3 ? k : 0)];
+    image.pixels = std::vector<float>();
+  }
   for (int y = 0; y < height_; ++y)
-    for (int x = 0; x < width_; ++x) {
-      Color c;
+    for (int x = 0; x < width_; ++x)
       for (int k = 0; k < 3; ++k) {
-        const float v = image.at(x, y, image.channels >= 3 ? k : 0);
+        float& c = texels_[(size_t(y) * width_ + x) * 3 + k];
+        const float v = c;
         if (!std::isfinite(v) || v < 0.0f) {
           std::ostringstream msg;
           msg << "probe texel (" << x << ", " << y << ") channel " << k << " is " << v
               << ": radiance must be finite and non-negative";
           throw InputError(source, msg.str());
         }
-        c[k] = v * options.intensity;
-        if (!std::isfinite(c[k])) {
+        c = v * options.intensity;
+        if (!std::isfinite(c)) {
           std::ostringstream msg;
           msg << "probe texel (" << x << ", " << y << ") times the intensity " << options.intensity
               << " overflows single precision";
           throw InputError(source, msg.str());
         }
       }
-      texels_[size_t(y) * width_ + x] = c;
-    }
 
   if (mapping_ == ProbeMapping::LatLong) {
     rowCos_.resize(size_t(height_) + 1);
@@ -73,27 +83,28 @@ Environment::Environment(const FloatImage& image, const EnvironmentOptions& opti
       rowSolidAngle_[size_t(y)] = float(2.0 * kPi / width_ * (rowCos_[size_t(y)] - rowCos_[size_t(y) + 1]));
   }
 
-  // Sampling table: luminance x the texel's solid angle.
-  std::vector<double> weights(texels_.size());
-  double total = 0.0;
-  for (int y = 0; y < height_; ++y) {
-    double solidAngle = 0.0;
-    if (mapping_ == ProbeMapping::LatLong) solidAngle = latlongTexelSolidAngle(y);
-    for (int x = 0; x < width_; ++x) {
-      if (mapping_ == ProbeMapping::Angular) {
-        // Integrate the Jacobian over the part of the texel inside the disk.
-        constexpr int kSub = 4;
-        double sum = 0.0;
-        for (int j = 0; j < kSub; ++j)
-          for (int i = 0; i < kSub; ++i)
-            sum += imageJacobian(mapping_, vec2((x + (i + 0.5f) / kSub) / width_, (y + (j + 0.5f) / kSub) / height_));
-        solidAngle = sum / (kSub * kSub) / (double(width_) * height_);
-      }
-      const double w = double(luminance(texel(x, y))) * solidAngle;
-      weights[size_t(y) * width_ + x] = w;
-      total += w;
+  // Sampling table: luminance x the texel's solid angle, built row by row
+  // (in parallel) so that no weight array of the whole image is ever held.
+  distribution_ = Distribution2D(size_t(width_), size_t(height_), [this](size_t row, double* weights) {
+    const int y = int(row);
+    if (mapping_ == ProbeMapping::LatLong) {
+      // Latlong: every texel of a row has the same solid angle.
+      const double solidAngle = latlongTexelSolidAngle(y);
+      for (int x = 0; x < width_; ++x) weights[x] = double(luminance(texel(x, y))) * solidAngle;
+      return;
     }
-  }
+    for (int x = 0; x < width_; ++x) {
+      // Integrate the Jacobian over the part of the texel inside the disk.
+      constexpr int kSub = 4;
+      double sum = 0.0;
+      for (int j = 0; j < kSub; ++j)
+        for (int i = 0; i < kSub; ++i)
+          sum += imageJacobian(mapping_, vec2((x + (i + 0.5f) / kSub) / width_, (y + (j + 0.5f) / kSub) / height_));
+      const double solidAngle = sum / (kSub * kSub) / (double(width_) * height_);
+      weights[x] = double(luminance(texel(x, y))) * solidAngle;
+    }
+  });
+  const double total = distribution_.total();
   // A path's estimate is of the order of this integral: past 1e32, light
   // sampling's radiance / pdf (and the pixel sums) would overflow floats.
   constexpr double kMaxIntegratedLuminance = 1e32;
@@ -104,7 +115,11 @@ Environment::Environment(const FloatImage& image, const EnvironmentOptions& opti
     throw InputError(source, msg.str());
   }
   integratedLuminance_ = float(total);
-  distribution_ = Distribution2D(weights, size_t(width_), size_t(height_));
+}
+
+size_t Environment::memoryBytes() const {
+  return texels_.capacity() * sizeof(float) + distribution_.memoryBytes() + rowCos_.capacity() * sizeof(double) +
+         rowSolidAngle_.capacity() * sizeof(float);
 }
 
 Environment Environment::load(const std::string& path, const EnvironmentOptions& options) {

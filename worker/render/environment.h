@@ -8,6 +8,9 @@
 //            so L / pdf is constant within a texel;
 //   angular: uniformly in image space, pdf = P(texel) W H / (dω/ds dt), the
 //            Jacobian of probe_mapping.h.
+// Memory: the texels (12 bytes each) and the sampling table (about 4.5 bytes
+// a texel, distribution.h); a probe read from a file is decoded once, into
+// the array the environment keeps.
 #include <optional>
 #include <string>
 #include "distribution.h"
@@ -31,8 +34,12 @@ struct EnvironmentSample {
 class Environment {
  public:
   // Throws InputError (naming `source`) for non-finite or negative texels, an
-  // unknown mapping or a bad aspect ratio.
-  Environment(const FloatImage& image, const EnvironmentOptions& options, const std::string& source);
+  // unknown mapping or a bad aspect ratio. The image's pixels become the
+  // environment's texels (no copy when it has 3 channels); the const& form
+  // copies them first.
+  Environment(FloatImage&& image, const EnvironmentOptions& options, const std::string& source);
+  Environment(const FloatImage& image, const EnvironmentOptions& options, const std::string& source)
+      : Environment(FloatImage(image), options, source) {}
   static Environment load(const std::string& path, const EnvironmentOptions& options);
   // Uniform radiance in every direction (furnace tests).
   static Environment constant(Color radiance);
@@ -52,9 +59,14 @@ class Environment {
   ProbeMapping mapping() const { return mapping_; }
   int width() const { return width_; }
   int height() const { return height_; }
+  // Heap bytes held: texels, sampling table and row tables (capacities).
+  size_t memoryBytes() const;
 
  private:
-  Color texel(int x, int y) const { return texels_[size_t(y) * width_ + x]; }
+  Color texel(int x, int y) const {
+    const float* t = &texels_[(size_t(y) * width_ + x) * 3];
+    return Color(t[0], t[1], t[2]);
+  }
   void texelOf(vec2 st, int& x, int& y) const;
   float latlongTexelSolidAngle(int row) const;
   vec3 toProbe(const vec3& world) const;
@@ -62,7 +74,7 @@ class Environment {
 
   int width_ = 0, height_ = 0;
   ProbeMapping mapping_ = ProbeMapping::LatLong;
-  std::vector<Color> texels_;  // already scaled by intensity
+  std::vector<float> texels_;  // RGB, row-major, already scaled by intensity
   float cosRot_ = 1.0f, sinRot_ = 0.0f;
   Distribution2D distribution_;
   std::vector<double> rowCos_;          // latlong: cos(theta) at the row boundaries, height + 1

@@ -15,6 +15,11 @@ const char* probeMappingName(ProbeMapping mapping) {
   return mapping == ProbeMapping::LatLong ? "latlong" : "angular";
 }
 
+bool probeMappingFits(ProbeMapping mapping, int width, int height) {
+  if (mapping == ProbeMapping::LatLong) return width == 2 * height || (width == 1 && height == 1);
+  return width == height;
+}
+
 vec2 directionToImage(ProbeMapping mapping, const vec3& d) {
   if (mapping == ProbeMapping::LatLong) {
     const float s = 0.5f + std::atan2(d.x, -d.z) / kTwoPi;

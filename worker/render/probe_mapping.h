@@ -20,6 +20,9 @@ enum class ProbeMapping { LatLong, Angular };
 
 std::optional<ProbeMapping> parseProbeMapping(const std::string& name);
 const char* probeMappingName(ProbeMapping mapping);
+// Whether a width x height image can be read with `mapping`: latlong needs
+// 2:1 (or a single texel), angular a square.
+bool probeMappingFits(ProbeMapping mapping, int width, int height);
 
 vec2 directionToImage(ProbeMapping mapping, const vec3& d);
 // nullopt where the image point is not a direction (outside the angular disk).
