@@ -8,3 +8,8 @@ add_executable(tessera-bench-render
 )
 target_link_libraries(tessera-bench-render PRIVATE tessera_render embree TBB::tbb)
 add_dependencies(tessera-bench-render scenes)
+
+# tessera-bench-probe: the load time and memory of a light probe of a
+# downloadable size (a 4096x2048 .hdr it writes itself).
+add_executable(tessera-bench-probe probe_bench.cpp)
+target_link_libraries(tessera-bench-probe PRIVATE tessera_render TBB::tbb)

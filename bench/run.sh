@@ -5,6 +5,8 @@
 #   BENCH_SKIP_MITSUBA=1  only the render benchmark (no venv, no PyPI)
 # 1. tessera-bench-render: the bundled scenes at a fixed size/spp, against a raw
 #    Embree loop tracing as many rays -> BENCH_OUT/render_bench.{txt,csv}
+#    tessera-bench-probe: load time and bytes a texel of a 4096x2048 .hdr probe
+#    (and a 2048x2048 angular one) it writes itself -> BENCH_OUT/probe_bench.txt
 # 2. bench/mitsuba/compare.py: Tessera vs Mitsuba 3 (llvm_ad_rgb and scalar_rgb)
 #    on the Cornell box and the suite's Lambertian scenes, at equal spp and at
 #    equal time, relMSE against each one's converged reference, converged means
@@ -24,7 +26,7 @@ QUICK=${BENCH_QUICK:-0}
 mkdir -p "$OUT"
 
 bin=$BUILD/bin/tessera-bench-render
-for f in "$bin" "$BUILD/bin/tessera-worker" "$BUILD/scenes/cornell.gltf"; do
+for f in "$bin" "$BUILD/bin/tessera-bench-probe" "$BUILD/bin/tessera-worker" "$BUILD/scenes/cornell.gltf"; do
   [ -e "$f" ] || { echo "bench/run.sh: missing $f (build first: make build BUILD=...)" >&2; exit 1; }
 done
 quick=()
@@ -35,6 +37,12 @@ status=0
 echo "== 1. render benchmark: path tracer vs raw Embree"
 if ! "$bin" --scenes "$BUILD/scenes" "${quick[@]}" --csv "$OUT/render_bench.csv" 2>&1 | tee "$OUT/render_bench.txt"; then
   echo "bench/run.sh: render benchmark FAILED" >&2
+  status=1
+fi
+
+echo "== 1b. light probe load and memory"
+if ! "$BUILD/bin/tessera-bench-probe" --dir "$OUT" "${quick[@]}" 2>&1 | tee "$OUT/probe_bench.txt"; then
+  echo "bench/run.sh: probe benchmark FAILED" >&2
   status=1
 fi
 
@@ -60,6 +68,9 @@ if [ -s "$OUT/render_bench.csv" ]; then
         $c["scene"], $c["sampler"], $c["width"], $c["height"], $c["spp"], $c["render_ms"], $c["mpaths_per_s"],
         $c["mrays_per_s"], $c["raw_mix_mrays_s"], 100 * $c["efficiency"], 100 * $c["efficiency_cpu"],
         100 * $c["efficiency_packets8"] }' "$OUT/render_bench.csv"
+fi
+if [ -s "$OUT/probe_bench.txt" ]; then
+  sed -n 's/^\(latlong\|angular\) /  probe &/p' "$OUT/probe_bench.txt"
 fi
 if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
