@@ -156,17 +156,21 @@ double Distribution2D::cdf(size_t row, size_t i) const {
 
 size_t Distribution2D::searchRow(size_t row, double u) const {
   // Between the guides of u's slice, a binary search; the steps after it
-  // only matter where u * slices rounded into the neighbouring slice.
+  // only matter where u * slices rounded into the neighbouring slice. Every
+  // index probed lies in [1, width - 1], where the cdf is stored.
+  const float* stored = cdf_.data() + row * (width_ - 1);  // stored[i - 1] holds P'(i)
+  const size_t split = split_[row];
+  const auto at = [&](size_t i) { return i < split ? double(stored[i - 1]) : 1.0 - double(stored[i - 1]); };
   const uint32_t* guide = guide_.data() + row * (guideSlices_ + 1);
   const size_t j = std::min(size_t(u * double(guideSlices_)), guideSlices_ - 1);
   size_t lo = guide[j], hi = guide[j + 1];
   while (lo < hi) {
     const size_t mid = lo + (hi - lo + 1) / 2;
-    if (cdf(row, mid) <= u) lo = mid;
+    if (at(mid) <= u) lo = mid;
     else hi = mid - 1;
   }
-  while (lo > 0 && cdf(row, lo) > u) --lo;
-  while (lo + 1 < width_ && cdf(row, lo + 1) <= u) ++lo;
+  while (lo > 0 && at(lo) > u) --lo;
+  while (lo + 1 < width_ && at(lo + 1) <= u) ++lo;
   return lo;
 }
 
