@@ -47,17 +47,17 @@ class Distribution1D {
 };
 
 // The conditional cdf of a row is stored as floats, each rounded to a value
-// no float u can tell from the double cdf it comes from: below 1/2 P(i) is
-// rounded up; above 1/2, 1 - P(i) is stored, rounded down. For every float
-// u, "P(i) <= u" is then the same with the stored table as with the double
-// one (the smallest representable value >= P(i) is <= u exactly when P(i)
-// is), so the cell picked is the one a double cdf picks, bit for bit, and
-// near either end of the row the table keeps float's relative precision (a
-// sun at the end of a row leaves the sky before it its own digits, and vice
-// versa). The pmf is the stored cdf's step, P'(i+1) - P'(i): the density of
-// what sample() does, exactly, for a uniform u; a cell too small to change
-// the stored cdf has pmf 0 and is never picked. A guide table with one entry
-// per kCellsPerGuide cells bounds a binary search to a few cells.
+// no float u can tell from the double cdf P it comes from: up to 1/2, P(i)
+// rounded up; above 1/2, 1 - P(i) rounded down. For every float u,
+// "P'(i) <= u" then holds exactly when "P(i) <= u" does (P' is the smallest
+// stored value >= P, and u is one), so the cell picked is the one a double
+// cdf picks, bit for bit. Near either end of a row the table keeps float's
+// relative precision: a cell's P' is off by less than 2^-23 of its distance to
+// the nearer end, so the sky beside a sun keeps its digits on either side.
+// The pmf is the stored cdf's step, P'(i+1) - P'(i): exactly the density of
+// what sample() does for a uniform u; a cell too small to move the stored
+// cdf has pmf 0 and is never picked. A guide table with one entry per
+// kCellsPerGuide cells bounds a binary search to a few cells.
 class Distribution2D {
  public:
   static constexpr size_t kCellsPerGuide = 8;
