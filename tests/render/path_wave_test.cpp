@@ -5,7 +5,9 @@
 // way, with the same ray counts, for every strategy and both samplers.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <random>
 #include <vector>
@@ -179,6 +181,86 @@ TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATimeWithGlass) {
   expectWaveEqualsOnePathAtATime(*scene);
 }
 
+// What glTF surfaces add: a normal-mapped glossy wall (tangents), a cut-out
+// (texture alpha, MASK) and a stochastically transparent pane (BLEND) that
+// Embree's filters decide in packets and one ray at a time alike, vertex
+// colours, a metallic-roughness texture on TEXCOORD_1 through a transform.
+std::unique_ptr<Scene> gltfSurfacesScene() {
+  SceneBuilder b;
+  auto image = [](int w, int h, int channels, std::function<float(int, int, int)> f) {
+    FloatImage img;
+    img.width = w;
+    img.height = h;
+    img.channels = channels;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        for (int c = 0; c < channels; ++c) img.pixels.push_back(f(x, y, c));
+    return img;
+  };
+  Material wall;
+  wall.kdFactor = Color(0.3f);
+  wall.ksConstant = Color(0.5f);
+  wall.exponent = 80.0f;
+  wall.normalTexture.index = b.addTexture(Texture(
+      image(8, 8, 3, [](int x, int y, int c) { return c == 2 ? 0.9f : 0.5f + 0.3f * std::sin(float(x + 2 * y + c)); }), false, {}));
+  const uint32_t wallId = b.addMaterial(wall);
+  VertexExtras tangents;
+  tangents.tangents = {vec4(1, 0, 0, 1), vec4(1, 0, 0, 1), vec4(1, 0, 0, -1), vec4(1, 0, 0, 1)};
+  b.addMesh({vec3(-1, 0, -1), vec3(1, 0, -1), vec3(1, 2, -1), vec3(-1, 2, -1)}, {},
+            {vec2(0, 1), vec2(1, 1), vec2(1, 0), vec2(0, 0)}, {0, 1, 2, 0, 2, 3}, wallId, tangents);
+
+  Material floor;
+  floor.pbr = {Color(0.8f, 0.7f, 0.6f), 1.0f, 1.0f};
+  floor.metallicRoughnessTexture.index = b.addTexture(
+      Texture(image(4, 4, 3, [](int x, int y, int c) { return c == 0 ? 0.0f : float((x + y + c) % 3) / 2.0f; }), false, {}));
+  floor.metallicRoughnessTexture.texCoord = 1;
+  floor.metallicRoughnessTexture.transformed = true;
+  floor.metallicRoughnessTexture.column0 = vec2(0.8f, 0.6f);
+  floor.metallicRoughnessTexture.column1 = vec2(-0.6f, 0.8f);
+  floor.metallicRoughnessTexture.offset = vec2(0.1f, 0.2f);
+  VertexExtras floorExtras;
+  floorExtras.colors = {vec4(1, 0.5f, 0.5f, 1), vec4(0.5f, 1, 0.5f, 1), vec4(0.5f, 0.5f, 1, 1), vec4(1)};
+  floorExtras.uvs1 = {vec2(0, 0), vec2(3, 0), vec2(3, 3), vec2(0, 3)};
+  b.addMesh({vec3(-1, 0, 1), vec3(1, 0, 1), vec3(1, 0, -1), vec3(-1, 0, -1)}, {}, {}, {0, 1, 2, 0, 2, 3},
+            b.addMaterial(floor), floorExtras);
+
+  Material leaf;
+  leaf.kdFactor = Color(0.2f, 0.6f, 0.1f);
+  leaf.alphaMode = AlphaMode::Mask;
+  TextureSampler nearest;
+  nearest.nearest = true;
+  leaf.baseColorTexture.index = b.addTexture(
+      Texture(image(4, 4, 4, [](int x, int y, int c) { return c == 3 ? float((x * 3 + y) % 4) / 3.0f : 1.0f; }), true, nearest, true));
+  b.addQuad(vec3(-0.6f, 0.2f, 0.2f), vec3(0.8f, 0, 0), vec3(0, 0.8f, 0.3f), b.addMaterial(leaf));
+  Material pane;
+  pane.kdFactor = Color(0.7f, 0.7f, 0.9f);
+  pane.alphaMode = AlphaMode::Blend;
+  pane.alpha = 0.4f;
+  b.addQuad(vec3(0.1f, 0.1f, 0.5f), vec3(0.7f, 0, -0.2f), vec3(0, 1.2f, 0), b.addMaterial(pane));
+
+  Material light;
+  light.kdFactor = Color(0.0f);
+  light.emission = Color(5.0f);
+  b.addQuad(vec3(-0.3f, 1.9f, -0.3f), vec3(0.6f, 0, 0), vec3(0, 0, 0.6f), b.addMaterial(light));
+  PunctualLight sun;
+  sun.type = PunctualType::Directional;
+  sun.direction = glm::normalize(vec3(0.3f, -1.0f, -0.5f));
+  sun.intensity = Color(1.5f);
+  b.addPunctualLight(sun);
+  Camera cam;
+  cam.position = vec3(0, 1, 3.5f);
+  cam.yfov = 0.9f;
+  b.setCamera(cam);
+  return b.build();
+}
+
+TEST(PathWave, TileSumsAreTheBitsOfOnePathAtATimeWithGltfSurfaces) {
+  const auto scene = gltfSurfacesScene();
+  ASSERT_FALSE(scene->tangents.empty());
+  ASSERT_FALSE(scene->colors.empty());
+  expectWaveEqualsOnePathAtATime(*scene);
+}
+
 TEST(PathWave, AWaveOfOnePathIsThatPath) {
   const auto scene = everythingScene();
   RenderSettings s;
@@ -207,7 +289,9 @@ bool sameHit(const SurfacePoint& a, const SurfacePoint& b) {
 }
 
 TEST(PathWave, PacketCallsGiveEachRayItsOneRayResult) {
-  const auto scene = everythingScene();
+  for (const bool surfaces : {false, true}) {
+  SCOPED_TRACE(surfaces ? "glTF surfaces (coverage filters)" : "everything scene");
+  const auto scene = surfaces ? gltfSurfacesScene() : everythingScene();
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   size_t hits = 0, misses = 0, blocked = 0, clear = 0;
@@ -245,6 +329,7 @@ TEST(PathWave, PacketCallsGiveEachRayItsOneRayResult) {
   EXPECT_GT(misses, 2000u);
   EXPECT_GT(blocked, 2000u);
   EXPECT_GT(clear, 2000u);
+  }
 }
 
 }  // namespace
