@@ -257,6 +257,30 @@ TEST(RenderCli, ProbeOptionsAreAccepted) {
   expectImage(out, 32, 32, 3);
 }
 
+// KHR_lights_punctual's candela and lux are read at 683 lm/W unless the file
+// says watts: the same delta-lit scene is exactly 683 times brighter then.
+TEST(RenderCli, LightUnitsScaleThePunctualLights) {
+  const fs::path dir = scratch();
+  const fs::path photometric = dir / "photometric.exr", watts = dir / "watts.exr";
+  std::vector<std::string> args = smallRender(scene("suite/punctual.gltf"), photometric.string());
+  args.insert(args.end(), {"--strategy", "light", "--max-depth", "1"});
+  expectRenderOk(args);
+  args[args.size() - 5] = watts.string();  // -o's value, before the four options added above
+  args.insert(args.end(), {"--light-units", "watts"});
+  expectRenderOk(args);
+  const tessera::FloatImage a = tessera::readImageFile(photometric.string()), b = tessera::readImageFile(watts.string());
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  double sa = 0.0, sb = 0.0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) {
+    sa += a.pixels[i];
+    sb += b.pixels[i];
+  }
+  ASSERT_GT(sa, 0.0);
+  EXPECT_NEAR(sb / sa, 683.0, 683.0 * 1e-4);
+  expectBadInput({"render", scene("cornell.glb"), "--light-units", "lumens", "-o", (dir / "x.exr").string()},
+                 "command line", {"--light-units", "photometric or watts"});
+}
+
 TEST(RenderCli, VarianceAddsChannels) {
   const fs::path dir = scratch();
   const fs::path plain = dir / "plain.exr", withVar = dir / "variance.exr";

@@ -40,6 +40,27 @@ def test_one_and_two_workers_match_offline(start_server, scene, probe, settings)
     t.assert_same_bits(images[1], reference, "service vs offline render")
 
 
+def test_light_units_reach_the_renderer(start_server):
+    """`light_units: "watts"` reads KHR_lights_punctual intensities as written,
+    the default as candela and lux at 683 lm/W; the service matches offline."""
+    s = start_server(workers=1)
+    c = s.client
+    base = dict(width=24, height=16, spp=4, strategy="light", seed=1)
+    scene = c.scene_id("suite/punctual.gltf")
+    images = {}
+    for units in ("photometric", "watts"):
+        job = c.submit(dict(base, scene=scene, light_units=units))["id"]
+        st = c.wait_job(job, timeout=120)
+        assert st["state"] == "done", st
+        images[units] = c.rgb(job)
+    reference = t.offline_render(t.scene_path("suite/punctual.gltf"), 24, 16, 4, strategy="light", seed=1,
+                                 extra=["--light-units", "watts"])
+    t.assert_same_bits(images["watts"], reference, "service vs offline, watts")
+    # Radiance is linear in the lights' intensity (roulette does not look at it).
+    ratio = float(images["watts"].astype(np.float64).sum() / images["photometric"].astype(np.float64).sum())
+    assert abs(ratio - 683.0) < 683.0 * 1e-4, ratio
+
+
 def test_seed_and_strategy_change_the_pixels(start_server):
     """The bit comparisons above mean something only if settings reach the renderer."""
     s = start_server(workers=1)

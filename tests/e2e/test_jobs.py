@@ -79,6 +79,7 @@ BAD_JOBS = [
     ("too_many_samples", {"width": 8192, "height": 8192, "spp": 65536}, 422),
     ("unknown_strategy", {"strategy": "photon-mapping"}, 422),
     ("unknown_sampler", {"sampler": "halton"}, 422),
+    ("unknown_light_units", {"light_units": "lumens"}, 422),
     ("tile_too_small", {"tile": 2}, 422),
     ("unknown_field", {"colour": "red"}, 422),
     ("probe_settings_without_probe", {"probe_intensity": 2.0}, 422),
