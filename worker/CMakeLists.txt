@@ -25,6 +25,7 @@ add_library(tessera_render STATIC
   render/scene.cpp
   render/scene_builder.cpp
   render/lights.cpp
+  render/light_tree.cpp
   render/camera.cpp
   render/gltf_loader.cpp
   render/gltf_accessor.cpp

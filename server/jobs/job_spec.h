@@ -36,7 +36,8 @@ struct JobSpec {
   int priority = 0;
   int maxDepth = 256, rrDepth = 3;
   std::optional<JobCamera> camera;  // none: the scene's camera
-  std::string lightUnits = "photometric";  // or "watts": how the scene's punctual lights are read
+  std::string lightUnits = "photometric";
+  std::string lightSampler = "power";  // or "tree": how next-event estimation picks a light  // or "watts": how the scene's punctual lights are read
 
   nlohmann::json toJson() const;
   // Throws ServiceError: 400 for malformed JSON or wrong types, 404 for unknown

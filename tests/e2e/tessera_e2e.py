@@ -388,9 +388,13 @@ def offline_render(scene, width, height, spp, strategy=None, seed=None, probe=No
 
 def reference_for(spec, scene_file, probe_file=None):
     """The offline render that a job spec must match bit for bit."""
+    extra = []
+    for field, flag in (("light_sampler", "--light-sampler"), ("light_units", "--light-units")):
+        if field in spec:
+            extra += [flag, spec[field]]
     return offline_render(scene_path(scene_file), spec["width"], spec["height"], spec["spp"],
                           strategy=spec.get("strategy"), seed=spec.get("seed"),
-                          probe=scene_path(probe_file) if probe_file else None)
+                          probe=scene_path(probe_file) if probe_file else None, extra=extra)
 
 
 # ---------------------------------------------------------------- the server

@@ -80,6 +80,7 @@ BAD_JOBS = [
     ("unknown_strategy", {"strategy": "photon-mapping"}, 422),
     ("unknown_sampler", {"sampler": "halton"}, 422),
     ("unknown_light_units", {"light_units": "lumens"}, 422),
+    ("unknown_light_sampler", {"light_sampler": "bvh"}, 422),
     ("tile_too_small", {"tile": 2}, 422),
     ("unknown_field", {"colour": "red"}, 422),
     ("probe_settings_without_probe", {"probe_intensity": 2.0}, 422),

@@ -158,6 +158,31 @@ def many_lights(w, count=400, seed=7):
     w.camera((0, 1.2, 3.2), (0, 0.0, -0.5), yfov=0.8)
 
 
+def near_lights(w, count=200, seed=11):
+    """Many small lights near the camera and one bright light far away. By
+    power, almost every light sample goes to the far light, which lights the
+    view evenly; the small lights, each dim but close, make the image."""
+    rng = random.Random(seed)
+    floor = w.material("floor", base=(0.6, 0.6, 0.6))
+    mesh(w, "floor", quad((-20, 0, 20), (40, 0, 0), (0, 0, -40)), floor)
+    near = emitter(w, "near lights", 30.0, color=(1.0, 0.8, 0.6), double_sided=True)
+    pos, idx = [], []
+    for k in range(count):
+        c = [rng.uniform(-1.2, 1.2), rng.uniform(0.05, 0.35), rng.uniform(-2.2, 0.2)]
+        a = normalize([rng.gauss(0, 1) for _ in range(3)])
+        b = normalize([rng.gauss(0, 1) for _ in range(3)])
+        size = 0.02
+        base = len(pos)
+        pos += [[c[i] + size * a[i] for i in range(3)], [c[i] + size * b[i] for i in range(3)],
+                [c[i] - size * (a[i] + b[i]) / 2 for i in range(3)]]
+        idx += [base, base + 1, base + 2]
+    w.mesh("near lights", pos, idx, near)
+    # The far light: 30 m away, 10 m up, facing the scene, some 40x the small lights' power together.
+    far = emitter(w, "far light", 400.0, color=(0.7, 0.8, 1.0))
+    mesh(w, "far light", quad((-2, 8, -30), (4, 0, 0), (0, 4, 1)), far)
+    w.camera((0, 0.9, 1.6), (0, 0.0, -1.2), yfov=0.9)
+
+
 # -- (g): indirect-heavy ---------------------------------------------------------
 def indirect_gap(w):
     """Two rooms side by side (x < 0 and x > 0) under one roof; the divider at
@@ -289,6 +314,7 @@ SCENES = [
     ("furnace", furnace, "uniform.pfm", "diffuse sphere in a uniform probe (exact answer 0.8)"),
     ("punctual", punctual, None, "a point and a spot light only (bsdf is black)"),
     ("many_lights", many_lights, None, "400 emissive triangles, powers spanning 1e4"),
+    ("near_lights", near_lights, None, "200 small lights near the camera and one bright light far away"),
     ("indirect_gap", indirect_gap, None, "a room lit through a slit from the next room"),
     ("caustic", caustic, None, "hidden small light -> sharp glossy panel -> diffuse floor"),
     ("bad_geometry", bad_geometry, None, "degenerate/sliver triangles, bad normals, lights touching walls"),

@@ -27,7 +27,7 @@ void printRenderUsage() {
                "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
                "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
                "         [--tile PX] [--max-depth D] [--rr-depth D] [--light-units photometric|watts]\n"
-               "         [--variance] [--quiet]\n"
+               "         [--light-sampler power|tree] [--variance] [--quiet]\n"
                "         [--camera-position X,Y,Z --camera-look-at X,Y,Z [--camera-up X,Y,Z] [--camera-yfov DEG]]\n"
                "         -o OUT.(exr|png)\n");
 }
@@ -104,7 +104,7 @@ int runRenderCommand(int argc, char** argv) {
                        {"--probe", "--width", "--height", "--spp", "--strategy", "--mis-heuristic", "--seed",
                         "--sampler", "--probe-mapping", "--probe-rotation", "--probe-intensity", "--exposure",
                         "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output", "--camera-position",
-                        "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units"},
+                        "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units", "--light-sampler"},
                        {"--variance", "--quiet"});
   if (args.positional().size() != 1) throw InputError("command line", "expected exactly one scene file");
   const std::string scenePath = args.positional()[0];
@@ -129,6 +129,10 @@ int runRenderCommand(int argc, char** argv) {
   const std::string sampler = args.get("--sampler", "sobol");
   if (sampler == "independent") settings.sampler = SamplerKind::Independent;
   else if (sampler != "sobol") throw InputError("command line", "unknown --sampler '" + sampler + "'");
+  const std::string lightSampler = args.get("--light-sampler", "power");
+  const std::optional<LightSelection> selection = parseLightSelection(lightSampler);
+  if (!selection) throw InputError("command line", "unknown --light-sampler '" + lightSampler + "' (power or tree)");
+  settings.integrator.lightSelection = *selection;
   settings.integrator.maxDepth = int(args.getInt("--max-depth", 256, 0, 100000));
   settings.integrator.rrStartDepth = int(args.getInt("--rr-depth", 3, 0, 100000));
   if (auto position = args.get("--camera-position")) {

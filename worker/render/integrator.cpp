@@ -78,7 +78,8 @@ void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, Pa
                                    path.fromCameraOrDelta ? 0.0f
                                                           : scene.lights().pdfTriangle(scene, hit.triangle,
                                                                                        path.previousPoint, hit.p,
-                                                                                       hit.ng));
+                                                                                       hit.ng, settings.lightSelection,
+                                                                                       path.previousNormal));
     path.radiance += path.throughput * le * w;
   }
 }
@@ -175,7 +176,8 @@ bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, P
   // through glass arrives by BSDF sampling, with caustics, or not at all).
   bool hasShadow = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty() && (w < 1.0f || !smooth)) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit.p, uChoice.x, uLightPoint);
+    const std::optional<LightSample> ls =
+        lights.sample(scene, hit.p, uChoice.x, uLightPoint, settings.lightSelection, fr.ns);
     if (ls) {
       const MixtureEval e = evalGlass(g, fr, wo, ls->wi);
       if (!isBlack(e.f)) {
@@ -237,6 +239,7 @@ bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, P
   path.throughput *= weight / rho;
   path.brdfTechniquePdf = rho * pdf;
   path.previousPoint = hit.p;
+  path.previousNormal = fr.ns;
   path.fromCameraOrDelta = delta;
   path.ray.origin = spawnOrigin(wi);
   path.ray.direction = wi;
@@ -259,7 +262,7 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
       const Environment::Lookup env = scene.environment->lookup(dir);
       if (!isBlack(env.radiance)) {
         const float w =
-            emissionWeight(settings, path, path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(env.pdf));
+            emissionWeight(settings, path, path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(scene, env.pdf, settings.lightSelection));
         path.radiance += path.throughput * env.radiance * w;
       }
     }
@@ -293,7 +296,8 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   // Sample a light: one shadow ray (seed items 2, 4, 5).
   bool hasShadow = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty()) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uChoice.x, uLightPoint);
+    const std::optional<LightSample> ls =
+        lights.sample(scene, hit->p, uChoice.x, uLightPoint, settings.lightSelection, ns);
     if (ls && glm::dot(ng, ls->wi) > 0.0f) {
       const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
       if (!isBlack(fr.f)) {
@@ -320,6 +324,7 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   path.throughput *= bs->weight / rho;
   path.brdfTechniquePdf = rho * bs->pdf;
   path.previousPoint = hit->p;
+  path.previousNormal = ns;
   path.fromCameraOrDelta = false;
   path.ray.origin = spawnOrigin;
   path.ray.direction = bs->wi;

@@ -34,6 +34,9 @@ struct IntegratorSettings {
   // Vertices before this depth survive with probability 1; from it on, with
   // the reflectance (seed item 1). 0 gives the seed's loop exactly.
   int rrStartDepth = 3;
+  // How next-event estimation picks a light (lights.h): by power (the
+  // seed's rule), or by importance at the shading point through a light tree.
+  LightSelection lightSelection = LightSelection::Power;
 };
 
 // What a path carries from one ray to the next: the loop variables of the
@@ -56,6 +59,7 @@ struct PathState {
   bool fromCameraOrDelta = true;
   float brdfTechniquePdf = 0.0f;
   vec3 previousPoint{0.0f};
+  vec3 previousNormal{0.0f};  // the shading normal there, which tree light selection weighed lights by
 };
 
 // A shadow ray of next-event estimation and the radiance it adds when nothing

@@ -84,13 +84,111 @@ void LightSet::build(const Scene& scene) {
     entries_.push_back({Kind::Environment, 0});
     power.push_back(double(kPi) * radius * radius * scene.environment->integratedLuminance());
   }
+  power_ = power;
   selection_ = Distribution1D(std::move(power));
 }
 
-std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u) const {
+std::optional<LightSelection> parseLightSelection(const std::string& name) {
+  if (name == "power") return LightSelection::Power;
+  if (name == "tree") return LightSelection::Tree;
+  return std::nullopt;
+}
+
+const char* lightSelectionName(LightSelection s) { return s == LightSelection::Tree ? "tree" : "power"; }
+
+const LightSet::TreeSelection& LightSet::treeSelection(const Scene& scene) const {
+  std::call_once(treeOnce_, [&] {
+    auto t = std::make_unique<TreeSelection>();
+    std::vector<LightBounds> bounds;
+    std::vector<double> infinitePower;
+    double finiteTotal = 0.0, infiniteTotal = 0.0;
+    t->leafOfEntry.assign(entries_.size(), -1);
+    t->infiniteOfEntry.assign(entries_.size(), -1);
+    for (uint32_t k = 0; k < entries_.size(); ++k) {
+      const Entry& e = entries_[k];
+      LightBounds b;
+      b.power = float(power_[k]);
+      bool finite = true;
+      if (e.kind == Kind::Triangle) {
+        const Triangle& tri = scene.triangles[e.index];
+        b.lo = b.hi = scene.positions[tri.v[0]];
+        for (uint32_t v : tri.v) {
+          b.lo = glm::min(b.lo, scene.positions[v]);
+          b.hi = glm::max(b.hi, scene.positions[v]);
+        }
+        // One normal, emitting over the hemisphere around it (both, when double-sided).
+        b.axis = scene.emitterPoint(e.index, 1.0f / 3.0f, 1.0f / 3.0f).ng;
+        b.cosThetaO = 1.0f;
+        b.cosThetaE = 0.0f;
+        b.twoSided = scene.materials[tri.material].doubleSided;
+      } else if (e.kind == Kind::Punctual && scene.punctualLights[e.index].type != PunctualType::Directional) {
+        const PunctualLight& l = scene.punctualLights[e.index];
+        b.lo = b.hi = l.position;
+        if (l.type == PunctualType::Spot) {
+          // Full intensity inside the inner cone, falling to 0 at the outer one.
+          b.axis = l.direction;
+          b.cosThetaO = std::clamp(l.cosInner, -1.0f, 1.0f);
+          b.cosThetaE = std::cos(std::max(0.0f, std::acos(std::clamp(l.cosOuter, -1.0f, 1.0f)) -
+                                                    std::acos(std::clamp(l.cosInner, -1.0f, 1.0f))));
+        } else {
+          b.cosThetaO = -1.0f;  // every direction
+          b.cosThetaE = 0.0f;
+        }
+      } else {
+        finite = false;
+      }
+      if (finite) {
+        t->leafOfEntry[k] = int32_t(bounds.size());
+        t->finiteEntries.push_back(k);
+        bounds.push_back(b);
+        finiteTotal += power_[k];
+      } else {
+        t->infiniteOfEntry[k] = int32_t(infinitePower.size());
+        t->infiniteEntries.push_back(k);
+        infinitePower.push_back(power_[k]);
+        infiniteTotal += power_[k];
+      }
+    }
+    t->tree = LightTree(bounds);
+    t->infinite = Distribution1D(std::move(infinitePower));
+    t->pInfinite = bounds.empty() ? 1.0f : float(infiniteTotal / (finiteTotal + infiniteTotal));
+    tree_ = std::move(t);
+  });
+  return *tree_;
+}
+
+float LightSet::selectionProbability(const Scene& scene, size_t k, const vec3& x, const vec3& n,
+                                     LightSelection selection) const {
+  if (selection == LightSelection::Power) return selection_.pmf(k);
+  const TreeSelection& t = treeSelection(scene);
+  if (t.leafOfEntry[k] >= 0) return (1.0f - t.pInfinite) * t.tree.pmf(x, n, uint32_t(t.leafOfEntry[k]));
+  return t.pInfinite * t.infinite.pmf(size_t(t.infiniteOfEntry[k]));
+}
+
+std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
+                                            LightSelection selection, const vec3& n) const {
   if (entries_.empty()) return std::nullopt;
-  const size_t k = entries_.size() == 1 ? 0 : selection_.sample(uSelect);
-  const float pSelect = selection_.pmf(k);
+  size_t k;
+  float pSelect;
+  if (selection == LightSelection::Power) {
+    k = entries_.size() == 1 ? 0 : selection_.sample(uSelect);
+    pSelect = selection_.pmf(k);
+  } else {
+    const TreeSelection& t = treeSelection(scene);
+    if (uSelect < t.pInfinite) {
+      const float v = std::min(uSelect / t.pInfinite, kOneMinusEpsilon);
+      const size_t i = t.infinite.sample(v);
+      k = t.infiniteEntries[i];
+      pSelect = t.pInfinite * t.infinite.pmf(i);
+    } else {
+      const float v = std::min((uSelect - t.pInfinite) / (1.0f - t.pInfinite), kOneMinusEpsilon);
+      const LightTree::Choice c = t.tree.sample(x, n, v);
+      if (c.light < 0) return std::nullopt;  // no finite light can reach x
+      k = t.finiteEntries[size_t(c.light)];
+      pSelect = (1.0f - t.pInfinite) * c.pmf;
+    }
+    if (!(pSelect > 0.0f)) return std::nullopt;
+  }
   const Entry& e = entries_[k];
   LightSample s;
   s.isDelta = false;
@@ -154,14 +252,33 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
   return s;
 }
 
-float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny) const {
+float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny,
+                            LightSelection selection, const vec3& n) const {
   const int32_t k = triangleEntry_[tri];
   if (k < 0) return 0.0f;
   const vec3 d = y - x;
   const float dist2 = glm::dot(d, d);
   const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
   if (!(cosY > 0.0f)) return 0.0f;
-  return selection_.pmf(size_t(k)) * dist2 / (scene.triangleArea(tri) * cosY);
+  return selectionProbability(scene, size_t(k), x, n, selection) * dist2 / (scene.triangleArea(tri) * cosY);
+}
+
+float LightSet::pdfEnvironment(const Scene& scene, float environmentPdf, LightSelection selection) const {
+  if (environmentEntry_ < 0) return 0.0f;
+  if (selection == LightSelection::Power) return selection_.pmf(size_t(environmentEntry_)) * environmentPdf;
+  // The infinite group's probabilities are the same from every point; only the tree's depend on x.
+  const TreeSelection& t = treeSelection(scene);
+  return t.pInfinite * t.infinite.pmf(size_t(t.infiniteOfEntry[size_t(environmentEntry_)])) * environmentPdf;
+}
+
+float LightSet::treeSelectionProbabilityOfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& n) const {
+  const int32_t k = tri < triangleEntry_.size() ? triangleEntry_[tri] : -1;
+  return k < 0 ? 0.0f : selectionProbability(scene, size_t(k), x, n, LightSelection::Tree);
+}
+
+float LightSet::treeSelectionProbabilityOfPunctual(const Scene& scene, size_t index, const vec3& x, const vec3& n) const {
+  const int32_t k = index < punctualEntry_.size() ? punctualEntry_[index] : -1;
+  return k < 0 ? 0.0f : selectionProbability(scene, size_t(k), x, n, LightSelection::Tree);
 }
 
 float LightSet::selectionProbabilityOfTriangle(uint32_t tri) const {

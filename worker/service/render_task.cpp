@@ -29,6 +29,9 @@ RenderSettings settingsFromTask(const proto::RenderTask& t) {
     o.yfovDeg = c.yfov_deg();
     s.camera = o;
   }
+  const std::optional<LightSelection> selection = parseLightSelection(t.light_sampler().empty() ? "power" : t.light_sampler());
+  if (!selection) throw InputError("task", "unknown light sampler '" + t.light_sampler() + "'");
+  s.integrator.lightSelection = *selection;
   s.integrator.maxDepth = t.max_depth();
   s.integrator.rrStartDepth = t.rr_depth();
   return s;
