@@ -85,24 +85,18 @@ Environment::Environment(FloatImage&& image, const EnvironmentOptions& options, 
 
   // Sampling table: luminance x the texel's solid angle, built row by row
   // (in parallel) so that no weight array of the whole image is ever held.
-  distribution_ = Distribution2D(size_t(width_), size_t(height_), [this](size_t row, double* weights) {
+  // With compensation, each row also leaves its solid angle (rows are
+  // written by one call each, so the slots need no lock).
+  std::vector<double> rowSolidAngleSums(options.misCompensation ? size_t(height_) : 0);
+  distribution_ = Distribution2D(size_t(width_), size_t(height_), [&](size_t row, double* weights) {
     const int y = int(row);
-    if (mapping_ == ProbeMapping::LatLong) {
-      // Latlong: every texel of a row has the same solid angle.
-      const double solidAngle = latlongTexelSolidAngle(y);
-      for (int x = 0; x < width_; ++x) weights[x] = double(luminance(texel(x, y))) * solidAngle;
-      return;
-    }
+    double solidAngleSum = 0.0;
     for (int x = 0; x < width_; ++x) {
-      // Integrate the Jacobian over the part of the texel inside the disk.
-      constexpr int kSub = 4;
-      double sum = 0.0;
-      for (int j = 0; j < kSub; ++j)
-        for (int i = 0; i < kSub; ++i)
-          sum += imageJacobian(mapping_, vec2((x + (i + 0.5f) / kSub) / width_, (y + (j + 0.5f) / kSub) / height_));
-      const double solidAngle = sum / (kSub * kSub) / (double(width_) * height_);
+      const double solidAngle = texelSolidAngle(x, y);
       weights[x] = double(luminance(texel(x, y))) * solidAngle;
+      solidAngleSum += solidAngle;
     }
+    if (!rowSolidAngleSums.empty()) rowSolidAngleSums[row] = solidAngleSum;
   });
   const double total = distribution_.total();
   // A path's estimate is of the order of this integral: past 1e32, light
@@ -115,11 +109,35 @@ Environment::Environment(FloatImage&& image, const EnvironmentOptions& options, 
     throw InputError(source, msg.str());
   }
   integratedLuminance_ = float(total);
+  if (options.misCompensation && total > 0.0) buildCompensatedTable(rowSolidAngleSums);
+}
+
+void Environment::buildCompensatedTable(const std::vector<double>& rowSolidAngleSums) {
+  // The mean over solid angle in the full table's own measure.
+  double solidAngle = 0.0;
+  for (double s : rowSolidAngleSums) solidAngle += s;  // in row order: the same bits on any thread count
+  if (!(solidAngle > 0.0)) return;
+  const double mean = distribution_.total() / solidAngle;
+  compensationMean_ = mean;
+  Distribution2D table(size_t(width_), size_t(height_), [&](size_t row, double* weights) {
+    const int y = int(row);
+    for (int x = 0; x < width_; ++x)
+      weights[x] = std::max(0.0, double(luminance(texel(x, y))) - mean) * texelSolidAngle(x, y);
+  });
+  // Nothing above the mean (a uniform probe): no table, and requests for it
+  // fall back to the full one. A uniform probe's mean is its luminance only
+  // up to the rounding of the sums, so an excess of that order (relative
+  // 1e-16, here anything below 1e-6 of the whole) counts as nothing: a
+  // table of rounding noise would steer MIS by noise.
+  constexpr double kNegligibleExcess = 1e-6;
+  if (!(table.total() > kNegligibleExcess * distribution_.total()) || !(float(table.total()) > 0.0f)) return;
+  compensated_ = std::move(table);
+  compensatedIntegral_ = float(compensated_.total());
 }
 
 size_t Environment::memoryBytes() const {
-  return texels_.capacity() * sizeof(float) + distribution_.memoryBytes() + rowCos_.capacity() * sizeof(double) +
-         rowSolidAngle_.capacity() * sizeof(float);
+  return texels_.capacity() * sizeof(float) + distribution_.memoryBytes() + compensated_.memoryBytes() +
+         rowCos_.capacity() * sizeof(double) + rowSolidAngle_.capacity() * sizeof(float);
 }
 
 Environment Environment::load(const std::string& path, const EnvironmentOptions& options) {
@@ -138,6 +156,18 @@ Environment Environment::constant(Color radiance) {
 
 float Environment::latlongTexelSolidAngle(int row) const { return rowSolidAngle_[size_t(row)]; }
 
+double Environment::texelSolidAngle(int x, int y) const {
+  // Latlong: every texel of a row has the same solid angle.
+  if (mapping_ == ProbeMapping::LatLong) return latlongTexelSolidAngle(y);
+  // Angular: integrate the Jacobian over the part of the texel inside the disk.
+  constexpr int kSub = 4;
+  double sum = 0.0;
+  for (int j = 0; j < kSub; ++j)
+    for (int i = 0; i < kSub; ++i)
+      sum += imageJacobian(mapping_, vec2((x + (i + 0.5f) / kSub) / width_, (y + (j + 0.5f) / kSub) / height_));
+  return sum / (kSub * kSub) / (double(width_) * height_);
+}
+
 vec3 Environment::toProbe(const vec3& w) const {
   // Inverse of the rotation by +angle about +Y.
   return vec3(cosRot_ * w.x - sinRot_ * w.z, w.y, sinRot_ * w.x + cosRot_ * w.z);
@@ -154,13 +184,13 @@ void Environment::texelOf(vec2 st, int& x, int& y) const {
 
 Color Environment::eval(const vec3& worldDirection) const { return lookup(worldDirection).radiance; }
 
-float Environment::pdf(const vec3& worldDirection) const { return lookup(worldDirection).pdf; }
+float Environment::pdf(const vec3& worldDirection, EnvironmentTable t) const { return lookup(worldDirection, t).pdf; }
 
-Environment::Lookup Environment::lookup(const vec3& worldDirection) const {
+Environment::Lookup Environment::lookup(const vec3& worldDirection, EnvironmentTable t) const {
   const vec2 st = directionToImage(mapping_, toProbe(worldDirection));
   int x, y;
   texelOf(st, x, y);
-  const float pmf = integratedLuminance_ > 0.0f ? distribution_.pmf(size_t(x), size_t(y)) : 0.0f;
+  const float pmf = integratedLuminance_ > 0.0f ? table(t).pmf(size_t(x), size_t(y)) : 0.0f;
   if (mapping_ == ProbeMapping::LatLong)
     return Lookup{texel(x, y), pmf > 0.0f ? pmf / latlongTexelSolidAngle(y) : 0.0f};
   const float j = imageJacobian(mapping_, st);
@@ -168,9 +198,9 @@ Environment::Lookup Environment::lookup(const vec3& worldDirection) const {
   return Lookup{texel(x, y), pmf > 0.0f ? pmf * float(width_) * float(height_) / j : 0.0f};
 }
 
-std::optional<EnvironmentSample> Environment::sample(vec2 u) const {
+std::optional<EnvironmentSample> Environment::sample(vec2 u, EnvironmentTable t) const {
   if (integratedLuminance_ <= 0.0f) return std::nullopt;
-  const Distribution2D::Cell cell = distribution_.sample(u);
+  const Distribution2D::Cell cell = table(t).sample(u);
   if (cell.pmf <= 0.0f) return std::nullopt;
   vec3 local;
   float pdf;

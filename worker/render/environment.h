@@ -8,9 +8,21 @@
 //            so L / pdf is constant within a texel;
 //   angular: uniformly in image space, pdf = P(texel) W H / (dω/ds dt), the
 //            Jacobian of probe_mapping.h.
+// MIS compensation (Karlik, Šik, Vévoda, Skřivan & Křivánek 2019, "MIS
+// compensation: optimizing sampling techniques in multiple importance
+// sampling"): a technique that MIS combines with BRDF sampling need not
+// sample where BRDF sampling already does well. With the option on, a second
+// table proportional to max(0, luminance - mean) x solid angle is built
+// (mean = ∫ luminance dω / ∫ dω, both in the full table's measure), so that
+// BRDF sampling covers the flat part of the sky and the table spends its
+// samples on what stands above it (the sun). Its pdf is 0 wherever
+// luminance <= mean: unbiased only next to a technique that covers those
+// directions, so light sampling alone keeps the full table (EnvironmentTable).
+// A probe with nothing above its mean (uniform) builds no second table and
+// every request for it gets the full one.
 // Memory: the texels (12 bytes each) and the sampling table (about 4.5 bytes
-// a texel, distribution.h); a probe read from a file is decoded once, into
-// the array the environment keeps.
+// a texel, distribution.h; twice that with compensation); a probe read from a
+// file is decoded once, into the array the environment keeps.
 #include <optional>
 #include <string>
 #include "distribution.h"
@@ -23,6 +35,15 @@ struct EnvironmentOptions {
   std::optional<ProbeMapping> mapping;  // default: by aspect ratio (2:1 latlong, 1:1 angular)
   float rotationDeg = 0.0f;             // about +Y
   float intensity = 1.0f;
+  // Also build the MIS-compensated table (see above). Off: nothing is built
+  // and the images are those of a renderer without the option.
+  bool misCompensation = false;
+};
+
+// Which sampling table a technique samples and asks the pdf of.
+enum class EnvironmentTable : uint8_t {
+  Full,         // luminance x solid angle: every lit direction has pdf > 0
+  Compensated,  // max(0, luminance - mean) x solid angle where built, else Full
 };
 
 struct EnvironmentSample {
@@ -45,17 +66,26 @@ class Environment {
   static Environment constant(Color radiance);
 
   Color eval(const vec3& worldDirection) const;
-  std::optional<EnvironmentSample> sample(vec2 u) const;
-  float pdf(const vec3& worldDirection) const;
+  // A direction drawn from `table`, with its pdf in that table (solid angle).
+  std::optional<EnvironmentSample> sample(vec2 u, EnvironmentTable table = EnvironmentTable::Full) const;
+  // The density of sample(·, table): the same table gives the same bits.
+  float pdf(const vec3& worldDirection, EnvironmentTable table = EnvironmentTable::Full) const;
   // eval and pdf of one direction, mapped to the image once.
   struct Lookup {
     Color radiance;
     float pdf;
   };
-  Lookup lookup(const vec3& worldDirection) const;
+  Lookup lookup(const vec3& worldDirection, EnvironmentTable table = EnvironmentTable::Full) const;
 
-  // ∫ luminance(L) dω, the environment's share in light selection.
-  float integratedLuminance() const { return integratedLuminance_; }
+  // ∫ w dω of the table's weight w (luminance, or its excess over the mean),
+  // the environment's share in light selection for that table.
+  float integratedLuminance(EnvironmentTable table = EnvironmentTable::Full) const {
+    return usesCompensated(table) ? compensatedIntegral_ : integratedLuminance_;
+  }
+  // Whether a compensated table was built (the option on, a probe not uniform).
+  bool hasCompensatedTable() const { return compensatedIntegral_ > 0.0f; }
+  // The mean luminance the compensated table subtracts (0 when the option is off).
+  double compensationMean() const { return compensationMean_; }
   ProbeMapping mapping() const { return mapping_; }
   int width() const { return width_; }
   int height() const { return height_; }
@@ -69,6 +99,11 @@ class Environment {
   }
   void texelOf(vec2 st, int& x, int& y) const;
   float latlongTexelSolidAngle(int row) const;
+  // The solid angle the sampling tables give texel (x, y).
+  double texelSolidAngle(int x, int y) const;
+  bool usesCompensated(EnvironmentTable t) const { return t == EnvironmentTable::Compensated && hasCompensatedTable(); }
+  const Distribution2D& table(EnvironmentTable t) const { return usesCompensated(t) ? compensated_ : distribution_; }
+  void buildCompensatedTable(const std::vector<double>& rowSolidAngleSums);
   vec3 toProbe(const vec3& world) const;
   vec3 toWorld(const vec3& probe) const;
 
@@ -80,6 +115,9 @@ class Environment {
   std::vector<double> rowCos_;          // latlong: cos(theta) at the row boundaries, height + 1
   std::vector<float> rowSolidAngle_;    // latlong: solid angle of one texel of each row
   float integratedLuminance_ = 0.0f;
+  Distribution2D compensated_;  // empty unless EnvironmentOptions::misCompensation
+  double compensationMean_ = 0.0;
+  float compensatedIntegral_ = 0.0f;
 };
 
 }  // namespace tessera

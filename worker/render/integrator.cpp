@@ -60,6 +60,16 @@ void shadowRayTo(const vec3& origin, const LightSample& ls, ShadowRay& shadow) {
   shadow.tMax = 1.0f - kShadowEpsilon;
 }
 
+// The environment table (and light selection) of the light technique. Under
+// MIS, BRDF sampling is the other technique at every vertex that samples a
+// light, so the light technique may leave it what it does well (MIS
+// compensation, environment.h); alone, light sampling must reach every lit
+// direction and keeps the full table. Both MIS weights of a vertex ask for
+// this same table, so they see the pdf of what was sampled.
+EnvironmentTable lightTable(const IntegratorSettings& settings) {
+  return settings.strategy == Strategy::Mis ? EnvironmentTable::Compensated : EnvironmentTable::Full;
+}
+
 // Weight of emission that the current ray found by itself, given the light
 // technique's pdf of the same point (solid angle at previousPoint).
 float emissionWeight(const IntegratorSettings& settings, const PathState& path, float lightTechniquePdf) {
@@ -78,7 +88,7 @@ void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, Pa
                                    path.fromCameraOrDelta ? 0.0f
                                                           : scene.lights().pdfTriangle(scene, hit.triangle,
                                                                                        path.previousPoint, hit.p,
-                                                                                       hit.ng));
+                                                                                       hit.ng, lightTable(settings)));
     path.radiance += path.throughput * le * w;
   }
 }
@@ -175,7 +185,7 @@ bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, P
   // through glass arrives by BSDF sampling, with caustics, or not at all).
   bool hasShadow = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty() && (w < 1.0f || !smooth)) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit.p, uChoice.x, uLightPoint);
+    const std::optional<LightSample> ls = lights.sample(scene, hit.p, uChoice.x, uLightPoint, lightTable(settings));
     if (ls) {
       const MixtureEval e = evalGlass(g, fr, wo, ls->wi);
       if (!isBlack(e.f)) {
@@ -256,10 +266,13 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   if (!hit) {
     // Escaped: the environment (seed item 1, "no hit -> S += T Lenv(w)").
     if (scene.environment) {
-      const Environment::Lookup env = scene.environment->lookup(dir);
+      const EnvironmentTable table = lightTable(settings);
+      const Environment::Lookup env = scene.environment->lookup(dir, table);
       if (!isBlack(env.radiance)) {
+        // Where the compensated table has pdf 0 (the sky at or below its
+        // mean), light sampling never goes: BRDF sampling gets weight 1.
         const float w =
-            emissionWeight(settings, path, path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(env.pdf));
+            emissionWeight(settings, path, path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(env.pdf, table));
         path.radiance += path.throughput * env.radiance * w;
       }
     }
@@ -293,7 +306,7 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   // Sample a light: one shadow ray (seed items 2, 4, 5).
   bool hasShadow = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty()) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uChoice.x, uLightPoint);
+    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uChoice.x, uLightPoint, lightTable(settings));
     if (ls && glm::dot(ng, ls->wi) > 0.0f) {
       const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
       if (!isBlack(fr.f)) {

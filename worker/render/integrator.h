@@ -5,6 +5,8 @@
 //   light: next-event estimation only; emitters seen directly by camera rays
 //          still count. Delta lights are found only this way.
 //   mis:   both, weighted by the balance heuristic (or the power heuristic).
+//          A probe built with EnvironmentOptions::misCompensation is sampled
+//          from its compensated table here (environment.h), and only here.
 // Russian roulette at every vertex with survival probability rho (the
 // surface's reflectance), whose effect on the BRDF technique's pdf
 // (rho * p_brdf) is part of both MIS weights.

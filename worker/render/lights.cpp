@@ -79,18 +79,30 @@ void LightSet::build(const Scene& scene) {
     entries_.push_back({Kind::Punctual, i});
     power.push_back(p);
   }
+  // The environment's power: its luminance integral over the sphere, through
+  // the disk of the scene's radius that a distant light illuminates.
+  const auto environmentPower = [&](EnvironmentTable table) {
+    return double(kPi) * radius * radius * scene.environment->integratedLuminance(table);
+  };
   if (scene.environment && scene.environment->integratedLuminance() > 0.0f) {
     environmentEntry_ = int32_t(entries_.size());
     entries_.push_back({Kind::Environment, 0});
-    power.push_back(double(kPi) * radius * radius * scene.environment->integratedLuminance());
+    power.push_back(environmentPower(EnvironmentTable::Full));
+  }
+  if (environmentEntry_ >= 0 && scene.environment->hasCompensatedTable()) {
+    std::vector<double> compensated = power;
+    compensated[size_t(environmentEntry_)] = environmentPower(EnvironmentTable::Compensated);
+    compensatedSelection_ = Distribution1D(std::move(compensated));
   }
   selection_ = Distribution1D(std::move(power));
 }
 
-std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u) const {
+std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
+                                            EnvironmentTable table) const {
   if (entries_.empty()) return std::nullopt;
-  const size_t k = entries_.size() == 1 ? 0 : selection_.sample(uSelect);
-  const float pSelect = selection_.pmf(k);
+  const Distribution1D& select = selection(table);
+  const size_t k = entries_.size() == 1 ? 0 : select.sample(uSelect);
+  const float pSelect = select.pmf(k);
   const Entry& e = entries_[k];
   LightSample s;
   s.isDelta = false;
@@ -139,7 +151,7 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
       break;
     }
     case Kind::Environment: {
-      const std::optional<EnvironmentSample> es = scene.environment->sample(u);
+      const std::optional<EnvironmentSample> es = scene.environment->sample(u, table);
       if (!es) return std::nullopt;
       s.wi = es->direction;
       s.distance = std::numeric_limits<float>::infinity();
@@ -154,28 +166,29 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
   return s;
 }
 
-float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny) const {
+float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny,
+                            EnvironmentTable table) const {
   const int32_t k = triangleEntry_[tri];
   if (k < 0) return 0.0f;
   const vec3 d = y - x;
   const float dist2 = glm::dot(d, d);
   const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
   if (!(cosY > 0.0f)) return 0.0f;
-  return selection_.pmf(size_t(k)) * dist2 / (scene.triangleArea(tri) * cosY);
+  return selection(table).pmf(size_t(k)) * dist2 / (scene.triangleArea(tri) * cosY);
 }
 
-float LightSet::selectionProbabilityOfTriangle(uint32_t tri) const {
+float LightSet::selectionProbabilityOfTriangle(uint32_t tri, EnvironmentTable table) const {
   const int32_t k = tri < triangleEntry_.size() ? triangleEntry_[tri] : -1;
-  return k < 0 ? 0.0f : selection_.pmf(size_t(k));
+  return k < 0 ? 0.0f : selection(table).pmf(size_t(k));
 }
 
-float LightSet::selectionProbabilityOfEnvironment() const {
-  return environmentEntry_ < 0 ? 0.0f : selection_.pmf(size_t(environmentEntry_));
+float LightSet::selectionProbabilityOfEnvironment(EnvironmentTable table) const {
+  return environmentEntry_ < 0 ? 0.0f : selection(table).pmf(size_t(environmentEntry_));
 }
 
-float LightSet::selectionProbabilityOfPunctual(size_t index) const {
+float LightSet::selectionProbabilityOfPunctual(size_t index, EnvironmentTable table) const {
   const int32_t k = index < punctualEntry_.size() ? punctualEntry_[index] : -1;
-  return k < 0 ? 0.0f : selection_.pmf(size_t(k));
+  return k < 0 ? 0.0f : selection(table).pmf(size_t(k));
 }
 
 }  // namespace tessera

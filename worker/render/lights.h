@@ -3,9 +3,17 @@
 // All lights (emissive triangles, punctual lights, the environment) share one
 // discrete distribution with probability proportional to power; the selection
 // probability multiplies every pdf below, so it enters the MIS weights.
+// The environment's power and its directions come from one sampling table
+// (environment.h): the full one for light sampling alone, the compensated one
+// where MIS combines it with BRDF sampling. Each table has its own selection
+// distribution (the environment's share is that table's integral, so with
+// compensation the other lights get the samples the flat sky gave up), and
+// sample() and every pdf below take the same `table`, so that both MIS
+// weights see the pdf of what was actually sampled.
 #include <optional>
 #include <vector>
 #include "distribution.h"
+#include "environment.h"
 #include "math.h"
 
 namespace tessera {
@@ -28,19 +36,23 @@ class LightSet {
   bool empty() const { return entries_.empty(); }
   size_t size() const { return entries_.size(); }
 
-  std::optional<LightSample> sample(const Scene& scene, const vec3& x, float uSelect, vec2 u) const;
+  std::optional<LightSample> sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
+                                    EnvironmentTable table = EnvironmentTable::Full) const;
 
   // pdf (solid angle at x, selection included) that light sampling from x
   // produces the point y on emissive triangle `tri` with unit geometric normal ny.
-  float pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny) const;
+  float pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny,
+                    EnvironmentTable table = EnvironmentTable::Full) const;
   // pdf (solid angle, selection included) that light sampling picks a direction
-  // whose pdf within the environment's own sampling is environmentPdf.
-  float pdfEnvironment(float environmentPdf) const { return selectionProbabilityOfEnvironment() * environmentPdf; }
+  // whose pdf within the environment's `table` is environmentPdf.
+  float pdfEnvironment(float environmentPdf, EnvironmentTable table = EnvironmentTable::Full) const {
+    return selectionProbabilityOfEnvironment(table) * environmentPdf;
+  }
 
   // The selection probability of each light kind, for tests.
-  float selectionProbabilityOfTriangle(uint32_t tri) const;
-  float selectionProbabilityOfEnvironment() const;
-  float selectionProbabilityOfPunctual(size_t index) const;
+  float selectionProbabilityOfTriangle(uint32_t tri, EnvironmentTable table = EnvironmentTable::Full) const;
+  float selectionProbabilityOfEnvironment(EnvironmentTable table = EnvironmentTable::Full) const;
+  float selectionProbabilityOfPunctual(size_t index, EnvironmentTable table = EnvironmentTable::Full) const;
 
  private:
   enum class Kind : uint8_t { Triangle, Punctual, Environment };
@@ -48,8 +60,13 @@ class LightSet {
     Kind kind;
     uint32_t index;
   };
+  const Distribution1D& selection(EnvironmentTable table) const {
+    return table == EnvironmentTable::Compensated && !compensatedSelection_.empty() ? compensatedSelection_ : selection_;
+  }
+
   std::vector<Entry> entries_;
   Distribution1D selection_;
+  Distribution1D compensatedSelection_;  // empty unless the environment has a compensated table
   std::vector<int32_t> triangleEntry_;  // triangle -> entry, -1 if it does not emit
   std::vector<int32_t> punctualEntry_;
   int32_t environmentEntry_ = -1;
