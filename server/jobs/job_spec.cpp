@@ -62,6 +62,13 @@ std::string text(const json& body, const char* name, const std::string& fallback
   return v->get<std::string>();
 }
 
+bool boolean(const json& body, const char* name, bool fallback) {
+  const json* v = field(body, name);
+  if (!v) return fallback;
+  if (!v->is_boolean()) throw unprocessable(std::string("'") + name + "' must be true or false");
+  return v->get<bool>();
+}
+
 std::string oneOf(const std::string& value, const char* name, std::initializer_list<const char*> allowed) {
   std::string list;
   for (const char* a : allowed) {
@@ -139,7 +146,8 @@ void checkProbeIntensity(const JobSpec& s, const ProbeInfo& probe) {
 json JobSpec::toJson() const {
   json j = {{"scene", scene}, {"width", width}, {"height", height}, {"spp", spp}, {"strategy", strategy},
             {"mis_heuristic", misHeuristic}, {"sampler", sampler}, {"seed", seed}, {"tile", tile},
-            {"priority", priority}, {"max_depth", maxDepth}, {"rr_depth", rrDepth}, {"light_units", lightUnits}};
+            {"priority", priority}, {"max_depth", maxDepth}, {"rr_depth", rrDepth}, {"light_units", lightUnits},
+            {"mis_compensation", misCompensation}};
   if (camera)
     j["camera"] = {{"position", camera->position}, {"look_at", camera->lookAt}, {"up", camera->up}, {"yfov_deg", camera->yfovDeg}};
   if (!probe.empty()) {
@@ -156,7 +164,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   static const std::set<std::string> known = {"scene", "probe", "width", "height", "spp", "strategy", "mis_heuristic",
                                               "sampler", "seed", "tile", "camera", "probe_mapping",
                                               "probe_rotation_deg", "probe_intensity", "priority", "max_depth", "rr_depth",
-                                              "light_units"};
+                                              "light_units", "mis_compensation"};
   for (auto it = body.begin(); it != body.end(); ++it)
     if (!known.count(it.key())) throw unprocessable("unknown field '" + it.key() + "'");
 
@@ -179,6 +187,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.maxDepth = int(integer(body, "max_depth", 256, 0, 100000));
   s.rrDepth = int(integer(body, "rr_depth", 3, 0, 100000));
   s.lightUnits = oneOf(text(body, "light_units", "photometric"), "light_units", {"photometric", "watts"});
+  s.misCompensation = boolean(body, "mis_compensation", false);
   const std::string mapping = text(body, "probe_mapping", "");
   if (!mapping.empty()) {
     s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});

@@ -257,6 +257,26 @@ TEST(RenderCli, ProbeOptionsAreAccepted) {
   expectImage(out, 32, 32, 3);
 }
 
+TEST(RenderCli, MisCompensationChangesOnlyMis) {
+  // On: MIS samples the probe's excess over its mean (another image, the
+  // same scene); the light strategy keeps its bits; off is the default.
+  const fs::path dir = scratch();
+  auto render = [&](const std::string& name, std::vector<std::string> extra) {
+    const fs::path out = dir / (name + ".exr");
+    std::vector<std::string> args = smallRender(scene("probe_scene.glb"), out.string());
+    args.insert(args.end(), {"--probe", scene("sky.hdr"), "--seed", "3"});
+    args.insert(args.end(), extra.begin(), extra.end());
+    expectRenderOk(args);
+    return tessera::readImageFile(out.string()).pixels;
+  };
+  const auto mis = render("mis", {}), misOff = render("mis_off", {"--mis-compensation", "off"}),
+             misOn = render("mis_on", {"--mis-compensation", "on"});
+  EXPECT_EQ(mis, misOff);
+  EXPECT_NE(mis, misOn);
+  EXPECT_EQ(render("light", {"--strategy", "light"}),
+            render("light_on", {"--strategy", "light", "--mis-compensation", "on"}));
+}
+
 TEST(RenderCli, VarianceAddsChannels) {
   const fs::path dir = scratch();
   const fs::path plain = dir / "plain.exr", withVar = dir / "variance.exr";
@@ -604,6 +624,13 @@ TEST(RenderCli, UnknownStrategy) {
   std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
   args.insert(args.end(), {"--strategy", "photon"});
   expectBadInput(args, "command line", {"--strategy", "photon"});
+}
+
+TEST(RenderCli, MisCompensationTakesOnOrOff) {
+  const fs::path dir = scratch();
+  std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
+  args.insert(args.end(), {"--mis-compensation", "yes"});
+  expectBadInput(args, "command line", {"--mis-compensation", "yes"});
 }
 
 TEST(RenderCli, NegativeSpp) {

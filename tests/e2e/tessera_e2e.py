@@ -390,7 +390,8 @@ def reference_for(spec, scene_file, probe_file=None):
     """The offline render that a job spec must match bit for bit."""
     return offline_render(scene_path(scene_file), spec["width"], spec["height"], spec["spp"],
                           strategy=spec.get("strategy"), seed=spec.get("seed"),
-                          probe=scene_path(probe_file) if probe_file else None)
+                          probe=scene_path(probe_file) if probe_file else None,
+                          extra=["--mis-compensation", "on"] if spec.get("mis_compensation") else ())
 
 
 # ---------------------------------------------------------------- the server

@@ -79,6 +79,8 @@ BAD_JOBS = [
     ("too_many_samples", {"width": 8192, "height": 8192, "spp": 65536}, 422),
     ("unknown_strategy", {"strategy": "photon-mapping"}, 422),
     ("unknown_sampler", {"sampler": "halton"}, 422),
+    ("mis_compensation_a_string", {"mis_compensation": "on"}, 422),
+    ("mis_compensation_a_number", {"mis_compensation": 1}, 422),
     ("tile_too_small", {"tile": 2}, 422),
     ("unknown_field", {"colour": "red"}, 422),
     ("probe_settings_without_probe", {"probe_intensity": 2.0}, 422),

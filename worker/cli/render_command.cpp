@@ -27,6 +27,7 @@ void printRenderUsage() {
                "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
                "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
                "         [--tile PX] [--max-depth D] [--rr-depth D] [--light-units photometric|watts]\n"
+               "         [--mis-compensation on|off]\n"
                "         [--variance] [--quiet]\n"
                "         [--camera-position X,Y,Z --camera-look-at X,Y,Z [--camera-up X,Y,Z] [--camera-yfov DEG]]\n"
                "         -o OUT.(exr|png)\n");
@@ -104,7 +105,7 @@ int runRenderCommand(int argc, char** argv) {
                        {"--probe", "--width", "--height", "--spp", "--strategy", "--mis-heuristic", "--seed",
                         "--sampler", "--probe-mapping", "--probe-rotation", "--probe-intensity", "--exposure",
                         "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output", "--camera-position",
-                        "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units"},
+                        "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units", "--mis-compensation"},
                        {"--variance", "--quiet"});
   if (args.positional().size() != 1) throw InputError("command line", "expected exactly one scene file");
   const std::string scenePath = args.positional()[0];
@@ -160,6 +161,11 @@ int runRenderCommand(int argc, char** argv) {
   envOptions.intensity = float(args.getReal("--probe-intensity", 1.0));
   if (!std::isfinite(envOptions.intensity)) throw InputError("command line", "--probe-intensity is too large for single precision");
   if (envOptions.intensity < 0.0f) throw InputError("command line", "--probe-intensity must be >= 0");
+  const std::string compensation = args.get("--mis-compensation", "off");
+  if (compensation != "on" && compensation != "off")
+    throw InputError("command line", "unknown --mis-compensation '" + compensation + "' (on or off)");
+  // Only MIS uses the compensated table: other strategies do not build it.
+  envOptions.misCompensation = compensation == "on" && settings.integrator.strategy == Strategy::Mis;
   GltfLoadOptions gltfOptions;
   const std::string units = args.get("--light-units", "photometric");
   const std::optional<LightUnits> lightUnits = parseLightUnits(units);
@@ -193,6 +199,8 @@ int runRenderCommand(int argc, char** argv) {
       layers.metadata["strategy"] = strategyName(settings.integrator.strategy);
       layers.metadata["spp"] = std::to_string(settings.spp);
       layers.metadata["seed"] = std::to_string(settings.seed);
+      // Only when on: an image rendered without the option keeps its bits.
+      if (envOptions.misCompensation) layers.metadata["mis_compensation"] = "on";
       writeExr(output, layers);
     } else {
       writePng(output, film.width(), film.height(), film.mean(), exposure);

@@ -42,7 +42,13 @@ EnvironmentOptions environmentOptionsFromTask(const proto::RenderTask& t) {
   }
   o.rotationDeg = t.probe().rotation_deg();
   o.intensity = t.probe().intensity();
+  o.misCompensation = misCompensationFromTask(t);
   return o;
+}
+
+bool misCompensationFromTask(const proto::RenderTask& t) {
+  // Only MIS uses the compensated table: other strategies do not build it.
+  return t.mis_compensation() && (t.strategy().empty() || t.strategy() == "mis");
 }
 
 GltfLoadOptions gltfOptionsFromTask(const proto::RenderTask& t) {

@@ -13,6 +13,9 @@ namespace tessera {
 // Throws InputError("task", ...) for unknown names.
 RenderSettings settingsFromTask(const proto::RenderTask& task);
 EnvironmentOptions environmentOptionsFromTask(const proto::RenderTask& task);
+// Whether the task's environment builds the MIS-compensated table (part of
+// what a cached scene is keyed by).
+bool misCompensationFromTask(const proto::RenderTask& task);
 GltfLoadOptions gltfOptionsFromTask(const proto::RenderTask& task);
 TileRect rectFromTask(const proto::RenderTask& task);
 

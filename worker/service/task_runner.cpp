@@ -20,7 +20,9 @@ std::string cacheKey(const proto::RenderTask& t) {
   std::string key = t.scene().id() + "|" + t.light_units();
   if (t.has_probe())
     key += "|" + t.probe().probe().id() + "|" + t.probe().mapping() + "|" + std::to_string(t.probe().rotation_deg()) +
-           "|" + std::to_string(t.probe().intensity());
+           "|" + std::to_string(t.probe().intensity()) +
+           // The environment's tables depend on it (environmentOptionsFromTask).
+           (misCompensationFromTask(t) ? "|mis-compensation" : "");
   return key;
 }
 }  // namespace
