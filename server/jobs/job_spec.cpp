@@ -187,7 +187,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.maxDepth = int(integer(body, "max_depth", 256, 0, 100000));
   s.rrDepth = int(integer(body, "rr_depth", 3, 0, 100000));
   s.lightUnits = oneOf(text(body, "light_units", "photometric"), "light_units", {"photometric", "watts"});
-  s.misCompensation = boolean(body, "mis_compensation", false);
+  s.misCompensation = boolean(body, "mis_compensation", true);
   const std::string mapping = text(body, "probe_mapping", "");
   if (!mapping.empty()) {
     s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});

@@ -37,7 +37,7 @@ struct JobSpec {
   int maxDepth = 256, rrDepth = 3;
   std::optional<JobCamera> camera;  // none: the scene's camera
   std::string lightUnits = "photometric";  // or "watts": how the scene's punctual lights are read
-  bool misCompensation = false;  // "mis_compensation": MIS samples the probe's excess over its mean
+  bool misCompensation = true;  // "mis_compensation": MIS samples the probe's excess over its mean
 
   nlohmann::json toJson() const;
   // Throws ServiceError: 400 for malformed JSON or wrong types, 404 for unknown

@@ -102,6 +102,9 @@ void Scheduler::restore() {
       const uint64_t sequence = specJson.value("sequence", uint64_t(0));
       specJson.erase("id");
       specJson.erase("sequence");
+      // Persisted before the option existed: rendered (and to be finished)
+      // without it, whatever today's default, so that its tiles agree.
+      if (!specJson.contains("mis_compensation")) specJson["mis_compensation"] = false;
       const JobSpec spec = JobSpec::parse(specJson, unlimited(), assets_);
       auto job = makeJob(s.id, spec, sequence);
       nextSequence_ = std::max(nextSequence_, sequence + 1);

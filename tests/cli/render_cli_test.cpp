@@ -258,8 +258,8 @@ TEST(RenderCli, ProbeOptionsAreAccepted) {
 }
 
 TEST(RenderCli, MisCompensationChangesOnlyMis) {
-  // On: MIS samples the probe's excess over its mean (another image, the
-  // same scene); the light strategy keeps its bits; off is the default.
+  // On (the default): MIS samples the probe's excess over its mean (another
+  // image of the same scene); the light strategy keeps its bits.
   const fs::path dir = scratch();
   auto render = [&](const std::string& name, std::vector<std::string> extra) {
     const fs::path out = dir / (name + ".exr");
@@ -271,8 +271,8 @@ TEST(RenderCli, MisCompensationChangesOnlyMis) {
   };
   const auto mis = render("mis", {}), misOff = render("mis_off", {"--mis-compensation", "off"}),
              misOn = render("mis_on", {"--mis-compensation", "on"});
-  EXPECT_EQ(mis, misOff);
-  EXPECT_NE(mis, misOn);
+  EXPECT_EQ(mis, misOn);
+  EXPECT_NE(mis, misOff);
   EXPECT_EQ(render("light", {"--strategy", "light"}),
             render("light_on", {"--strategy", "light", "--mis-compensation", "on"}));
 }

@@ -391,7 +391,8 @@ def reference_for(spec, scene_file, probe_file=None):
     return offline_render(scene_path(scene_file), spec["width"], spec["height"], spec["spp"],
                           strategy=spec.get("strategy"), seed=spec.get("seed"),
                           probe=scene_path(probe_file) if probe_file else None,
-                          extra=["--mis-compensation", "on"] if spec.get("mis_compensation") else ())
+                          extra=(["--mis-compensation", "on" if spec["mis_compensation"] else "off"]
+                                 if "mis_compensation" in spec else ()))
 
 
 # ---------------------------------------------------------------- the server

@@ -11,13 +11,13 @@ CASES = [
     ("cornell_glossy.glb", None, {"strategy": "bsdf", "seed": 7}),
     ("probe_scene.glb", "sky.hdr", {"strategy": "light", "seed": 3}),
     ("probe_scene.glb", "sky.pfm", {"strategy": "mis"}),
-    ("probe_scene.glb", "sky.hdr", {"strategy": "mis", "mis_compensation": True}),
+    ("probe_scene.glb", "sky.hdr", {"strategy": "mis", "mis_compensation": False}),
 ]
 
 
 @pytest.mark.parametrize("scene,probe,settings", CASES, ids=["cornell-defaults", "glossy-bsdf-seed7",
                                                             "probe-hdr-light-seed3", "probe-pfm-mis",
-                                                            "probe-hdr-mis-compensation"])
+                                                            "probe-hdr-mis-no-compensation"])
 def test_one_and_two_workers_match_offline(start_server, scene, probe, settings):
     spec_base = dict(width=40, height=30, spp=16, **settings)
     images = {}

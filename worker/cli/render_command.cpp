@@ -161,7 +161,7 @@ int runRenderCommand(int argc, char** argv) {
   envOptions.intensity = float(args.getReal("--probe-intensity", 1.0));
   if (!std::isfinite(envOptions.intensity)) throw InputError("command line", "--probe-intensity is too large for single precision");
   if (envOptions.intensity < 0.0f) throw InputError("command line", "--probe-intensity must be >= 0");
-  const std::string compensation = args.get("--mis-compensation", "off");
+  const std::string compensation = args.get("--mis-compensation", "on");
   if (compensation != "on" && compensation != "off")
     throw InputError("command line", "unknown --mis-compensation '" + compensation + "' (on or off)");
   // Only MIS uses the compensated table: other strategies do not build it.
@@ -199,8 +199,9 @@ int runRenderCommand(int argc, char** argv) {
       layers.metadata["strategy"] = strategyName(settings.integrator.strategy);
       layers.metadata["spp"] = std::to_string(settings.spp);
       layers.metadata["seed"] = std::to_string(settings.seed);
-      // Only when on: an image rendered without the option keeps its bits.
-      if (envOptions.misCompensation) layers.metadata["mis_compensation"] = "on";
+      // Only where it changed the sampling: an image it did not touch (no
+      // probe, a uniform one, another strategy, the option off) keeps its bits.
+      if (scene->environment && scene->environment->hasCompensatedTable()) layers.metadata["mis_compensation"] = "on";
       writeExr(output, layers);
     } else {
       writePng(output, film.width(), film.height(), film.mean(), exposure);

@@ -36,7 +36,9 @@ struct EnvironmentOptions {
   float rotationDeg = 0.0f;             // about +Y
   float intensity = 1.0f;
   // Also build the MIS-compensated table (see above). Off: nothing is built
-  // and the images are those of a renderer without the option.
+  // and the images are those of a renderer without the option. The render
+  // core builds it only when asked; the CLI and the service ask by default
+  // for strategy mis (it measured better on the probe scenes).
   bool misCompensation = false;
 };
 
