@@ -5,8 +5,8 @@ power), rendered by `tessera-worker render` at 1, 2, 4, ... spp until a time
 budget is spent, each render measured against a converged reference.
 
 usage: run_suite.py [--build BUILD] [--out DIR] [--quick] [--scenes a,b]
-                    [--strategies bsdf,light,mis,mis-power] [--budget S]
-                    [--size PX] [--no-venv]
+                    [--strategies bsdf,light,mis,mis-power,mis-comp,mis-nocomp] [--budget S]
+                    [--size PX] [--manifest FILE] [--no-venv]
 
 Per render: wall time, render time (the CLI's own, without loading), samples/s,
 Mpaths/s and Mrays/s (the CLI's summary line), relMSE = mean((x - ref)^2 /
@@ -60,8 +60,13 @@ STRATEGIES = {
     "light": ["--strategy", "light"],
     "mis": ["--strategy", "mis"],
     "mis-power": ["--strategy", "mis", "--mis-heuristic", "power"],
+    # MIS with and without the environment's compensated table (Karlik et
+    # al. 2019); plain "mis" is the renderer's default (compensated).
+    "mis-comp": ["--strategy", "mis", "--mis-compensation", "on"],
+    "mis-nocomp": ["--strategy", "mis", "--mis-compensation", "off"],
 }
-COLORS = {"bsdf": "#d62728", "light": "#1f77b4", "mis": "#2ca02c", "mis-power": "#9467bd"}
+COLORS = {"bsdf": "#d62728", "light": "#1f77b4", "mis": "#2ca02c", "mis-power": "#9467bd", "mis-comp": "#ff7f0e",
+          "mis-nocomp": "#8c564b"}
 THRESHOLDS = (1e-2, 1e-3)
 
 # Quick: tiny images and a ladder of x4 steps (every render is a process, and
@@ -245,8 +250,9 @@ def run(args):
     build = os.path.abspath(args.build)
     out = os.path.abspath(args.out or os.environ.get("BENCH_OUT") or os.path.join(build, "bench"))
     worker = os.path.join(build, "bin", "tessera-worker")
-    suite_dir = os.path.join(build, "scenes", "suite")
-    manifest_path = os.path.join(suite_dir, "manifest.json")
+    manifest_path = os.path.abspath(args.manifest) if args.manifest else os.path.join(build, "scenes", "suite",
+                                                                                      "manifest.json")
+    suite_dir = os.path.dirname(manifest_path)  # scene and probe paths are relative to the manifest
     for f in (worker, manifest_path):
         if not os.path.exists(f):
             print("run_suite: missing %s (build first: the tessera-worker and scenes targets)" % f, file=sys.stderr)
@@ -479,7 +485,9 @@ def main():
     ap.add_argument("--out", default=None, help="default $BENCH_OUT or BUILD/bench")
     ap.add_argument("--quick", action="store_true", default=os.environ.get("BENCH_QUICK", "0") not in ("", "0"))
     ap.add_argument("--scenes", default=None, help="comma-separated subset of the manifest")
-    ap.add_argument("--strategies", default=None, help="comma-separated: bsdf,light,mis,mis-power")
+    ap.add_argument("--strategies", default=None, help="comma-separated: bsdf,light,mis,mis-power,mis-comp,mis-nocomp")
+    ap.add_argument("--manifest", default=None,
+                    help="a manifest.json of other scenes (default BUILD/scenes/suite/manifest.json)")
     ap.add_argument("--budget", type=float, default=None, help="render seconds per scene and strategy")
     ap.add_argument("--size", type=int, default=None, help="image width = height")
     ap.add_argument("--threads", type=int, default=0, help="render threads (0: all cores)")
