@@ -392,6 +392,40 @@ TEST_P(SuiteStability, ErrorFallsAsOneOverSamplesAndMisIsEfficient) {
 INSTANTIATE_TEST_SUITE_P(Suite, SuiteStability, ::testing::ValuesIn(suite()),
                          [](const ::testing::TestParamInfo<SuiteCase>& info) { return info.param.name; });
 
+// MIS compensation (environment.h) on sun_sky: the environment's table left
+// to the sun, the sky to BRDF sampling. At equal samples (64 spp, the seeds
+// of check 4) MIS with it must be no worse than MIS without it (measured
+// -12% to -16% here over seed offsets 0 to 600, -15% at 128 x 128), and
+// stay within check 4's 1.25x of the better single strategy.
+TEST(SuiteStabilityMisCompensation, SunSkyMisWithCompensationIsNoWorseThanWithout) {
+  const std::string probe = scenesDir() + "/sun_sky.hdr";
+  const auto plain = loadSuiteScene("sun_sky", "sun_sky.hdr");
+  const auto compensated = loadSuiteScene("sun_sky", "", [&](SceneBuilder& b) {
+    EnvironmentOptions o;
+    o.misCompensation = true;
+    b.setEnvironment(Environment::load(probe, o));
+  });
+  ASSERT_TRUE(plain && compensated);
+  ASSERT_TRUE(compensated->environment->hasCompensatedTable());
+  const Image ref = referenceFor(*plain, 1024, 900002);
+  // Mean relMSE over the seeds at 64 spp, of strategy k on `scene`.
+  auto meanRelMSE = [&](const Scene& scene, size_t k) {
+    double sum = 0.0;
+    for (int seed = 0; seed < kSeeds; ++seed)
+      sum += relMSE(render(scene, settingsFor(strategies()[k], kLadderMax, seedOffset() + 1000 * (k + 1) + seed)), ref,
+                    true);
+    return sum / kSeeds;
+  };
+  const double bsdf = meanRelMSE(*plain, 0), light = meanRelMSE(*plain, 1);
+  const double mis = meanRelMSE(*plain, 2), misComp = meanRelMSE(*compensated, 2);
+  std::ostringstream table;
+  table << "relMSE at " << kLadderMax << " spp: bsdf " << bsdf << ", light " << light << ", mis " << mis
+        << ", mis with compensation " << misComp;
+  if (verbose()) std::printf("sun_sky %s\n", table.str().c_str());
+  EXPECT_LE(misComp, mis) << table.str();
+  EXPECT_LE(misComp, 1.25 * std::min(bsdf, light)) << table.str();
+}
+
 // ---------------------------------------------------------------------------
 // light_leak: a closed box, the camera inside, every light outside (an area
 // light 0.1 mm above the lid, a point light 0.5 mm off the +x wall at a
