@@ -62,6 +62,13 @@ std::string text(const json& body, const char* name, const std::string& fallback
   return v->get<std::string>();
 }
 
+bool boolean(const json& body, const char* name, bool fallback) {
+  const json* v = field(body, name);
+  if (!v) return fallback;
+  if (!v->is_boolean()) throw unprocessable(std::string("'") + name + "' must be true or false");
+  return v->get<bool>();
+}
+
 std::string oneOf(const std::string& value, const char* name, std::initializer_list<const char*> allowed) {
   std::string list;
   for (const char* a : allowed) {
@@ -140,7 +147,8 @@ json JobSpec::toJson() const {
   json j = {{"scene", scene}, {"width", width}, {"height", height}, {"spp", spp}, {"strategy", strategy},
             {"mis_heuristic", misHeuristic}, {"sampler", sampler}, {"seed", seed}, {"tile", tile},
             {"priority", priority}, {"max_depth", maxDepth}, {"rr_depth", rrDepth}, {"light_units", lightUnits},
-            {"light_sampler", lightSampler}};
+            {"light_sampler", lightSampler},
+            {"mis_compensation", misCompensation}};
   if (camera)
     j["camera"] = {{"position", camera->position}, {"look_at", camera->lookAt}, {"up", camera->up}, {"yfov_deg", camera->yfovDeg}};
   if (!probe.empty()) {
@@ -157,7 +165,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   static const std::set<std::string> known = {"scene", "probe", "width", "height", "spp", "strategy", "mis_heuristic",
                                               "sampler", "seed", "tile", "camera", "probe_mapping",
                                               "probe_rotation_deg", "probe_intensity", "priority", "max_depth", "rr_depth",
-                                              "light_units", "light_sampler"};
+                                              "light_units", "light_sampler", "mis_compensation"};
   for (auto it = body.begin(); it != body.end(); ++it)
     if (!known.count(it.key())) throw unprocessable("unknown field '" + it.key() + "'");
 
@@ -181,6 +189,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.rrDepth = int(integer(body, "rr_depth", 3, 0, 100000));
   s.lightSampler = oneOf(text(body, "light_sampler", "power"), "light_sampler", {"power", "tree"});
   s.lightUnits = oneOf(text(body, "light_units", "photometric"), "light_units", {"photometric", "watts"});
+  s.misCompensation = boolean(body, "mis_compensation", true);
   const std::string mapping = text(body, "probe_mapping", "");
   if (!mapping.empty()) {
     s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});

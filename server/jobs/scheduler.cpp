@@ -102,6 +102,9 @@ void Scheduler::restore() {
       const uint64_t sequence = specJson.value("sequence", uint64_t(0));
       specJson.erase("id");
       specJson.erase("sequence");
+      // Persisted before the option existed: rendered (and to be finished)
+      // without it, whatever today's default, so that its tiles agree.
+      if (!specJson.contains("mis_compensation")) specJson["mis_compensation"] = false;
       const JobSpec spec = JobSpec::parse(specJson, unlimited(), assets_);
       auto job = makeJob(s.id, spec, sequence);
       nextSequence_ = std::max(nextSequence_, sequence + 1);
@@ -212,6 +215,7 @@ proto::RenderTask Scheduler::taskFor(const Job& job, TaskKey key) const {
   t.set_rr_depth(s.rrDepth);
   t.set_light_units(s.lightUnits);
   t.set_light_sampler(s.lightSampler);
+  t.set_mis_compensation(s.misCompensation);
   const TileRect& r = job.tiles[key.second];
   t.set_x0(uint32_t(r.x0));
   t.set_y0(uint32_t(r.y0));

@@ -281,6 +281,26 @@ TEST(RenderCli, LightUnitsScaleThePunctualLights) {
                  "command line", {"--light-units", "photometric or watts"});
 }
 
+TEST(RenderCli, MisCompensationChangesOnlyMis) {
+  // On (the default): MIS samples the probe's excess over its mean (another
+  // image of the same scene); the light strategy keeps its bits.
+  const fs::path dir = scratch();
+  auto render = [&](const std::string& name, std::vector<std::string> extra) {
+    const fs::path out = dir / (name + ".exr");
+    std::vector<std::string> args = smallRender(scene("probe_scene.glb"), out.string());
+    args.insert(args.end(), {"--probe", scene("sky.hdr"), "--seed", "3"});
+    args.insert(args.end(), extra.begin(), extra.end());
+    expectRenderOk(args);
+    return tessera::readImageFile(out.string()).pixels;
+  };
+  const auto mis = render("mis", {}), misOff = render("mis_off", {"--mis-compensation", "off"}),
+             misOn = render("mis_on", {"--mis-compensation", "on"});
+  EXPECT_EQ(mis, misOn);
+  EXPECT_NE(mis, misOff);
+  EXPECT_EQ(render("light", {"--strategy", "light"}),
+            render("light_on", {"--strategy", "light", "--mis-compensation", "on"}));
+}
+
 TEST(RenderCli, VarianceAddsChannels) {
   const fs::path dir = scratch();
   const fs::path plain = dir / "plain.exr", withVar = dir / "variance.exr";
@@ -628,6 +648,13 @@ TEST(RenderCli, UnknownStrategy) {
   std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
   args.insert(args.end(), {"--strategy", "photon"});
   expectBadInput(args, "command line", {"--strategy", "photon"});
+}
+
+TEST(RenderCli, MisCompensationTakesOnOrOff) {
+  const fs::path dir = scratch();
+  std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
+  args.insert(args.end(), {"--mis-compensation", "yes"});
+  expectBadInput(args, "command line", {"--mis-compensation", "yes"});
 }
 
 TEST(RenderCli, NegativeSpp) {

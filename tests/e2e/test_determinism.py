@@ -12,12 +12,13 @@ CASES = [
     ("probe_scene.glb", "sky.hdr", {"strategy": "light", "seed": 3}),
     ("probe_scene.glb", "sky.pfm", {"strategy": "mis"}),
     ("suite/near_lights.gltf", None, {"light_sampler": "tree"}),
+    ("probe_scene.glb", "sky.hdr", {"strategy": "mis", "mis_compensation": False}),
 ]
 
 
 @pytest.mark.parametrize("scene,probe,settings", CASES, ids=["cornell-defaults", "glossy-bsdf-seed7",
                                                             "probe-hdr-light-seed3", "probe-pfm-mis",
-                                                            "near-lights-tree"])
+                                                            "near-lights-tree", "probe-hdr-mis-no-compensation"])
 def test_one_and_two_workers_match_offline(start_server, scene, probe, settings):
     spec_base = dict(width=40, height=30, spp=16, **settings)
     images = {}

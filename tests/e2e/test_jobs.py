@@ -81,6 +81,8 @@ BAD_JOBS = [
     ("unknown_sampler", {"sampler": "halton"}, 422),
     ("unknown_light_units", {"light_units": "lumens"}, 422),
     ("unknown_light_sampler", {"light_sampler": "bvh"}, 422),
+    ("mis_compensation_a_string", {"mis_compensation": "on"}, 422),
+    ("mis_compensation_a_number", {"mis_compensation": 1}, 422),
     ("tile_too_small", {"tile": 2}, 422),
     ("unknown_field", {"colour": "red"}, 422),
     ("probe_settings_without_probe", {"probe_intensity": 2.0}, 422),

@@ -60,6 +60,20 @@ void shadowRayTo(const vec3& origin, const LightSample& ls, ShadowRay& shadow) {
   shadow.tMax = 1.0f - kShadowEpsilon;
 }
 
+// The environment table (and light selection) of the light technique. Under
+// MIS, BRDF sampling is the other technique at every vertex that samples a
+// light, so the light technique may leave it what it does well (MIS
+// compensation, environment.h); alone, light sampling must reach every lit
+// direction and keeps the full table. Both MIS weights of a vertex ask for
+// this same table, so they see the pdf of what was sampled.
+EnvironmentTable lightTable(const IntegratorSettings& settings) {
+  return settings.strategy == Strategy::Mis ? EnvironmentTable::Compensated : EnvironmentTable::Full;
+}
+
+LightSampling lightSampling(const IntegratorSettings& settings) {
+  return LightSampling(settings.lightSelection, lightTable(settings));
+}
+
 // Weight of emission that the current ray found by itself, given the light
 // technique's pdf of the same point (solid angle at previousPoint).
 float emissionWeight(const IntegratorSettings& settings, const PathState& path, float lightTechniquePdf) {
@@ -78,7 +92,7 @@ void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, Pa
                                    path.fromCameraOrDelta ? 0.0f
                                                           : scene.lights().pdfTriangle(scene, hit.triangle,
                                                                                        path.previousPoint, hit.p,
-                                                                                       hit.ng, settings.lightSelection,
+                                                                                       hit.ng, lightSampling(settings),
                                                                                        path.previousNormal));
     path.radiance += path.throughput * le * w;
   }
@@ -177,7 +191,7 @@ bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, P
   bool hasShadow = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty() && (w < 1.0f || !smooth)) {
     const std::optional<LightSample> ls =
-        lights.sample(scene, hit.p, uChoice.x, uLightPoint, settings.lightSelection, fr.ns);
+        lights.sample(scene, hit.p, uChoice.x, uLightPoint, lightSampling(settings), fr.ns);
     if (ls) {
       const MixtureEval e = evalGlass(g, fr, wo, ls->wi);
       if (!isBlack(e.f)) {
@@ -259,10 +273,14 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   if (!hit) {
     // Escaped: the environment (seed item 1, "no hit -> S += T Lenv(w)").
     if (scene.environment) {
-      const Environment::Lookup env = scene.environment->lookup(dir);
+      const EnvironmentTable table = lightTable(settings);
+      const Environment::Lookup env = scene.environment->lookup(dir, table);
       if (!isBlack(env.radiance)) {
+        // Where the compensated table has pdf 0 (the sky at or below its
+        // mean), light sampling never goes: BRDF sampling gets weight 1.
         const float w =
-            emissionWeight(settings, path, path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(scene, env.pdf, settings.lightSelection));
+            emissionWeight(settings, path,
+                           path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(scene, env.pdf, lightSampling(settings)));
         path.radiance += path.throughput * env.radiance * w;
       }
     }
@@ -297,7 +315,7 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   bool hasShadow = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty()) {
     const std::optional<LightSample> ls =
-        lights.sample(scene, hit->p, uChoice.x, uLightPoint, settings.lightSelection, ns);
+        lights.sample(scene, hit->p, uChoice.x, uLightPoint, lightSampling(settings), ns);
     if (ls && glm::dot(ng, ls->wi) > 0.0f) {
       const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
       if (!isBlack(fr.f)) {

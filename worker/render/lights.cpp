@@ -79,10 +79,20 @@ void LightSet::build(const Scene& scene) {
     entries_.push_back({Kind::Punctual, i});
     power.push_back(p);
   }
+  // The environment's power: its luminance integral over the sphere, through
+  // the disk of the scene's radius that a distant light illuminates.
+  const auto environmentPower = [&](EnvironmentTable table) {
+    return double(kPi) * radius * radius * scene.environment->integratedLuminance(table);
+  };
   if (scene.environment && scene.environment->integratedLuminance() > 0.0f) {
     environmentEntry_ = int32_t(entries_.size());
     entries_.push_back({Kind::Environment, 0});
-    power.push_back(double(kPi) * radius * radius * scene.environment->integratedLuminance());
+    power.push_back(environmentPower(EnvironmentTable::Full));
+  }
+  if (environmentEntry_ >= 0 && scene.environment->hasCompensatedTable()) {
+    compensatedPower_ = power;
+    compensatedPower_[size_t(environmentEntry_)] = environmentPower(EnvironmentTable::Compensated);
+    compensatedSelection_ = Distribution1D(compensatedPower_);
   }
   power_ = power;
   selection_ = Distribution1D(std::move(power));
@@ -100,8 +110,9 @@ const LightSet::TreeSelection& LightSet::treeSelection(const Scene& scene) const
   std::call_once(treeOnce_, [&] {
     auto t = std::make_unique<TreeSelection>();
     std::vector<LightBounds> bounds;
-    std::vector<double> infinitePower;
-    double finiteTotal = 0.0, infiniteTotal = 0.0;
+    std::vector<double> infinitePower[2];
+    double finiteTotal = 0.0, infiniteTotal[2] = {0.0, 0.0};
+    const std::vector<double>& compensated = compensatedPower_.empty() ? power_ : compensatedPower_;
     t->leafOfEntry.assign(entries_.size(), -1);
     t->infiniteOfEntry.assign(entries_.size(), -1);
     for (uint32_t k = 0; k < entries_.size(); ++k) {
@@ -143,49 +154,59 @@ const LightSet::TreeSelection& LightSet::treeSelection(const Scene& scene) const
         bounds.push_back(b);
         finiteTotal += power_[k];
       } else {
-        t->infiniteOfEntry[k] = int32_t(infinitePower.size());
+        t->infiniteOfEntry[k] = int32_t(t->infiniteEntries.size());
         t->infiniteEntries.push_back(k);
-        infinitePower.push_back(power_[k]);
-        infiniteTotal += power_[k];
+        for (int table = 0; table < 2; ++table) {
+          const double p = table == 0 ? power_[k] : compensated[k];
+          infinitePower[table].push_back(p);
+          infiniteTotal[table] += p;
+        }
       }
     }
     t->tree = LightTree(bounds);
-    t->infinite = Distribution1D(std::move(infinitePower));
-    t->pInfinite = bounds.empty() ? 1.0f : float(infiniteTotal / (finiteTotal + infiniteTotal));
+    for (int table = 0; table < 2; ++table) {
+      t->infinite[table] = Distribution1D(std::move(infinitePower[table]));
+      t->pInfinite[table] =
+          bounds.empty() ? 1.0f : float(infiniteTotal[table] / (finiteTotal + infiniteTotal[table]));
+    }
     tree_ = std::move(t);
   });
   return *tree_;
 }
 
 float LightSet::selectionProbability(const Scene& scene, size_t k, const vec3& x, const vec3& n,
-                                     LightSelection selection) const {
-  if (selection == LightSelection::Power) return selection_.pmf(k);
+                                     LightSampling how) const {
+  if (how.selection == LightSelection::Power) return selection(how.table).pmf(k);
   const TreeSelection& t = treeSelection(scene);
-  if (t.leafOfEntry[k] >= 0) return (1.0f - t.pInfinite) * t.tree.pmf(x, n, uint32_t(t.leafOfEntry[k]));
-  return t.pInfinite * t.infinite.pmf(size_t(t.infiniteOfEntry[k]));
+  const int table = int(how.table);
+  if (t.leafOfEntry[k] >= 0) return (1.0f - t.pInfinite[table]) * t.tree.pmf(x, n, uint32_t(t.leafOfEntry[k]));
+  return t.pInfinite[table] * t.infinite[table].pmf(size_t(t.infiniteOfEntry[k]));
 }
 
 std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
-                                            LightSelection selection, const vec3& n) const {
+                                            LightSampling how, const vec3& n) const {
   if (entries_.empty()) return std::nullopt;
   size_t k;
   float pSelect;
-  if (selection == LightSelection::Power) {
-    k = entries_.size() == 1 ? 0 : selection_.sample(uSelect);
-    pSelect = selection_.pmf(k);
+  if (how.selection == LightSelection::Power) {
+    const Distribution1D& select = selection(how.table);
+    k = entries_.size() == 1 ? 0 : select.sample(uSelect);
+    pSelect = select.pmf(k);
   } else {
     const TreeSelection& t = treeSelection(scene);
-    if (uSelect < t.pInfinite) {
-      const float v = std::min(uSelect / t.pInfinite, kOneMinusEpsilon);
-      const size_t i = t.infinite.sample(v);
+    const int table = int(how.table);
+    const float pInfinite = t.pInfinite[table];
+    if (uSelect < pInfinite) {
+      const float v = std::min(uSelect / pInfinite, kOneMinusEpsilon);
+      const size_t i = t.infinite[table].sample(v);
       k = t.infiniteEntries[i];
-      pSelect = t.pInfinite * t.infinite.pmf(i);
+      pSelect = pInfinite * t.infinite[table].pmf(i);
     } else {
-      const float v = std::min((uSelect - t.pInfinite) / (1.0f - t.pInfinite), kOneMinusEpsilon);
+      const float v = std::min((uSelect - pInfinite) / (1.0f - pInfinite), kOneMinusEpsilon);
       const LightTree::Choice c = t.tree.sample(x, n, v);
-      if (c.light < 0) return std::nullopt;  // no finite light can reach x
+      if (c.light < 0) return std::nullopt;  // an empty tree
       k = t.finiteEntries[size_t(c.light)];
-      pSelect = (1.0f - t.pInfinite) * c.pmf;
+      pSelect = (1.0f - pInfinite) * c.pmf;
     }
     if (!(pSelect > 0.0f)) return std::nullopt;
   }
@@ -237,7 +258,7 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
       break;
     }
     case Kind::Environment: {
-      const std::optional<EnvironmentSample> es = scene.environment->sample(u);
+      const std::optional<EnvironmentSample> es = scene.environment->sample(u, how.table);
       if (!es) return std::nullopt;
       s.wi = es->direction;
       s.distance = std::numeric_limits<float>::infinity();
@@ -253,22 +274,20 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
 }
 
 float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny,
-                            LightSelection selection, const vec3& n) const {
+                            LightSampling how, const vec3& n) const {
   const int32_t k = triangleEntry_[tri];
   if (k < 0) return 0.0f;
   const vec3 d = y - x;
   const float dist2 = glm::dot(d, d);
   const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
   if (!(cosY > 0.0f)) return 0.0f;
-  return selectionProbability(scene, size_t(k), x, n, selection) * dist2 / (scene.triangleArea(tri) * cosY);
+  return selectionProbability(scene, size_t(k), x, n, how) * dist2 / (scene.triangleArea(tri) * cosY);
 }
 
-float LightSet::pdfEnvironment(const Scene& scene, float environmentPdf, LightSelection selection) const {
+float LightSet::pdfEnvironment(const Scene& scene, float environmentPdf, LightSampling how) const {
   if (environmentEntry_ < 0) return 0.0f;
-  if (selection == LightSelection::Power) return selection_.pmf(size_t(environmentEntry_)) * environmentPdf;
   // The infinite group's probabilities are the same from every point; only the tree's depend on x.
-  const TreeSelection& t = treeSelection(scene);
-  return t.pInfinite * t.infinite.pmf(size_t(t.infiniteOfEntry[size_t(environmentEntry_)])) * environmentPdf;
+  return selectionProbability(scene, size_t(environmentEntry_), vec3(0.0f), vec3(0.0f), how) * environmentPdf;
 }
 
 float LightSet::treeSelectionProbabilityOfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& n) const {
@@ -281,18 +300,18 @@ float LightSet::treeSelectionProbabilityOfPunctual(const Scene& scene, size_t in
   return k < 0 ? 0.0f : selectionProbability(scene, size_t(k), x, n, LightSelection::Tree);
 }
 
-float LightSet::selectionProbabilityOfTriangle(uint32_t tri) const {
+float LightSet::selectionProbabilityOfTriangle(uint32_t tri, EnvironmentTable table) const {
   const int32_t k = tri < triangleEntry_.size() ? triangleEntry_[tri] : -1;
-  return k < 0 ? 0.0f : selection_.pmf(size_t(k));
+  return k < 0 ? 0.0f : selection(table).pmf(size_t(k));
 }
 
-float LightSet::selectionProbabilityOfEnvironment() const {
-  return environmentEntry_ < 0 ? 0.0f : selection_.pmf(size_t(environmentEntry_));
+float LightSet::selectionProbabilityOfEnvironment(EnvironmentTable table) const {
+  return environmentEntry_ < 0 ? 0.0f : selection(table).pmf(size_t(environmentEntry_));
 }
 
-float LightSet::selectionProbabilityOfPunctual(size_t index) const {
+float LightSet::selectionProbabilityOfPunctual(size_t index, EnvironmentTable table) const {
   const int32_t k = index < punctualEntry_.size() ? punctualEntry_[index] : -1;
-  return k < 0 ? 0.0f : selection_.pmf(size_t(k));
+  return k < 0 ? 0.0f : selection(table).pmf(size_t(k));
 }
 
 }  // namespace tessera

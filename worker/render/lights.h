@@ -7,12 +7,20 @@
 // (directional lights, the environment) by power, the two groups by their
 // total power. Either way the selection probability multiplies every pdf
 // below, so it enters the MIS weights.
+// The environment's power and its directions come from one sampling table
+// (environment.h): the full one for light sampling alone, the compensated one
+// where MIS combines it with BRDF sampling. Each table has its own selection
+// distribution (the environment's share is that table's integral, so with
+// compensation the other lights get the samples the flat sky gave up), and
+// sample() and every pdf below take the same `table`, so that both MIS
+// weights see the pdf of what was actually sampled.
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 #include "distribution.h"
+#include "environment.h"
 #include "light_tree.h"
 #include "math.h"
 
@@ -34,6 +42,16 @@ enum class LightSelection { Power, Tree };
 std::optional<LightSelection> parseLightSelection(const std::string& name);
 const char* lightSelectionName(LightSelection s);
 
+// How next-event estimation chooses a light, besides the point: the
+// selection rule and the environment's table (integrator.cpp decides both).
+struct LightSampling {
+  LightSampling(LightSelection s = LightSelection::Power, EnvironmentTable t = EnvironmentTable::Full)
+      : selection(s), table(t) {}
+  LightSampling(EnvironmentTable t) : table(t) {}
+  LightSelection selection = LightSelection::Power;
+  EnvironmentTable table = EnvironmentTable::Full;
+};
+
 class LightSet {
  public:
   void build(const Scene& scene);
@@ -42,22 +60,22 @@ class LightSet {
 
   // n: the shading normal at x, which tree selection weighs lights by (zero: unknown).
   std::optional<LightSample> sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
-                                    LightSelection selection = LightSelection::Power, const vec3& n = vec3(0.0f)) const;
+                                    LightSampling how = {}, const vec3& n = vec3(0.0f)) const;
 
   // pdf (solid angle at x, selection included) that light sampling from x
   // produces the point y on emissive triangle `tri` with unit geometric normal ny.
   float pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny,
-                    LightSelection selection = LightSelection::Power, const vec3& n = vec3(0.0f)) const;
+                    LightSampling how = {}, const vec3& n = vec3(0.0f)) const;
   // pdf (solid angle, selection included) that light sampling picks a direction
-  // whose pdf within the environment's own sampling is environmentPdf (the
+  // whose pdf within the environment's `how.table` is environmentPdf (the
   // environment's selection probability is the same from every point).
-  float pdfEnvironment(const Scene& scene, float environmentPdf, LightSelection selection = LightSelection::Power) const;
+  float pdfEnvironment(const Scene& scene, float environmentPdf, LightSampling how = {}) const;
 
   // The selection probability of each light kind, for tests (power selection,
   // or tree selection seen from x).
-  float selectionProbabilityOfTriangle(uint32_t tri) const;
-  float selectionProbabilityOfEnvironment() const;
-  float selectionProbabilityOfPunctual(size_t index) const;
+  float selectionProbabilityOfTriangle(uint32_t tri, EnvironmentTable table = EnvironmentTable::Full) const;
+  float selectionProbabilityOfEnvironment(EnvironmentTable table = EnvironmentTable::Full) const;
+  float selectionProbabilityOfPunctual(size_t index, EnvironmentTable table = EnvironmentTable::Full) const;
   float treeSelectionProbabilityOfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& n) const;
   float treeSelectionProbabilityOfPunctual(const Scene& scene, size_t index, const vec3& x, const vec3& n) const;
 
@@ -68,20 +86,27 @@ class LightSet {
     uint32_t index;
   };
   std::vector<Entry> entries_;
-  std::vector<double> power_;  // per entry
+  const Distribution1D& selection(EnvironmentTable table) const {
+    return table == EnvironmentTable::Compensated && !compensatedSelection_.empty() ? compensatedSelection_ : selection_;
+  }
+
+  std::vector<double> power_, compensatedPower_;  // per entry (compensatedPower_ empty without the compensated table)
   Distribution1D selection_;
+  Distribution1D compensatedSelection_;  // empty unless the environment has a compensated table
   // Tree selection, built on first use: a scene rendered with power selection pays nothing for it.
   struct TreeSelection {
     LightTree tree;                         // over the finite entries
     std::vector<uint32_t> finiteEntries;    // tree leaf -> entry
     std::vector<int32_t> leafOfEntry;       // entry -> tree leaf, -1 for infinite ones
-    Distribution1D infinite;                // over the infinite entries, by power
     std::vector<uint32_t> infiniteEntries;
     std::vector<int32_t> infiniteOfEntry;   // entry -> index in `infinite`, -1 for finite ones
-    float pInfinite = 0.0f;                 // the infinite group's share of the power
+    // Per environment table (Full, Compensated): the infinite entries by
+    // power, and the infinite group's share of all the power.
+    Distribution1D infinite[2];
+    float pInfinite[2] = {0.0f, 0.0f};
   };
   const TreeSelection& treeSelection(const Scene& scene) const;
-  float selectionProbability(const Scene& scene, size_t entry, const vec3& x, const vec3& n, LightSelection selection) const;
+  float selectionProbability(const Scene& scene, size_t entry, const vec3& x, const vec3& n, LightSampling how) const;
   mutable std::once_flag treeOnce_;
   mutable std::unique_ptr<TreeSelection> tree_;
   std::vector<int32_t> triangleEntry_;  // triangle -> entry, -1 if it does not emit
