@@ -25,6 +25,7 @@ add_library(tessera_render STATIC
   render/scene.cpp
   render/scene_builder.cpp
   render/lights.cpp
+  render/spherical_triangle.cpp
   render/camera.cpp
   render/gltf_loader.cpp
   render/gltf_accessor.cpp
