@@ -58,6 +58,7 @@ struct StrategyCase {
   Strategy strategy;
   MisHeuristic heuristic;
   std::string name;
+  TriangleSampling triangles = TriangleSampling::Area;
 };
 void PrintTo(const StrategyCase& c, std::ostream* os) { *os << c.name; }
 
@@ -65,7 +66,10 @@ std::vector<StrategyCase> strategies() {
   return {{Strategy::Bsdf, MisHeuristic::Balance, "bsdf"},
           {Strategy::Light, MisHeuristic::Balance, "light"},
           {Strategy::Mis, MisHeuristic::Balance, "mis_balance"},
-          {Strategy::Mis, MisHeuristic::Power, "mis_power"}};
+          {Strategy::Mis, MisHeuristic::Power, "mis_power"},
+          // Emissive triangles sampled by solid angle: another light technique, the same answers.
+          {Strategy::Light, MisHeuristic::Balance, "light_solid_angle", TriangleSampling::SolidAngle},
+          {Strategy::Mis, MisHeuristic::Balance, "mis_balance_solid_angle", TriangleSampling::SolidAngle}};
 }
 
 // The project's look-at camera with +Y up.
@@ -169,6 +173,7 @@ RenderSettings directSettings(const StrategyCase& c, uint32_t spp, uint64_t seed
   s.sampler = SamplerKind::Independent;
   s.integrator.strategy = c.strategy;
   s.integrator.heuristic = c.heuristic;
+  s.integrator.triangleSampling = c.triangles;
   s.integrator.maxDepth = 1;  // direct light only
   return s;
 }

@@ -50,6 +50,7 @@ struct FurnaceCase {
   MisHeuristic heuristic;
   int rrStartDepth;
   std::string name;
+  TriangleSampling triangles = TriangleSampling::Area;
 };
 
 std::vector<FurnaceCase> allStrategies() {
@@ -126,6 +127,7 @@ RenderSettings furnaceSettings(const FurnaceCase& c, int size, uint32_t spp, uin
   s.integrator.strategy = c.strategy;
   s.integrator.heuristic = c.heuristic;
   s.integrator.rrStartDepth = c.rrStartDepth;
+  s.integrator.triangleSampling = c.triangles;
   return s;
 }
 
@@ -274,7 +276,16 @@ TEST_P(InsideEmittingSphere, RendersLeOverOneMinusAlbedo) {
   for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(r.mean[k] - 1.0), 0.025) << describe(r, k, 1.0, 1.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Strategies, InsideEmittingSphere, ::testing::ValuesIn(allStrategies()),
+// The sphere's own triangles as lights, sampled by solid angle too: each
+// shading point sees its neighbours nearly edge-on and the far side whole.
+std::vector<FurnaceCase> emitterStrategies() {
+  std::vector<FurnaceCase> cases = allStrategies();
+  cases.push_back({Strategy::Light, MisHeuristic::Balance, 3, "light_solid_angle", TriangleSampling::SolidAngle});
+  cases.push_back({Strategy::Mis, MisHeuristic::Balance, 3, "mis_balance_solid_angle", TriangleSampling::SolidAngle});
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Strategies, InsideEmittingSphere, ::testing::ValuesIn(emitterStrategies()),
                          [](const auto& info) { return info.param.name; });
 
 // ---------------------------------------------------------------------------

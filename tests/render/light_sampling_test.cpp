@@ -1,8 +1,10 @@
 // Light selection and area-light sampling (seed DIGEST items 2, 5, 6): from a
 // shading point x, LightSet::sample picks a light with probability
-// proportional to its power and a uniform point on it, and reports the pdf
-// in solid angle (selection included) that LightSet::pdfTriangle gives for
-// the same point. Chi-square tests with 1e6 samples each.
+// proportional to its power and a point on it (uniform by area, or uniform
+// in the solid angle it subtends at x: each emitter test runs with both),
+// and reports the pdf in solid angle (selection included) that
+// LightSet::pdfTriangle gives for the same point. Chi-square tests with 1e6
+// samples each.
 #include "render/lights.h"
 
 #include <gtest/gtest.h>
@@ -15,6 +17,7 @@
 
 #include "render/scene.h"
 #include "render/scene_builder.h"
+#include "render/spherical_triangle.h"
 #include "stats/statistics.h"
 
 namespace tessera {
@@ -22,8 +25,9 @@ namespace {
 
 constexpr int kSamples = 1000000;
 // Chi-square runs in this file: facing quad, tilted triangle, two lights,
-// two-sided light from behind, sphere histogram of the facing quad.
-constexpr int kChi2Runs = 5;
+// two-sided light from behind, sphere histogram of the facing quad; each by
+// area and by solid angle.
+constexpr int kChi2Runs = 10;
 const double kAlpha = stats::sidakAlpha(0.01, kChi2Runs);
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
@@ -58,11 +62,11 @@ std::unique_ptr<Scene> buildScene(const std::vector<Patch>& patches, const std::
 
 // The pdf (solid angle at x, selection included) of direction w as the light
 // set reports it: the emitter the ray x + t w meets first, pdfTriangle there.
-double lightPdf(const Scene& scene, const vec3& x, const vec3& w) {
+double lightPdf(const Scene& scene, const vec3& x, const vec3& w, TriangleSampling mode) {
   RayCounters c;
   SurfacePoint hit;
   if (!scene.intersect(x, w, kInf, hit, c)) return 0.0;
-  return scene.lights().pdfTriangle(scene, hit.triangle, x, hit.p, hit.ng);
+  return scene.lights().pdfTriangle(scene, hit.triangle, x, hit.p, hit.ng, mode);
 }
 
 // A histogram over the sphere whose cells are the cones from x through an
@@ -149,11 +153,11 @@ class PatchHistogram {
 
 // Draws n light samples from x into the histogram; checks each sample's
 // fields against the scene on the way.
-void drawSamples(const Scene& scene, const vec3& x, PatchHistogram& h, uint64_t seed) {
+void drawSamples(const Scene& scene, const vec3& x, PatchHistogram& h, uint64_t seed, TriangleSampling mode) {
   stats::Rng rng(seed);
   for (int i = 0; i < kSamples; ++i) {
     const float uSelect = rng.uniform();
-    const std::optional<LightSample> s = scene.lights().sample(scene, x, uSelect, rng.uniform2());
+    const std::optional<LightSample> s = scene.lights().sample(scene, x, uSelect, rng.uniform2(), mode);
     if (!s) {
       h.addFailure();
       continue;
@@ -166,19 +170,21 @@ void drawSamples(const Scene& scene, const vec3& x, PatchHistogram& h, uint64_t 
   }
 }
 
-TEST(AreaLightSampling, FacingQuadSamplesFollowPdfTriangleInSolidAngle) {
+class TriangleLightSampling : public ::testing::TestWithParam<TriangleSampling> {};
+
+TEST_P(TriangleLightSampling, FacingQuadSamplesFollowPdfTriangleInSolidAngle) {
   const Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(2.0f, 3.0f, 1.0f)};
   // cross(U, V) = -Y: the quad shines down onto x.
   const auto scene = buildScene({quad});
   const vec3 x(0.3f, 0.0f, -0.2f);
   PatchHistogram h({quad}, x, 20);
-  drawSamples(*scene, x, h, 0x11);
-  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w); }, kSamples),
+  drawSamples(*scene, x, h, 0x11, GetParam());
+  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w, GetParam()); }, kSamples),
                                  kAlpha);
   EXPECT_TRUE(r.passed) << r.report;
 }
 
-TEST(AreaLightSampling, CloseTiltedTriangleSamplesFollowPdfTriangleInSolidAngle) {
+TEST_P(TriangleLightSampling, CloseTiltedTriangleSamplesFollowPdfTriangleInSolidAngle) {
   // Seen at a grazing angle and from close by: |x - y|^2 / cos_y varies by
   // two orders of magnitude over the triangle.
   const Patch tri{vec3(0.2f, 0.05f, -1.0f), vec3(1.5f, 0.1f, 0.0f), vec3(0.0f, 1.2f, 0.3f), true, Color(1.0f, 0.5f, 4.0f)};
@@ -186,8 +192,8 @@ TEST(AreaLightSampling, CloseTiltedTriangleSamplesFollowPdfTriangleInSolidAngle)
   const vec3 x(0.0f, 0.0f, 0.0f);
   ASSERT_GT(glm::dot(glm::cross(tri.u, tri.v), x - tri.corner), 0.0f) << "x must be on the emitting side";
   PatchHistogram h({tri}, x, 24);
-  drawSamples(*scene, x, h, 0x12);
-  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w); }, kSamples),
+  drawSamples(*scene, x, h, 0x12, GetParam());
+  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w, GetParam()); }, kSamples),
                                  kAlpha);
   EXPECT_TRUE(r.passed) << r.report;
 }
@@ -198,13 +204,13 @@ const Patch kLargeDim{vec3(0.8f, 0.5f, -1.0f), vec3(0.0f, 0.0f, 2.0f), vec3(-0.3
 
 bool faces(const Patch& p, const vec3& x) { return glm::dot(glm::cross(p.u, p.v), x - p.corner) > 0.0f; }
 
-TEST(AreaLightSampling, TwoLightsSamplesFollowPdfTriangleInSolidAngle) {
+TEST_P(TriangleLightSampling, TwoLightsSamplesFollowPdfTriangleInSolidAngle) {
   const auto scene = buildScene({kSmallBright, kLargeDim});
   const vec3 x(0.0f, 0.0f, 0.0f);
   ASSERT_TRUE(faces(kSmallBright, x) && faces(kLargeDim, x));
   PatchHistogram h({kSmallBright, kLargeDim}, x, 16);
-  drawSamples(*scene, x, h, 0x13);
-  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w); }, kSamples),
+  drawSamples(*scene, x, h, 0x13, GetParam());
+  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w, GetParam()); }, kSamples),
                                  kAlpha);
   EXPECT_TRUE(r.passed) << r.report;
 }
@@ -226,7 +232,7 @@ TEST(LightSelection, ProbabilityIsProportionalToPiTimesAreaTimesLuminance) {
   int small = 0;
   for (int i = 0; i < n; ++i) {
     const float uSelect = rng.uniform();
-    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2());
+    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2(), TriangleSampling::Area);
     ASSERT_TRUE(s.has_value());
     if (s->point.y > 1.9f) ++small;
   }
@@ -243,55 +249,82 @@ TEST(LightSelection, TwoSidedEmitterHasTwiceThePower) {
   EXPECT_NEAR(scene->lights().selectionProbabilityOfTriangle(2), 2.0 / 6.0, 1e-6);
 }
 
-TEST(AreaLightSampling, SamplePdfIsPdfTriangleAtTheSampledPoint) {
+TEST_P(TriangleLightSampling, SamplePdfIsPdfTriangleAtTheSampledPoint) {
   const auto scene = buildScene({kSmallBright, kLargeDim});
   stats::Rng rng(0x5e2);
-  const vec3 x(0.1f, -0.2f, 0.05f);
-  for (int i = 0; i < 20000; ++i) {
+  // One shading point, then random ones around and between the lights: up
+  // close, far off, nearly in their planes, behind them (no sample there).
+  int checked = 0;
+  for (int i = 0; i < 40000; ++i) {
+    const vec3 x = i < 20000 ? vec3(0.1f, -0.2f, 0.05f)
+                             : vec3(-2.0f + 4.0f * rng.uniform(), -1.0f + 4.0f * rng.uniform(), -2.0f + 4.0f * rng.uniform());
     const float uSelect = rng.uniform();
-    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2());
-    ASSERT_TRUE(s.has_value());
+    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2(), GetParam());
+    if (i < 20000) {
+      ASSERT_TRUE(s.has_value());
+    }
+    if (!s) continue;
+    ASSERT_TRUE(std::isfinite(s->pdf) && s->pdf > 0.0f);
     RayCounters c;
     SurfacePoint hit;
     ASSERT_TRUE(scene->intersect(x, s->wi, kInf, hit, c));
-    ASSERT_LT(glm::length(hit.p - s->point), 1e-4f);
-    ASSERT_NEAR(s->pdf, scene->lights().pdfTriangle(*scene, hit.triangle, x, s->point, s->normal), 1e-5f * s->pdf);
-    ASSERT_NEAR(s->pdf, scene->lights().pdfTriangle(*scene, hit.triangle, x, hit.p, hit.ng), 1e-3f * s->pdf);
+    if (glm::length(hit.p - s->point) > 1e-4f) {
+      ASSERT_GE(i, 20000);  // from a random point, the other light may stand in front
+      continue;
+    }
+    // Area sampling's cos_y is rounded once through the unit direction, once
+    // through the distance: at grazing angles (random points) they differ in
+    // the last bits, amplified by 1 / cos_y. The solid angle is one function
+    // of (x, triangle) in both: the same bits.
+    const float pdf = scene->lights().pdfTriangle(*scene, hit.triangle, x, s->point, s->normal, GetParam());
+    const Triangle& t = scene->triangles[hit.triangle];
+    const SphericalTriangle seen =
+        sphericalTriangle(x, scene->positions[t.v[0]], scene->positions[t.v[1]], scene->positions[t.v[2]]);
+    if (GetParam() == TriangleSampling::SolidAngle && LightSet::samplesBySolidAngle(seen)) {
+      ASSERT_EQ(s->pdf, pdf);
+      ASSERT_EQ(pdf, scene->lights().selectionProbabilityOfTriangle(hit.triangle) * float(1.0 / seen.solidAngle));
+    } else {
+      ASSERT_NEAR(s->pdf, pdf, (i < 20000 ? 1e-5f : 1e-3f) * s->pdf);
+    }
+    ASSERT_NEAR(s->pdf, scene->lights().pdfTriangle(*scene, hit.triangle, x, hit.p, hit.ng, GetParam()),
+                1e-3f * s->pdf);
     ASSERT_EQ(s->Li, scene->materials[scene->triangles[hit.triangle].material].emission);
     ASSERT_LT(glm::length(s->normal - hit.ng), 1e-5f);
+    ++checked;
   }
+  EXPECT_GT(checked, 30000);
 }
 
-TEST(AreaLightSampling, OneSidedEmitterGivesNoSampleFromBehind) {
+TEST_P(TriangleLightSampling, OneSidedEmitterGivesNoSampleFromBehind) {
   const Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(2.0f)};
   const auto scene = buildScene({quad});
   const vec3 behind(0.1f, 3.0f, 0.2f);
   stats::Rng rng(0x5e3);
   for (int i = 0; i < 10000; ++i) {
     const float uSelect = rng.uniform();
-    EXPECT_FALSE(scene->lights().sample(*scene, behind, uSelect, rng.uniform2()).has_value());
+    EXPECT_FALSE(scene->lights().sample(*scene, behind, uSelect, rng.uniform2(), GetParam()).has_value());
   }
   // From the front every sample exists.
   const vec3 front(0.1f, 0.0f, 0.2f);
   for (int i = 0; i < 1000; ++i) {
     const float uSelect = rng.uniform();
-    EXPECT_TRUE(scene->lights().sample(*scene, front, uSelect, rng.uniform2()).has_value());
+    EXPECT_TRUE(scene->lights().sample(*scene, front, uSelect, rng.uniform2(), GetParam()).has_value());
   }
 }
 
-TEST(AreaLightSampling, TwoSidedEmitterSeenFromBehindSamplesFollowPdfTriangle) {
+TEST_P(TriangleLightSampling, TwoSidedEmitterSeenFromBehindSamplesFollowPdfTriangle) {
   Patch quad{vec3(-0.5f, 1.5f, -0.5f), vec3(1, 0, 0), vec3(0, 0, 1), false, Color(2.0f, 1.0f, 0.5f)};
   quad.doubleSided = true;
   const auto scene = buildScene({quad});
   const vec3 behind(0.2f, 2.5f, 0.3f);
   PatchHistogram h({quad}, behind, 20);
-  drawSamples(*scene, behind, h, 0x14);
+  drawSamples(*scene, behind, h, 0x14, GetParam());
   const auto r = stats::chi2Test(h.observed(),
-                                 h.expected([&](const vec3& w) { return lightPdf(*scene, behind, w); }, kSamples), kAlpha);
+                                 h.expected([&](const vec3& w) { return lightPdf(*scene, behind, w, GetParam()); }, kSamples), kAlpha);
   EXPECT_TRUE(r.passed) << r.report;
 }
 
-TEST(AreaLightSampling, FacingQuadSamplesFollowPdfTriangleOnASphereHistogram) {
+TEST_P(TriangleLightSampling, FacingQuadSamplesFollowPdfTriangleOnASphereHistogram) {
   // The same as the first test on a histogram that knows nothing of the
   // emitter's shape: cones about the direction to its centre, expected
   // counts by adaptive quadrature of pdfTriangle (through Embree) across
@@ -311,14 +344,14 @@ TEST(AreaLightSampling, FacingQuadSamplesFollowPdfTriangleOnASphereHistogram) {
   stats::Rng rng(0x15);
   for (int i = 0; i < kSamples; ++i) {
     const float uSelect = rng.uniform();
-    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2());
+    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2(), GetParam());
     if (s)
       h.add(s->wi);
     else
       h.addFailure();
   }
   std::vector<double> observed = h.observed(),
-                      expected = h.expectedAdaptive([&](const vec3& w) { return lightPdf(*scene, x, w); }, kSamples, 0.1, 150);
+                      expected = h.expectedAdaptive([&](const vec3& w) { return lightPdf(*scene, x, w, GetParam()); }, kSamples, 0.1, 150);
   stats::appendFailureCell(observed, expected, h.failures(), kSamples, 0.0);
   const auto r = stats::chi2Test(observed, expected, kAlpha);
   EXPECT_TRUE(r.passed) << r.report;
@@ -341,7 +374,7 @@ TEST(PointLight, IsADeltaLightWhosePdfIsItsSelectionProbability) {
   int delta = 0;
   for (int i = 0; i < n; ++i) {
     const float uSelect = rng.uniform();
-    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2());
+    const auto s = scene->lights().sample(*scene, x, uSelect, rng.uniform2(), TriangleSampling::Area);
     ASSERT_TRUE(s.has_value());
     if (!s->isDelta) continue;
     ++delta;
@@ -384,6 +417,10 @@ TEST(LightSelection, PowersThatOverflowAFloatStayFinite) {
   EXPECT_TRUE(std::isfinite(pSun));
   EXPECT_FLOAT_EQ(pSun, 1.0f);
 }
+
+INSTANTIATE_TEST_SUITE_P(Modes, TriangleLightSampling,
+                         ::testing::Values(TriangleSampling::Area, TriangleSampling::SolidAngle),
+                         [](const auto& info) { return std::string(triangleSamplingName(info.param)); });
 
 }  // namespace
 }  // namespace tessera

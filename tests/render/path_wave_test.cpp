@@ -139,8 +139,17 @@ void expectWaveEqualsOnePathAtATime(const Scene& scene) {
       // Paths cut by the depth limit.
       {"inner tile, max depth 2", TileRect{11, 7, 20, 23}, SampleRange{1, 5}, 2},
   };
+  struct Technique {
+    Strategy strategy;
+    TriangleSampling triangles;
+  };
+  const Technique techniques[] = {{Strategy::Mis, TriangleSampling::Area},
+                                  {Strategy::Bsdf, TriangleSampling::Area},
+                                  {Strategy::Light, TriangleSampling::Area},
+                                  {Strategy::Mis, TriangleSampling::SolidAngle},
+                                  {Strategy::Light, TriangleSampling::SolidAngle}};
   for (const TileCase& c : cases)
-    for (Strategy strategy : {Strategy::Mis, Strategy::Bsdf, Strategy::Light})
+    for (const auto [strategy, triangles] : techniques)
       for (SamplerKind sampler : {SamplerKind::Sobol, SamplerKind::Independent}) {
         RenderSettings s;
         s.width = 37;
@@ -148,12 +157,14 @@ void expectWaveEqualsOnePathAtATime(const Scene& scene) {
         s.seed = 7;
         s.sampler = sampler;
         s.integrator.strategy = strategy;
+        s.integrator.triangleSampling = triangles;
         s.integrator.rrStartDepth = 1;  // paths of very different lengths: waves thin out unevenly
         s.integrator.maxDepth = c.maxDepth;
         const Camera camera = cameraFor(scene, s);
         const TileResult wave = renderTile(scene, camera, s, c.rect, c.samples);
         const TileResult alone = onePathAtATime(scene, camera, s, c.rect, c.samples);
-        const std::string what = std::string(c.what) + ", " + strategyName(strategy) +
+        const std::string what = std::string(c.what) + ", " + strategyName(strategy) + ", " +
+                                 triangleSamplingName(triangles) +
                                  (sampler == SamplerKind::Sobol ? ", sobol" : ", independent");
         EXPECT_TRUE(sameBits(wave.sum, alone.sum)) << what;
         EXPECT_TRUE(sameBits(wave.sumSquares, alone.sumSquares)) << what;

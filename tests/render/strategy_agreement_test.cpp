@@ -93,13 +93,14 @@ std::unique_ptr<Scene> glossyPlateScene() {
   return b.build();
 }
 
-RenderSettings settingsFor(Strategy s, uint32_t spp, uint64_t seed) {
+RenderSettings settingsFor(Strategy s, uint32_t spp, uint64_t seed, TriangleSampling t) {
   RenderSettings r;
   r.width = r.height = kSize;
   r.spp = spp;
   r.seed = seed;
   r.sampler = SamplerKind::Independent;
   r.integrator.strategy = s;
+  r.integrator.triangleSampling = t;
   return r;
 }
 
@@ -108,11 +109,12 @@ struct Rendered {
   std::vector<double> mean, var;  // 3 per pixel
 };
 
-Rendered renderWith(const Scene& scene, Strategy s, uint32_t spp, uint64_t seed) {
-  const Film film = renderImage(scene, settingsFor(s, spp, seed), 16, 0);
+Rendered renderWith(const Scene& scene, Strategy s, uint32_t spp, uint64_t seed,
+                    TriangleSampling t = TriangleSampling::Area) {
+  const Film film = renderImage(scene, settingsFor(s, spp, seed, t), 16, 0);
   EXPECT_EQ(film.nonFinite(), 0u) << strategyName(s);
   Rendered r;
-  r.name = strategyName(s);
+  r.name = std::string(strategyName(s)) + (t == TriangleSampling::Area ? "" : " (solid angle)");
   const size_t n = film.sums().size();
   r.mean.resize(n);
   r.var.resize(n);
@@ -206,6 +208,23 @@ TEST(StrategyAgreement, GlossyPlateUnderLargeLightAllStrategiesAgreeInTheMean) {
   const auto scene = glossyPlateScene();
   expectAgreement({renderWith(*scene, Strategy::Bsdf, 64, 4), renderWith(*scene, Strategy::Light, 256, 5),
                    renderWith(*scene, Strategy::Mis, 64, 6)});
+}
+
+// Sampling triangles by solid angle changes the light technique's pdf and so
+// both MIS weights: the means must stay those of BRDF sampling, which knows
+// nothing of it.
+TEST(StrategyAgreement, SmallBrightLightSolidAngleSamplingAgreesWithBsdfSampling) {
+  const auto scene = smallLightScene();
+  expectAgreement({renderWith(*scene, Strategy::Bsdf, 256, 1),
+                   renderWith(*scene, Strategy::Light, 64, 12, TriangleSampling::SolidAngle),
+                   renderWith(*scene, Strategy::Mis, 64, 13, TriangleSampling::SolidAngle)});
+}
+
+TEST(StrategyAgreement, GlossyPlateUnderLargeLightSolidAngleSamplingAgreesWithBsdfSampling) {
+  const auto scene = glossyPlateScene();
+  expectAgreement({renderWith(*scene, Strategy::Bsdf, 64, 4),
+                   renderWith(*scene, Strategy::Light, 256, 15, TriangleSampling::SolidAngle),
+                   renderWith(*scene, Strategy::Mis, 64, 16, TriangleSampling::SolidAngle)});
 }
 
 TEST(StrategyEfficiency, SmallBrightLightMisIsAsGoodAsLightSampling) {

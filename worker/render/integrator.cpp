@@ -75,10 +75,10 @@ void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, Pa
   const Color le = scene.emittedTowards(hit, -path.ray.direction);
   if (!isBlack(le)) {
     const float w = emissionWeight(settings, path,
-                                   path.fromCameraOrDelta ? 0.0f
-                                                          : scene.lights().pdfTriangle(scene, hit.triangle,
-                                                                                       path.previousPoint, hit.p,
-                                                                                       hit.ng));
+                                   path.fromCameraOrDelta
+                                       ? 0.0f
+                                       : scene.lights().pdfTriangle(scene, hit.triangle, path.previousPoint, hit.p,
+                                                                    hit.ng, settings.triangleSampling));
     path.radiance += path.throughput * le * w;
   }
 }
@@ -175,7 +175,8 @@ bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, P
   // through glass arrives by BSDF sampling, with caustics, or not at all).
   bool hasShadow = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty() && (w < 1.0f || !smooth)) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit.p, uChoice.x, uLightPoint);
+    const std::optional<LightSample> ls =
+        lights.sample(scene, hit.p, uChoice.x, uLightPoint, settings.triangleSampling);
     if (ls) {
       const MixtureEval e = evalGlass(g, fr, wo, ls->wi);
       if (!isBlack(e.f)) {
@@ -293,7 +294,8 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   // Sample a light: one shadow ray (seed items 2, 4, 5).
   bool hasShadow = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty()) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uChoice.x, uLightPoint);
+    const std::optional<LightSample> ls =
+        lights.sample(scene, hit->p, uChoice.x, uLightPoint, settings.triangleSampling);
     if (ls && glm::dot(ng, ls->wi) > 0.0f) {
       const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
       if (!isBlack(fr.f)) {

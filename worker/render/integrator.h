@@ -34,6 +34,9 @@ struct IntegratorSettings {
   // Vertices before this depth survive with probability 1; from it on, with
   // the reflectance (seed item 1). 0 gives the seed's loop exactly.
   int rrStartDepth = 3;
+  // How light sampling picks a point on an emissive triangle (lights.h);
+  // both MIS weights ask pdfTriangle with the same choice.
+  TriangleSampling triangleSampling = TriangleSampling::Area;
 };
 
 // What a path carries from one ray to the next: the loop variables of the

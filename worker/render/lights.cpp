@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "scene.h"
+#include "spherical_triangle.h"
 #include "warp.h"
 
 namespace tessera {
@@ -52,7 +53,25 @@ float spotAttenuation(const PunctualLight& l, const vec3& towardsPoint) {
   return t * t;
 }
 
+// Emissive triangle `tri` as seen from x.
+SphericalTriangle seenFrom(const Scene& scene, uint32_t tri, const vec3& x) {
+  const Triangle& t = scene.triangles[tri];
+  return sphericalTriangle(x, scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]);
+}
+
 }  // namespace
+
+std::optional<TriangleSampling> parseTriangleSampling(const std::string& name) {
+  if (name == "area") return TriangleSampling::Area;
+  if (name == "solid_angle") return TriangleSampling::SolidAngle;
+  return std::nullopt;
+}
+
+const char* triangleSamplingName(TriangleSampling t) { return t == TriangleSampling::Area ? "area" : "solid_angle"; }
+
+bool LightSet::samplesBySolidAngle(const SphericalTriangle& seen) {
+  return seen.solidAngle >= kMinSolidAngle && seen.solidAngle <= kMaxSolidAngle;
+}
 
 void LightSet::build(const Scene& scene) {
   std::vector<double> power;
@@ -87,7 +106,8 @@ void LightSet::build(const Scene& scene) {
   selection_ = Distribution1D(std::move(power));
 }
 
-std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u) const {
+std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
+                                            TriangleSampling triangles) const {
   if (entries_.empty()) return std::nullopt;
   const size_t k = entries_.size() == 1 ? 0 : selection_.sample(uSelect);
   const float pSelect = selection_.pmf(k);
@@ -97,6 +117,34 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
   s.normal = vec3(0.0f);
   switch (e.kind) {
     case Kind::Triangle: {
+      if (triangles == TriangleSampling::SolidAngle) {
+        const SphericalTriangle seen = seenFrom(scene, e.index, x);
+        if (samplesBySolidAngle(seen)) {
+          // A direction uniform in the triangle's solid angle, p(wi) = 1 / Omega,
+          // and the point of the triangle it sees (kept off the edges, as below).
+          const std::optional<glm::dvec3> w = sampleSphericalTriangle(seen, u);
+          if (!w) return std::nullopt;
+          const Triangle& t = scene.triangles[e.index];
+          const std::optional<glm::dvec2> bw =
+              barycentricsAlong(x, *w, scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]);
+          if (!bw) return std::nullopt;
+          const vec2 b = Scene::insideTriangle(float(bw->x), float(bw->y));
+          const SurfacePoint y = scene.emitterPoint(e.index, b.x, b.y);
+          // The direction the shadow ray takes is the one to the point found.
+          const vec3 d = y.p - x;
+          const float dist2 = glm::dot(d, d);
+          if (!(dist2 > 0.0f)) return std::nullopt;
+          s.distance = std::sqrt(dist2);
+          s.wi = d / s.distance;
+          if (!(std::abs(glm::dot(y.ng, s.wi)) > 0.0f)) return std::nullopt;
+          s.Li = scene.emittedTowards(y, -s.wi);
+          if (isBlack(s.Li)) return std::nullopt;
+          s.pdf = pSelect * float(1.0 / seen.solidAngle);
+          s.point = y.p;
+          s.normal = y.ng;
+          break;
+        }
+      }
       // Area sampling, converted to solid angle: p(wi) = (1/A) |x-y|^2 / cos_y.
       // (Kept off the edges: a light touching a wall must not aim shadow rays at the wall's plane.)
       const vec2 uniform = squareToUniformTriangle(u);
@@ -154,9 +202,15 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
   return s;
 }
 
-float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny) const {
+float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny,
+                            TriangleSampling triangles) const {
   const int32_t k = triangleEntry_[tri];
   if (k < 0) return 0.0f;
+  if (triangles == TriangleSampling::SolidAngle) {
+    // The same test on the same (x, triangle) as sample() made.
+    const SphericalTriangle seen = seenFrom(scene, tri, x);
+    if (samplesBySolidAngle(seen)) return selection_.pmf(size_t(k)) * float(1.0 / seen.solidAngle);
+  }
   const vec3 d = y - x;
   const float dist2 = glm::dot(d, d);
   const float cosY = std::abs(glm::dot(ny, d)) / std::sqrt(dist2);
