@@ -139,7 +139,8 @@ void checkProbeIntensity(const JobSpec& s, const ProbeInfo& probe) {
 json JobSpec::toJson() const {
   json j = {{"scene", scene}, {"width", width}, {"height", height}, {"spp", spp}, {"strategy", strategy},
             {"mis_heuristic", misHeuristic}, {"sampler", sampler}, {"seed", seed}, {"tile", tile},
-            {"priority", priority}, {"max_depth", maxDepth}, {"rr_depth", rrDepth}, {"light_units", lightUnits}};
+            {"priority", priority}, {"max_depth", maxDepth}, {"rr_depth", rrDepth}, {"light_units", lightUnits},
+            {"triangle_sampling", triangleSampling}};
   if (camera)
     j["camera"] = {{"position", camera->position}, {"look_at", camera->lookAt}, {"up", camera->up}, {"yfov_deg", camera->yfovDeg}};
   if (!probe.empty()) {
@@ -156,7 +157,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   static const std::set<std::string> known = {"scene", "probe", "width", "height", "spp", "strategy", "mis_heuristic",
                                               "sampler", "seed", "tile", "camera", "probe_mapping",
                                               "probe_rotation_deg", "probe_intensity", "priority", "max_depth", "rr_depth",
-                                              "light_units"};
+                                              "light_units", "triangle_sampling"};
   for (auto it = body.begin(); it != body.end(); ++it)
     if (!known.count(it.key())) throw unprocessable("unknown field '" + it.key() + "'");
 
@@ -179,6 +180,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.maxDepth = int(integer(body, "max_depth", 256, 0, 100000));
   s.rrDepth = int(integer(body, "rr_depth", 3, 0, 100000));
   s.lightUnits = oneOf(text(body, "light_units", "photometric"), "light_units", {"photometric", "watts"});
+  s.triangleSampling = oneOf(text(body, "triangle_sampling", "area"), "triangle_sampling", {"area", "solid_angle"});
   const std::string mapping = text(body, "probe_mapping", "");
   if (!mapping.empty()) {
     s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});

@@ -37,6 +37,7 @@ struct JobSpec {
   int maxDepth = 256, rrDepth = 3;
   std::optional<JobCamera> camera;  // none: the scene's camera
   std::string lightUnits = "photometric";  // or "watts": how the scene's punctual lights are read
+  std::string triangleSampling = "area";   // or "solid_angle": how light sampling picks points on emissive triangles
 
   nlohmann::json toJson() const;
   // Throws ServiceError: 400 for malformed JSON or wrong types, 404 for unknown

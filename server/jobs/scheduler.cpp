@@ -211,6 +211,7 @@ proto::RenderTask Scheduler::taskFor(const Job& job, TaskKey key) const {
   t.set_max_depth(s.maxDepth);
   t.set_rr_depth(s.rrDepth);
   t.set_light_units(s.lightUnits);
+  t.set_triangle_sampling(s.triangleSampling);
   const TileRect& r = job.tiles[key.second];
   t.set_x0(uint32_t(r.x0));
   t.set_y0(uint32_t(r.y0));

@@ -606,6 +606,13 @@ TEST(RenderCli, UnknownStrategy) {
   expectBadInput(args, "command line", {"--strategy", "photon"});
 }
 
+TEST(RenderCli, UnknownTriangleSampling) {
+  const fs::path dir = scratch();
+  std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
+  args.insert(args.end(), {"--triangle-sampling", "solid-angle"});
+  expectBadInput(args, "command line", {"--triangle-sampling", "solid-angle", "area or solid_angle"});
+}
+
 TEST(RenderCli, NegativeSpp) {
   const fs::path dir = scratch();
   expectBadInput({"render", scene("cornell.glb"), "--spp", "-1", "-o", (dir / "out.exr").string()}, "command line",

@@ -89,6 +89,7 @@ CASES = [
     ("width_1e9", job({"width": 1e9}), 422, "width"),
     ("spp_minus_one", job({"spp": -1}), 422, "spp"),
     ("unknown_strategy", job({"strategy": "path-guiding"}), 422, "path-guiding"),
+    ("unknown_triangle_sampling", job({"triangle_sampling": "solid-angle"}), 422, "triangle_sampling"),
     ("unknown_scene_id", job({"scene": "1" * 64}), 404, "scene"),
     ("unknown_probe_id", job({"probe": "2" * 64}), 404, "probe"),
     ("unknown_job_delete", lambda c, ids: c.delete("/api/v1/jobs/jnotajobnotajob0"), 404),

@@ -35,10 +35,11 @@ def test_job_lifecycle_status_and_list(client):
     for k, v in spec.items():
         assert first[k] == v, (k, first)
     # The documented defaults.
-    assert (first["strategy"], first["seed"], first["sampler"], first["max_depth"], first["rr_depth"]) == (
-        "mis", 0, "sobol", 256, 3), first
+    assert (first["strategy"], first["seed"], first["sampler"], first["max_depth"], first["rr_depth"],
+            first["triangle_sampling"]) == ("mis", 0, "sobol", 256, 3, "area"), first
 
-    second = client.submit(dict(spec, seed=5, strategy="bsdf", priority=-1))
+    # The second job takes the other light technique for triangles all the way to the worker.
+    second = client.submit(dict(spec, seed=5, strategy="bsdf", priority=-1, triangle_sampling="solid_angle"))
     assert second["id"] != first["id"]
 
     done = client.wait_job(first["id"])
@@ -55,6 +56,7 @@ def test_job_lifecycle_status_and_list(client):
     assert [j["id"] for j in jobs] == [first["id"], second["id"]], "GET /jobs lists jobs in submission order"
     assert [j["state"] for j in jobs] == ["done", "done"]
     assert jobs[1]["seed"] == 5 and jobs[1]["strategy"] == "bsdf" and jobs[1]["priority"] == -1
+    assert jobs[1]["triangle_sampling"] == "solid_angle"
     assert client.job(first["id"]) == jobs[0], "a finished job's status no longer changes"
     # A different seed renders different pixels.
     assert not np.array_equal(client.rgb(first["id"]), client.rgb(second["id"]))
@@ -79,6 +81,8 @@ BAD_JOBS = [
     ("too_many_samples", {"width": 8192, "height": 8192, "spp": 65536}, 422),
     ("unknown_strategy", {"strategy": "photon-mapping"}, 422),
     ("unknown_sampler", {"sampler": "halton"}, 422),
+    ("unknown_triangle_sampling", {"triangle_sampling": "sphere"}, 422),
+    ("triangle_sampling_not_a_string", {"triangle_sampling": 1}, 400),
     ("tile_too_small", {"tile": 2}, 422),
     ("unknown_field", {"colour": "red"}, 422),
     ("probe_settings_without_probe", {"probe_intensity": 2.0}, 422),

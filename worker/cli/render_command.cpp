@@ -24,6 +24,7 @@ void printRenderUsage() {
   std::fprintf(stderr,
                "usage: tessera-worker render SCENE.(glb|gltf) [--probe FILE] [--width W] [--height H]\n"
                "         [--spp N] [--strategy mis|bsdf|light] [--mis-heuristic balance|power] [--seed S]\n"
+               "         [--triangle-sampling area|solid_angle]\n"
                "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
                "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
                "         [--tile PX] [--max-depth D] [--rr-depth D] [--light-units photometric|watts]\n"
@@ -104,7 +105,7 @@ int runRenderCommand(int argc, char** argv) {
                        {"--probe", "--width", "--height", "--spp", "--strategy", "--mis-heuristic", "--seed",
                         "--sampler", "--probe-mapping", "--probe-rotation", "--probe-intensity", "--exposure",
                         "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output", "--camera-position",
-                        "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units"},
+                        "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units", "--triangle-sampling"},
                        {"--variance", "--quiet"});
   if (args.positional().size() != 1) throw InputError("command line", "expected exactly one scene file");
   const std::string scenePath = args.positional()[0];
@@ -126,6 +127,11 @@ int runRenderCommand(int argc, char** argv) {
   const std::string heuristic = args.get("--mis-heuristic", "balance");
   if (heuristic == "power") settings.integrator.heuristic = MisHeuristic::Power;
   else if (heuristic != "balance") throw InputError("command line", "unknown --mis-heuristic '" + heuristic + "'");
+  const std::string triangles =
+      args.get("--triangle-sampling", triangleSamplingName(settings.integrator.triangleSampling));
+  const std::optional<TriangleSampling> t = parseTriangleSampling(triangles);
+  if (!t) throw InputError("command line", "unknown --triangle-sampling '" + triangles + "' (area or solid_angle)");
+  settings.integrator.triangleSampling = *t;
   const std::string sampler = args.get("--sampler", "sobol");
   if (sampler == "independent") settings.sampler = SamplerKind::Independent;
   else if (sampler != "sobol") throw InputError("command line", "unknown --sampler '" + sampler + "'");

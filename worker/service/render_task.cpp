@@ -16,6 +16,11 @@ RenderSettings settingsFromTask(const proto::RenderTask& t) {
   if (t.mis_heuristic() == "power") s.integrator.heuristic = MisHeuristic::Power;
   else if (!t.mis_heuristic().empty() && t.mis_heuristic() != "balance")
     throw InputError("task", "unknown MIS heuristic '" + t.mis_heuristic() + "'");
+  if (!t.triangle_sampling().empty()) {
+    const std::optional<TriangleSampling> triangles = parseTriangleSampling(t.triangle_sampling());
+    if (!triangles) throw InputError("task", "unknown triangle sampling '" + t.triangle_sampling() + "'");
+    s.integrator.triangleSampling = *triangles;
+  }
   if (t.sampler() == "independent") s.sampler = SamplerKind::Independent;
   else if (!t.sampler().empty() && t.sampler() != "sobol") throw InputError("task", "unknown sampler '" + t.sampler() + "'");
   if (t.has_camera()) {
