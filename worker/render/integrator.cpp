@@ -74,11 +74,13 @@ void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, Pa
                       const SurfacePoint& hit) {
   const Color le = scene.emittedTowards(hit, -path.ray.direction);
   if (!isBlack(le)) {
+    // Only mis weighs the light technique's pdf (emissionWeight): bsdf and
+    // light do not pay for it (a solid angle per hit, by solid-angle sampling).
+    const bool weighed = !path.fromCameraOrDelta && settings.strategy == Strategy::Mis;
     const float w = emissionWeight(settings, path,
-                                   path.fromCameraOrDelta
-                                       ? 0.0f
-                                       : scene.lights().pdfTriangle(scene, hit.triangle, path.previousPoint, hit.p,
-                                                                    hit.ng, settings.triangleSampling));
+                                   weighed ? scene.lights().pdfTriangle(scene, hit.triangle, path.previousPoint, hit.p,
+                                                                        hit.ng, settings.triangleSampling)
+                                           : 0.0f);
     path.radiance += path.throughput * le * w;
   }
 }
