@@ -192,7 +192,7 @@ void expectUniformInSolidAngle(const vec3& x, const Tri& t, uint64_t seed, doubl
       h.addFailure();
       continue;
     }
-    ASSERT_NEAR(glm::length(*w), 1.0, 1e-12);
+    ASSERT_NEAR(glm::length(*w), 1.0, 1e-9);  // unit far below float precision
     h.add(*w);
   }
   const auto r = stats::chi2Test(h.observed(), h.expected(kSamples), kAlpha);

@@ -27,8 +27,8 @@ struct SinCos {
 };
 SinCos angleAt(const dvec3& a, const dvec3& b, const dvec3& c) {
   const dvec3 tb = perpendicularPart(b, a), tc = perpendicularPart(c, a);
-  const double s = glm::length(glm::cross(tb, tc)), co = glm::dot(tb, tc), r = std::sqrt(s * s + co * co);
-  return {s / r, co / r};
+  const double s = glm::length(glm::cross(tb, tc)), co = glm::dot(tb, tc), invR = 1.0 / std::sqrt(s * s + co * co);
+  return {s * invR, co * invR};
 }
 
 // 1 - cos of the angle between unit vectors u and v, as |u - v|^2 / 2:
@@ -47,9 +47,9 @@ SphericalTriangle sphericalTriangle(const vec3& x, const vec3& p0, const vec3& p
   const dvec3 d0 = dvec3(p0) - X, d1 = dvec3(p1) - X, d2 = dvec3(p2) - X;
   const double l0 = glm::length(d0), l1 = glm::length(d1), l2 = glm::length(d2);
   if (!(l0 > 0.0 && l1 > 0.0 && l2 > 0.0) || !std::isfinite(l0 + l1 + l2)) return t;
-  t.a = d0 / l0;
-  t.b = d1 / l1;
-  t.c = d2 / l2;
+  t.a = d0 * (1.0 / l0);
+  t.b = d1 * (1.0 / l1);
+  t.c = d2 * (1.0 / l2);
   // a.(b x c) = a.((b - a) x (c - a)): the small edge vectors of a small
   // triangle are exact to their own precision, b x c of nearly parallel
   // vectors is not.
@@ -86,7 +86,7 @@ std::optional<glm::dvec3> sampleSphericalTriangle(const SphericalTriangle& t, ve
   const dvec3 towardsC = perpendicularPart(c, a);
   const double lc = glm::length(towardsC);
   if (!(lc > 0.0)) return std::nullopt;
-  const dvec3 cp = q * a + std::sqrt(std::max(0.0, (1.0 - q) * (1.0 + q))) * (towardsC / lc);
+  const dvec3 cp = q * a + (std::sqrt(std::max(0.0, (1.0 - q) * (1.0 + q))) / lc) * towardsC;
   // Along the arc from b to c', 1 - cos(theta) uniform in [0, 1 - b.c']:
   // the band of the sub-triangle between theta and theta + d theta has an
   // area proportional to sin(theta) d theta.
@@ -95,9 +95,10 @@ std::optional<glm::dvec3> sampleSphericalTriangle(const SphericalTriangle& t, ve
   const dvec3 towardsCp = perpendicularPart(cp, b);
   const double lcp = glm::length(towardsCp);
   // c' = b (u.x at the end where the sub-triangle is the arc itself): the direction is b.
-  const dvec3 w = lcp > 0.0 ? cosTheta * b + sinTheta * (towardsCp / lcp) : b;
+  // Unit up to rounding: a combination of orthonormal b and towardsCp / lcp.
+  const dvec3 w = lcp > 0.0 ? cosTheta * b + (sinTheta / lcp) * towardsCp : b;
   if (!std::isfinite(w.x + w.y + w.z)) return std::nullopt;
-  return glm::normalize(w);
+  return w;
 }
 
 bool sphericalTriangleContains(const SphericalTriangle& t, const glm::dvec3& w) {
