@@ -8,6 +8,10 @@ usage: run_suite.py [--build BUILD] [--out DIR] [--quick] [--scenes a,b]
                     [--strategies bsdf,light,mis,mis-power] [--budget S]
                     [--size PX] [--no-venv]
 
+Strategies light-sa and mis-sa (not run unless named) are light and mis with
+emissive triangles sampled by solid angle (--triangle-sampling solid_angle);
+the others sample them by area.
+
 Per render: wall time, render time (the CLI's own, without loading), samples/s,
 Mpaths/s and Mrays/s (the CLI's summary line), relMSE = mean((x - ref)^2 /
 (ref^2 + 1e-2)) and RMSE against the reference, the non-finite sample count
@@ -60,8 +64,14 @@ STRATEGIES = {
     "light": ["--strategy", "light"],
     "mis": ["--strategy", "mis"],
     "mis-power": ["--strategy", "mis", "--mis-heuristic", "power"],
+    "light-sa": ["--strategy", "light", "--triangle-sampling", "solid_angle"],
+    "mis-sa": ["--strategy", "mis", "--triangle-sampling", "solid_angle"],
 }
-COLORS = {"bsdf": "#d62728", "light": "#1f77b4", "mis": "#2ca02c", "mis-power": "#9467bd"}
+# What runs unless --strategies names others. The reference is always mis
+# with area sampling (its own technique does not matter: it is converged).
+DEFAULT_STRATEGIES = ["bsdf", "light", "mis", "mis-power"]
+COLORS = {"bsdf": "#d62728", "light": "#1f77b4", "mis": "#2ca02c", "mis-power": "#9467bd", "light-sa": "#17becf",
+          "mis-sa": "#bcbd22"}
 THRESHOLDS = (1e-2, 1e-3)
 
 # Quick: tiny images and a ladder of x4 steps (every render is a process, and
@@ -261,7 +271,7 @@ def run(args):
         s["path"] = os.path.join(suite_dir, s["scene"])
         s["probe_path"] = os.path.join(suite_dir, s["probe"]) if s.get("probe") else None
         scenes.append(s)
-    strategies = args.strategies.split(",") if args.strategies else list(STRATEGIES)
+    strategies = args.strategies.split(",") if args.strategies else list(DEFAULT_STRATEGIES)
     for s in strategies:
         if s not in STRATEGIES:
             print("run_suite: unknown strategy %s" % s, file=sys.stderr)
@@ -479,7 +489,8 @@ def main():
     ap.add_argument("--out", default=None, help="default $BENCH_OUT or BUILD/bench")
     ap.add_argument("--quick", action="store_true", default=os.environ.get("BENCH_QUICK", "0") not in ("", "0"))
     ap.add_argument("--scenes", default=None, help="comma-separated subset of the manifest")
-    ap.add_argument("--strategies", default=None, help="comma-separated: bsdf,light,mis,mis-power")
+    ap.add_argument("--strategies", default=None,
+                    help="comma-separated: bsdf,light,mis,mis-power (default), light-sa,mis-sa")
     ap.add_argument("--budget", type=float, default=None, help="render seconds per scene and strategy")
     ap.add_argument("--size", type=int, default=None, help="image width = height")
     ap.add_argument("--threads", type=int, default=0, help="render threads (0: all cores)")

@@ -503,5 +503,52 @@ TEST(SuiteBadGeometry, ZeroAreaEmittersAreNeverSampledAndEveryOtherEmitterIs) {
   EXPECT_GT(sampled, 100u);
 }
 
+// ---------------------------------------------------------------------------
+// big_near_light: a panel light centimetres above the floor, a glossy plate
+// under it, a wall beside it that sees it edge-on. Sampling its triangles by
+// solid angle (--triangle-sampling solid_angle) changes the light technique's
+// pdf, and so both MIS weights: light and mis must keep the mean of a MIS
+// reference (area sampling) in the whole image and its quadrants, and the
+// light technique's relMSE at equal samples must fall by at least half where
+// area sampling's d^2 / (A cos_y) explodes.
+TEST(SuiteBigNearLight, SolidAngleSamplingKeepsTheMeanAndAtLeastHalvesTheLightTechniquesError) {
+  const auto scene = loadSuiteScene("big_near_light", "");
+  ASSERT_TRUE(scene);
+  const Image ref = referenceFor(*scene, 1024, 900003);
+  double lightError[2] = {0.0, 0.0};
+  for (const size_t k : {size_t(1), size_t(2)})  // light, mis
+    for (const TriangleSampling mode : {TriangleSampling::Area, TriangleSampling::SolidAngle}) {
+      const std::string who = std::string(strategies()[k].name) + " " + triangleSamplingName(mode);
+      RenderSettings settings = settingsFor(strategies()[k], 128, 301 + 10 * k + int(mode));
+      settings.integrator.triangleSampling = mode;
+      const Image im = render(*scene, settings);
+      EXPECT_EQ(im.nonFinite, 0u) << who;
+      const int h = kSize / 2;
+      const int regions[5][4] = {{0, 0, kSize, kSize}, {0, 0, h, h}, {h, 0, kSize, h}, {0, h, h, kSize}, {h, h, kSize, kSize}};
+      for (const auto& r : regions)
+        for (int ch = 0; ch < 3; ++ch) {
+          double m = 0, v = 0, mr = 0, vr = 0;
+          for (int y = r[1]; y < r[3]; ++y)
+            for (int x = r[0]; x < r[2]; ++x) {
+              const size_t i = (size_t(y) * kSize + x) * 3 + ch;
+              m += im.mean[i];
+              v += im.var[i];
+              mr += ref.mean[i];
+              vr += ref.var[i];
+            }
+          const double n = double(r[2] - r[0]) * (r[3] - r[1]);
+          const double z = stats::zScore(m / n, v / (n * n), mr / n, vr / (n * n));
+          EXPECT_LT(std::abs(z), kSigmas) << who << ": region [" << r[0] << "," << r[2] << ")x[" << r[1] << ","
+                                          << r[3] << ") channel " << ch << ": " << m / n << " vs reference "
+                                          << mr / n << " (z = " << z << ")";
+        }
+      const double e = relMSE(im, ref, true);
+      if (k == 1) lightError[int(mode)] = e;
+      if (verbose()) std::printf("big_near_light %-22s relMSE at 128 spp %.3g\n", who.c_str(), e);
+    }
+  EXPECT_LT(2.0 * lightError[1], lightError[0])
+      << "light technique's relMSE: area " << lightError[0] << ", solid angle " << lightError[1];
+}
+
 }  // namespace
 }  // namespace tessera

@@ -22,6 +22,10 @@ checks them). Each scene models no more than its point needs.
     light_leak     a closed box with lights just OUTSIDE it (an area light 0.1 mm
                    above its lid, a point light 0.5 mm off a corner, a spot and a
                    directional light, and the sun_sky probe): black inside
+    big_near_light a 2.4 m x 1.3 m panel light leaning over a floor, its lower
+                   edge 3 cm above it, a glossy plate under it and a wall beside
+                   it that sees it edge-on: area sampling's d^2 / cos_y explodes
+                   (solid-angle sampling of triangles, --triangle-sampling)
 
 write_suite(out_dir) writes OUT/suite/<name>.gltf, the probes and
 OUT/suite/manifest.json (what the bench harness reads).
@@ -282,6 +286,27 @@ def light_leak(w):
     w.camera((0.0, 0.0, 0.9), (0.0, -0.1, -1.0), yfov=1.3)
 
 
+# -- (j): a big light up close --------------------------------------------------
+def big_near_light(w):
+    """A large one-sided panel leans over the floor, facing forward and down;
+    its lower edge hovers 3 cm above the floor, so the floor in front of it
+    and the glossy plate beneath it see it from centimetres away and at
+    grazing angles, and the wall 10 cm past its right edge sees it almost
+    edge-on. Area sampling's pdf d^2 / (A cos_y) varies by orders of
+    magnitude over the panel from any of those points."""
+    floor = w.material("floor", base=(0.6, 0.6, 0.6))
+    mesh(w, "floor", quad((-2.5, 0, 2.5), (5, 0, 0), (0, 0, -5)), floor)
+    wall = w.material("wall", base=(0.7, 0.65, 0.6))
+    mesh(w, "side wall", quad((1.3, 0, -1.0), (0, 0, 1.8), (0, 1.5, 0)), wall)  # faces -X
+    glossy = w.material("glossy plate", phong={"kd": [0.08, 0.08, 0.08], "ks": [0.7, 0.7, 0.7], "exponent": 40})
+    mesh(w, "glossy plate", quad((-1.0, 0.001, 0.6), (1.0, 0, 0), (0, 0, -1.1)), glossy)
+    # Normal cross((2.4, 0, 0), (0, 1.2, 0.5)) ~ (0, -0.38, 0.92): forward and down.
+    light = emitter(w, "panel", 4.0, color=(1.0, 0.92, 0.8))
+    mesh(w, "panel light", quad((-1.2, 0.03, -0.6), (2.4, 0, 0), (0, 1.2, 0.5)), light)
+    # From the front left, low: mostly floor, plate and wall; the panel's lower part at the top.
+    w.camera((-1.0, 0.55, 2.2), (0.35, 0.05, -0.35), yfov=0.7)
+
+
 SCENES = [
     # name, builder, probe, what it tests
     ("veach", veach, None, "four plates, Phong exponents 10..10000, lights of radius 0.03..0.9"),
@@ -293,6 +318,7 @@ SCENES = [
     ("caustic", caustic, None, "hidden small light -> sharp glossy panel -> diffuse floor"),
     ("bad_geometry", bad_geometry, None, "degenerate/sliver triangles, bad normals, lights touching walls"),
     ("light_leak", light_leak, "sun_sky.hdr", "closed box, every light outside: must be black"),
+    ("big_near_light", big_near_light, None, "a big panel light centimetres from the floor, a plate and a wall"),
 ]
 
 
