@@ -35,7 +35,13 @@ struct IntegratorSettings {
   // the reflectance (seed item 1). 0 gives the seed's loop exactly.
   int rrStartDepth = 3;
   // How light sampling picks a point on an emissive triangle (lights.h);
-  // both MIS weights ask pdfTriangle with the same choice.
+  // both MIS weights ask pdfTriangle with the same choice. Area by default:
+  // solid-angle sampling costs 1.3-1.8x per sample on the suite scenes with
+  // emissive triangles, which light sampling alone repays only under big
+  // near lights (relMSE at equal time 10x lower on big_near_light, 3.5x on
+  // bad_geometry), while mis, whose BRDF technique already covers them, is
+  // slower to a given error with it everywhere (bench/accuracy/run_suite.py
+  // --strategies light,light-sa,mis,mis-sa).
   TriangleSampling triangleSampling = TriangleSampling::Area;
 };
 
