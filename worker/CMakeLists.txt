@@ -26,6 +26,7 @@ add_library(tessera_render STATIC
   render/scene_builder.cpp
   render/lights.cpp
   render/light_tree.cpp
+  render/spherical_triangle.cpp
   render/camera.cpp
   render/gltf_loader.cpp
   render/gltf_accessor.cpp

@@ -148,7 +148,8 @@ json JobSpec::toJson() const {
             {"mis_heuristic", misHeuristic}, {"sampler", sampler}, {"seed", seed}, {"tile", tile},
             {"priority", priority}, {"max_depth", maxDepth}, {"rr_depth", rrDepth}, {"light_units", lightUnits},
             {"light_sampler", lightSampler},
-            {"mis_compensation", misCompensation}};
+            {"mis_compensation", misCompensation},
+            {"triangle_sampling", triangleSampling}};
   if (camera)
     j["camera"] = {{"position", camera->position}, {"look_at", camera->lookAt}, {"up", camera->up}, {"yfov_deg", camera->yfovDeg}};
   if (!probe.empty()) {
@@ -165,7 +166,8 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   static const std::set<std::string> known = {"scene", "probe", "width", "height", "spp", "strategy", "mis_heuristic",
                                               "sampler", "seed", "tile", "camera", "probe_mapping",
                                               "probe_rotation_deg", "probe_intensity", "priority", "max_depth", "rr_depth",
-                                              "light_units", "light_sampler", "mis_compensation"};
+                                              "light_units", "light_sampler", "mis_compensation",
+                                              "triangle_sampling"};
   for (auto it = body.begin(); it != body.end(); ++it)
     if (!known.count(it.key())) throw unprocessable("unknown field '" + it.key() + "'");
 
@@ -190,6 +192,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.lightSampler = oneOf(text(body, "light_sampler", "power"), "light_sampler", {"power", "tree"});
   s.lightUnits = oneOf(text(body, "light_units", "photometric"), "light_units", {"photometric", "watts"});
   s.misCompensation = boolean(body, "mis_compensation", true);
+  s.triangleSampling = oneOf(text(body, "triangle_sampling", "area"), "triangle_sampling", {"area", "solid_angle"});
   const std::string mapping = text(body, "probe_mapping", "");
   if (!mapping.empty()) {
     s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});

@@ -657,6 +657,13 @@ TEST(RenderCli, MisCompensationTakesOnOrOff) {
   expectBadInput(args, "command line", {"--mis-compensation", "yes"});
 }
 
+TEST(RenderCli, UnknownTriangleSampling) {
+  const fs::path dir = scratch();
+  std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
+  args.insert(args.end(), {"--triangle-sampling", "solid-angle"});
+  expectBadInput(args, "command line", {"--triangle-sampling", "solid-angle", "area or solid_angle"});
+}
+
 TEST(RenderCli, NegativeSpp) {
   const fs::path dir = scratch();
   expectBadInput({"render", scene("cornell.glb"), "--spp", "-1", "-o", (dir / "out.exr").string()}, "command line",
