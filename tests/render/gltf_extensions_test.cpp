@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <cmath>
 #include <functional>
 
 #include "mini_gltf.h"
@@ -296,6 +297,69 @@ TEST(GltfTextures, TransformSetsAlphaAndDataTexturesAreRead) {
   EXPECT_FALSE(scene->tangents.empty()) << "tangents made for the normal map";
   for (const std::string& w : scene->warnings)
     EXPECT_EQ(w.find("not supported"), std::string::npos) << w;
+}
+
+TEST(GltfHostile, ANormalMapWithNothingToMakeTangentsFromIsLeftOutNotACrash) {
+  // POSITION only: no TANGENT, no TEXCOORD_0, and no other mesh with tangents.
+  const fs::path dir = scratch();
+  const std::vector<unsigned char> png = encodePng(1, 1, {0.5f, 0.5f, 1.0f}, 0.0f);
+  std::ofstream(dir / "n.png", std::ios::binary).write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+  MiniGltf g;
+  const int pos = g.positions({vec3(-1, -1, 0), vec3(1, -1, 0), vec3(0, 1, 0)});
+  const std::string body = "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":" + std::to_string(pos) +
+                           R"(},"material":0}]}],"materials":[{"normalTexture":{"index":0}}],
+"textures":[{"source":0}],"images":[{"uri":"n.png"}],
+"extensionsUsed":["KHR_lights_punctual"],"extensions":{"KHR_lights_punctual":{"lights":[{"type":"directional","intensity":683}]}},
+"cameras":[{"type":"perspective","perspective":{"yfov":0.8,"znear":0.01}}],
+"nodes":[{"mesh":0},{"camera":0,"translation":[0,0,3]},{"extensions":{"KHR_lights_punctual":{"light":0}}}],"scenes":[{"nodes":[0,1,2]}])";
+  const auto scene = loadText(dir / "n.gltf", g.document(body));
+  EXPECT_TRUE(scene->tangents.empty());
+  bool warned = false;
+  for (const std::string& w : scene->warnings) warned = warned || w.find("the map is not applied") != std::string::npos;
+  EXPECT_TRUE(warned) << allWarnings(*scene);
+  RenderSettings s;
+  s.width = s.height = 8;
+  s.spp = 2;
+  const Film film = renderImage(*scene, s, 8, 1);
+  EXPECT_EQ(film.nonFinite(), 0u);
+  double sum = 0.0;
+  for (float v : film.mean()) sum += v;
+  EXPECT_GT(sum, 0.0) << "lit as if it had no normal map";
+}
+
+TEST(GltfHostile, VerticesCountAgainstALimitThroughEveryInstance) {
+  // A few indices over a zero-based sparse POSITION accessor of 2^26
+  // elements, instanced four times: 2^28 vertices copied, refused before any is read.
+  MiniGltf g;
+  const int idx = g.indices({0, 1, 2});
+  const uint16_t which[] = {1};
+  const int iv = g.addView(which, sizeof which);
+  const float one[] = {1, 0, 0};
+  const int vv = g.addView(one, sizeof one);
+  const int pos = g.addAccessor("{\"componentType\":5126,\"count\":67108864,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,0,0],"
+                                "\"sparse\":{\"count\":1,\"indices\":{\"bufferView\":" + std::to_string(iv) +
+                                ",\"componentType\":5123},\"values\":{\"bufferView\":" + std::to_string(vv) + "}}}");
+  const float t[] = {0, 0, 0, 1, 0, 0, 2, 0, 0, 3, 0, 0};
+  const int tv = g.addView(t, sizeof t);
+  const int ta = g.addAccessor("{\"bufferView\":" + std::to_string(tv) + ",\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}");
+  const std::string body = "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":" + std::to_string(pos) +
+                           "},\"indices\":" + std::to_string(idx) + "}]}]," +
+                           R"("nodes":[{"mesh":0,"extensions":{"EXT_mesh_gpu_instancing":{"attributes":{"TRANSLATION":)" +
+                           std::to_string(ta) + R"(}}}}],"scenes":[{"nodes":[0]}])";
+  expectRefused([&] { loadText(scratch() / "v.gltf", g.document(body)); }, "vertices");
+}
+
+TEST(GltfHostile, VertexColoursOutsideTheUnitRangeAreClamped) {
+  Square sq;
+  const float rgb[] = {2, -1, NAN, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
+  const int view = sq.g.addView(rgb, sizeof rgb);
+  const int acc = sq.g.addAccessor("{\"bufferView\":" + std::to_string(view) + ",\"componentType\":5126,\"count\":4,\"type\":\"VEC3\"}");
+  const auto scene = loadText(scratch() / "c.gltf", sq.g.document(sq.mesh(",\"COLOR_0\":" + std::to_string(acc)) + kNodes));
+  ASSERT_EQ(scene->colors.size(), 4u);
+  EXPECT_EQ(scene->colors[0], vec4(1.0f, 0.0f, 1.0f, 1.0f));
+  bool warned = false;
+  for (const std::string& w : scene->warnings) warned = warned || w.find("COLOR_0 outside") != std::string::npos;
+  EXPECT_TRUE(warned) << allWarnings(*scene);
 }
 
 TEST(GltfFeaturesCostNothing, APlainSceneKeepsNoOptionalAttributes) {

@@ -87,6 +87,28 @@ TEST(LightTree, SelectionProbabilitiesSumToOneEverywhere) {
   }
 }
 
+TEST(LightTree, ALightBrighterThanFloatsHoldKeepsItsShare) {
+  // Power selection keeps a light of finite but huge intensity finite
+  // (lights.cpp, floatProduct); the tree, which holds powers in float, must too.
+  SceneBuilder b;
+  Material m;
+  m.kdFactor = Color(0.0f);
+  m.emission = Color(1.0f);
+  b.addQuad(vec3(-1, 2, -1), vec3(2, 0, 0), vec3(0, 0, 2), b.addMaterial(m));
+  PunctualLight huge;
+  huge.position = vec3(0, 3, 0);
+  huge.intensity = Color(1e38f);
+  b.addPunctualLight(huge);
+  const auto scene = b.build();
+  const vec3 x(0.2f, 0.0f, 0.1f), n(0, 1, 0);
+  const float pHuge = scene->lights().treeSelectionProbabilityOfPunctual(*scene, 0, x, n);
+  EXPECT_GT(pHuge, 0.99f);
+  EXPECT_TRUE(std::isfinite(pHuge));
+  double sum = pHuge;
+  for (uint32_t t = 0; t < scene->triangles.size(); ++t) sum += scene->lights().treeSelectionProbabilityOfTriangle(*scene, t, x, n);
+  EXPECT_NEAR(sum, 1.0, 1e-5);
+}
+
 TEST(LightTree, SamplingDrawsEachLightWithItsPmf) {
   // A tree over random lights, seen from points near and far, with and without a normal.
   std::mt19937 rng(3);

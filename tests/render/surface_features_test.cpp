@@ -219,6 +219,82 @@ TEST(Coverage, BlendLetsOneMinusAlphaOfTheRaysThroughAndIsDeterministic) {
   EXPECT_GT(sigma, 0.0);
 }
 
+TEST(Coverage, ACutOutOrTransparentEmitterLightsTheSameByEitherTechnique) {
+  // An emitter whose left half is cut out (MASK) or that is half transparent
+  // (BLEND), over a floor: light sampling must weigh its emission by the
+  // coverage, or it would count what BSDF-sampled rays pass through.
+  for (const AlphaMode mode : {AlphaMode::Mask, AlphaMode::Blend}) {
+    SCOPED_TRACE(mode == AlphaMode::Mask ? "MASK" : "BLEND");
+    SceneBuilder b;
+    Material floor;
+    floor.kdFactor = Color(0.5f);
+    b.addQuad(vec3(-2, -2, 0), vec3(4, 0, 0), vec3(0, 4, 0), b.addMaterial(floor));
+    Material lamp;
+    lamp.kdFactor = Color(0.0f);
+    lamp.emission = Color(4.0f);
+    lamp.alphaMode = mode;
+    lamp.alpha = mode == AlphaMode::Blend ? 0.5f : 1.0f;
+    if (mode == AlphaMode::Mask) {
+      FloatImage img;
+      img.width = 2;
+      img.height = 1;
+      img.channels = 4;
+      img.pixels = {1, 1, 1, 0, 1, 1, 1, 1};
+      TextureSampler nearest;
+      nearest.nearest = true;
+      lamp.baseColorTexture.index = b.addTexture(Texture(img, false, nearest, true));
+    }
+    // Facing down (-Z) at z = 1.
+    b.addMesh({vec3(-1, -1, 1), vec3(1, -1, 1), vec3(1, 1, 1), vec3(-1, 1, 1)}, {}, {vec2(0, 1), vec2(1, 1), vec2(1, 0), vec2(0, 0)},
+              {0, 2, 1, 0, 3, 2}, b.addMaterial(lamp));
+    b.setCamera(Camera::lookAt(vec3(0.3f, -2.5f, 0.6f), vec3(0, 0, 0), vec3(0, 0, 1), 1.2f));
+    const auto scene = b.build();
+    double mean[2], var[2];
+    int i = 0;
+    for (const Strategy st : {Strategy::Light, Strategy::Bsdf}) {
+      RenderSettings s;
+      s.width = s.height = 16;
+      s.spp = 64;
+      s.seed = 5 + i;
+      s.sampler = SamplerKind::Independent;
+      s.integrator.strategy = st;
+      s.integrator.maxDepth = 1;  // the floor's direct light
+      const Film film = renderImage(*scene, s, 8, 1);
+      double m = 0, v = 0;
+      const double n = double(film.sums().size() / 3);
+      for (size_t k = 0; k < film.sums().size(); k += 3) {
+        const double c = film.counts()[k / 3], pm = film.sums()[k] / c;
+        m += pm;
+        v += std::max(0.0, (film.sumSquares()[k] - c * pm * pm) / (c - 1.0)) / c;
+      }
+      mean[i] = m / n;
+      var[i] = v / (n * n);
+      ++i;
+    }
+    EXPECT_LT(std::abs(mean[0] - mean[1]) / std::sqrt(var[0] + var[1]), 4.5)
+        << "light " << mean[0] << " vs bsdf " << mean[1];
+  }
+}
+
+TEST(TextureLookup, CoordinatesFarOutsideTheImageStayFinite) {
+  // A KHR_texture_transform scale of 1e38 must not turn into infinities or NaN texels.
+  FloatImage img;
+  img.width = img.height = 4;
+  img.channels = 3;
+  for (int i = 0; i < 16; ++i) img.pixels.insert(img.pixels.end(), {float(i) / 16.0f, 0.5f, 1.0f});
+  for (const Wrap w : {Wrap::Repeat, Wrap::MirroredRepeat, Wrap::ClampToEdge})
+    for (const bool nearest : {false, true}) {
+      TextureSampler sampler;
+      sampler.wrapS = sampler.wrapT = w;
+      sampler.nearest = nearest;
+      const Texture t(img, false, sampler);
+      for (const vec2 uv : {vec2(1e38f, 0.3f), vec2(-3e37f, 2e9f), vec2(0.3f, 1e20f)}) {
+        const Color c = t.lookup(uv);
+        EXPECT_TRUE(isFinite(c) && c.r >= 0.0f && c.r <= 1.0f) << uv.x << ", " << uv.y;
+      }
+    }
+}
+
 TEST(VertexColor, MultipliesTheBaseColourAndItsAlphaTheCoverage) {
   SceneBuilder b;
   Material m;

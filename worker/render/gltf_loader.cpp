@@ -173,11 +173,15 @@ class Converter {
       for (size_t i = 0; i < model_.nodes.size(); ++i)
         if (!isChild[i]) roots.push_back(int(i));
     }
-    const uint64_t triangles = instancedTriangleCount(roots);
-    if (triangles > kMaxTriangles)
-      throw InputError(source_, "the scene expands to " + std::to_string(triangles) +
+    const Expansion expanded = instancedSize(roots);
+    if (expanded.triangles > kMaxTriangles)
+      throw InputError(source_, "the scene expands to " + std::to_string(expanded.triangles) +
                                     " triangles through its nodes' mesh instances; at most " +
                                     std::to_string(kMaxTriangles) + " are rendered");
+    if (expanded.vertices > kMaxVertices)
+      throw InputError(source_, "the scene expands to " + std::to_string(expanded.vertices) +
+                                    " vertices through its nodes' mesh instances; at most " +
+                                    std::to_string(kMaxVertices) + " are read");
     for (int r : roots) visit(r, mat4(1.0f), 0);
     if (builder_.scene().triangles.empty() && builder_.scene().punctualLights.empty())
       warn("the scene has no triangles and no lights");
@@ -191,9 +195,25 @@ class Converter {
   // count (from the accessors' declared sizes, before any data is read) is
   // checked first.
   static constexpr uint64_t kMaxTriangles = uint64_t(1) << 26;
+  // Every mesh instance copies all of its primitives' vertices, used or not:
+  // counted too, or a few indices over a huge zero-based sparse POSITION
+  // accessor, instanced many times, would pass the triangle limit.
+  static constexpr uint64_t kMaxVertices = uint64_t(1) << 27;
 
-  uint64_t instancedTriangleCount(const std::vector<int>& roots) const {
+  // a * b + c, saturating at 2^63: hostile counts must not wrap below the limits.
+  static uint64_t mulAdd(uint64_t a, uint64_t b, uint64_t c) {
+    constexpr uint64_t kCap = uint64_t(1) << 63;
+    if (a != 0 && b > kCap / a) return kCap;
+    return std::min(kCap, a * b + std::min(c, kCap));
+  }
+
+  struct Expansion {
+    uint64_t triangles = 0, vertices = 0;
+  };
+
+  Expansion instancedSize(const std::vector<int>& roots) {
     std::vector<uint64_t> perMesh(model_.meshes.size(), 0);
+    meshVertices_.assign(model_.meshes.size(), 0);
     for (size_t m = 0; m < model_.meshes.size(); ++m)
       for (const tinygltf::Primitive& prim : model_.meshes[m].primitives) {
         int accessor = prim.indices;
@@ -206,9 +226,12 @@ class Converter {
         if (!triangles || accessor < 0 || size_t(accessor) >= model_.accessors.size()) continue;
         const uint64_t count = uint64_t(model_.accessors[size_t(accessor)].count);
         const bool list = prim.mode == TINYGLTF_MODE_TRIANGLES || prim.mode == -1;
-        perMesh[m] += list ? count / 3 : count;  // strips and fans: one triangle per index past the second
+        perMesh[m] = mulAdd(1, list ? count / 3 : count, perMesh[m]);  // strips and fans: one per index past the second
+        auto pos = prim.attributes.find("POSITION");
+        if (pos != prim.attributes.end() && pos->second >= 0 && size_t(pos->second) < model_.accessors.size())
+          meshVertices_[m] = mulAdd(1, uint64_t(model_.accessors[size_t(pos->second)].count), meshVertices_[m]);
       }
-    uint64_t total = 0;
+    Expansion total;
     std::vector<bool> seen(model_.nodes.size(), false);
     std::vector<int> stack(roots.begin(), roots.end());
     while (!stack.empty()) {  // each node once: cycles and shared children are the visit's errors to report
@@ -217,7 +240,10 @@ class Converter {
       if (n < 0 || size_t(n) >= model_.nodes.size() || seen[size_t(n)]) continue;
       seen[size_t(n)] = true;
       const tinygltf::Node& node = model_.nodes[size_t(n)];
-      if (node.mesh >= 0 && size_t(node.mesh) < perMesh.size()) total += perMesh[size_t(node.mesh)] * instanceCount(node);
+      if (node.mesh >= 0 && size_t(node.mesh) < perMesh.size()) {
+        total.triangles = mulAdd(perMesh[size_t(node.mesh)], instanceCount(node), total.triangles);
+        total.vertices = mulAdd(meshVertices_[size_t(node.mesh)], instanceCount(node), total.vertices);
+      }
       stack.insert(stack.end(), node.children.begin(), node.children.end());
     }
     return total;
@@ -248,23 +274,12 @@ class Converter {
     return any ? count : 1;
   }
 
-  std::vector<mat4> instanceTransforms(const tinygltf::Node& node, const std::string& who) {
-    const tinygltf::Value* a = instancingAttributes(node);
-    if (!a) return {mat4(1.0f)};
-    auto read = [&](const char* name, int components) -> std::vector<vec4> {
-      if (!a->Has(name) || !a->Get(name).IsNumber()) return {};
-      const int acc = a->Get(name).GetNumberAsInt();
-      if (components == 4) return readVec4Accessor(model_, acc, source_);
-      std::vector<vec4> out;
-      for (const vec3& v : readVec3Accessor(model_, acc, source_)) out.emplace_back(v, 0.0f);
-      return out;
-    };
-    const std::vector<vec4> t = read("TRANSLATION", 3), r = read("ROTATION", 4), s = read("SCALE", 3);
-    const size_t count = size_t(instanceCount(node));
-    if ((!t.empty() && t.size() != count) || (!r.empty() && r.size() != count) || (!s.empty() && s.size() != count))
-      warn(who + ": EXT_mesh_gpu_instancing attributes differ in count; " + std::to_string(count) + " instances are drawn");
-    std::vector<mat4> out(count, mat4(1.0f));
-    for (size_t i = 0; i < count; ++i) {
+  // The instances' translations, rotations and scales as the file gives them
+  // (empty: that part is the identity); the matrices are made one at a time.
+  struct Instancing {
+    std::vector<vec4> t, r, s;
+    size_t count = 1;
+    mat4 transform(size_t i) const {
       mat4 tm(1.0f), rm(1.0f), sm(1.0f);
       if (!t.empty()) tm[3] = vec4(vec3(t[i]), 1.0f);
       if (!r.empty()) {
@@ -273,9 +288,30 @@ class Converter {
         if (len > 0.0f && std::isfinite(len)) rm = glm::mat4_cast(q / len);
       }
       if (!s.empty()) sm = glm::scale(mat4(1.0f), vec3(s[i]));
-      out[i] = tm * rm * sm;
+      return tm * rm * sm;
     }
-    return out;
+  };
+
+  Instancing instancing(const tinygltf::Node& node, const std::string& who) {
+    Instancing in;
+    const tinygltf::Value* a = instancingAttributes(node);
+    if (!a) return in;
+    auto read = [&](const char* name, int components) -> std::vector<vec4> {
+      if (!a->Has(name) || !a->Get(name).IsNumber()) return {};
+      const int acc = a->Get(name).GetNumberAsInt();
+      if (components == 4) return readVec4Accessor(model_, acc, source_);
+      std::vector<vec4> out;
+      for (const vec3& v : readVec3Accessor(model_, acc, source_)) out.emplace_back(v, 0.0f);
+      return out;
+    };
+    in.count = size_t(instanceCount(node));
+    in.t = read("TRANSLATION", 3);
+    in.r = read("ROTATION", 4);
+    in.s = read("SCALE", 3);
+    if ((!in.t.empty() && in.t.size() != in.count) || (!in.r.empty() && in.r.size() != in.count) ||
+        (!in.s.empty() && in.s.size() != in.count))
+      warn(who + ": EXT_mesh_gpu_instancing attributes differ in count; " + std::to_string(in.count) + " instances are drawn");
+    return in;
   }
 
   mat4 localTransform(const tinygltf::Node& n) {
@@ -314,9 +350,11 @@ class Converter {
       throw InputError(source_, "node " + std::to_string(index) + " has more than one parent (glTF nodes must form trees)");
     const tinygltf::Node& node = model_.nodes[size_t(index)];
     const mat4 world = parent * localTransform(node);
-    if (node.mesh >= 0)
-      for (const mat4& instance : instanceTransforms(node, node.name.empty() ? "node " + std::to_string(index) : "node '" + node.name + "'"))
-        addMesh(node.mesh, world * instance);
+    // A mesh with no vertices draws nothing, however often it is instanced.
+    if (node.mesh >= 0 && !(size_t(node.mesh) < meshVertices_.size() && meshVertices_[size_t(node.mesh)] == 0)) {
+      const Instancing in = instancing(node, node.name.empty() ? "node " + std::to_string(index) : "node '" + node.name + "'");
+      for (size_t i = 0; i < in.count; ++i) addMesh(node.mesh, world * in.transform(i));
+    }
     if (node.camera >= 0) addCamera(node.camera, world);
     auto light = node.extensions.find("KHR_lights_punctual");
     if (light != node.extensions.end() && light->second.Has("light")) addLight(light->second.Get("light").GetNumberAsInt(), world);
@@ -536,6 +574,16 @@ class Converter {
       if (auto c = prim.attributes.find("COLOR_0"); c != prim.attributes.end()) {
         extras.colors = readColorAccessor(model_, c->second, source_);
         if (extras.colors.size() != p.size()) throw InputError(source_, who + ": COLOR_0 count differs from POSITION count");
+        // glTF's colours lie in [0, 1]: more would make the BRDF gain energy, less a negative radiance.
+        bool clamped = false;
+        for (vec4& col : extras.colors) {
+          const vec4 in = col;
+          col = glm::clamp(col, vec4(0.0f), vec4(1.0f));
+          for (int k = 0; k < 4; ++k)
+            if (!(col[k] == col[k])) col[k] = 1.0f;  // NaN: white, no coverage change
+          clamped = clamped || !(in == col);
+        }
+        if (clamped) warn(who + ": COLOR_0 outside [0, 1] (or not a number) is clamped to it");
       }
       const bool wantsTexCoord1 = mat.baseColorTexture.texCoord == 1 || mat.metallicRoughnessTexture.texCoord == 1 ||
                                   mat.normalTexture.texCoord == 1 || mat.emissionTexture.texCoord == 1;
@@ -544,6 +592,7 @@ class Converter {
         if (extras.uvs1.size() != p.size()) throw InputError(source_, who + ": TEXCOORD_1 count differs from POSITION count");
       } else if (wantsTexCoord1) {
         warn(who + ": a texture names TEXCOORD_1, which the mesh lacks; it is sampled at uv (0, 0)");
+        extras.uvs1.assign(p.size(), vec2(0.0f));
       }
       const bool normalMapped = mat.normalTexture.used();
       auto tan = prim.attributes.find("TANGENT");
@@ -624,6 +673,7 @@ class Converter {
   std::vector<uint32_t> materialIds_;
   uint32_t defaultMaterial_ = UINT32_MAX;
   std::map<std::pair<int, TexelEncoding>, int> textureIds_;
+  std::vector<uint64_t> meshVertices_;  // per mesh: the POSITION elements its triangle primitives copy
 
   std::set<int> onPath_;
   std::set<int> visited_;

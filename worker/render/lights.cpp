@@ -132,12 +132,19 @@ const LightSet::TreeSelection& LightSet::treeSelection(const Scene& scene) const
     std::vector<double> infinitePower[2];
     double finiteTotal = 0.0, infiniteTotal[2] = {0.0, 0.0};
     const std::vector<double>& compensated = compensatedPower_.empty() ? power_ : compensatedPower_;
+    // The tree keeps powers in float: relative to the brightest finite light,
+    // so that one beyond FLT_MAX (a finite double, see floatProduct) stays finite.
+    double maxFinitePower = 0.0;
+    for (uint32_t k = 0; k < entries_.size(); ++k)
+      if (entries_[k].kind == Kind::Triangle ||
+          (entries_[k].kind == Kind::Punctual && scene.punctualLights[entries_[k].index].type != PunctualType::Directional))
+        maxFinitePower = std::max(maxFinitePower, power_[k]);
     t->leafOfEntry.assign(entries_.size(), -1);
     t->infiniteOfEntry.assign(entries_.size(), -1);
     for (uint32_t k = 0; k < entries_.size(); ++k) {
       const Entry& e = entries_[k];
       LightBounds b;
-      b.power = float(power_[k]);
+      b.power = maxFinitePower > 0.0 ? float(power_[k] / maxFinitePower) : 0.0f;
       bool finite = true;
       if (e.kind == Kind::Triangle) {
         const Triangle& tri = scene.triangles[e.index];
@@ -256,6 +263,7 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
           s.wi = d / s.distance;
           if (!(std::abs(glm::dot(y.ng, s.wi)) > 0.0f)) return std::nullopt;
           s.Li = scene.emittedTowards(y, -s.wi);
+          if (y.material->hasCoverage()) s.Li *= scene.coverage(e.index, y.barycentric);
           if (isBlack(s.Li)) return std::nullopt;
           s.pdf = pSelect * float(1.0 / seen.solidAngle);
           s.point = y.p;
@@ -276,6 +284,7 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
       const float cosY = std::abs(glm::dot(y.ng, s.wi));
       if (!(cosY > 0.0f)) return std::nullopt;
       s.Li = scene.emittedTowards(y, -s.wi);
+      if (y.material->hasCoverage()) s.Li *= scene.coverage(e.index, y.barycentric);
       if (isBlack(s.Li)) return std::nullopt;
       s.pdf = pSelect * dist2 / (scene.triangleArea(e.index) * cosY);
       s.point = y.p;

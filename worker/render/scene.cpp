@@ -270,7 +270,9 @@ void Scene::fillSurfacePoint(uint32_t tri, float b1, float b2, SurfacePoint& sp)
     const float nlen2 = glm::dot(n, n);
     sp.ns = nlen2 > 1e-24f && std::isfinite(nlen2) ? n * (1.0f / std::sqrt(nlen2)) : sp.ng;
   }
-  if (sp.material->surfaceDetail && sp.material->normalTexture.used()) sp.ns = normalMapped(sp, sp.ns);
+  // (No tangents anywhere: the loader said the map cannot be applied.)
+  if (sp.material->surfaceDetail && sp.material->normalTexture.used() && !tangents.empty())
+    sp.ns = normalMapped(sp, sp.ns);
   // Interpolated normals on the back of the triangle are mis-authored: the
   // winding is what defines the emitting side, so the shading normal follows it.
   if (glm::dot(sp.ns, sp.ng) < 0.0f) sp.ns = -sp.ns;
@@ -322,6 +324,13 @@ float Scene::alphaAt(uint32_t tri, vec2 b) const {
   return a;
 }
 
+float Scene::coverage(uint32_t tri, vec2 b) const {
+  const Material& m = materials[triangles[tri].material];
+  if (!m.hasCoverage()) return 1.0f;
+  const float a = alphaAt(tri, b);
+  return m.alphaMode == AlphaMode::Mask ? (a >= m.alphaCutoff ? 1.0f : 0.0f) : a;
+}
+
 namespace {
 
 // A uniform number in [0, 1) from the bits of a ray and the primitive it
@@ -368,6 +377,7 @@ void Scene::coverageFilter(const RTCFilterFunctionNArguments* args) {
 SurfacePoint Scene::emitterPoint(uint32_t tri, float b1, float b2) const {
   SurfacePoint sp;
   fillPointGeometry(tri, b1, b2, sp);
+  sp.barycentric = vec2(b1, b2);
   sp.ns = sp.ng;
   return sp;
 }

@@ -125,6 +125,11 @@ class Scene {
   PhongBrdf detailedBrdfAt(const SurfacePoint& sp) const;
   // Coverage of a MASK or BLEND material at a point on triangle `tri` (1 for opaque ones).
   float alphaAt(uint32_t tri, vec2 barycentric) const;
+  // The probability that a ray stopping at that point is not let through by
+  // the coverage filters: 0 or 1 (MASK), alpha (BLEND), 1 (opaque). Light
+  // sampling of an emitter weighs its emission by it, so that it estimates
+  // what BSDF-sampled rays find there.
+  float coverage(uint32_t tri, vec2 barycentric) const;
   // The texture coordinates a texture reference reads at sp (its set, transformed).
   vec2 textureCoordinates(const TextureRef& ref, const SurfacePoint& sp) const;
   vec4 vertexColor(const SurfacePoint& sp) const;

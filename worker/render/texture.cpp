@@ -50,9 +50,20 @@ Texture::Texture(const FloatImage& image, bool srgb, TextureSampler sampler, boo
   average_ = Color(float(sum[0] / n), float(sum[1] / n), float(sum[2] / n));
 }
 
+// A texel coordinate far outside the image, brought back to where it wraps
+// to (fmod is exact): past 2^24 floats no longer resolve texels, and past
+// 2^31 the integer conversion is undefined. Non-finite: 0.
+static float reduceCoordinate(float v, int n, Wrap mode) {
+  if (std::abs(v) < 1e7f) return v;
+  if (!std::isfinite(v)) return 0.0f;
+  if (mode == Wrap::ClampToEdge) return v < 0.0f ? -1.0f : float(n);
+  return std::fmod(v, float(2 * n));  // a whole number of periods of both repeat and mirrored repeat
+}
+
 Texture::Taps Texture::taps(vec2 uv) const {
   if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = vec2(0.0f);
-  const float x = uv.x * width_ - 0.5f, y = uv.y * height_ - 0.5f;
+  const float x = reduceCoordinate(uv.x * width_ - 0.5f, width_, sampler_.wrapS);
+  const float y = reduceCoordinate(uv.y * height_ - 0.5f, height_, sampler_.wrapT);
   Taps t;
   t.nearest = sampler_.nearest;
   if (t.nearest) {
