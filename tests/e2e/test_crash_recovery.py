@@ -169,6 +169,8 @@ def test_checkpoints_the_disk_refuses_land_when_it_has_room_again(start_server):
     assert server.client.wait_saved(job, 128, timeout=40)["samples_saved"] == 128
     # The final image, refused too, is written in the same round of retries.
     f.wait_for("image.exr written after all", lambda: os.path.isfile(os.path.join(job_dir, "image.exr")), 10, 0.1)
+    # The store logs a file after it lands: the line can follow the file by a moment.
+    f.wait_for("both landings logged", lambda: server.log().count("written after all") >= 2, 10, 0.1)
     assert server.log().count("written after all") == 2
     assert f.metric(server.client, "tessera_unwritten_files") == 0
     server.stop()

@@ -215,7 +215,7 @@ TEST(GltfSparseAccessor, HostileListsAreRefused) {
                         Case{"not increasing", {2, 1}, 2, "4", "increase strictly"},
                         Case{"more than the accessor", {0, 1}, 5, "4", "sparse count"},
                         Case{"list past its view", {0, 1}, 3, "4", "reads past the end"},
-                        Case{"zeros beyond the limit", {0, 1}, 2, "200000000", "sparse without a bufferView"}}) {
+                        Case{"zeros beyond the limit", {0, 1}, 2, "100000000", "sparse without a bufferView"}}) {
     MiniGltf g;
     const int indexView = g.addView(c.indices.data(), c.indices.size() * 2);
     const float values[] = {1, 1, 1, 2, 2, 2};

@@ -132,6 +132,18 @@ TEST(TangentFrames, GeneratedTangentsPointAlongUAndKnowTheirHandedness) {
   for (const vec4& v : flat) EXPECT_EQ(glm::dot(vec3(v), vec3(v)), 0.0f);
 }
 
+// A texture of two texels, alpha 0 on the left (u < 0.5) and 1 on the right, nearest.
+int leftHalfCutOut(SceneBuilder& b) {
+  FloatImage img;
+  img.width = 2;
+  img.height = 1;
+  img.channels = 4;
+  img.pixels = {1, 1, 1, 0, 1, 1, 1, 1};
+  TextureSampler nearest;
+  nearest.nearest = true;
+  return b.addTexture(Texture(img, false, nearest, true));
+}
+
 // A lit floor, with a square above it between floor and camera (and sun).
 std::unique_ptr<Scene> coverScene(AlphaMode mode, float alpha, bool withCover, int alphaTexture = 0) {
   SceneBuilder b;
@@ -145,15 +157,7 @@ std::unique_ptr<Scene> coverScene(AlphaMode mode, float alpha, bool withCover, i
   cover.alpha = alpha;
   cover.alphaCutoff = 0.5f;
   if (alphaTexture) {
-    // Two texels, alpha 0 on the left (u < 0.5) and 1 on the right, nearest.
-    FloatImage img;
-    img.width = 2;
-    img.height = 1;
-    img.channels = 4;
-    img.pixels = {1, 1, 1, 0, 1, 1, 1, 1};
-    TextureSampler nearest;
-    nearest.nearest = true;
-    cover.baseColorTexture.index = b.addTexture(Texture(img, false, nearest, true));
+    cover.baseColorTexture.index = leftHalfCutOut(b);
   }
   if (withCover) addSquare(b, b.addMaterial(cover), false, 0.5f, 1.0f);
   b.addPunctualLight(sunFrom(vec3(0, 0, 1), 2.0f));
@@ -235,14 +239,7 @@ TEST(Coverage, ACutOutOrTransparentEmitterLightsTheSameByEitherTechnique) {
     lamp.alphaMode = mode;
     lamp.alpha = mode == AlphaMode::Blend ? 0.5f : 1.0f;
     if (mode == AlphaMode::Mask) {
-      FloatImage img;
-      img.width = 2;
-      img.height = 1;
-      img.channels = 4;
-      img.pixels = {1, 1, 1, 0, 1, 1, 1, 1};
-      TextureSampler nearest;
-      nearest.nearest = true;
-      lamp.baseColorTexture.index = b.addTexture(Texture(img, false, nearest, true));
+      lamp.baseColorTexture.index = leftHalfCutOut(b);
     }
     // Facing down (-Z) at z = 1.
     b.addMesh({vec3(-1, -1, 1), vec3(1, -1, 1), vec3(1, 1, 1), vec3(-1, 1, 1)}, {}, {vec2(0, 1), vec2(1, 1), vec2(1, 0), vec2(0, 0)},

@@ -350,9 +350,11 @@ class Converter {
       throw InputError(source_, "node " + std::to_string(index) + " has more than one parent (glTF nodes must form trees)");
     const tinygltf::Node& node = model_.nodes[size_t(index)];
     const mat4 world = parent * localTransform(node);
-    // A mesh with no vertices draws nothing, however often it is instanced.
-    if (node.mesh >= 0 && !(size_t(node.mesh) < meshVertices_.size() && meshVertices_[size_t(node.mesh)] == 0)) {
-      const Instancing in = instancing(node, node.name.empty() ? "node " + std::to_string(index) : "node '" + node.name + "'");
+    if (node.mesh >= 0) {
+      // A mesh with no triangle vertices draws nothing, however often it is
+      // instanced: once, for its errors and warnings, without reading the instances.
+      const bool empty = size_t(node.mesh) < meshVertices_.size() && meshVertices_[size_t(node.mesh)] == 0;
+      const Instancing in = empty ? Instancing{} : instancing(node, node.name.empty() ? "node " + std::to_string(index) : "node '" + node.name + "'");
       for (size_t i = 0; i < in.count; ++i) addMesh(node.mesh, world * in.transform(i));
     }
     if (node.camera >= 0) addCamera(node.camera, world);
