@@ -15,6 +15,7 @@
 #include "render/path_wave.h"
 #include "render/render.h"
 #include "render/scene_builder.h"
+#include "one_path_reference.h"
 #include "stats/statistics.h"
 
 namespace tessera {
@@ -309,22 +310,10 @@ TEST(LightTree, TileSumsAreTheBitsOfOnePathAtATime) {
   const Camera camera = cameraFor(*scene, s);
   const TileRect rect{0, 0, 16, 12};
   const TileResult wave = renderTile(*scene, camera, s, rect, SampleRange{0, 6});
-  // One path at a time, as path_wave_test.cpp does.
-  const ImagePlane plane = camera.imagePlane(s.width, s.height);
-  std::vector<double> sum(rect.pixelCount() * 3, 0.0);
-  PathCounters counters;
-  for (int y = 0; y < 12; ++y)
-    for (int x = 0; x < 16; ++x) {
-      const PixelSampler pixel(s.sampler, s.seed, uint32_t(y * s.width + x));
-      for (uint32_t i = 0; i < 6; ++i) {
-        Sampler sampler(pixel, i);
-        const vec2 j = sampler.get2D();
-        const Color L = pathRadiance(*scene, s.integrator, plane.ray(float(x) + j.x, float(y) + j.y), sampler, counters);
-        for (int k = 0; k < 3; ++k) sum[(size_t(y) * 16 + x) * 3 + k] += double(L[k]);
-      }
-    }
-  ASSERT_EQ(wave.sum.size(), sum.size());
-  EXPECT_EQ(std::memcmp(wave.sum.data(), sum.data(), sum.size() * sizeof(double)), 0);
+  const TileResult alone = onePathAtATime(*scene, camera, s, rect, SampleRange{0, 6});
+  ASSERT_EQ(wave.sum.size(), alone.sum.size());
+  EXPECT_EQ(std::memcmp(wave.sum.data(), alone.sum.data(), alone.sum.size() * sizeof(double)), 0);
+  EXPECT_EQ(wave.counters.rays.occluded, alone.counters.rays.occluded);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "render/path_wave.h"
 #include "render/render.h"
 #include "render/scene_builder.h"
+#include "one_path_reference.h"
 #include "stats/statistics.h"
 
 namespace tessera {
@@ -475,26 +476,11 @@ TEST(MisCompensationPathWave, TileSumsAreTheBitsOfOnePathAtATime) {
     const SampleRange samples{0, 6};
     const TileResult wave = renderTile(*scene, camera, s, rect, samples);
 
-    std::vector<double> sum(rect.pixelCount() * 3, 0.0);
-    PathCounters counters;
-    const ImagePlane plane = camera.imagePlane(s.width, s.height);
-    for (int y = rect.y0; y < rect.y1; ++y)
-      for (int x = rect.x0; x < rect.x1; ++x) {
-        const PixelSampler pixel(s.sampler, s.seed, uint32_t(y * s.width + x));
-        const size_t o = (size_t(y - rect.y0) * rect.width() + (x - rect.x0)) * 3;
-        for (uint32_t i = samples.begin; i < samples.end; ++i) {
-          Sampler sampler(pixel, i);
-          const vec2 jitter = sampler.get2D();
-          const Color L = pathRadiance(*scene, s.integrator, plane.ray(float(x) + jitter.x, float(y) + jitter.y),
-                                       sampler, counters);
-          if (!isFinite(L)) continue;
-          for (int k = 0; k < 3; ++k) sum[o + k] += double(L[k]);
-        }
-      }
-    ASSERT_EQ(wave.sum.size(), sum.size());
-    EXPECT_EQ(std::memcmp(wave.sum.data(), sum.data(), sum.size() * sizeof(double)), 0) << strategyName(strategy);
-    EXPECT_EQ(wave.counters.rays.occluded, counters.rays.occluded) << strategyName(strategy);
-    EXPECT_GT(counters.rays.occluded, 0u);
+    const TileResult alone = onePathAtATime(*scene, camera, s, rect, samples);
+    ASSERT_EQ(wave.sum.size(), alone.sum.size());
+    EXPECT_EQ(std::memcmp(wave.sum.data(), alone.sum.data(), alone.sum.size() * sizeof(double)), 0) << strategyName(strategy);
+    EXPECT_EQ(wave.counters.rays.occluded, alone.counters.rays.occluded) << strategyName(strategy);
+    EXPECT_GT(alone.counters.rays.occluded, 0u);
   }
 }
 

@@ -217,6 +217,36 @@ Image referenceFor(const Scene& scene, uint32_t spp, uint64_t seed) {
   return render(scene, settingsFor(strategies()[2], spp, seed));
 }
 
+// The z statistics of an image's mean against a reference's, per channel,
+// over the whole image and each quadrant.
+struct RegionZ {
+  double z;
+  std::string where;
+};
+std::vector<RegionZ> regionZScores(const Image& im, const Image& ref) {
+  std::vector<RegionZ> out;
+  const int h = kSize / 2;
+  const int regions[5][4] = {{0, 0, kSize, kSize}, {0, 0, h, h}, {h, 0, kSize, h}, {0, h, h, kSize}, {h, h, kSize, kSize}};
+  for (const auto& r : regions)
+    for (int ch = 0; ch < 3; ++ch) {
+      double m = 0, v = 0, mr = 0, vr = 0;
+      for (int y = r[1]; y < r[3]; ++y)
+        for (int x = r[0]; x < r[2]; ++x) {
+          const size_t i = (size_t(y) * kSize + x) * 3 + ch;
+          m += im.mean[i];
+          v += im.var[i];
+          mr += ref.mean[i];
+          vr += ref.var[i];
+        }
+      const double n = double(r[2] - r[0]) * (r[3] - r[1]);
+      std::ostringstream where;
+      where << "region [" << r[0] << "," << r[2] << ")x[" << r[1] << "," << r[3] << ") channel " << ch << ": "
+            << m / n << " +- " << std::sqrt(v) / n << " vs reference " << mr / n << " +- " << std::sqrt(vr) / n;
+      out.push_back({stats::zScore(m / n, v / (n * n), mr / n, vr / (n * n)), where.str()});
+    }
+  return out;
+}
+
 double relMSE(const Image& x, const Image& ref, bool subtractReferenceNoise) {
   double sum = 0.0;
   for (size_t i = 0; i < x.mean.size(); ++i) {
@@ -272,31 +302,14 @@ TEST_P(SuiteStability, EveryStrategyIsFiniteAndUnbiased) {
     // Whole image and quadrants, per channel.
     double worst = 0.0;
     std::string worstWhere;
-    const int h = kSize / 2;
-    const int regions[5][4] = {{0, 0, kSize, kSize}, {0, 0, h, h}, {h, 0, kSize, h}, {0, h, h, kSize}, {h, h, kSize, kSize}};
-    for (const auto& r : regions)
-      for (int ch = 0; ch < 3; ++ch) {
-        double m = 0, v = 0, mr = 0, vr = 0;
-        for (int y = r[1]; y < r[3]; ++y)
-          for (int x = r[0]; x < r[2]; ++x) {
-            const size_t i = (size_t(y) * kSize + x) * 3 + ch;
-            m += im.mean[i];
-            v += im.var[i];
-            mr += ref.mean[i];
-            vr += ref.var[i];
-          }
-        const double n = double(r[2] - r[0]) * (r[3] - r[1]);
-        const double z = stats::zScore(m / n, v / (n * n), mr / n, vr / (n * n));
-        std::ostringstream where;
-        where << "region [" << r[0] << "," << r[2] << ")x[" << r[1] << "," << r[3] << ") channel " << ch << ": "
-              << m / n << " +- " << std::sqrt(v) / n << " vs reference " << mr / n << " +- " << std::sqrt(vr) / n;
-        EXPECT_LT(std::abs(z), kSigmas) << c.name << " " << s.name << " is biased: " << where.str() << " (z = " << z
-                                        << ")";
-        if (std::abs(z) > std::abs(worst)) {
-          worst = z;
-          worstWhere = where.str();
-        }
+    for (const RegionZ& rz : regionZScores(im, ref)) {
+      EXPECT_LT(std::abs(rz.z), kSigmas) << c.name << " " << s.name << " is biased: " << rz.where << " (z = " << rz.z
+                                         << ")";
+      if (std::abs(rz.z) > std::abs(worst)) {
+        worst = rz.z;
+        worstWhere = rz.where;
       }
+    }
     if (verbose())
       std::printf("%-13s %-10s spp %5u  worst z %+6.2f  max %.3g  (%s)\n", c.name.c_str(), s.name, spp,
                   worst, maxValue, worstWhere.c_str());
@@ -557,25 +570,8 @@ TEST(SuiteBigNearLight, SolidAngleSamplingKeepsTheMeanAndAtLeastHalvesTheLightTe
       settings.integrator.triangleSampling = mode;
       const Image im = render(*scene, settings);
       EXPECT_EQ(im.nonFinite, 0u) << who;
-      const int h = kSize / 2;
-      const int regions[5][4] = {{0, 0, kSize, kSize}, {0, 0, h, h}, {h, 0, kSize, h}, {0, h, h, kSize}, {h, h, kSize, kSize}};
-      for (const auto& r : regions)
-        for (int ch = 0; ch < 3; ++ch) {
-          double m = 0, v = 0, mr = 0, vr = 0;
-          for (int y = r[1]; y < r[3]; ++y)
-            for (int x = r[0]; x < r[2]; ++x) {
-              const size_t i = (size_t(y) * kSize + x) * 3 + ch;
-              m += im.mean[i];
-              v += im.var[i];
-              mr += ref.mean[i];
-              vr += ref.var[i];
-            }
-          const double n = double(r[2] - r[0]) * (r[3] - r[1]);
-          const double z = stats::zScore(m / n, v / (n * n), mr / n, vr / (n * n));
-          EXPECT_LT(std::abs(z), kSigmas) << who << ": region [" << r[0] << "," << r[2] << ")x[" << r[1] << ","
-                                          << r[3] << ") channel " << ch << ": " << m / n << " vs reference "
-                                          << mr / n << " (z = " << z << ")";
-        }
+      for (const RegionZ& rz : regionZScores(im, ref))
+        EXPECT_LT(std::abs(rz.z), kSigmas) << who << ": " << rz.where << " (z = " << rz.z << ")";
       const double e = relMSE(im, ref, true);
       if (k == 1) lightError[int(mode)] = e;
       if (verbose()) std::printf("big_near_light %-22s relMSE at 128 spp %.3g\n", who.c_str(), e);

@@ -117,16 +117,19 @@ LightTree::LightTree(const std::vector<LightBounds>& lights) {
     if (lights[i].power > 0.0f) ids.push_back(i);
   if (ids.empty()) return;
   nodes_.reserve(2 * ids.size());
-  build(ids, 0, ids.size(), lights, 0, 0);
+  std::vector<LightBounds> full;
+  full.reserve(2 * ids.size());
+  build(ids, 0, ids.size(), lights, 0, 0, full);
 }
 
 int32_t LightTree::build(std::vector<uint32_t>& ids, size_t begin, size_t end, const std::vector<LightBounds>& lights,
-                         uint64_t trail, int depth) {
+                         uint64_t trail, int depth, std::vector<LightBounds>& full) {
   const int32_t index = int32_t(nodes_.size());
   nodes_.emplace_back();
+  full.emplace_back();
   if (end - begin == 1) {
     const uint32_t light = ids[begin];
-    nodes_[size_t(index)].full = lights[light];
+    full[size_t(index)] = lights[light];
     nodes_[size_t(index)].bounds = compact(lights[light]);
     nodes_[size_t(index)].light = int32_t(light);
     trail_[light] = trail;
@@ -148,13 +151,13 @@ int32_t LightTree::build(std::vector<uint32_t>& ids, size_t begin, size_t end, c
     return ca < cb || (ca == cb && a < b);
   });
   // Depth 64 would overflow the trail; a median split halves the lights, so 2^64 of them would be needed.
-  const int32_t left = build(ids, begin, mid, lights, trail, depth + 1);
-  const int32_t right = build(ids, mid, end, lights, trail | (uint64_t(1) << depth), depth + 1);
+  const int32_t left = build(ids, begin, mid, lights, trail, depth + 1, full);
+  const int32_t right = build(ids, mid, end, lights, trail | (uint64_t(1) << depth), depth + 1, full);
   Node& n = nodes_[size_t(index)];
   n.left = left;
   n.right = right;
-  n.full = unionBounds(nodes_[size_t(left)].full, nodes_[size_t(right)].full);
-  n.bounds = compact(n.full);
+  full[size_t(index)] = unionBounds(full[size_t(left)], full[size_t(right)]);
+  n.bounds = compact(full[size_t(index)]);
   return index;
 }
 

@@ -75,14 +75,14 @@ class LightTree {
   static float importance(const Bounds& b, const vec3& x, const vec3& n);
   struct Node {
     Bounds bounds;
-    LightBounds full;  // kept for the unions while building
     int32_t left = -1, right = -1;  // interior: the children
     int32_t light = -1;  // leaf: the light's index
   };
   // The probability of taking an interior node's left child from x.
   float leftProbability(const Node& node, const vec3& x, const vec3& n) const;
+  // `full`: each node's bounds as the unions need them, beside nodes_ while building.
   int32_t build(std::vector<uint32_t>& ids, size_t begin, size_t end, const std::vector<LightBounds>& lights,
-                uint64_t trail, int depth);
+                uint64_t trail, int depth, std::vector<LightBounds>& full);
   std::vector<Node> nodes_;
   std::vector<uint64_t> trail_;  // per light: the turns from the root (bit k set: right at depth k)
 };
