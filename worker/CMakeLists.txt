@@ -27,6 +27,7 @@ add_library(tessera_render STATIC
   render/lights.cpp
   render/light_tree.cpp
   render/spherical_triangle.cpp
+  render/technique_allocation.cpp
   render/camera.cpp
   render/gltf_loader.cpp
   render/gltf_accessor.cpp

@@ -223,7 +223,10 @@ TEST(MisCompensation, OffBuildsNothing) {
   EXPECT_EQ(on.integratedLuminance(kFull), off.integratedLuminance(kFull));
 }
 
-TEST(MisCompensation, UniformProbeFallsBackToTheFullTable) {
+// Nothing stands above the mean of a uniform probe: the compensated table is
+// empty (pdf 0 everywhere, never sampled), so that under MIS BRDF sampling
+// alone lights the scene; the full table is untouched.
+TEST(MisCompensation, UniformProbeLeavesTheLightTechniqueNothing) {
   FloatImage ones;
   ones.channels = 3;
   for (ProbeMapping m : {ProbeMapping::LatLong, ProbeMapping::Angular}) {
@@ -232,24 +235,27 @@ TEST(MisCompensation, UniformProbeFallsBackToTheFullTable) {
     ones.pixels.assign(size_t(ones.width) * ones.height * 3, 0.7f);
     const Environment env = compensatedEnvironment(ones, m, true, 20.0f);
     EXPECT_FALSE(env.hasCompensatedTable()) << "nothing stands above the mean of a uniform probe";
-    EXPECT_EQ(env.integratedLuminance(kCompensated), env.integratedLuminance(kFull));
+    EXPECT_TRUE(env.compensatedTableIsEmpty());
+    EXPECT_EQ(env.integratedLuminance(kCompensated), 0.0f);
+    EXPECT_GT(env.integratedLuminance(kFull), 0.0f);
     stats::Rng rng(0x1f);
+    int fullSamples = 0;
     for (int i = 0; i < 2000; ++i) {
       const vec3 w = rng.direction();
-      ASSERT_EQ(env.pdf(w, kCompensated), env.pdf(w, kFull));
-      const std::optional<EnvironmentSample> s = env.sample(rng.uniform2(), kCompensated);
-      if (s) {
-        ASSERT_GT(s->pdf, 0.0f);
-      }
+      ASSERT_EQ(env.pdf(w, kCompensated), 0.0f);
+      ASSERT_FALSE(env.sample(rng.uniform2(), kCompensated));
+      if (env.sample(rng.uniform2(), kFull)) ++fullSamples;
     }
+    EXPECT_GT(fullSamples, 1000);
   }
-  // A constant environment, too.
+  // A constant environment, too; and without the option nothing is empty.
   EnvironmentOptions o;
   o.misCompensation = true;
   ones.width = 2;
   ones.height = 1;
   ones.pixels.assign(6, 1.0f);
-  EXPECT_FALSE(Environment(ones, o, "two texels").hasCompensatedTable());
+  EXPECT_TRUE(Environment(ones, o, "two texels").compensatedTableIsEmpty());
+  EXPECT_FALSE(Environment(ones, {}, "two texels").compensatedTableIsEmpty());
 }
 
 // ---------------------------------------------------------------------------
@@ -442,6 +448,42 @@ TEST(MisCompensationLights, SelectionFollowsTheCompensatedIntegral) {
     }
   }
   EXPECT_GT(environmentSamples, 100);
+}
+
+// The white furnace (a sphere of albedo 0.8 in a uniform probe): with the
+// empty compensated table MIS never samples the environment, so it is BRDF
+// sampling exactly, the zero-variance estimator here, bit for bit, and traces
+// no shadow rays.
+TEST(MisCompensation, FurnaceUnderMisWithCompensationIsBrdfSampling) {
+  FloatImage white;
+  white.channels = 3;
+  white.width = 16;
+  white.height = 8;
+  white.pixels.assign(size_t(white.width) * white.height * 3, 1.0f);
+  auto sceneWith = [&](bool compensation) {
+    SceneBuilder b;
+    b.addSphere(vec3(0.0f), 1.0f, b.addMaterial(diffuse(Color(0.8f))));
+    EnvironmentOptions o;
+    o.misCompensation = compensation;
+    b.setEnvironment(Environment(white, o, "white"));
+    return b.build();
+  };
+  const auto compensated = sceneWith(true), plain = sceneWith(false);
+  RenderSettings r;
+  r.width = r.height = 16;
+  r.spp = 16;
+  r.camera = CameraOverride{vec3(0, 0, 3), vec3(0.0f), vec3(0, 1, 0), 40.0f};
+  r.integrator.strategy = Strategy::Mis;
+  PathCounters misRays, bsdfRays;
+  const Film mis = renderImage(*compensated, r, 8, 1, {}, &misRays);
+  r.integrator.strategy = Strategy::Bsdf;
+  const Film bsdf = renderImage(*plain, r, 8, 1, {}, &bsdfRays);
+  EXPECT_EQ(mis.sums(), bsdf.sums());
+  EXPECT_EQ(misRays.rays.occluded, 0u);
+  EXPECT_EQ(misRays.rays.intersect, bsdfRays.rays.intersect);
+  // Without compensation MIS samples the probe, and is not BRDF sampling.
+  r.integrator.strategy = Strategy::Mis;
+  EXPECT_NE(renderImage(*plain, r, 8, 1).sums(), bsdf.sums());
 }
 
 // ---------------------------------------------------------------------------

@@ -5,8 +5,8 @@
 // per-pixel variance of the mean that the Film reports is a valid error bar.
 //
 // For every scene (light_leak apart) and strategy (bsdf, light, mis balance,
-// mis power; the unbiasedness check also mis with Russian roulette from the
-// first vertex):
+// mis power, mis with adaptive allocation; the unbiasedness check also mis
+// with Russian roulette from the first vertex):
 //  1. finite: Film::nonFinite() == 0 and every pixel finite;
 //  2. unbiased: the image mean, and the means of its four quadrants, lie
 //     within kSigmas standard errors of a MIS reference with another seed and
@@ -25,14 +25,18 @@
 //     counts to estimate it (the exceptions are listed with their reasons;
 //     the jackknife standard error of the checked slopes over the seeds is
 //     0.01 .. 0.12, of the exempt ones 0.1 .. 2);
-//  4. MIS efficiency at equal samples (64 spp, the same seeds): relMSE of mis
-//     (either heuristic) at most 1.25x the better single strategy's (light's
+//  4. MIS efficiency at equal samples (64 spp, the same seeds for every
+//     strategy, so that estimators that coincide, as mis and light do with
+//     delta lights only, give the same numbers): relMSE of mis
+//     (either heuristic) at most 1.1x the better single strategy's (light's
 //     with delta lights only), and less than half the worse one's on the
-//     scenes built for one technique to fail. The exception is the furnace,
-//     where BRDF sampling is a zero-variance estimator on the sphere, which no
-//     weighting can match: Veach's bound (thesis, theorem 9.2) allows the
-//     balance heuristic an additive (1/2) mu^2 per sample over it, so the
-//     check there is that bound (see below).
+//     scenes built for one technique to fail. On the furnace BRDF sampling
+//     is a zero-variance estimator, which no weighting of it with a second
+//     sampled technique can match (Veach's bound, thesis theorem 9.2, allows
+//     the balance heuristic an additive (1/2) mu^2 per sample over it, 48x
+//     bsdf's relMSE here): it holds because the probes are loaded with MIS
+//     compensation, as the CLI and the service load them, whose table of a
+//     uniform probe is empty, so that mis is BRDF sampling there.
 // Two scenes get checks of their own: light_leak (a closed box, every light
 // outside, the sun probe included) must be exactly black inside for every
 // strategy, and brightly lit once a wall is taken away; bad_geometry's
@@ -40,9 +44,9 @@
 // check looks at a concave edge through a camera zoomed to a few float ulps.
 //
 // Significance: kSigmas = 4.5 (two-sided p = 6.8e-6 per check); the file
-// makes 8 x 5 x 5 x 3 = 600 such checks (minus punctual's bsdf), 4e-3 for
+// makes 11 x 6 x 5 x 3 = 990 such checks (minus punctual's bsdf), 7e-3 for
 // all together. Seeds are fixed, so a run is deterministic (bit-identical
-// renders whatever the thread count). Run time: 20-30 s on the 2-core
+// renders whatever the thread count). Run time: 40-60 s on the 2-core
 // development machine (ctest runs each TEST in its own process, so each test
 // renders its own reference). TESSERA_STABILITY_VERBOSE=1 prints the
 // measurements.
@@ -74,6 +78,8 @@ namespace fs = std::filesystem;
 constexpr int kSize = 24;
 constexpr double kSigmas = 4.5;
 constexpr int kSeeds = 8;
+// Check 4: MIS at most this many times the better single strategy's relMSE.
+constexpr double kMisBound = 1.1;
 constexpr uint32_t kLadderMin = 4, kLadderMax = 64;
 
 std::string scenesDir() {
@@ -97,13 +103,16 @@ struct StrategyCase {
   Strategy strategy;
   MisHeuristic heuristic;
   int rrStartDepth = 3;
+  MisAllocation allocation = MisAllocation::Even;
 };
 
 const std::vector<StrategyCase>& strategies() {
   static const std::vector<StrategyCase> all = {{"bsdf", Strategy::Bsdf, MisHeuristic::Balance},
                                                 {"light", Strategy::Light, MisHeuristic::Balance},
                                                 {"mis", Strategy::Mis, MisHeuristic::Balance},
-                                                {"mis_power", Strategy::Mis, MisHeuristic::Power}};
+                                                {"mis_power", Strategy::Mis, MisHeuristic::Power},
+                                                {"mis_adaptive", Strategy::Mis, MisHeuristic::Balance, 3,
+                                                 MisAllocation::Adaptive}};
   return all;
 }
 
@@ -154,6 +163,13 @@ const std::vector<SuiteCase>& suite() {
       {"bad_geometry", "", false, true, {256, 128, 128, 128},
        {{"light", "infinite variance: the light's edge lies on the wall, where cos cos / d^2 is unbounded (MIS bounds "
                   "it by the BRDF pdf)"}}},
+      {"near_lights", "", false, true, {256, 1024, 128, 128},
+       {{"light", "by power, about 1 light sample in 20 goes to the 200 small lights near the camera, which make "
+                  "the image: a rare-event estimate at <= 64 spp (the light tree's case, light_tree_test)"}}},
+      {"big_near_light", "", false, false, {256, 128, 128, 128}, {}},
+      {"overcast", "", false, true, {128, 1024, 128, 128},
+       {{"light", "area sampling of a 1600 m^2 panel: a sample lands in a glossy lobe's patch of it rarely and then "
+                  "carries ~1e3 times the mean, a rare-event estimate at <= 64 spp"}}},
   };
   return all;
 }
@@ -168,7 +184,11 @@ std::unique_ptr<Scene> loadSuiteScene(const std::string& name, const std::string
   }
   SceneBuilder builder;
   loadGltfFile(path, builder);
-  if (!probe.empty()) builder.setEnvironment(Environment::load(dir + "/" + probe, {}));
+  // As the CLI and the service load it: with the MIS-compensated table,
+  // which only strategy mis samples (the others keep the full one).
+  EnvironmentOptions options;
+  options.misCompensation = true;
+  if (!probe.empty()) builder.setEnvironment(Environment::load(dir + "/" + probe, options));
   if (edit) edit(builder);
   return builder.build();
 }
@@ -182,6 +202,7 @@ RenderSettings settingsFor(const StrategyCase& s, uint32_t spp, uint64_t seed, i
   r.integrator.strategy = s.strategy;
   r.integrator.heuristic = s.heuristic;
   r.integrator.rrStartDepth = s.rrStartDepth;
+  r.integrator.allocation = s.allocation;
   return r;
 }
 
@@ -286,7 +307,7 @@ TEST_P(SuiteStability, EveryStrategyIsFiniteAndUnbiased) {
   EXPECT_EQ(ref.nonFinite, 0u) << "reference";
   for (size_t k = 0; k < unbiasedStrategies().size(); ++k) {
     const StrategyCase& s = unbiasedStrategies()[k];
-    const uint32_t spp = c.unbiasedSpp[k < 4 ? k : 2];  // mis_rr0: as many as mis
+    const uint32_t spp = c.unbiasedSpp[k < 4 ? k : 2];  // mis_adaptive, mis_rr0: as many as mis
     const Image im = render(*scene, settingsFor(s, spp, 101 + k));
     EXPECT_EQ(im.nonFinite, 0u) << c.name << " " << s.name << ": non-finite samples";
     double maxValue = 0.0;
@@ -331,7 +352,7 @@ TEST_P(SuiteStability, ErrorFallsAsOneOverSamplesAndMisIsEfficient) {
     std::vector<std::vector<double>> perSeed(kSeeds);  // relMSE at each spp, per seed
     for (int seed = 0; seed < kSeeds; ++seed) {
       std::vector<std::pair<uint32_t, Image>> ladder;
-      const Image im = render(*scene, settingsFor(s, kLadderMax, seedOffset() + 1000 * (k + 1) + seed), &ladder);
+      const Image im = render(*scene, settingsFor(s, kLadderMax, seedOffset() + 1000 + seed), &ladder);
       EXPECT_EQ(im.nonFinite, 0u) << c.name << " " << s.name;
       for (const auto& [n, image] : ladder) {
         if (n < kLadderMin) continue;
@@ -374,26 +395,14 @@ TEST_P(SuiteStability, ErrorFallsAsOneOverSamplesAndMisIsEfficient) {
   const double bsdf = atMax[0], light = atMax[1];
   std::ostringstream table;
   table << "relMSE at " << kLadderMax << " spp: bsdf " << bsdf << ", light " << light << ", mis " << atMax[2]
-        << ", mis_power " << atMax[3];
+        << ", mis_power " << atMax[3] << ", mis_adaptive " << atMax[4];
   if (verbose()) std::printf("%-13s %s\n", c.name.c_str(), table.str().c_str());
   // Delta lights only: bsdf is black, mis and light are the same estimator.
   const double best = c.deltaLightsOnly ? light : std::min(bsdf, light);
   const double worse = std::max(bsdf, light);
-  for (size_t k = 2; k < 4; ++k) {
+  for (size_t k = 2; k < strategies().size(); ++k) {
     const std::string who = c.name + " " + strategies()[k].name + ": " + table.str();
-    if (c.name == "furnace") {
-      // BRDF sampling is a zero-variance estimator on this sphere, and no
-      // weighting can match it: Veach's bound (thesis, theorem 9.2, one sample
-      // per technique) lets the balance heuristic's variance exceed any other
-      // weighting's, bsdf alone included, by at most (1 - 1/2) mu^2 per
-      // sample; per pixel and channel, relative: 0.5 ref^2 / (ref^2 + 0.01) / N.
-      double allowance = 0.0;
-      for (double r : ref.mean) allowance += 0.5 * r * r / (r * r + 0.01);
-      allowance /= double(ref.mean.size()) * kLadderMax;
-      EXPECT_LE(atMax[k], best + allowance) << who << " (Veach's allowance " << allowance << ")";
-    } else {
-      EXPECT_LE(atMax[k], 1.25 * best) << who;
-    }
+    EXPECT_LE(atMax[k], kMisBound * best) << who;
     // The scenes built for one technique to fail: mis at least 2x better than it.
     if (c.oneTechniqueFails) {
       EXPECT_LT(2.0 * atMax[k], worse) << who;
@@ -409,10 +418,11 @@ INSTANTIATE_TEST_SUITE_P(Suite, SuiteStability, ::testing::ValuesIn(suite()),
 // to the sun, the sky to BRDF sampling. At equal samples (64 spp, the seeds
 // of check 4) MIS with it must be no worse than MIS without it (measured
 // -12% to -16% here over seed offsets 0 to 600, -15% at 128 x 128), and
-// stay within check 4's 1.25x of the better single strategy.
+// stay within check 4's bound of the better single strategy.
 TEST(SuiteStabilityMisCompensation, SunSkyMisWithCompensationIsNoWorseThanWithout) {
   const std::string probe = scenesDir() + "/sun_sky.hdr";
-  const auto plain = loadSuiteScene("sun_sky", "sun_sky.hdr");
+  const auto plain =
+      loadSuiteScene("sun_sky", "", [&](SceneBuilder& b) { b.setEnvironment(Environment::load(probe, {})); });
   const auto compensated = loadSuiteScene("sun_sky", "", [&](SceneBuilder& b) {
     EnvironmentOptions o;
     o.misCompensation = true;
@@ -425,7 +435,7 @@ TEST(SuiteStabilityMisCompensation, SunSkyMisWithCompensationIsNoWorseThanWithou
   auto meanRelMSE = [&](const Scene& scene, size_t k) {
     double sum = 0.0;
     for (int seed = 0; seed < kSeeds; ++seed)
-      sum += relMSE(render(scene, settingsFor(strategies()[k], kLadderMax, seedOffset() + 1000 * (k + 1) + seed)), ref,
+      sum += relMSE(render(scene, settingsFor(strategies()[k], kLadderMax, seedOffset() + 1000 + seed)), ref,
                     true);
     return sum / kSeeds;
   };
@@ -436,7 +446,7 @@ TEST(SuiteStabilityMisCompensation, SunSkyMisWithCompensationIsNoWorseThanWithou
         << ", mis with compensation " << misComp;
   if (verbose()) std::printf("sun_sky %s\n", table.str().c_str());
   EXPECT_LE(misComp, mis) << table.str();
-  EXPECT_LE(misComp, 1.25 * std::min(bsdf, light)) << table.str();
+  EXPECT_LE(misComp, kMisBound * std::min(bsdf, light)) << table.str();
 }
 
 // ---------------------------------------------------------------------------

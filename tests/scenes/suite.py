@@ -26,6 +26,9 @@ checks them). Each scene models no more than its point needs.
                    edge 3 cm above it, a glossy plate under it and a wall beside
                    it that sees it edge-on: area sampling's d^2 / cos_y explodes
                    (solid-angle sampling of triangles, --triangle-sampling)
+    overcast       a 40 m panel light 1.2 m above a glossy floor and three glossy
+                   spheres: light sampling by area fails, BRDF sampling is the
+                   technique MIS must keep up with (--mis-allocation)
 
 write_suite(out_dir) writes OUT/suite/<name>.gltf, the probes and
 OUT/suite/manifest.json (what the bench harness reads).
@@ -332,6 +335,24 @@ def big_near_light(w):
     w.camera((-1.0, 0.55, 2.2), (0.35, 0.05, -0.35), yfov=0.7)
 
 
+# -- (k): a huge light over glossy surfaces ------------------------------------
+def overcast(w):
+    """An overcast sky made of one emitter: a 40 m x 40 m panel 1.2 m above a
+    glossy floor and three glossy spheres (Phong exponents 20, 60, 200).
+    Area sampling of the panel spends most samples on its far, grazing parts
+    (huge d^2 / cos_y): light sampling alone fails, and BRDF sampling, which
+    finds the panel in every lobe, is the technique MIS must not fall behind
+    (mis_allocation adaptive, technique_allocation.h)."""
+    floor = w.material("glossy floor", phong={"kd": [0.05, 0.05, 0.05], "ks": [0.6, 0.6, 0.6], "exponent": 30})
+    mesh(w, "floor", quad((-3, 0, 3), (6, 0, 0), (0, 0, -6)), floor)
+    for i, (x, e) in enumerate([(-1.1, 20), (0.0, 60), (1.1, 200)]):
+        m = w.material("sphere %d" % i, phong={"kd": [0.02, 0.02, 0.02], "ks": [0.8, 0.8, 0.8], "exponent": e})
+        mesh(w, "sphere %d" % i, sphere((x, 0.5, 0.0), 0.5, rings=48), m)
+    light = emitter(w, "overcast panel", 2.0)
+    mesh(w, "overcast panel", quad((-20, 1.2, -20), (40, 0, 0), (0, 0, 40)), light)
+    w.camera((0.0, 1.0, 4.0), (0.0, 0.5, 0.0), yfov=0.7)
+
+
 SCENES = [
     # name, builder, probe, what it tests
     ("veach", veach, None, "four plates, Phong exponents 10..10000, lights of radius 0.03..0.9"),
@@ -345,6 +366,7 @@ SCENES = [
     ("bad_geometry", bad_geometry, None, "degenerate/sliver triangles, bad normals, lights touching walls"),
     ("light_leak", light_leak, "sun_sky.hdr", "closed box, every light outside: must be black"),
     ("big_near_light", big_near_light, None, "a big panel light centimetres from the floor, a plate and a wall"),
+    ("overcast", overcast, None, "a 40 m panel light 1.2 m above glossy spheres and floor"),
 ]
 
 

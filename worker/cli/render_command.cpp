@@ -28,7 +28,8 @@ void printRenderUsage() {
                "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
                "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
                "         [--tile PX] [--max-depth D] [--rr-depth D] [--light-units photometric|watts]\n"
-               "         [--light-sampler power|tree] [--mis-compensation on|off] [--variance] [--quiet]\n"
+               "         [--light-sampler power|tree] [--mis-compensation on|off] [--mis-allocation even|adaptive]\n"
+               "         [--variance] [--quiet]\n"
                "         [--camera-position X,Y,Z --camera-look-at X,Y,Z [--camera-up X,Y,Z] [--camera-yfov DEG]]\n"
                "         -o OUT.(exr|png)\n");
 }
@@ -106,7 +107,7 @@ int runRenderCommand(int argc, char** argv) {
                         "--sampler", "--probe-mapping", "--probe-rotation", "--probe-intensity", "--exposure",
                         "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output", "--camera-position",
                         "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units", "--light-sampler",
-                        "--mis-compensation", "--triangle-sampling"},
+                        "--mis-compensation", "--triangle-sampling", "--mis-allocation"},
                        {"--variance", "--quiet"});
   if (args.positional().size() != 1) throw InputError("command line", "expected exactly one scene file");
   const std::string scenePath = args.positional()[0];
@@ -133,6 +134,10 @@ int runRenderCommand(int argc, char** argv) {
   const std::optional<TriangleSampling> t = parseTriangleSampling(triangles);
   if (!t) throw InputError("command line", "unknown --triangle-sampling '" + triangles + "' (area or solid_angle)");
   settings.integrator.triangleSampling = *t;
+  const std::string allocation = args.get("--mis-allocation", misAllocationName(settings.integrator.allocation));
+  const std::optional<MisAllocation> a = parseMisAllocation(allocation);
+  if (!a) throw InputError("command line", "unknown --mis-allocation '" + allocation + "' (even or adaptive)");
+  settings.integrator.allocation = *a;
   const std::string sampler = args.get("--sampler", "sobol");
   if (sampler == "independent") settings.sampler = SamplerKind::Independent;
   else if (sampler != "sobol") throw InputError("command line", "unknown --sampler '" + sampler + "'");
@@ -211,7 +216,7 @@ int runRenderCommand(int argc, char** argv) {
       layers.metadata["seed"] = std::to_string(settings.seed);
       // Only where it changed the sampling: an image it did not touch (no
       // probe, a uniform one, another strategy, the option off) keeps its bits.
-      if (scene->environment && scene->environment->hasCompensatedTable()) layers.metadata["mis_compensation"] = "on";
+      if (scene->environment && scene->environment->isCompensated()) layers.metadata["mis_compensation"] = "on";
       writeExr(output, layers);
     } else {
       writePng(output, film.width(), film.height(), film.mean(), exposure);

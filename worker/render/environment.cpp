@@ -124,13 +124,16 @@ void Environment::buildCompensatedTable(const std::vector<double>& rowSolidAngle
     for (int x = 0; x < width_; ++x)
       weights[x] = std::max(0.0, double(luminance(texel(x, y))) - mean) * texelSolidAngle(x, y);
   });
-  // Nothing above the mean (a uniform probe): no table, and requests for it
-  // fall back to the full one. A uniform probe's mean is its luminance only
+  // Nothing above the mean (a uniform probe): an empty table, which light
+  // sampling never draws from. A uniform probe's mean is its luminance only
   // up to the rounding of the sums, so an excess of that order (relative
   // 1e-16, here anything below 1e-6 of the whole) counts as nothing: a
   // table of rounding noise would steer MIS by noise.
   constexpr double kNegligibleExcess = 1e-6;
-  if (!(table.total() > kNegligibleExcess * distribution_.total()) || !(float(table.total()) > 0.0f)) return;
+  if (!(table.total() > kNegligibleExcess * distribution_.total()) || !(float(table.total()) > 0.0f)) {
+    compensatedEmpty_ = true;
+    return;
+  }
   compensated_ = std::move(table);
   compensatedIntegral_ = float(compensated_.total());
 }
@@ -190,7 +193,7 @@ Environment::Lookup Environment::lookup(const vec3& worldDirection, EnvironmentT
   const vec2 st = directionToImage(mapping_, toProbe(worldDirection));
   int x, y;
   texelOf(st, x, y);
-  const float pmf = integratedLuminance_ > 0.0f ? table(t).pmf(size_t(x), size_t(y)) : 0.0f;
+  const float pmf = integratedLuminance(t) > 0.0f ? table(t).pmf(size_t(x), size_t(y)) : 0.0f;
   if (mapping_ == ProbeMapping::LatLong)
     return Lookup{texel(x, y), pmf > 0.0f ? pmf / latlongTexelSolidAngle(y) : 0.0f};
   const float j = imageJacobian(mapping_, st);
@@ -199,7 +202,7 @@ Environment::Lookup Environment::lookup(const vec3& worldDirection, EnvironmentT
 }
 
 std::optional<EnvironmentSample> Environment::sample(vec2 u, EnvironmentTable t) const {
-  if (integratedLuminance_ <= 0.0f) return std::nullopt;
+  if (!(integratedLuminance(t) > 0.0f)) return std::nullopt;
   const Distribution2D::Cell cell = table(t).sample(u);
   if (cell.pmf <= 0.0f) return std::nullopt;
   vec3 local;

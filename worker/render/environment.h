@@ -18,8 +18,11 @@
 // samples on what stands above it (the sun). Its pdf is 0 wherever
 // luminance <= mean: unbiased only next to a technique that covers those
 // directions, so light sampling alone keeps the full table (EnvironmentTable).
-// A probe with nothing above its mean (uniform) builds no second table and
-// every request for it gets the full one.
+// A probe with nothing above its mean (uniform) leaves the light technique
+// nothing to do: its compensated table is empty (pdf 0 everywhere, never
+// sampled), so that under MIS BRDF sampling alone lights the scene, as it
+// does best (on a furnace sphere, with zero variance, and without the
+// shadow rays).
 // Memory: the texels (12 bytes each) and the sampling table (about 4.5 bytes
 // a texel, distribution.h; twice that with compensation); a probe read from a
 // file is decoded once, into the array the environment keeps.
@@ -86,6 +89,11 @@ class Environment {
   }
   // Whether a compensated table was built (the option on, a probe not uniform).
   bool hasCompensatedTable() const { return compensatedIntegral_ > 0.0f; }
+  // The option on and a uniform probe: the compensated table is empty.
+  bool compensatedTableIsEmpty() const { return compensatedEmpty_; }
+  // Whether requests for EnvironmentTable::Compensated get their own answer
+  // (a table, or an empty one) rather than the full table's.
+  bool isCompensated() const { return hasCompensatedTable() || compensatedEmpty_; }
   // The mean luminance the compensated table subtracts (0 when the option is off).
   double compensationMean() const { return compensationMean_; }
   ProbeMapping mapping() const { return mapping_; }
@@ -103,7 +111,7 @@ class Environment {
   float latlongTexelSolidAngle(int row) const;
   // The solid angle the sampling tables give texel (x, y).
   double texelSolidAngle(int x, int y) const;
-  bool usesCompensated(EnvironmentTable t) const { return t == EnvironmentTable::Compensated && hasCompensatedTable(); }
+  bool usesCompensated(EnvironmentTable t) const { return t == EnvironmentTable::Compensated && isCompensated(); }
   const Distribution2D& table(EnvironmentTable t) const { return usesCompensated(t) ? compensated_ : distribution_; }
   void buildCompensatedTable(const std::vector<double>& rowSolidAngleSums);
   vec3 toProbe(const vec3& world) const;
@@ -120,6 +128,7 @@ class Environment {
   Distribution2D compensated_;  // empty unless EnvironmentOptions::misCompensation
   double compensationMean_ = 0.0;
   float compensatedIntegral_ = 0.0f;
+  bool compensatedEmpty_ = false;
 };
 
 }  // namespace tessera

@@ -79,7 +79,38 @@ LightSampling lightSampling(const IntegratorSettings& settings) {
 float emissionWeight(const IntegratorSettings& settings, const PathState& path, float lightTechniquePdf) {
   if (path.fromCameraOrDelta || settings.strategy == Strategy::Bsdf) return 1.0f;
   if (settings.strategy == Strategy::Light) return 0.0f;  // light sampling already counted it
-  return misWeight(settings.heuristic, path.brdfTechniquePdf, lightTechniquePdf);
+  // The light technique counts as q samples (technique_allocation.h).
+  return misWeight(settings.heuristic, path.brdfTechniquePdf, path.lightSampleProbability * lightTechniquePdf);
+}
+
+// The light sample's weight, the technique drawn with probability q and
+// counted as q samples: w(q p_l, p_b) / q, or 1 / q for a delta light.
+float lightSampleWeight(const IntegratorSettings& settings, const PathState& path, const LightSample& ls,
+                        float brdfTechniquePdf) {
+  const float q = path.lightSampleProbability;
+  if (ls.isDelta || settings.strategy != Strategy::Mis) return 1.0f / q;
+  return misWeight(settings.heuristic, q * ls.pdf, brdfTechniquePdf) / q;
+}
+
+// Whether this vertex takes a light sample, and the number that picks the
+// light: uChoice.x < q, then uChoice.x / q, uniform again.
+bool takesLightSample(const PathState& path, float& uSelect) {
+  const float q = path.lightSampleProbability;
+  if (!(uSelect < q)) return false;
+  uSelect = std::min(uSelect / q, kOneMinusEpsilon);
+  return true;
+}
+
+// A pilot path's record of the light sample in `shadow` (technique_allocation.h):
+// `unweighted` is throughput x f x Li x cos, before weight and pdf.
+void recordLightSample(const PathState& path, const LightSample& ls, const Color& unweighted, float brdfTechniquePdf,
+                       ShadowRay& shadow) {
+  if (!path.record) return;
+  ++path.record->shadowRays;
+  shadow.term.h = luminance(unweighted) / (ls.isDelta ? ls.pdf : 1.0f);
+  shadow.term.lightPdf = ls.pdf;
+  shadow.term.brdfPdf = brdfTechniquePdf;
+  shadow.term.delta = ls.isDelta;
 }
 
 // Emission found by the ray that reached `hit`; the light technique's pdf of
@@ -91,12 +122,14 @@ void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, Pa
     // Only mis weighs the light technique's pdf (emissionWeight): bsdf and
     // light do not pay for it (a solid angle per hit, by solid-angle sampling).
     const bool weighed = !path.fromCameraOrDelta && settings.strategy == Strategy::Mis;
-    const float w = emissionWeight(settings, path,
-                                   weighed ? scene.lights().pdfTriangle(scene, hit.triangle, path.previousPoint, hit.p,
-                                                                        hit.ng, lightSampling(settings), path.previousNormal)
-                                           : 0.0f);
+    const float lightPdf = weighed ? scene.lights().pdfTriangle(scene, hit.triangle, path.previousPoint, hit.p, hit.ng,
+                                                                 lightSampling(settings), path.previousNormal)
+                                   : 0.0f;
+    const float w = emissionWeight(settings, path, lightPdf);
     path.radiance += path.throughput * le * w;
+    if (path.record && weighed) path.record->addBrdfHit(luminance(path.throughput * le), path.brdfTechniquePdf, lightPdf);
   }
+  if (path.record) path.record->clearPending();
 }
 
 // Shading frame on the side of the viewer wo; a shading normal that would
@@ -190,21 +223,26 @@ bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, P
   // blocked by any surface, glass included (no transparent shadows: light
   // through glass arrives by BSDF sampling, with caustics, or not at all).
   bool hasShadow = false;
-  if (settings.strategy != Strategy::Bsdf && !lights.empty() && (w < 1.0f || !smooth)) {
+  float uSelect = uChoice.x;
+  if (settings.strategy != Strategy::Bsdf && !lights.empty() && (w < 1.0f || !smooth) &&
+      takesLightSample(path, uSelect)) {
     const std::optional<LightSample> ls =
-        lights.sample(scene, hit.p, uChoice.x, uLightPoint, lightSampling(settings), fr.ns);
+        lights.sample(scene, hit.p, uSelect, uLightPoint, lightSampling(settings), fr.ns);
     if (ls) {
       const MixtureEval e = evalGlass(g, fr, wo, ls->wi);
       if (!isBlack(e.f)) {
-        float wLight = 1.0f;
-        if (!ls->isDelta && settings.strategy == Strategy::Mis)
-          wLight = misWeight(settings.heuristic, ls->pdf, rho * e.pdf);
+        const float wLight = lightSampleWeight(settings, path, *ls, rho * e.pdf);
         shadowRayTo(spawnOrigin(ls->wi), *ls, shadow);
-        shadow.contribution =
-            path.throughput * e.f * ls->Li * (std::abs(glm::dot(fr.ns, ls->wi)) * wLight / ls->pdf);
+        const float cosine = std::abs(glm::dot(fr.ns, ls->wi));
+        shadow.contribution = path.throughput * e.f * ls->Li * (cosine * wLight / ls->pdf);
         // A light inside the volume: its light travels ls->distance inside.
-        if (!m.thinWalled && glm::dot(hit.ng, ls->wi) < 0.0f)
-          shadow.contribution *= transmittance(m.attenuation, ls->distance);
+        const bool inside = !m.thinWalled && glm::dot(hit.ng, ls->wi) < 0.0f;
+        if (inside) shadow.contribution *= transmittance(m.attenuation, ls->distance);
+        if (path.record)
+          recordLightSample(path, *ls,
+                            path.throughput * e.f * ls->Li * cosine *
+                                (inside ? transmittance(m.attenuation, ls->distance) : Color(1.0f)),
+                            rho * e.pdf, shadow);
         hasShadow = true;
       }
     }
@@ -271,6 +309,7 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   const vec3 dir = path.ray.direction;
 
   path.alive = false;  // until a continuation ray is sampled
+  if (path.record) ++path.record->extensions;
   if (!hit) {
     // Escaped: the environment (seed item 1, "no hit -> S += T Lenv(w)").
     if (scene.environment) {
@@ -279,10 +318,12 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
       if (!isBlack(env.radiance)) {
         // Where the compensated table has pdf 0 (the sky at or below its
         // mean), light sampling never goes: BRDF sampling gets weight 1.
-        const float w =
-            emissionWeight(settings, path,
-                           path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(scene, env.pdf, lightSampling(settings)));
+        const float lightPdf =
+            path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(scene, env.pdf, lightSampling(settings));
+        const float w = emissionWeight(settings, path, lightPdf);
         path.radiance += path.throughput * env.radiance * w;
+        if (path.record && !path.fromCameraOrDelta && settings.strategy == Strategy::Mis)
+          path.record->addBrdfHit(luminance(path.throughput * env.radiance), path.brdfTechniquePdf, lightPdf);
       }
     }
     return false;
@@ -314,18 +355,18 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
 
   // Sample a light: one shadow ray (seed items 2, 4, 5).
   bool hasShadow = false;
-  if (settings.strategy != Strategy::Bsdf && !lights.empty()) {
-    const std::optional<LightSample> ls =
-        lights.sample(scene, hit->p, uChoice.x, uLightPoint, lightSampling(settings), ns);
+  float uSelect = uChoice.x;
+  if (settings.strategy != Strategy::Bsdf && !lights.empty() && takesLightSample(path, uSelect)) {
+    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uSelect, uLightPoint, lightSampling(settings), ns);
     if (ls && glm::dot(ng, ls->wi) > 0.0f) {
       const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
       if (!isBlack(fr.f)) {
-        // Delta lights: light sampling is the only technique, weight 1.
-        float w = 1.0f;
-        if (!ls->isDelta && settings.strategy == Strategy::Mis)
-          w = misWeight(settings.heuristic, ls->pdf, rho * fr.pdf);
+        // Delta lights: light sampling is the only technique, weight 1 (1 / q).
+        const float w = lightSampleWeight(settings, path, *ls, rho * fr.pdf);
         shadowRayTo(spawnOrigin, *ls, shadow);
         shadow.contribution = path.throughput * fr.f * ls->Li * (glm::dot(ns, ls->wi) * w / ls->pdf);
+        if (path.record)
+          recordLightSample(path, *ls, path.throughput * fr.f * ls->Li * glm::dot(ns, ls->wi), rho * fr.pdf, shadow);
         hasShadow = true;
       }
     }
@@ -353,16 +394,18 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
 }
 
 Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const Ray& cameraRay, Sampler& sampler,
-                   PathCounters& counters) {
+                   PathCounters& counters, float lightSampleProbability, TechniqueRecord* record) {
   ++counters.paths;
   PathState path(cameraRay);
+  path.lightSampleProbability = lightSampleProbability;
+  path.record = record;
   while (path.alive) {
     SurfacePoint hit;
     const bool found = scene.intersect(path.ray.origin, path.ray.direction, kInfinity, hit, counters.rays);
     ShadowRay shadow;
     if (extendPath(scene, settings, path, found ? &hit : nullptr, sampler, shadow) &&
         !scene.occluded(shadow.origin, shadow.direction, shadow.tMax, counters.rays))
-      path.radiance += shadow.contribution;
+      addUnblockedShadowRay(path, shadow);
   }
   return path.radiance;
 }

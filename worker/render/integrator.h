@@ -18,6 +18,7 @@
 #include "camera.h"
 #include "sampler.h"
 #include "scene.h"
+#include "technique_allocation.h"
 
 namespace tessera {
 
@@ -48,6 +49,10 @@ struct IntegratorSettings {
   // slower to a given error with it everywhere (bench/accuracy/run_suite.py
   // --strategies light,light-sa,mis,mis-sa).
   TriangleSampling triangleSampling = TriangleSampling::Area;
+  // How mis shares its samples between the two techniques
+  // (technique_allocation.h): a light sample at every vertex, or at a rate
+  // per pixel block chosen from a pilot of the tile's first samples.
+  MisAllocation allocation = MisAllocation::Even;
 };
 
 // What a path carries from one ray to the next: the loop variables of the
@@ -71,6 +76,12 @@ struct PathState {
   float brdfTechniquePdf = 0.0f;
   vec3 previousPoint{0.0f};
   vec3 previousNormal{0.0f};  // the shading normal there, which tree light selection weighed lights by
+  // The probability q of a light sample at each vertex (mis only; the
+  // balance heuristic then counts the light technique as q samples,
+  // technique_allocation.h), and, in a pilot, what the path adds to the
+  // second moments of each candidate q.
+  float lightSampleProbability = 1.0f;
+  TechniqueRecord* record = nullptr;
 };
 
 // A shadow ray of next-event estimation and the radiance it adds when nothing
@@ -79,7 +90,14 @@ struct ShadowRay {
   vec3 origin, direction;
   float tMax;
   Color contribution;
+  TechniqueTerm term;  // set only for a path with a TechniqueRecord
 };
+
+// What the caller does with an unblocked shadow ray: the light it adds.
+inline void addUnblockedShadowRay(PathState& path, const ShadowRay& shadow) {
+  path.radiance += shadow.contribution;
+  if (path.record) path.record->addLightSample(shadow.term);
+}
 
 // One vertex: adds what the traced ray found (emission, or the environment
 // when `hit` is null), samples a light, then either ends the path or sets
@@ -90,8 +108,9 @@ struct ShadowRay {
 bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
                 Sampler& sampler, ShadowRay& shadow);
 
-// Radiance along the camera ray, one sample, tracing one ray at a time.
+// Radiance along the camera ray, one sample, tracing one ray at a time; q
+// and record as PathState has them.
 Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const Ray& cameraRay, Sampler& sampler,
-                   PathCounters& counters);
+                   PathCounters& counters, float lightSampleProbability = 1.0f, TechniqueRecord* record = nullptr);
 
 }  // namespace tessera

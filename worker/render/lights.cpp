@@ -108,7 +108,7 @@ void LightSet::build(const Scene& scene) {
     entries_.push_back({Kind::Environment, 0});
     power.push_back(environmentPower(EnvironmentTable::Full));
   }
-  if (environmentEntry_ >= 0 && scene.environment->hasCompensatedTable()) {
+  if (environmentEntry_ >= 0 && scene.environment->isCompensated()) {
     compensatedPower_ = power;
     compensatedPower_[size_t(environmentEntry_)] = environmentPower(EnvironmentTable::Compensated);
     compensatedSelection_ = Distribution1D(compensatedPower_);

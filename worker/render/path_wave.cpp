@@ -72,7 +72,7 @@ void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState
       bool blocked[kPacket];
       scene.occludedPacket(rays, n, blocked, counters.rays);
       for (int k = 0; k < n; ++k)
-        if (!blocked[k]) paths[shadowOwners[first + k]].radiance += shadows[first + k].contribution;
+        if (!blocked[k]) addUnblockedShadowRay(paths[shadowOwners[first + k]], shadows[first + k]);
     }
 
     active.erase(std::remove_if(active.begin(), active.end(), [&](uint32_t i) { return !paths[i].alive; }),

@@ -17,6 +17,130 @@ namespace {
 // Paths per wave: enough that packets stay full until the last few vertices
 // of the longest paths, few enough that the wave's states stay in cache.
 constexpr size_t kWaveSize = 256;
+// The relative error's floor, as relMSE = mean((x - ref)^2 / (ref^2 + 0.01)) has it.
+constexpr double kRelativeErrorFloor = 0.01;
+
+}  // namespace
+
+namespace {
+
+// The paths of a tile over one sample range, in the order (pixel, sample
+// index), cut into waves; each wave's radiance is accumulated in that same
+// order, so the sums do not depend on the wave size (nor on a range being
+// cut in two: each pixel still gets its samples in index order).
+struct TileTracer {
+  const Scene& scene;
+  const RenderSettings& settings;
+  const TileRect& rect;
+  ImagePlane plane;
+  TileResult& out;
+
+  // Image coordinates of the tile's pixel number `local` (row-major in the tile).
+  glm::ivec2 imagePixel(size_t local) const {
+    return glm::ivec2(rect.x0 + int(local % size_t(rect.width())), rect.y0 + int(local / size_t(rect.width())));
+  }
+
+  // Samples [begin, end) of every pixel. q (or null: 1) is per pixel; a
+  // pilot also fills records (per pixel and sample) and the luminance of each sample.
+  void trace(uint32_t begin, uint32_t end, const float* q, TechniqueRecord* records, float* sampleLuminance) {
+    const uint32_t spp = end - begin;
+    const size_t total = rect.pixelCount() * spp;
+    std::vector<PathState> paths;
+    std::vector<Sampler> samplers;
+    // The seeds of the wave's pixels only (at most one per path): a tile may
+    // be the whole image. Never reallocated while the samplers refer to them.
+    std::vector<PixelSampler> pixelSamplers;
+    paths.reserve(std::min(total, kWaveSize));
+    samplers.reserve(std::min(total, kWaveSize));
+    pixelSamplers.reserve(std::min(total, kWaveSize));
+    for (size_t first = 0; first < total; first += kWaveSize) {
+      const size_t count = std::min(kWaveSize, total - first);
+      paths.clear();
+      samplers.clear();
+      pixelSamplers.clear();
+      const size_t firstPixel = first / spp, lastPixel = (first + count - 1) / spp;
+      for (size_t local = firstPixel; local <= lastPixel; ++local) {
+        const glm::ivec2 p = imagePixel(local);
+        pixelSamplers.emplace_back(settings.sampler, settings.seed,
+                                   uint32_t(p.y) * uint32_t(settings.width) + uint32_t(p.x));
+      }
+      for (size_t j = first; j < first + count; ++j)
+        samplers.emplace_back(pixelSamplers[j / spp - firstPixel], begin + uint32_t(j % spp));
+      // The camera rays' pixel jitter, the first pair of every sample.
+      Sampler* wave[kWaveSize];
+      for (size_t i = 0; i < count; ++i) wave[i] = &samplers[i];
+      Sampler::computeAhead(wave, int(count), 1);
+      for (size_t j = first; j < first + count; ++j) {
+        const glm::ivec2 p = imagePixel(j / spp);
+        const vec2 jitter = samplers[j - first].get2D();
+        PathState& path = paths.emplace_back(plane.ray(float(p.x) + jitter.x, float(p.y) + jitter.y));
+        if (q) path.lightSampleProbability = q[j / spp];
+        if (records) path.record = &records[j];
+      }
+      traceWave(scene, settings.integrator, paths.data(), samplers.data(), count, out.counters);
+      for (size_t j = first; j < first + count; ++j) {
+        const Color& L = paths[j - first].radiance;
+        if (!isFinite(L)) {
+          ++out.nonFinite;  // a bug to find, never accumulated
+          if (sampleLuminance) sampleLuminance[j] = 0.0f;
+          continue;
+        }
+        if (sampleLuminance) sampleLuminance[j] = luminance(L);
+        const size_t o = (j / spp) * 3;
+        for (int k = 0; k < 3; ++k) {
+          out.sum[o + k] += double(L[k]);
+          out.sumSquares[o + k] += double(L[k]) * double(L[k]);
+        }
+      }
+    }
+  }
+
+  // The pilot (technique_allocation.h): the first kAllocationPilot samples
+  // at q = 1, and from them a q per pixel, shared by its block.
+  std::vector<float> pilotAndChoose(uint32_t begin) {
+    const size_t pixels = rect.pixelCount();
+    constexpr uint32_t n = kAllocationPilot;
+    std::vector<TechniqueRecord> records(pixels * n);
+    std::vector<float> sampleLuminance(pixels * n);
+    trace(begin, begin + n, nullptr, records.data(), sampleLuminance.data());
+
+    // Blocks aligned to the image grid, clipped to the tile.
+    const int bx0 = rect.x0 / kAllocationBlock, by0 = rect.y0 / kAllocationBlock;
+    const int bw = (rect.x1 - 1) / kAllocationBlock - bx0 + 1, bh = (rect.y1 - 1) / kAllocationBlock - by0 + 1;
+    std::vector<BlockPilot> blocks(size_t(bw) * size_t(bh));
+    const bool deltaLights = !scene.punctualLights.empty();
+    auto blockOf = [&](size_t local) {
+      const glm::ivec2 p = imagePixel(local);
+      return size_t(p.y / kAllocationBlock - by0) * size_t(bw) + size_t(p.x / kAllocationBlock - bx0);
+    };
+    for (size_t local = 0; local < pixels; ++local) {
+      BlockPilot& b = blocks[blockOf(local)];
+      b.samples = n;
+      b.deltaLights = deltaLights;
+      double mean = 0.0, squares = 0.0;
+      for (uint32_t i = 0; i < n; ++i) {
+        mean += sampleLuminance[local * n + i];
+        squares += double(sampleLuminance[local * n + i]) * sampleLuminance[local * n + i];
+      }
+      mean /= n;
+      // Each pixel's variance counts as relMSE counts it: relative to its
+      // value, so that dark pixels are not sacrificed to bright ones.
+      const double weight = 1.0 / (mean * mean + kRelativeErrorFloor);
+      b.variance += weight * std::max(0.0, (squares - n * mean * mean) / (n - 1));
+      for (uint32_t i = 0; i < n; ++i) {
+        const TechniqueRecord& r = records[local * n + i];
+        for (int c = 0; c < kAllocationCandidates; ++c) b.moment[size_t(c)] += weight * r.moment[size_t(c)];
+        b.extensions += r.extensions;
+        b.shadowRays += r.shadowRays;
+      }
+    }
+    std::vector<float> q(pixels);
+    std::vector<float> blockQ(blocks.size());
+    for (size_t i = 0; i < blocks.size(); ++i) blockQ[i] = chooseLightSampleProbability(blocks[i]);
+    for (size_t local = 0; local < pixels; ++local) q[local] = blockQ[blockOf(local)];
+    return q;
+  }
+};
 
 }  // namespace
 
@@ -28,60 +152,16 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   out.sum.assign(rect.pixelCount() * 3, 0.0);
   out.sumSquares.assign(out.sum.size(), 0.0);
   if (samples.end <= samples.begin) return out;
-  const ImagePlane plane = camera.imagePlane(settings.width, settings.height);
-
-  // Samples in the order (pixel, sample index), cut into waves; each wave's
-  // radiance is accumulated in that same order, so the sums do not depend on
-  // the wave size.
-  const uint32_t spp = samples.end - samples.begin;
-  // Image coordinates of the tile's pixel number `local` (row-major in the tile).
-  const auto imagePixel = [&](size_t local) {
-    return glm::ivec2(rect.x0 + int(local % size_t(rect.width())), rect.y0 + int(local / size_t(rect.width())));
-  };
-  const size_t total = rect.pixelCount() * spp;
-  std::vector<PathState> paths;
-  std::vector<Sampler> samplers;
-  // The seeds of the wave's pixels only (at most one per path): a tile may
-  // be the whole image. Never reallocated while the samplers refer to them.
-  std::vector<PixelSampler> pixelSamplers;
-  paths.reserve(std::min(total, kWaveSize));
-  samplers.reserve(std::min(total, kWaveSize));
-  pixelSamplers.reserve(std::min(total, kWaveSize));
-  for (size_t first = 0; first < total; first += kWaveSize) {
-    const size_t count = std::min(kWaveSize, total - first);
-    paths.clear();
-    samplers.clear();
-    pixelSamplers.clear();
-    const size_t firstPixel = first / spp, lastPixel = (first + count - 1) / spp;
-    for (size_t local = firstPixel; local <= lastPixel; ++local) {
-      const glm::ivec2 p = imagePixel(local);
-      pixelSamplers.emplace_back(settings.sampler, settings.seed, uint32_t(p.y) * uint32_t(settings.width) + uint32_t(p.x));
-    }
-    for (size_t j = first; j < first + count; ++j)
-      samplers.emplace_back(pixelSamplers[j / spp - firstPixel], samples.begin + uint32_t(j % spp));
-    // The camera rays' pixel jitter, the first pair of every sample.
-    Sampler* wave[kWaveSize];
-    for (size_t i = 0; i < count; ++i) wave[i] = &samplers[i];
-    Sampler::computeAhead(wave, int(count), 1);
-    for (size_t j = first; j < first + count; ++j) {
-      const glm::ivec2 p = imagePixel(j / spp);
-      const vec2 jitter = samplers[j - first].get2D();
-      paths.emplace_back(plane.ray(float(p.x) + jitter.x, float(p.y) + jitter.y));
-    }
-    traceWave(scene, settings.integrator, paths.data(), samplers.data(), count, out.counters);
-    for (size_t j = first; j < first + count; ++j) {
-      const Color& L = paths[j - first].radiance;
-      if (!isFinite(L)) {
-        ++out.nonFinite;  // a bug to find, never accumulated
-        continue;
-      }
-      const size_t o = (j / spp) * 3;
-      for (int k = 0; k < 3; ++k) {
-        out.sum[o + k] += double(L[k]);
-        out.sumSquares[o + k] += double(L[k]) * double(L[k]);
-      }
-    }
+  TileTracer tracer{scene, settings, rect, camera.imagePlane(settings.width, settings.height), out};
+  const bool adaptive = settings.integrator.strategy == Strategy::Mis &&
+                        settings.integrator.allocation == MisAllocation::Adaptive && !scene.lights().empty() &&
+                        samples.count() >= kAllocationMinRange;
+  if (!adaptive) {
+    tracer.trace(samples.begin, samples.end, nullptr, nullptr, nullptr);
+    return out;
   }
+  const std::vector<float> q = tracer.pilotAndChoose(samples.begin);
+  tracer.trace(samples.begin + kAllocationPilot, samples.end, q.data(), nullptr, nullptr);
   return out;
 }
 
