@@ -70,6 +70,7 @@ STRATEGIES = {
     "mis-nocomp": ["--strategy", "mis", "--mis-compensation", "off"],
     "light-sa": ["--strategy", "light", "--triangle-sampling", "solid_angle"],
     "mis-sa": ["--strategy", "mis", "--triangle-sampling", "solid_angle"],
+    "mis-adaptive": ["--strategy", "mis", "--mis-allocation", "adaptive"],
     "light-tree": ["--strategy", "light", "--light-sampler", "tree"],
     "mis-tree": ["--strategy", "mis", "--light-sampler", "tree"],
 }

@@ -149,7 +149,8 @@ json JobSpec::toJson() const {
             {"priority", priority}, {"max_depth", maxDepth}, {"rr_depth", rrDepth}, {"light_units", lightUnits},
             {"light_sampler", lightSampler},
             {"mis_compensation", misCompensation},
-            {"triangle_sampling", triangleSampling}};
+            {"triangle_sampling", triangleSampling},
+            {"mis_allocation", misAllocation}};
   if (camera)
     j["camera"] = {{"position", camera->position}, {"look_at", camera->lookAt}, {"up", camera->up}, {"yfov_deg", camera->yfovDeg}};
   if (!probe.empty()) {
@@ -167,7 +168,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
                                               "sampler", "seed", "tile", "camera", "probe_mapping",
                                               "probe_rotation_deg", "probe_intensity", "priority", "max_depth", "rr_depth",
                                               "light_units", "light_sampler", "mis_compensation",
-                                              "triangle_sampling"};
+                                              "triangle_sampling", "mis_allocation"};
   for (auto it = body.begin(); it != body.end(); ++it)
     if (!known.count(it.key())) throw unprocessable("unknown field '" + it.key() + "'");
 
@@ -193,6 +194,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.lightUnits = oneOf(text(body, "light_units", "photometric"), "light_units", {"photometric", "watts"});
   s.misCompensation = boolean(body, "mis_compensation", true);
   s.triangleSampling = oneOf(text(body, "triangle_sampling", "area"), "triangle_sampling", {"area", "solid_angle"});
+  s.misAllocation = oneOf(text(body, "mis_allocation", "even"), "mis_allocation", {"even", "adaptive"});
   const std::string mapping = text(body, "probe_mapping", "");
   if (!mapping.empty()) {
     s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});

@@ -40,6 +40,7 @@ struct JobSpec {
   std::string lightSampler = "power";      // or "tree": how next-event estimation picks a light
   bool misCompensation = true;  // "mis_compensation": MIS samples the probe's excess over its mean
   std::string triangleSampling = "area";   // or "solid_angle": how light sampling picks points on emissive triangles
+  std::string misAllocation = "even";      // or "adaptive": MIS's light samples per vertex chosen per pixel block
 
   nlohmann::json toJson() const;
   // Throws ServiceError: 400 for malformed JSON or wrong types, 404 for unknown

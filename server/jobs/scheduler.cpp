@@ -217,6 +217,7 @@ proto::RenderTask Scheduler::taskFor(const Job& job, TaskKey key) const {
   t.set_light_sampler(s.lightSampler);
   t.set_mis_compensation(s.misCompensation);
   t.set_triangle_sampling(s.triangleSampling);
+  t.set_mis_allocation(s.misAllocation);
   const TileRect& r = job.tiles[key.second];
   t.set_x0(uint32_t(r.x0));
   t.set_y0(uint32_t(r.y0));

@@ -392,6 +392,8 @@ def reference_for(spec, scene_file, probe_file=None):
     for field, flag in (("light_sampler", "--light-sampler"), ("light_units", "--light-units")):
         if field in spec:
             extra += [flag, spec[field]]
+    if "mis_allocation" in spec:
+        extra += ["--mis-allocation", spec["mis_allocation"]]
     if "mis_compensation" in spec:
         extra += ["--mis-compensation", "on" if spec["mis_compensation"] else "off"]
     return offline_render(scene_path(scene_file), spec["width"], spec["height"], spec["spp"],

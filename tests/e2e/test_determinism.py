@@ -13,12 +13,16 @@ CASES = [
     ("probe_scene.glb", "sky.pfm", {"strategy": "mis"}),
     ("suite/near_lights.gltf", None, {"light_sampler": "tree"}),
     ("probe_scene.glb", "sky.hdr", {"strategy": "mis", "mis_compensation": False}),
+    # Blocks of 8 px decide the allocation: the 16 and 8 px tiles below and
+    # the offline render's 32 px see the same blocks.
+    ("suite/overcast.gltf", None, {"mis_allocation": "adaptive"}),
 ]
 
 
 @pytest.mark.parametrize("scene,probe,settings", CASES, ids=["cornell-defaults", "glossy-bsdf-seed7",
                                                             "probe-hdr-light-seed3", "probe-pfm-mis",
-                                                            "near-lights-tree", "probe-hdr-mis-no-compensation"])
+                                                            "near-lights-tree", "probe-hdr-mis-no-compensation",
+                                                            "overcast-adaptive-allocation"])
 def test_one_and_two_workers_match_offline(start_server, scene, probe, settings):
     spec_base = dict(width=40, height=30, spp=16, **settings)
     images = {}

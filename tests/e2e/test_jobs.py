@@ -86,6 +86,8 @@ BAD_JOBS = [
     ("mis_compensation_a_string", {"mis_compensation": "on"}, 422),
     ("mis_compensation_a_number", {"mis_compensation": 1}, 422),
     ("unknown_triangle_sampling", {"triangle_sampling": "sphere"}, 422),
+    ("unknown_mis_allocation", {"mis_allocation": "optimal"}, 422),
+    ("mis_allocation_not_a_string", {"mis_allocation": True}, 400),
     ("triangle_sampling_not_a_string", {"triangle_sampling": 1}, 400),
     ("tile_too_small", {"tile": 2}, 422),
     ("unknown_field", {"colour": "red"}, 422),

@@ -21,6 +21,9 @@ RenderSettings settingsFromTask(const proto::RenderTask& t) {
     if (!triangles) throw InputError("task", "unknown triangle sampling '" + t.triangle_sampling() + "'");
     s.integrator.triangleSampling = *triangles;
   }
+  const std::optional<MisAllocation> allocation = parseMisAllocation(t.mis_allocation().empty() ? "even" : t.mis_allocation());
+  if (!allocation) throw InputError("task", "unknown MIS allocation '" + t.mis_allocation() + "'");
+  s.integrator.allocation = *allocation;
   if (t.sampler() == "independent") s.sampler = SamplerKind::Independent;
   else if (!t.sampler().empty() && t.sampler() != "sobol") throw InputError("task", "unknown sampler '" + t.sampler() + "'");
   if (t.has_camera()) {

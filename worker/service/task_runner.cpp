@@ -1,5 +1,7 @@
 #include "task_runner.h"
 
+#include "render/technique_allocation.h"
+
 #include <tbb/parallel_for.h>
 
 #include <chrono>
@@ -9,6 +11,7 @@
 #include "render/gltf_loader.h"
 #include "render/render.h"
 #include "render/scene_builder.h"
+#include "render/technique_allocation.h"
 #include "render_task.h"
 
 namespace tessera {
@@ -72,12 +75,19 @@ bool TaskRunner::run(const proto::RenderTask& task, const std::atomic<bool>& can
   const SampleRange samples{task.sample_begin(), task.sample_end()};
   const Camera camera = cameraFor(*scene, settings);
 
-  // One row per sub-task: the pixels are independent, so the bits are those of renderTile(rect).
-  std::vector<TileResult> rows(size_t(rect.height()));
+  // Sub-tasks of the allocation's pixel blocks (technique_allocation.h),
+  // which share a decision and are otherwise independent: the bits are
+  // those of renderTile(rect).
+  std::vector<TileRect> parts;
+  constexpr int b = kAllocationBlock;
+  for (int y = rect.y0; y < rect.y1; y = (y / b + 1) * b)
+    for (int x = rect.x0; x < rect.x1; x = (x / b + 1) * b)
+      parts.push_back(TileRect{x, y, std::min(rect.x1, (x / b + 1) * b), std::min(rect.y1, (y / b + 1) * b)});
+  std::vector<TileResult> partResults(parts.size());
   arena_.execute([&] {
-    tbb::parallel_for(0, rect.height(), [&](int r) {
+    tbb::parallel_for(size_t(0), parts.size(), [&](size_t i) {
       if (canceled.load(std::memory_order_relaxed)) return;
-      rows[size_t(r)] = renderTile(*scene, camera, settings, TileRect{rect.x0, rect.y0 + r, rect.x1, rect.y0 + r + 1}, samples);
+      partResults[i] = renderTile(*scene, camera, settings, parts[i], samples);
     });
   });
   if (canceled.load()) return false;
@@ -87,16 +97,27 @@ bool TaskRunner::run(const proto::RenderTask& task, const std::atomic<bool>& can
   result.set_job_id(task.job_id());
   result.set_pass_index(task.pass_index());
   result.set_tile_index(task.tile_index());
-  result.mutable_sum()->Reserve(int(rect.pixelCount() * 3));
-  result.mutable_sum_squares()->Reserve(int(rect.pixelCount() * 3));
+  // The parts' pixels back in the tile's row-major order.
+  std::vector<double> sum(rect.pixelCount() * 3), sumSquares(sum.size());
   uint64_t nonFinite = 0, paths = 0, rays = 0;
-  for (const TileResult& row : rows) {
-    for (double v : row.sum) result.add_sum(v);
-    for (double v : row.sumSquares) result.add_sum_squares(v);
-    nonFinite += row.nonFinite;
-    paths += row.counters.paths;
-    rays += row.counters.rays.intersect + row.counters.rays.occluded;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const TileRect& part = parts[i];
+    const TileResult& r = partResults[i];
+    for (int y = part.y0; y < part.y1; ++y)
+      for (int x = part.x0; x < part.x1; ++x) {
+        const size_t from = (size_t(y - part.y0) * size_t(part.width()) + size_t(x - part.x0)) * 3;
+        const size_t to = (size_t(y - rect.y0) * size_t(rect.width()) + size_t(x - rect.x0)) * 3;
+        for (int k = 0; k < 3; ++k) {
+          sum[to + size_t(k)] = r.sum[from + size_t(k)];
+          sumSquares[to + size_t(k)] = r.sumSquares[from + size_t(k)];
+        }
+      }
+    nonFinite += r.nonFinite;
+    paths += r.counters.paths;
+    rays += r.counters.rays.intersect + r.counters.rays.occluded;
   }
+  *result.mutable_sum() = {sum.begin(), sum.end()};
+  *result.mutable_sum_squares() = {sumSquares.begin(), sumSquares.end()};
   result.set_non_finite(nonFinite);
   result.set_paths(paths);
   result.set_rays(rays);
