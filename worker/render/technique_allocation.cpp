@@ -9,11 +9,11 @@ namespace {
 
 // A shadow ray with its light sample and BRDF evaluation, against one
 // extension ray with its vertex (intersection, shading, BRDF sampling):
-// measured on the suite scenes, mis against bsdf per traced ray.
-constexpr double kShadowRayCost = 0.5;
+// callgrind instruction counts of mis against bsdf on overcast, per traced ray.
+constexpr double kShadowRayCost = 0.6;
 // Another q must beat q = 1 by this factor: the pilot's estimates are noisy,
 // and a needless switch costs variance that the pilot cannot see.
-constexpr double kSwitchMargin = 0.9;
+constexpr double kSwitchMargin = 0.95;
 
 }  // namespace
 

@@ -16,9 +16,10 @@
 // the first two samples of the task's sample range, rendered with q = 1. For
 // each candidate q the pilot estimates the second moment of the MIS terms
 // (technique_allocation.cpp), so that the variance at q is the pilot's (two
-// samples a pixel) plus the change of that moment. The block takes the q of least variance x
-// cost, the cost being extension rays plus q times the shadow rays at a fixed
-// relative price. The rest of the task's samples use it.
+// samples a pixel) plus the change of that moment, each pixel's relative to
+// its value as relMSE weighs it. The block takes the q of least variance x
+// cost, the cost being extension rays plus q times the shadow rays at a
+// fixed relative price. The rest of the task's samples use it.
 //
 // The decision is a function of the task's own samples, fixed by (seed,
 // pixel, sample index) like every other number: a tile's bits do not depend
