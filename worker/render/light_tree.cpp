@@ -127,12 +127,22 @@ int32_t LightTree::build(std::vector<uint32_t>& ids, size_t begin, size_t end, c
   const int32_t index = int32_t(nodes_.size());
   nodes_.emplace_back();
   full.emplace_back();
-  if (end - begin == 1) {
-    const uint32_t light = ids[begin];
-    full[size_t(index)] = lights[light];
-    nodes_[size_t(index)].bounds = compact(lights[light]);
-    nodes_[size_t(index)].light = int32_t(light);
-    trail_[light] = trail;
+  if (end - begin <= kLeafLights) {
+    // In light index order: the leaf's weights are summed the same way everywhere.
+    std::sort(ids.begin() + long(begin), ids.begin() + long(end));
+    Node& leaf = nodes_[size_t(index)];
+    leaf.first = uint32_t(leafLights_.size());
+    leaf.count = uint32_t(end - begin);
+    LightBounds all = lights[ids[begin]];
+    for (size_t i = begin; i < end; ++i) {
+      const uint32_t light = ids[i];
+      leafLights_.push_back(light);
+      leafBounds_.push_back(compact(lights[light]));
+      trail_[light] = trail;
+      if (i > begin) all = unionBounds(all, lights[light]);
+    }
+    full[size_t(index)] = all;
+    leaf.bounds = compact(all);
     return index;
   }
   // Split at the median of the centroids along their widest axis; ties by
@@ -171,11 +181,20 @@ float LightTree::leftProbability(const Node& node, const vec3& x, const vec3& n)
   return l.power / (l.power + r.power);
 }
 
+float LightTree::leafWeights(const Node& leaf, const vec3& x, const vec3& n, float* weights) const {
+  float total = 0.0f;
+  for (uint32_t i = 0; i < leaf.count; ++i) total += weights[i] = importance(leafBounds_[leaf.first + i], x, n);
+  if (total > 0.0f) return total;
+  // Ruled out, all of them (the merged bounds above did not): by power, as leftProbability.
+  for (uint32_t i = 0; i < leaf.count; ++i) total += weights[i] = leafBounds_[leaf.first + i].power;
+  return total;
+}
+
 LightTree::Choice LightTree::sample(const vec3& x, const vec3& n, float u) const {
   if (nodes_.empty()) return {-1, 0.0f};
   float pmf = 1.0f;
   const Node* node = &nodes_[0];
-  while (node->light < 0) {
+  while (!node->isLeaf()) {
     const float p0 = leftProbability(*node, x, n);
     if (u < p0) {
       u = std::min(u / p0, kOneMinusEpsilon);
@@ -187,14 +206,32 @@ LightTree::Choice LightTree::sample(const vec3& x, const vec3& n, float u) const
       node = &nodes_[size_t(node->right)];
     }
   }
-  return {node->light, pmf};
+  float weights[kLeafLights];
+  const float total = leafWeights(*node, x, n, weights);
+  // The first light whose running sum passes u x total (one of positive weight).
+  const float target = u * total;
+  float sum = 0.0f;
+  uint32_t chosen = 0;
+  for (uint32_t i = 0; i < node->count; ++i) {
+    if (!(weights[i] > 0.0f)) continue;
+    chosen = i;
+    sum += weights[i];
+    if (target < sum) break;
+  }
+  return {int32_t(leafLights_[node->first + chosen]), pmf * (weights[chosen] / total)};
+}
+
+const LightTree::Node* LightTree::leafOf(uint32_t light) const {
+  const Node* node = &nodes_[0];
+  for (int depth = 0; !node->isLeaf(); ++depth) node = &nodes_[size_t(trail_[light] >> depth & 1 ? node->right : node->left)];
+  return node;
 }
 
 float LightTree::pmf(const vec3& x, const vec3& n, uint32_t light) const {
   if (nodes_.empty() || light >= trail_.size()) return 0.0f;
   float pmf = 1.0f;
   const Node* node = &nodes_[0];
-  for (int depth = 0; node->light < 0; ++depth) {
+  for (int depth = 0; !node->isLeaf(); ++depth) {
     const float p0 = leftProbability(*node, x, n);
     if (trail_[light] >> depth & 1) {
       pmf *= 1.0f - p0;
@@ -204,7 +241,13 @@ float LightTree::pmf(const vec3& x, const vec3& n, uint32_t light) const {
       node = &nodes_[size_t(node->left)];
     }
   }
-  return node->light == int32_t(light) ? pmf : 0.0f;
+  for (uint32_t i = 0; i < node->count; ++i)
+    if (leafLights_[node->first + i] == light) {
+      float weights[kLeafLights];
+      const float total = leafWeights(*node, x, n, weights);
+      return pmf * (weights[i] / total);
+    }
+  return 0.0f;  // a light of zero power: not in the tree
 }
 
 }  // namespace tessera

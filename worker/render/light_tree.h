@@ -21,9 +21,12 @@
 // light that can is never given probability 0; where both children are
 // ruled out, they are chosen by power, so the probabilities sum to 1). Sampling
 // walks down from the root, taking each child with probability
-// I_child / (I_left + I_right); the probability of a light is the product
-// along its path, which pmf() recomputes from the light's bit trail with the
-// same arithmetic, so sample and pmf agree to the bit.
+// I_child / (I_left + I_right), to a leaf of at most kLeafLights lights,
+// and takes one of those in proportion to its own importance (its exact
+// position, normal and power: the importance a node's merged bounds blur);
+// the probability of a light is the product along its path, which pmf()
+// recomputes from the light's bit trail with the same arithmetic, so sample
+// and pmf agree to the bit.
 #include <cstdint>
 #include <vector>
 #include "math.h"
@@ -42,6 +45,8 @@ struct LightBounds {
 
 class LightTree {
  public:
+  // Lights a leaf holds and chooses among by their own importance.
+  static constexpr size_t kLeafLights = 16;
   LightTree() = default;
   // lights[i] becomes leaf i; lights of zero power are left out (pmf 0).
   explicit LightTree(const std::vector<LightBounds>& lights);
@@ -76,15 +81,23 @@ class LightTree {
   struct Node {
     Bounds bounds;
     int32_t left = -1, right = -1;  // interior: the children
-    int32_t light = -1;  // leaf: the light's index
+    // leaf (left < 0): its lights, leafLights_[first, first + count)
+    uint32_t first = 0, count = 0;
+    bool isLeaf() const { return left < 0; }
   };
   // The probability of taking an interior node's left child from x.
   float leftProbability(const Node& node, const vec3& x, const vec3& n) const;
+  // The importance from x of each light of a leaf (by power where none has
+  // any), into weights[0, count); returns their sum.
+  float leafWeights(const Node& leaf, const vec3& x, const vec3& n, float* weights) const;
+  const Node* leafOf(uint32_t light) const;
   // `full`: each node's bounds as the unions need them, beside nodes_ while building.
   int32_t build(std::vector<uint32_t>& ids, size_t begin, size_t end, const std::vector<LightBounds>& lights,
                 uint64_t trail, int depth, std::vector<LightBounds>& full);
   std::vector<Node> nodes_;
-  std::vector<uint64_t> trail_;  // per light: the turns from the root (bit k set: right at depth k)
+  std::vector<uint32_t> leafLights_;  // the leaves' lights, leaf by leaf
+  std::vector<Bounds> leafBounds_;    // and their own bounds
+  std::vector<uint64_t> trail_;       // per light: the turns from the root (bit k set: right at depth k)
 };
 
 }  // namespace tessera
