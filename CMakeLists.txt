@@ -61,6 +61,7 @@ add_custom_target(web ALL
 add_subdirectory(proto)
 add_subdirectory(worker)
 add_subdirectory(server)
+add_subdirectory(cli)
 add_subdirectory(bench)
 
 include(CTest)

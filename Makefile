@@ -7,7 +7,7 @@ JOBS ?= $(shell nproc)
 BENCH_OUT ?= $(BUILD)/bench
 PACKAGES := $(shell awk '!/^\#/ && NF {print $$1}' docker/debian-packages.txt)
 
-.PHONY: all deps browser-deps build test demo bench clean
+.PHONY: all deps browser-deps contract-deps build test demo bench clean
 
 all: build
 
@@ -29,11 +29,16 @@ deps:
 browser-deps: deps
 	@[ -d tests/browser/node_modules/playwright-core ] || (cd tests/browser && npm ci --no-audit --no-fund --silent)
 
+# Schemathesis for the OpenAPI contract test, pinned by tests/contract/requirements.txt.
+contract-deps: deps
+	@tests/contract/setup_venv.sh
+
 build: deps browser-deps
 	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(BUILD) -j $(JOBS)
 
-test: build
+# contract-deps first: configuring registers the contract test only where its venv is.
+test: contract-deps build
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -j $(JOBS)
 
 # Starts the server on 127.0.0.1:8080, uploads the demo scene and probe, submits a job, prints the URL.

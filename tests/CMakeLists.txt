@@ -70,3 +70,21 @@ add_test(NAME bench.accuracy_quick
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/bench/accuracy/run_suite.py --build ${CMAKE_BINARY_DIR}
           --out ${CMAKE_BINARY_DIR}/test-tmp/accuracy-quick --quick --no-venv)
 set_tests_properties(bench.accuracy_quick PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# The OpenAPI contract (tests/contract): Schemathesis against a real server,
+# in tests/contract/.venv (pinned; `make test` creates it with
+# tests/contract/setup_venv.sh), and docs/api.md against the document.
+set(CONTRACT_VENV ${CMAKE_CURRENT_SOURCE_DIR}/contract/.venv)
+if(EXISTS ${CONTRACT_VENV}/bin/schemathesis)
+  add_test(NAME contract.schemathesis
+    COMMAND ${CONTRACT_VENV}/bin/python -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/contract/test_schemathesis.py
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/contract)
+  set_tests_properties(contract.schemathesis PROPERTIES
+    ENVIRONMENT "${TESSERA_TEST_ENV};PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/e2e" TIMEOUT 600 RUN_SERIAL TRUE)
+else()
+  message(WARNING "contract test disabled: needs tests/contract/.venv (make test, or tests/contract/setup_venv.sh)")
+endif()
+add_test(NAME contract.api_doc
+  COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/contract/test_api_doc.py
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/contract)
+set_tests_properties(contract.api_doc PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 60)

@@ -15,6 +15,7 @@
 #include "jobs/job_spec.h"
 #include "jobs/scheduler.h"
 #include "metrics.h"
+#include "openapi/openapi_document.h"
 #include "queue/work_queue.h"
 #include "service_error.h"
 #include "storage/asset_store.h"
@@ -322,6 +323,11 @@ void installApi(httplib::Server& server, AssetStore& assets, Scheduler& schedule
       return false;
     }, [openStreams](bool) { openStreams->fetch_sub(1); });  // however the stream ended
   }));
+
+  // The OpenAPI document of this API (docs/openapi.yaml, embedded at build time).
+  route("GET", "/api/v1/openapi.json", [](const Request&, Response& res) {
+    res.set_content(std::string(openApiDocument()), "application/json");
+  });
 
   route("GET", "/api/v1/workers", guarded([&queue](const Request&, Response& res) {
     json list = json::array();
