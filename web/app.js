@@ -190,10 +190,15 @@ function rowFor(job) {
   tr.addEventListener("keydown", (e) => {
     if (e.target === tr && (e.key === "Enter" || e.key === " ")) { e.preventDefault(); show([job.id]); }
   });
-  const cell = () => tr.appendChild(document.createElement("td"));
+  // Each cell names its column, for the narrow layout's cards.
+  const cell = (label) => {
+    const td = tr.appendChild(document.createElement("td"));
+    if (label) td.dataset.label = label;
+    return td;
+  };
   // In column order: a literal's fields are made left to right.
-  row = { tr, name: cell(), state: cell(), bar: cell().appendChild(document.createElement("progress")),
-          spp: cell(), time: cell(), actions: cell(), cancel: document.createElement("button") };
+  row = { tr, name: cell(""), state: cell("State"), bar: cell("Progress").appendChild(document.createElement("progress")),
+          spp: cell("spp"), time: cell("Time"), actions: cell(""), cancel: document.createElement("button") };
   row.cancel.textContent = "cancel";
   row.cancel.setAttribute("aria-label", "cancel job " + job.id);
   row.cancel.addEventListener("click", (e) => { e.stopPropagation(); cancel(job.id); });
@@ -221,6 +226,28 @@ function renderRows() {
     if (wantCancel !== row.cancel.isConnected) wantCancel ? row.actions.appendChild(row.cancel) : row.cancel.remove();
     if (body.children[i] !== row.tr) body.insertBefore(row.tr, body.children[i] || null);
   });
+  renderStats();
+}
+
+// The viewer's figures for its (first) job: spp, elapsed time, samples per
+// second and the last error estimate its event stream reported.
+function renderStats() {
+  const id = state.shown[0];
+  const job = (id && state.jobs.get(id)) || null;
+  const curve = (id && state.curves.get(id)) || [];
+  const last = curve.length ? curve[curve.length - 1] : null;
+  const done = job ? job.samples_done || 0 : 0, elapsed = job ? job.elapsed_s || 0 : 0;
+  setText($("stat-spp"), job ? `${done} / ${job.spp}` : "–");
+  setText($("stat-elapsed"), job ? elapsed.toFixed(2) + " s" : "–");
+  const rate = job && elapsed > 0 && job.width ? job.width * job.height * done / elapsed : 0;
+  setText($("stat-rate"), rate ? formatRate(rate) : "–");
+  setText($("stat-error"), last && last.err > 0 ? last.err.toExponential(2) : "–");
+}
+function formatRate(r) {
+  if (r >= 1e9) return (r / 1e9).toFixed(2) + " G";
+  if (r >= 1e6) return (r / 1e6).toFixed(2) + " M";
+  if (r >= 1e3) return (r / 1e3).toFixed(1) + " k";
+  return r.toFixed(0);
 }
 
 async function cancel(id) {
@@ -287,37 +314,100 @@ $("exposure").addEventListener("input", () => {
   state.shown.forEach(refreshPreview);
 });
 
-// ---- Chart: log error estimate (solid) and log spp (dashed) against time.
+// ---- Chart: the estimated relative error (solid, left log axis) and the
+// samples per pixel (dashed, right log axis) against elapsed seconds. The
+// texts drawn are also kept in the canvas's data-labels (for tests and tools).
+function niceStep(range, count) {
+  const raw = range / count, mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  const n = raw / mag;
+  return (n <= 1 ? 1 : n <= 2 ? 2 : n <= 5 ? 5 : 10) * mag;
+}
 function drawChart() {
   const c = $("chart"), g = c.getContext("2d");
   g.clearRect(0, 0, c.width, c.height);
+  const labels = [];
+  const text = (s, x, y, align = "left", angle = 0) => {
+    labels.push(s);
+    g.save(); g.translate(x, y); g.rotate(angle); g.textAlign = align; g.fillText(s, 0, 0); g.restore();
+  };
   const series = state.shown.map((id) => ({ id, pts: state.curves.get(id) || [], color: strategyColor[(state.jobs.get(id) || {}).strategy] || "#ccc" }));
   // The first pass has one sample per pixel: no variance estimate yet.
   for (const s of series) s.pts = s.pts.filter((p) => p.err > 0);
   const all = series.flatMap((s) => s.pts);
+  c.dataset.labels = "[]";
   if (!all.length) return;
-  const pad = 36, w = c.width - 2 * pad, h = c.height - 2 * pad;
+  const left = 64, right = 52, top = 12, bottom = 42;
+  const w = c.width - left - right, h = c.height - top - bottom;
   const tMax = Math.max(...all.map((p) => p.t), 1e-3);
-  const logs = all.flatMap((p) => [Math.log10(p.err), Math.log10(Math.max(p.spp, 1))]);
-  const lo = Math.floor(Math.min(...logs)), hi = Math.ceil(Math.max(...logs)) || lo + 1;
-  const x = (t) => pad + (t / tMax) * w, y = (v) => pad + h - ((v - lo) / (hi - lo || 1)) * h;
-  g.strokeStyle = "#444"; g.fillStyle = "#888"; g.font = "11px sans-serif";
-  g.strokeRect(pad, pad, w, h);
-  for (let v = lo; v <= hi; ++v) { g.fillText("1e" + v, 2, y(v) + 4); }
-  g.fillText(tMax.toFixed(2) + " s", pad + w - 30, pad + h + 14);
+  const errLogs = all.map((p) => Math.log10(p.err));
+  const eLo = Math.floor(Math.min(...errLogs)), eHi = Math.max(Math.ceil(Math.max(...errLogs)), eLo + 1);
+  const sHi = Math.max(1, Math.ceil(Math.log10(Math.max(...all.map((p) => Math.max(p.spp, 1))))));
+  const x = (t) => left + (t / tMax) * w;
+  const yErr = (v) => top + h - ((v - eLo) / (eHi - eLo)) * h;
+  const ySpp = (v) => top + h - (v / sHi) * h;
+  g.strokeStyle = "#444"; g.fillStyle = "#9aa0a8"; g.font = "11px sans-serif"; g.lineWidth = 1;
+  g.strokeRect(left, top, w, h);
+  // x: seconds
+  const step = niceStep(tMax, 5);
+  for (let t = 0; t <= tMax + 1e-9; t += step) {
+    g.beginPath(); g.moveTo(x(t), top + h); g.lineTo(x(t), top + h + 4); g.stroke();
+    text((step < 1 ? t.toFixed(Math.min(3, Math.ceil(-Math.log10(step)))) : t.toFixed(0)), x(t), top + h + 15, "center");
+  }
+  text("elapsed time (s)", left + w / 2, c.height - 6, "center");
+  // left y: relative error, one label per decade
+  for (let v = eLo; v <= eHi; ++v) {
+    g.beginPath(); g.moveTo(left - 4, yErr(v)); g.lineTo(left, yErr(v)); g.stroke();
+    text("1e" + v, left - 6, yErr(v) + 4, "right");
+  }
+  text("relative error (est.)", 12, top + h / 2, "center", -Math.PI / 2);
+  // right y: samples per pixel, one label per decade
+  for (let v = 0; v <= sHi; ++v) {
+    g.beginPath(); g.moveTo(left + w, ySpp(v)); g.lineTo(left + w + 4, ySpp(v)); g.stroke();
+    text(String(Math.pow(10, v)), left + w + 6, ySpp(v) + 4, "left");
+  }
+  text("samples per pixel", c.width - 8, top + h / 2, "center", Math.PI / 2);
+  g.lineWidth = 2;
   for (const s of series) {
     for (const [key, dash] of [["err", []], ["spp", [4, 4]]]) {
       g.setLineDash(dash);
       g.strokeStyle = s.color;
       g.beginPath();
       s.pts.forEach((p, i) => {
-        const v = Math.log10(key === "err" ? p.err : Math.max(p.spp, 1));
-        i ? g.lineTo(x(p.t), y(v)) : g.moveTo(x(p.t), y(v));
+        const yy = key === "err" ? yErr(Math.log10(p.err)) : ySpp(Math.log10(Math.max(p.spp, 1)));
+        i ? g.lineTo(x(p.t), yy) : g.moveTo(x(p.t), yy);
       });
       g.stroke();
     }
   }
   g.setLineDash([]);
+  c.dataset.labels = JSON.stringify(labels);
+}
+
+// ---- Workers: GET /workers, every few seconds while the page is visible.
+async function loadWorkers() {
+  try {
+    const answer = await call("GET", "/workers");
+    setText($("queue-info"), `queue: ${answer.queue}` + (answer.queue_url ? ` (${answer.queue_url})` : "") +
+            ` — ${answer.workers.filter((w) => w.alive).length} of ${answer.workers.length} alive`);
+    const body = $("worker-rows");
+    body.textContent = "";
+    for (const w of answer.workers) {
+      const tr = body.appendChild(document.createElement("tr"));
+      tr.dataset.worker = w.id;
+      for (const [v, cls] of [[`${w.id} (${w.host}, pid ${w.pid})`, ""], [w.alive ? `yes, ${w.seconds_since_heartbeat.toFixed(1)} s ago` : "no", ""],
+                              [String(w.threads), ""], [String(w.tasks_done), ""], [w.busy_task || "idle", "task"]]) {
+        const td = tr.appendChild(document.createElement("td"));
+        td.textContent = v;
+        if (cls) td.className = cls;
+      }
+    }
+  } catch (e) {
+    setText($("queue-info"), "cannot list workers: " + e.message);
+  }
+}
+async function pollWorkers() {
+  if (!document.hidden) await loadWorkers();
+  setTimeout(pollWorkers, 3000);
 }
 
 // ---- Start: remember the token; list the jobs now and every second and a
@@ -342,6 +432,7 @@ async function loadJobs() {
       if (state.shown.includes(job.id) && !state.streams.has(job.id) && job.samples_done !== before) refreshPreview(job.id);
     }
     renderRows();
+    if (!state.shown.length && !wantedJob) showNewest(jobs);
     // Cleared only if nothing else (a submit's answer) has been said since.
     if (listFailure && $("job-status").textContent === listFailure) say("job-status", "");
     listFailure = "";
@@ -357,4 +448,23 @@ async function pollJobs() {
   if (!document.hidden) await loadJobs();
   setTimeout(pollJobs, 1500);
 }
+// Until the viewer shows something: the newest running job, else the newest one.
+function showNewest(jobs) {
+  const newest = (list) => list.length ? list[list.length - 1] : null;  // GET /jobs is oldest first
+  const pick = newest(jobs.filter((j) => j.state === "running")) || newest(jobs);
+  if (pick) show([pick.id]);
+}
+// /?job=ID opens that job (make demo prints such a URL).
+let wantedJob = new URLSearchParams(location.search).get("job");
+async function openWanted() {
+  try {
+    track(await call("GET", "/jobs/" + encodeURIComponent(wantedJob)));
+    show([wantedJob]);
+  } catch (e) {
+    say("job-status", `cannot open job ${wantedJob}: ${e.message}`, true);
+    wantedJob = null;  // the newest job instead, as without ?job=
+  }
+}
+if (wantedJob) openWanted();
 pollJobs();
+pollWorkers();

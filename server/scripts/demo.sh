@@ -24,7 +24,8 @@ job=$(curl -fsS -H 'Content-Type: application/json' \
   -d "{\"scene\":\"$scene\",\"probe\":\"$probe\",\"width\":640,\"height\":480,\"spp\":256}" "$url/api/v1/jobs" | field id)
 echo
 echo "Tessera demo: job $job is rendering."
-echo "  Watch it:  $url/"
+echo "  Watch it:  $url/?job=$job"
 echo "  The image: $url/api/v1/jobs/$job/image.png   (EXR: .../image.exr)"
+echo "  From the command line: $build/bin/tessera watch $job; $build/bin/tessera get $job -o demo.exr"
 echo "Press Ctrl-C to stop the server."
 wait $server

@@ -5,7 +5,7 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
-import { mkdtempSync, mkdirSync } from "node:fs";
+import { mkdtempSync, mkdirSync, readFileSync } from "node:fs";
 import { createServer } from "node:net";
 import { join } from "node:path";
 import { chromium } from "playwright-core";
@@ -39,11 +39,11 @@ async function startServer() {
 }
 
 // A fresh server (one local worker) and a Chromium page; both go when `body` ends.
-async function onPage(body) {
+async function onPage(body, viewport = { width: 1200, height: 1000 }) {
   const { proc, url } = await startServer();
   const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
   try {
-    await body(await browser.newPage({ viewport: { width: 1200, height: 1000 } }), url);
+    await body(await browser.newPage({ viewport }), url);
   } finally {
     await browser.close();
     proc.kill("SIGTERM");
@@ -269,3 +269,99 @@ test("a failing job list says so once and leaves a submit's answer standing", as
     assert.match(await page.textContent("#job-status"), /^submitted /, "the first poll that worked blanked the submit's answer");
   });
 });
+
+// The layout at a laptop's 1280x800 and a phone's 390x844: every column of
+// the job table visible without scrolling sideways (cards on the phone), the
+// newest running job opened by itself (and /?job=ID opening another), the
+// viewer's figures as numbers, the chart's axes titled and labelled, and the
+// workers panel. Screenshots of both: BUILD/test-tmp/browser/layout-*.png.
+async function api(url, method, path, body, type) {
+  const r = await fetch(url + "/api/v1" + path, { method, body, headers: type ? { "Content-Type": type } : {} });
+  if (!r.ok) throw new Error(`${method} ${path}: ${r.status} ${await r.text()}`);
+  return r.json();
+}
+
+for (const viewport of [{ width: 1280, height: 800 }, { width: 390, height: 844 }]) {
+  test(`layout at ${viewport.width}x${viewport.height}: columns, the running job, figures, axes, workers`, async () => {
+    await onPage(async (page, url) => {
+      const pageErrors = [];
+      page.on("pageerror", (e) => pageErrors.push(e.message));
+      const scene = (await api(url, "POST", "/scenes", readFileSync(join(scenes, "cornell.glb")), "model/gltf-binary")).id;
+      const done = (await api(url, "POST", "/jobs", JSON.stringify({ scene, width: 24, height: 16, spp: 4 }), "application/json")).id;
+      for (let i = 0; i < 100 && (await api(url, "GET", "/jobs/" + done)).state !== "done"; ++i) await new Promise((r) => setTimeout(r, 100));
+      // The running job: long enough to stay running while the page looks at it.
+      const running = (await api(url, "POST", "/jobs", JSON.stringify({ scene, width: 64, height: 48, spp: 65536 }), "application/json")).id;
+      const later = (await api(url, "POST", "/jobs", JSON.stringify({ scene, width: 8, height: 8, spp: 1, priority: -1 }), "application/json")).id;
+
+      await page.goto(url + "/");
+      // Opening the page shows the newest running job, with no click.
+      await page.waitForFunction((id) => document.getElementById("viewer-job").textContent === id, running, { timeout: 10000 });
+      await page.waitForFunction(() => { const i = document.querySelector(".previews img"); return i && i.complete && i.naturalWidth === 64; },
+                                 null, { timeout: 20000 });
+      // Numbers: spp "N / 65536", elapsed in s, samples/s, an error estimate.
+      await page.waitForFunction(() => /e-\d+$/.test(document.getElementById("stat-error").textContent), null, { timeout: 20000 });
+      const stats = await page.evaluate(() => Object.fromEntries(["spp", "elapsed", "rate", "error"].map(
+        (k) => [k, document.getElementById("stat-" + k).textContent])));
+      assert.match(stats.spp, /^\d+ \/ 65536$/, JSON.stringify(stats));
+      assert.match(stats.elapsed, /^\d+\.\d\d s$/, JSON.stringify(stats));
+      assert.match(stats.rate, /^\d+(\.\d+)? [kMG]?$|^\d+$/, JSON.stringify(stats));
+      assert.ok(Number(stats.error) > 0 && Number(stats.error) < 10, JSON.stringify(stats));
+      // The chart: axis titles and labels in seconds and relative error, more than one on each axis.
+      await page.waitForFunction(() => JSON.parse(document.getElementById("chart").dataset.labels || "[]").length > 8, null, { timeout: 20000 });
+      const labels = await page.evaluate(() => JSON.parse(document.getElementById("chart").dataset.labels));
+      for (const title of ["elapsed time (s)", "relative error (est.)", "samples per pixel"]) assert.ok(labels.includes(title), labels.join(" | "));
+      assert.ok(labels.filter((l) => /^1e-?\d+$/.test(l)).length >= 2, "error axis labels: " + labels.join(" | "));
+      assert.ok(labels.filter((l) => /^\d+(\.\d+)?$/.test(l)).length >= 4, "time axis labels: " + labels.join(" | "));
+      // Workers: the local worker, alive.
+      await page.waitForFunction(() => /local-0/.test(document.getElementById("worker-rows").textContent), null, { timeout: 10000 });
+      assert.match(await page.textContent("#queue-info"), /queue: embedded — 1 of 1 alive/);
+      assert.match(await page.textContent("#worker-rows tr td:nth-child(2)"), /^yes/);
+
+      // Every column of the job table, visible inside the viewport: no sideways scrolling anywhere.
+      await page.waitForFunction((n) => document.querySelectorAll("#job-rows tr").length === n, 3, { timeout: 10000 });
+      const layout = await page.evaluate(() => {
+        const row = document.querySelector("#job-rows tr");
+        const cells = Array.from(row.children).slice(0, 5).map((td) => td.getBoundingClientRect());
+        const button = row.querySelector("button").getBoundingClientRect();
+        const table = document.querySelector("#jobs");
+        return { cells: cells.map((r) => [r.left, r.right, r.width]), button: [button.left, button.right, button.width],
+                 page: document.documentElement.scrollWidth, table: [table.scrollWidth, table.clientWidth],
+                 header: getComputedStyle(document.querySelector("#jobs thead")).display };
+      });
+      const inside = ([l, r, w]) => w > 0 && l >= 0 && r <= viewport.width;
+      assert.ok(layout.cells.every(inside) && inside(layout.button), JSON.stringify(layout));
+      assert.ok(layout.page <= viewport.width, `the page scrolls sideways: ${JSON.stringify(layout)}`);
+      assert.ok(layout.table[0] <= layout.table[1], `the job table scrolls sideways: ${JSON.stringify(layout)}`);
+      if (viewport.width >= 1280) {
+        assert.equal(layout.header, "table-header-group");
+        // Beside the forms, not under them.
+        const [side, work] = await page.evaluate(() => [".side", ".work"].map((q) => document.querySelector(q).getBoundingClientRect().left));
+        assert.ok(work > side + 250, `the job table is not beside the forms (${side}, ${work})`);
+      } else {
+        // Stacked: each row a card whose cells say what they are.
+        assert.equal(layout.header, "none");
+        const label = await page.evaluate(() => getComputedStyle(document.querySelector("#job-rows tr td:nth-child(4)"), "::before").content);
+        assert.match(label, /spp/);
+        const boxes = await page.evaluate(() => ["#assets", "#submit", "#jobs", "#viewer", "#workers"].map((q) => {
+          const r = document.querySelector(q).getBoundingClientRect();
+          return [r.top, r.bottom, r.left];
+        }));
+        for (let i = 1; i < boxes.length; ++i)
+          assert.ok(boxes[i][0] >= boxes[i - 1][1] && boxes[i][2] === boxes[0][2], `the panels are not stacked: ${JSON.stringify(boxes)}`);
+      }
+      const shotDir = join(tmpRoot, "browser");
+      mkdirSync(shotDir, { recursive: true });
+      const shot = join(shotDir, `layout-${viewport.width}x${viewport.height}.png`);
+      await page.screenshot({ path: shot, fullPage: true });
+      console.log(`screenshot: ${shot}`);
+
+      // /?job=ID opens that job instead (an ended one here).
+      await page.goto(url + "/?job=" + done);
+      await page.waitForFunction((id) => document.getElementById("viewer-job").textContent === id, done, { timeout: 10000 });
+      await page.waitForFunction(() => document.getElementById("stat-spp").textContent === "4 / 4", null, { timeout: 10000 });
+      assert.notEqual(later, done);
+      assert.deepEqual(pageErrors, []);
+      await fetch(url + "/api/v1/jobs/" + running, { method: "DELETE" });
+    }, viewport);
+  });
+}
