@@ -44,7 +44,7 @@ services:
               "--token-file", "/run/secrets/tessera_token"]
     # Every worker traces with Embree's AVX2 kernels by default, so hosts of
     # different CPU generations give the same bits; set the widest set all
-    # hosts share if one lacks AVX2 (README, "Run a farm").
+    # hosts share if one lacks AVX2 (docs/farm.md).
     # environment:
     #   TESSERA_EMBREE_ISA: sse4.2
     secrets:

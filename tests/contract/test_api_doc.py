@@ -1,6 +1,6 @@
 """docs/api.md, the API's prose, against docs/openapi.yaml: every operation
-of the document is in it, as `METHOD /path`, and it names no route the
-document lacks."""
+of the document is in it, as `METHOD /path` (a query string may follow),
+and it names no operation the document lacks."""
 import os
 import re
 
@@ -22,11 +22,12 @@ def operations():
 
 def test_every_operation_of_the_document_is_in_api_md():
     text = read("docs", "api.md")
-    missing = sorted(op for op in operations() if "`%s`" % op not in text)
-    assert not missing, "docs/api.md lacks (as `METHOD /path`): %s" % missing
+    named = set(re.findall(r"`((?:GET|POST|PUT|PATCH|DELETE) /[^`?\s]*)(?:\?[^`]*)?`", text))
+    missing = sorted(operations() - named)
+    assert not missing, "docs/api.md lacks (as `METHOD /path`, a query allowed): %s" % missing
 
 
 def test_api_md_names_only_operations_of_the_document():
-    named = set(re.findall(r"`((?:GET|POST|PUT|PATCH|DELETE) /[^`?\s]*)`", read("docs", "api.md")))
+    named = set(re.findall(r"`((?:GET|POST|PUT|PATCH|DELETE) /[^`?\s]*)(?:\?[^`]*)?`", read("docs", "api.md")))
     unknown = sorted(named - operations())
     assert not unknown, "docs/api.md names operations docs/openapi.yaml does not have: %s" % unknown

@@ -219,7 +219,7 @@ def test_farm_across_namespaces_survives_a_cut_link(net):
 def test_a_worker_given_only_the_server_reaches_redis_beside_it(net):
     """Redis on the server's host, named by the server as redis://127.0.0.1:
     a worker on another host, given only the server's URL, joins the same
-    Redis at the server's address (README "Run a farm")."""
+    Redis at the server's address (docs/farm.md)."""
     d = t.new_tmp_dir("farm-netns-beside")
     srv = net.addr(20)
     redis = f.Redis(os.path.join(d, "redis"), host=srv, port=6379, prefix=net.exec_prefix("srv"),

@@ -14,7 +14,7 @@
 //     strategies get more samples where their rare events (a tiny light, the
 //     sun) would otherwise be seen too seldom for the variance estimate to
 //     hold. The punctual scene has delta lights only: BRDF sampling cannot
-//     find them (README, Sampling strategies), so bsdf must be exactly black
+//     find them (docs/rendering.md, Sampling strategies), so bsdf must be exactly black
 //     there instead;
 //  3. convergent at rate 1/N: relMSE = mean((x - ref)^2 / (ref^2 + 0.01)),
 //     less the reference's own share (its variance of the mean, an unbiased
@@ -295,7 +295,7 @@ TEST_P(SuiteStability, EveryStrategyIsFiniteAndUnbiased) {
       maxValue = std::max(maxValue, v);
     }
     if (c.deltaLightsOnly && s.strategy == Strategy::Bsdf) {
-      // Delta lights: only light sampling can find them (README, Sampling strategies).
+      // Delta lights: only light sampling can find them (docs/rendering.md, Sampling strategies).
       EXPECT_EQ(maxValue, 0.0) << c.name << ": bsdf must be black with delta lights only";
       continue;
     }
