@@ -488,7 +488,7 @@ def test_the_build_context_leaves_out_the_secret_and_the_build_trees():
     assert compose()["services"]["server"]["build"]["context"] == ".."
     with open(os.path.join(SOURCE_DIR, ".dockerignore")) as fh:
         patterns = {line.strip() for line in fh if line.strip() and not line.startswith("#")}
-    for needed in ("docker/tessera-token.txt", "build/", "bench/.venv/", "tests/browser/node_modules/", ".git"):
+    for needed in ("docker/tessera-token.txt", "build/", "bench/.venv/", "tests/browser/node_modules/", "tests/contract/.venv/", ".git"):
         assert needed in patterns, ".dockerignore lacks %s: %s" % (needed, sorted(patterns))
 
 
