@@ -162,3 +162,14 @@ def test_a_405_leaves_its_connection_usable(server):
             pass
     assert answer.startswith(b"HTTP/1.1 405"), answer
     assert b"HTTP/1.1 200" in answer and answer.endswith(b"ok\n"), answer
+
+
+# The exposure is parsed as a float (strtof) and then checked: 64.00000000000001
+# rounds to 64 and passes, so the document can only say "64 once rounded to
+# single precision" (and leaves the range out of its schema). In server/http.
+@pytest.mark.xfail(strict=True, reason="server/http: exposure is range-checked after rounding to float")
+def test_an_exposure_past_64_stops_is_refused(server):
+    job = server.client.submit(dict(t.SMALL, scene=server.client.scene_id(), width=8, height=8, spp=1))["id"]
+    server.client.wait_job(job)
+    assert server.client.get("/api/v1/jobs/%s/image.png?exposure=64.5" % job).status == 400
+    assert server.client.get("/api/v1/jobs/%s/image.png?exposure=64.00000000000001" % job).status == 400
