@@ -755,7 +755,7 @@ components:
         png: {type: string, description: the path of this pass's PNG}
     EndEvent:
       type: object
-      required: [job]
+      required: [job, state, elapsed_s, samples_per_pixel]
       description: "`done`, `failed` or `canceled`; the last event of a stream"
       properties:
         job: {type: string}

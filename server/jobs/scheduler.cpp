@@ -132,7 +132,11 @@ void Scheduler::restore() {
       if (state == "done" || state == "failed" || state == "canceled") {
         job->state = state == "done" ? JobState::Done : state == "failed" ? JobState::Failed : JobState::Canceled;
         job->error = s.state.value("error", "");
-        job->events.push_back({state, {{"job", job->id}, {"error", job->error}}});
+        // The same fields as the end event it had before the restart (finishLocked).
+        nlohmann::json data = {{"job", job->id}, {"state", state}, {"elapsed_s", job->elapsedBefore},
+                               {"samples_per_pixel", job->samplesDone()}};
+        if (!job->error.empty()) data["error"] = job->error;
+        job->events.push_back({state, std::move(data)});
       }
       jobs_[job->id] = job;
       if (!isTerminal(job->state) && job->passesComplete == job->passes.size()) finishLocked(*job, JobState::Done, "");

@@ -57,11 +57,8 @@ def test_schemathesis_finds_nothing(server, tmp_path):
     env = dict(os.environ, SCHEMATHESIS_HOOKS=os.path.join(HERE, "hooks.py"))
     args = [SCHEMATHESIS, "--config-file", os.path.join(HERE, "schemathesis.toml"), "run", str(served),
             "--url", server.url, "-H", "Authorization: Bearer " + TOKEN, "--no-color",
-            # A connection per request: see test_a_405_leaves_its_connection_usable.
-            "-H", "Connection: close",
             # use_after_free: DELETE cancels, the job stays (see schemathesis.toml).
-            # unsupported_method: see test_other_methods_get_405.
-            "--checks", "all", "--exclude-checks", "use_after_free,unsupported_method",
+            "--checks", "all", "--exclude-checks", "use_after_free",
             "--report", "junit", "--report-junit-path", str(tmp_path / "junit.xml")]
     p = subprocess.run(args, capture_output=True, text=True, timeout=300, env=env, cwd=str(tmp_path))
     out = p.stdout + p.stderr
@@ -113,14 +110,15 @@ def concrete(path):
     return path.replace("{id}", "j0000000000000000").replace("{name}", "x.bin").replace("{file}", "app.js")
 
 
+# Every method on every path, where Schemathesis leaves some out
+# (schemathesis.toml); without a body (test_a_405_leaves_its_connection_usable).
 @pytest.mark.parametrize("method", ["PUT", "PATCH", "POST", "DELETE", "GET"])
 def test_other_methods_get_405(server, method):
     for path, item in document()["paths"].items():
         allowed = methods_of(item)
         if method in allowed:
             continue
-        req = urllib.request.Request(server.url + concrete(path), method=method, data=b"x" if method != "GET" else None,
-                                     headers={"Authorization": "Bearer " + TOKEN, "Content-Type": "application/octet-stream"})
+        req = urllib.request.Request(server.url + concrete(path), method=method, headers={"Authorization": "Bearer " + TOKEN})
         try:
             urllib.request.urlopen(req, timeout=10)
             raise AssertionError("%s %s was accepted" % (method, path))
@@ -142,8 +140,9 @@ def test_unknown_methods_get_405(server):
 # After a 405 to a request with a body, the body is left unread: the server
 # takes its bytes for the next request of the keep-alive connection, and the
 # request that really comes next gets no answer (or a 400 "malformed
-# request"). In server/http, for its rewrite; Schemathesis runs with
-# "Connection: close" meanwhile.
+# request"); with "Connection: close" the client may get a reset instead of
+# the 405. In server/http, for its rewrite; meanwhile Schemathesis sends no
+# unexpected methods to the POST operations' paths (schemathesis.toml).
 @pytest.mark.xfail(strict=True, reason="server/http: a 405's unread body breaks its keep-alive connection")
 def test_a_405_leaves_its_connection_usable(server):
     body = b"PF\n1 1\n-1.0\nAAAAAAAAAAAA"

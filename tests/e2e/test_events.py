@@ -143,3 +143,23 @@ def test_a_stream_resumes_after_the_last_event_id(start_server):
     epoch = ids[0].rsplit("-", 1)[0]
     for foreign in ("1-0", "0", "", epoch + "-", epoch + "-x", epoch + "-99999999999999999999999"):
         assert t.sse_events(c, job, with_ids=True, headers={"Last-Event-ID": foreign}) == full, foreign
+
+
+def test_an_ended_jobs_last_event_is_the_same_after_a_restart(start_server):
+    """Replayed after a restart, an ended job's last event carries the fields
+    it had before (docs/openapi.yaml EndEvent): it was {job, error: ""} only."""
+    first = start_server(workers=1)
+    scene = first.client.scene_id()
+    done = first.client.submit(dict(t.SMALL, scene=scene))["id"]
+    canceled = first.client.submit(dict(t.LONG, scene=scene, spp=65536))["id"]
+    first.client.wait_job(done)
+    first.client.delete("/api/v1/jobs/" + canceled)
+    before = {j: t.sse_events(first.client, j)[-1] for j in (done, canceled)}
+    first.stop()
+    again = start_server(workers=1, data_dir=first.data_dir)
+    for job, (name, data) in before.items():
+        after = t.sse_events(again.client, job)[-1]
+        assert after[0] == name, (before, after)
+        assert set(after[1]) == set(data) and after[1]["state"] == name, (data, after[1])
+        assert after[1]["samples_per_pixel"] == data["samples_per_pixel"], (data, after[1])
+        assert abs(after[1]["elapsed_s"] - data["elapsed_s"]) < 0.05, (data, after[1])
