@@ -152,7 +152,14 @@ def finished_while_the_disk_refuses(start_server):
     assert st["samples_saved"] == 0, "no checkpoint landed, and the status must say so: %s" % st
     t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "job whose checkpoints failed vs offline")
     assert "stays in memory" in server.log()
-    # No half-written temporary files are left to fill the disk further.
+    # The final image is written behind the job's end: once its refusal is
+    # logged (after its temporary file went), no half-written temporary
+    # files are left to fill the disk further. (Listed sooner, under load, the
+    # write could still be under way.)
+    deadline = time.time() + 60
+    while "(the image stays in memory" not in server.log():
+        assert time.time() < deadline, "the final image's write was never refused:\n" + server.log()
+        time.sleep(0.05)
     assert sorted(os.listdir(job_dir)) == ["checkpoint.bin", "image.exr", "spec.json", "state.json"]
     return server, job, spec, job_dir
 
