@@ -645,6 +645,7 @@ components:
         light_sampler: {type: string, enum: [power, tree], default: power}
         triangle_sampling: {type: string, enum: [area, solid_angle], default: area}
         mis_compensation: {type: boolean, default: true}
+        mis_allocation: {type: string, enum: [even, adaptive], default: even, description: "under mis: a light sample at every vertex, or at a rate per 8x8 block chosen from a pilot"}
         camera: {$ref: "#/components/schemas/Camera"}
         probe_mapping: {type: string, enum: [latlong, angular], description: "default by aspect ratio; needs a probe"}
         probe_rotation_deg: {type: number, minimum: -3.4e+38, maximum: 3.4e+38, default: 0, description: about +Y; needs a probe}
@@ -653,7 +654,7 @@ components:
     Job:
       type: object
       required: [id, state, scene, width, height, spp, strategy, mis_heuristic, sampler, seed, tile, priority,
-                 max_depth, rr_depth, light_units, light_sampler, triangle_sampling, mis_compensation,
+                 max_depth, rr_depth, light_units, light_sampler, triangle_sampling, mis_compensation, mis_allocation,
                  samples_done, samples_saved, passes_done, passes_total, tiles_done, tiles_total, elapsed_s, error,
                  nonfinite_samples, duplicates_dropped]
       properties:
@@ -676,6 +677,7 @@ components:
         light_sampler: {type: string, enum: [power, tree]}
         triangle_sampling: {type: string, enum: [area, solid_angle]}
         mis_compensation: {type: boolean}
+        mis_allocation: {type: string, enum: [even, adaptive]}
         camera:
           type: object
           required: [position, look_at, up, yfov_deg]

@@ -35,6 +35,7 @@ FIELDS = [
     ("--light-sampler", "light_sampler", str, ["power", "tree"], "how a light is chosen for next-event estimation"),
     ("--triangle-sampling", "triangle_sampling", str, ["area", "solid_angle"], "how an emissive triangle is sampled"),
     ("--mis-compensation", "mis_compensation", on_off, None, "MIS compensation of probes (on|off)"),
+    ("--mis-allocation", "mis_allocation", str, ["even", "adaptive"], "light samples at every vertex, or per block from a pilot"),
     ("--probe-mapping", "probe_mapping", str, ["latlong", "angular"], "probe parameterisation (default by aspect)"),
     ("--probe-rotation", "probe_rotation_deg", float, None, "probe rotation about +Y in degrees"),
     ("--probe-intensity", "probe_intensity", float, None, "probe radiance scale"),

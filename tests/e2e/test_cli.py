@@ -25,7 +25,7 @@ def tessera(server, *args, token=None, env=None, timeout=120):
 def test_submit_watch_get_with_a_probe(server, scratch):
     scene, probe = t.scene_path("probe_scene.glb"), t.scene_path("sky.hdr")
     p = tessera(server, "submit", scene, "--probe", probe, "--width", "40", "--height", "30", "--spp", "16",
-                "--seed", "3", "--watch")
+                "--seed", "3", "--mis-allocation", "adaptive", "--watch")
     assert p.returncode == 0, p
     lines = p.stdout.splitlines()
     job = lines[0]
@@ -39,6 +39,7 @@ def test_submit_watch_get_with_a_probe(server, scratch):
     assert "uploaded" in p.stderr and "?job=" + job in p.stderr, p.stderr
     status = server.client.job(job)
     assert status["state"] == "done" and status["seed"] == 3 and (status["width"], status["height"]) == (40, 30)
+    assert status["mis_allocation"] == "adaptive"
     assert status["probe"] and status["scene"]
 
     exr = scratch / "out.exr"
