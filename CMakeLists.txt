@@ -38,7 +38,9 @@ set(Python3_FIND_STRATEGY LOCATION)
 find_program(Python3_EXECUTABLE NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # the workers' HTTP client
+# The server's HTTP layer: Boost.Beast and Asio, header-only (Debian libboost-dev).
+find_package(Boost 1.74 REQUIRED)
 pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)
 
 # Scenes and probes the demo, tests and benchmarks use: generated, never downloaded.

@@ -11,11 +11,24 @@ add_library(tessera_service STATIC
   queue/redis_queue.cpp
   queue/local_workers.cpp
   http/api.cpp
+  http/auth.cpp
+  http/connection.cpp
+  http/guard.cpp
+  http/http_server.cpp
+  http/job_owners.cpp
   http/metrics.cpp
+  http/multipart.cpp
+  http/origin.cpp
+  http/range.cpp
+  http/reply.cpp
+  http/request.cpp
+  http/router.cpp
+  http/sse.cpp
+  http/url.cpp
 )
 target_include_directories(tessera_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/worker)
 target_link_libraries(tessera_service PUBLIC tessera_film tessera_proto nlohmann_json::nlohmann_json
-  PkgConfig::HTTPLIB Threads::Threads)
+  Boost::headers Threads::Threads)
 
 add_executable(tessera-server main.cpp)
 target_link_libraries(tessera-server PRIVATE tessera_service tessera_cli_arguments)

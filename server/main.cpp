@@ -2,6 +2,7 @@
 // and jobs over HTTP, hands tiles to worker processes through a WorkQueue,
 // stitches results, checkpoints under --data and streams previews.
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -9,12 +10,15 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <thread>
-
-#include <httplib.h>
 
 #include "cli/arguments.h"
 #include "http/api.h"
+#include "http/auth.h"
+#include "http/guard.h"
+#include "http/http_server.h"
+#include "http/job_owners.h"
 #include "jobs/job_spec.h"
 #include "jobs/job_store.h"
 #include "jobs/scheduler.h"
@@ -26,14 +30,6 @@
 #include "storage/files.h"
 
 namespace {
-
-std::atomic<bool> gStopping{false};
-httplib::Server* gServer = nullptr;
-
-void onSignal(int) {
-  gStopping = true;
-  if (gServer) gServer->stop();
-}
 
 std::string executableDir() {
   std::error_code ec;
@@ -48,14 +44,43 @@ void usage() {
   std::fprintf(stderr,
                "usage: tessera-server [--listen 127.0.0.1:8080] [--data DIR] [--workers N]\n"
                "         [--queue embedded|redis://HOST:PORT] [--lease-seconds S] [--token-file FILE]\n"
-               "         [--threads-per-worker N] [--web DIR] [--max-upload-mb MB] [--max-size PX] [--max-spp N]\n");
+               "         [--threads-per-worker N] [--web DIR] [--max-upload-mb MB] [--max-size PX] [--max-spp N]\n"
+               "         [--public-host NAME[,NAME...]] [--max-connections N] [--max-connections-per-client N]\n"
+               "         [--max-event-streams N] [--max-event-streams-per-client N] [--stream-buffer-kb KB]\n"
+               "         [--event-keepalive-ms MS] [--max-header-kb KB] [--max-headers N] [--idle-timeout-ms MS]\n"
+               "         [--header-timeout-ms MS] [--body-timeout-ms MS] [--send-timeout-ms MS]\n"
+               "         [--http-threads N] [--max-validations N] [--max-waiting-uploads N]\n");
+}
+
+// Each connection holds a descriptor: as many as the hard limit allows.
+int raiseDescriptorLimit() {
+  rlimit r{};
+  if (getrlimit(RLIMIT_NOFILE, &r) != 0) return 1024;
+  r.rlim_cur = r.rlim_max;
+  setrlimit(RLIMIT_NOFILE, &r);
+  getrlimit(RLIMIT_NOFILE, &r);
+  return r.rlim_cur > (1 << 20) ? (1 << 20) : int(r.rlim_cur);
+}
+
+std::vector<std::string> splitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
 }
 
 int run(int argc, char** argv) {
   using tessera::InputError;
   const tessera::Arguments args(argc, argv, 1,
                                 {"--listen", "--data", "--workers", "--queue", "--lease-seconds", "--token-file",
-                                 "--threads-per-worker", "--web", "--max-upload-mb", "--max-size", "--max-spp"},
+                                 "--threads-per-worker", "--web", "--max-upload-mb", "--max-size", "--max-spp",
+                                 "--public-host", "--max-connections", "--max-connections-per-client",
+                                 "--max-event-streams", "--max-event-streams-per-client", "--stream-buffer-kb",
+                                 "--event-keepalive-ms", "--max-header-kb", "--max-headers", "--idle-timeout-ms",
+                                 "--header-timeout-ms", "--body-timeout-ms", "--send-timeout-ms", "--http-threads",
+                                 "--max-validations", "--max-waiting-uploads"},
                                 {"--help"});
   if (args.has("--help")) {
     usage();
@@ -70,13 +95,17 @@ int run(int argc, char** argv) {
   const int port = std::atoi(listen.substr(colon + 1).c_str());
   if (port <= 0 || port > 65535) throw InputError("command line", "--listen port must be 1..65535");
 
-  std::string token;
+  std::vector<tessera::TokenEntry> tokens;
   if (auto file = args.get("--token-file")) {
-    if (!tessera::readFile(*file, token)) throw InputError(*file, "cannot read the token file");
-    while (!token.empty() && (token.back() == '\n' || token.back() == '\r' || token.back() == ' ')) token.pop_back();
-    if (token.size() < 16) throw InputError(*file, "the token must be at least 16 characters");
+    std::string text;
+    if (!tessera::readFile(*file, text)) throw InputError(*file, "cannot read the token file");
+    try {
+      tokens = tessera::parseTokenFile(text);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(*file, e.what());
+    }
   }
-  if (!isLoopback(host) && token.empty())
+  if (!isLoopback(host) && tokens.empty())
     throw InputError("command line", "refusing to listen on " + host + " without --token-file (anyone could submit jobs)");
 
   const std::string queueKind = args.get("--queue", "embedded");
@@ -106,8 +135,27 @@ int run(int argc, char** argv) {
   if (access(q.workerBinary.c_str(), X_OK) != 0)
     throw InputError(q.workerBinary, "the worker binary is missing (it must sit beside tessera-server)");
 
+  tessera::HttpLimits http;
+  const int descriptors = raiseDescriptorLimit();
+  http.maxConnections = int(args.getInt("--max-connections", std::min(4096, std::max(64, descriptors - 256)), 1, 1 << 20));
+  http.maxConnectionsPerClient = int(args.getInt("--max-connections-per-client", 256, 1, 1 << 20));
+  http.maxEventStreams = int(args.getInt("--max-event-streams", 2048, 1, 1 << 20));
+  http.maxEventStreamsPerClient = int(args.getInt("--max-event-streams-per-client", 32, 1, 1 << 20));
+  http.streamBufferBytes = size_t(args.getInt("--stream-buffer-kb", 256, 1, 1 << 20)) << 10;
+  http.eventKeepAliveMs = int(args.getInt("--event-keepalive-ms", 1000, 1, 3600 * 1000));
+  http.eventPollMs = std::min(http.eventPollMs, http.eventKeepAliveMs);
+  http.maxHeaderBytes = size_t(args.getInt("--max-header-kb", 16, 1, 1024)) << 10;
+  http.maxHeaderCount = size_t(args.getInt("--max-headers", 100, 1, 10000));
+  http.idleTimeoutMs = int(args.getInt("--idle-timeout-ms", 30000, 1, 3600 * 1000));
+  http.headerTimeoutMs = int(args.getInt("--header-timeout-ms", 10000, 1, 3600 * 1000));
+  http.bodyTimeoutMs = int(args.getInt("--body-timeout-ms", 60000, 1, 3600 * 1000));
+  http.sendTimeoutMs = int(args.getInt("--send-timeout-ms", 60000, 1, 3600 * 1000));
+  http.handlerThreads = int(args.getInt("--http-threads", 4, 1, 256));
+  http.uploadThreads = int(args.getInt("--max-validations", 2, 1, 256));
+  http.maxWaitingUploads = int(args.getInt("--max-waiting-uploads", 8, 0, 4096));
+  const std::vector<std::string> publicHosts = splitList(args.get("--public-host", ""));
+
   tessera::ApiOptions api;
-  api.token = token;
   api.webDir = args.get("--web", executableDir() + "/../web");
   api.maxUploadBytes = size_t(args.getInt("--max-upload-mb", 512, 1, 1 << 20)) << 20;
 
@@ -142,21 +190,25 @@ int run(int argc, char** argv) {
   tessera::Scheduler scheduler(queue, store, assets);
   scheduler.restore();
 
-  httplib::Server server;
-  // SSE streams hold a thread each: more than the library's default pool.
-  server.new_task_queue = [] { return new httplib::ThreadPool(tessera::kHttpThreads); };
-  installApi(server, assets, scheduler, queue, limits, api, gStopping);
-  if (!server.bind_to_port(host.c_str(), port)) throw InputError("command line", "cannot listen on " + listen);
+  tessera::Credentials credentials(tokens);
+  tessera::JobOwners owners(dataDir);
+  tessera::Router router;
+  tessera::ApiGate gate(credentials, publicHosts);
+  tessera::EventStreams streams(tessera::eventFetcher(scheduler), http.eventPollMs, http.eventKeepAliveMs);
+  tessera::HttpServer server(router, gate, streams, http);
+  api.httpMetrics = [&server] { return server.metricsText(); };
+  installApi(router, assets, scheduler, queue, limits, api, credentials, owners);
+  std::string bindError;
+  if (!server.bind(host, port, bindError)) throw InputError("command line", "cannot listen on " + listen + ": " + bindError);
 
-  gServer = &server;
-  signal(SIGINT, onSignal);
-  signal(SIGTERM, onSignal);
+  signal(SIGPIPE, SIG_IGN);
   queue.start(&scheduler);
+  streams.start();
   if (localFarmWorkers) localFarmWorkers->start();
   std::fprintf(stderr, "tessera-server: listening on http://%s:%d/ (data %s, queue %s, %d local worker(s))\n",
                host.c_str(), port, dataDir.c_str(), queueKind.c_str(), q.workers);
-  server.listen_after_bind();
-  gStopping = true;
+  server.run();
+  streams.stop();
   if (localFarmWorkers) localFarmWorkers->stop();
   queue.stop();
   store.flush();

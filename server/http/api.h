@@ -1,33 +1,34 @@
 #pragma once
-// The REST API of CONTRACT "REST API" on cpp-httplib: thin handlers over the
-// asset store, the scheduler and the queue. Errors are
+// The REST API of CONTRACT "REST API": thin handlers over the asset store,
+// the scheduler and the queue, registered on a Router with what each route
+// allows (body size, scope, JSON only, the pool it runs on). Errors are
 // {"error": {"code", "message"}} with a 4xx/5xx status.
-#include <httplib.h>
-
-#include <atomic>
+#include <functional>
 #include <string>
+
+#include "auth.h"
+#include "router.h"
+#include "sse.h"
 
 namespace tessera {
 
 class AssetStore;
 class Scheduler;
 class WorkQueue;
+class JobOwners;
 struct JobLimits;
 
 struct ApiOptions {
-  std::string token;    // empty: no authentication
-  std::string webDir;   // static files for GET /
+  std::string webDir;  // static files for GET /
   size_t maxUploadBytes = size_t(512) << 20;
   size_t maxJsonBytes = size_t(1) << 20;
-  // Each open event stream holds one of the HTTP threads (kHttpThreads):
-  // past this many, a new stream is refused so that the rest of the API
-  // always has threads left.
-  int maxEventStreams = 32;
+  std::function<std::string()> httpMetrics;  // the HTTP layer's lines of /metrics
 };
 
-constexpr int kHttpThreads = 64;
+void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQueue& queue, const JobLimits& limits,
+                const ApiOptions& options, Credentials& credentials, JobOwners& owners);
 
-void installApi(httplib::Server& server, AssetStore& assets, Scheduler& scheduler, WorkQueue& queue,
-                const JobLimits& limits, const ApiOptions& options, std::atomic<bool>& stopping);
+// What an event stream sends: the job's events from `next` on, as SSE text.
+EventStreams::Fetch eventFetcher(Scheduler& scheduler);
 
 }  // namespace tessera

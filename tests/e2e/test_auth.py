@@ -39,8 +39,9 @@ def test_token_required_for_api_and_metrics(start_server):
     assert events[-1][0] == "done"
     assert c.get("/metrics").status == 200
     t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "job on a token server")
-    # EventSource cannot set headers: the token may come as ?token=.
-    assert t.sse_events(anon, job, timeout=30, query="?token=" + TOKEN) == events
+    # A token never travels in a URL (issue 16): ?token= is no credential;
+    # the page exchanges its token for a session cookie (test_scopes.py).
+    assert_error(anon.get("/api/v1/jobs/%s/events?token=%s" % (job, TOKEN)), 401)
     assert_error(anon.get("/api/v1/jobs/%s/events?token=wrong" % job), 401)
     assert_error(anon.get("/api/v1/jobs/%s/image.exr" % job), 401)
     assert_error(anon.delete("/api/v1/jobs/" + job), 401)

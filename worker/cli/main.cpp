@@ -4,6 +4,7 @@
 #include <cstring>
 #include <exception>
 #include <fstream>
+#include <sstream>
 #include <new>
 #include <string>
 
@@ -65,9 +66,15 @@ int main(int argc, char** argv) {
       if (o.leaseSeconds <= 0) throw tessera::InputError("command line", "--lease-seconds must be > 0");
       o.workerId = args.get("--worker-id", "");
       if (auto file = args.get("--token-file")) {
+        // The first token of the file: a server's file ("TOKEN SCOPE" a line, "#" comments) works too.
         std::ifstream in(*file);
-        if (!in || !std::getline(in, o.token)) throw tessera::InputError(*file, "cannot read the token file");
-        while (!o.token.empty() && (o.token.back() == '\r' || o.token.back() == ' ')) o.token.pop_back();
+        if (!in) throw tessera::InputError(*file, "cannot read the token file");
+        std::string line;
+        while (o.token.empty() && std::getline(in, line)) {
+          std::istringstream words(line.substr(0, line.find('#')));
+          words >> o.token;
+        }
+        if (o.token.empty()) throw tessera::InputError(*file, "cannot read the token file");
       }
       o.redisUrl = args.get("--queue", "");
       const bool fromServer = o.redisUrl.empty();

@@ -1,0 +1,489 @@
+#include "connection.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+
+#include "range.h"
+#include "reply.h"
+#include "service_error.h"
+#include "url.h"
+
+namespace tessera {
+
+namespace asio = boost::asio;
+namespace http = boost::beast::http;
+using tcp = asio::ip::tcp;
+
+namespace {
+
+constexpr int kLingerMs = 5000;             // reading what a refused client still sends, so it sees the answer
+constexpr int kStreamSocketBuffer = 32 << 10;  // the kernel's share of an event stream's unsent bytes
+
+int withSize(int baseMs, size_t bytes) {  // a deadline that grows by 1 s per MiB
+  const long long ms = (long long)baseMs + (long long)(bytes >> 20) * 1000;
+  return int(std::min<long long>(ms, 24LL * 3600 * 1000));
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+std::string errorText(int status, const char* reason, const std::string& code, const std::string& message) {
+  Response r;
+  sendError(r, status, code, message);
+  char head[256];
+  std::snprintf(head, sizeof head,
+                "HTTP/1.1 %d %s\r\nContent-Type: application/json\r\nX-Content-Type-Options: nosniff\r\n"
+                "Content-Length: %zu\r\nConnection: close\r\n\r\n",
+                status, reason, r.body.size());
+  return head + r.body;
+}
+
+}  // namespace
+
+void writeNow(tcp::socket& socket, const std::string& text) {
+  boost::system::error_code ec;
+  socket.non_blocking(true, ec);
+  socket.write_some(asio::buffer(text), ec);
+}
+
+std::string refusalText(int status, const char* reason, const std::string& code, const std::string& message) {
+  return errorText(status, reason, code, message);
+}
+
+Connection::Connection(ServerState& server, tcp::socket socket, std::string address)
+    : server_(server), socket_(std::move(socket)), address_(std::move(address)), timer_(server.io) {
+  ++server_.connections;
+  ++server_.connectionsByClient[address_];
+}
+
+Connection::~Connection() = default;
+
+void Connection::start() {
+  boost::system::error_code ec;
+  socket_.set_option(tcp::no_delay(true), ec);
+  waitForRequest();
+}
+
+void Connection::waitForRequest() {
+  parser_.emplace();
+  parser_->header_limit(uint32_t(std::min<size_t>(server_.limits.maxHeaderBytes, UINT32_MAX)));
+  // The route's limit is set once the route is known. Not boost::none: Beast
+  // 1.74 compares the length with the optional, and any length exceeds none.
+  parser_->body_limit(std::numeric_limits<std::uint64_t>::max());
+  request_ = Request{};
+  route_ = nullptr;
+  bodyUnread_ = false;
+  arm(server_.limits.idleTimeoutMs, Phase::Idle);
+  if (buffer_.size() > 0) {  // a pipelined request is here already
+    readHeader();
+    return;
+  }
+  socket_.async_wait(tcp::socket::wait_read, [self = shared_from_this()](boost::system::error_code ec) {
+    if (self->closed_) return;
+    if (ec) return self->close();
+    self->readHeader();
+  });
+}
+
+void Connection::readHeader() {
+  arm(server_.limits.headerTimeoutMs, Phase::Headers);
+  http::async_read_header(socket_, buffer_, *parser_,
+                          [self = shared_from_this()](boost::beast::error_code ec, size_t) { self->onHeader(ec); });
+}
+
+void Connection::onHeader(boost::beast::error_code ec) {
+  if (closed_) return;
+  if (ec == http::error::end_of_stream || ec == asio::error::eof || ec == asio::error::connection_reset ||
+      ec == asio::error::operation_aborted || ec == asio::error::bad_descriptor)
+    return close();  // the client went away (or closed an idle connection)
+  bodyUnread_ = true;  // until known otherwise: whatever follows is not read
+  ++server_.requests;
+  if (ec == http::error::header_limit) {
+    ++server_.limitRefusals;
+    return refuse(431, "headers_too_large",
+                  "the request's headers are larger than " + std::to_string(server_.limits.maxHeaderBytes) + " bytes");
+  }
+  if (ec == http::error::bad_content_length)
+    return refuse(400, "bad_request", "ambiguous framing: a Content-Length that is invalid, repeated with another "
+                                      "value, or sent together with Transfer-Encoding");
+  if (ec == http::error::bad_transfer_encoding)
+    return refuse(400, "bad_request", "ambiguous framing: Transfer-Encoding repeated or sent with Content-Length");
+  if (ec) return refuse(400, "bad_request", "malformed HTTP request (" + ec.message() + ")");
+
+  const auto& h = parser_->get();
+  size_t count = 0;
+  for (const auto& field : h) {
+    if (++count > server_.limits.maxHeaderCount) {
+      ++server_.limitRefusals;
+      return refuse(431, "headers_too_large",
+                    "the request has more than " + std::to_string(server_.limits.maxHeaderCount) + " header lines");
+    }
+    request_.headers.emplace_back(lower(std::string(field.name_string())), std::string(field.value()));
+  }
+  request_.method = std::string(h.method_string());
+  request_.target = std::string(h.target());
+  request_.clientAddress = address_;
+  if (request_.target.empty() || request_.target[0] != '/')
+    return refuse(400, "bad_request", "the request target must be a path starting with '/'");
+  splitTarget(request_.target, request_.path, request_.query);
+  keepAlive_ = h.keep_alive();
+
+  // Framing: Beast refuses Content-Length with chunked and repeated lengths;
+  // a Transfer-Encoding that does not end in chunked leaves the body's end
+  // unknown (RFC 9112 6.3), and any Transfer-Encoding beside a
+  // Content-Length is ambiguous whatever their order.
+  const bool te = request_.hasHeader("transfer-encoding"), cl = request_.hasHeader("content-length");
+  if (te && cl) return refuse(400, "bad_request", "ambiguous framing: both Content-Length and Transfer-Encoding");
+  if (te && !parser_->chunked())
+    return refuse(400, "bad_request", "Transfer-Encoding must be chunked (and only chunked) on a request");
+  const auto length = parser_->content_length();
+  bodyUnread_ = !parser_->is_done();
+
+  const Router::Match m = server_.router.match(request_.method, request_.path);
+  if (!m.route) {
+    Response res;
+    if (!m.allowed.empty()) {
+      res.setHeader("Allow", m.allowed);
+      sendError(res, 405, "method_not_allowed", request_.method + " " + request_.path + ": allowed are " + m.allowed);
+    } else {
+      sendError(res, 404, "not_found", "no such endpoint: " + request_.method + " " + request_.path);
+    }
+    return send(std::move(res));
+  }
+  route_ = m.route;
+  request_.matches = m.groups;
+  Response refusal;
+  if (!server_.gate.admit(request_, *route_, refusal)) return send(std::move(refusal));
+
+  const size_t limit = route_->options.maxBodyBytes;
+  if (length && *length > limit) {
+    ++server_.limitRefusals;
+    return refuse(413, "too_large", route_->options.tooLargeMessage.empty()
+                                        ? "the request body is larger than the " + std::to_string(limit) +
+                                              " bytes this endpoint accepts"
+                                        : route_->options.tooLargeMessage);
+  }
+  if (!bodyUnread_) return dispatch();
+  if (lower(std::string(h[http::field::expect])) == "100-continue") {
+    auto text = std::make_shared<std::string>("HTTP/1.1 100 Continue\r\n\r\n");
+    arm(server_.limits.sendTimeoutMs, Phase::Sending);
+    asio::async_write(socket_, asio::buffer(*text), [self = shared_from_this(), text](boost::system::error_code ec, size_t) {
+      if (self->closed_) return;
+      if (ec) return self->close();
+      self->readBody();
+    });
+    return;
+  }
+  readBody();
+}
+
+void Connection::readBody() {
+  const size_t limit = route_->options.maxBodyBytes;
+  parser_->body_limit(limit);
+  const auto length = parser_->content_length();
+  arm(withSize(server_.limits.bodyTimeoutMs, length ? size_t(*length) : limit), Phase::Body);
+  http::async_read(socket_, buffer_, *parser_,
+                   [self = shared_from_this()](boost::beast::error_code ec, size_t) { self->onBody(ec); });
+}
+
+void Connection::onBody(boost::beast::error_code ec) {
+  if (closed_) return;
+  if (ec == http::error::body_limit) {
+    ++server_.limitRefusals;
+    return refuse(413, "too_large", route_->options.tooLargeMessage.empty()
+                                        ? "the request body is larger than the " +
+                                              std::to_string(route_->options.maxBodyBytes) + " bytes this endpoint accepts"
+                                        : route_->options.tooLargeMessage);
+  }
+  if (ec == http::error::end_of_stream || ec == asio::error::eof || ec == asio::error::connection_reset ||
+      ec == asio::error::operation_aborted)
+    return close();
+  if (ec) return refuse(400, "bad_request", "malformed request body (" + ec.message() + ")");
+  bodyUnread_ = false;
+  request_.body = std::move(parser_->get().body());
+  dispatch();
+}
+
+void Connection::dispatch() {
+  ++timerGeneration_;
+  timer_.cancel();
+  phase_ = Phase::Handler;
+  auto self = shared_from_this();
+  auto run = [self] {
+    Response res;
+    try {
+      self->route_->handler(self->request_, res);
+    } catch (const ServiceError& e) {
+      res = Response{};
+      sendError(res, e.status(), e.code(), e.what());
+    } catch (const std::exception& e) {
+      res = Response{};
+      sendError(res, 500, "internal", e.what());
+    }
+    return res;
+  };
+  switch (route_->options.runOn) {
+    case RunOn::Loop:
+      send(run());
+      return;
+    case RunOn::Handlers:
+      asio::post(server_.handlers, [self, run] {
+        Response res = run();
+        asio::post(self->socket_.get_executor(), [self, res = std::move(res)]() mutable { self->send(std::move(res)); });
+      });
+      return;
+    case RunOn::Uploads: {
+      const int busy = ++server_.uploadsWaiting;
+      if (busy > server_.limits.uploadThreads + server_.limits.maxWaitingUploads) {
+        --server_.uploadsWaiting;
+        Response res;
+        res.setHeader("Retry-After", "5");
+        sendError(res, 503, "unavailable",
+                  "the server is validating " + std::to_string(server_.limits.uploadThreads) + " uploads and has " +
+                      std::to_string(server_.limits.maxWaitingUploads) + " more waiting: send this one again later");
+        return send(std::move(res));
+      }
+      asio::post(server_.uploads, [self, run] {
+        Response res = run();
+        --self->server_.uploadsWaiting;
+        asio::post(self->socket_.get_executor(), [self, res = std::move(res)]() mutable { self->send(std::move(res)); });
+      });
+      return;
+    }
+  }
+}
+
+void Connection::refuse(int status, const std::string& code, const std::string& message) {
+  Response res;
+  sendError(res, status, code, message);
+  keepAlive_ = false;
+  send(std::move(res));
+}
+
+void Connection::send(Response res) {
+  if (closed_) return;
+  if (res.stream && res.status == 200) return startStream(res);
+  server_.gate.decorate(request_, res);
+  auto out = std::make_shared<http::response<http::string_body>>();
+  out->version(11);
+  if (res.rangeable && res.status == 200 && (request_.method == "GET" || request_.method == "HEAD")) {
+    out->set(http::field::accept_ranges, "bytes");
+    ByteRange range;
+    const size_t size = res.body.size();
+    switch (parseRange(request_.header("range"), size, range)) {
+      case RangeKind::Whole:
+        break;
+      case RangeKind::One:
+        res.status = 206;
+        res.body = res.body.substr(range.first, range.last - range.first + 1);
+        out->set(http::field::content_range, "bytes " + std::to_string(range.first) + "-" +
+                                                 std::to_string(range.last) + "/" + std::to_string(size));
+        break;
+      case RangeKind::Unsatisfiable: {
+        Response err;
+        sendError(err, 416, "range_not_satisfiable", "the range asked for lies past the " + std::to_string(size) + " bytes");
+        res.status = 416;
+        res.body = std::move(err.body);
+        res.contentType = err.contentType;
+        out->set(http::field::content_range, "bytes */" + std::to_string(size));
+        break;
+      }
+    }
+  }
+  out->result(unsigned(res.status));
+  if (!res.contentType.empty()) out->set(http::field::content_type, res.contentType);
+  for (const auto& [name, value] : res.headers) out->set(name, value);
+  const size_t size = res.body.size();
+  out->body() = std::move(res.body);
+  if (request_.method == "HEAD") {
+    out->content_length(size);
+    out->body().clear();
+  } else {
+    out->prepare_payload();
+  }
+  const bool again = keepAlive_ && !bodyUnread_;
+  out->keep_alive(again);
+  keepAlive_ = again;
+  request_.body = std::string();
+  response_ = out;
+  arm(withSize(server_.limits.sendTimeoutMs, size), Phase::Sending);
+  http::async_write(socket_, *response_,
+                    [self = shared_from_this()](boost::beast::error_code ec, size_t) { self->onSent(ec); });
+}
+
+void Connection::onSent(boost::beast::error_code ec) {
+  response_.reset();
+  if (closed_) return;
+  if (ec) return close();
+  if (!keepAlive_) return linger();
+  waitForRequest();
+}
+
+// After an answer that closes the connection: stop sending, and read (and
+// drop) what the client still sends for a while, so that closing with its
+// unread bytes does not reset the connection before it read the answer.
+void Connection::linger() {
+  boost::system::error_code ec;
+  socket_.shutdown(tcp::socket::shutdown_send, ec);
+  buffer_.consume(buffer_.size());
+  arm(std::min(kLingerMs, std::max(server_.limits.bodyTimeoutMs, 100)), Phase::Lingering);
+  drain();
+}
+
+void Connection::drain() {
+  socket_.async_read_some(asio::buffer(scratch_), [self = shared_from_this()](boost::system::error_code ec, size_t) {
+    if (self->closed_) return;
+    if (ec) return self->close();
+    self->drain();
+  });
+}
+
+void Connection::startStream(const Response& res) {
+  const HttpLimits& l = server_.limits;
+  int& mine = server_.streamsByClient[address_];
+  if (server_.streamsOpen >= l.maxEventStreams || mine >= l.maxEventStreamsPerClient) {
+    if (mine == 0) server_.streamsByClient.erase(address_);
+    ++server_.limitRefusals;
+    Response busy;
+    busy.setHeader("Retry-After", "5");
+    const bool yours = mine >= l.maxEventStreamsPerClient;
+    sendError(busy, 503, "unavailable",
+              (yours ? std::to_string(l.maxEventStreamsPerClient) + " event streams are open from your address already"
+                     : std::to_string(l.maxEventStreams) + " event streams are open already") +
+                  "; close one, or poll GET /api/v1/jobs/" + res.stream->jobId);
+    return send(std::move(busy));
+  }
+  ++mine;
+  ++server_.streamsOpen;
+  streamCounted_ = true;
+  ++timerGeneration_;
+  timer_.cancel();
+  phase_ = Phase::Streaming;
+  request_.body = std::string();
+  boost::system::error_code ec;
+  socket_.set_option(asio::socket_base::send_buffer_size(int(std::min<size_t>(kStreamSocketBuffer, l.streamBufferBytes))), ec);
+
+  Response head = res;
+  server_.gate.decorate(request_, head);
+  // Chunked, and not "Connection: close": a client closing its connection
+  // then closes the stream it reads (Python's http.client keeps the socket
+  // of a will-close answer open until the answer itself is closed).
+  std::string text = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nTransfer-Encoding: chunked\r\n";
+  for (const auto& [name, value] : head.headers) text += name + ": " + value + "\r\n";
+  text += "\r\n";
+  outBytes_ += text.size();
+  out_.push_back(std::move(text));
+  pumpStream();
+  watchForClose();
+  server_.streams.add(std::weak_ptr<StreamSink>(shared_from_this()), res.stream->jobId, res.stream->first);
+}
+
+void Connection::push(std::string text, bool last) {
+  asio::post(socket_.get_executor(), [self = shared_from_this(), text = std::move(text), last]() mutable {
+    self->queueStreamBytes(std::move(text), last);
+  });
+}
+
+void Connection::queueStreamBytes(std::string bytes, bool last) {
+  if (closed_ || lastQueued_) return;
+  std::string framed;
+  if (!bytes.empty()) {
+    char size[32];
+    std::snprintf(size, sizeof size, "%zx\r\n", bytes.size());
+    framed = size + bytes + "\r\n";
+  }
+  if (last) {
+    framed += "0\r\n\r\n";
+    lastQueued_ = true;
+  }
+  outBytes_ += framed.size();
+  if (outBytes_ > server_.limits.streamBufferBytes) {  // the client does not read: drop it
+    ++server_.streamsDropped;
+    return close();
+  }
+  out_.push_back(std::move(framed));
+  pumpStream();
+}
+
+void Connection::pumpStream() {
+  if (writing_ || closed_) return;
+  if (out_.empty()) {
+    if (lastQueued_) {  // watchForClose's read sees the client close; the timer ends a client that does not
+      boost::system::error_code ec;
+      socket_.shutdown(tcp::socket::shutdown_send, ec);
+      arm(kLingerMs, Phase::Lingering);
+    }
+    return;
+  }
+  writing_ = true;
+  asio::async_write(socket_, asio::buffer(out_.front()), [self = shared_from_this()](boost::system::error_code ec, size_t) {
+    self->writing_ = false;
+    if (self->closed_) return;
+    if (ec) return self->close();
+    self->outBytes_ -= self->out_.front().size();
+    self->out_.pop_front();
+    self->pumpStream();
+  });
+}
+
+// A stream's client sends nothing; a read ends when it goes away, and gives
+// the stream's place back at once.
+void Connection::watchForClose() {
+  socket_.async_read_some(asio::buffer(scratch_), [self = shared_from_this()](boost::system::error_code ec, size_t) {
+    if (self->closed_) return;
+    if (ec) return self->close();
+    self->watchForClose();
+  });
+}
+
+void Connection::arm(int ms, Phase phase) {
+  phase_ = phase;
+  const uint64_t generation = ++timerGeneration_;
+  timer_.expires_after(std::chrono::milliseconds(std::max(1, ms)));
+  timer_.async_wait([self = shared_from_this(), generation](boost::system::error_code ec) {
+    if (ec || generation != self->timerGeneration_ || self->closed_) return;
+    self->onTimeout();
+  });
+}
+
+void Connection::onTimeout() {
+  switch (phase_) {
+    case Phase::Headers:
+    case Phase::Body:
+      ++server_.slowDropped;
+      writeNow(socket_, errorText(408, "Request Timeout", "timeout",
+                                  phase_ == Phase::Headers
+                                      ? "the request's headers did not arrive within " +
+                                            std::to_string(server_.limits.headerTimeoutMs) + " ms (--header-timeout-ms)"
+                                      : "the request's body did not arrive in time (--body-timeout-ms)"));
+      break;
+    case Phase::Sending:
+      ++server_.slowDropped;
+      break;
+    default:
+      break;
+  }
+  close();
+}
+
+void Connection::close() {
+  if (closed_) return;
+  closed_ = true;
+  ++timerGeneration_;
+  timer_.cancel();
+  boost::system::error_code ec;
+  socket_.close(ec);
+  out_.clear();
+  --server_.connections;
+  if (--server_.connectionsByClient[address_] <= 0) server_.connectionsByClient.erase(address_);
+  if (streamCounted_) {
+    streamCounted_ = false;
+    --server_.streamsOpen;
+    if (--server_.streamsByClient[address_] <= 0) server_.streamsByClient.erase(address_);
+  }
+}
+
+}  // namespace tessera
