@@ -15,16 +15,22 @@ const state = {
 const $ = (id) => document.getElementById(id);
 const strategyColor = { mis: "#7fb3ff", bsdf: "#ffb36b", light: "#8fe39a" };
 
-// ---- API helpers: the token travels as a header, or as ?token= where a
-// header cannot be set (EventSource, <img>).
+// ---- API helpers: a token typed in is exchanged once for the server's
+// session cookie (HttpOnly, SameSite=Strict), which then goes with every
+// request, EventSource and <img> included: no token in a URL or in storage.
 function token() { return $("token").value.trim(); }
 function authHeaders(extra = {}) {
   const t = token();
   return t ? { ...extra, Authorization: "Bearer " + t } : extra;
 }
-function withToken(url) {
-  const t = token();
-  return t ? url + (url.includes("?") ? "&" : "?") + "token=" + encodeURIComponent(t) : url;
+async function openSession() {
+  try {
+    const { scope } = await call("POST", "/session");
+    $("token").value = "";
+    $("token").placeholder = `(signed in: ${scope})`;
+  } catch (e) {
+    say("job-status", "the token was refused: " + e.message, true);
+  }
 }
 async function call(method, path, body, headers = {}) {
   const res = await fetch(api + path, { method, body, headers: authHeaders(headers) });
@@ -138,7 +144,7 @@ function stream(id) {
   if (state.streams.has(id)) return;
   // The server replays a job's events from its first, so the curve starts afresh.
   state.curves.set(id, []);
-  const es = new EventSource(withToken(`${api}/jobs/${id}/events`));
+  const es = new EventSource(`${api}/jobs/${id}/events`);
   state.streams.set(id, es);
   // Refused (the server's stream limit, a token) or gone for good: try again
   // in a while if the job is still in view, rather than never.
@@ -263,13 +269,13 @@ function refreshPreview(id) {
   const job = state.jobs.get(id) || {};
   // The spp in the URL too: with the job's stream down, the pass stays put
   // while the job list reports progress, and an unchanged URL loads nothing.
-  img.src = withToken(`${api}/jobs/${id}/image.png?exposure=${ev}&pass=${pass}&spp=${job.samples_done || 0}`);
+  img.src = `${api}/jobs/${id}/image.png?exposure=${ev}&pass=${pass}&spp=${job.samples_done || 0}`;
   $("caption-" + id).textContent = `${job.strategy || ""} — ${job.samples_done || 0} spp, ${job.state || ""}`;
   img.dataset.pass = String(pass);
   if (state.shown[0] === id) {
-    $("download-exr").href = withToken(`${api}/jobs/${id}/image.exr`);
+    $("download-exr").href = `${api}/jobs/${id}/image.exr`;
     $("download-exr").download = id + ".exr";
-    $("download-png").href = withToken(`${api}/jobs/${id}/image.png?exposure=${ev}`);
+    $("download-png").href = `${api}/jobs/${id}/image.png?exposure=${ev}`;
     $("download-png").download = id + ".png";
   }
 }
@@ -320,11 +326,14 @@ function drawChart() {
   g.setLineDash([]);
 }
 
-// ---- Start: remember the token; list the jobs now and every second and a
-// half while the page is visible (the table's only source besides the
-// viewer's streams).
-$("token").value = localStorage.getItem("tessera-token") || "";
-$("token").addEventListener("change", () => { localStorage.setItem("tessera-token", token()); loadJobs(); });
+// ---- Start: a token typed in opens a session (the cookie outlives the
+// page); list the jobs now and every second and a half while the page is
+// visible (the table's only source besides the viewer's streams).
+localStorage.removeItem("tessera-token");  // kept there by pages before sessions
+$("token").addEventListener("change", async () => { if (token()) await openSession(); loadJobs(); });
+call("GET", "/session").then(({ scope, token_required }) => {
+  if (token_required && scope !== "none") $("token").placeholder = `(signed in: ${scope})`;
+}).catch(() => {});
 let listFailure = "";  // the message shown while listing fails
 let listsAsked = 0, listApplied = 0;
 async function loadJobs() {

@@ -5,7 +5,7 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
-import { mkdtempSync, mkdirSync } from "node:fs";
+import { mkdtempSync, mkdirSync, writeFileSync } from "node:fs";
 import { createServer } from "node:net";
 import { join } from "node:path";
 import { chromium } from "playwright-core";
@@ -23,11 +23,11 @@ function freePort() {
   });
 }
 
-async function startServer() {
+async function startServer(extraArgs = []) {
   mkdirSync(tmpRoot, { recursive: true });
   const data = mkdtempSync(join(tmpRoot, "browser-data-"));
   const port = await freePort();
-  const proc = spawn(join(bin, "tessera-server"), ["--listen", `127.0.0.1:${port}`, "--data", data, "--workers", "1"],
+  const proc = spawn(join(bin, "tessera-server"), ["--listen", `127.0.0.1:${port}`, "--data", data, "--workers", "1", ...extraArgs],
                      { stdio: ["ignore", "inherit", "inherit"] });
   const url = `http://127.0.0.1:${port}`;
   for (let i = 0; i < 100; ++i) {
@@ -39,11 +39,14 @@ async function startServer() {
 }
 
 // A fresh server (one local worker) and a Chromium page; both go when `body` ends.
-async function onPage(body) {
-  const { proc, url } = await startServer();
+// Playwright's waitForFunction evaluates its predicate with eval, which the
+// page's Content-Security-Policy refuses: these tests bypass the policy, and
+// "the page works under its Content-Security-Policy" runs it enforced.
+async function onPage(body, { serverArgs = [], bypassCSP = true } = {}) {
+  const { proc, url } = await startServer(serverArgs);
   const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: chromiumFlags, headless: true });
   try {
-    await body(await browser.newPage({ viewport: { width: 1200, height: 1000 } }), url);
+    await body(await browser.newPage({ viewport: { width: 1200, height: 1000 }, bypassCSP }), url);
   } finally {
     await browser.close();
     proc.kill("SIGTERM");
@@ -268,4 +271,54 @@ test("a failing job list says so once and leaves a submit's answer standing", as
     await new Promise((r) => setTimeout(r, 200));  // the answer handled
     assert.match(await page.textContent("#job-status"), /^submitted /, "the first poll that worked blanked the submit's answer");
   });
+});
+
+// Issue 16: the page under its own strict Content-Security-Policy, on a server
+// with a token: the token is exchanged for an HttpOnly session cookie, and
+// uploads, the job, its event stream and its preview work with no token in a
+// URL, in script-readable cookies or in storage.
+test("the page works under its Content-Security-Policy, with its token in a session cookie", async () => {
+  const tokenFile = join(mkdtempSync(join(tmpRoot, "browser-token-")), "tokens");
+  const token = "browser-token-0123456789abcdef";
+  writeFileSync(tokenFile, `${token} submit\n`);
+  await onPage(async (page, url) => {
+    const consoleErrors = [];
+    page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
+    const requested = [];
+    page.on("request", (r) => requested.push(r.url()));
+    await page.goto(url + "/");
+    await page.fill("#token", token);
+    await page.press("#token", "Tab");  // change: the page opens its session
+    const until = async (what, ok, ms = 60000) => {
+      const end = Date.now() + ms;
+      for (;;) {
+        const value = await what();
+        if (ok(value)) return value;
+        if (Date.now() > end) throw new Error(`still ${JSON.stringify(value)}`);
+        await new Promise((r) => setTimeout(r, 100));
+      }
+    };
+    await until(() => page.getAttribute("#token", "placeholder"), (p) => /signed in: submit/.test(p), 10000);
+    assert.equal(await page.inputValue("#token"), "");
+    // Before the token, the job list was refused (401); from here on nothing may fail.
+    const violations = consoleErrors.filter((m) => /Content Security Policy|Refused to/.test(m));
+    assert.deepEqual(violations, []);
+    consoleErrors.length = 0;
+    await page.setInputFiles("#files", [join(scenes, "cornell.glb")]);
+    await until(() => page.textContent("#scene-id"), (t) => t !== "none", 30000);
+    await page.fill("input[name=width]", "32");
+    await page.fill("input[name=height]", "24");
+    await page.fill("input[name=spp]", "16");
+    await page.click("#submit-job");
+    await until(() => page.textContent("#job-rows tr td:nth-child(2)").catch(() => ""), (t) => /^done/.test(t), 120000);
+    await until(() => page.evaluate(() => {
+      const img = document.querySelector(".previews img");
+      return img ? [img.complete, img.naturalWidth] : [false, 0];
+    }), ([complete, width]) => complete && width === 32, 30000);
+    assert.equal(await page.evaluate(() => document.cookie), "", "the session cookie must be HttpOnly");
+    assert.equal(await page.evaluate(() => JSON.stringify(localStorage)), "{}");
+    assert.ok(requested.some((u) => u.includes("/events")), "the page opened no event stream");
+    assert.deepEqual(requested.filter((u) => u.includes(token) || /[?&]token=/.test(u)), []);
+    assert.deepEqual(consoleErrors, []);
+  }, { serverArgs: ["--token-file", tokenFile], bypassCSP: false });
 });
