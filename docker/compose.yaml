@@ -18,7 +18,7 @@ services:
       target: server
     command: ["--listen", "0.0.0.0:8080", "--data", "/data", "--workers", "0",
               "--queue", "redis://redis:6379", "--lease-seconds", "30",
-              "--token-file", "/run/secrets/tessera_token"]
+              "--token-file", "/run/secrets/tessera_token", "--public-host", "server"]
     ports:
       - "8080:8080"
     volumes:

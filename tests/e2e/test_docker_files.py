@@ -240,6 +240,8 @@ def test_compose_services():
     wcmd = worker["command"]
     assert "--worker-id" not in wcmd, wcmd
     assert wcmd[wcmd.index("--server") + 1] == "http://server:%d" % listen_port, wcmd
+    # The name the workers reach the server by passes its Host check (DNS-rebinding defence).
+    assert "--public-host" in scmd and "server" in scmd[scmd.index("--public-host") + 1].split(","), scmd
     assert wcmd[wcmd.index("--queue") + 1] == "redis://redis:6379", wcmd
     assert wcmd[wcmd.index("--token-file") + 1] == token_file and secret in worker.get("secrets", []), wcmd
     assert worker["build"]["target"] == "worker"
