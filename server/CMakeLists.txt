@@ -3,6 +3,7 @@ add_library(tessera_service STATIC
   storage/files.cpp
   storage/asset_store.cpp
   storage/validator.cpp
+  storage/declared_size.cpp
   jobs/job_spec.cpp
   jobs/job.cpp
   jobs/job_store.cpp

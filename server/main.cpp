@@ -49,7 +49,8 @@ void usage() {
                "         [--max-event-streams N] [--max-event-streams-per-client N] [--stream-buffer-kb KB]\n"
                "         [--event-keepalive-ms MS] [--max-header-kb KB] [--max-headers N] [--idle-timeout-ms MS]\n"
                "         [--header-timeout-ms MS] [--body-timeout-ms MS] [--send-timeout-ms MS]\n"
-               "         [--http-threads N] [--max-validations N] [--max-waiting-uploads N]\n");
+               "         [--http-threads N] [--max-validations N] [--max-waiting-uploads N]\n"
+               "         [--max-texture-megapixels MPX] [--max-probe-megapixels MPX]\n");
 }
 
 // Each connection holds a descriptor: as many as the hard limit allows.
@@ -80,7 +81,8 @@ int run(int argc, char** argv) {
                                  "--max-event-streams", "--max-event-streams-per-client", "--stream-buffer-kb",
                                  "--event-keepalive-ms", "--max-header-kb", "--max-headers", "--idle-timeout-ms",
                                  "--header-timeout-ms", "--body-timeout-ms", "--send-timeout-ms", "--http-threads",
-                                 "--max-validations", "--max-waiting-uploads"},
+                                 "--max-validations", "--max-waiting-uploads", "--max-texture-megapixels",
+                                 "--max-probe-megapixels"},
                                 {"--help"});
   if (args.has("--help")) {
     usage();
@@ -161,6 +163,8 @@ int run(int argc, char** argv) {
 
   tessera::ValidatorOptions validator;
   validator.workerBinary = q.workerBinary;
+  validator.maxScenePixels = uint64_t(args.getInt("--max-texture-megapixels", 256, 1, 1 << 20)) * 1000000;
+  validator.maxProbePixels = uint64_t(args.getInt("--max-probe-megapixels", 64, 1, 1 << 20)) * 1000000;
   tessera::AssetStore assets(dataDir, validator);
   tessera::JobStore store(dataDir);
   std::unique_ptr<tessera::WorkQueue> queuePtr;

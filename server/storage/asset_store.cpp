@@ -6,6 +6,7 @@
 #include <atomic>
 #include <filesystem>
 
+#include "declared_size.h"
 #include "files.h"
 #include "service_error.h"
 #include "content_id.h"
@@ -133,13 +134,24 @@ SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
     named.push_back({f.name, f.bytes});
   }
   if (!main) throw badRequest("the upload has no .gltf or .glb file");
+  // Before anything is decoded: what the images will take (a 1 MB .glb may
+  // hold a PNG of gigabytes), and the validator's memory from that.
+  const uint64_t pixels = scenePixels(*main, sorted);
+  if (pixels > validator_.maxScenePixels)
+    throw unprocessable(main->name + ": its images decode to " + std::to_string(pixels / 1000000) +
+                        " megapixels in total, more than the server's limit of " +
+                        std::to_string(validator_.maxScenePixels / 1000000) + " (--max-texture-megapixels)");
+  size_t uploadBytes = 0;
+  for (const UploadedFile& f : sorted) uploadBytes += f.bytes.size();
+  ValidatorOptions validator = validator_;
+  validator.memoryLimitBytes = validationMemoryLimit(validator_, uploadBytes, pixels);
   const std::string id = contentId(named);
   if (auto existing = scene(id)) return *existing;
 
   const std::string tmp = uniqueTempDir(dataDir_);
   try {
     for (const UploadedFile& f : sorted) writeFileAtomic(tmp + "/" + f.name, f.bytes);
-    const nlohmann::json stats = validateAsset(validator_, "scene", tmp + "/" + main->name, main->name);
+    const nlohmann::json stats = validateAsset(validator, "scene", tmp + "/" + main->name, main->name);
     SceneInfo info;
     info.id = id;
     info.fileName = main->name;
@@ -162,13 +174,20 @@ ProbeInfo AssetStore::putProbe(const std::string& bytes) {
   if (bytes.empty()) throw badRequest("empty probe upload");
   const std::string ext = probeExtension(bytes);
   if (ext.empty()) throw unprocessable("the probe is not a Radiance .hdr, OpenEXR .exr or .pfm file");
+  const uint64_t pixels = declaredPixels(bytes);
+  if (pixels > validator_.maxProbePixels)
+    throw unprocessable("probe" + ext + ": its header declares " + std::to_string(pixels / 1000000) +
+                        " megapixels, more than the server's limit of " +
+                        std::to_string(validator_.maxProbePixels / 1000000) + " (--max-probe-megapixels)");
+  ValidatorOptions validator = validator_;
+  validator.memoryLimitBytes = validationMemoryLimit(validator_, bytes.size(), pixels);
   const std::string id = sha256Hex(bytes);
   if (auto existing = probe(id)) return *existing;
   const std::string tmp = uniqueTempDir(dataDir_);
   const std::string name = "probe" + ext;
   try {
     writeFileAtomic(tmp + "/" + name, bytes);
-    const nlohmann::json stats = validateAsset(validator_, "probe", tmp + "/" + name, name);
+    const nlohmann::json stats = validateAsset(validator, "probe", tmp + "/" + name, name);
     ProbeInfo info;
     info.id = id;
     info.fileName = name;

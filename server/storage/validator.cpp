@@ -48,6 +48,11 @@ std::string workerErrorLine(const std::string& stderrText) {
 
 }  // namespace
 
+size_t validationMemoryLimit(const ValidatorOptions& options, size_t bytes, uint64_t pixels) {
+  const long double want = (long double)(size_t(1) << 30) + 16.0L * bytes + 40.0L * pixels;
+  return want >= (long double)options.memoryLimitBytes ? options.memoryLimitBytes : size_t(want);
+}
+
 nlohmann::json validateAsset(const ValidatorOptions& options, const std::string& kind, const std::string& path,
                              const std::string& displayName) {
   // The validator's output goes to anonymous files (tmpfile: already

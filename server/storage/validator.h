@@ -12,8 +12,17 @@ namespace tessera {
 struct ValidatorOptions {
   std::string workerBinary;
   double timeoutSeconds = 120;
-  size_t memoryLimitBytes = size_t(8) << 30;
+  size_t memoryLimitBytes = size_t(8) << 30;  // the most; each file gets less, from its declared sizes
+  // Refused before validation (422): the pixels a scene's images declare in
+  // total (--max-texture-megapixels), and a probe's (--max-probe-megapixels).
+  uint64_t maxScenePixels = uint64_t(256) * 1000000;
+  uint64_t maxProbePixels = uint64_t(64) * 1000000;
 };
+
+// The validator's memory cap for a file of `bytes` whose images declare
+// `pixels`: 1 GiB, 16 bytes per byte of the file and 40 per pixel, at most
+// options.memoryLimitBytes.
+size_t validationMemoryLimit(const ValidatorOptions& options, size_t bytes, uint64_t pixels);
 
 // Throws ServiceError(422) naming `displayName` and the problem.
 nlohmann::json validateAsset(const ValidatorOptions& options, const std::string& kind, const std::string& path,

@@ -1,0 +1,252 @@
+#include "declared_size.h"
+
+#include <cctype>
+#include <cstring>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "service_error.h"
+
+namespace tessera {
+
+namespace {
+
+uint32_t be32(const std::string& b, size_t at) {
+  return (uint32_t(uint8_t(b[at])) << 24) | (uint32_t(uint8_t(b[at + 1])) << 16) | (uint32_t(uint8_t(b[at + 2])) << 8) |
+         uint32_t(uint8_t(b[at + 3]));
+}
+uint32_t le32(const std::string& b, size_t at) {
+  return uint32_t(uint8_t(b[at])) | (uint32_t(uint8_t(b[at + 1])) << 8) | (uint32_t(uint8_t(b[at + 2])) << 16) |
+         (uint32_t(uint8_t(b[at + 3])) << 24);
+}
+
+uint64_t pngPixels(const std::string& b) {
+  if (b.size() < 24 || b.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0 || b.compare(12, 4, "IHDR") != 0) return 0;
+  return uint64_t(be32(b, 16)) * be32(b, 20);
+}
+
+uint64_t jpegPixels(const std::string& b) {
+  if (b.size() < 4 || uint8_t(b[0]) != 0xFF || uint8_t(b[1]) != 0xD8) return 0;
+  size_t at = 2;
+  while (at + 4 <= b.size()) {
+    if (uint8_t(b[at]) != 0xFF) return 0;
+    const uint8_t marker = uint8_t(b[at + 1]);
+    if (marker == 0xFF) {  // fill byte
+      ++at;
+      continue;
+    }
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD9)) {  // no length
+      at += 2;
+      continue;
+    }
+    const size_t length = (size_t(uint8_t(b[at + 2])) << 8) | uint8_t(b[at + 3]);
+    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (sof) {
+      if (at + 9 > b.size()) return 0;
+      const uint64_t h = (uint64_t(uint8_t(b[at + 5])) << 8) | uint8_t(b[at + 6]);
+      const uint64_t w = (uint64_t(uint8_t(b[at + 7])) << 8) | uint8_t(b[at + 8]);
+      return w * h;
+    }
+    if (length < 2) return 0;
+    at += 2 + length;
+  }
+  return 0;
+}
+
+uint64_t hdrPixels(const std::string& b) {
+  if (b.rfind("#?", 0) != 0) return 0;
+  size_t at = 0;
+  for (int lines = 0; lines < 256; ++lines) {  // header lines, then an empty one, then the size
+    const size_t end = b.find('\n', at);
+    if (end == std::string::npos) return 0;
+    const std::string line = b.substr(at, end - at);
+    at = end + 1;
+    if (!line.empty()) continue;
+    const size_t sizeEnd = b.find('\n', at);
+    std::istringstream in(b.substr(at, sizeEnd == std::string::npos ? 64 : std::min<size_t>(sizeEnd - at, 64)));
+    std::string a, c;
+    uint64_t n1 = 0, n2 = 0;
+    if (in >> a >> n1 >> c >> n2) return n1 * n2;
+    return 0;
+  }
+  return 0;
+}
+
+uint64_t pfmPixels(const std::string& b) {
+  if (b.size() < 3 || b[0] != 'P' || (b[1] != 'F' && b[1] != 'f')) return 0;
+  std::istringstream in(b.substr(2, 64));
+  uint64_t w = 0, h = 0;
+  if (in >> w >> h) return w * h;
+  return 0;
+}
+
+uint64_t exrPixels(const std::string& b) {
+  if (b.size() < 8 || le32(b, 0) != 20000630u) return 0;
+  size_t at = 8;
+  while (at < b.size() && at < (size_t(1) << 20)) {
+    const size_t nameEnd = b.find('\0', at);
+    if (nameEnd == std::string::npos || nameEnd == at) return 0;  // the header's end, or broken
+    const std::string name = b.substr(at, nameEnd - at);
+    const size_t typeEnd = b.find('\0', nameEnd + 1);
+    if (typeEnd == std::string::npos || typeEnd + 4 > b.size()) return 0;
+    const std::string type = b.substr(nameEnd + 1, typeEnd - nameEnd - 1);
+    const uint32_t size = le32(b, typeEnd + 1);
+    const size_t value = typeEnd + 5;
+    if (value + size > b.size()) return 0;
+    if (name == "dataWindow" && type == "box2i" && size == 16) {
+      const int64_t x0 = int32_t(le32(b, value)), y0 = int32_t(le32(b, value + 4));
+      const int64_t x1 = int32_t(le32(b, value + 8)), y1 = int32_t(le32(b, value + 12));
+      if (x1 < x0 || y1 < y0) return 0;
+      return uint64_t(x1 - x0 + 1) * uint64_t(y1 - y0 + 1);
+    }
+    at = value + size;
+  }
+  return 0;
+}
+
+int base64Value(char c) {
+  if (c >= 'A' && c <= 'Z') return c - 'A';
+  if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+  if (c >= '0' && c <= '9') return c - '0' + 52;
+  if (c == '+' || c == '-') return 62;
+  if (c == '/' || c == '_') return 63;
+  return -1;
+}
+
+// The bytes of a data: URI (base64), at most `limit` of them: a header is near the start.
+std::string dataUriBytes(const std::string& uri, size_t limit) {
+  const size_t comma = uri.find(',');
+  if (comma == std::string::npos || uri.compare(comma - 7 < comma ? comma - 7 : 0, 7, ";base64") != 0) return "";
+  std::string out;
+  uint32_t acc = 0;
+  int bits = 0;
+  for (size_t i = comma + 1; i < uri.size() && out.size() < limit; ++i) {
+    const int v = base64Value(uri[i]);
+    if (v < 0) continue;
+    acc = (acc << 6) | uint32_t(v);
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out += char((acc >> bits) & 0xFF);
+    }
+  }
+  return out;
+}
+
+const std::string* fileNamed(const std::vector<UploadedFile>& files, const std::string& uri) {
+  std::string name;  // percent-decoded
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit((unsigned char)uri[i + 1]) && std::isxdigit((unsigned char)uri[i + 2])) {
+      name += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else {
+      name += uri[i];
+    }
+  }
+  for (const UploadedFile& f : files)
+    if (f.name == name) return &f.bytes;
+  return nullptr;
+}
+
+void refuseNegative(const nlohmann::json& doc, const char* array, const char* field) {
+  if (!doc.contains(array) || !doc[array].is_array()) return;
+  const auto& list = doc[array];
+  for (size_t i = 0; i < list.size(); ++i) {
+    if (!list[i].is_object() || !list[i].contains(field)) continue;
+    const auto& v = list[i][field];
+    if (v.is_number() && v.get<double>() < 0)
+      throw unprocessable(std::string(array) + "[" + std::to_string(i) + "]." + field + " is negative");
+  }
+}
+
+}  // namespace
+
+uint64_t declaredPixels(const std::string& bytes) {
+  for (auto f : {pngPixels, jpegPixels, hdrPixels, pfmPixels, exrPixels})
+    if (uint64_t n = f(bytes)) return n;
+  return 0;
+}
+
+uint64_t scenePixels(const UploadedFile& main, const std::vector<UploadedFile>& files) {
+  constexpr size_t kHeaderBytes = 1 << 20;
+  const std::string& b = main.bytes;
+  nlohmann::json doc;
+  std::string bin;
+  bool glb = false;
+  try {
+    if (b.size() >= 20 && b.compare(0, 4, "glTF") == 0) {
+      glb = true;
+      const size_t jsonLength = le32(b, 12);
+      if (le32(b, 16) != 0x4E4F534Au || 20 + jsonLength > b.size()) return 0;
+      doc = nlohmann::json::parse(b.begin() + 20, b.begin() + 20 + long(jsonLength));
+      const size_t binAt = 20 + ((jsonLength + 3) & ~size_t(3));
+      if (binAt + 8 <= b.size() && le32(b, binAt + 4) == 0x004E4942u) {
+        const size_t binLength = std::min<size_t>(le32(b, binAt), b.size() - binAt - 8);
+        bin = b.substr(binAt + 8, binLength);
+      }
+    } else {
+      doc = nlohmann::json::parse(b);
+    }
+  } catch (const std::exception&) {
+    return 0;
+  }
+  if (!doc.is_object()) return 0;
+  refuseNegative(doc, "bufferViews", "byteOffset");
+  refuseNegative(doc, "bufferViews", "byteLength");
+  refuseNegative(doc, "accessors", "byteOffset");
+  if (!doc.contains("images") || !doc["images"].is_array()) return 0;
+
+  auto bufferBytes = [&](size_t index, std::string& out) -> bool {
+    if (!doc.contains("buffers") || !doc["buffers"].is_array() || index >= doc["buffers"].size()) return false;
+    const auto& buffer = doc["buffers"][index];
+    if (!buffer.is_object()) return false;
+    if (!buffer.contains("uri")) {
+      if (!glb || index != 0) return false;
+      out = bin;
+      return true;
+    }
+    if (!buffer["uri"].is_string()) return false;
+    const std::string uri = buffer["uri"];
+    if (uri.rfind("data:", 0) == 0) {
+      out = dataUriBytes(uri, std::string::npos);
+      return true;
+    }
+    const std::string* file = fileNamed(files, uri);
+    if (!file) return false;
+    out = *file;
+    return true;
+  };
+
+  uint64_t total = 0;
+  try {
+  for (const auto& image : doc["images"]) {
+    if (!image.is_object()) continue;
+    std::string head;
+    if (image.contains("uri") && image["uri"].is_string()) {
+      const std::string uri = image["uri"];
+      if (uri.rfind("data:", 0) == 0) {
+        head = dataUriBytes(uri, kHeaderBytes);
+      } else if (const std::string* file = fileNamed(files, uri)) {
+        head = file->substr(0, kHeaderBytes);
+      }
+    } else if (image.contains("bufferView") && image["bufferView"].is_number_unsigned() && doc.contains("bufferViews") &&
+               doc["bufferViews"].is_array() && image["bufferView"].get<size_t>() < doc["bufferViews"].size()) {
+      const auto& view = doc["bufferViews"][image["bufferView"].get<size_t>()];
+      std::string buffer;
+      if (view.is_object() && view.contains("buffer") && view["buffer"].is_number_unsigned() &&
+          bufferBytes(view["buffer"].get<size_t>(), buffer)) {
+        const size_t offset = view.value("byteOffset", size_t(0));
+        const size_t length = view.value("byteLength", size_t(0));
+        if (offset < buffer.size()) head = buffer.substr(offset, std::min({length, buffer.size() - offset, kHeaderBytes}));
+      }
+    }
+    const uint64_t n = declaredPixels(head);
+    total = total + n < total ? UINT64_MAX : total + n;
+  }
+  } catch (const nlohmann::json::exception&) {  // a field of the wrong type: the validator says which
+  }
+  return total;
+}
+
+}  // namespace tessera
