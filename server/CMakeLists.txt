@@ -20,6 +20,7 @@ add_library(tessera_service STATIC
   http/metrics.cpp
   http/multipart.cpp
   http/origin.cpp
+  http/quotas.cpp
   http/range.cpp
   http/reply.cpp
   http/request.cpp

@@ -19,6 +19,7 @@
 #include "http/guard.h"
 #include "http/http_server.h"
 #include "http/job_owners.h"
+#include "http/quotas.h"
 #include "jobs/job_spec.h"
 #include "jobs/job_store.h"
 #include "jobs/scheduler.h"
@@ -50,7 +51,8 @@ void usage() {
                "         [--event-keepalive-ms MS] [--max-header-kb KB] [--max-headers N] [--idle-timeout-ms MS]\n"
                "         [--header-timeout-ms MS] [--body-timeout-ms MS] [--send-timeout-ms MS]\n"
                "         [--http-threads N] [--max-validations N] [--max-waiting-uploads N]\n"
-               "         [--max-texture-megapixels MPX] [--max-probe-megapixels MPX]\n");
+               "         [--max-texture-megapixels MPX] [--max-probe-megapixels MPX] [--max-queued-jobs N]\n"
+               "         [--max-queued-jobs-per-token N] [--max-storage-gb GB]\n");
 }
 
 // Each connection holds a descriptor: as many as the hard limit allows.
@@ -82,7 +84,8 @@ int run(int argc, char** argv) {
                                  "--event-keepalive-ms", "--max-header-kb", "--max-headers", "--idle-timeout-ms",
                                  "--header-timeout-ms", "--body-timeout-ms", "--send-timeout-ms", "--http-threads",
                                  "--max-validations", "--max-waiting-uploads", "--max-texture-megapixels",
-                                 "--max-probe-megapixels"},
+                                 "--max-probe-megapixels", "--max-queued-jobs", "--max-queued-jobs-per-token",
+                                 "--max-storage-gb"},
                                 {"--help"});
   if (args.has("--help")) {
     usage();
@@ -201,7 +204,14 @@ int run(int argc, char** argv) {
   tessera::EventStreams streams(tessera::eventFetcher(scheduler), http.eventPollMs, http.eventKeepAliveMs);
   tessera::HttpServer server(router, gate, streams, http);
   api.httpMetrics = [&server] { return server.metricsText(); };
-  installApi(router, assets, scheduler, queue, limits, api, credentials, owners);
+  tessera::QuotaOptions quotaOptions;
+  quotaOptions.maxQueuedJobs = size_t(args.getInt("--max-queued-jobs", 1000, 1, 1 << 24));
+  quotaOptions.maxQueuedJobsPerToken = size_t(args.getInt("--max-queued-jobs-per-token", 100, 1, 1 << 24));
+  const double storageGb = args.getReal("--max-storage-gb", 0.0);
+  if (storageGb < 0) throw InputError("command line", "--max-storage-gb must be >= 0 (0: no quota)");
+  quotaOptions.maxStorageBytes = uint64_t(storageGb * 1e9);
+  tessera::Quotas quotas(quotaOptions, dataDir, scheduler, owners);
+  installApi(router, assets, scheduler, queue, limits, api, credentials, owners, quotas);
   std::string bindError;
   if (!server.bind(host, port, bindError)) throw InputError("command line", "cannot listen on " + listen + ": " + bindError);
 

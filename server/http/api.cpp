@@ -14,6 +14,7 @@
 #include "job_owners.h"
 #include "metrics.h"
 #include "multipart.h"
+#include "quotas.h"
 #include "queue/work_queue.h"
 #include "reply.h"
 #include "service_error.h"
@@ -102,7 +103,7 @@ EventStreams::Fetch eventFetcher(Scheduler& scheduler) {
 }
 
 void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQueue& queue, const JobLimits& limits,
-                const ApiOptions& options, Credentials& credentials, JobOwners& owners) {
+                const ApiOptions& options, Credentials& credentials, JobOwners& owners, Quotas& quotas) {
   RouteOptions open;  // the page, /healthz, the session
   RouteOptions view;
   view.scope = Scope::View;
@@ -159,7 +160,8 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
   }));
 
   // ---- Assets
-  router.add("POST", "/api/v1/scenes", upload, guarded([&assets](const Request& req, Response& res) {
+  router.add("POST", "/api/v1/scenes", upload, guarded([&assets, &quotas](const Request& req, Response& res) {
+    quotas.checkStorage(req.body.size(), "this upload");
     std::vector<UploadedFile> files;
     if (isMultipart(req)) {
       for (FormPart& part : parseMultipart(req.header("content-type"), req.body)) {
@@ -174,7 +176,8 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
     res.setHeader("Location", "/api/v1/scenes/" + info.id);
     sendJson(res, 201, info.toJson());
   }));
-  router.add("POST", "/api/v1/probes", upload, guarded([&assets](const Request& req, Response& res) {
+  router.add("POST", "/api/v1/probes", upload, guarded([&assets, &quotas](const Request& req, Response& res) {
+    quotas.checkStorage(req.body.size(), "this upload");
     std::string body;
     if (isMultipart(req)) {
       for (FormPart& part : parseMultipart(req.header("content-type"), req.body))
@@ -196,6 +199,28 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
     if (!info) throw notFound("probe '" + req.matches[0] + "' does not exist");
     sendJson(res, 200, info->toJson());
   }));
+  // Assets have no owner (content-addressed: two users' same upload is one
+  // asset); a submit token may remove any that no live job uses.
+  auto removeAsset = [&quotas](const char* kind, const char* field, std::function<bool(const std::string&)> exists,
+                               std::function<bool(const std::string&)> remove) {
+    return guarded([&quotas, kind, field, exists, remove](const Request& req, Response& res) {
+      const std::string id = req.matches[0];
+      std::lock_guard<std::mutex> lock(quotas.mutex());
+      if (!exists(id)) throw notFound(std::string(kind) + " '" + id + "' does not exist");
+      const std::string job = quotas.liveJobUsing(field, id);
+      if (!job.empty())
+        throw ServiceError(409, "in_use", std::string(kind) + " '" + id + "' is used by job " + job +
+                                              ", which has not ended: cancel it or wait for it first");
+      if (!remove(id)) throw notFound(std::string(kind) + " '" + id + "' does not exist");
+      sendJson(res, 200, {{"id", id}, {"deleted", true}});
+    });
+  };
+  router.add("DELETE", R"(/api/v1/scenes/([^/]+))", submit,
+             removeAsset("scene", "scene", [&assets](const std::string& id) { return assets.scene(id).has_value(); },
+                         [&assets](const std::string& id) { return assets.removeScene(id); }));
+  router.add("DELETE", R"(/api/v1/probes/([^/]+))", submit,
+             removeAsset("probe", "probe", [&assets](const std::string& id) { return assets.probe(id).has_value(); },
+                         [&assets](const std::string& id) { return assets.removeProbe(id); }));
   router.add("GET", R"(/api/v1/scenes/([^/]+)/data)", view, guarded([&assets](const Request& req, Response& res) {
     auto bytes = assets.sceneBytes(req.matches[0]);
     if (!bytes) throw notFound("scene '" + req.matches[0] + "' does not exist");
@@ -217,7 +242,7 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
   }));
 
   // ---- Jobs
-  router.add("POST", "/api/v1/jobs", submitJson, guarded([&assets, &scheduler, &limits, &owners](const Request& req, Response& res) {
+  router.add("POST", "/api/v1/jobs", submitJson, guarded([&assets, &scheduler, &limits, &owners, &quotas](const Request& req, Response& res) {
     if (req.body.empty()) throw badRequest("a job needs a body: a JSON job description (CONTRACT \"REST API\")");
     json body;
     try {
@@ -225,7 +250,11 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
     } catch (const json::exception& e) {  // parse errors, and numbers past double's range (1e400)
       throw badRequest(std::string("the body is not valid JSON: ") + e.what());
     }
+    std::lock_guard<std::mutex> lock(quotas.mutex());
+    quotas.checkQueued(req.owner);
     const JobSpec spec = JobSpec::parse(body, limits, assets);
+    // Its checkpoint (the film: 52 bytes a pixel) and final EXR (16 a pixel).
+    quotas.checkStorage(uint64_t(spec.width) * uint64_t(spec.height) * 68, "this job");
     const std::string id = scheduler.submit(spec);
     owners.set(id, req.owner);
     res.setHeader("Location", "/api/v1/jobs/" + id);

@@ -16,6 +16,7 @@ class AssetStore;
 class Scheduler;
 class WorkQueue;
 class JobOwners;
+class Quotas;
 struct JobLimits;
 
 struct ApiOptions {
@@ -26,7 +27,7 @@ struct ApiOptions {
 };
 
 void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQueue& queue, const JobLimits& limits,
-                const ApiOptions& options, Credentials& credentials, JobOwners& owners);
+                const ApiOptions& options, Credentials& credentials, JobOwners& owners, Quotas& quotas);
 
 // What an event stream sends: the job's events from `next` on, as SSE text.
 EventStreams::Fetch eventFetcher(Scheduler& scheduler);

@@ -239,4 +239,30 @@ std::optional<std::string> AssetStore::probeBytes(const std::string& id) const {
   return bytes;
 }
 
+namespace {
+bool removeAsset(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir + "/meta.json", ec)) return false;
+  // Renamed away first, so that no reader sees half a folder, then removed.
+  const std::string gone = dir + ".removed";
+  fs::remove_all(gone, ec);
+  fs::rename(dir, gone, ec);
+  if (ec) throw StorageError("cannot remove " + dir + ": " + ec.message(), ec.value());
+  fs::remove_all(gone, ec);
+  return true;
+}
+}  // namespace
+
+bool AssetStore::removeScene(const std::string& id) {
+  if (!isAssetId(id)) return false;
+  std::lock_guard<std::mutex> lock(mutex_);
+  return removeAsset(dataDir_ + "/scenes/" + id);
+}
+
+bool AssetStore::removeProbe(const std::string& id) {
+  if (!isAssetId(id)) return false;
+  std::lock_guard<std::mutex> lock(mutex_);
+  return removeAsset(dataDir_ + "/probes/" + id);
+}
+
 }  // namespace tessera

@@ -55,6 +55,11 @@ class AssetStore {
   // One stored file of a multi-file scene (as listed in SceneInfo::files).
   std::optional<std::string> sceneFile(const std::string& id, const std::string& name) const;
 
+  // Removes a stored scene or probe (its folder); false if there is none.
+  // Whether a job still needs it is the caller's question (the API's 409).
+  bool removeScene(const std::string& id);
+  bool removeProbe(const std::string& id);
+
   const std::string& dataDir() const { return dataDir_; }
 
  private:

@@ -1,0 +1,74 @@
+"""Issue 16, item 4: quotas. Queued jobs are limited overall and per token
+(1000 huge jobs were taken before, at 1.3 MB of server memory each), the data
+folder has a quota (a 507 that says why), and scenes and probes can be
+deleted, except while a job that has not ended uses them."""
+import os
+
+import tessera_e2e as t
+from tessera_e2e import assert_error
+
+A = "submit-token-a-0123456789abcdef"
+B = "submit-token-b-0123456789abcdef"
+
+
+def test_queued_jobs_are_limited_overall(start_server):
+    s = start_server(workers=0, extra_args=["--max-queued-jobs", "2"])  # nothing runs: jobs stay queued
+    c = s.client
+    spec = dict(scene=c.scene_id(), **t.SMALL)
+    first = c.submit(spec)["id"]
+    c.submit(spec)
+    err = assert_error(c.post_json("/api/v1/jobs", spec), 429, "too_many_jobs")
+    assert "--max-queued-jobs 2" in err["message"], err
+    assert len(c.get_json("/api/v1/jobs")["jobs"]) == 2
+    assert c.delete("/api/v1/jobs/" + first).status == 200  # a canceled job is not queued
+    c.submit(spec)
+
+
+def test_queued_jobs_are_limited_per_token(start_server, scratch):
+    tokens = scratch / "tokens"
+    tokens.write_text("%s submit\n%s submit\n" % (A, B))
+    s = start_server(workers=0, extra_args=["--token-file", str(tokens), "--max-queued-jobs-per-token", "1"])
+    a, b = t.Client(s.url, token=A), t.Client(s.url, token=B)
+    spec = dict(scene=a.scene_id(), **t.SMALL)
+    a.submit(spec)
+    err = assert_error(a.post_json("/api/v1/jobs", spec), 429, "too_many_jobs")
+    assert "this token" in err["message"], err
+    b.submit(spec)  # another token's share is its own
+
+
+def test_the_data_folder_has_a_quota(start_server):
+    s = start_server(workers=0, extra_args=["--max-storage-gb", "0.0005"])  # 500 kB
+    c = s.client
+    c.upload_probe(t.read_bytes(t.scene_path("sky.pfm")))  # 393 kB
+    err = assert_error(c.post("/api/v1/scenes", t.read_bytes(t.scene_path("probe_scene.glb")), "model/gltf-binary"),
+                       507, "quota")
+    assert "--max-storage-gb" in err["message"] and "MB" in err["message"], err
+    assert os.listdir(os.path.join(s.data_dir, "scenes")) == []
+    scene = c.scene_id()  # 9 kB still fits
+    err = assert_error(c.post_json("/api/v1/jobs", dict(scene=scene, width=4096, height=4096, spp=1)), 507, "quota")
+    assert "this job" in err["message"], err
+    assert c.get_json("/api/v1/jobs") == {"jobs": []}
+    c.submit(dict(scene=scene, **t.SMALL))
+
+
+def test_assets_are_deleted_unless_a_live_job_uses_them(start_server):
+    s = start_server(workers=0)
+    c = s.client
+    scene = c.scene_id()
+    probe = c.upload_probe(t.read_bytes(t.scene_path("sky.hdr")))["id"]
+    job = c.submit(dict(scene=scene, probe=probe, **t.SMALL))["id"]  # queued for ever: no workers
+    for kind, asset_id in (("scenes", scene), ("probes", probe)):
+        err = assert_error(c.delete("/api/v1/%s/%s" % (kind, asset_id)), 409, "in_use")
+        assert job in err["message"], err
+        assert c.get("/api/v1/%s/%s" % (kind, asset_id)).status == 200
+    assert c.delete("/api/v1/jobs/" + job).status == 200
+    for kind, asset_id in (("scenes", scene), ("probes", probe)):
+        r = c.delete("/api/v1/%s/%s" % (kind, asset_id))
+        assert r.status == 200 and r.json() == {"id": asset_id, "deleted": True}, r
+        assert_error(c.get("/api/v1/%s/%s" % (kind, asset_id)), 404)
+        assert_error(c.get("/api/v1/%s/%s/data" % (kind, asset_id)), 404)
+        assert_error(c.delete("/api/v1/%s/%s" % (kind, asset_id)), 404)
+        assert os.listdir(os.path.join(s.data_dir, kind)) == []
+    # A job naming a deleted scene is refused; uploading it again brings it back.
+    assert_error(c.post_json("/api/v1/jobs", dict(scene=scene, **t.SMALL)), 404)
+    assert c.scene_id() == scene
