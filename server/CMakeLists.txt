@@ -8,6 +8,7 @@ add_library(tessera_service STATIC
   jobs/job.cpp
   jobs/job_store.cpp
   jobs/scheduler.cpp
+  jobs/retention.cpp
   queue/embedded_queue.cpp
   queue/redis_queue.cpp
   queue/local_workers.cpp

@@ -22,6 +22,7 @@
 #include "http/quotas.h"
 #include "jobs/job_spec.h"
 #include "jobs/job_store.h"
+#include "jobs/retention.h"
 #include "jobs/scheduler.h"
 #include "queue/embedded_queue.h"
 #include "queue/local_workers.h"
@@ -52,7 +53,7 @@ void usage() {
                "         [--header-timeout-ms MS] [--body-timeout-ms MS] [--send-timeout-ms MS]\n"
                "         [--http-threads N] [--max-validations N] [--max-waiting-uploads N]\n"
                "         [--max-texture-megapixels MPX] [--max-probe-megapixels MPX] [--max-queued-jobs N]\n"
-               "         [--max-queued-jobs-per-token N] [--max-storage-gb GB]\n");
+               "         [--max-queued-jobs-per-token N] [--max-storage-gb GB] [--keep-jobs-days D]\n");
 }
 
 // Each connection holds a descriptor: as many as the hard limit allows.
@@ -85,7 +86,7 @@ int run(int argc, char** argv) {
                                  "--header-timeout-ms", "--body-timeout-ms", "--send-timeout-ms", "--http-threads",
                                  "--max-validations", "--max-waiting-uploads", "--max-texture-megapixels",
                                  "--max-probe-megapixels", "--max-queued-jobs", "--max-queued-jobs-per-token",
-                                 "--max-storage-gb"},
+                                 "--max-storage-gb", "--keep-jobs-days"},
                                 {"--help"});
   if (args.has("--help")) {
     usage();
@@ -211,6 +212,9 @@ int run(int argc, char** argv) {
   if (storageGb < 0) throw InputError("command line", "--max-storage-gb must be >= 0 (0: no quota)");
   quotaOptions.maxStorageBytes = uint64_t(storageGb * 1e9);
   tessera::Quotas quotas(quotaOptions, dataDir, scheduler, owners);
+  const double keepDays = args.getReal("--keep-jobs-days", 0.0);
+  if (keepDays < 0) throw InputError("command line", "--keep-jobs-days must be >= 0 (0: keep ended jobs)");
+  tessera::Retention retention(scheduler, keepDays);
   installApi(router, assets, scheduler, queue, limits, api, credentials, owners, quotas);
   std::string bindError;
   if (!server.bind(host, port, bindError)) throw InputError("command line", "cannot listen on " + listen + ": " + bindError);
@@ -218,10 +222,12 @@ int run(int argc, char** argv) {
   signal(SIGPIPE, SIG_IGN);
   queue.start(&scheduler);
   streams.start();
+  retention.start();
   if (localFarmWorkers) localFarmWorkers->start();
   std::fprintf(stderr, "tessera-server: listening on http://%s:%d/ (data %s, queue %s, %d local worker(s))\n",
                host.c_str(), port, dataDir.c_str(), queueKind.c_str(), q.workers);
   server.run();
+  retention.stop();
   streams.stop();
   if (localFarmWorkers) localFarmWorkers->stop();
   queue.stop();

@@ -274,6 +274,13 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
     if (req.scope < Scope::Admin && owners.owner(id) != req.owner)
       throw ServiceError(403, "forbidden", "job '" + id + "' was submitted with another token: only it or an admin token may cancel it");
     if (!scheduler.cancel(id)) throw notFound("job '" + id + "' does not exist");
+    const std::string purge = req.param("purge");
+    if (req.hasParam("purge") && purge != "0" && purge != "false") {
+      // Canceled above if it had not ended: its files go now, and the job with them.
+      if (scheduler.purge(id) == Scheduler::PurgeResult::NotFound) throw notFound("job '" + id + "' does not exist");
+      sendJson(res, 200, {{"id", id}, {"purged", true}});
+      return;
+    }
     sendJson(res, 200, *scheduler.status(id));
   }));
   router.add("GET", R"(/api/v1/jobs/([^/]+)/image\.png)", view, guarded([&scheduler](const Request& req, Response& res) {

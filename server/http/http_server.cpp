@@ -84,6 +84,12 @@ void HttpServer::run() {
   });
   accept(*state_);
   state_->io.run();
+  // No handler may outlive what it uses (the scheduler, the quotas): queued
+  // ones are dropped, running ones finish here.
+  state_->handlers.stop();
+  state_->uploads.stop();
+  state_->handlers.join();
+  state_->uploads.join();
 }
 
 void HttpServer::stop() {

@@ -210,6 +210,30 @@ void JobStore::flush() {
   drained_.wait(lock, [this] { return queue_.empty() && !busy_; });
 }
 
+void JobStore::remove(const std::string& jobId) {
+  flush();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::string prefix = dir(jobId) + "/";
+    for (auto it = unwritten_.begin(); it != unwritten_.end();)
+      it = it->first.compare(0, prefix.size(), prefix) == 0 ? unwritten_.erase(it) : std::next(it);
+  }
+  // Out of jobs/ first (a restart must not find half a job), then removed.
+  std::error_code ec;
+  const std::string gone = dataDir_ + "/tmp/removed-job-" + jobId;
+  fs::remove_all(gone, ec);
+  fs::rename(dir(jobId), gone, ec);
+  if (ec) throw StorageError("cannot remove " + dir(jobId) + ": " + ec.message(), ec.value());
+  fs::remove_all(gone, ec);
+}
+
+std::optional<fs::file_time_type> JobStore::stateWritten(const std::string& jobId) const {
+  std::error_code ec;
+  const auto t = fs::last_write_time(dir(jobId) + "/state.json", ec);
+  if (ec) return std::nullopt;
+  return t;
+}
+
 void JobStore::waitFor(uint64_t ticket) {
   std::unique_lock<std::mutex> lock(mutex_);
   drained_.wait(lock, [this, ticket] { return written_ >= ticket; });

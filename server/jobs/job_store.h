@@ -19,6 +19,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
@@ -38,6 +39,11 @@ class JobStore {
   ~JobStore();
   // Waits until every queued write is on disk.
   void flush();
+  // Removes an ended job's folder (after the writes queued for it) and any
+  // write of it the disk refused.
+  void remove(const std::string& jobId);
+  // When the job's state was last written (its end, for an ended job).
+  std::optional<std::filesystem::file_time_type> stateWritten(const std::string& jobId) const;
   // Waits until the write with this ticket (writes are numbered from 1 in
   // queue order) is on disk; 0 waits for nothing.
   void waitFor(uint64_t ticket);

@@ -169,6 +169,36 @@ bool Scheduler::cancel(const std::string& id) {
   return true;
 }
 
+Scheduler::PurgeResult Scheduler::purge(const std::string& id) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = jobs_.find(id);
+    if (it == jobs_.end()) return PurgeResult::NotFound;
+    if (!isTerminal(it->second->state)) return PurgeResult::NotEnded;
+    jobs_.erase(it);
+    residentEndedFilms_.erase(std::remove(residentEndedFilms_.begin(), residentEndedFilms_.end(), id),
+                              residentEndedFilms_.end());
+  }
+  eventsCv_.notify_all();  // its streams end
+  store_.remove(id);
+  return PurgeResult::Purged;
+}
+
+std::vector<std::string> Scheduler::endedBefore(std::filesystem::file_time_type cutoff) const {
+  std::vector<std::string> ended;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [id, job] : jobs_)
+      if (isTerminal(job->state)) ended.push_back(id);
+  }
+  std::vector<std::string> old;
+  for (const std::string& id : ended) {
+    const auto written = store_.stateWritten(id);
+    if (written && *written < cutoff) old.push_back(id);
+  }
+  return old;
+}
+
 bool Scheduler::nextTask(Job& job, TaskKey& key) {
   auto available = [&](TaskKey k) {
     return k.first >= job.tilePasses[k.second] && !job.early.count(k) && !job.inFlight.count(k);

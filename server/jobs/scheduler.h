@@ -43,6 +43,11 @@ class Scheduler : public WorkQueue::Listener {
   std::string submit(const JobSpec& spec);
   // false if the job does not exist; canceling a finished job changes nothing.
   bool cancel(const std::string& id);
+  enum class PurgeResult { NotFound, NotEnded, Purged };
+  // Forgets an ended job and removes its files (DELETE ?purge=1, retention).
+  PurgeResult purge(const std::string& id);
+  // Ended jobs whose end was written before `cutoff` (for --keep-jobs-days).
+  std::vector<std::string> endedBefore(std::filesystem::file_time_type cutoff) const;
 
   std::optional<nlohmann::json> status(const std::string& id) const;
   std::vector<nlohmann::json> list() const;

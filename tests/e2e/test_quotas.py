@@ -3,6 +3,7 @@
 folder has a quota (a 507 that says why), and scenes and probes can be
 deleted, except while a job that has not ended uses them."""
 import os
+import time
 
 import tessera_e2e as t
 from tessera_e2e import assert_error
@@ -72,3 +73,30 @@ def test_assets_are_deleted_unless_a_live_job_uses_them(start_server):
     # A job naming a deleted scene is refused; uploading it again brings it back.
     assert_error(c.post_json("/api/v1/jobs", dict(scene=scene, **t.SMALL)), 404)
     assert c.scene_id() == scene
+
+
+def test_a_job_is_purged_at_once_or_after_keep_jobs_days(start_server):
+    s = start_server(workers=1, extra_args=["--keep-jobs-days", "0.00003"])  # 2.6 s
+    c = s.client
+    scene = c.scene_id()
+    running = c.submit(dict(scene=scene, **t.LONG))["id"]
+    c.wait_samples(running, 1)
+    # purge=1 cancels a live job and removes it with its files.
+    r = c.delete("/api/v1/jobs/%s?purge=1" % running)
+    assert r.status == 200 and r.json() == {"id": running, "purged": True}, r
+    assert_error(c.get("/api/v1/jobs/" + running), 404)
+    assert_error(c.get("/api/v1/jobs/%s/image.exr" % running), 404)
+    assert running not in os.listdir(os.path.join(s.data_dir, "jobs"))
+    # An ended job stays --keep-jobs-days, then goes with its files.
+    done = c.submit(dict(scene=scene, **t.SMALL))["id"]
+    assert c.wait_job(done)["state"] == "done"
+    assert c.get("/api/v1/jobs/%s/image.exr" % done).status == 200
+    deadline = time.time() + 60
+    while c.get("/api/v1/jobs/" + done).status != 404:
+        assert time.time() < deadline, "an ended job outlived --keep-jobs-days"
+        time.sleep(0.2)
+    assert done not in os.listdir(os.path.join(s.data_dir, "jobs")) and os.listdir(os.path.join(s.data_dir, "tmp")) == []
+    # A restart finds neither.
+    s.kill()
+    s2 = start_server(workers=0, data_dir=s.data_dir)
+    assert s2.client.get_json("/api/v1/jobs") == {"jobs": []}
