@@ -100,3 +100,39 @@ def test_a_job_is_purged_at_once_or_after_keep_jobs_days(start_server):
     s.kill()
     s2 = start_server(workers=0, data_dir=s.data_dir)
     assert s2.client.get_json("/api/v1/jobs") == {"jobs": []}
+
+
+def flat_hdr(width, height):
+    """A run-length encoded Radiance file: a few MB that decode to width*height texels."""
+    runs = b""
+    left = width
+    while left:
+        n = min(127, left)
+        runs += bytes([128 + n, 128])
+        left -= n
+    line = bytes([2, 2, width >> 8, width & 255]) + runs * 4
+    return b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y %d +X %d\n" % (height, width) + line * height
+
+
+def test_validations_at_once_are_limited_and_the_rest_refused(start_server):
+    import threading
+    s = start_server(workers=0, extra_args=["--max-validations", "1", "--max-waiting-uploads", "0"])
+    c = s.client
+    slow = flat_hdr(3000, 3000)  # 9 Mpx: seconds to validate
+    results = []
+    first = threading.Thread(target=lambda: results.append(c.post("/api/v1/probes", slow, "application/octet-stream",
+                                                                   timeout=300)))
+    first.start()
+    try:
+        deadline = time.time() + 60
+        while "tessera_http_uploads 1" not in c.get("/metrics").body.decode():
+            assert time.time() < deadline and first.is_alive(), "the first upload never reached its validation"
+            time.sleep(0.01)
+        r = c.post("/api/v1/probes", t.read_bytes(t.scene_path("sky.hdr")), "application/octet-stream")
+        err = assert_error(r, 503, "unavailable")
+        assert r.header("Retry-After") == "5" and "validating" in err["message"], err
+        assert c.healthy() and c.get("/api/v1/jobs").status == 200  # the rest of the API is not held up
+    finally:
+        first.join(300)
+    assert results and results[0].status == 201, results
+    assert c.upload_probe(t.read_bytes(t.scene_path("sky.hdr")))["width"] == 256  # room again
