@@ -2,12 +2,17 @@
 #   make demo   install what is missing, build, start the server with a demo job
 #   make test   install what is missing, build, run every test (ctest)
 #   make bench  the speed-vs-accuracy benchmarks (BENCH_QUICK=1, BENCH_OUT=DIR)
+#   make test-sanitize  the server built with ASan + UBSan under the HTTP-facing tests
 BUILD ?= build
 JOBS ?= $(shell nproc)
 BENCH_OUT ?= $(BUILD)/bench
+SANITIZE_BUILD ?= build-sanitize
+PYTHON ?= /usr/bin/python3
+SANITIZE_TESTS ?= test_http_limits.py test_csrf.py test_scopes.py test_quotas.py test_decoded_limits.py \
+  test_events.py test_jobs.py test_auth.py test_assets.py test_hostile_input.py
 PACKAGES := $(shell awk '!/^\#/ && NF {print $$1}' docker/debian-packages.txt)
 
-.PHONY: all deps browser-deps build test demo bench clean
+.PHONY: all deps browser-deps build test test-sanitize demo bench clean
 
 all: build
 
@@ -35,6 +40,27 @@ build: deps browser-deps
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -j $(JOBS)
+
+# tessera-server built with AddressSanitizer and UndefinedBehaviorSanitizer
+# (either stops the server at its first finding, and the test with it), run
+# under the end-to-end tests that speak HTTP to it, and the browser test. Its
+# workers and validator are the release build's: a sanitized validator cannot
+# run under the memory limit it gets (ASan reserves terabytes of address space).
+test-sanitize: build
+	cmake -S . -B $(SANITIZE_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_LTO=OFF \
+	  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer" \
+	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined"
+	cmake --build $(SANITIZE_BUILD) -j $(JOBS) --target tessera-server
+	rm -rf $(SANITIZE_BUILD)/e2e-bin && mkdir -p $(SANITIZE_BUILD)/e2e-bin
+	cp $(SANITIZE_BUILD)/bin/tessera-server $(SANITIZE_BUILD)/e2e-bin/
+	ln -s $(abspath $(BUILD))/bin/tessera-worker $(SANITIZE_BUILD)/e2e-bin/tessera-worker
+	cd tests/e2e && TESSERA_BIN_DIR=$(abspath $(SANITIZE_BUILD))/e2e-bin TESSERA_SCENES_DIR=$(abspath $(BUILD))/scenes \
+	  TESSERA_SOURCE_DIR=$(CURDIR) TESSERA_TEST_TMP=$(abspath $(SANITIZE_BUILD))/test-tmp TESSERA_SHARED_DATA=$(CURDIR)/../shared/data \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+	  $(PYTHON) -m pytest -q -p no:cacheprovider $(SANITIZE_TESTS)
+	TESSERA_BIN_DIR=$(abspath $(SANITIZE_BUILD))/e2e-bin TESSERA_SCENES_DIR=$(abspath $(BUILD))/scenes \
+	  TESSERA_TEST_TMP=$(abspath $(SANITIZE_BUILD))/test-tmp ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 node --test tests/browser/page_test.mjs
 
 # Starts the server on 127.0.0.1:8080, uploads the demo scene and probe, submits a job, prints the URL.
 demo: build
