@@ -4,19 +4,35 @@ add_library(tessera_service STATIC
   storage/files.cpp
   storage/asset_store.cpp
   storage/validator.cpp
+  storage/declared_size.cpp
   jobs/job_spec.cpp
   jobs/job.cpp
   jobs/job_store.cpp
   jobs/scheduler.cpp
+  jobs/retention.cpp
   queue/embedded_queue.cpp
   queue/redis_queue.cpp
   queue/local_workers.cpp
   http/api.cpp
+  http/auth.cpp
+  http/connection.cpp
+  http/guard.cpp
+  http/http_server.cpp
+  http/job_owners.cpp
   http/metrics.cpp
+  http/multipart.cpp
+  http/origin.cpp
+  http/quotas.cpp
+  http/range.cpp
+  http/reply.cpp
+  http/request.cpp
+  http/router.cpp
+  http/sse.cpp
+  http/url.cpp
 )
 target_include_directories(tessera_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/worker)
 target_link_libraries(tessera_service PUBLIC tessera_film tessera_proto nlohmann_json::nlohmann_json
-  PkgConfig::HTTPLIB Threads::Threads tessera_openapi)
+  Boost::headers Threads::Threads tessera_openapi)
 
 add_executable(tessera-server main.cpp)
 target_link_libraries(tessera-server PRIVATE tessera_service tessera_cli_arguments)
