@@ -9,17 +9,26 @@ info:
   description: |
     Every path is absolute (the API's base is `/api/v1`). Errors are a 4xx or
     5xx status with `{"error": {"code", "message"}}`; `code` is one of
-    `bad_request` (400), `unauthorized` (401), `not_found` (404),
-    `method_not_allowed` (405, with an `Allow` header), `too_large` (413),
-    `invalid` (422), `internal` (500), `unavailable` (503, with
-    `Retry-After`) and `storage` (507: the data disk refused the write;
-    nothing was kept, send it again once there is room).
+    `bad_request` (400), `unauthorized` (401), `forbidden` (403: the
+    token's scope is too small), `cross_origin` (403: a `POST` or `DELETE`
+    whose `Origin` is not the server's), `host_not_allowed` (403: a `Host`
+    that is not a loopback name, an IP address or a `--public-host`),
+    `not_found` (404), `method_not_allowed` (405, with an `Allow` header),
+    `timeout` (408), `in_use` (409), `too_large` (413),
+    `unsupported_media_type` (415), `range_not_satisfiable` (416),
+    `invalid` (422), `too_many_jobs` (429), `headers_too_large` (431),
+    `internal` (500), `unavailable` (503, with `Retry-After` where waiting
+    helps), `storage` (507: the data disk refused the write; nothing was
+    kept, send it again once there is room) and `quota` (507: past
+    `--max-storage-gb`).
 
-    With `--token-file`, every `/api/` call and `/metrics` needs
-    `Authorization: Bearer TOKEN` (or `?token=TOKEN`, for EventSource and
-    `<img>`, which cannot set headers). The limits (`--max-upload-mb`,
-    `--max-size`, `--max-spp`) are the server's options: beyond them a
-    request gets 413 or 422.
+    With `--token-file`, every `/api/` call and `/metrics` needs a token of
+    the file as `Authorization: Bearer TOKEN`, or the page's session cookie
+    (`POST /api/v1/session`); a token never travels in a URL. Each token has
+    a scope, `view`, `submit` or `admin` (docs/security.md): too small a
+    scope is a 403 `forbidden`. The limits (`--max-upload-mb`,
+    `--max-size`, `--max-spp`, the HTTP layer's) are the server's options:
+    beyond them a request gets 408, 413, 422, 429, 431, 503 or 507.
   license:
     name: see the repository
 servers:
@@ -27,7 +36,7 @@ servers:
     description: the default of `tessera-server` and `make demo`
 security:
   - bearer: []
-  - queryToken: []
+  - session: []
 tags:
   - name: assets
     description: scenes and probes, stored by content id
@@ -51,6 +60,73 @@ paths:
             application/json:
               schema: {type: object, required: [openapi, paths]}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+
+  /api/v1/session:
+    post:
+      tags: [service]
+      operationId: openSession
+      summary: Open the page's session with a token (`Authorization`); the answer sets its cookie.
+      description: |
+        With a token file, the request's bearer token (401 without a good
+        one) opens a session: the answer sets `tessera_session`, an
+        `HttpOnly; SameSite=Strict` cookie of 256 random bits, valid 12
+        hours and kept in the server's memory (a restart ends it), which
+        then stands for the token and its scope. Without a token file the
+        answer is the same, with no cookie.
+      security: [{bearer: []}, {}]
+      responses:
+        "200":
+          description: the session's scope
+          headers:
+            Set-Cookie:
+              description: "`tessera_session=...; HttpOnly; SameSite=Strict; Path=/; Max-Age=43200` (with a token file)"
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Session"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+    get:
+      tags: [service]
+      operationId: getSession
+      summary: The scope the request's credentials have (`none` without any; never 401).
+      security: [{bearer: []}, {session: []}, {}]
+      responses:
+        "200":
+          description: the current scope
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Session"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+    delete:
+      tags: [service]
+      operationId: closeSession
+      summary: End the session of the request's cookie and clear the cookie.
+      security: [{session: []}, {}]
+      responses:
+        "200":
+          description: ended; the scope is now `none`
+          headers:
+            Set-Cookie:
+              description: the cookie, expired
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Session"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/scenes:
     post:
@@ -103,10 +179,14 @@ paths:
                 spp: 4
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "500": {$ref: "#/components/responses/Internal"}
         "507": {$ref: "#/components/responses/Storage"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/scenes/{id}:
     parameters: [{$ref: "#/components/parameters/AssetId"}]
@@ -121,7 +201,32 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/Scene"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+    delete:
+      tags: [assets]
+      operationId: deleteScene
+      summary: Delete a stored scene (a `submit` token; 409 while a queued or running job uses it).
+      description: |
+        The scene's files go; ended jobs that used it keep their images.
+        Assets have no owner (the same bytes are one asset), so any `submit`
+        token may delete one.
+      responses:
+        "200":
+          description: deleted
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Deleted"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/InUse"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/scenes/{id}/data:
     parameters: [{$ref: "#/components/parameters/AssetId"}]
@@ -138,7 +243,11 @@ paths:
             model/gltf+json:
               schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/scenes/{id}/files/{name}:
     parameters:
@@ -159,7 +268,11 @@ paths:
             application/octet-stream:
               schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/probes:
     post:
@@ -199,10 +312,14 @@ paths:
               parameters: {id: "$response.body#/id"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "413": {$ref: "#/components/responses/TooLarge"}
         "422": {$ref: "#/components/responses/Invalid"}
         "500": {$ref: "#/components/responses/Internal"}
         "507": {$ref: "#/components/responses/Storage"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/probes/{id}:
     parameters: [{$ref: "#/components/parameters/AssetId"}]
@@ -217,7 +334,32 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/Probe"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+    delete:
+      tags: [assets]
+      operationId: deleteProbe
+      summary: Delete a stored probe (a `submit` token; 409 while a queued or running job uses it).
+      description: |
+        The probe's files go; ended jobs that used it keep their images.
+        Assets have no owner (the same bytes are one asset), so any `submit`
+        token may delete one.
+      responses:
+        "200":
+          description: deleted
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Deleted"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/InUse"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/probes/{id}/data:
     parameters: [{$ref: "#/components/parameters/AssetId"}]
@@ -232,7 +374,11 @@ paths:
             application/octet-stream:
               schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/jobs:
     post:
@@ -242,8 +388,11 @@ paths:
       description: |
         The job is cut into tiles (`tile` px) and progressive passes of 1, 1,
         2, 4, 8, ... samples per pixel. Jobs go by `priority` (higher first),
-        FIFO within a priority. 400: not JSON, a wrong type or a missing
-        field; 404: an unknown scene or probe; 413: a body over 1 MiB; 422: a
+        FIFO within a priority. The body must be `Content-Type:
+        application/json` (415 otherwise). 400: not JSON, a wrong type or a missing
+        field; 404: an unknown scene or probe; 413: a body over 1 MiB; 429:
+        too many queued jobs (`--max-queued-jobs`, `--max-queued-jobs-per-token`);
+        507: past `--max-storage-gb` (a job counts 68 bytes a pixel); 422: a
         value out of range (the server's `--max-size`, `--max-spp`, at most
         2^36 samples in all), an unknown field or choice, probe settings
         without a probe, or a probe intensity the renderer cannot represent.
@@ -278,10 +427,16 @@ paths:
               parameters: {id: "$response.body#/id"}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "413": {$ref: "#/components/responses/TooLarge"}
+        "415": {$ref: "#/components/responses/UnsupportedMediaType"}
         "422": {$ref: "#/components/responses/Invalid"}
+        "429": {$ref: "#/components/responses/TooManyJobs"}
         "507": {$ref: "#/components/responses/Storage"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
     get:
       tags: [jobs]
       operationId: listJobs
@@ -299,6 +454,10 @@ paths:
                     type: array
                     items: {$ref: "#/components/schemas/Job"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/jobs/{id}:
     parameters: [{$ref: "#/components/parameters/JobId"}]
@@ -313,23 +472,41 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/Job"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
     delete:
       tags: [jobs]
       operationId: cancelJob
-      summary: Cancel a job.
+      summary: Cancel a job (with `purge`, also remove it).
       description: |
         The job becomes `canceled` (an ended job stays as it is) and its
         worker slots go to the next job at once. The job, its status and its
-        image so far stay available: cancelling does not delete.
+        image so far stay available: cancelling does not delete, unless
+        `purge` is given. A `submit` token may cancel only the jobs it
+        submitted (403 `forbidden` otherwise); an `admin` token, any.
+      parameters:
+        - name: purge
+          in: query
+          description: "`1` (any value but `0` and `false`): also remove the job and its files at once; it is a 404 after"
+          schema: {type: string}
       responses:
         "200":
-          description: the job after the cancel
+          description: "the job after the cancel, or with `purge` `{id, purged: true}`"
           content:
             application/json:
-              schema: {$ref: "#/components/schemas/Job"}
+              schema:
+                oneOf:
+                  - {$ref: "#/components/schemas/Job"}
+                  - {$ref: "#/components/schemas/Purged"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/jobs/{id}/image.png:
     parameters: [{$ref: "#/components/parameters/JobId"}]
@@ -343,8 +520,8 @@ paths:
       parameters:
         - name: exposure
           in: query
-          description: stops (default 0), between -64 and 64 once rounded to single precision; else 400
-          schema: {type: number}
+          description: stops (default 0), between -64 and 64; else 400
+          schema: {type: number, minimum: -64, maximum: 64}
         - name: pass
           in: query
           description: any value, ignored by the server; the page and the `preview` event use it to tell passes apart in caches
@@ -359,7 +536,11 @@ paths:
               schema: {type: string, format: binary}
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/jobs/{id}/image.exr:
     parameters: [{$ref: "#/components/parameters/JobId"}]
@@ -381,7 +562,11 @@ paths:
             image/x-exr:
               schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /api/v1/jobs/{id}/events:
     parameters: [{$ref: "#/components/parameters/JobId"}]
@@ -416,8 +601,11 @@ paths:
         "204":
           description: the job has ended and `Last-Event-ID` named its last event
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "503": {$ref: "#/components/responses/Unavailable"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
 
   /api/v1/workers:
     get:
@@ -431,6 +619,10 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/Workers"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /healthz:
     get:
@@ -439,11 +631,15 @@ paths:
       summary: Liveness (never needs a token).
       security: []
       responses:
+        "403": {$ref: "#/components/responses/Forbidden"}
         "200":
           description: "`ok`"
           content:
             text/plain:
               schema: {type: string, const: "ok\n"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /metrics:
     get:
@@ -457,6 +653,10 @@ paths:
             text/plain:
               schema: {type: string}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /:
     get:
@@ -465,11 +665,15 @@ paths:
       summary: The web page (never needs a token; it asks for one if the API does).
       security: []
       responses:
+        "403": {$ref: "#/components/responses/Forbidden"}
         "200":
           description: index.html
           content:
             text/html:
               schema: {type: string}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
   /{file}:
     parameters:
@@ -497,7 +701,11 @@ paths:
               description: "`/healthz` and `/metrics`, which this pattern also names"
               schema: {type: string}
         "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
 
 components:
   securitySchemes:
@@ -505,11 +713,11 @@ components:
       type: http
       scheme: bearer
       description: the contents of the server's `--token-file` (needed only when it has one)
-    queryToken:
+    session:
       type: apiKey
-      in: query
-      name: token
-      description: the same token, for clients that cannot set headers (EventSource, `<img>`)
+      in: cookie
+      name: tessera_session
+      description: "the page's session (POST /api/v1/session): HttpOnly, SameSite=Strict, 12 hours; it stands for the token it was opened with"
 
   parameters:
     AssetId:
@@ -542,6 +750,24 @@ components:
       headers:
         WWW-Authenticate: {schema: {type: string, const: Bearer}}
       content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    Forbidden:
+      description: "`forbidden` (the token's scope is too small), `cross_origin` (a POST or DELETE from another origin) or `host_not_allowed` (a Host header the server does not answer to)"
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    Timeout:
+      description: the headers or the body came too slowly (`--header-timeout-ms`, `--body-timeout-ms`); the connection is closed
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    InUse:
+      description: a queued or running job uses the asset; the message names it
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    UnsupportedMediaType:
+      description: the body is not `application/json`
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    TooManyJobs:
+      description: too many jobs are queued, in all or for this token (`--max-queued-jobs`, `--max-queued-jobs-per-token`)
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    HeadersTooLarge:
+      description: the request line and headers are past `--max-header-kb` or `--max-headers`
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
     NotFound:
       description: no such job, scene, probe, file or endpoint
       content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
@@ -555,12 +781,12 @@ components:
       description: the server failed (for an upload, a broken installation that cannot validate it)
       content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
     Unavailable:
-      description: too many event streams are open; try again after `Retry-After` seconds, or poll
+      description: too many connections (in all or from this address), event streams or uploads waiting for a validation; try again after `Retry-After` seconds (or poll, for a stream)
       headers:
         Retry-After: {schema: {type: string}}
       content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
     Storage:
-      description: the data disk refuses writes (full, read-only); nothing was stored
+      description: "`storage`: the data disk refuses writes (full, read-only), or `quota`: past `--max-storage-gb` (the message says how much is used); nothing was stored"
       content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
 
   schemas:
@@ -574,9 +800,29 @@ components:
           properties:
             code:
               type: string
-              enum: [bad_request, unauthorized, not_found, method_not_allowed, too_large, invalid, internal,
-                     unavailable, storage, error]
+              enum: [bad_request, unauthorized, forbidden, cross_origin, host_not_allowed, not_found,
+                     method_not_allowed, timeout, in_use, too_large, unsupported_media_type, range_not_satisfiable,
+                     invalid, too_many_jobs, headers_too_large, internal, unavailable, storage, quota, error]
             message: {type: string, minLength: 1}
+
+    Session:
+      type: object
+      required: [scope, token_required]
+      properties:
+        scope: {type: string, enum: [none, view, submit, admin]}
+        token_required: {type: boolean, description: whether the server has a token file}
+    Deleted:
+      type: object
+      required: [id, deleted]
+      properties:
+        id: {type: string}
+        deleted: {const: true}
+    Purged:
+      type: object
+      required: [id, purged]
+      properties:
+        id: {type: string}
+        purged: {const: true}
 
     Scene:
       type: object

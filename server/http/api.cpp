@@ -289,9 +289,11 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
     if (req.hasParam("exposure")) {
       const std::string v = req.param("exposure");
       char* end = nullptr;
-      exposure = std::strtof(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !std::isfinite(exposure) || std::abs(exposure) > 64)
+      // Range-checked before rounding to float: 64.00000000000001 is past 64.
+      const double stops = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(stops) || std::abs(stops) > 64)
         throw badRequest("exposure must be a number of stops between -64 and 64");
+      exposure = float(stops);
     }
     auto png = scheduler.previewPng(req.matches[0], exposure);
     if (!png) throw notFound("job '" + req.matches[0] + "' does not exist");

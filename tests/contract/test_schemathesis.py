@@ -127,9 +127,8 @@ def test_other_methods_get_405(server, method):
             assert sorted(m.strip() for m in e.headers["Allow"].split(",")) == allowed, (path, e.headers["Allow"])
 
 
-# cpp-httplib answers 400 to a method it does not know (QUERY, as
-# Schemathesis sends): the HTTP layer's rewrite is to make it a 405.
-@pytest.mark.xfail(strict=True, reason="server/http: unknown methods get 400, not 405")
+# A method the server does not know (QUERY, as Schemathesis sends) is a 405
+# too (cpp-httplib, the HTTP layer before Beast, answered 400).
 def test_unknown_methods_get_405(server):
     req = urllib.request.Request(server.url + "/api/v1/jobs", method="QUERY", headers={"Authorization": "Bearer " + TOKEN})
     with pytest.raises(urllib.error.HTTPError) as e:
@@ -137,36 +136,38 @@ def test_unknown_methods_get_405(server):
     assert e.value.code == 405
 
 
-# After a 405 to a request with a body, the body is left unread: the server
-# takes its bytes for the next request of the keep-alive connection, and the
-# request that really comes next gets no answer (or a 400 "malformed
-# request"); with "Connection: close" the client may get a reset instead of
-# the 405. In server/http, for its rewrite; meanwhile Schemathesis sends no
-# unexpected methods to the POST operations' paths (schemathesis.toml).
-@pytest.mark.xfail(strict=True, reason="server/http: a 405's unread body breaks its keep-alive connection")
-def test_a_405_leaves_its_connection_usable(server):
+# A request refused before its body is read (a 405 to a request with a
+# body) says "Connection: close" and closes once answered: the unread body is
+# never taken for the next request (cpp-httplib, before Beast, kept the
+# connection and parsed the body's bytes as one: the request that really
+# came next got no answer, or a 400 "malformed request"). A new connection
+# is served as usual.
+def test_a_405_leaves_no_body_behind(server):
     body = b"PF\n1 1\n-1.0\nAAAAAAAAAAAA"
     with socket.create_connection(("127.0.0.1", server.port), timeout=5) as s:
-        s.sendall(b"PUT /api/v1/probes HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer %s\r\n"
+        s.sendall(b"PUT /api/v1/probes HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer %s\r\n"
                   b"Content-Type: application/octet-stream\r\nContent-Length: %d\r\n\r\n%s"
-                  b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n" % (TOKEN.encode(), len(body), body))
+                  b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n" % (TOKEN.encode(), len(body), body))
         answer = b""
+        closed = False
         try:
-            while answer.count(b"HTTP/1.1 ") < 2 or not answer.endswith(b"ok\n"):
+            while True:
                 chunk = s.recv(65536)
                 if not chunk:
+                    closed = True
                     break
                 answer += chunk
-        except socket.timeout:
+        except (socket.timeout, ConnectionResetError):
             pass
     assert answer.startswith(b"HTTP/1.1 405"), answer
-    assert b"HTTP/1.1 200" in answer and answer.endswith(b"ok\n"), answer
+    assert b"\r\nConnection: close\r\n" in answer, answer
+    assert answer.count(b"HTTP/1.1 ") == 1, answer
+    assert closed, answer
+    assert server.client.get("/healthz").status == 200
 
 
-# The exposure is parsed as a float (strtof) and then checked: 64.00000000000001
-# rounds to 64 and passes, so the document can only say "64 once rounded to
-# single precision" (and leaves the range out of its schema). In server/http.
-@pytest.mark.xfail(strict=True, reason="server/http: exposure is range-checked after rounding to float")
+# The exposure's range is checked before it is rounded to single precision:
+# 64.00000000000001 (64 as a float) is refused too.
 def test_an_exposure_past_64_stops_is_refused(server):
     job = server.client.submit(dict(t.SMALL, scene=server.client.scene_id(), width=8, height=8, spp=1))["id"]
     server.client.wait_job(job)
