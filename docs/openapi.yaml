@@ -583,8 +583,10 @@ paths:
         `Last-Event-ID` resumes after it (an id from another run of the server
         starts over). After an ended job's last event the answer is 204, which
         stops an EventSource from reconnecting. A comment line
-        (`: keep-alive`) is sent every second while nothing happens. At most
-        32 streams are open at once; more get 503 with `Retry-After`.
+        (`: keep-alive`) is sent every second while nothing happens
+        (`--event-keepalive-ms`). At most `--max-event-streams` (2048) streams
+        are open at once and `--max-event-streams-per-client` (32) from one
+        address; more get 503 with `Retry-After`.
       parameters:
         - name: Last-Event-ID
           in: header
