@@ -242,10 +242,15 @@ paths:
               schema: {type: string, format: binary}
             model/gltf+json:
               schema: {type: string, format: binary}
+        "206":
+          description: "one byte range (`Range: bytes=A-B`, `A-`, `-N`), in the 200's media type; a list of ranges gets the whole body, 200"
+          headers:
+            Content-Range: {schema: {type: string}}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "408": {$ref: "#/components/responses/Timeout"}
+        "416": {$ref: "#/components/responses/RangeNotSatisfiable"}
         "431": {$ref: "#/components/responses/HeadersTooLarge"}
         "503": {$ref: "#/components/responses/Unavailable"}
 
@@ -267,10 +272,15 @@ paths:
           content:
             application/octet-stream:
               schema: {type: string, format: binary}
+        "206":
+          description: "one byte range (`Range: bytes=A-B`, `A-`, `-N`), in the 200's media type; a list of ranges gets the whole body, 200"
+          headers:
+            Content-Range: {schema: {type: string}}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "408": {$ref: "#/components/responses/Timeout"}
+        "416": {$ref: "#/components/responses/RangeNotSatisfiable"}
         "431": {$ref: "#/components/responses/HeadersTooLarge"}
         "503": {$ref: "#/components/responses/Unavailable"}
 
@@ -373,10 +383,15 @@ paths:
           content:
             application/octet-stream:
               schema: {type: string, format: binary}
+        "206":
+          description: "one byte range (`Range: bytes=A-B`, `A-`, `-N`), in the 200's media type; a list of ranges gets the whole body, 200"
+          headers:
+            Content-Range: {schema: {type: string}}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "408": {$ref: "#/components/responses/Timeout"}
+        "416": {$ref: "#/components/responses/RangeNotSatisfiable"}
         "431": {$ref: "#/components/responses/HeadersTooLarge"}
         "503": {$ref: "#/components/responses/Unavailable"}
 
@@ -561,10 +576,15 @@ paths:
           content:
             image/x-exr:
               schema: {type: string, format: binary}
+        "206":
+          description: "one byte range (`Range: bytes=A-B`, `A-`, `-N`), in the 200's media type; a list of ranges gets the whole body, 200"
+          headers:
+            Content-Range: {schema: {type: string}}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "408": {$ref: "#/components/responses/Timeout"}
+        "416": {$ref: "#/components/responses/RangeNotSatisfiable"}
         "431": {$ref: "#/components/responses/HeadersTooLarge"}
         "503": {$ref: "#/components/responses/Unavailable"}
 
@@ -702,10 +722,15 @@ paths:
             text/plain:
               description: "`/healthz` and `/metrics`, which this pattern also names"
               schema: {type: string}
+        "206":
+          description: "one byte range (`Range: bytes=A-B`, `A-`, `-N`), in the 200's media type; a list of ranges gets the whole body, 200"
+          headers:
+            Content-Range: {schema: {type: string}}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "403": {$ref: "#/components/responses/Forbidden"}
         "404": {$ref: "#/components/responses/NotFound"}
         "408": {$ref: "#/components/responses/Timeout"}
+        "416": {$ref: "#/components/responses/RangeNotSatisfiable"}
         "431": {$ref: "#/components/responses/HeadersTooLarge"}
         "503": {$ref: "#/components/responses/Unavailable"}
 
@@ -763,6 +788,9 @@ components:
       content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
     UnsupportedMediaType:
       description: the body is not `application/json`
+      content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
+    RangeNotSatisfiable:
+      description: the `Range` starts past the end of the bytes
       content: {application/json: {schema: {$ref: "#/components/schemas/Error"}}}
     TooManyJobs:
       description: too many jobs are queued, in all or for this token (`--max-queued-jobs`, `--max-queued-jobs-per-token`)
