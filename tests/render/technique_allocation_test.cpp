@@ -7,8 +7,8 @@
 //    records at every q;
 //  - the pilot's prediction of each q's variance matches the variance
 //    measured by rendering at that q (direct light only, where the estimate
-//    has no approximation), within 6% (the measurements' own relative
-//    standard error is about 1.5%: 2^19 samples of a light-tailed estimator);
+//    has no approximation), within 6% (measured: 0.994 to 1.001 for q = 0,
+//    1/4, 1/2; TESSERA_ALLOCATION_VERBOSE=1 prints the ratios);
 //  - the chooser keeps q = 1 unless another q is clearly better per cost,
 //    never picks 0 with delta lights;
 //  - adaptive renders are bit-identical for any thread count and any tile
@@ -17,6 +17,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <vector>
@@ -258,6 +260,7 @@ TEST(TechniqueAllocation, PilotPredictsTheVarianceOfEachRate) {
     const float q = kAllocationQ[size_t(c)];
     const double predicted = atOne + moments[size_t(c)] - moments[kAllocationCandidates - 1];
     const double measured = luminanceVariance(*scene, s, q, kSpp, 22 + uint64_t(c));
+    if (std::getenv("TESSERA_ALLOCATION_VERBOSE")) std::printf("q = %.2f: predicted / measured %.4f\n", q, predicted / measured);
     EXPECT_NEAR(predicted / measured, 1.0, 0.06) << "q = " << q << ": predicted " << predicted << ", measured "
                                                  << measured << " (at q = 1: " << atOne << ")";
   }
@@ -322,14 +325,16 @@ TEST(TechniqueAllocation, AdaptiveRendersAreBitIdenticalForAnyThreadsAndBlockAli
 }
 
 // Ranges too short for a pilot stay even: the first passes (1, 1, 2 samples).
+// On overcast, where a range long enough for the pilot does leave even sampling.
 TEST(TechniqueAllocation, ShortRangesStayEven) {
-  const auto scene = panelRoom(false);
+  const auto scene = overcast();
   RenderSettings r = adaptiveSettings(), even = adaptiveSettings();
   even.integrator.allocation = MisAllocation::Even;
   const Camera camera = cameraFor(*scene, r);
   const TileRect rect{0, 0, 16, 16};
-  const SampleRange shortRange{2, 2 + kAllocationMinRange - 1};
+  const SampleRange shortRange{2, 2 + kAllocationMinRange - 1}, longRange{4, 4 + 2 * kAllocationMinRange};
   EXPECT_EQ(renderTile(*scene, camera, r, rect, shortRange).sum, renderTile(*scene, camera, even, rect, shortRange).sum);
+  EXPECT_NE(renderTile(*scene, camera, r, rect, longRange).sum, renderTile(*scene, camera, even, rect, longRange).sum);
 }
 
 }  // namespace

@@ -221,12 +221,6 @@ LightTree::Choice LightTree::sample(const vec3& x, const vec3& n, float u) const
   return {int32_t(leafLights_[node->first + chosen]), pmf * (weights[chosen] / total)};
 }
 
-const LightTree::Node* LightTree::leafOf(uint32_t light) const {
-  const Node* node = &nodes_[0];
-  for (int depth = 0; !node->isLeaf(); ++depth) node = &nodes_[size_t(trail_[light] >> depth & 1 ? node->right : node->left)];
-  return node;
-}
-
 float LightTree::pmf(const vec3& x, const vec3& n, uint32_t light) const {
   if (nodes_.empty() || light >= trail_.size()) return 0.0f;
   float pmf = 1.0f;

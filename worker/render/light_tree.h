@@ -90,7 +90,6 @@ class LightTree {
   // The importance from x of each light of a leaf (by power where none has
   // any), into weights[0, count); returns their sum.
   float leafWeights(const Node& leaf, const vec3& x, const vec3& n, float* weights) const;
-  const Node* leafOf(uint32_t light) const;
   // `full`: each node's bounds as the unions need them, beside nodes_ while building.
   int32_t build(std::vector<uint32_t>& ids, size_t begin, size_t end, const std::vector<LightBounds>& lights,
                 uint64_t trail, int depth, std::vector<LightBounds>& full);
