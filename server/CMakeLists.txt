@@ -7,6 +7,8 @@ add_library(tessera_service STATIC
   storage/declared_size.cpp
   jobs/job_spec.cpp
   jobs/job.cpp
+  jobs/job_state.cpp
+  jobs/job_images.cpp
   jobs/job_store.cpp
   jobs/scheduler.cpp
   jobs/retention.cpp
@@ -14,11 +16,20 @@ add_library(tessera_service STATIC
   queue/redis_queue.cpp
   queue/local_workers.cpp
   http/api.cpp
+  http/routes/route_kit.cpp
+  http/routes/meta_routes.cpp
+  http/routes/session_routes.cpp
+  http/routes/asset_routes.cpp
+  http/routes/job_routes.cpp
+  http/routes/event_routes.cpp
+  http/routes/worker_routes.cpp
+  http/routes/page_routes.cpp
   http/auth.cpp
   http/connection.cpp
   http/guard.cpp
   http/http_server.cpp
   http/job_owners.cpp
+  http/json_views.cpp
   http/metrics.cpp
   http/multipart.cpp
   http/origin.cpp

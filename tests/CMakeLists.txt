@@ -38,6 +38,10 @@ tessera_test_folder(service)
 target_link_libraries(service_tests PRIVATE tessera_worker_service)
 tessera_test_folder(proto)
 target_link_libraries(proto_tests PRIVATE tessera_proto)
+# The server's core (scheduler, job specs, job states) without a server
+# process: the scheduler against tests/server/fake_work_queue.h.
+tessera_test_folder(server)
+target_link_libraries(server_tests PRIVATE tessera_service)
 # The CLI tests read the worker's EXRs through OpenImageIO themselves.
 target_link_libraries(cli_tests PRIVATE PkgConfig::OIIO)
 

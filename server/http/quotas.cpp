@@ -9,10 +9,7 @@
 namespace tessera {
 
 namespace {
-bool live(const nlohmann::json& job) {
-  const std::string state = job.value("state", "");
-  return state == "queued" || state == "running";
-}
+bool live(const JobStatus& job) { return !isTerminal(job.state); }
 
 uint64_t folderBytes(const std::string& dir) {
   uint64_t total = 0;
@@ -31,10 +28,10 @@ uint64_t folderBytes(const std::string& dir) {
 
 void Quotas::checkQueued(const std::string& owner) const {
   size_t all = 0, mine = 0;
-  for (const nlohmann::json& job : scheduler_.list()) {
-    if (job.value("state", "") != "queued") continue;
+  for (const JobStatus& job : scheduler_.list()) {
+    if (job.state != JobState::Queued) continue;
     ++all;
-    if (!owner.empty() && owners_.owner(job.value("id", "")) == owner) ++mine;
+    if (!owner.empty() && owners_.owner(job.id) == owner) ++mine;
   }
   if (all >= options_.maxQueuedJobs)
     throw ServiceError(429, "too_many_jobs", std::to_string(all) + " jobs are queued, the server's limit (--max-queued-jobs " +
@@ -56,8 +53,8 @@ void Quotas::checkStorage(uint64_t moreBytes, const std::string& what) const {
 }
 
 std::string Quotas::liveJobUsing(const std::string& field, const std::string& id) const {
-  for (const nlohmann::json& job : scheduler_.list())
-    if (live(job) && job.value(field, "") == id) return job.value("id", "");
+  for (const JobStatus& job : scheduler_.list())
+    if (live(job) && (field == "scene" ? job.spec.scene : job.spec.probe) == id) return job.id;
   return "";
 }
 

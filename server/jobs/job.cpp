@@ -4,39 +4,49 @@
 
 namespace tessera {
 
-const char* jobStateName(JobState s) {
-  switch (s) {
-    case JobState::Queued: return "queued";
-    case JobState::Running: return "running";
-    case JobState::Done: return "done";
-    case JobState::Failed: return "failed";
-    default: return "canceled";
-  }
-}
-
-bool isTerminal(JobState s) { return s == JobState::Done || s == JobState::Failed || s == JobState::Canceled; }
-
 double Job::elapsedSeconds() const {
   double e = elapsedBefore;
   if (clockRunning) e += std::chrono::duration<double>(std::chrono::steady_clock::now() - runningSince).count();
   return e;
 }
 
-nlohmann::json Job::statusJson() const {
-  nlohmann::json j = spec.toJson();
-  j["id"] = id;
-  j["state"] = jobStateName(state);
-  j["samples_done"] = samplesDone();
-  j["samples_saved"] = samplesSaved->load();
-  j["passes_done"] = passesComplete;
-  j["passes_total"] = passes.size();
-  j["tiles_done"] = tasksAccepted;
-  j["tiles_total"] = taskCount();
-  j["elapsed_s"] = elapsedSeconds();
-  j["error"] = error.empty() ? nlohmann::json(nullptr) : nlohmann::json(error);
-  j["nonfinite_samples"] = nonFiniteSamples;
-  j["duplicates_dropped"] = duplicates;
-  return j;
+JobStatus Job::status() const {
+  JobStatus s;
+  s.id = id;
+  s.spec = spec;
+  s.state = state;
+  s.error = error;
+  s.samplesDone = samplesDone();
+  s.samplesSaved = samplesSaved->load();
+  s.passesDone = passesComplete;
+  s.passesTotal = passes.size();
+  s.tilesDone = tasksAccepted;
+  s.tilesTotal = taskCount();
+  s.elapsedSeconds = elapsedSeconds();
+  s.nonFiniteSamples = nonFiniteSamples;
+  s.duplicatesDropped = duplicates;
+  return s;
+}
+
+void Job::prepareTiles() {
+  if (tilePasses.empty()) tilePasses.assign(tiles.count(), 0);
+}
+
+void Job::releaseTiles() {
+  std::vector<uint32_t>().swap(tilePasses);
+  deaths.clear();
+}
+
+size_t Job::bytesHeld() const {
+  // A std::map / std::set node: the value and about four words of links.
+  constexpr size_t kNode = 4 * sizeof(void*);
+  size_t bytes = tilePasses.capacity() * sizeof(uint32_t) + passes.capacity() * sizeof(SampleRange);
+  bytes += inFlight.size() * (sizeof(TaskKey) + kNode) + deaths.size() * (sizeof(TaskKey) + sizeof(int) + kNode);
+  bytes += retry.size() * sizeof(TaskKey);
+  for (const auto& [key, result] : early) bytes += sizeof(key) + kNode + result.ByteSizeLong();
+  for (const JobEvent& e : events) bytes += sizeof(JobEvent) + e.data.dump().size();
+  for (const auto& [exposure, png] : previewPngs) bytes += exposure.size() + png.capacity() + kNode;
+  return bytes;
 }
 
 std::string taskIdOf(const std::string& jobId, TaskKey key) {

@@ -1,6 +1,8 @@
 #pragma once
 // One job's state inside the scheduler: its spec, tile grid and pass
 // schedule, the Film that stitches the results, and what is in flight.
+// A queued job holds only its spec and a few counters: everything kept per
+// tile is made when it is first dispatched (Job::prepareTiles).
 #include <atomic>
 #include <chrono>
 #include <deque>
@@ -14,15 +16,14 @@
 #include <nlohmann/json.hpp>
 
 #include "job_spec.h"
+#include "job_state.h"
+#include "job_status.h"
 #include "render/film.h"
 #include "render/tiling.h"
 #include "tessera.pb.h"
+#include "tile_grid.h"
 
 namespace tessera {
-
-enum class JobState { Queued, Running, Done, Failed, Canceled };
-const char* jobStateName(JobState s);
-bool isTerminal(JobState s);
 
 struct JobEvent {
   std::string type;  // progress | preview | done | failed | canceled
@@ -39,8 +40,8 @@ struct Job {
   std::string error;
   uint64_t sequence = 0;  // FIFO order within a priority
 
-  std::vector<TileRect> tiles;
-  std::vector<SampleRange> passes;
+  TileGrid tiles;
+  std::vector<SampleRange> passes;  // 1, 1, 2, 4, ...: at most 31 of them
   // Held in memory only while it is needed (52 bytes a pixel): empty until
   // the first result, and again once the job has ended, when it is on disk
   // (filmOnDisk) and reloaded for an image request. Scheduler::filmLocked.
@@ -50,6 +51,8 @@ struct Job {
   uint64_t nonFiniteSamples = 0;
   // Passes already added to the film, per tile: results are added to a tile
   // strictly in pass order, so the sums are the same bits however they arrive.
+  // Empty while the job is queued and again once it has ended (prepareTiles,
+  // releaseTiles): the one per-tile vector, 4 bytes a tile.
   std::vector<uint32_t> tilePasses;
   std::map<TaskKey, proto::TaskResult> early;  // results waiting for an earlier pass of their tile
   std::set<TaskKey> inFlight;
@@ -71,10 +74,20 @@ struct Job {
   uint32_t previewPass = UINT32_MAX;
   std::map<std::string, std::vector<unsigned char>> previewPngs;
 
-  size_t taskCount() const { return tiles.size() * passes.size(); }
+  size_t taskCount() const { return tiles.count() * passes.size(); }
+  // Makes the per-tile state at the first dispatch or result (a no-op after).
+  void prepareTiles();
+  // An ended job needs no per-tile state: its checkpoint has it.
+  void releaseTiles();
+  // Passes accepted for `tile`; 0 before prepareTiles.
+  uint32_t passesOf(uint32_t tile) const { return tilePasses.empty() ? 0 : tilePasses[tile]; }
+  // What the job holds in memory beyond its fixed-size fields: per-tile and
+  // per-task containers, events and cached PNGs (the film counted apart: it
+  // is there only while results come). What a queued job costs the server.
+  size_t bytesHeld() const;
   uint32_t samplesDone() const { return passesComplete == 0 ? 0 : passes[passesComplete - 1].end; }
   double elapsedSeconds() const;
-  nlohmann::json statusJson() const;
+  JobStatus status() const;
 };
 
 std::string taskIdOf(const std::string& jobId, TaskKey key);

@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <random>
 
-#include "render/image_write.h"
 #include "service_error.h"
 #include "storage/asset_store.h"
 #include "storage/files.h"
@@ -34,28 +33,23 @@ JobLimits unlimited() {
 }  // namespace
 
 Scheduler::Scheduler(WorkQueue& queue, JobStore& store, const AssetStore& assets)
-    : queue_(queue), store_(store), assets_(assets) {}
+    : queue_(queue), store_(store), assets_(assets), images_(store) {}
 
 std::shared_ptr<Job> Scheduler::makeJob(const std::string& id, const JobSpec& spec, uint64_t sequence) {
   auto job = std::make_shared<Job>();
   job->id = id;
   job->spec = spec;
   job->sequence = sequence;
-  job->tiles = tileGrid(spec.width, spec.height, spec.tile);
+  job->tiles = TileGrid(spec.width, spec.height, spec.tile);
   job->passes = passSchedule(spec.spp);
-  job->tilePasses.assign(job->tiles.size(), 0);
-  return job;  // no film yet: filmLocked makes it when it is first needed
+  // No per-tile state yet (prepareTiles, at the first dispatch) and no film
+  // (filmLocked, at the first result).
+  return job;
 }
 
 namespace {
 const char* const kUnreadableCheckpoint = "its checkpoint cannot be read back from the server's disk";
 }  // namespace
-
-std::optional<Film> Scheduler::loadFilmLocked(Job& job) {
-  std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height, job.checkpointTicket);
-  if (!film) std::fprintf(stderr, "tessera-server: the checkpoint of %s cannot be read back\n", job.id.c_str());
-  return film;
-}
 
 Film* Scheduler::filmLocked(Job& job) {
   if (job.film.width() > 0) return &job.film;
@@ -63,35 +57,14 @@ Film* Scheduler::filmLocked(Job& job) {
     job.film = Film(job.spec.width, job.spec.height);
     return &job.film;
   }
-  std::optional<Film> saved = loadFilmLocked(job);
+  std::optional<Film> saved = images_.loadFilm(job);
   if (!saved) {
     // Going on with an empty film would lose the passes the tiles count as done.
-    finishLocked(job, JobState::Failed, kUnreadableCheckpoint);
+    transitionLocked(job, JobState::Failed, kUnreadableCheckpoint);
     return nullptr;
   }
   job.film = std::move(*saved);
   return &job.film;
-}
-
-const Film& Scheduler::filmForImageLocked(Job& job, Film& scratch) {
-  if (job.film.width() > 0) return job.film;
-  std::optional<Film> saved = job.filmOnDisk ? loadFilmLocked(job) : std::nullopt;
-  if (!saved) {
-    scratch = Film(job.spec.width, job.spec.height);  // no results (or none readable): black
-    return scratch;
-  }
-  if (!isTerminal(job.state)) {  // a resumed job before its next result: not kept for this
-    scratch = std::move(*saved);
-    return scratch;
-  }
-  job.film = std::move(*saved);
-  residentEndedFilms_.push_back(job.id);
-  while (residentEndedFilms_.size() > kResidentEndedFilms) {
-    auto old = jobs_.find(residentEndedFilms_.front());
-    residentEndedFilms_.pop_front();
-    if (old != jobs_.end() && old->second.get() != &job && isTerminal(old->second->state)) old->second->film = Film();
-  }
-  return job.film;
 }
 
 void Scheduler::restore() {
@@ -110,7 +83,7 @@ void Scheduler::restore() {
       nextSequence_ = std::max(nextSequence_, sequence + 1);
       if (s.hasCheckpoint) {
         // The film stays on disk until a result or an image request needs it.
-        if (s.tilePasses.size() != job->tiles.size()) throw std::runtime_error("checkpoint does not match the tiles");
+        if (s.tilePasses.size() != job->tiles.count()) throw std::runtime_error("checkpoint does not match the tiles");
         job->filmOnDisk = true;
         job->nonFiniteSamples = s.nonFinite;
         job->tilePasses = s.tilePasses;
@@ -130,6 +103,7 @@ void Scheduler::restore() {
         state = "queued";
       }
       if (state == "done" || state == "failed" || state == "canceled") {
+        // Read back, not a transition: it ended before the restart.
         job->state = state == "done" ? JobState::Done : state == "failed" ? JobState::Failed : JobState::Canceled;
         job->error = s.state.value("error", "");
         // The same fields as the end event it had before the restart (finishLocked).
@@ -137,9 +111,10 @@ void Scheduler::restore() {
                                {"samples_per_pixel", job->samplesDone()}};
         if (!job->error.empty()) data["error"] = job->error;
         job->events.push_back({state, std::move(data)});
+        job->releaseTiles();
       }
       jobs_[job->id] = job;
-      if (!isTerminal(job->state) && job->passesComplete == job->passes.size()) finishLocked(*job, JobState::Done, "");
+      if (!isTerminal(job->state) && job->passesComplete == job->passes.size()) transitionLocked(*job, JobState::Done);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "tessera-server: cannot resume job %s: %s\n", s.id.c_str(), e.what());
     }
@@ -165,7 +140,7 @@ bool Scheduler::cancel(const std::string& id) {
     auto it = jobs_.find(id);
     if (it == jobs_.end()) return false;
     if (!isTerminal(it->second->state)) {
-      finishLocked(*it->second, JobState::Canceled, "");
+      transitionLocked(*it->second, JobState::Canceled);
       dispatchLocked();  // the workers' slots go to the next job now, not at the next result or submit
     }
   }
@@ -180,8 +155,6 @@ Scheduler::PurgeResult Scheduler::purge(const std::string& id) {
     if (it == jobs_.end()) return PurgeResult::NotFound;
     if (!isTerminal(it->second->state)) return PurgeResult::NotEnded;
     jobs_.erase(it);
-    residentEndedFilms_.erase(std::remove(residentEndedFilms_.begin(), residentEndedFilms_.end(), id),
-                              residentEndedFilms_.end());
   }
   eventsCv_.notify_all();  // its streams end
   store_.remove(id);
@@ -204,6 +177,7 @@ std::vector<std::string> Scheduler::endedBefore(std::filesystem::file_time_type 
 }
 
 bool Scheduler::nextTask(Job& job, TaskKey& key) {
+  job.prepareTiles();
   auto available = [&](TaskKey k) {
     return k.first >= job.tilePasses[k.second] && !job.early.count(k) && !job.inFlight.count(k);
   };
@@ -212,7 +186,7 @@ bool Scheduler::nextTask(Job& job, TaskKey& key) {
     job.retry.pop_front();
     if (available(key)) return true;
   }
-  const size_t nTiles = job.tiles.size();
+  const size_t nTiles = job.tiles.count();
   while (job.cursor < job.taskCount()) {
     key = {uint32_t(job.cursor / nTiles), uint32_t(job.cursor % nTiles)};
     ++job.cursor;
@@ -252,7 +226,7 @@ proto::RenderTask Scheduler::taskFor(const Job& job, TaskKey key) const {
   t.set_mis_compensation(s.misCompensation);
   t.set_triangle_sampling(s.triangleSampling);
   t.set_mis_allocation(s.misAllocation);
-  const TileRect& r = job.tiles[key.second];
+  const TileRect r = job.tiles.rect(key.second);
   t.set_x0(uint32_t(r.x0));
   t.set_y0(uint32_t(r.y0));
   t.set_x1(uint32_t(r.x1));
@@ -293,10 +267,7 @@ void Scheduler::dispatchLocked() {
       }
       job->inFlight.insert(key);
       --slots;
-      if (job->state == JobState::Queued) {
-        job->state = JobState::Running;
-        store_.saveState(*job);
-      }
+      if (job->state == JobState::Queued) transitionLocked(*job, JobState::Running);
       if (!job->clockRunning) {
         job->clockRunning = true;
         job->runningSince = std::chrono::steady_clock::now();
@@ -308,7 +279,7 @@ void Scheduler::dispatchLocked() {
 
 void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& result) {
   TileResult tile;
-  tile.rect = job.tiles[key.second];
+  tile.rect = job.tiles.rect(key.second);
   tile.samples = job.passes[key.first];
   tile.sum.assign(result.sum().begin(), result.sum().end());
   tile.sumSquares.assign(result.sum_squares().begin(), result.sum_squares().end());
@@ -347,7 +318,7 @@ void Scheduler::onResult(const proto::TaskResult& result) {
   taskSecondsSum_ += result.render_seconds();
   for (size_t b = 0; b < bucketBounds_.size(); ++b)
     if (result.render_seconds() <= bucketBounds_[b]) ++bucketCounts_[b];
-  if (key.first >= job.passes.size() || key.second >= job.tiles.size()) return;
+  if (key.first >= job.passes.size() || key.second >= job.tiles.count()) return;
   if (isTerminal(job.state)) {
     if (job.state == JobState::Done) {  // every task was accepted already: a late copy
       ++job.duplicates;
@@ -357,13 +328,14 @@ void Scheduler::onResult(const proto::TaskResult& result) {
     return;
   }
   job.inFlight.erase(key);
+  job.prepareTiles();  // a farm's result from before a restart may come before the first dispatch
   if (key.first < job.tilePasses[key.second] || job.early.count(key)) {
     ++job.duplicates;  // already accepted: never counted twice
     ++duplicates_;
     dispatchLocked();
     return;
   }
-  const size_t expected = job.tiles[key.second].pixelCount() * 3;
+  const size_t expected = job.tiles.rect(key.second).pixelCount() * 3;
   if (size_t(result.sum_size()) != expected || size_t(result.sum_squares_size()) != expected) {
     std::fprintf(stderr, "tessera-server: malformed result for %s dropped\n", result.task_id().c_str());
     job.retry.push_back(key);
@@ -372,6 +344,10 @@ void Scheduler::onResult(const proto::TaskResult& result) {
   }
   if (key.first == job.tilePasses[key.second]) acceptLocked(job, key, result);
   else job.early[key] = result;
+  if (isTerminal(job.state)) {  // its checkpoint could not be read back: failed, its tiles released
+    dispatchLocked();
+    return;
+  }
 
   const uint32_t complete = *std::min_element(job.tilePasses.begin(), job.tilePasses.end());
   while (job.passesComplete < complete && !isTerminal(job.state)) {
@@ -400,13 +376,28 @@ void Scheduler::passCompletedLocked(Job& job) {
   publishLocked(job, "preview",
                 {{"job", job.id}, {"pass", job.passesComplete}, {"samples_per_pixel", job.samplesDone()},
                  {"png", "/api/v1/jobs/" + job.id + "/image.png?pass=" + std::to_string(job.passesComplete)}});
-  if (job.passesComplete == job.passes.size()) finishLocked(job, JobState::Done, "");
+  if (job.passesComplete == job.passes.size()) transitionLocked(job, JobState::Done);
+}
+
+bool Scheduler::transitionLocked(Job& job, JobState to, std::string error) {
+  if (!canTransition(job.state, to)) {
+    std::fprintf(stderr, "tessera-server: job %s cannot go from %s to %s (ignored)\n", job.id.c_str(),
+                 jobStateName(job.state), jobStateName(to));
+    return false;
+  }
+  if (!isTerminal(to)) {
+    job.state = to;
+    store_.saveState(job);
+    return true;
+  }
+  finishLocked(job, to, std::move(error));
+  return true;
 }
 
 void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
   if (state == JobState::Done && job.film.width() == 0) {
     // A job that was complete on disk when the server started: its final image needs the film.
-    std::optional<Film> saved = job.filmOnDisk ? loadFilmLocked(job) : std::nullopt;
+    std::optional<Film> saved = job.filmOnDisk ? images_.loadFilm(job) : std::nullopt;
     if (saved) {
       job.film = std::move(*saved);
     } else {
@@ -438,6 +429,7 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tessera-server: cannot store job %s: %s\n", job.id.c_str(), e.what());
   }
+  job.releaseTiles();
   nlohmann::json data = {{"job", job.id}, {"state", jobStateName(state)}, {"elapsed_s", job.elapsedSeconds()},
                          {"samples_per_pixel", job.samplesDone()}};
   if (!error.empty()) data["error"] = error;
@@ -456,7 +448,7 @@ void Scheduler::onFailure(const proto::TaskFailure& failure) {
   if (!parseTaskId(failure.task_id(), jobId, key)) return;
   auto it = jobs_.find(jobId);
   if (it == jobs_.end() || isTerminal(it->second->state)) return;
-  finishLocked(*it->second, JobState::Failed, "worker " + failure.worker_id() + " cannot render it: " + failure.message());
+  transitionLocked(*it->second, JobState::Failed, "worker " + failure.worker_id() + " cannot render it: " + failure.message());
   dispatchLocked();
 }
 
@@ -470,9 +462,10 @@ void Scheduler::onTaskLost(const std::string& taskId, bool wasRunning, const std
   Job& job = *it->second;
   ++tasksLost_;
   job.inFlight.erase(key);
+  job.prepareTiles();
   if (key.first < job.tilePasses[key.second] || job.early.count(key)) return;
   if (wasRunning && ++job.deaths[key] >= kMaxWorkerDeathsPerTask) {
-    finishLocked(job, JobState::Failed,
+    transitionLocked(job, JobState::Failed,
                  "tile " + std::to_string(key.second) + " of pass " + std::to_string(key.first) + " killed its worker " +
                      std::to_string(kMaxWorkerDeathsPerTask) + " times (" + why + "); the scene may crash the renderer");
   } else {
@@ -486,50 +479,37 @@ void Scheduler::onCapacity() {
   dispatchLocked();
 }
 
-std::optional<nlohmann::json> Scheduler::status(const std::string& id) const {
+std::optional<JobStatus> Scheduler::status(const std::string& id) const {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = jobs_.find(id);
   if (it == jobs_.end()) return std::nullopt;
-  return it->second->statusJson();
+  return it->second->status();
 }
 
-std::vector<nlohmann::json> Scheduler::list() const {
+std::vector<JobStatus> Scheduler::list() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<const Job*> order;
   for (const auto& [id, job] : jobs_) order.push_back(job.get());
   std::sort(order.begin(), order.end(), [](const Job* a, const Job* b) { return a->sequence < b->sequence; });
-  std::vector<nlohmann::json> out;
-  for (const Job* j : order) out.push_back(j->statusJson());
+  std::vector<JobStatus> out;
+  out.reserve(order.size());
+  for (const Job* j : order) out.push_back(j->status());
   return out;
+}
+
+std::optional<size_t> Scheduler::bytesHeld(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  return it->second->bytesHeld();
 }
 
 std::optional<std::vector<unsigned char>> Scheduler::previewPng(const std::string& id, float exposure) {
   std::unique_lock<std::mutex> lock(mutex_);
   auto it = jobs_.find(id);
   if (it == jobs_.end()) return std::nullopt;
-  const std::shared_ptr<Job> job = it->second;
-  if (job->previewPass != job->passesComplete) {
-    job->previewPngs.clear();
-    job->previewPass = job->passesComplete;
-  }
-  char key[32];
-  std::snprintf(key, sizeof key, "%.3f", exposure);
-  auto cached = job->previewPngs.find(key);
-  if (cached != job->previewPngs.end()) return cached->second;
-  Film scratch;
-  const Film& film = filmForImageLocked(*job, scratch);
-  const int width = film.width(), height = film.height();
-  const std::vector<float> mean = film.mean();
-  const uint32_t pass = job->previewPass;
-  lock.unlock();
-  // Encoding takes seconds at 4096x4096: results, status and events go on meanwhile.
-  std::vector<unsigned char> png = encodePng(width, height, mean, exposure);
-  lock.lock();
-  if (job->previewPass == pass) {
-    if (job->previewPngs.size() > 8) job->previewPngs.clear();
-    job->previewPngs[key] = png;
-  }
-  return png;
+  const std::shared_ptr<Job> job = it->second;  // kept alive if it is purged while the lock is released
+  return images_.previewPng(lock, job, exposure);
 }
 
 std::optional<std::string> Scheduler::imageExr(const std::string& id) {
@@ -537,18 +517,7 @@ std::optional<std::string> Scheduler::imageExr(const std::string& id) {
   auto it = jobs_.find(id);
   if (it == jobs_.end()) return std::nullopt;
   const std::shared_ptr<Job> job = it->second;
-  if (job->state == JobState::Done) {
-    // Read without the lock: a large job's image is hundreds of megabytes.
-    // The file is renamed into place whole, so it is there entirely or not yet.
-    lock.unlock();
-    std::string bytes;
-    if (readFile(store_.finalImagePath(id), bytes)) return bytes;
-    lock.lock();  // not written yet (or the disk refused it): made from the film
-  }
-  Film scratch;
-  ExrLayers layers = JobStore::imageLayers(*job, filmForImageLocked(*job, scratch));
-  lock.unlock();
-  return encodeExr(layers);
+  return images_.exr(lock, job);
 }
 
 bool Scheduler::events(const std::string& id, size_t from, std::vector<JobEvent>& out, bool& terminal,
@@ -572,9 +541,7 @@ SchedulerMetrics Scheduler::metrics() const {
     ++m.jobsByState[jobStateName(job->state)];
     if (isTerminal(job->state)) continue;
     m.tasksInFlight += job->inFlight.size();
-    size_t accepted = 0;
-    for (uint32_t p : job->tilePasses) accepted += p;
-    m.tasksQueued += job->taskCount() - accepted - job->inFlight.size() - job->early.size();
+    m.tasksQueued += job->taskCount() - job->tasksAccepted - job->inFlight.size() - job->early.size();
   }
   m.samplesTotal = samplesTotal_;
   m.duplicatesDropped = duplicates_;

@@ -3,7 +3,9 @@
 // (tile x progressive pass), hands them to the WorkQueue in order (priority,
 // then FIFO, earlier passes first within a job), stitches results in pass
 // order, re-dispatches lost tasks, fails a job whose task killed three
-// workers, checkpoints at pass boundaries and publishes events.
+// workers, checkpoints at pass boundaries and publishes events. It answers in
+// plain structs (JobStatus, SchedulerMetrics); http/json_views.h makes the
+// JSON. Images are JobImages' (job_images.h).
 #include <condition_variable>
 #include <map>
 #include <memory>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "job.h"
+#include "job_images.h"
 #include "job_store.h"
 #include "queue/work_queue.h"
 
@@ -49,11 +52,14 @@ class Scheduler : public WorkQueue::Listener {
   // Ended jobs whose end was written before `cutoff` (for --keep-jobs-days).
   std::vector<std::string> endedBefore(std::filesystem::file_time_type cutoff) const;
 
-  std::optional<nlohmann::json> status(const std::string& id) const;
-  std::vector<nlohmann::json> list() const;
+  std::optional<JobStatus> status(const std::string& id) const;
+  std::vector<JobStatus> list() const;  // in submission order
+  // JobImages::previewPng; nothing if the job does not exist.
   std::optional<std::vector<unsigned char>> previewPng(const std::string& id, float exposure);
-  // Path of an EXR of the current mean (the final image once done).
+  // An EXR of the current mean (the final image once done).
   std::optional<std::string> imageExr(const std::string& id);
+  // Job::bytesHeld: what the job costs the server's memory besides its film.
+  std::optional<size_t> bytesHeld(const std::string& id) const;
   // Events from index `from` on; waits up to `timeout` for one. `terminal` is
   // set once the job's last event is in `out`.
   bool events(const std::string& id, size_t from, std::vector<JobEvent>& out, bool& terminal,
@@ -73,18 +79,17 @@ class Scheduler : public WorkQueue::Listener {
   proto::RenderTask taskFor(const Job& job, TaskKey key) const;
   void acceptLocked(Job& job, TaskKey key, const proto::TaskResult& result);
   void passCompletedLocked(Job& job);
+  // The one place a live job's state changes (job_state.h's table): writes
+  // state.json; an end also stops its tasks, stores its film and final
+  // image and publishes the end event. false (and nothing changed) for a
+  // change the table does not allow.
+  bool transitionLocked(Job& job, JobState to, std::string error = "");
   void finishLocked(Job& job, JobState state, std::string error);
   void publishLocked(Job& job, const std::string& type, nlohmann::json data);
   // The job's film for results: held from the first result until the job
   // ends, loaded from the checkpoint of a job resumed after a restart. Null
   // if that checkpoint cannot be read back (the job has failed then).
   Film* filmLocked(Job& job);
-  // The film to make an image of: the held one, or one read from the
-  // checkpoint (only the last kResidentEndedFilms of ended jobs stay loaded),
-  // or black in `scratch` for a job without results.
-  const Film& filmForImageLocked(Job& job, Film& scratch);
-  std::optional<Film> loadFilmLocked(Job& job);
-  static constexpr size_t kResidentEndedFilms = 2;
 
   WorkQueue& queue_;
   JobStore& store_;
@@ -92,7 +97,7 @@ class Scheduler : public WorkQueue::Listener {
   mutable std::mutex mutex_;
   std::condition_variable eventsCv_;
   std::map<std::string, std::shared_ptr<Job>> jobs_;
-  std::deque<std::string> residentEndedFilms_;  // most recently loaded last
+  JobImages images_;
   uint64_t nextSequence_ = 1;
 
   // Metrics.

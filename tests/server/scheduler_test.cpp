@@ -1,0 +1,283 @@
+// The scheduler's rules, against a FakeWorkQueue that plays the workers: the
+// order tasks go out in, how results are stitched, and what lost, failed,
+// duplicate and late tasks do to a job.
+#include "jobs/scheduler.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+#include "fake_work_queue.h"
+#include "service_data.h"
+
+namespace tessera {
+namespace {
+
+using json = nlohmann::json;
+
+// 16x16 in 8x8 tiles: 4 tiles; spp 4: passes of 1, 1 and 2 samples.
+constexpr size_t kTiles = 4, kPasses = 3;
+
+class SchedulerTest : public testing::Test {
+ protected:
+  explicit SchedulerTest(size_t capacity = 0) : queue(capacity), scheduler(queue, *data.store, *data.assets) {
+    queue.start(&scheduler);
+  }
+
+  std::string submit(json fields = json::object()) {
+    json body = {{"scene", data.scene}, {"width", 16}, {"height", 16}, {"spp", 4}, {"tile", 8}};
+    body.update(fields);
+    return scheduler.submit(JobSpec::parse(body, JobLimits{}, *data.assets));
+  }
+  JobStatus status(const std::string& id) { return *scheduler.status(id); }
+  std::vector<proto::RenderTask> tasksOf(const std::string& job) const {
+    std::vector<proto::RenderTask> out;
+    for (const auto& t : queue.dispatched)
+      if (t.job_id() == job) out.push_back(t);
+    return out;
+  }
+  std::vector<std::string> eventTypes(const std::string& id) {
+    std::vector<JobEvent> events;
+    bool terminal = false;
+    scheduler.events(id, 0, events, terminal, std::chrono::milliseconds(0));
+    std::vector<std::string> types;
+    for (const JobEvent& e : events) types.push_back(e.type);
+    return types;
+  }
+
+  ServiceData data;
+  FakeWorkQueue queue;
+  Scheduler scheduler;
+};
+
+// Room for every task of a job at once.
+class SchedulerWithRoomTest : public SchedulerTest {
+ protected:
+  SchedulerWithRoomTest() : SchedulerTest(100) {}
+};
+
+TEST_F(SchedulerTest, AHigherPriorityJobIsDispatchedFirst) {
+  const std::string low = submit({{"priority", 1}});
+  const std::string high = submit({{"priority", 5}});
+  ASSERT_TRUE(queue.dispatched.empty());  // no room yet: both wait
+  queue.setCapacity(1);
+  ASSERT_EQ(queue.dispatched.size(), 1u);
+  EXPECT_EQ(queue.dispatched[0].job_id(), high);
+  EXPECT_EQ(status(low).state, JobState::Queued);
+  EXPECT_EQ(status(high).state, JobState::Running);
+}
+
+TEST_F(SchedulerTest, JobsOfOnePriorityGoInSubmissionOrder) {
+  const std::string first = submit();
+  const std::string second = submit();
+  queue.setCapacity(kTiles * kPasses + 1);
+  ASSERT_EQ(queue.dispatched.size(), kTiles * kPasses + 1);
+  for (size_t i = 0; i < kTiles * kPasses; ++i) EXPECT_EQ(queue.dispatched[i].job_id(), first) << "task " << i;
+  EXPECT_EQ(queue.dispatched.back().job_id(), second);
+}
+
+TEST_F(SchedulerWithRoomTest, EarlierPassesGoFirstWithinAJob) {
+  const std::string id = submit();
+  const auto tasks = tasksOf(id);
+  ASSERT_EQ(tasks.size(), kTiles * kPasses);
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    EXPECT_EQ(tasks[i].pass_index(), i / kTiles) << "task " << i;
+    EXPECT_EQ(tasks[i].tile_index(), i % kTiles) << "task " << i;
+  }
+  EXPECT_EQ(tasks[0].sample_begin(), 0u);
+  EXPECT_EQ(tasks[kTiles].sample_begin(), 1u);
+  EXPECT_EQ(tasks[2 * kTiles].sample_end(), 4u);
+}
+
+TEST_F(SchedulerWithRoomTest, TheTilesCoverTheImageRowByRow) {
+  const std::string id = submit({{"width", 20}, {"height", 12}});  // 3x2 tiles, the last column and row cut
+  const auto tasks = tasksOf(id);
+  ASSERT_EQ(tasks.size(), 6u * kPasses);
+  EXPECT_EQ(status(id).tilesTotal, 6u * kPasses);
+  const auto& last = tasks[5];
+  EXPECT_EQ(last.x0(), 16u);
+  EXPECT_EQ(last.x1(), 20u);
+  EXPECT_EQ(last.y0(), 8u);
+  EXPECT_EQ(last.y1(), 12u);
+  EXPECT_EQ(tasks[1].x0(), 8u);
+  EXPECT_EQ(tasks[1].y0(), 0u);
+}
+
+TEST_F(SchedulerWithRoomTest, AResultOfALaterPassWaitsForTheEarlierOne) {
+  const std::string id = submit();
+  const auto tasks = tasksOf(id);
+  queue.deliver(tasks[kTiles]);  // pass 1 of tile 0, before its pass 0
+  EXPECT_EQ(status(id).tilesDone, 0u) << "pass 1 was added before pass 0";
+  queue.deliver(tasks[0]);
+  EXPECT_EQ(status(id).tilesDone, 2u) << "the waiting pass 1 was not added after pass 0";
+}
+
+// Added in pass order, a tile's sums are the same bits whatever order its
+// results came in: (a + b) + c is not a + (b + c) in floating point.
+TEST_F(SchedulerWithRoomTest, TheImageIsTheSameBitsWhateverOrderResultsArrive) {
+  const double values[kPasses] = {0.1, 1e16, 0.3};
+  auto render = [&](std::vector<size_t> order) {
+    const std::string id = submit();
+    const auto tasks = tasksOf(id);
+    for (size_t pass : order)
+      for (size_t tile = 0; tile < kTiles; ++tile) queue.deliver(tasks[pass * kTiles + tile], values[pass]);
+    EXPECT_EQ(status(id).state, JobState::Done);
+    return *scheduler.imageExr(id);
+  };
+  const std::string inOrder = render({0, 1, 2});
+  EXPECT_EQ(render({2, 1, 0}), inOrder);
+  EXPECT_EQ(render({1, 2, 0}), inOrder);
+}
+
+TEST_F(SchedulerWithRoomTest, EveryPassDoneMakesTheJobDone) {
+  const std::string id = submit();
+  for (const auto& t : tasksOf(id)) queue.deliver(t);
+  const JobStatus s = status(id);
+  EXPECT_EQ(s.state, JobState::Done);
+  EXPECT_EQ(s.samplesDone, 4u);
+  EXPECT_EQ(s.passesDone, kPasses);
+  EXPECT_EQ(s.tilesDone, kTiles * kPasses);
+  const std::vector<std::string> expected = {"progress", "preview", "progress", "preview", "progress", "preview", "done"};
+  EXPECT_EQ(eventTypes(id), expected);
+}
+
+TEST_F(SchedulerTest, ALostTaskIsDispatchedAgainBeforeNewOnes) {
+  const std::string id = submit();
+  queue.setCapacity(1);
+  ASSERT_EQ(queue.dispatched.size(), 1u);
+  queue.lose(queue.dispatched[0], /*wasRunning=*/true);
+  ASSERT_EQ(queue.dispatched.size(), 2u);
+  EXPECT_EQ(queue.dispatched[1].task_id(), queue.dispatched[0].task_id());
+  EXPECT_EQ(queue.dispatched[1].attempt(), 1u);  // the worker sees a task that killed one before it
+  queue.deliver(queue.dispatched[1]);
+  ASSERT_EQ(queue.dispatched.size(), 3u);
+  EXPECT_EQ(queue.dispatched[2].tile_index(), 1u);
+  EXPECT_EQ(status(id).tilesDone, 1u);
+  EXPECT_EQ(scheduler.metrics().tasksLost, 1u);
+}
+
+TEST_F(SchedulerWithRoomTest, ADuplicateResultIsDroppedAndCounted) {
+  const std::string id = submit();
+  const auto tasks = tasksOf(id);
+  const proto::TaskResult result = FakeWorkQueue::resultFor(tasks[0], 0.5);
+  queue.deliver(result);
+  queue.deliver(result);  // a lease ran out, and both workers answered
+  EXPECT_EQ(status(id).tilesDone, 1u);
+  EXPECT_EQ(status(id).duplicatesDropped, 1u);
+  EXPECT_EQ(scheduler.metrics().duplicatesDropped, 1u);
+}
+
+TEST_F(SchedulerWithRoomTest, AResultOfADoneJobIsCountedAsADuplicate) {
+  const std::string id = submit();
+  const auto tasks = tasksOf(id);
+  for (const auto& t : tasks) queue.deliver(t);
+  queue.deliver(tasks[3]);
+  EXPECT_EQ(status(id).state, JobState::Done);
+  EXPECT_EQ(status(id).duplicatesDropped, 1u);
+  EXPECT_EQ(status(id).tilesDone, kTiles * kPasses);
+}
+
+TEST_F(SchedulerWithRoomTest, CancelStopsDispatchAndMarksTheJobCanceled) {
+  const std::string id = submit();
+  const size_t handedOut = queue.dispatched.size();
+  ASSERT_TRUE(scheduler.cancel(id));
+  EXPECT_EQ(status(id).state, JobState::Canceled);
+  EXPECT_EQ(queue.canceledJobs, std::vector<std::string>{id});  // the workers drop its tasks
+  queue.setCapacity(200);
+  EXPECT_EQ(queue.dispatched.size(), handedOut);
+  EXPECT_EQ(eventTypes(id).back(), "canceled");
+  EXPECT_TRUE(scheduler.cancel(id));  // again: changes nothing
+  EXPECT_EQ(eventTypes(id).size(), 1u);
+  EXPECT_FALSE(scheduler.cancel("jnosuchjob"));
+}
+
+TEST_F(SchedulerWithRoomTest, CancelingGivesTheSlotsToTheNextJob) {
+  const std::string first = submit({{"width", 64}, {"height", 64}, {"spp", 64}});  // 448 tasks
+  const std::string second = submit();
+  ASSERT_TRUE(tasksOf(second).empty());  // the first job's tasks fill the window
+  scheduler.cancel(first);
+  EXPECT_EQ(tasksOf(second).size(), kTiles * kPasses);
+}
+
+TEST_F(SchedulerWithRoomTest, AResultAfterCancelIsIgnored) {
+  const std::string id = submit();
+  const auto tasks = tasksOf(id);
+  queue.deliver(tasks[0]);
+  scheduler.cancel(id);
+  queue.deliver(tasks[1]);
+  const JobStatus s = status(id);
+  EXPECT_EQ(s.state, JobState::Canceled);
+  EXPECT_EQ(s.tilesDone, 1u);
+  EXPECT_EQ(s.duplicatesDropped, 0u);
+  EXPECT_EQ(eventTypes(id).back(), "canceled");
+}
+
+TEST_F(SchedulerTest, ATaskThatKilledThreeWorkersFailsTheJob) {
+  const std::string id = submit();
+  queue.setCapacity(1);
+  for (int death = 1; death < Scheduler::kMaxWorkerDeathsPerTask; ++death) {
+    queue.lose(queue.dispatched.back(), /*wasRunning=*/true);
+    EXPECT_EQ(status(id).state, JobState::Running) << "after " << death << " deaths";
+  }
+  ASSERT_EQ(queue.dispatched.size(), size_t(Scheduler::kMaxWorkerDeathsPerTask));
+  queue.lose(queue.dispatched.back(), /*wasRunning=*/true);
+  const JobStatus s = status(id);
+  EXPECT_EQ(s.state, JobState::Failed);
+  EXPECT_NE(s.error.find("killed its worker 3 times"), std::string::npos) << s.error;
+  EXPECT_EQ(queue.canceledJobs, std::vector<std::string>{id});
+  EXPECT_EQ(eventTypes(id).back(), "failed");
+}
+
+TEST_F(SchedulerTest, ATaskLostWhileWaitingInAWorkersQueueIsNoDeath) {
+  const std::string id = submit();
+  queue.setCapacity(1);
+  for (int i = 0; i < 5; ++i) queue.lose(queue.dispatched.back(), /*wasRunning=*/false);
+  EXPECT_EQ(status(id).state, JobState::Running);
+  EXPECT_EQ(queue.dispatched.back().attempt(), 0u);
+}
+
+TEST_F(SchedulerWithRoomTest, AWorkersRefusalFailsTheJobWithItsMessage) {
+  const std::string id = submit();
+  queue.fail(tasksOf(id)[0], "the scene has no camera");
+  const JobStatus s = status(id);
+  EXPECT_EQ(s.state, JobState::Failed);
+  EXPECT_NE(s.error.find("the scene has no camera"), std::string::npos) << s.error;
+}
+
+TEST_F(SchedulerWithRoomTest, AMalformedResultIsDispatchedAgain) {
+  const std::string id = submit();
+  const auto tasks = tasksOf(id);
+  proto::TaskResult result = FakeWorkQueue::resultFor(tasks[0], 0.5);
+  result.mutable_sum()->RemoveLast();
+  const size_t before = queue.dispatched.size();
+  queue.deliver(result);
+  EXPECT_EQ(status(id).tilesDone, 0u);
+  ASSERT_EQ(queue.dispatched.size(), before + 1);
+  EXPECT_EQ(queue.dispatched.back().task_id(), tasks[0].task_id());
+}
+
+TEST_F(SchedulerTest, AQueuedJobHoldsNoPerTileState) {
+  JobLimits limits;
+  const json body = {{"scene", data.scene}, {"width", 8192}, {"height", 8192}, {"spp", 1024}, {"tile", 32}};
+  const std::string id = scheduler.submit(JobSpec::parse(body, limits, *data.assets));
+  EXPECT_EQ(status(id).tilesTotal, 65536u * 11);  // 256x256 tiles, 11 passes
+  // Before, its tile rectangles and pass counts alone were 1.3 MB.
+  EXPECT_LT(*scheduler.bytesHeld(id), 4096u) << "a queued job holds per-tile state";
+  queue.setCapacity(1);
+  EXPECT_GE(*scheduler.bytesHeld(id), 65536u * sizeof(uint32_t)) << "dispatched without its per-tile pass counts";
+  scheduler.cancel(id);
+  EXPECT_LT(*scheduler.bytesHeld(id), 4096u) << "an ended job keeps its per-tile state";
+}
+
+TEST_F(SchedulerWithRoomTest, ListIsInSubmissionOrder) {
+  const std::string a = submit({{"priority", -3}});
+  const std::string b = submit({{"priority", 7}});
+  const auto jobs = scheduler.list();
+  ASSERT_EQ(jobs.size(), 2u);
+  EXPECT_EQ(jobs[0].id, a);
+  EXPECT_EQ(jobs[1].id, b);
+}
+
+}  // namespace
+}  // namespace tessera
