@@ -1,6 +1,12 @@
 # Tests mirror the source folders: tests/render/foo_test.cpp tests
 # worker/render/foo.cpp. Each folder is one GoogleTest binary; every TEST is
 # its own ctest entry. tests/stats holds the shared statistical helpers.
+#
+# Labels (ctest -L): unit (GoogleTest tests that take well under a second:
+# `ctest -L unit` runs in seconds), stats (the renderer's statistical and
+# whole-scene tests, seconds each), cli (the offline CLI binary), e2e (real
+# server processes), farm (e2e tests that start Redis), browser, contract,
+# bench.
 include(GoogleTest)
 
 add_library(tessera_test_stats STATIC stats/statistics.cpp)
@@ -14,7 +20,14 @@ set(TESSERA_TEST_ENV
   TESSERA_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data
   TESSERA_TEST_TMP=${CMAKE_BINARY_DIR}/test-tmp)
 
+# tessera_test_folder(folder [LABEL label] [STATS regex]): every test of the
+# folder gets LABEL (default unit), those whose ctest name matches STATS the
+# label stats instead.
 function(tessera_test_folder folder)
+  cmake_parse_arguments(ARG "" "LABEL;STATS" "" ${ARGN})
+  if(NOT ARG_LABEL)
+    set(ARG_LABEL unit)
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
   if(NOT sources)
     return()
@@ -26,14 +39,32 @@ function(tessera_test_folder folder)
   gtest_discover_tests(${target} TEST_PREFIX "${folder}." DISCOVERY_TIMEOUT 60)
   # ENVIRONMENT is a list, and gtest_discover_tests splits its PROPERTIES on
   # ';' (only the first variable would arrive). Set it after discovery instead,
-  # from a file ctest includes after the discovered tests (${target}_TESTS).
+  # from a file ctest includes after the discovered tests (${target}_TESTS),
+  # with the labels (which test is which is known only after discovery).
   set(env_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_env.cmake)
-  file(WRITE ${env_file} "if(${target}_TESTS)\n  set_tests_properties(\${${target}_TESTS} PROPERTIES ENVIRONMENT \"${TESSERA_TEST_ENV}\")\nendif()\n")
+  # (ctest adds to a test's LABELS rather than replacing them: one call each.)
+  if(NOT ARG_STATS)
+    set(ARG_STATS "^$")
+  endif()
+  file(WRITE ${env_file} "if(${target}_TESTS)
+  set_tests_properties(\${${target}_TESTS} PROPERTIES ENVIRONMENT \"${TESSERA_TEST_ENV}\")
+  foreach(test IN LISTS ${target}_TESTS)
+    if(test MATCHES \"${ARG_STATS}\")
+      set_tests_properties(\${test} PROPERTIES LABELS stats)
+    else()
+      set_tests_properties(\${test} PROPERTIES LABELS ${ARG_LABEL})
+    endif()
+  endforeach()
+endif()
+")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${env_file})
 endfunction()
 
-tessera_test_folder(render)
-tessera_test_folder(cli)
+# The statistical tests (chi-square, furnace, strategy agreement), the scene
+# suites and the loader over ../shared/data: seconds each, minutes together.
+tessera_test_folder(render STATS
+  "^render[.](Suite|Cases/|GltfLoaderOutsideData|Brdfs/|PhongEnergy[.]|Probes/EnvironmentSampling|Probes/CompensatedTableChi2|Modes/|SphericalTriangleSampling|Exponents/|TechniqueAllocation|LightTree|Strateg|Samplers/|SobolSampler|MisCompensationRender|PathWave)")
+tessera_test_folder(cli LABEL cli)
 tessera_test_folder(service)
 target_link_libraries(service_tests PRIVATE tessera_worker_service)
 tessera_test_folder(proto)
@@ -50,11 +81,18 @@ target_link_libraries(cli_tests PRIVATE PkgConfig::OIIO)
 file(GLOB E2E_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_*.py)
 foreach(test_file ${E2E_TESTS})
   get_filename_component(test_name ${test_file} NAME_WE)
+  # Those that start Redis (through tessera_farm.py) are the farm's too.
+  file(READ ${test_file} test_text)
+  set(labels e2e)
+  if(test_text MATCHES "import tessera_farm")
+    list(APPEND labels farm)
+  endif()
   add_test(NAME e2e.${test_name}
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/e2e)
   # Alone: they time leases and kill processes, and must not share the CPUs.
-  set_tests_properties(e2e.${test_name} PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 600 RUN_SERIAL TRUE)
+  set_tests_properties(e2e.${test_name} PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 600 RUN_SERIAL TRUE
+                       LABELS "${labels}")
 endforeach()
 
 # The page in a real browser (Debian chromium + npm playwright-core, installed
@@ -62,7 +100,8 @@ endforeach()
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE AND EXISTS /usr/bin/chromium AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/node_modules/playwright-core)
   add_test(NAME browser.page COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/browser/page_test.mjs)
-  set_tests_properties(browser.page PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 300 RUN_SERIAL TRUE)
+  set_tests_properties(browser.page PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 300 RUN_SERIAL TRUE
+                       LABELS browser)
 else()
   message(WARNING "browser test disabled: needs node, /usr/bin/chromium and tests/browser/node_modules (make test installs them)")
 endif()
@@ -73,7 +112,7 @@ endif()
 add_test(NAME bench.accuracy_quick
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/bench/accuracy/run_suite.py --build ${CMAKE_BINARY_DIR}
           --out ${CMAKE_BINARY_DIR}/test-tmp/accuracy-quick --quick --no-venv)
-set_tests_properties(bench.accuracy_quick PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+set_tests_properties(bench.accuracy_quick PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE LABELS bench)
 
 # The OpenAPI contract (tests/contract): Schemathesis against a real server,
 # in tests/contract/.venv (pinned; `make test` creates it with
@@ -84,11 +123,12 @@ if(EXISTS ${CONTRACT_VENV}/bin/schemathesis)
     COMMAND ${CONTRACT_VENV}/bin/python -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/contract/test_schemathesis.py
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/contract)
   set_tests_properties(contract.schemathesis PROPERTIES
-    ENVIRONMENT "${TESSERA_TEST_ENV};PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/e2e" TIMEOUT 600 RUN_SERIAL TRUE)
+    ENVIRONMENT "${TESSERA_TEST_ENV};PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/e2e" TIMEOUT 600 RUN_SERIAL TRUE
+    LABELS contract)
 else()
   message(WARNING "contract test disabled: needs tests/contract/.venv (make test, or tests/contract/setup_venv.sh)")
 endif()
 add_test(NAME contract.api_doc
   COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/contract/test_api_doc.py
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/contract)
-set_tests_properties(contract.api_doc PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 60)
+set_tests_properties(contract.api_doc PROPERTIES ENVIRONMENT "${TESSERA_TEST_ENV}" TIMEOUT 60 LABELS contract)
