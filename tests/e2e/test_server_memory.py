@@ -1,7 +1,8 @@
 """The server holds a job's film (52 bytes a pixel: 870 MB at 4096x4096) only
 while the job runs or an image of it is being made: queued and ended jobs cost
 no memory, before and after a restart, and an ended job's image is the same
-bits from the checkpoint as it was from memory."""
+bits from the checkpoint as it was from memory. A queued job costs a few kB
+whatever its size: its tiles and passes are made when it is dispatched."""
 import time
 
 import tessera_e2e as t
@@ -40,6 +41,20 @@ def test_queued_and_ended_jobs_hold_no_film(start_server):
     c = second.client
     assert [c.job(j)["state"] for j in jobs] == ["canceled"] * 3
     assert rss_mb(second.proc.pid) < base + FILM_MB / 4, "the restart loaded the films of ended jobs"
+
+
+def test_a_thousand_queued_8k_jobs_cost_a_few_kb_each(start_server):
+    # Tiles and per-tile pass counts made at submit were 1.3 MB a job at
+    # 8192x8192 in 32-pixel tiles: 1.3 GB for these.
+    server = start_server(workers=0, extra_args=["--max-queued-jobs", "2000"])
+    c = server.client
+    scene = c.scene_id()
+    c.submit(dict(scene=scene, width=64, height=64, spp=1))  # the first job's one-time allocations
+    base = rss_mb(server.proc.pid)
+    for _ in range(1000):
+        c.submit(dict(scene=scene, width=8192, height=8192, spp=1024))
+    grown = rss_mb(server.proc.pid) - base
+    assert grown < 20, "1000 queued 8192x8192 jobs added %.1f MB" % grown
 
 
 def test_ended_job_image_is_the_same_from_the_checkpoint(start_server):
