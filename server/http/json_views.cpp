@@ -32,4 +32,23 @@ nlohmann::json toJson(const WorkerInfo& w) {
           {"restarts", w.restarts}};
 }
 
+nlohmann::json toJson(const JobEvent& e) {
+  if (e.type == "progress")
+    return {{"job", e.job},
+            {"pass", e.pass},
+            {"passes", e.passes},
+            {"samples_per_pixel", e.samplesPerPixel},
+            {"spp", e.spp},
+            {"elapsed_s", e.elapsedSeconds},
+            {"error_estimate", e.errorEstimate},
+            {"tiles_done", e.tilesDone},
+            {"tiles_total", e.tilesTotal}};
+  if (e.type == "preview")
+    return {{"job", e.job}, {"pass", e.pass}, {"samples_per_pixel", e.samplesPerPixel}, {"png", e.png}};
+  nlohmann::json j = {{"job", e.job}, {"state", e.type}, {"elapsed_s", e.elapsedSeconds},
+                      {"samples_per_pixel", e.samplesPerPixel}};
+  if (!e.error.empty()) j["error"] = e.error;
+  return j;
+}
+
 }  // namespace tessera

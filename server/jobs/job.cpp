@@ -44,7 +44,7 @@ size_t Job::bytesHeld() const {
   bytes += inFlight.size() * (sizeof(TaskKey) + kNode) + deaths.size() * (sizeof(TaskKey) + sizeof(int) + kNode);
   bytes += retry.size() * sizeof(TaskKey);
   for (const auto& [key, result] : early) bytes += sizeof(key) + kNode + result.ByteSizeLong();
-  for (const JobEvent& e : events) bytes += sizeof(JobEvent) + e.data.dump().size();
+  for (const JobEvent& e : events) bytes += sizeof(JobEvent) + e.job.capacity() + e.png.capacity() + e.error.capacity();
   for (const auto& [exposure, png] : previewPngs) bytes += exposure.size() + png.capacity() + kNode;
   return bytes;
 }

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "job_event.h"
 #include "job_spec.h"
 #include "job_state.h"
 #include "job_status.h"
@@ -24,11 +25,6 @@
 #include "tile_grid.h"
 
 namespace tessera {
-
-struct JobEvent {
-  std::string type;  // progress | preview | done | failed | canceled
-  nlohmann::json data;
-};
 
 // (pass, tile): a task of the job.
 using TaskKey = std::pair<uint32_t, uint32_t>;

@@ -106,11 +106,8 @@ void Scheduler::restore() {
         // Read back, not a transition: it ended before the restart.
         job->state = state == "done" ? JobState::Done : state == "failed" ? JobState::Failed : JobState::Canceled;
         job->error = s.state.value("error", "");
-        // The same fields as the end event it had before the restart (finishLocked).
-        nlohmann::json data = {{"job", job->id}, {"state", state}, {"elapsed_s", job->elapsedBefore},
-                               {"samples_per_pixel", job->samplesDone()}};
-        if (!job->error.empty()) data["error"] = job->error;
-        job->events.push_back({state, std::move(data)});
+        // The same end event as it had before the restart (finishLocked).
+        job->events.push_back(endEvent(*job));
         job->releaseTiles();
       }
       jobs_[job->id] = job;
@@ -363,19 +360,25 @@ void Scheduler::passCompletedLocked(Job& job) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tessera-server: checkpoint of %s failed: %s\n", job.id.c_str(), e.what());
   }
-  const nlohmann::json progress = {{"job", job.id},
-                                   {"pass", job.passesComplete},
-                                   {"passes", job.passes.size()},
-                                   {"samples_per_pixel", job.samplesDone()},
-                                   {"spp", job.spec.spp},
-                                   {"elapsed_s", job.elapsedSeconds()},
-                                   {"error_estimate", job.film.estimatedRelativeError()},  // held: a result just came
-                                   {"tiles_done", job.tasksAccepted},
-                                   {"tiles_total", job.taskCount()}};
-  publishLocked(job, "progress", progress);
-  publishLocked(job, "preview",
-                {{"job", job.id}, {"pass", job.passesComplete}, {"samples_per_pixel", job.samplesDone()},
-                 {"png", "/api/v1/jobs/" + job.id + "/image.png?pass=" + std::to_string(job.passesComplete)}});
+  JobEvent progress;
+  progress.type = "progress";
+  progress.job = job.id;
+  progress.pass = job.passesComplete;
+  progress.passes = job.passes.size();
+  progress.samplesPerPixel = job.samplesDone();
+  progress.spp = job.spec.spp;
+  progress.elapsedSeconds = job.elapsedSeconds();
+  progress.errorEstimate = job.film.estimatedRelativeError();  // held: a result just came
+  progress.tilesDone = job.tasksAccepted;
+  progress.tilesTotal = job.taskCount();
+  publishLocked(job, std::move(progress));
+  JobEvent preview;
+  preview.type = "preview";
+  preview.job = job.id;
+  preview.pass = job.passesComplete;
+  preview.samplesPerPixel = job.samplesDone();
+  preview.png = "/api/v1/jobs/" + job.id + "/image.png?pass=" + std::to_string(job.passesComplete);
+  publishLocked(job, std::move(preview));
   if (job.passesComplete == job.passes.size()) transitionLocked(job, JobState::Done);
 }
 
@@ -430,14 +433,21 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
     std::fprintf(stderr, "tessera-server: cannot store job %s: %s\n", job.id.c_str(), e.what());
   }
   job.releaseTiles();
-  nlohmann::json data = {{"job", job.id}, {"state", jobStateName(state)}, {"elapsed_s", job.elapsedSeconds()},
-                         {"samples_per_pixel", job.samplesDone()}};
-  if (!error.empty()) data["error"] = error;
-  publishLocked(job, jobStateName(state), data);
+  publishLocked(job, endEvent(job));
 }
 
-void Scheduler::publishLocked(Job& job, const std::string& type, nlohmann::json data) {
-  job.events.push_back({type, std::move(data)});
+JobEvent Scheduler::endEvent(const Job& job) {
+  JobEvent e;
+  e.type = jobStateName(job.state);
+  e.job = job.id;
+  e.elapsedSeconds = job.elapsedSeconds();
+  e.samplesPerPixel = job.samplesDone();
+  e.error = job.error;
+  return e;
+}
+
+void Scheduler::publishLocked(Job& job, JobEvent event) {
+  job.events.push_back(std::move(event));
   eventsCv_.notify_all();
 }
 
@@ -528,8 +538,7 @@ bool Scheduler::events(const std::string& id, size_t from, std::vector<JobEvent>
   std::shared_ptr<Job> job = it->second;
   eventsCv_.wait_for(lock, timeout, [&] { return job->events.size() > from; });
   for (size_t i = from; i < job->events.size(); ++i) out.push_back(job->events[i]);
-  terminal = isTerminal(job->state) && !job->events.empty() &&
-             (job->events.back().type == "done" || job->events.back().type == "failed" || job->events.back().type == "canceled");
+  terminal = isTerminal(job->state) && !job->events.empty() && job->events.back().ends();
   return true;
 }
 

@@ -85,7 +85,9 @@ class Scheduler : public WorkQueue::Listener {
   // change the table does not allow.
   bool transitionLocked(Job& job, JobState to, std::string error = "");
   void finishLocked(Job& job, JobState state, std::string error);
-  void publishLocked(Job& job, const std::string& type, nlohmann::json data);
+  void publishLocked(Job& job, JobEvent event);
+  // done | failed | canceled, with the job's elapsed time and samples now.
+  static JobEvent endEvent(const Job& job);
   // The job's film for results: held from the first result until the job
   // ends, loaded from the checkpoint of a job resumed after a restart. Null
   // if that checkpoint cannot be read back (the job has failed then).

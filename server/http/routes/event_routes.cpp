@@ -5,6 +5,7 @@
 #include <chrono>
 #include <vector>
 
+#include "http/json_views.h"
 #include "jobs/scheduler.h"
 #include "route_kit.h"
 
@@ -59,7 +60,7 @@ EventStreams::Fetch eventFetcher(Scheduler& scheduler) {
     std::vector<JobEvent> events;
     if (!scheduler.events(id, next, events, terminal, std::chrono::milliseconds(0))) return false;
     for (const JobEvent& e : events)
-      text += "id: " + eventId(next++) + "\nevent: " + e.type + "\ndata: " + e.data.dump() + "\n\n";
+      text += "id: " + eventId(next++) + "\nevent: " + e.type + "\ndata: " + toJson(e).dump() + "\n\n";
     return true;
   };
 }
