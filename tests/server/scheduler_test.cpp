@@ -5,13 +5,17 @@
 
 #include <gtest/gtest.h>
 
-#include <set>
+#include <ostream>
 #include <string>
 
 #include "fake_work_queue.h"
 #include "service_data.h"
 
 namespace tessera {
+
+// Failures name the state, not its bytes.
+void PrintTo(JobState s, std::ostream* os) { *os << jobStateName(s); }
+
 namespace {
 
 using json = nlohmann::json;
@@ -44,6 +48,11 @@ class SchedulerTest : public testing::Test {
     std::vector<std::string> types;
     for (const JobEvent& e : events) types.push_back(e.type);
     return types;
+  }
+
+  std::string lastEvent(const std::string& id) {
+    const auto types = eventTypes(id);
+    return types.empty() ? "" : types.back();
   }
 
   ServiceData data;
@@ -186,7 +195,7 @@ TEST_F(SchedulerWithRoomTest, CancelStopsDispatchAndMarksTheJobCanceled) {
   EXPECT_EQ(queue.canceledJobs, std::vector<std::string>{id});  // the workers drop its tasks
   queue.setCapacity(200);
   EXPECT_EQ(queue.dispatched.size(), handedOut);
-  EXPECT_EQ(eventTypes(id).back(), "canceled");
+  EXPECT_EQ(lastEvent(id), "canceled");
   EXPECT_TRUE(scheduler.cancel(id));  // again: changes nothing
   EXPECT_EQ(eventTypes(id).size(), 1u);
   EXPECT_FALSE(scheduler.cancel("jnosuchjob"));
@@ -210,7 +219,7 @@ TEST_F(SchedulerWithRoomTest, AResultAfterCancelIsIgnored) {
   EXPECT_EQ(s.state, JobState::Canceled);
   EXPECT_EQ(s.tilesDone, 1u);
   EXPECT_EQ(s.duplicatesDropped, 0u);
-  EXPECT_EQ(eventTypes(id).back(), "canceled");
+  EXPECT_EQ(lastEvent(id), "canceled");
 }
 
 TEST_F(SchedulerTest, ATaskThatKilledThreeWorkersFailsTheJob) {
@@ -226,7 +235,7 @@ TEST_F(SchedulerTest, ATaskThatKilledThreeWorkersFailsTheJob) {
   EXPECT_EQ(s.state, JobState::Failed);
   EXPECT_NE(s.error.find("killed its worker 3 times"), std::string::npos) << s.error;
   EXPECT_EQ(queue.canceledJobs, std::vector<std::string>{id});
-  EXPECT_EQ(eventTypes(id).back(), "failed");
+  EXPECT_EQ(lastEvent(id), "failed");
 }
 
 TEST_F(SchedulerTest, ATaskLostWhileWaitingInAWorkersQueueIsNoDeath) {
