@@ -279,6 +279,28 @@ TEST_F(SchedulerTest, AQueuedJobHoldsNoPerTileState) {
   EXPECT_LT(*scheduler.bytesHeld(id), 4096u) << "an ended job keeps its per-tile state";
 }
 
+TEST_F(SchedulerWithRoomTest, ARestartResumesAfterTheLastCheckpointedPass) {
+  const std::string id = submit();
+  const auto tasks = tasksOf(id);
+  for (size_t tile = 0; tile < kTiles; ++tile) queue.deliver(tasks[tile]);  // pass 0 of every tile
+  queue.deliver(tasks[kTiles]);  // pass 1 of tile 0: not in the checkpoint's pass, rendered again
+  data.store->flush();
+
+  JobStore store(data.dir);
+  FakeWorkQueue workers(100);
+  Scheduler restarted(workers, store, *data.assets);
+  restarted.restore();
+  workers.start(&restarted);
+  const JobStatus s = *restarted.status(id);
+  EXPECT_EQ(s.state, JobState::Queued);
+  EXPECT_EQ(s.samplesDone, 1u);
+  workers.setCapacity(100);
+  ASSERT_EQ(workers.dispatched.size(), kTiles * (kPasses - 1));
+  EXPECT_EQ(workers.dispatched[0].pass_index(), 1u);
+  for (const auto& t : workers.dispatched) workers.deliver(t);
+  EXPECT_EQ(restarted.status(id)->state, JobState::Done);
+}
+
 TEST_F(SchedulerWithRoomTest, ListIsInSubmissionOrder) {
   const std::string a = submit({{"priority", -3}});
   const std::string b = submit({{"priority", 7}});
