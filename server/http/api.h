@@ -2,7 +2,9 @@
 // The REST API of CONTRACT "REST API": thin handlers over the asset store,
 // the scheduler and the queue, registered on a Router with what each route
 // allows (body size, scope, JSON only, the pool it runs on). Errors are
-// {"error": {"code", "message"}} with a 4xx/5xx status.
+// {"error": {"code", "message"}} with a 4xx/5xx status. The routes are in
+// routes/, one file per resource; route_kit.h holds the route kinds and the
+// error mapping they share.
 #include <functional>
 #include <string>
 
