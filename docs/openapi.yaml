@@ -137,7 +137,9 @@ paths:
         A `.glb` (`model/gltf-binary`), a self-contained `.gltf` (buffers and
         images as `data:` URIs, `model/gltf+json`), or `multipart/form-data`
         with one `.gltf` or `.glb` and the files it names (flat file names, no
-        folders). The upload is parsed in a child process with time and memory
+        folders; a file it does not name is a 422). The body is written to
+        disk as it arrives, so its size does not cost the server memory; the
+        server itself reads at most 64 MiB of glTF JSON. The upload is parsed in a child process with time and memory
         limits. The id is content-derived: the hex SHA-256 of the bytes for a
         single file; for several files, the SHA-256 of (name, NUL, decimal
         size, NUL, bytes) over the files sorted by name. The same upload gives

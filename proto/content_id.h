@@ -13,4 +13,11 @@ struct NamedBytes {
 
 std::string contentId(std::vector<NamedBytes> files);
 
+// The same id for files on disk, read through a fixed buffer (uploads too
+// large to hold); throws std::runtime_error if one cannot be read.
+struct NamedFile {
+  std::string name, path;
+};
+std::string contentIdOfFiles(std::vector<NamedFile> files);
+
 }  // namespace tessera

@@ -16,6 +16,7 @@ add_library(tessera_service STATIC
   http/api.cpp
   http/auth.cpp
   http/connection.cpp
+  http/file_window.cpp
   http/guard.cpp
   http/http_server.cpp
   http/job_owners.cpp

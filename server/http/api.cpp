@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <utility>
@@ -61,8 +62,19 @@ std::string contentTypeFor(const std::string& path) {
   return "application/octet-stream";
 }
 
-std::string sceneNameFor(const std::string& body) {
-  return body.size() >= 4 && body.compare(0, 4, "glTF") == 0 ? "scene.glb" : "scene.gltf";
+// An upload of one file is a .glb by its magic, else a .gltf.
+std::string sceneNameFor(const std::string& path) {
+  std::string magic;
+  readFileRange(path, 0, 4, magic);
+  return magic == "glTF" ? "scene.glb" : "scene.gltf";
+}
+
+// A multipart upload's parts, each a file in `parts`; the body's own file
+// goes at once (it would double the upload's room on disk).
+std::vector<FormFile> splitUpload(const Request& req, const TempFolder& parts) {
+  std::vector<FormFile> files = splitMultipartFile(req.header("content-type"), req.bodyFile->path, parts.path());
+  std::remove(req.bodyFile->path.c_str());
+  return files;
 }
 
 // Tells this server's event ids from those of an earlier run of it.
@@ -114,6 +126,7 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
   upload.scope = Scope::Submit;
   upload.maxBodyBytes = options.maxUploadBytes;
   upload.runOn = RunOn::Uploads;
+  upload.bodyFileDir = assets.uploadDir();
   upload.tooLargeMessage = "the request body is larger than the server accepts (--max-upload-mb " +
                            std::to_string(options.maxUploadBytes >> 20) + ")";
   RouteOptions submitJson;
@@ -162,31 +175,31 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
 
   // ---- Assets
   router.add("POST", "/api/v1/scenes", upload, guarded([&assets, &quotas](const Request& req, Response& res) {
-    quotas.checkStorage(req.body.size(), "this upload");
+    quotas.checkStorage(req.bodySize(), "this upload", req.bodySize());  // already in DATA/tmp
+    if (req.bodySize() == 0) throw badRequest("empty body: send a .glb, a self-contained .gltf, or multipart/form-data");
+    TempFolder parts(assets.uploadDir());
     std::vector<UploadedFile> files;
     if (isMultipart(req)) {
-      for (FormPart& part : parseMultipart(req.header("content-type"), req.body)) {
-        if (part.filename.empty()) continue;
-        files.push_back({part.filename, std::move(part.content)});
-      }
+      for (const FormFile& part : splitUpload(req, parts))
+        if (!part.filename.empty()) files.push_back({part.filename, part.path, part.size});
     } else {
-      if (req.body.empty()) throw badRequest("empty body: send a .glb, a self-contained .gltf, or multipart/form-data");
-      files.push_back({sceneNameFor(req.body), req.body});
+      files.push_back({sceneNameFor(req.bodyFile->path), req.bodyFile->path, req.bodyFile->size});
     }
     const SceneInfo info = assets.putScene(files);
     res.setHeader("Location", "/api/v1/scenes/" + info.id);
     sendJson(res, 201, info.toJson());
   }));
   router.add("POST", "/api/v1/probes", upload, guarded([&assets, &quotas](const Request& req, Response& res) {
-    quotas.checkStorage(req.body.size(), "this upload");
-    std::string body;
+    quotas.checkStorage(req.bodySize(), "this upload", req.bodySize());  // already in DATA/tmp
+    if (req.bodySize() == 0) throw badRequest("empty probe upload");
+    TempFolder parts(assets.uploadDir());
+    UploadedFile probe{"probe", req.bodyFile->path, req.bodyFile->size};
     if (isMultipart(req)) {
-      for (FormPart& part : parseMultipart(req.header("content-type"), req.body))
-        if (!part.content.empty()) body = std::move(part.content);
-    } else {
-      body = req.body;
+      probe = UploadedFile{};
+      for (const FormFile& part : splitUpload(req, parts))
+        if (part.size > 0) probe = {"probe", part.path, part.size};
     }
-    const ProbeInfo info = assets.putProbe(body);
+    const ProbeInfo info = assets.putProbe(probe);
     res.setHeader("Location", "/api/v1/probes/" + info.id);
     sendJson(res, 201, info.toJson());
   }));
@@ -223,22 +236,23 @@ void installApi(Router& router, AssetStore& assets, Scheduler& scheduler, WorkQu
              removeAsset("probe", "probe", [&assets](const std::string& id) { return assets.probe(id).has_value(); },
                          [&assets](const std::string& id) { return assets.removeProbe(id); }));
   router.add("GET", R"(/api/v1/scenes/([^/]+)/data)", view, guarded([&assets](const Request& req, Response& res) {
-    auto bytes = assets.sceneBytes(req.matches[0]);
-    if (!bytes) throw notFound("scene '" + req.matches[0] + "' does not exist");
-    const bool glb = bytes->compare(0, 4, "glTF") == 0;
-    res.setContent(std::move(*bytes), glb ? "model/gltf-binary" : "model/gltf+json");
+    auto path = assets.scenePath(req.matches[0]);
+    if (!path) throw notFound("scene '" + req.matches[0] + "' does not exist");
+    std::string magic;
+    readFileRange(*path, 0, 4, magic);
+    res.setFile(*path, magic == "glTF" ? "model/gltf-binary" : "model/gltf+json");
     res.rangeable = true;
   }));
   router.add("GET", R"(/api/v1/scenes/([^/]+)/files/([^/]+))", view, guarded([&assets](const Request& req, Response& res) {
-    auto bytes = assets.sceneFile(req.matches[0], req.matches[1]);
-    if (!bytes) throw notFound("scene '" + req.matches[0] + "' has no file '" + req.matches[1] + "'");
-    res.setContent(std::move(*bytes), "application/octet-stream");
+    auto path = assets.sceneFilePath(req.matches[0], req.matches[1]);
+    if (!path) throw notFound("scene '" + req.matches[0] + "' has no file '" + req.matches[1] + "'");
+    res.setFile(*path, "application/octet-stream");
     res.rangeable = true;
   }));
   router.add("GET", R"(/api/v1/probes/([^/]+)/data)", view, guarded([&assets](const Request& req, Response& res) {
-    auto bytes = assets.probeBytes(req.matches[0]);
-    if (!bytes) throw notFound("probe '" + req.matches[0] + "' does not exist");
-    res.setContent(std::move(*bytes), "application/octet-stream");
+    auto path = assets.probePath(req.matches[0]);
+    if (!path) throw notFound("probe '" + req.matches[0] + "' does not exist");
+    res.setFile(*path, "application/octet-stream");
     res.rangeable = true;
   }));
 

@@ -1,6 +1,9 @@
 #include "connection.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <limits>
 
@@ -69,6 +72,7 @@ void Connection::start() {
 
 void Connection::waitForRequest() {
   parser_.emplace();
+  fileParser_.reset();
   parser_->header_limit(uint32_t(std::min<size_t>(server_.limits.maxHeaderBytes, UINT32_MAX)));
   // The route's limit is set once the route is known. Not boost::none: Beast
   // 1.74 compares the length with the optional, and any length exceeds none.
@@ -181,6 +185,7 @@ void Connection::onHeader(boost::beast::error_code ec) {
 }
 
 void Connection::readBody() {
+  if (!route_->options.bodyFileDir.empty()) return readBodyToFile();
   const size_t limit = route_->options.maxBodyBytes;
   parser_->body_limit(limit);
   const auto length = parser_->content_length();
@@ -189,21 +194,62 @@ void Connection::readBody() {
                    [self = shared_from_this()](boost::beast::error_code ec, size_t) { self->onBody(ec); });
 }
 
-void Connection::onBody(boost::beast::error_code ec) {
-  if (closed_) return;
+bool Connection::refusedBody(boost::beast::error_code ec) {
+  if (!ec) return false;
   if (ec == http::error::body_limit) {
     ++server_.limitRefusals;
-    return refuse(413, "too_large", route_->options.tooLargeMessage.empty()
-                                        ? "the request body is larger than the " +
-                                              std::to_string(route_->options.maxBodyBytes) + " bytes this endpoint accepts"
-                                        : route_->options.tooLargeMessage);
+    refuse(413, "too_large", route_->options.tooLargeMessage.empty()
+                                 ? "the request body is larger than the " +
+                                       std::to_string(route_->options.maxBodyBytes) + " bytes this endpoint accepts"
+                                 : route_->options.tooLargeMessage);
+  } else if (ec == http::error::end_of_stream || ec == asio::error::eof || ec == asio::error::connection_reset ||
+             ec == asio::error::operation_aborted) {
+    close();
+  } else if (ec == boost::system::errc::no_space_on_device || ec == boost::system::errc::io_error) {
+    refuse(507, "storage", "the server's data disk refuses writes (" + ec.message() +
+                               "): nothing of this request was stored; free space there and send it again");
+  } else {
+    refuse(400, "bad_request", "malformed request body (" + ec.message() + ")");
   }
-  if (ec == http::error::end_of_stream || ec == asio::error::eof || ec == asio::error::connection_reset ||
-      ec == asio::error::operation_aborted)
-    return close();
-  if (ec) return refuse(400, "bad_request", "malformed request body (" + ec.message() + ")");
+  return true;
+}
+
+void Connection::onBody(boost::beast::error_code ec) {
+  if (closed_ || refusedBody(ec)) return;
   bodyUnread_ = false;
   request_.body = std::move(parser_->get().body());
+  dispatch();
+}
+
+// The body goes through a fixed buffer into a file of its own: what an
+// upload costs in memory does not grow with its size.
+void Connection::readBodyToFile() {
+  static std::atomic<uint64_t> counter{0};
+  request_.bodyFile = std::make_shared<BodyFile>(route_->options.bodyFileDir + "/body-" + std::to_string(getpid()) +
+                                                 "-" + std::to_string(counter++));
+  fileParser_.emplace(std::move(*parser_));
+  boost::beast::error_code ec;
+  fileParser_->get().body().open(request_.bodyFile->path.c_str(), boost::beast::file_mode::write_new, ec);
+  if (ec)
+    return refuse(507, "storage", "the server cannot store the upload (" + ec.message() +
+                                      "): nothing of this request was stored; send it again later");
+  const size_t limit = route_->options.maxBodyBytes;
+  fileParser_->body_limit(limit);
+  const auto length = fileParser_->content_length();
+  arm(withSize(server_.limits.bodyTimeoutMs, length ? size_t(*length) : limit), Phase::Body);
+  http::async_read(socket_, buffer_, *fileParser_,
+                   [self = shared_from_this()](boost::beast::error_code ec, size_t) { self->onFileBody(ec); });
+}
+
+void Connection::onFileBody(boost::beast::error_code ec) {
+  if (closed_) return;
+  boost::beast::error_code sizeEc, closeEc;
+  auto& file = fileParser_->get().body().file();
+  const uint64_t size = file.size(sizeEc);
+  file.close(closeEc);
+  if (refusedBody(ec ? ec : closeEc)) return;
+  bodyUnread_ = false;
+  request_.bodyFile->size = size;
   dispatch();
 }
 
@@ -266,56 +312,83 @@ void Connection::refuse(int status, const std::string& code, const std::string& 
 void Connection::send(Response res) {
   if (closed_) return;
   if (res.stream && res.status == 200) return startStream(res);
+  // A download is sent from its file (Response::filePath) through a fixed
+  // buffer; everything else about the answer is the same as for bytes.
+  FileWindow file;
+  const bool fromFile = !res.filePath.empty() && res.status == 200;
+  if (fromFile) {
+    boost::beast::error_code ec;
+    file.open(res.filePath.c_str(), boost::beast::file_mode::scan, ec);
+    if (ec) {  // removed since the handler looked (a DELETE in between)
+      res = Response{};
+      sendError(res, 404, "not_found", "it was removed while the request was answered");
+      return send(std::move(res));
+    }
+  }
   server_.gate.decorate(request_, res);
-  auto out = std::make_shared<http::response<http::string_body>>();
-  out->version(11);
+  auto head = std::make_shared<http::response<http::string_body>>();
+  head->version(11);
+  uint64_t size = fromFile ? file.fileSize() : res.body.size();
   if (res.rangeable && res.status == 200 && (request_.method == "GET" || request_.method == "HEAD")) {
-    out->set(http::field::accept_ranges, "bytes");
+    head->set(http::field::accept_ranges, "bytes");
     ByteRange range;
-    const size_t size = res.body.size();
-    switch (parseRange(request_.header("range"), size, range)) {
+    switch (parseRange(request_.header("range"), size_t(size), range)) {
       case RangeKind::Whole:
         break;
-      case RangeKind::One:
+      case RangeKind::One: {
         res.status = 206;
-        res.body = res.body.substr(range.first, range.last - range.first + 1);
-        out->set(http::field::content_range, "bytes " + std::to_string(range.first) + "-" +
-                                                 std::to_string(range.last) + "/" + std::to_string(size));
+        boost::beast::error_code ec;
+        if (fromFile)
+          file.narrow(range.first, range.last - range.first + 1, ec);
+        else
+          res.body = res.body.substr(range.first, range.last - range.first + 1);
+        head->set(http::field::content_range, "bytes " + std::to_string(range.first) + "-" +
+                                                  std::to_string(range.last) + "/" + std::to_string(size));
+        size = range.last - range.first + 1;
         break;
+      }
       case RangeKind::Unsatisfiable: {
         Response err;
         sendError(err, 416, "range_not_satisfiable", "the range asked for lies past the " + std::to_string(size) + " bytes");
         res.status = 416;
         res.body = std::move(err.body);
         res.contentType = err.contentType;
-        out->set(http::field::content_range, "bytes */" + std::to_string(size));
+        head->set(http::field::content_range, "bytes */" + std::to_string(size));
+        size = res.body.size();
         break;
       }
     }
   }
-  out->result(unsigned(res.status));
-  if (!res.contentType.empty()) out->set(http::field::content_type, res.contentType);
-  for (const auto& [name, value] : res.headers) out->set(name, value);
-  const size_t size = res.body.size();
-  out->body() = std::move(res.body);
-  if (request_.method == "HEAD") {
-    out->content_length(size);
-    out->body().clear();
-  } else {
-    out->prepare_payload();
-  }
+  head->result(unsigned(res.status));
+  if (!res.contentType.empty()) head->set(http::field::content_type, res.contentType);
+  for (const auto& [name, value] : res.headers) head->set(name, value);
   const bool again = keepAlive_ && !bodyUnread_;
-  out->keep_alive(again);
+  head->keep_alive(again);
   keepAlive_ = again;
   request_.body = std::string();
-  response_ = out;
-  arm(withSize(server_.limits.sendTimeoutMs, size), Phase::Sending);
-  http::async_write(socket_, *response_,
-                    [self = shared_from_this()](boost::beast::error_code ec, size_t) { self->onSent(ec); });
+  request_.bodyFile.reset();  // an upload's file, unless its handler kept it
+  arm(withSize(server_.limits.sendTimeoutMs, size_t(size)), Phase::Sending);
+  auto done = [self = shared_from_this()](boost::beast::error_code ec, size_t) { self->onSent(ec); };
+  if (request_.method == "HEAD") {
+    head->content_length(size);
+  } else if (fromFile && res.status != 416) {
+    fileResponse_ = std::make_shared<http::response<http::basic_file_body<FileWindow>>>(std::move(head->base()));
+    boost::beast::error_code ec;
+    fileResponse_->body().reset(std::move(file), ec);
+    fileResponse_->prepare_payload();
+    http::async_write(socket_, *fileResponse_, done);
+    return;
+  } else {
+    head->body() = std::move(res.body);
+    head->prepare_payload();
+  }
+  response_ = head;
+  http::async_write(socket_, *response_, done);
 }
 
 void Connection::onSent(boost::beast::error_code ec) {
   response_.reset();
+  fileResponse_.reset();
   if (closed_) return;
   if (ec) return close();
   if (!keepAlive_) return linger();

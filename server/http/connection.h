@@ -15,6 +15,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "file_window.h"
 #include "gate.h"
 #include "limits.h"
 #include "router.h"
@@ -64,6 +65,9 @@ class Connection : public StreamSink, public std::enable_shared_from_this<Connec
   void onHeader(boost::beast::error_code ec);
   void readBody();
   void onBody(boost::beast::error_code ec);
+  void readBodyToFile();
+  void onFileBody(boost::beast::error_code ec);
+  bool refusedBody(boost::beast::error_code ec);  // answers a body read's error; false if there was none
   void dispatch();
   void send(Response res);
   void onSent(boost::beast::error_code ec);
@@ -86,11 +90,14 @@ class Connection : public StreamSink, public std::enable_shared_from_this<Connec
   Phase phase_ = Phase::Idle;
   boost::beast::flat_buffer buffer_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
+  // Takes over from parser_ after the headers on routes whose body goes to disk.
+  std::optional<boost::beast::http::request_parser<boost::beast::http::file_body>> fileParser_;
   Request request_;
   const Route* route_ = nullptr;
   bool keepAlive_ = true;
   bool bodyUnread_ = false;  // a refused request's body is still on the wire
   std::shared_ptr<boost::beast::http::response<boost::beast::http::string_body>> response_;
+  std::shared_ptr<boost::beast::http::response<boost::beast::http::basic_file_body<FileWindow>>> fileResponse_;
   std::atomic<bool> closed_{false};
   bool streamCounted_ = false;
   std::deque<std::string> out_;

@@ -1,5 +1,6 @@
 #include "quotas.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "job_owners.h"
@@ -45,9 +46,10 @@ void Quotas::checkQueued(const std::string& owner) const {
                                                  std::to_string(options_.maxQueuedJobsPerToken) + ")");
 }
 
-void Quotas::checkStorage(uint64_t moreBytes, const std::string& what) const {
+void Quotas::checkStorage(uint64_t moreBytes, const std::string& what, uint64_t ofWhichOnDisk) const {
   if (options_.maxStorageBytes == 0) return;
-  const uint64_t used = folderBytes(dataDir_);
+  const uint64_t counted = folderBytes(dataDir_);
+  const uint64_t used = counted - std::min(counted, ofWhichOnDisk);
   if (used + moreBytes <= options_.maxStorageBytes) return;
   auto mb = [](uint64_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MB"; };
   throw ServiceError(507, "quota",

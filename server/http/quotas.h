@@ -25,8 +25,9 @@ class Quotas {
   std::mutex& mutex() { return mutex_; }
   // Throws ServiceError 429 past either limit (`owner` "" counts overall only).
   void checkQueued(const std::string& owner) const;
-  // Throws ServiceError 507 if `moreBytes` would pass the storage quota.
-  void checkStorage(uint64_t moreBytes, const std::string& what) const;
+  // Throws ServiceError 507 if `moreBytes` would pass the storage quota;
+  // `ofWhichOnDisk` of them are in the data folder already (an upload in DATA/tmp).
+  void checkStorage(uint64_t moreBytes, const std::string& what, uint64_t ofWhichOnDisk = 0) const;
   // A queued or running job that names this scene or probe id, or "".
   std::string liveJobUsing(const std::string& field, const std::string& id) const;
 

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 
 namespace tessera {
+
+BodyFile::~BodyFile() { std::remove(path.c_str()); }
 
 std::string Request::header(const std::string& lowerName) const {
   for (const auto& [name, value] : headers)

@@ -25,6 +25,9 @@ struct RouteOptions {
   bool jsonBody = false;          // Content-Type must be application/json
   RunOn runOn = RunOn::Handlers;
   std::string tooLargeMessage;    // the 413's message (default: the limit in bytes)
+  // Non-empty: the body is written to a new file in this folder as it
+  // arrives (Request::bodyFile), never held in memory. Uploads.
+  std::string bodyFileDir;
 };
 
 struct Route {

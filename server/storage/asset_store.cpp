@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <atomic>
 #include <filesystem>
 
@@ -39,6 +40,9 @@ AssetStore::AssetStore(std::string dataDir, ValidatorOptions validator)
   makeDirectories(dataDir_ + "/scenes");
   makeDirectories(dataDir_ + "/probes");
   makeDirectories(dataDir_ + "/tmp");
+  // What a server killed during an upload left there: nobody will finish it.
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dataDir_ + "/tmp", ec)) fs::remove_all(entry.path(), ec);
 }
 
 namespace {
@@ -112,6 +116,25 @@ std::string probeExtension(const std::string& b) {
   return "";
 }
 
+// Headers the probe readers' declared sizes need: an EXR's attributes come
+// first, within this much.
+constexpr size_t kProbeHeaderBytes = 1 << 20;
+
+std::string idOf(const std::vector<NamedFile>& files) {
+  try {
+    return contentIdOfFiles(files);
+  } catch (const std::exception& e) {
+    throw StorageError(std::string("cannot read an upload back: ") + e.what(), EIO);
+  }
+}
+
+// Moves an upload's file into the asset's temporary folder under its name.
+void moveInto(const UploadedFile& f, const std::string& dir) {
+  std::error_code ec;
+  fs::rename(f.path, dir + "/" + f.name, ec);
+  if (ec) throw StorageError("cannot move the upload " + f.path + " into " + dir + ": " + ec.message(), ec.value());
+}
+
 }  // namespace
 
 SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
@@ -119,7 +142,7 @@ SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
   std::vector<UploadedFile> sorted = files;
   std::sort(sorted.begin(), sorted.end(), [](const UploadedFile& a, const UploadedFile& b) { return a.name < b.name; });
   const UploadedFile* main = nullptr;
-  std::vector<NamedBytes> named;
+  std::vector<NamedFile> named;
   for (size_t i = 0; i < sorted.size(); ++i) {
     const UploadedFile& f = sorted[i];
     if (!isSafeFileName(f.name))
@@ -131,26 +154,34 @@ SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
       main = &f;
     }
     if (f.name == "meta.json") throw badRequest("'meta.json' is a reserved file name");
-    named.push_back({f.name, f.bytes});
+    named.push_back({f.name, f.path});
   }
   if (!main) throw badRequest("the upload has no .gltf or .glb file");
+  const GltfHeader header = readGltfHeader(*main);
+  const std::vector<std::string> unreferenced = unreferencedFiles(header, *main, sorted);
+  if (!unreferenced.empty()) {
+    std::string list;
+    for (const std::string& name : unreferenced) list += (list.empty() ? "'" : ", '") + name + "'";
+    throw unprocessable(main->name + " names no file " + list +
+                        " (its buffers[].uri and images[].uri): upload only the files the scene uses");
+  }
   // Before anything is decoded: what the images will take (a 1 MB .glb may
   // hold a PNG of gigabytes), and the validator's memory from that.
-  const uint64_t pixels = scenePixels(*main, sorted);
+  const uint64_t pixels = scenePixels(header, *main, sorted);
   if (pixels > validator_.maxScenePixels)
     throw unprocessable(main->name + ": its images decode to " + std::to_string(pixels / 1000000) +
                         " megapixels in total, more than the server's limit of " +
                         std::to_string(validator_.maxScenePixels / 1000000) + " (--max-texture-megapixels)");
-  size_t uploadBytes = 0;
-  for (const UploadedFile& f : sorted) uploadBytes += f.bytes.size();
+  uint64_t uploadBytes = 0;
+  for (const UploadedFile& f : sorted) uploadBytes += f.size;
   ValidatorOptions validator = validator_;
-  validator.memoryLimitBytes = validationMemoryLimit(validator_, uploadBytes, pixels);
-  const std::string id = contentId(named);
+  validator.memoryLimitBytes = validationMemoryLimit(validator_, size_t(uploadBytes), pixels);
+  const std::string id = idOf(named);
   if (auto existing = scene(id)) return *existing;
 
   const std::string tmp = uniqueTempDir(dataDir_);
   try {
-    for (const UploadedFile& f : sorted) writeFileAtomic(tmp + "/" + f.name, f.bytes);
+    for (const UploadedFile& f : sorted) moveInto(f, tmp);
     const nlohmann::json stats = validateAsset(validator, "scene", tmp + "/" + main->name, main->name);
     SceneInfo info;
     info.id = id;
@@ -170,23 +201,25 @@ SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {
   }
 }
 
-ProbeInfo AssetStore::putProbe(const std::string& bytes) {
-  if (bytes.empty()) throw badRequest("empty probe upload");
-  const std::string ext = probeExtension(bytes);
+ProbeInfo AssetStore::putProbe(const UploadedFile& file) {
+  if (file.size == 0) throw badRequest("empty probe upload");
+  std::string head;
+  readFileRange(file.path, 0, kProbeHeaderBytes, head);
+  const std::string ext = probeExtension(head);
   if (ext.empty()) throw unprocessable("the probe is not a Radiance .hdr, OpenEXR .exr or .pfm file");
-  const uint64_t pixels = declaredPixels(bytes);
+  const uint64_t pixels = declaredPixels(head);
   if (pixels > validator_.maxProbePixels)
     throw unprocessable("probe" + ext + ": its header declares " + std::to_string(pixels / 1000000) +
                         " megapixels, more than the server's limit of " +
                         std::to_string(validator_.maxProbePixels / 1000000) + " (--max-probe-megapixels)");
   ValidatorOptions validator = validator_;
-  validator.memoryLimitBytes = validationMemoryLimit(validator_, bytes.size(), pixels);
-  const std::string id = sha256Hex(bytes);
+  validator.memoryLimitBytes = validationMemoryLimit(validator_, size_t(file.size), pixels);
+  const std::string id = idOf({{"probe", file.path}});
   if (auto existing = probe(id)) return *existing;
   const std::string tmp = uniqueTempDir(dataDir_);
   const std::string name = "probe" + ext;
   try {
-    writeFileAtomic(tmp + "/" + name, bytes);
+    moveInto({name, file.path, file.size}, tmp);
     const nlohmann::json stats = validateAsset(validator, "probe", tmp + "/" + name, name);
     ProbeInfo info;
     info.id = id;
@@ -216,27 +249,22 @@ std::optional<ProbeInfo> AssetStore::probe(const std::string& id) const {
   return readInfo<ProbeInfo>(dataDir_ + "/probes/" + id + "/meta.json", &probeFromJson);
 }
 
-std::optional<std::string> AssetStore::sceneBytes(const std::string& id) const {
+std::optional<std::string> AssetStore::scenePath(const std::string& id) const {
   auto info = scene(id);
-  std::string bytes;
-  if (!info || !readFile(dataDir_ + "/scenes/" + id + "/" + info->fileName, bytes)) return std::nullopt;
-  return bytes;
+  if (!info) return std::nullopt;
+  return dataDir_ + "/scenes/" + id + "/" + info->fileName;
 }
 
-std::optional<std::string> AssetStore::sceneFile(const std::string& id, const std::string& name) const {
+std::optional<std::string> AssetStore::sceneFilePath(const std::string& id, const std::string& name) const {
   auto info = scene(id);
-  std::string bytes;
-  if (!info || std::find(info->files.begin(), info->files.end(), name) == info->files.end() ||
-      !readFile(dataDir_ + "/scenes/" + id + "/" + name, bytes))
-    return std::nullopt;
-  return bytes;
+  if (!info || std::find(info->files.begin(), info->files.end(), name) == info->files.end()) return std::nullopt;
+  return dataDir_ + "/scenes/" + id + "/" + name;
 }
 
-std::optional<std::string> AssetStore::probeBytes(const std::string& id) const {
+std::optional<std::string> AssetStore::probePath(const std::string& id) const {
   auto info = probe(id);
-  std::string bytes;
-  if (!info || !readFile(dataDir_ + "/probes/" + id + "/" + info->fileName, bytes)) return std::nullopt;
-  return bytes;
+  if (!info) return std::nullopt;
+  return dataDir_ + "/probes/" + id + "/" + info->fileName;
 }
 
 namespace {

@@ -3,6 +3,7 @@
 // DATA/probes/<id>/ (id = SHA-256 of the uploaded bytes). Every upload is
 // parsed and validated in full (in a child process, see validator.h) before
 // it is stored; a bad one stores nothing.
+#include <cstdint>
 #include <mutex>
 #include <optional>
 #include <map>
@@ -15,9 +16,12 @@
 
 namespace tessera {
 
+// An uploaded file as the HTTP layer left it on disk, under DATA/tmp: the
+// store moves it into the asset's folder (or leaves it to be removed).
 struct UploadedFile {
-  std::string name;   // a plain file name (checked)
-  std::string bytes;
+  std::string name;  // a plain file name (checked)
+  std::string path;
+  uint64_t size = 0;
 };
 
 struct SceneInfo {
@@ -42,18 +46,21 @@ class AssetStore {
  public:
   AssetStore(std::string dataDir, ValidatorOptions validator);
 
-  // One .glb / self-contained .gltf, or a .gltf with the files it names.
-  // Throws ServiceError (400 / 422) naming the problem.
+  // One .glb / self-contained .gltf, or a .gltf with the files it names
+  // (and no others). Throws ServiceError (400 / 422) naming the problem.
+  // Reads the files through fixed buffers: memory does not grow with them.
   SceneInfo putScene(const std::vector<UploadedFile>& files);
-  ProbeInfo putProbe(const std::string& bytes);
+  ProbeInfo putProbe(const UploadedFile& file);
+  // Where the HTTP layer puts uploads as they arrive (same disk: moved, not copied).
+  std::string uploadDir() const { return dataDir_ + "/tmp"; }
 
   std::optional<SceneInfo> scene(const std::string& id) const;
   std::optional<ProbeInfo> probe(const std::string& id) const;
-  // The stored bytes of the main file (the .glb/.gltf or the probe image).
-  std::optional<std::string> sceneBytes(const std::string& id) const;
-  std::optional<std::string> probeBytes(const std::string& id) const;
-  // One stored file of a multi-file scene (as listed in SceneInfo::files).
-  std::optional<std::string> sceneFile(const std::string& id, const std::string& name) const;
+  // Where the stored main file is (the .glb/.gltf or the probe image), and
+  // one stored file of a multi-file scene (as listed in SceneInfo::files).
+  std::optional<std::string> scenePath(const std::string& id) const;
+  std::optional<std::string> probePath(const std::string& id) const;
+  std::optional<std::string> sceneFilePath(const std::string& id, const std::string& name) const;
 
   // Removes a stored scene or probe (its folder); false if there is none.
   // Whether a job still needs it is the caller's question (the API's 409).

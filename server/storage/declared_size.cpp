@@ -1,16 +1,24 @@
 #include "declared_size.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cstring>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "files.h"
 #include "service_error.h"
 
 namespace tessera {
 
 namespace {
+
+ServiceError gltfJsonTooLarge(const UploadedFile& main, uint64_t bytes) {
+  return unprocessable(main.name + ": its glTF JSON is " + std::to_string(bytes >> 20) + " MiB, more than the " +
+                       std::to_string(kMaxGltfJsonBytes >> 20) +
+                       " MiB the server reads; put buffers and images in a .glb's binary chunk or in files of their own");
+}
 
 uint32_t be32(const std::string& b, size_t at) {
   return (uint32_t(uint8_t(b[at])) << 24) | (uint32_t(uint8_t(b[at + 1])) << 16) | (uint32_t(uint8_t(b[at + 2])) << 8) |
@@ -134,8 +142,8 @@ std::string dataUriBytes(const std::string& uri, size_t limit) {
   return out;
 }
 
-const std::string* fileNamed(const std::vector<UploadedFile>& files, const std::string& uri) {
-  std::string name;  // percent-decoded
+std::string percentDecoded(const std::string& uri) {
+  std::string name;
   for (size_t i = 0; i < uri.size(); ++i) {
     if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit((unsigned char)uri[i + 1]) && std::isxdigit((unsigned char)uri[i + 2])) {
       name += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
@@ -144,9 +152,22 @@ const std::string* fileNamed(const std::vector<UploadedFile>& files, const std::
       name += uri[i];
     }
   }
+  return name;
+}
+
+const UploadedFile* fileNamed(const std::vector<UploadedFile>& files, const std::string& uri) {
+  const std::string name = percentDecoded(uri);
   for (const UploadedFile& f : files)
-    if (f.name == name) return &f.bytes;
+    if (f.name == name) return &f;
   return nullptr;
+}
+
+// Bytes [offset, offset + length) of a file, fewer past its end.
+std::string bytesOf(const UploadedFile& file, uint64_t offset, uint64_t length) {
+  std::string out;
+  if (offset >= file.size) return out;
+  readFileRange(file.path, offset, size_t(std::min<uint64_t>(length, file.size - offset)), out);
+  return out;
 }
 
 void refuseNegative(const nlohmann::json& doc, const char* array, const char* field) {
@@ -168,53 +189,65 @@ uint64_t declaredPixels(const std::string& bytes) {
   return 0;
 }
 
-uint64_t scenePixels(const UploadedFile& main, const std::vector<UploadedFile>& files) {
-  constexpr size_t kHeaderBytes = 1 << 20;
-  const std::string& b = main.bytes;
-  nlohmann::json doc;
-  std::string bin;
-  bool glb = false;
+GltfHeader readGltfHeader(const UploadedFile& main) {
+  GltfHeader h;
   try {
-    if (b.size() >= 20 && b.compare(0, 4, "glTF") == 0) {
-      glb = true;
-      const size_t jsonLength = le32(b, 12);
-      if (le32(b, 16) != 0x4E4F534Au || 20 + jsonLength > b.size()) return 0;
-      doc = nlohmann::json::parse(b.begin() + 20, b.begin() + 20 + long(jsonLength));
-      const size_t binAt = 20 + ((jsonLength + 3) & ~size_t(3));
-      if (binAt + 8 <= b.size() && le32(b, binAt + 4) == 0x004E4942u) {
-        const size_t binLength = std::min<size_t>(le32(b, binAt), b.size() - binAt - 8);
-        bin = b.substr(binAt + 8, binLength);
+    const std::string head = bytesOf(main, 0, 20);
+    std::string json;
+    if (head.size() >= 20 && head.compare(0, 4, "glTF") == 0) {
+      h.glb = true;
+      const uint64_t jsonLength = le32(head, 12);
+      if (le32(head, 16) != 0x4E4F534Au || 20 + jsonLength > main.size) return h;
+      if (jsonLength > kMaxGltfJsonBytes) throw gltfJsonTooLarge(main, jsonLength);
+      json = bytesOf(main, 20, jsonLength);
+      const uint64_t binAt = 20 + ((jsonLength + 3) & ~uint64_t(3));
+      const std::string binHead = bytesOf(main, binAt, 8);
+      if (binHead.size() == 8 && le32(binHead, 4) == 0x004E4942u) {
+        h.binOffset = binAt + 8;
+        h.binLength = std::min<uint64_t>(le32(binHead, 0), main.size - binAt - 8);
       }
     } else {
-      doc = nlohmann::json::parse(b);
+      if (main.size > kMaxGltfJsonBytes) throw gltfJsonTooLarge(main, main.size);
+      json = bytesOf(main, 0, main.size);
     }
-  } catch (const std::exception&) {
-    return 0;
+    h.doc = nlohmann::json::parse(json);
+  } catch (const nlohmann::json::exception&) {
+    return GltfHeader{};  // the validator names the problem
   }
-  if (!doc.is_object()) return 0;
+  h.parsed = h.doc.is_object();
+  return h;
+}
+
+uint64_t scenePixels(const GltfHeader& h, const UploadedFile& main, const std::vector<UploadedFile>& files) {
+  constexpr size_t kHeaderBytes = 1 << 20;
+  if (!h.parsed) return 0;
+  const nlohmann::json& doc = h.doc;
   refuseNegative(doc, "bufferViews", "byteOffset");
   refuseNegative(doc, "bufferViews", "byteLength");
   refuseNegative(doc, "accessors", "byteOffset");
   if (!doc.contains("images") || !doc["images"].is_array()) return 0;
 
-  auto bufferBytes = [&](size_t index, std::string& out) -> bool {
+  // At most `length` bytes from `offset` of buffer `index`.
+  auto bufferBytes = [&](size_t index, uint64_t offset, uint64_t length, std::string& out) -> bool {
     if (!doc.contains("buffers") || !doc["buffers"].is_array() || index >= doc["buffers"].size()) return false;
     const auto& buffer = doc["buffers"][index];
     if (!buffer.is_object()) return false;
     if (!buffer.contains("uri")) {
-      if (!glb || index != 0) return false;
-      out = bin;
+      if (!h.glb || index != 0) return false;
+      if (offset >= h.binLength) return true;
+      out = bytesOf(main, h.binOffset + offset, std::min(length, h.binLength - offset));
       return true;
     }
     if (!buffer["uri"].is_string()) return false;
     const std::string uri = buffer["uri"];
     if (uri.rfind("data:", 0) == 0) {
-      out = dataUriBytes(uri, std::string::npos);
+      const std::string all = dataUriBytes(uri, offset + length);
+      if (offset < all.size()) out = all.substr(offset, length);
       return true;
     }
-    const std::string* file = fileNamed(files, uri);
+    const UploadedFile* file = fileNamed(files, uri);
     if (!file) return false;
-    out = *file;
+    out = bytesOf(*file, offset, length);
     return true;
   };
 
@@ -227,18 +260,16 @@ uint64_t scenePixels(const UploadedFile& main, const std::vector<UploadedFile>& 
       const std::string uri = image["uri"];
       if (uri.rfind("data:", 0) == 0) {
         head = dataUriBytes(uri, kHeaderBytes);
-      } else if (const std::string* file = fileNamed(files, uri)) {
-        head = file->substr(0, kHeaderBytes);
+      } else if (const UploadedFile* file = fileNamed(files, uri)) {
+        head = bytesOf(*file, 0, kHeaderBytes);
       }
     } else if (image.contains("bufferView") && image["bufferView"].is_number_unsigned() && doc.contains("bufferViews") &&
                doc["bufferViews"].is_array() && image["bufferView"].get<size_t>() < doc["bufferViews"].size()) {
       const auto& view = doc["bufferViews"][image["bufferView"].get<size_t>()];
-      std::string buffer;
-      if (view.is_object() && view.contains("buffer") && view["buffer"].is_number_unsigned() &&
-          bufferBytes(view["buffer"].get<size_t>(), buffer)) {
-        const size_t offset = view.value("byteOffset", size_t(0));
-        const size_t length = view.value("byteLength", size_t(0));
-        if (offset < buffer.size()) head = buffer.substr(offset, std::min({length, buffer.size() - offset, kHeaderBytes}));
+      if (view.is_object() && view.contains("buffer") && view["buffer"].is_number_unsigned()) {
+        const uint64_t offset = view.value("byteOffset", uint64_t(0));
+        const uint64_t length = std::min<uint64_t>(view.value("byteLength", uint64_t(0)), kHeaderBytes);
+        bufferBytes(view["buffer"].get<size_t>(), offset, length, head);
       }
     }
     const uint64_t n = declaredPixels(head);
@@ -247,6 +278,23 @@ uint64_t scenePixels(const UploadedFile& main, const std::vector<UploadedFile>& 
   } catch (const nlohmann::json::exception&) {  // a field of the wrong type: the validator says which
   }
   return total;
+}
+
+std::vector<std::string> unreferencedFiles(const GltfHeader& h, const UploadedFile& main,
+                                           const std::vector<UploadedFile>& files) {
+  std::vector<std::string> referenced;
+  if (!h.parsed) return {};  // the validator refuses it anyway
+  for (const char* array : {"buffers", "images"}) {
+    if (!h.doc.contains(array) || !h.doc[array].is_array()) continue;
+    for (const auto& item : h.doc[array])
+      if (item.is_object() && item.contains("uri") && item["uri"].is_string())
+        referenced.push_back(percentDecoded(item["uri"].get<std::string>()));
+  }
+  std::vector<std::string> unreferenced;
+  for (const UploadedFile& f : files)
+    if (&f != &main && f.name != main.name && std::find(referenced.begin(), referenced.end(), f.name) == referenced.end())
+      unreferenced.push_back(f.name);
+  return unreferenced;
 }
 
 }  // namespace tessera

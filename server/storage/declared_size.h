@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "asset_store.h"
 
 namespace tessera {
@@ -16,10 +18,27 @@ namespace tessera {
 // the header cannot be read (the validator then judges the file).
 uint64_t declaredPixels(const std::string& bytes);
 
+// The JSON of a scene's main file (all of a .gltf, a .glb's JSON chunk),
+// read without the binary payload. A .gltf or JSON chunk past
+// kMaxGltfJsonBytes is refused (422): the server holds what it parses.
+constexpr uint64_t kMaxGltfJsonBytes = uint64_t(64) << 20;
+struct GltfHeader {
+  nlohmann::json doc;
+  bool parsed = false;  // false: not a glTF the server can read (the validator says why)
+  bool glb = false;
+  uint64_t binOffset = 0, binLength = 0;  // a .glb's BIN chunk in the file
+};
+GltfHeader readGltfHeader(const UploadedFile& main);
+
 // The pixels of every image of a glTF (.glb or .gltf, with the files of a
-// multi-file upload), summed. Throws ServiceError 422 for a negative
-// byteOffset or byteLength (accessors, bufferViews). A document that does
-// not parse counts 0: the validator names its problem.
-uint64_t scenePixels(const UploadedFile& main, const std::vector<UploadedFile>& files);
+// multi-file upload), summed, read from the images' first bytes only.
+// Throws ServiceError 422 for a negative byteOffset or byteLength
+// (accessors, bufferViews). A document that does not parse counts 0.
+uint64_t scenePixels(const GltfHeader& header, const UploadedFile& main, const std::vector<UploadedFile>& files);
+
+// The uploaded files that no buffers[].uri or images[].uri of the main file
+// names: stored, they would cost the quota and never be read.
+std::vector<std::string> unreferencedFiles(const GltfHeader& header, const UploadedFile& main,
+                                           const std::vector<UploadedFile>& files);
 
 }  // namespace tessera

@@ -55,6 +55,27 @@ void writeFileAtomic(const std::string& path, const std::string& bytes) {
   }
 }
 
+bool readFileRange(const std::string& path, uint64_t offset, size_t length, std::string& bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  std::string out(length, '\0');
+  size_t got = 0;
+  while (got < length) {
+    const ssize_t n = ::pread(fd, &out[got], length - got, off_t(offset + got));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      ::close(fd);
+      return false;
+    }
+    if (n == 0) break;
+    got += size_t(n);
+  }
+  ::close(fd);
+  out.resize(got);
+  bytes = std::move(out);
+  return true;
+}
+
 bool readFile(const std::string& path, std::string& bytes) {
   // Only a file read to its end counts: a folder in its place, or a read
   // error half way, is no file rather than an empty or a short one. Pipes
@@ -101,6 +122,19 @@ bool isSafeFileName(const std::string& name) {
   for (unsigned char c : name)
     if (c == '/' || c == '\\' || c < 0x20 || c == 0x7f || c == ':') return false;
   return name.find("..") == std::string::npos;
+}
+
+TempFolder::TempFolder(const std::string& parent) {
+  static std::atomic<unsigned> counter{0};
+  path_ = parent + "/parts-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+  makeDirectories(path_);
+}
+
+TempFolder::~TempFolder() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
 }
 
 }  // namespace tessera

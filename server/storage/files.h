@@ -22,11 +22,27 @@ class StorageError : public std::runtime_error {
 
 void writeFileAtomic(const std::string& path, const std::string& bytes);  // throws StorageError
 bool readFile(const std::string& path, std::string& bytes);
+// Up to `length` bytes from `offset` (fewer at the file's end); false if it cannot be read.
+bool readFileRange(const std::string& path, uint64_t offset, size_t length, std::string& bytes);
 void makeDirectories(const std::string& path);  // throws StorageError
 // Bytes this process may still write on the file system of `dir` (root may
 // use the reserved blocks too); nothing if it cannot tell.
 std::optional<uint64_t> freeBytes(const std::string& dir);
 // A file or folder name from a client: no separators, no "..", printable, not empty.
 bool isSafeFileName(const std::string& name);
+
+// A new folder under `parent`, removed with what it holds when this goes
+// (an upload's parts, whatever way the request ends).
+class TempFolder {
+ public:
+  explicit TempFolder(const std::string& parent);  // throws StorageError
+  ~TempFolder();
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 
 }  // namespace tessera

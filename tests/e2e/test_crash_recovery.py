@@ -160,7 +160,13 @@ def finished_while_the_disk_refuses(start_server):
     while "(the image stays in memory" not in server.log():
         assert time.time() < deadline, "the final image's write was never refused:\n" + server.log()
         time.sleep(0.05)
-    assert sorted(os.listdir(job_dir)) == ["checkpoint.bin", "image.exr", "spec.json", "state.json"]
+    # The job's last state.json write may still be under way then (a
+    # temporary file that a rename is about to take): a leaked one stays.
+    expected = ["checkpoint.bin", "image.exr", "spec.json", "state.json"]
+    deadline = time.time() + 30
+    while sorted(os.listdir(job_dir)) != expected and time.time() < deadline:
+        time.sleep(0.1)
+    assert sorted(os.listdir(job_dir)) == expected
     return server, job, spec, job_dir
 
 

@@ -151,6 +151,10 @@ def test_upload_file_names_that_the_validator_once_used_are_kept(client):
     # and deleted it afterwards, taking a user's file of that name with it.
     gltf, blob = t.split_gltf(read_bytes(scene_path("cornell.gltf")), "buffer.bin")
     extra = b"a user's notes"
+    doc = json.loads(gltf)  # the scene names them (an unreferenced file is refused)
+    doc["buffers"] += [{"uri": "scene.gltf.validate.out", "byteLength": len(extra)},
+                       {"uri": "scene.gltf.validate.err", "byteLength": len(extra)}]
+    gltf = json.dumps(doc).encode()
     files = [("scene", "scene.gltf", gltf), ("buffer", "buffer.bin", blob),
              ("notes", "scene.gltf.validate.out", extra), ("log", "scene.gltf.validate.err", extra)]
     info = client.upload_scene_multipart(files)
