@@ -35,10 +35,12 @@ struct ServiceData {
     ValidatorOptions validator;
     validator.workerBinary = envOr("TESSERA_BIN_DIR", "bin") + "/tessera-worker";
     assets = std::make_unique<AssetStore>(dir, validator);
-    std::string bytes;
+    // An upload as the HTTP layer leaves it: a file in the store's upload folder.
     const std::string cornell = envOr("TESSERA_SCENES_DIR", "scenes") + "/cornell.glb";
-    if (!readFile(cornell, bytes)) throw std::runtime_error("cannot read " + cornell);
-    scene = assets->putScene({{"scene.glb", bytes}}).id;
+    const std::string upload = assets->uploadDir() + "/cornell.glb";
+    std::filesystem::create_directories(assets->uploadDir());
+    std::filesystem::copy_file(cornell, upload);
+    scene = assets->putScene({{"scene.glb", upload, std::filesystem::file_size(upload)}}).id;
     store = std::make_unique<JobStore>(dir);
   }
 };

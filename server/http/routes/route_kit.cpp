@@ -2,12 +2,13 @@
 
 namespace tessera {
 
-RouteKinds::RouteKinds(const ApiOptions& options) {
+RouteKinds::RouteKinds(const ApiOptions& options, const std::string& uploadDir) {
   view.scope = Scope::View;
   admin.scope = Scope::Admin;
   upload.scope = Scope::Submit;
   upload.maxBodyBytes = options.maxUploadBytes;
   upload.runOn = RunOn::Uploads;
+  upload.bodyFileDir = uploadDir;
   upload.tooLargeMessage = "the request body is larger than the server accepts (--max-upload-mb " +
                            std::to_string(options.maxUploadBytes >> 20) + ")";
   submitJson.scope = Scope::Submit;

@@ -27,7 +27,8 @@ struct RouteKinds {
   RouteOptions submit;      // deletes and cancels
   RouteOptions health;      // /healthz, on the event loop
 
-  explicit RouteKinds(const ApiOptions& options);
+  // Uploads are streamed into `uploadDir` (the asset store's) as they arrive.
+  RouteKinds(const ApiOptions& options, const std::string& uploadDir);
 };
 
 // Runs a handler, turning ServiceError and anything unexpected into JSON errors.
