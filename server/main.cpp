@@ -14,6 +14,8 @@
 #include <thread>
 
 #include "cli/arguments.h"
+#include "host_port.h"
+#include "log.h"
 #include "http/api.h"
 #include "http/auth.h"
 #include "http/guard.h"
@@ -53,7 +55,8 @@ void usage() {
                "         [--header-timeout-ms MS] [--body-timeout-ms MS] [--send-timeout-ms MS]\n"
                "         [--http-threads N] [--max-validations N] [--max-waiting-uploads N]\n"
                "         [--max-texture-megapixels MPX] [--max-probe-megapixels MPX] [--max-queued-jobs N]\n"
-               "         [--max-queued-jobs-per-token N] [--max-storage-gb GB] [--keep-jobs-days D]\n");
+               "         [--max-queued-jobs-per-token N] [--max-storage-gb GB] [--keep-jobs-days D]\n"
+               "         [--log-level debug|info|warn|error] [--log-format text|json]\n");
 }
 
 // Each connection holds a descriptor: as many as the hard limit allows.
@@ -75,6 +78,20 @@ std::vector<std::string> splitList(const std::string& s) {
   return out;
 }
 
+// --log-level and --log-format (TESSERA_LOG_LEVEL / _FORMAT by default),
+// passed on to the workers this server starts through the environment.
+void configureLogging(const tessera::Arguments& args) {
+  namespace logging = tessera::logging;
+  logging::Level level = logging::levelFromEnvironment();
+  logging::Format format = logging::formatFromEnvironment();
+  if (auto l = args.get("--log-level"); l && !logging::parseLevel(*l, level))
+    throw tessera::InputError("command line", "--log-level must be debug, info, warn or error");
+  if (auto f = args.get("--log-format"); f && !logging::parseFormat(*f, format))
+    throw tessera::InputError("command line", "--log-format must be text or json");
+  logging::configure("tessera-server", level, format);
+  logging::exportToEnvironment();
+}
+
 int run(int argc, char** argv) {
   using tessera::InputError;
   const tessera::Arguments args(argc, argv, 1,
@@ -86,27 +103,29 @@ int run(int argc, char** argv) {
                                  "--header-timeout-ms", "--body-timeout-ms", "--send-timeout-ms", "--http-threads",
                                  "--max-validations", "--max-waiting-uploads", "--max-texture-megapixels",
                                  "--max-probe-megapixels", "--max-queued-jobs", "--max-queued-jobs-per-token",
-                                 "--max-storage-gb", "--keep-jobs-days"},
+                                 "--max-storage-gb", "--keep-jobs-days", "--log-level", "--log-format"},
                                 {"--help"});
   if (args.has("--help")) {
     usage();
     return 0;
   }
   if (!args.positional().empty()) throw InputError("command line", "unexpected argument '" + args.positional()[0] + "'");
+  configureLogging(args);
   const std::string listen = args.get("--listen", "127.0.0.1:8080");
-  const size_t colon = listen.rfind(':');
-  if (colon == std::string::npos) throw InputError("command line", "--listen expects HOST:PORT");
-  std::string host = listen.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  const int port = std::atoi(listen.substr(colon + 1).c_str());
-  if (port <= 0 || port > 65535) throw InputError("command line", "--listen port must be 1..65535");
+  const auto hostPort = tessera::splitHostPort(listen);
+  if (!hostPort || hostPort->host.empty() || !hostPort->port)
+    throw InputError("command line", "--listen expects HOST:PORT (an IPv6 address in brackets), not '" + listen + "'");
+  const auto portNumber = tessera::parsePort(*hostPort->port);
+  if (!portNumber)
+    throw InputError("command line", "--listen " + listen + ": the port must be a number 1..65535, not '" +
+                                        *hostPort->port + "'");
+  const std::string host = hostPort->host;
+  const int port = *portNumber;
 
   std::vector<tessera::TokenEntry> tokens;
   if (auto file = args.get("--token-file")) {
-    std::string text;
-    if (!tessera::readFile(*file, text)) throw InputError(*file, "cannot read the token file");
     try {
-      tokens = tessera::parseTokenFile(text);
+      tokens = tessera::loadTokenFile(*file);
     } catch (const std::invalid_argument& e) {
       throw InputError(*file, e.what());
     }
@@ -183,7 +202,7 @@ int run(int argc, char** argv) {
     queuePtr = std::make_unique<tessera::RedisQueue>(r);
     if (q.workers > 0) {
       // Local workers join the farm like any other host's.
-      std::vector<std::string> argv = {q.workerBinary, "--server", "http://" + (host == "0.0.0.0" ? std::string("127.0.0.1") : host) + ":" + std::to_string(port),
+      std::vector<std::string> argv = {q.workerBinary, "--server", "http://" + tessera::joinHostPort(host == "0.0.0.0" ? std::string("127.0.0.1") : host == "::" ? std::string("::1") : host, port),
                                        "--queue", queueKind, "--lease-seconds", std::to_string(q.leaseSeconds),
                                        "--cache", dataDir + "/worker-cache"};
       if (q.threadsPerWorker > 0) argv.insert(argv.end(), {"--threads", std::to_string(q.threadsPerWorker)});
@@ -224,8 +243,8 @@ int run(int argc, char** argv) {
   streams.start();
   retention.start();
   if (localFarmWorkers) localFarmWorkers->start();
-  std::fprintf(stderr, "tessera-server: listening on http://%s:%d/ (data %s, queue %s, %d local worker(s))\n",
-               host.c_str(), port, dataDir.c_str(), queueKind.c_str(), q.workers);
+  tessera::logging::info("listening on http://" + tessera::joinHostPort(host, port) + "/ (data " + dataDir + ", queue " +
+                         queueKind + ", " + std::to_string(q.workers) + " local worker(s))");
   server.run();
   retention.stop();
   streams.stop();
@@ -238,13 +257,15 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  namespace logging = tessera::logging;
+  logging::configure("tessera-server", logging::levelFromEnvironment(), logging::formatFromEnvironment());
   try {
     return run(argc, argv);
   } catch (const tessera::InputError& e) {
-    std::fprintf(stderr, "tessera-server: %s\n", e.what());
+    tessera::logging::error(e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "tessera-server: %s\n", e.what());
+    tessera::logging::error(e.what());
     return 1;
   }
 }

@@ -20,16 +20,20 @@ class ApiError(Exception):
 
 
 def read_token(token_file=None):
-    """--token-file FILE, else $TESSERA_TOKEN, else none."""
+    """--token-file FILE, else $TESSERA_TOKEN, else none. The file has the
+    format of the server's and the worker's (proto/token_file.h): a token a
+    line, maybe a scope after it, `#` comments; the first token is used."""
     if token_file:
         try:
             with open(token_file, encoding="utf-8") as f:
-                token = f.read().strip()
+                text = f.read()
         except OSError as e:
             raise ApiError(None, "token", "cannot read the token file %s: %s" % (token_file, e.strerror)) from None
-        if not token:
-            raise ApiError(None, "token", "the token file %s is empty" % token_file)
-        return token
+        for line in text.splitlines():
+            words = line.split("#", 1)[0].split()
+            if words:
+                return words[0]
+        raise ApiError(None, "token", "the token file %s holds no token" % token_file)
     return os.environ.get("TESSERA_TOKEN", "").strip() or None
 
 

@@ -1,5 +1,7 @@
 #include "auth.h"
 
+#include "token_file.h"
+
 #include <algorithm>
 #include <cctype>
 #include <random>
@@ -44,31 +46,25 @@ const char* scopeName(Scope scope) {
   }
 }
 
-std::vector<TokenEntry> parseTokenFile(const std::string& text) {
+namespace {
+std::vector<TokenEntry> entriesOf(const std::vector<TokenLine>& lines) {
   std::vector<TokenEntry> out;
-  std::istringstream in(text);
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    line = trim(line.substr(0, line.find('#')));
-    if (line.empty()) continue;
-    std::istringstream words(line);
-    std::string token, scope, extra;
-    words >> token >> scope >> extra;
-    const std::string where = "line " + std::to_string(number) + ": ";
-    if (!extra.empty()) throw std::invalid_argument(where + "expected 'TOKEN [view|submit|admin]'");
-    if (token.size() < 16) throw std::invalid_argument(where + "the token must be at least 16 characters");
-    TokenEntry e{token, Scope::Admin, ownerOf(token)};
-    if (scope == "view") e.scope = Scope::View;
-    else if (scope == "submit") e.scope = Scope::Submit;
-    else if (scope == "admin" || scope.empty()) e.scope = Scope::Admin;
-    else throw std::invalid_argument(where + "unknown scope '" + scope + "' (view, submit or admin)");
+  for (const TokenLine& l : lines) {
+    TokenEntry e{l.token, Scope::Admin, ownerOf(l.token)};
+    if (l.scope == "view") e.scope = Scope::View;
+    else if (l.scope == "submit") e.scope = Scope::Submit;
+    else if (l.scope == "admin" || l.scope.empty()) e.scope = Scope::Admin;
+    else
+      throw std::invalid_argument("line " + std::to_string(l.line) + ": unknown scope '" + l.scope +
+                                  "' (view, submit or admin)");
     out.push_back(e);
   }
-  if (out.empty()) throw std::invalid_argument("no token in it (the token must be at least 16 characters)");
   return out;
 }
+}  // namespace
+
+std::vector<TokenEntry> parseTokenFile(const std::string& text) { return entriesOf(parseTokenLines(text)); }
+std::vector<TokenEntry> loadTokenFile(const std::string& path) { return entriesOf(readTokenFile(path)); }
 
 Scope Credentials::scopeOfToken(const std::string& token, std::string& owner) const {
   Scope found = Scope::None;

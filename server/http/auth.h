@@ -23,6 +23,8 @@ struct TokenEntry {
 // a token is admin (the single-token files of before scopes). Throws
 // std::invalid_argument naming the line.
 std::vector<TokenEntry> parseTokenFile(const std::string& text);
+// The same, read from a file (proto/token_file.h: the one reader of the format).
+std::vector<TokenEntry> loadTokenFile(const std::string& path);
 const char* scopeName(Scope scope);
 
 constexpr const char* kSessionCookie = "tessera_session";

@@ -1,4 +1,5 @@
 #include "embedded_queue.h"
+#include "log.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -52,7 +53,7 @@ void EmbeddedQueue::spawn(Worker& w) {
     const char* argv[] = {options_.workerBinary.c_str(), "--pipe", "--data", options_.dataDir.c_str(), "--threads",
                           threads.c_str(), "--worker-id", w.id.c_str(), nullptr};
     ::execv(argv[0], const_cast<char* const*>(argv));
-    std::fprintf(stderr, "tessera-server: cannot start %s\n", argv[0]);
+    logging::error(std::string("cannot start ") + argv[0]);
     ::_exit(127);
   }
   ::close(toChild[0]);
@@ -125,7 +126,7 @@ void EmbeddedQueue::workerGone(Worker* w, pid_t pid, const std::string& why) {
   std::string detail = why;
   if (WIFSIGNALED(status)) detail += " (signal " + std::to_string(WTERMSIG(status)) + ")";
   else if (WIFEXITED(status)) detail += " (exit " + std::to_string(WEXITSTATUS(status)) + ")";
-  if (!stopping_) std::fprintf(stderr, "tessera-server: %s: %s; restarting it\n", w->id.c_str(), detail.c_str());
+  if (!stopping_) logging::warn(detail + "; restarting it", {{"worker", w->id}});
   for (size_t i = 0; i < lost.size(); ++i) listener_->onTaskLost(lost[i].task.task_id(), i == 0, detail);
   if (stopping_) return;
   {
@@ -146,7 +147,7 @@ void EmbeddedQueue::monitorLoop() {
       // A worker that says nothing (no heartbeat, no result) for a whole lease is hung: kill it;
       // its reader then sees the pipe close and reports its tasks lost.
       if (w->alive && std::chrono::duration<double>(now - w->lastHeard).count() > options_.leaseSeconds) {
-        std::fprintf(stderr, "tessera-server: %s silent for %.0f s: killing it\n", w->id.c_str(), options_.leaseSeconds);
+        logging::warn("silent for " + std::to_string(int(options_.leaseSeconds + 0.5)) + " s: killing it", {{"worker", w->id}});
         ::kill(w->pid, SIGKILL);
         w->lastHeard = now;
       }

@@ -1,4 +1,5 @@
 #include "local_workers.h"
+#include "log.h"
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -34,7 +35,7 @@ void LocalWorkers::start() {
       for (pid_t& pid : pids_) {
         int status = 0;
         if (pid > 0 && ::waitpid(pid, &status, WNOHANG) == pid && !stopping_) {
-          std::fprintf(stderr, "tessera-server: local farm worker %d exited; restarting it\n", int(pid));
+          logging::warn("local farm worker exited; restarting it", {{"pid", std::to_string(int(pid))}});
           pid = spawn();
         }
       }

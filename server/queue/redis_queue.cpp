@@ -1,4 +1,5 @@
 #include "redis_queue.h"
+#include "log.h"
 
 #include <unistd.h>
 
@@ -16,7 +17,7 @@ std::unique_ptr<redis::Connection> connectRetrying(const redis::Address& a, cons
     try {
       return std::make_unique<redis::Connection>(a, kConnectTimeout);
     } catch (const redis::Error& e) {
-      if (attempt % 10 == 0) std::fprintf(stderr, "tessera-server: %s; retrying\n", e.what());
+      if (attempt % 10 == 0) logging::warn(std::string(e.what()) + "; retrying");
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }
   }
@@ -49,8 +50,8 @@ bool RedisQueue::claim(redis::Connection& c, bool renewing) {
   }
   const auto now = std::chrono::steady_clock::now();
   if (renewing || now - lastClaimNotice_ > std::chrono::seconds(10)) {
-    std::fprintf(stderr, "tessera-server: another server (%s) %s this Redis; %s\n", holder.c_str(),
-                 renewing ? "has taken over" : "uses", "waiting until its claim lapses (3 s after it stops)");
+    logging::warn(std::string("another server ") + (renewing ? "has taken over" : "uses") +
+                  " this Redis; waiting until its claim lapses (3 s after it stops)", {{"holder", holder}});
     lastClaimNotice_ = now;
   }
   return false;
@@ -120,7 +121,7 @@ bool RedisQueue::submit(const proto::RenderTask& task) {
     outstanding_[task.task_id()] = {r.str, task.job_id()};
     return true;
   } catch (const redis::Error& e) {
-    std::fprintf(stderr, "tessera-server: %s\n", e.what());
+    logging::error(e.what());
     commands_.reset();
     return false;
   }
@@ -146,7 +147,7 @@ void RedisQueue::cancelJob(const std::string& jobId) {
       }
     }
   } catch (const redis::Error& e) {
-    std::fprintf(stderr, "tessera-server: %s\n", e.what());
+    logging::error(e.what());
     commands_.reset();
   }
 }
@@ -177,7 +178,7 @@ void RedisQueue::resultLoop() {
         // too. Taking that for a loss reset the streams again, for ever.
         if (generation != generation_) continue;  // the loop's top reconnects
         if (commands_) {
-          std::fprintf(stderr, "tessera-server: Redis lost the streams (%s)\n", r.str.c_str());
+          logging::error("Redis lost the streams (" + r.str + ")");
           commands_.reset();
         }
         continue;
@@ -214,7 +215,7 @@ void RedisQueue::resultLoop() {
       c->command(resultEntries);
       listener_->onCapacity();
     } catch (const redis::Error& e) {
-      std::fprintf(stderr, "tessera-server: results: %s\n", e.what());
+      logging::warn(std::string("results: ") + e.what());
       c.reset();
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
@@ -240,7 +241,7 @@ void RedisQueue::monitorLoop() {
           healthy = false;
         }
         if (!healthy) {
-          std::fprintf(stderr, "tessera-server: Redis connection reset\n");
+          logging::warn("Redis connection reset");
           commands_.reset();
         }
       }
@@ -264,9 +265,9 @@ void RedisQueue::monitorLoop() {
       reset = true;
       // Whatever noticed the failure (this loop, a submit, the result reader), it ends here.
       if (first)
-        std::fprintf(stderr, "tessera-server: connected to Redis\n");
+        logging::info("connected to Redis");
       else
-        std::fprintf(stderr, "tessera-server: reconnected to Redis; resending work in flight (%zu tasks)\n", lost.size());
+        logging::info("reconnected to Redis; resending work in flight (" + std::to_string(lost.size()) + " tasks)");
     }
     for (const std::string& id : lost) listener_->onTaskLost(id, false, "Redis connection was reset");
     if (reset) listener_->onCapacity();

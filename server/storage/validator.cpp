@@ -1,4 +1,5 @@
 #include "validator.h"
+#include "log.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -102,7 +103,7 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
   if (WIFEXITED(status) && WEXITSTATUS(status) == kExitInstallationError) {
     // Not the upload's fault: the server's own install is incomplete. The log
     // gets the details (paths), the client a 500 that says so.
-    std::fprintf(stderr, "tessera-server: validating %s: %s", displayName.c_str(), message.c_str());
+    logging::error("validating " + displayName + ": " + message);
     throw ServiceError(500, "internal", "the server cannot validate " + displayName +
                                             ": its installation is incomplete (see the server's log)");
   }

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "redis_wire.h"
+#include "log.h"
 #include "render/embree_device.h"
 #include "render/errors.h"
 #include "render/image_io.h"
@@ -18,11 +19,17 @@
 #include "farm_worker.h"
 #include "pipe_worker.h"
 #include "queue_discovery.h"
+#include "token_file.h"
 #include "server_get.h"
 #include "render_command.h"
 #include "validate_command.h"
 
 int main(int argc, char** argv) {
+  // Log lines (the service modes) in the format the server set for its
+  // workers, or TESSERA_LOG_FORMAT / TESSERA_LOG_LEVEL; `render` and
+  // `validate` print for a person instead.
+  namespace logging = tessera::logging;
+  logging::configure("tessera-worker", logging::levelFromEnvironment(), logging::formatFromEnvironment());
   try {
     if (argc >= 2 && std::strcmp(argv[1], "render") == 0) return tessera::runRenderCommand(argc, argv);
     if (argc >= 2 && std::strcmp(argv[1], "validate") == 0) return tessera::runValidateCommand(argc, argv);
@@ -31,14 +38,24 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "       tessera-worker --server http://HOST:PORT [--queue redis://HOST:PORT[/DB]] [--threads N]\n"
                    "         [--cache DIR] [--cache-mb MB] [--lease-seconds S] [--token-file FILE] [--worker-id ID]\n"
+                   "         [--log-level debug|info|warn|error] [--log-format text|json]\n"
                    "                                               (farm tile worker; the queue defaults to the server's)\n"
                    "       tessera-worker validate scene|probe FILE  (parse an asset, print its statistics as JSON)\n");
       return 0;
     }
     const tessera::Arguments args(argc, argv, 1,
                                   {"--server", "--data", "--threads", "--worker-id", "--token-file", "--cache",
-                                   "--cache-mb", "--queue", "--lease-seconds"},
+                                   "--cache-mb", "--queue", "--lease-seconds", "--log-level", "--log-format"},
                                   {"--pipe"});
+    {
+      logging::Level level = logging::levelFromEnvironment();
+      logging::Format format = logging::formatFromEnvironment();
+      if (auto l = args.get("--log-level"); l && !logging::parseLevel(*l, level))
+        throw tessera::InputError("command line", "--log-level must be debug, info, warn or error");
+      if (auto f = args.get("--log-format"); f && !logging::parseFormat(*f, format))
+        throw tessera::InputError("command line", "--log-format must be text or json");
+      logging::configure("tessera-worker", level, format);
+    }
     if (args.has("--pipe")) {
       // Embedded mode: spawned by tessera-server, frames on stdin/stdout.
       tessera::PipeWorkerOptions o;
@@ -66,21 +83,17 @@ int main(int argc, char** argv) {
       if (o.leaseSeconds <= 0) throw tessera::InputError("command line", "--lease-seconds must be > 0");
       o.workerId = args.get("--worker-id", "");
       if (auto file = args.get("--token-file")) {
-        // The first token of the file: a server's file ("TOKEN SCOPE" a line, "#" comments) works too.
-        std::ifstream in(*file);
-        if (!in) throw tessera::InputError(*file, "cannot read the token file");
-        std::string line;
-        while (o.token.empty() && std::getline(in, line)) {
-          std::istringstream words(line.substr(0, line.find('#')));
-          words >> o.token;
+        try {
+          o.token = tessera::readTokenFile(*file).front().token;  // a server's file works too
+        } catch (const std::invalid_argument& e) {
+          throw tessera::InputError(*file, e.what());
         }
-        if (o.token.empty()) throw tessera::InputError(*file, "cannot read the token file");
       }
       o.redisUrl = args.get("--queue", "");
       const bool fromServer = o.redisUrl.empty();
       if (fromServer) {
         o.redisUrl = tessera::queueOfServer(address, o.token);
-        std::fprintf(stderr, "tessera-worker: joining the server's queue %s\n", o.redisUrl.c_str());
+        tessera::logging::info("joining the server's queue " + o.redisUrl);
       }
       try {
         tessera::redis::parseUrl(o.redisUrl);

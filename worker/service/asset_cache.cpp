@@ -1,4 +1,5 @@
 #include "asset_cache.h"
+#include "log.h"
 
 #include <httplib.h>
 #include <unistd.h>
@@ -97,7 +98,7 @@ void AssetCache::checkAccess() const {
   const httplib::Result res = get("/api/v1/workers", 5, 10);
   if (!res) {
     // The server may come up after its workers: that is not a mistake.
-    std::fprintf(stderr, "tessera-worker: the server at %s does not answer yet\n", options_.serverUrl.c_str());
+    logging::warn("the server at " + options_.serverUrl + " does not answer yet");
     return;
   }
   requireTokenAccepted(options_.serverUrl, res);
@@ -120,7 +121,7 @@ std::string AssetCache::pathFor(const proto::AssetRef& ref) {
       fs::last_write_time(complete, fs::file_time_type::clock::now(), ec);  // LRU: touched on use
       return dir + "/" + ref.file_name();
     }
-    std::fprintf(stderr, "tessera-worker: cached asset %s does not match its id; downloading it again\n", ref.id().c_str());
+    logging::warn("cached asset does not match its id; downloading it again", {{"asset", ref.id()}});
     fs::remove_all(dir, ec);
   }
 

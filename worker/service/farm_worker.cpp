@@ -1,4 +1,5 @@
 #include "farm_worker.h"
+#include "log.h"
 
 #include <signal.h>
 #include <unistd.h>
@@ -80,8 +81,9 @@ class FarmWorker {
 
   int run() {
     cache_.checkAccess();
-    std::fprintf(stderr, "tessera-worker %s: farm worker on %s, server %s, %d threads\n", id_.c_str(),
-                 options_.redisUrl.c_str(), options_.serverUrl.c_str(), runner_.threads());
+    logging::info("farm worker on " + options_.redisUrl + ", server " + options_.serverUrl + ", " +
+                      std::to_string(runner_.threads()) + " threads",
+                  {{"worker", id_}});
     std::thread heartbeat([this] { heartbeatLoop(); });
     std::thread fetcher([this] { fetchLoop(); });
     std::thread keeper([this] { keepLoop(); });
@@ -223,7 +225,7 @@ class FarmWorker {
         if (r.isNil() || r.elements.empty()) continue;
         for (const redis::Reply& entry : r.elements[0].elements[1].elements) accept(*c, entry, false);
       } catch (const redis::Error& e) {
-        std::fprintf(stderr, "tessera-worker %s: %s; retrying\n", id_.c_str(), e.what());
+        logging::warn(std::string(e.what()) + "; retrying", {{"worker", id_}});
         c.reset();
         std::this_thread::sleep_for(milliseconds(500));
       }
@@ -277,8 +279,9 @@ class FarmWorker {
           if (outbox_.empty()) return;
           if (!giveUpAt) giveUpAt = Clock::now() + kShutdownDrain;
           if (Clock::now() > *giveUpAt) {
-            std::fprintf(stderr, "tessera-worker %s: %zu result(s) not posted; their tasks go to another worker after the lease\n",
-                         id_.c_str(), outbox_.size());
+            logging::warn(std::to_string(outbox_.size()) +
+                              " result(s) not posted; their tasks go to another worker after the lease",
+                          {{"worker", id_}});
             return;
           }
         }
@@ -329,7 +332,7 @@ class FarmWorker {
           if (!canceled.empty()) dropCanceled(canceled);
         }
       } catch (const redis::Error& e) {
-        std::fprintf(stderr, "tessera-worker %s: %s; retrying\n", id_.c_str(), e.what());
+        logging::warn(std::string(e.what()) + "; retrying", {{"worker", id_}});
         c.reset();
         std::this_thread::sleep_for(milliseconds(500));
       }

@@ -1,4 +1,5 @@
 #include "pipe_worker.h"
+#include "log.h"
 
 #include <unistd.h>
 
@@ -44,7 +45,7 @@ class PipeWorker {
   void send(const proto::WorkerToServer& message) {
     std::lock_guard<std::mutex> lock(writeMutex_);
     if (!writeFrame(STDOUT_FILENO, message)) {
-      std::fprintf(stderr, "tessera-worker %s: the server closed the pipe\n", options_.workerId.c_str());
+      logging::info("the server closed the pipe", {{"worker", options_.workerId}});
       _exit(0);
     }
   }
@@ -63,7 +64,7 @@ class PipeWorker {
       proto::ServerToWorker m;
       std::string error;
       if (!readFrame(STDIN_FILENO, m, &error)) {
-        if (!error.empty()) std::fprintf(stderr, "tessera-worker %s: %s\n", options_.workerId.c_str(), error.c_str());
+        if (!error.empty()) logging::error(error, {{"worker", options_.workerId}});
         break;
       }
       std::lock_guard<std::mutex> lock(mutex_);

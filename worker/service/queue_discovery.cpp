@@ -1,4 +1,5 @@
 #include "queue_discovery.h"
+#include "log.h"
 
 #include <chrono>
 #include <cstdio>
@@ -62,15 +63,14 @@ std::string queueOfServer(const ServerAddress& server, const std::string& token,
                                  "' queue but does not say where: give --queue redis://HOST:PORT");
       const std::string seen = queueUrlSeenFrom(url, server.host);
       if (seen != url)
-        std::fprintf(stderr, "tessera-worker: the server names its queue %s, on its own host: using %s\n", url.c_str(),
-                     seen.c_str());
+        logging::info("the server names its queue " + url + ", on its own host: using " + seen);
       return seen;
     }
     if (std::chrono::steady_clock::now() >= deadline)
       throw ConfigurationError("the server at " + serverUrl +
                                " does not answer, so this worker cannot learn its queue: start the server, or give "
                                "--queue redis://HOST:PORT");
-    if (!waited) std::fprintf(stderr, "tessera-worker: waiting for the server at %s to say which queue it runs\n", serverUrl.c_str());
+    if (!waited) logging::info("waiting for the server at " + serverUrl + " to say which queue it runs");
     waited = true;
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
