@@ -74,9 +74,9 @@ if [ -s "$OUT/probe_bench.txt" ]; then
 fi
 if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-    { printf "  %-12s %-8s %-34s %-10s %5d spp  wall %7.2f s (x%5.2f %s), CPU %7.2f s  relMSE %.2e\n",
+    { printf "  %-12s %-8s %-34s %-10s %5d spp  wall %7.2f s (x%5.2f %s), CPU %7.2f s  relMSE %.2e%s\n",
         $c["scene"], $c["renderer"], $c["config"], $c["run"], $c["spp"], $c["process_s"], $c["wall_ratio_vs_mitsuba"],
-        $c["ratio_against"], $c["cpu_s"], $c["relmse"]; a[$c["scene"]] = $c["means_agreement_pct"] }
+        $c["ratio_against"], $c["cpu_s"], $c["relmse"], ($c["mitsuba_best"] == 1 ? "  <- Mitsuba best" : ""); a[$c["scene"]] = $c["means_agreement_pct"] }
     END { for (s in a) printf "  converged image means, Tessera vs Mitsuba, %s: %+.3f%%\n", s, a[s] }' "$OUT/mitsuba_compare.csv"
 fi
 

@@ -8,11 +8,15 @@ glTF Tessera renders. Mitsuba runs in every variant asked for (llvm_ad_rgb and
 scalar_rgb by default). Per scene:
 
   equal spp     Tessera (sobol and independent samplers) and each Mitsuba
-                variant at the same size and spp, timed as whole processes
+                variant with each of its samplers (independent, stratified,
+                multijitter, orthogonal, ldsampler; each reports the spp it
+                rounds to) at the same size and spp; per variant the sampler
+                with the least process time x relMSE is "Mitsuba best", which
+                the ratios and the equal-time run use; timed as whole processes
                 (start, load, render, EXR write; Mitsuba's JIT compile
                 included) and by their own account of the render; Mitsuba's
                 warm, already-compiled render time is reported too;
-  equal time    each Mitsuba variant at the spp that fits Tessera's process
+  equal time    each Mitsuba variant's best sampler at the spp that fits Tessera's process
                 time (from a line through Mitsuba's timings at spp and spp/4:
                 start-up plus a cost per sample), rendered and measured;
   accuracy      each image against its OWN renderer's converged reference
@@ -27,7 +31,8 @@ scalar_rgb by default). Per scene:
 
 usage: compare.py --build BUILD --out OUT [--quick] [--width W] [--height H] [--spp N]
                   [--suite-size S] [--suite-spp N] [--scenes a,b] [--ref-spp N] [--ref-pass-spp N]
-                  [--repeat N] [--variants llvm_ad_rgb,scalar_rgb] [--mis-heuristic balance|power] [--no-cache]
+                  [--repeat N] [--variants llvm_ad_rgb,scalar_rgb] [--samplers a,b] [--mis-heuristic balance|power]
+                  [--no-cache]
 """
 import argparse
 import csv
@@ -130,10 +135,10 @@ class Mitsuba:
     def __init__(self, xml, width, height, variant, env):
         self.xml, self.width, self.height, self.variant, self.env = xml, width, height, variant, env
 
-    def render(self, out, spp, seed, passes=1, variance=None, warm=False):
+    def render(self, out, spp, seed, passes=1, variance=None, warm=False, sampler="independent"):
         cmd = [sys.executable, os.path.join(HERE, "mitsuba_render.py"), self.xml, "-o", out, "--variant",
                self.variant, "--spp", str(spp), "--seed", str(seed), "--width", str(self.width), "--height",
-               str(self.height), "--passes", str(passes)]
+               str(self.height), "--passes", str(passes), "--sampler", sampler]
         if variance:
             cmd += ["--variance", variance]
         if warm:
@@ -142,7 +147,14 @@ class Mitsuba:
         if p.returncode != 0:
             raise RuntimeError("mitsuba_render.py failed (%d) with variant %s:\n%s" % (
                 p.returncode, self.variant, (p.stderr + p.stdout)[-3000:]))
-        info = json.loads(p.stdout.strip().splitlines()[-1])
+        try:
+            # Mitsuba's coloured warnings share stdout: the report is the last
+            # line, after any escape codes left on it.
+            last = p.stdout.strip().splitlines()[-1]
+            info = json.loads(last[last.index("{"):])
+        except (ValueError, IndexError):
+            raise RuntimeError("mitsuba_render.py printed no report with variant %s, sampler %s:\n%s" % (
+                self.variant, sampler, (p.stderr + p.stdout)[-3000:]))
         info["process_s"] = wall
         info["cpu_s"] = cpu
         return info
@@ -228,16 +240,17 @@ def timed_runs(render, repeat):
     return {k: float(np.median([x[k] for x in infos])) for k in ("process_s", "cpu_s", "render_s")}
 
 
-def equal_time_spp(t_full, t_quarter, spp, budget):
+def equal_time_spp(t_full, t_quarter, spp, budget, spp_quarter=None):
     """Mitsuba's spp that takes `budget` seconds of process time, from a line
-    through its two timings (spp and spp/4): start-up plus a cost per sample.
-    Where the two timings differ by less than their noise (tiny renders that
-    are all start-up), the line says nothing: the whole time is taken as the
-    cost of the samples, which errs towards fewer spp, and never more than
-    16x spp."""
-    quarter = max(1, spp // 4)
-    if t_full - t_quarter > 0.05 * t_full:
-        per_spp = (t_full - t_quarter) / max(spp - quarter, 1)
+    through its two timings (spp and spp_quarter, by default spp/4; the spp
+    the sampler really rendered, which some round): start-up plus a cost per
+    sample. Where the two timings differ by less than their noise (tiny
+    renders that are all start-up), the line says nothing: the whole time is
+    taken as the cost of the samples, which errs towards fewer spp, and never
+    more than 16x spp."""
+    quarter = spp_quarter or max(1, spp // 4)
+    if t_full - t_quarter > 0.05 * t_full and spp > quarter:
+        per_spp = (t_full - t_quarter) / (spp - quarter)
         startup = t_full - per_spp * spp
     else:
         per_spp, startup = t_full / spp, 0.0
@@ -279,27 +292,48 @@ def compare_scene(sc, a, variants, env, scratch, refs, repeat, ref_spp, pass_spp
     tessera_default = runs[0]
     for v in variants:
         m = Mitsuba(xml, sc.width, sc.height, v, env)
-        out = os.path.join(a.out, "mitsuba_%s_%s_%dspp.exr" % (sc.name, v, sc.spp))
-        timing = timed_runs(lambda: m.render(out, sc.spp, 0), repeat)
-        warm = m.render(os.path.join(scratch, "warm.exr"), sc.spp, 0, warm=True)
-        equal_spp = dict(timing, renderer="mitsuba", config="%s independent" % v, spp=sc.spp, kind="equal spp",
-                         warm_s=warm["warm_s"], image=read_exr(out), ref=m_ref, var=m_var, ref_meta=m_meta)
-        runs.append(equal_spp)
-        log("  mitsuba %-28s %4d spp  process %6.3f s (CPU %6.3f s), render %6.3f s (warm %.3f s)" % (
-            equal_spp["config"], sc.spp, equal_spp["process_s"], equal_spp["cpu_s"], equal_spp["render_s"],
-            equal_spp["warm_s"]))
-        # Equal time: as many spp as fit in Tessera's process time at sc.spp.
-        quarter = max(1, sc.spp // 4)
-        t_quarter = timed_runs(lambda: m.render(os.path.join(scratch, "quarter.exr"), quarter, 0), repeat)["process_s"]
-        n_eq, startup, per_spp = equal_time_spp(equal_spp["process_s"], t_quarter, sc.spp,
-                                                tessera_default["process_s"])
+        # Every sampler at equal spp: the peer at its best, not at the
+        # sampler nobody who cares about noise picks.
+        per_sampler = []
+        for sampler in a.samplers:
+            out = os.path.join(a.out, "mitsuba_%s_%s_%s_%dspp.exr" % (sc.name, v, sampler, sc.spp))
+            timing = timed_runs(lambda: m.render(out, sc.spp, 0, sampler=sampler), repeat)
+            warm = m.render(os.path.join(scratch, "warm.exr"), sc.spp, 0, warm=True, sampler=sampler)
+            row = dict(timing, renderer="mitsuba", config="%s %s" % (v, sampler), spp=warm["actual_spp"],
+                       kind="equal spp", warm_s=warm["warm_s"], image=read_exr(out), ref=m_ref, var=m_var,
+                       ref_meta=m_meta, variant=v, sampler=sampler)
+            row["relmse"] = max(relmse(row["image"], m_ref) - ref_noise(m_var, m_ref), 0.0)
+            per_sampler.append(row)
+            runs.append(row)
+            log("  mitsuba %-28s %4d spp  process %6.3f s (CPU %6.3f s), render %6.3f s (warm %.3f s), relMSE %.3e" % (
+                row["config"], row["spp"], row["process_s"], row["cpu_s"], row["render_s"], row["warm_s"],
+                row["relmse"]))
+        best = min(per_sampler, key=lambda r: r["process_s"] * r["relmse"])
+        best["best"] = True
+        log("  mitsuba %s best: %s (process time x relMSE %.3e)" % (v, best["sampler"], best["process_s"] * best["relmse"]))
+        # Equal time, best sampler: as many spp as fit in Tessera's process time at sc.spp.
+        quarter_info = {}
+
+        def quarter_render():
+            quarter_info.update(m.render(os.path.join(scratch, "quarter.exr"), max(1, sc.spp // 4), 0,
+                                         sampler=best["sampler"]))
+            return quarter_info
+        t_quarter = timed_runs(quarter_render, repeat)["process_s"]
+        n_eq, startup, per_spp = equal_time_spp(best["process_s"], t_quarter, best["spp"], tessera_default["process_s"],
+                                                quarter_info["actual_spp"])
         out_eq = os.path.join(a.out, "mitsuba_%s_%s_equal_time.exr" % (sc.name, v))
-        timing = timed_runs(lambda: m.render(out_eq, n_eq, 0), repeat)
-        runs.append(dict(timing, renderer="mitsuba", config="%s independent" % v, spp=n_eq, kind="equal time",
-                         warm_s=None, image=read_exr(out_eq), ref=m_ref, var=m_var, ref_meta=m_meta,
+        info = {}
+
+        def equal_time_render():
+            info.update(m.render(out_eq, n_eq, 0, sampler=best["sampler"]))
+            return info
+        timing = timed_runs(equal_time_render, repeat)
+        runs.append(dict(timing, renderer="mitsuba", config="%s %s" % (v, best["sampler"]), spp=info["actual_spp"],
+                         kind="equal time", warm_s=None, image=read_exr(out_eq), ref=m_ref, var=m_var,
+                         ref_meta=m_meta, variant=v, sampler=best["sampler"],
                          note="start-up %.2f s + %.4f s/spp" % (startup, per_spp)))
         log("  mitsuba %-28s %4d spp  process %6.3f s (Tessera's %.3f s; start-up %.2f s + %.4f s/spp)" % (
-            runs[-1]["config"], n_eq, runs[-1]["process_s"], tessera_default["process_s"], startup, per_spp))
+            runs[-1]["config"], runs[-1]["spp"], runs[-1]["process_s"], tessera_default["process_s"], startup, per_spp))
     load_after = load_average()
 
     for r in runs:
@@ -310,13 +344,13 @@ def compare_scene(sc, a, variants, env, scratch, refs, repeat, ref_spp, pass_spp
         r["cost_render"] = r["render_s"] * r["relmse"]
         r["cost_cpu"] = r["cpu_s"] * r["relmse"]
         r["nonfinite"] = int(np.count_nonzero(~np.isfinite(r["image"])))
-    for r in runs:  # ratios against the same variant's equal-spp run
-        m = next((x for x in runs if x["renderer"] == "mitsuba" and x["kind"] == "equal spp" and
-                  (r["renderer"] == "tessera" or x["config"] == r["config"])), None)
+    for r in runs:  # ratios against the same variant's best sampler at equal spp (Tessera: the first variant's)
+        m = next((x for x in runs if x["renderer"] == "mitsuba" and x.get("best") and
+                  (r["renderer"] == "tessera" or x["variant"] == r["variant"])), None)
         r["wall_ratio"] = r["process_s"] / m["process_s"]
         r["cpu_ratio"] = r["cpu_s"] / m["cpu_s"]
         r["render_ratio"] = r["render_s"] / m["render_s"]
-        r["vs"] = m["config"].split()[0]
+        r["vs"] = m["config"]
 
     # Converged means: Tessera's reference against Mitsuba's, with the standard
     # error of that difference from both references' variance estimates.
@@ -345,10 +379,10 @@ def compare_scene(sc, a, variants, env, scratch, refs, repeat, ref_spp, pass_spp
             r["renderer"], r["config"], r["kind"], r["spp"], r["process_s"], r["cpu_s"], r["render_s"],
             "%.2f" % r["warm_s"] if r["warm_s"] is not None else "-", r["wall_ratio"], r["cpu_ratio"], r["relmse"],
             r["ref_noise"], r["cost_process"]))
-    log("(wall/M, cpu/M: ratio to the Mitsuba variant's equal-spp run (Tessera: to %s); equal time: Mitsuba's spp "
-        "that fit Tessera's wall time at %d spp)" % (variants[0], sc.spp))
+    log("(wall/M, cpu/M: ratio to the Mitsuba variant's best sampler at equal spp (Tessera: %s's); equal time: the "
+        "best sampler's spp that fit Tessera's wall time at %d spp)" % (variants[0], sc.spp))
     for v in variants:
-        eq = next(r for r in runs if r["kind"] == "equal time" and r["config"].startswith(v))
+        eq = next(r for r in runs if r["kind"] == "equal time" and r["variant"] == v)
         log("  equal time, %s: relMSE Tessera %.3e vs Mitsuba %.3e (%d spp in %.2f s): Mitsuba/Tessera %.2f" % (
             v, tessera_default["relmse"], eq["relmse"], eq["spp"], eq["process_s"],
             eq["relmse"] / max(tessera_default["relmse"], 1e-300)))
@@ -410,10 +444,13 @@ def main():
     ap.add_argument("--repeat", type=int)
     ap.add_argument("--variants", default="llvm_ad_rgb,scalar_rgb",
                     help="Mitsuba variants, the first working one renders the references")
+    ap.add_argument("--samplers", default="independent,stratified,multijitter,orthogonal,ldsampler",
+                    help="Mitsuba samplers, each at equal spp; the best (process time x relMSE) is 'Mitsuba best'")
     ap.add_argument("--mis-heuristic", default="balance", choices=["balance", "power"],
                     help="Tessera's MIS heuristic (Mitsuba's 'path' uses the power heuristic)")
     ap.add_argument("--no-cache", action="store_true", help="re-render the references")
     a = ap.parse_args()
+    a.samplers = a.samplers.split(",")
     q = a.quick
     width = a.width or (64 if q else 256)
     height = a.height or (64 if q else 256)
@@ -481,7 +518,7 @@ def main():
                     "time_x_relmse_cpu", "time_x_relmse_render", "nonfinite", "ref_spp", "ref_mean_r", "ref_mean_g",
                     "ref_mean_b", "means_agreement_pct", "agreement_r_pct", "agreement_g_pct", "agreement_b_pct",
                     "agreement_se_pct", "means_agree", "refs_cross_relmse", "mitsuba_version", "loadavg_before",
-                    "loadavg_after"])
+                    "loadavg_after", "mitsuba_best"])
         for sc, runs, ag, (load_before, load_after), _ in results:
             for r in runs:
                 mean = r["ref"].reshape(-1, 3).mean(0)
@@ -494,7 +531,8 @@ def main():
                             "%.6f" % mean[0], "%.6f" % mean[1], "%.6f" % mean[2], "%.4f" % ag["image_pct"],
                             "%.4f" % ag["channel_pct"][0], "%.4f" % ag["channel_pct"][1],
                             "%.4f" % ag["channel_pct"][2], "%.4f" % max(ag["se_pct"]), int(ag["ok"]),
-                            "%.4e" % ag["cross"], mi.__version__, load_before.split()[0], load_after.split()[0]])
+                            "%.4e" % ag["cross"], mi.__version__, load_before.split()[0], load_after.split()[0],
+                            int(bool(r.get("best")))])
     log("")
     log("wrote %s" % csv_path)
     log("")
@@ -502,11 +540,13 @@ def main():
     for sc, runs, ag, _, _ in results:
         tess = runs[0]
         for v in variants:
-            same = next(r for r in runs if r["kind"] == "equal spp" and r["config"].startswith(v))
-            eq = next(r for r in runs if r["kind"] == "equal time" and r["config"].startswith(v))
-            log("  %-13s %-12s wall x%.2f, CPU x%.2f at %d spp; relMSE at equal time %.2e vs %.2e (x%.2f)" % (
-                sc.name, v, tess["process_s"] / same["process_s"], tess["cpu_s"] / same["cpu_s"], sc.spp,
-                tess["relmse"], eq["relmse"], tess["relmse"] / max(eq["relmse"], 1e-300)))
+            best = next(r for r in runs if r.get("best") and r["variant"] == v)
+            eq = next(r for r in runs if r["kind"] == "equal time" and r["variant"] == v)
+            log("  %-13s Mitsuba %s best (%s): Tessera wall x%.2f, CPU x%.2f at %d spp; time x relMSE x%.2f; "
+                "relMSE at equal time %.2e vs %.2e (x%.2f)" % (
+                    sc.name, v, best["sampler"], tess["process_s"] / best["process_s"], tess["cpu_s"] / best["cpu_s"],
+                    sc.spp, tess["cost_process"] / max(best["cost_process"], 1e-300), tess["relmse"], eq["relmse"],
+                    tess["relmse"] / max(eq["relmse"], 1e-300)))
         log("  %-13s means %+.3f%% (R %+.3f G %+.3f B %+.3f, SE %.3f%%): %s" % (
             sc.name, ag["image_pct"], *ag["channel_pct"], max(ag["se_pct"]), "agree" if ag["ok"] else "DISAGREE"))
     failed = [sc.name for sc, _, ag, _, _ in results if not ag["ok"]]

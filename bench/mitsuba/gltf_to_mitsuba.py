@@ -20,7 +20,7 @@ translated, with Tessera's own reading of it:
   - the first camera of the default scene -> 'perspective' with the same
     position, direction, up and vertical field of view (fov_axis 'y');
   - film: hdrfilm, box reconstruction filter (Tessera jitters uniformly in the
-    pixel and weighs every sample alike), independent sampler;
+    pixel and weighs every sample alike), the sampler a parameter ($sampler, default independent);
   - integrator 'path' with max_depth = -1 (unbounded: Tessera's only limit is a
     256-vertex safety net) and rr_depth = 4: Russian roulette from the fourth
     vertex on, as Tessera's --rr-depth 3 default. (The two count differently:
@@ -322,6 +322,7 @@ def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, tes
            '  <default name="width" value="%d"/>' % width,
            '  <default name="height" value="%d"/>' % height,
            '  <default name="seed" value="0"/>',
+           '  <default name="sampler" value="independent"/>',
            '  <integrator type="path">',
            '    <integer name="max_depth" value="%d"/>' % max_depth,
            '    <integer name="rr_depth" value="%d"/>' % (tessera_rr_depth + 1),
@@ -335,7 +336,7 @@ def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, tes
            '      <lookat origin="%s" target="%s" up="%s"/>' % (rgb(camera["origin"]), rgb(camera["target"]),
                                                                   rgb(camera["up"])),
            '    </transform>',
-           '    <sampler type="independent">',
+           '    <sampler type="$sampler">',
            '      <integer name="sample_count" value="$spp"/>',
            '      <integer name="seed" value="$seed"/>',
            '    </sampler>',

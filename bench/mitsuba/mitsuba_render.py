@@ -17,6 +17,7 @@ name a libLLVM for the llvm_* variants (run_compare.sh sets it).
 
 usage: mitsuba_render.py SCENE.xml -o OUT.exr [--variant V] [--spp N] [--seed S]
                          [--width W] [--height H] [--passes K] [--variance OUT.npy] [--warm]
+                         [--sampler independent|stratified|multijitter|orthogonal|ldsampler]
 """
 import argparse
 import json
@@ -32,6 +33,8 @@ def main():
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--spp", type=int, default=256)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sampler", default="independent",
+                    help="independent, stratified, multijitter, orthogonal or ldsampler")
     ap.add_argument("--width", type=int, default=256)
     ap.add_argument("--height", type=int, default=256)
     ap.add_argument("--passes", type=int, default=1)
@@ -46,8 +49,11 @@ def main():
     import drjit as dr
     t_import = time.perf_counter()
 
-    scene = mi.load_file(a.scene, spp=a.spp, width=a.width, height=a.height, seed=a.seed)
+    scene = mi.load_file(a.scene, spp=a.spp, width=a.width, height=a.height, seed=a.seed, sampler=a.sampler)
     t_load = time.perf_counter()
+    # The samplers round sample_count (to a square, a prime's square, a power
+    # of two): the spp actually rendered is reported beside the asked-for one.
+    actual_spp = scene.sensors()[0].sampler().sample_count()
 
     def render(seed):
         img = mi.render(scene, spp=a.spp, seed=seed)
@@ -78,7 +84,7 @@ def main():
     if a.variance:
         var_of_mean = m2 / (a.passes - 1) / a.passes if a.passes > 1 else np.full_like(mean, np.nan)
         np.save(a.variance, var_of_mean)
-    print(json.dumps({"variant": a.variant, "mitsuba": mi.__version__, "spp": a.spp, "passes": a.passes,
+    print(json.dumps({"variant": a.variant, "sampler": a.sampler, "mitsuba": mi.__version__, "spp": a.spp, "actual_spp": int(actual_spp), "passes": a.passes,
                       "width": a.width, "height": a.height, "import_s": t_import - t_start,
                       "load_s": t_load - t_import, "render_s": render_s, "first_pass_s": first,
                       "warm_s": warm_s, "threads": dr.thread_count() if hasattr(dr, "thread_count") else None,
