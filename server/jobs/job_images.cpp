@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "log.h"
 #include "render/image_write.h"
 #include "storage/files.h"
 
@@ -10,7 +11,7 @@ namespace tessera {
 
 std::optional<Film> JobImages::loadFilm(const Job& job) {
   std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height, job.checkpointTicket);
-  if (!film) std::fprintf(stderr, "tessera-server: the checkpoint of %s cannot be read back\n", job.id.c_str());
+  if (!film) logging::error("its checkpoint cannot be read back", {{"job", job.id}});
   return film;
 }
 

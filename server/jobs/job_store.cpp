@@ -8,6 +8,7 @@
 #include <fstream>
 #include <memory>
 
+#include "log.h"
 #include "render/image_write.h"
 #include "storage/files.h"
 
@@ -105,9 +106,9 @@ JobStore::~JobStore() {
   wake_.notify_all();
   writer_.join();  // drains the queue first, then tries the refused writes once more
   for (const auto& [path, kept] : unwritten_)
-    std::fprintf(stderr, "tessera-server: %s was never written: %s\n", path.c_str(),
-                 kept.isCheckpoint() ? "the passes since the checkpoint on disk are lost"
-                                     : "the image is made from the checkpoint when asked for");
+    logging::error(path + " was never written: " +
+                   (kept.isCheckpoint() ? "the passes since the checkpoint on disk are lost"
+                                        : "the image is made from the checkpoint when asked for"));
 }
 
 uint64_t JobStore::enqueue(std::function<void()> write) {
@@ -144,7 +145,7 @@ void JobStore::writerLoop() {
         }
         try {
           writeOrKeep(path, kept);
-          std::fprintf(stderr, "tessera-server: %s written after all\n", path.c_str());
+          logging::info(path + " written after all");
           ++written;
         } catch (const std::exception&) {  // said when first refused
           ++failed;
@@ -167,7 +168,7 @@ void JobStore::writerLoop() {
     try {
       write();
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "tessera-server: %s\n", e.what());
+      logging::error(e.what());
     }
     lock.lock();
     busy_ = false;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "log.h"
 #include "scheduler.h"
 
 namespace tessera {
@@ -37,9 +38,9 @@ void Retention::loop() {
     for (const std::string& id : scheduler_.endedBefore(cutoff)) {
       try {
         if (scheduler_.purge(id) == Scheduler::PurgeResult::Purged)
-          std::fprintf(stderr, "tessera-server: job %s ended more than --keep-jobs-days ago: removed\n", id.c_str());
+          logging::info("it ended more than --keep-jobs-days ago: removed", {{"job", id}});
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "tessera-server: removing job %s: %s\n", id.c_str(), e.what());
+        logging::error(std::string("removing the job: ") + e.what(), {{"job", id}});
       }
     }
     lock.lock();

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <random>
 
+#include "log.h"
 #include "service_error.h"
 #include "storage/asset_store.h"
 #include "storage/files.h"
@@ -96,10 +97,9 @@ void Scheduler::restore() {
       if (state == "done" && job->passesComplete < job->passes.size()) {
         // state.json landed but the checkpoint it followed did not (a full
         // disk): the passes missing from disk are rendered again, to the same bits.
-        std::fprintf(stderr,
-                     "tessera-server: job %s ended, but its checkpoint on disk holds %u of its %zu passes: "
-                     "rendering the rest again\n",
-                     s.id.c_str(), job->passesComplete, job->passes.size());
+        logging::warn("it ended, but its checkpoint on disk holds " + std::to_string(job->passesComplete) + " of its " +
+                          std::to_string(job->passes.size()) + " passes: rendering the rest again",
+                      {{"job", s.id}});
         state = "queued";
       }
       if (state == "done" || state == "failed" || state == "canceled") {
@@ -113,7 +113,7 @@ void Scheduler::restore() {
       jobs_[job->id] = job;
       if (!isTerminal(job->state) && job->passesComplete == job->passes.size()) transitionLocked(*job, JobState::Done);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "tessera-server: cannot resume job %s: %s\n", s.id.c_str(), e.what());
+      logging::error(std::string("cannot resume the job: ") + e.what(), {{"job", s.id}});
     }
   }
 }
@@ -334,7 +334,7 @@ void Scheduler::onResult(const proto::TaskResult& result) {
   }
   const size_t expected = job.tiles.rect(key.second).pixelCount() * 3;
   if (size_t(result.sum_size()) != expected || size_t(result.sum_squares_size()) != expected) {
-    std::fprintf(stderr, "tessera-server: malformed result for %s dropped\n", result.task_id().c_str());
+    logging::warn("malformed result dropped", {{"job", job.id}, {"task", result.task_id()}});
     job.retry.push_back(key);
     dispatchLocked();
     return;
@@ -358,7 +358,7 @@ void Scheduler::passCompletedLocked(Job& job) {
   try {
     job.checkpointTicket = store_.saveCheckpoint(job);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "tessera-server: checkpoint of %s failed: %s\n", job.id.c_str(), e.what());
+    logging::error(std::string("checkpoint failed: ") + e.what(), {{"job", job.id}});
   }
   JobEvent progress;
   progress.type = "progress";
@@ -384,8 +384,8 @@ void Scheduler::passCompletedLocked(Job& job) {
 
 bool Scheduler::transitionLocked(Job& job, JobState to, std::string error) {
   if (!canTransition(job.state, to)) {
-    std::fprintf(stderr, "tessera-server: job %s cannot go from %s to %s (ignored)\n", job.id.c_str(),
-                 jobStateName(job.state), jobStateName(to));
+    logging::error(std::string("cannot go from ") + jobStateName(job.state) + " to " + jobStateName(to) + " (ignored)",
+                   {{"job", job.id}});
     return false;
   }
   if (!isTerminal(to)) {
@@ -430,7 +430,7 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
     }
     store_.saveState(job);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "tessera-server: cannot store job %s: %s\n", job.id.c_str(), e.what());
+    logging::error(std::string("cannot store the job: ") + e.what(), {{"job", job.id}});
   }
   job.releaseTiles();
   publishLocked(job, endEvent(job));
