@@ -19,6 +19,19 @@ add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
 # between binaries, and the same sample must give the same bits everywhere.
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 
+# The fuzz targets of tests/fuzz, in a build folder of their own (make fuzz):
+# everything they link is instrumented for libFuzzer's coverage and checked
+# by AddressSanitizer and UndefinedBehaviorSanitizer, any finding fatal.
+option(TESSERA_FUZZ "Build the libFuzzer targets (clang; make fuzz, make fuzz-smoke)" OFF)
+if(TESSERA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TESSERA_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-15)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Every dependency is a Debian 12 package (see docker/debian-packages.txt).
 find_package(PkgConfig REQUIRED)
 find_package(embree 3.13 REQUIRED)
@@ -65,6 +78,10 @@ add_subdirectory(worker)
 add_subdirectory(server)
 add_subdirectory(cli)
 add_subdirectory(bench)
+
+if(TESSERA_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

@@ -3,6 +3,8 @@
 #   make test   install what is missing, build, run every test (ctest)
 #   make bench  the speed-vs-accuracy benchmarks (BENCH_QUICK=1, BENCH_OUT=DIR)
 #   make test-sanitize  the server built with ASan + UBSan under the HTTP-facing tests
+#   make fuzz       the libFuzzer targets of tests/fuzz, FUZZ_SECONDS each (FUZZ_TARGETS=...)
+#   make fuzz-smoke the same for FUZZ_SMOKE_SECONDS each, from the seeds, a fixed seed (CI runs it)
 BUILD ?= build
 JOBS ?= $(shell nproc)
 BENCH_OUT ?= $(BUILD)/bench
@@ -11,16 +13,22 @@ PYTHON ?= /usr/bin/python3
 SANITIZE_TESTS ?= test_http_limits.py test_csrf.py test_scopes.py test_quotas.py test_decoded_limits.py \
   test_events.py test_jobs.py test_auth.py test_assets.py test_hostile_input.py
 PACKAGES := $(shell awk '!/^\#/ && NF {print $$1}' docker/debian-packages.txt)
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 600
+FUZZ_SMOKE_SECONDS ?= 25
+FUZZ_TARGETS ?= fuzz_gltf_loader fuzz_probe_reader fuzz_job_spec fuzz_pipe_framing fuzz_redis_wire fuzz_http_request
+# Only the fuzz build needs them (libFuzzer is clang's): not in docker/debian-packages.txt.
+FUZZ_PACKAGES := clang-15 libfuzzer-15-dev
 
-.PHONY: all deps browser-deps contract-deps build test test-sanitize demo bench clean
+.PHONY: all deps fuzz-deps browser-deps contract-deps build test test-sanitize fuzz-build fuzz fuzz-smoke demo bench clean
 
 all: build
 
-# Installs the Debian packages that are missing (apt-get update first), as root or with sudo.
+# Installs the Debian packages of $(1) that are missing (apt-get update first), as root or with sudo.
 # nodejs and npm count as present when `node` and `npm` run (e.g. NodeSource's
 # nodejs, which bundles npm and conflicts with Debian's npm package).
-deps:
-	@missing=$$(for p in $(PACKAGES); do \
+define install_packages
+	@missing=$$(for p in $(1); do \
 	  case $$p in nodejs) command -v node >/dev/null && continue;; npm) command -v npm >/dev/null && continue;; esac; \
 	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
@@ -29,6 +37,13 @@ deps:
 	  else echo "error: missing Debian packages ($$missing) and not root: install them first" >&2; exit 1; fi; \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
+endef
+
+deps:
+	$(call install_packages,$(PACKAGES))
+
+fuzz-deps: deps
+	$(call install_packages,$(FUZZ_PACKAGES))
 
 # playwright-core for the browser test, pinned by tests/browser/package-lock.json.
 browser-deps: deps
@@ -66,6 +81,21 @@ test-sanitize: build
 	TESSERA_BIN_DIR=$(abspath $(SANITIZE_BUILD))/e2e-bin TESSERA_SCENES_DIR=$(abspath $(BUILD))/scenes \
 	  TESSERA_TEST_TMP=$(abspath $(SANITIZE_BUILD))/test-tmp ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 node --test tests/browser/page_test.mjs
+
+# The libFuzzer targets (tests/fuzz) in their own build folder: clang,
+# everything instrumented, ASan + UBSan, any finding fatal. Inputs that fail
+# go to $(FUZZ_BUILD)/fuzz/artifacts/TARGET/, the corpora grow in
+# $(FUZZ_BUILD)/fuzz/corpus/TARGET/ (the seeds in tests/fuzz/corpus stay as they are).
+fuzz-build: fuzz-deps
+	cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_LTO=OFF -DTESSERA_FUZZ=ON \
+	  -DBUILD_TESTING=OFF -DCMAKE_C_COMPILER=clang-15 -DCMAKE_CXX_COMPILER=clang++-15
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzzers
+
+fuzz: fuzz-build
+	tests/fuzz/run_fuzzers.sh $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
+fuzz-smoke: fuzz-build
+	FUZZ_SEED=1 FUZZ_FRESH=1 tests/fuzz/run_fuzzers.sh $(FUZZ_BUILD) $(FUZZ_SMOKE_SECONDS) $(FUZZ_TARGETS)
 
 # Starts the server on 127.0.0.1:8080, uploads the demo scene and probe, submits a job, prints the URL.
 demo: build

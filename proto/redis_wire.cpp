@@ -35,7 +35,6 @@ std::string formatUrl(const Address& a) {
   return "redis://" + joinHostPort(a.host, a.port) + (a.db ? "/" + std::to_string(a.db) : "");
 }
 
-namespace {
 Reply convert(const redisReply* r) {
   Reply out;
   out.type = r->type;
@@ -56,7 +55,6 @@ Reply convert(const redisReply* r) {
   }
   return out;
 }
-}  // namespace
 
 std::string streamField(const Reply& entry, const std::string& name) {
   if (entry.elements.size() < 2) return "";

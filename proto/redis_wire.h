@@ -49,6 +49,9 @@ struct Reply {
   bool isError() const { return type == REDIS_REPLY_ERROR; }
 };
 
+// A hiredis reply as Connection::command returns it (the RESP reader's tree, copied).
+Reply convert(const redisReply* reply);
+
 // The value of `name` in a stream entry reply ([id, [k1, v1, k2, v2, ...]]); "" if absent.
 std::string streamField(const Reply& entry, const std::string& name);
 

@@ -26,6 +26,7 @@ add_library(tessera_service STATIC
   http/range.cpp
   http/reply.cpp
   http/request.cpp
+  http/request_head.cpp
   http/router.cpp
   http/sse.cpp
   http/url.cpp

@@ -41,6 +41,11 @@ target_link_libraries(proto_tests PRIVATE tessera_proto)
 # The CLI tests read the worker's EXRs through OpenImageIO themselves.
 target_link_libraries(cli_tests PRIVATE PkgConfig::OIIO)
 
+# The fuzz targets' seeds and regressions, replayed (tests/fuzz).
+if(NOT TESSERA_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
 # End-to-end tests (pytest): real tessera-server and worker processes over
 # real HTTP on loopback. One ctest entry per test file.
 file(GLOB E2E_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_*.py)

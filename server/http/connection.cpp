@@ -6,8 +6,8 @@
 
 #include "range.h"
 #include "reply.h"
+#include "request_head.h"
 #include "service_error.h"
-#include "url.h"
 
 namespace tessera {
 
@@ -69,10 +69,7 @@ void Connection::start() {
 
 void Connection::waitForRequest() {
   parser_.emplace();
-  parser_->header_limit(uint32_t(std::min<size_t>(server_.limits.maxHeaderBytes, UINT32_MAX)));
-  // The route's limit is set once the route is known. Not boost::none: Beast
-  // 1.74 compares the length with the optional, and any length exceeds none.
-  parser_->body_limit(std::numeric_limits<std::uint64_t>::max());
+  limitRequestParser(*parser_, server_.limits);
   request_ = Request{};
   route_ = nullptr;
   bodyUnread_ = false;
@@ -101,44 +98,13 @@ void Connection::onHeader(boost::beast::error_code ec) {
     return close();  // the client went away (or closed an idle connection)
   bodyUnread_ = true;  // until known otherwise: whatever follows is not read
   ++server_.requests;
-  if (ec == http::error::header_limit) {
-    ++server_.limitRefusals;
-    return refuse(431, "headers_too_large",
-                  "the request's headers are larger than " + std::to_string(server_.limits.maxHeaderBytes) + " bytes");
-  }
-  if (ec == http::error::bad_content_length)
-    return refuse(400, "bad_request", "ambiguous framing: a Content-Length that is invalid, repeated with another "
-                                      "value, or sent together with Transfer-Encoding");
-  if (ec == http::error::bad_transfer_encoding)
-    return refuse(400, "bad_request", "ambiguous framing: Transfer-Encoding repeated or sent with Content-Length");
-  if (ec) return refuse(400, "bad_request", "malformed HTTP request (" + ec.message() + ")");
-
-  const auto& h = parser_->get();
-  size_t count = 0;
-  for (const auto& field : h) {
-    if (++count > server_.limits.maxHeaderCount) {
-      ++server_.limitRefusals;
-      return refuse(431, "headers_too_large",
-                    "the request has more than " + std::to_string(server_.limits.maxHeaderCount) + " header lines");
-    }
-    request_.headers.emplace_back(lower(std::string(field.name_string())), std::string(field.value()));
-  }
-  request_.method = std::string(h.method_string());
-  request_.target = std::string(h.target());
   request_.clientAddress = address_;
-  if (request_.target.empty() || request_.target[0] != '/')
-    return refuse(400, "bad_request", "the request target must be a path starting with '/'");
-  splitTarget(request_.target, request_.path, request_.query);
+  if (const auto refusal = readRequestHead(*parser_, ec, server_.limits, request_)) {
+    if (refusal->limit) ++server_.limitRefusals;
+    return refuse(refusal->status, refusal->code, refusal->message);
+  }
+  const auto& h = parser_->get();
   keepAlive_ = h.keep_alive();
-
-  // Framing: Beast refuses Content-Length with chunked and repeated lengths;
-  // a Transfer-Encoding that does not end in chunked leaves the body's end
-  // unknown (RFC 9112 6.3), and any Transfer-Encoding beside a
-  // Content-Length is ambiguous whatever their order.
-  const bool te = request_.hasHeader("transfer-encoding"), cl = request_.hasHeader("content-length");
-  if (te && cl) return refuse(400, "bad_request", "ambiguous framing: both Content-Length and Transfer-Encoding");
-  if (te && !parser_->chunked())
-    return refuse(400, "bad_request", "Transfer-Encoding must be chunked (and only chunked) on a request");
   const auto length = parser_->content_length();
   bodyUnread_ = !parser_->is_done();
 

@@ -105,13 +105,6 @@ ProbeInfo probeFromJson(const nlohmann::json& j) {
   return p;
 }
 
-std::string probeExtension(const std::string& b) {
-  if (b.rfind("#?RADIANCE", 0) == 0 || b.rfind("#?RGBE", 0) == 0) return ".hdr";
-  if (b.size() >= 4 && uint8_t(b[0]) == 0x76 && uint8_t(b[1]) == 0x2f && uint8_t(b[2]) == 0x31 && uint8_t(b[3]) == 0x01) return ".exr";
-  if (b.rfind("PF", 0) == 0 || b.rfind("Pf", 0) == 0) return ".pfm";
-  return "";
-}
-
 }  // namespace
 
 SceneInfo AssetStore::putScene(const std::vector<UploadedFile>& files) {

@@ -249,4 +249,11 @@ uint64_t scenePixels(const UploadedFile& main, const std::vector<UploadedFile>& 
   return total;
 }
 
+std::string probeExtension(const std::string& b) {
+  if (b.rfind("#?RADIANCE", 0) == 0 || b.rfind("#?RGBE", 0) == 0) return ".hdr";
+  if (b.size() >= 4 && uint8_t(b[0]) == 0x76 && uint8_t(b[1]) == 0x2f && uint8_t(b[2]) == 0x31 && uint8_t(b[3]) == 0x01) return ".exr";
+  if (b.rfind("PF", 0) == 0 || b.rfind("Pf", 0) == 0) return ".pfm";
+  return "";
+}
+
 }  // namespace tessera

@@ -12,6 +12,10 @@
 
 namespace tessera {
 
+// The extension a probe upload is stored with, from its magic bytes (".hdr",
+// ".exr", ".pfm"; "" for none of these): it picks the validator's reader.
+std::string probeExtension(const std::string& bytes);
+
 // Pixels an image's header declares; 0 if the format is not one of these or
 // the header cannot be read (the validator then judges the file).
 uint64_t declaredPixels(const std::string& bytes);

@@ -22,8 +22,18 @@ std::optional<bool> cpuHas(const std::string& isa) {
   if (isa == "sse4.2") return sse42;
   if (isa == "avx") return sse42 && __builtin_cpu_supports("avx");
   // x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, F16C, MOVBE; v4 adds AVX-512 F, BW, CD, DQ, VL.
+#if defined(__clang__) && __clang_major__ < 16
+  // Clang before 16 knows no level names here (nor LZCNT, F16C, MOVBE, which
+  // every CPU with AVX2, FMA and BMI2 has): the fuzz build's compiler.
+  const bool v3 = sse42 && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+                  __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
+  if (isa == "avx2") return v3;
+  return v3 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+#else
   if (isa == "avx2") return __builtin_cpu_supports("x86-64-v3") != 0;
   return __builtin_cpu_supports("x86-64-v4") != 0;
+#endif
 #else
   return false;
 #endif
