@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 
 namespace tessera {
@@ -56,10 +57,17 @@ bool readFrame(int fd, google::protobuf::MessageLite& message, std::string* erro
     if (error) *error = "frame too large";
     return false;
   }
-  std::string bytes(n, '\0');
-  if (n > 0 && readAll(fd, bytes.data(), n) != 1) {
-    if (error) *error = "truncated frame";
-    return false;
+  // Grown as the bytes arrive: a length that claims more than the peer
+  // sends costs what it sent, not the 256 MiB it may claim.
+  std::string bytes;
+  constexpr size_t kChunk = 1 << 20;
+  while (bytes.size() < n) {
+    const size_t at = bytes.size(), want = std::min<size_t>(kChunk, n - at);
+    bytes.resize(at + want);
+    if (readAll(fd, bytes.data() + at, want) != 1) {
+      if (error) *error = "truncated frame";
+      return false;
+    }
   }
   if (!message.ParseFromString(bytes)) {
     if (error) *error = "malformed message";

@@ -10,6 +10,7 @@ std::optional<HostPort> splitHostPort(const std::string& authority) {
     const size_t close = authority.find(']');
     if (close == std::string::npos || close == 1) return std::nullopt;
     hp.host = authority.substr(1, close - 1);
+    if (hp.host.find('[') != std::string::npos) return std::nullopt;
     if (close + 1 < authority.size()) {
       if (authority[close + 1] != ':') return std::nullopt;
       hp.port = authority.substr(close + 2);
@@ -18,6 +19,8 @@ std::optional<HostPort> splitHostPort(const std::string& authority) {
   }
   const size_t colon = authority.rfind(':');
   hp.host = authority.substr(0, colon);
+  // A bracket no name has: joinHostPort would write something this reads otherwise.
+  if (hp.host.find_first_of("[]") != std::string::npos) return std::nullopt;
   if (colon != std::string::npos) hp.port = authority.substr(colon + 1);
   return hp;
 }

@@ -12,7 +12,8 @@ struct HostPort {
   std::optional<std::string> port;  // the text after the port's colon, unchecked
 };
 // Without brackets the port is what follows the last colon. nullopt if a
-// bracket is not closed, or is followed by anything but ":PORT".
+// bracket is not closed, is followed by anything but ":PORT", or stands
+// inside a host (which joinHostPort could not write back).
 std::optional<HostPort> splitHostPort(const std::string& authority);
 // 1-65535, or nullopt.
 std::optional<int> parsePort(const std::string& text);

@@ -35,6 +35,41 @@ std::string formatUrl(const Address& a) {
   return "redis://" + joinHostPort(a.host, a.port) + (a.db ? "/" + std::to_string(a.db) : "");
 }
 
+namespace {
+
+// hiredis 0.14 allocates a multi-bulk reply's element array as its header
+// declares it (hiredis 1.0 added a maxelements): "*999999999" costs 8 GB
+// before one element arrives. No reply the farm reads comes near this (its
+// XREADGROUP and XAUTOCLAIM counts are small).
+constexpr int kMaxReplyElements = 1 << 20;
+
+// hiredis' own functions (static in hiredis.c): those of a default reader.
+const redisReplyObjectFunctions& hiredisFunctions() {
+  static const redisReplyObjectFunctions fn = [] {
+    redisReader* r = redisReaderCreate();
+    const redisReplyObjectFunctions f = *r->fn;
+    redisReaderFree(r);
+    return f;
+  }();
+  return fn;
+}
+
+void* createBoundedArray(const redisReadTask* task, int elements) {
+  if (elements > kMaxReplyElements) return nullptr;  // the reader fails with "Out of memory"
+  return hiredisFunctions().createArray(task, elements);
+}
+
+}  // namespace
+
+redisReader* createReader() {
+  static redisReplyObjectFunctions fn = [] {
+    redisReplyObjectFunctions f = hiredisFunctions();
+    f.createArray = &createBoundedArray;
+    return f;
+  }();
+  return redisReaderCreateWithFunctions(&fn);
+}
+
 Reply convert(const redisReply* r) {
   Reply out;
   out.type = r->type;
@@ -75,6 +110,8 @@ Connection::Connection(const Address& address, double timeoutSeconds) {
     context_ = nullptr;
     throw Error("cannot connect to Redis at " + address.host + ":" + std::to_string(address.port) + ": " + why);
   }
+  redisReaderFree(context_->reader);
+  context_->reader = createReader();
   // Commands block at most this long beyond their own BLOCK time.
   timeval commandTimeout{30, 0};
   redisSetTimeout(context_, commandTimeout);

@@ -49,6 +49,11 @@ struct Reply {
   bool isError() const { return type == REDIS_REPLY_ERROR; }
 };
 
+// The RESP reader a Connection reads replies with: hiredis' own, except that
+// a multi-bulk reply declaring more than 2^20 elements is an error (hiredis
+// 0.14 would allocate for all of them first). Free it with redisReaderFree.
+redisReader* createReader();
+
 // A hiredis reply as Connection::command returns it (the RESP reader's tree, copied).
 Reply convert(const redisReply* reply);
 

@@ -105,7 +105,6 @@ void Connection::onHeader(boost::beast::error_code ec) {
   }
   const auto& h = parser_->get();
   keepAlive_ = h.keep_alive();
-  const auto length = parser_->content_length();
   bodyUnread_ = !parser_->is_done();
 
   const Router::Match m = server_.router.match(request_.method, request_.path);
@@ -124,13 +123,9 @@ void Connection::onHeader(boost::beast::error_code ec) {
   Response refusal;
   if (!server_.gate.admit(request_, *route_, refusal)) return send(std::move(refusal));
 
-  const size_t limit = route_->options.maxBodyBytes;
-  if (length && *length > limit) {
+  if (const auto tooLarge = checkBodyLength(*parser_, route_->options)) {
     ++server_.limitRefusals;
-    return refuse(413, "too_large", route_->options.tooLargeMessage.empty()
-                                        ? "the request body is larger than the " + std::to_string(limit) +
-                                              " bytes this endpoint accepts"
-                                        : route_->options.tooLargeMessage);
+    return refuse(tooLarge->status, tooLarge->code, tooLarge->message);
   }
   if (!bodyUnread_) return dispatch();
   if (lower(std::string(h[http::field::expect])) == "100-continue") {
@@ -159,10 +154,8 @@ void Connection::onBody(boost::beast::error_code ec) {
   if (closed_) return;
   if (ec == http::error::body_limit) {
     ++server_.limitRefusals;
-    return refuse(413, "too_large", route_->options.tooLargeMessage.empty()
-                                        ? "the request body is larger than the " +
-                                              std::to_string(route_->options.maxBodyBytes) + " bytes this endpoint accepts"
-                                        : route_->options.tooLargeMessage);
+    const HeadRefusal tooLarge = bodyTooLarge(route_->options);
+    return refuse(tooLarge.status, tooLarge.code, tooLarge.message);
   }
   if (ec == http::error::end_of_stream || ec == asio::error::eof || ec == asio::error::connection_reset ||
       ec == asio::error::operation_aborted)

@@ -61,4 +61,18 @@ std::optional<HeadRefusal> readRequestHead(const RequestParser& parser, boost::b
   return std::nullopt;
 }
 
+HeadRefusal bodyTooLarge(const RouteOptions& route) {
+  return HeadRefusal{413, "too_large",
+                     route.tooLargeMessage.empty() ? "the request body is larger than the " +
+                                                         std::to_string(route.maxBodyBytes) + " bytes this endpoint accepts"
+                                                   : route.tooLargeMessage,
+                     true};
+}
+
+std::optional<HeadRefusal> checkBodyLength(const RequestParser& parser, const RouteOptions& route) {
+  const auto length = parser.content_length();
+  if (length && *length > route.maxBodyBytes) return bodyTooLarge(route);
+  return std::nullopt;
+}
+
 }  // namespace tessera

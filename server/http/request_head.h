@@ -2,7 +2,8 @@
 // A request's head as the connection reads it, apart from the socket so that
 // the fuzz target (tests/fuzz/fuzz_http_request.cpp) parses bytes exactly as
 // the server does: Beast's parser under HttpLimits, then the header count,
-// the target and the framing checks that come before routing.
+// the target and the framing checks that come before routing, and the
+// body's declared length against its route's limit.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -11,6 +12,7 @@
 
 #include "limits.h"
 #include "request.h"
+#include "router.h"
 
 namespace tessera {
 
@@ -33,5 +35,11 @@ struct HeadRefusal {
 // method, target, path and query, or says why the request is refused.
 std::optional<HeadRefusal> readRequestHead(const RequestParser& parser, boost::beast::error_code ec,
                                            const HttpLimits& limits, Request& req);
+
+// The 413 for a body past the route's limit.
+HeadRefusal bodyTooLarge(const RouteOptions& route);
+// Before any of the body is read: its Content-Length past the route's limit
+// (the parser would reserve that much for it).
+std::optional<HeadRefusal> checkBodyLength(const RequestParser& parser, const RouteOptions& route);
 
 }  // namespace tessera

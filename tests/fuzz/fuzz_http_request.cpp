@@ -1,8 +1,8 @@
 // A request's bytes as a server connection reads them (server/http/connection.cpp):
 // Beast's parser under the server's default HttpLimits, the head's checks
 // before routing (request_head.h), the route, the API's gate (Host, Origin,
-// media type, credentials), the body under the route's limit, and the Range
-// header of the answer. Whatever it refuses must be one of its own answers.
+// media type, credentials), the declared and the read body under the
+// route's limit, and the Range header of the answer. Whatever it refuses must be one of its own answers.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -19,14 +19,22 @@ namespace {
 
 namespace http = boost::beast::http;
 
+tessera::RouteOptions options(size_t maxBodyBytes, tessera::Scope scope, bool jsonBody = false) {
+  tessera::RouteOptions o;
+  o.maxBodyBytes = maxBodyBytes;
+  o.scope = scope;
+  o.jsonBody = jsonBody;
+  return o;
+}
+
 // Routes of each kind the API has: open, token-scoped, JSON bodies, a large body.
 tessera::Router makeRouter() {
   tessera::Router r;
   const auto none = [](const tessera::Request&, tessera::Response&) {};
   r.add("GET", "/healthz", {}, none);
-  r.add("GET", "/api/v1/jobs/([0-9a-f]+)/image\\.png", {64 << 10, tessera::Scope::View}, none);
-  r.add("POST", "/api/v1/jobs", {64 << 10, tessera::Scope::Submit, true}, none);
-  r.add("POST", "/api/v1/scenes", {size_t(1) << 20, tessera::Scope::Submit}, none);
+  r.add("GET", "/api/v1/jobs/([0-9a-f]+)/image\\.png", options(64 << 10, tessera::Scope::View), none);
+  r.add("POST", "/api/v1/jobs", options(64 << 10, tessera::Scope::Submit, true), none);
+  r.add("POST", "/api/v1/scenes", options(size_t(1) << 20, tessera::Scope::Submit), none);
   return r;
 }
 
@@ -45,13 +53,13 @@ bool feed(tessera::RequestParser& parser, const uint8_t* data, size_t size, size
   while (!done()) {
     const size_t n = parser.put(boost::asio::buffer(data + used, size - used), ec);
     used += n;
-    if (ec == http::error::need_more) {
+    if (ec == http::error::need_more) {  // Beast takes whole lines: what is left is all there is
       ec = {};
-      if (used == size) return false;
+      if (n == 0) return false;
       continue;
     }
     if (ec) return false;
-    if (n == 0 && used == size && !done()) return false;
+    if (n == 0) return false;
   }
   return true;
 }
@@ -85,6 +93,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   tessera::Response refusal;
   if (!server.gate.admit(req, *m.route, refusal)) {
     if (refusal.status < 400 || refusal.status > 415) std::abort();
+    return 0;
+  }
+  if (const auto tooLarge = tessera::checkBodyLength(parser, m.route->options)) {
+    if (tooLarge->status != 413) std::abort();
     return 0;
   }
   if (!parser.is_done()) {

@@ -1,6 +1,7 @@
-// The farm's wire (proto/redis_wire.h): RESP replies as hiredis reads them
-// off the socket, turned into Reply trees by the conversion Connection::command
-// applies, and the stream-entry fields the server and workers look up. An
+// The farm's wire (proto/redis_wire.h): RESP replies as a Connection's
+// reader (hiredis', bounded) reads them off the socket, turned into Reply
+// trees by the conversion Connection::command applies, and the stream-entry
+// fields the server and workers look up. An
 // input that starts with "redis://" is a --queue URL instead, which must
 // format back to an address that parses the same.
 #include <cstddef>
@@ -10,7 +11,6 @@
 #include <string>
 
 #include <hiredis/hiredis.h>
-#include <hiredis/read.h>
 
 #include "redis_wire.h"
 
@@ -47,7 +47,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     readUrl(text);
     return 0;
   }
-  redisReader* reader = redisReaderCreate();
+  redisReader* reader = tessera::redis::createReader();
   if (redisReaderFeed(reader, text.data(), text.size()) == REDIS_OK) {
     void* reply = nullptr;
     while (redisReaderGetReply(reader, &reply) == REDIS_OK && reply) {

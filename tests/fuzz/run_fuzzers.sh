@@ -19,8 +19,12 @@ for target in "$@"; do
   echo "== $target: ${seconds}s"
   # -timeout: one input taking 20 s is a hang (the validator gets 120 s for a
   # whole upload); -rss_limit_mb: the seeds decode to kilobytes, 2.5 GB is a leak or a bomb.
-  if ! ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      "$build/bin/$target" -max_total_time="$seconds" -seed="${FUZZ_SEED:-0}" -timeout=20 -rss_limit_mb=2560 \
+  # Leaks are matched to lsan.supp by their whole stack, which the fast
+  # unwinder loses in the uninstrumented libraries (the image readers).
+  unwind=1
+  case $target in fuzz_gltf_loader|fuzz_probe_reader) unwind=0;; esac
+  if ! ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=$unwind LSAN_OPTIONS=suppressions=$source_dir/lsan.supp \
+      UBSAN_OPTIONS=print_stacktrace=1 "$build/bin/$target" -max_total_time="$seconds" -seed="${FUZZ_SEED:-0}" -timeout=20 -rss_limit_mb=2560 \
       -max_len=65536 -print_final_stats=1 -artifact_prefix="$artifacts/" "$work" "$source_dir/corpus/$target" \
       > "$build/fuzz/$target.log" 2>&1; then
     failed+=("$target")

@@ -22,6 +22,12 @@ TEST(HostPort, SplitsNamesIpv4AndBracketedIpv6) {
   for (const char* bad : {"[::1", "[]:80", "[::1]80", "[::1]x"}) EXPECT_FALSE(splitHostPort(bad)) << bad;
 }
 
+// Found by fuzz_redis_wire: "redis://:[:1]x:3" took ":[:1]x" for a host,
+// which joinHostPort wrote as "[:[:1]x]:3", a URL that no longer parsed.
+TEST(HostPort, BracketsInsideAHostAreRefused) {
+  for (const char* bad : {":[:1]x:3", "a]b:80", "a[b", "[[::1]:80", "x]"}) EXPECT_FALSE(splitHostPort(bad)) << bad;
+}
+
 TEST(HostPort, PortsAreOneTo65535) {
   EXPECT_EQ(parsePort("1"), 1);
   EXPECT_EQ(parsePort("65535"), 65535);

@@ -40,5 +40,30 @@ TEST(RedisUrl, FormatReadsBackTheSameAddress) {
   }
 }
 
+// Found by fuzz_redis_wire: hiredis 0.14 allocated 8 GB for "*999999999".
+TEST(RedisReader, RefusesAnArrayDeclaringMoreThanAMillionElements) {
+  redisReader* reader = createReader();
+  const std::string huge = "*" + std::to_string((1 << 20) + 1) + "\r\n:1\r\n";
+  ASSERT_EQ(redisReaderFeed(reader, huge.data(), huge.size()), REDIS_OK);
+  void* reply = nullptr;
+  EXPECT_EQ(redisReaderGetReply(reader, &reply), REDIS_ERR);
+  EXPECT_EQ(reply, nullptr);
+  redisReaderFree(reader);
+}
+
+TEST(RedisReader, ReadsStreamEntriesAsHiredisDoes) {
+  redisReader* reader = createReader();
+  const std::string entry = "*2\r\n$3\r\n1-0\r\n*2\r\n$4\r\ntask\r\n$3\r\nabc\r\n";
+  ASSERT_EQ(redisReaderFeed(reader, entry.data(), entry.size()), REDIS_OK);
+  void* reply = nullptr;
+  ASSERT_EQ(redisReaderGetReply(reader, &reply), REDIS_OK);
+  ASSERT_NE(reply, nullptr);
+  const Reply r = convert(static_cast<redisReply*>(reply));
+  EXPECT_EQ(r.elements.size(), 2u);
+  EXPECT_EQ(streamField(r, "task"), "abc");
+  freeReplyObject(reply);
+  redisReaderFree(reader);
+}
+
 }  // namespace
 }  // namespace tessera::redis
