@@ -2,7 +2,7 @@
 #   make demo   install what is missing, build, start the server with a demo job
 #   make test   install what is missing, build, run every test (ctest)
 #   make bench  the speed-vs-accuracy benchmarks (BENCH_QUICK=1, BENCH_OUT=DIR)
-#   make test-sanitize  the server built with ASan + UBSan under the HTTP-facing tests
+#   make test-sanitize  ASan + UBSan: wire/service unit tests, fuzz replays, the server under the HTTP-facing tests
 #   make fuzz       the libFuzzer targets of tests/fuzz, FUZZ_SECONDS each (FUZZ_TARGETS=...)
 #   make fuzz-smoke the same for FUZZ_SMOKE_SECONDS each, from the seeds, a fixed seed (CI runs it)
 BUILD ?= build
@@ -63,14 +63,20 @@ test: contract-deps build
 
 # tessera-server built with AddressSanitizer and UndefinedBehaviorSanitizer
 # (either stops the server at its first finding, and the test with it), run
-# under the end-to-end tests that speak HTTP to it, and the browser test. Its
+# under the end-to-end tests that speak HTTP to it, and the browser test;
+# before them the wire and service unit tests and the fuzz targets' replays,
+# built the same way (the render tests' million-sample statistics are left
+# to make test: under ASan they would take most of an hour). Its
 # workers and validator are the release build's: a sanitized validator cannot
 # run under the memory limit it gets (ASan reserves terabytes of address space).
 test-sanitize: build
 	cmake -S . -B $(SANITIZE_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_LTO=OFF \
 	  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer" \
 	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined"
-	cmake --build $(SANITIZE_BUILD) -j $(JOBS) --target tessera-server
+	cmake --build $(SANITIZE_BUILD) -j $(JOBS) --target tessera-server proto_tests service_tests $(addsuffix _replay,$(FUZZ_TARGETS))
+	cd $(SANITIZE_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0 \
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/fuzz/lsan.supp UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+	  ctest --output-on-failure -j $(JOBS) -R '^(proto|service|fuzz)\.'
 	rm -rf $(SANITIZE_BUILD)/e2e-bin && mkdir -p $(SANITIZE_BUILD)/e2e-bin
 	cp $(SANITIZE_BUILD)/bin/tessera-server $(SANITIZE_BUILD)/e2e-bin/
 	ln -s $(abspath $(BUILD))/bin/tessera-worker $(SANITIZE_BUILD)/e2e-bin/tessera-worker

@@ -14,9 +14,10 @@
 #include "storage/declared_size.h"
 
 namespace {
-// The server's --max-probe-megapixels is 64; a fuzzing process has 2 GB, so
-// it decodes only what a megapixel allows (the header reader sees everything).
-constexpr uint64_t kDecodePixels = 1 << 20;
+// The server's --max-probe-megapixels is 64. Here a probe of 256x256 at
+// most is decoded: the same code as for a large one, at some hundred inputs
+// a second rather than a few (the header reader still sees every size).
+constexpr uint64_t kDecodePixels = 1 << 16;
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
