@@ -65,8 +65,8 @@ test: contract-deps build
 # (either stops the server at its first finding, and the test with it), run
 # under the end-to-end tests that speak HTTP to it, and the browser test;
 # before them the wire and service unit tests and the fuzz targets' replays,
-# built the same way (the render tests' million-sample statistics are left
-# to make test: under ASan they would take most of an hour). Its
+# built the same way (the render tests, the CPU-heavy part of the suite, are
+# left to make test so that CI keeps to its time). Its
 # workers and validator are the release build's: a sanitized validator cannot
 # run under the memory limit it gets (ASan reserves terabytes of address space).
 test-sanitize: build
