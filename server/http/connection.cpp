@@ -9,8 +9,8 @@
 
 #include "range.h"
 #include "reply.h"
+#include "request_head.h"
 #include "service_error.h"
-#include "url.h"
 
 namespace tessera {
 
@@ -73,10 +73,7 @@ void Connection::start() {
 void Connection::waitForRequest() {
   parser_.emplace();
   fileParser_.reset();
-  parser_->header_limit(uint32_t(std::min<size_t>(server_.limits.maxHeaderBytes, UINT32_MAX)));
-  // The route's limit is set once the route is known. Not boost::none: Beast
-  // 1.74 compares the length with the optional, and any length exceeds none.
-  parser_->body_limit(std::numeric_limits<std::uint64_t>::max());
+  limitRequestParser(*parser_, server_.limits);
   request_ = Request{};
   route_ = nullptr;
   bodyUnread_ = false;
@@ -105,45 +102,13 @@ void Connection::onHeader(boost::beast::error_code ec) {
     return close();  // the client went away (or closed an idle connection)
   bodyUnread_ = true;  // until known otherwise: whatever follows is not read
   ++server_.requests;
-  if (ec == http::error::header_limit) {
-    ++server_.limitRefusals;
-    return refuse(431, "headers_too_large",
-                  "the request's headers are larger than " + std::to_string(server_.limits.maxHeaderBytes) + " bytes");
-  }
-  if (ec == http::error::bad_content_length)
-    return refuse(400, "bad_request", "ambiguous framing: a Content-Length that is invalid, repeated with another "
-                                      "value, or sent together with Transfer-Encoding");
-  if (ec == http::error::bad_transfer_encoding)
-    return refuse(400, "bad_request", "ambiguous framing: Transfer-Encoding repeated or sent with Content-Length");
-  if (ec) return refuse(400, "bad_request", "malformed HTTP request (" + ec.message() + ")");
-
-  const auto& h = parser_->get();
-  size_t count = 0;
-  for (const auto& field : h) {
-    if (++count > server_.limits.maxHeaderCount) {
-      ++server_.limitRefusals;
-      return refuse(431, "headers_too_large",
-                    "the request has more than " + std::to_string(server_.limits.maxHeaderCount) + " header lines");
-    }
-    request_.headers.emplace_back(lower(std::string(field.name_string())), std::string(field.value()));
-  }
-  request_.method = std::string(h.method_string());
-  request_.target = std::string(h.target());
   request_.clientAddress = address_;
-  if (request_.target.empty() || request_.target[0] != '/')
-    return refuse(400, "bad_request", "the request target must be a path starting with '/'");
-  splitTarget(request_.target, request_.path, request_.query);
+  if (const auto refusal = readRequestHead(*parser_, ec, server_.limits, request_)) {
+    if (refusal->limit) ++server_.limitRefusals;
+    return refuse(refusal->status, refusal->code, refusal->message);
+  }
+  const auto& h = parser_->get();
   keepAlive_ = h.keep_alive();
-
-  // Framing: Beast refuses Content-Length with chunked and repeated lengths;
-  // a Transfer-Encoding that does not end in chunked leaves the body's end
-  // unknown (RFC 9112 6.3), and any Transfer-Encoding beside a
-  // Content-Length is ambiguous whatever their order.
-  const bool te = request_.hasHeader("transfer-encoding"), cl = request_.hasHeader("content-length");
-  if (te && cl) return refuse(400, "bad_request", "ambiguous framing: both Content-Length and Transfer-Encoding");
-  if (te && !parser_->chunked())
-    return refuse(400, "bad_request", "Transfer-Encoding must be chunked (and only chunked) on a request");
-  const auto length = parser_->content_length();
   bodyUnread_ = !parser_->is_done();
 
   const Router::Match m = server_.router.match(request_.method, request_.path);
@@ -162,13 +127,9 @@ void Connection::onHeader(boost::beast::error_code ec) {
   Response refusal;
   if (!server_.gate.admit(request_, *route_, refusal)) return send(std::move(refusal));
 
-  const size_t limit = route_->options.maxBodyBytes;
-  if (length && *length > limit) {
+  if (const auto tooLarge = checkBodyLength(*parser_, route_->options)) {
     ++server_.limitRefusals;
-    return refuse(413, "too_large", route_->options.tooLargeMessage.empty()
-                                        ? "the request body is larger than the " + std::to_string(limit) +
-                                              " bytes this endpoint accepts"
-                                        : route_->options.tooLargeMessage);
+    return refuse(tooLarge->status, tooLarge->code, tooLarge->message);
   }
   if (!bodyUnread_) return dispatch();
   if (lower(std::string(h[http::field::expect])) == "100-continue") {
@@ -198,10 +159,8 @@ bool Connection::refusedBody(boost::beast::error_code ec) {
   if (!ec) return false;
   if (ec == http::error::body_limit) {
     ++server_.limitRefusals;
-    refuse(413, "too_large", route_->options.tooLargeMessage.empty()
-                                 ? "the request body is larger than the " +
-                                       std::to_string(route_->options.maxBodyBytes) + " bytes this endpoint accepts"
-                                 : route_->options.tooLargeMessage);
+    const HeadRefusal tooLarge = bodyTooLarge(route_->options);
+    refuse(tooLarge.status, tooLarge.code, tooLarge.message);
   } else if (ec == http::error::end_of_stream || ec == asio::error::eof || ec == asio::error::connection_reset ||
              ec == asio::error::operation_aborted) {
     close();
