@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <mutex>
+#include <stdexcept>
 
 namespace tessera::logging {
 
@@ -117,6 +118,16 @@ Format formatFromEnvironment() {
 void configure(const std::string& program, Level minimum, Format format) {
   std::lock_guard<std::mutex> lock(lineMutex());
   settings() = Settings{program, minimum, format};
+}
+
+void configureFromFlags(const std::string& program, const std::optional<std::string>& levelName,
+                        const std::optional<std::string>& formatName) {
+  Level level = levelFromEnvironment();
+  Format format = formatFromEnvironment();
+  if (levelName && !parseLevel(*levelName, level))
+    throw std::invalid_argument("--log-level must be debug, info, warn or error");
+  if (formatName && !parseFormat(*formatName, format)) throw std::invalid_argument("--log-format must be text or json");
+  configure(program, level, format);
 }
 
 void exportToEnvironment() {

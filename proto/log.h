@@ -8,6 +8,7 @@
 // Lines below the level set (--log-level) are dropped. The defaults come
 // from TESSERA_LOG_FORMAT and TESSERA_LOG_LEVEL, which the server also sets
 // for the workers it starts, so their lines (on its stderr) match its own.
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,6 +30,10 @@ void configure(const std::string& program, Level minimum, Format format);
 // when unset or unknown), for configure's defaults.
 Level levelFromEnvironment();
 Format formatFromEnvironment();
+// configure() from the values of --log-level and --log-format (nullopt:
+// the environment's); throws std::invalid_argument naming the flag at fault.
+void configureFromFlags(const std::string& program, const std::optional<std::string>& level,
+                        const std::optional<std::string>& format);
 // Sets those variables to the configured values (for child processes).
 void exportToEnvironment();
 

@@ -81,15 +81,12 @@ std::vector<std::string> splitList(const std::string& s) {
 // --log-level and --log-format (TESSERA_LOG_LEVEL / _FORMAT by default),
 // passed on to the workers this server starts through the environment.
 void configureLogging(const tessera::Arguments& args) {
-  namespace logging = tessera::logging;
-  logging::Level level = logging::levelFromEnvironment();
-  logging::Format format = logging::formatFromEnvironment();
-  if (auto l = args.get("--log-level"); l && !logging::parseLevel(*l, level))
-    throw tessera::InputError("command line", "--log-level must be debug, info, warn or error");
-  if (auto f = args.get("--log-format"); f && !logging::parseFormat(*f, format))
-    throw tessera::InputError("command line", "--log-format must be text or json");
-  logging::configure("tessera-server", level, format);
-  logging::exportToEnvironment();
+  try {
+    tessera::logging::configureFromFlags("tessera-server", args.get("--log-level"), args.get("--log-format"));
+  } catch (const std::invalid_argument& e) {
+    throw tessera::InputError("command line", e.what());
+  }
+  tessera::logging::exportToEnvironment();
 }
 
 int run(int argc, char** argv) {

@@ -56,6 +56,15 @@ def free_port():
         return s.getsockname()[1]
 
 
+def status_mb(pid, field):
+    """A /proc/PID/status memory line in MiB: VmRSS (resident now), VmHWM (its peak)."""
+    with open("/proc/%d/status" % pid) as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) / 1024.0
+    raise AssertionError("no %s for pid %d" % (field, pid))
+
+
 def pid_alive(pid):
     """True while `pid` exists and is not a zombie."""
     try:

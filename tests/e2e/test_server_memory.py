@@ -12,11 +12,7 @@ FILM_MB = 4096 * 4096 * 52 / 2**20
 
 
 def rss_mb(pid):
-    with open("/proc/%d/status" % pid) as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    raise AssertionError("no VmRSS for pid %d" % pid)
+    return t.status_mb(pid, "VmRSS")
 
 
 def test_queued_and_ended_jobs_hold_no_film(start_server):

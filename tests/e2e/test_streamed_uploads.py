@@ -20,11 +20,7 @@ PEAK_ALLOWANCE_MB = 64
 
 
 def peak_rss_mb(pid):
-    with open("/proc/%d/status" % pid) as f:
-        for line in f:
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) / 1024.0
-    raise AssertionError("no VmHWM for pid %d" % pid)
+    return t.status_mb(pid, "VmHWM")
 
 
 def post_streamed(server, path, content_type, pieces, length, chunked=False):

@@ -47,14 +47,10 @@ int main(int argc, char** argv) {
                                   {"--server", "--data", "--threads", "--worker-id", "--token-file", "--cache",
                                    "--cache-mb", "--queue", "--lease-seconds", "--log-level", "--log-format"},
                                   {"--pipe"});
-    {
-      logging::Level level = logging::levelFromEnvironment();
-      logging::Format format = logging::formatFromEnvironment();
-      if (auto l = args.get("--log-level"); l && !logging::parseLevel(*l, level))
-        throw tessera::InputError("command line", "--log-level must be debug, info, warn or error");
-      if (auto f = args.get("--log-format"); f && !logging::parseFormat(*f, format))
-        throw tessera::InputError("command line", "--log-format must be text or json");
-      logging::configure("tessera-worker", level, format);
+    try {
+      logging::configureFromFlags("tessera-worker", args.get("--log-level"), args.get("--log-format"));
+    } catch (const std::invalid_argument& e) {
+      throw tessera::InputError("command line", e.what());
     }
     if (args.has("--pipe")) {
       // Embedded mode: spawned by tessera-server, frames on stdin/stdout.
