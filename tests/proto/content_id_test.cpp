@@ -3,6 +3,7 @@
 // must agree, or every farm download of a streamed upload fails its check.
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -15,9 +16,14 @@ namespace tessera {
 namespace {
 
 std::string writeTemp(const std::string& name, const std::string& bytes) {
-  const char* dir = std::getenv("TESSERA_TEST_TMP");
-  const std::string path = std::string(dir ? dir : "/tmp") + "/content_id_" + name;
-  std::ofstream(path, std::ios::binary) << bytes;
+  const char* tmp = std::getenv("TESSERA_TEST_TMP");
+  const std::string dir = std::string(tmp ? tmp : "/tmp") + "/content_id";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/" + name;
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+  out.close();
+  EXPECT_TRUE(out) << "cannot write " << path;
   return path;
 }
 
