@@ -81,12 +81,12 @@ class Window {
 };
 
 void writeAll(FILE* out, const char* data, size_t n, const std::string& path) {
-  if (n && std::fwrite(data, 1, n, out) != n)
+  if (out && n && std::fwrite(data, 1, n, out) != n)
     throw StorageError("cannot write " + path + " (an upload's part)", errno);
 }
 
-// Copies bytes up to the next `delimiter` into `out`; the window is left at
-// the delimiter. Keeps back the bytes that could begin one.
+// Copies bytes up to the next `delimiter` into `out` (null: drops them); the
+// window is left at the delimiter. Keeps back the bytes that could begin one.
 uint64_t copyUntil(Window& in, const std::string& delimiter, FILE* out, const std::string& path) {
   uint64_t copied = 0;
   while (true) {
@@ -116,10 +116,9 @@ std::vector<FormFile> splitMultipartFile(const std::string& contentType, const s
 
   // The first delimiter may follow a preamble (RFC 2046 5.1.1), which is dropped.
   const std::string first = "--" + boundary, next = "\r\n--" + boundary;
-  File discard(std::fopen("/dev/null", "wb"), &std::fclose);
   try {
     if (!in.startsWith(first)) {
-      copyUntil(in, next, discard.get(), "/dev/null");
+      copyUntil(in, next, nullptr, "");
       in.consume(2);
     }
   } catch (const ServiceError&) {

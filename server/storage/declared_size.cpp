@@ -292,7 +292,7 @@ std::vector<std::string> unreferencedFiles(const GltfHeader& h, const UploadedFi
   }
   std::vector<std::string> unreferenced;
   for (const UploadedFile& f : files)
-    if (&f != &main && f.name != main.name && std::find(referenced.begin(), referenced.end(), f.name) == referenced.end())
+    if (f.name != main.name && std::find(referenced.begin(), referenced.end(), f.name) == referenced.end())
       unreferenced.push_back(f.name);
   return unreferenced;
 }
