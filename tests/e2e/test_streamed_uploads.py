@@ -211,3 +211,29 @@ def test_a_large_download_is_sent_from_disk(start_server):
     assert r.header("Content-Range") == "bytes 0-11/%d" % length
     r = c.request("HEAD", "/api/v1/scenes/%s/data" % info["id"])
     assert r.status == 200 and r.body == b"" and int(r.header("Content-Length")) == length
+
+
+def test_a_multipart_body_of_too_many_or_oversized_parts_is_refused(client):
+    # Each part becomes a file: their count and their header lines are bounded
+    # (256 parts, 16 KiB of headers a part), whatever the body's size.
+    body, ctype = t.multipart([("f%d" % i, "f%d.bin" % i, b"") for i in range(257)])
+    r = client.post("/api/v1/scenes", body, ctype)
+    assert_error(r, 400, "bad_request")
+    assert "more than 256 parts" in r.json()["error"]["message"]
+    boundary = "tessera-long-header"
+    body = ("--%s\r\nContent-Disposition: form-data; name=\"s\"; filename=\"scene.glb\"\r\nX-Pad: %s\r\n\r\nglTF\r\n"
+            "--%s--\r\n" % (boundary, "x" * (17 << 10), boundary)).encode()
+    r = client.post("/api/v1/scenes", body, "multipart/form-data; boundary=" + boundary)
+    assert_error(r, 400, "bad_request")
+    assert "16384 bytes" in r.json()["error"]["message"]
+
+
+def test_gltf_json_past_what_the_server_parses_is_refused(client):
+    # The server reads a .gltf's JSON itself (image headers, referenced
+    # files): past 64 MiB that is refused unread, not parsed into memory.
+    doc = json.loads(read_bytes(scene_path("cornell.gltf")))
+    text = json.dumps(doc).encode()
+    padded = text[:-1] + b" " * ((65 << 20) - len(text)) + b"}"
+    r = client.post("/api/v1/scenes", padded, "model/gltf+json")
+    assert_error(r, 422, "invalid")
+    assert "more than the 64 MiB" in r.json()["error"]["message"]
