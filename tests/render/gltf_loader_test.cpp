@@ -739,6 +739,33 @@ TEST(GltfLoaderFeatures, PunctualLightsFollowTheNodeHierarchy) {
     if (l.name == "bulb") expectColorNear(l.intensity, Color(40.0f, 20.0f, 10.0f), 1e-5f, "watts: as written");
 }
 
+// A spot wider than the hemisphere (or with its inner cone outside the outer)
+// breaks the bounds the light tree culls by: it is clamped to the hemisphere
+// and says so, and a valid spot is left as written.
+TEST(GltfLoaderFeatures, SpotConesBeyondTheHemisphereAreClamped) {
+  const fs::path dir = scratch();
+  OneTriangle t;
+  const std::string body = t.mesh() + R"(,
+"extensionsUsed":["KHR_lights_punctual"],
+"extensions":{"KHR_lights_punctual":{"lights":[
+  {"name":"wide","type":"spot","intensity":10,"spot":{"innerConeAngle":0.5,"outerConeAngle":3.0}},
+  {"name":"inverted","type":"spot","intensity":10,"spot":{"innerConeAngle":0.9,"outerConeAngle":0.4}}]}},
+"nodes":[{"mesh":0},{"extensions":{"KHR_lights_punctual":{"light":0}}},{"extensions":{"KHR_lights_punctual":{"light":1}}}],
+"scenes":[{"nodes":[0,1,2]}])";
+  const std::string p = (dir / "wide_spot.gltf").string();
+  writeText(p, t.g.document(body));
+  const auto s = load(p);
+  ASSERT_EQ(s->punctualLights.size(), 2u);
+  for (const PunctualLight& l : s->punctualLights) {
+    EXPECT_GE(l.cosOuter, 0.0f) << l.name;
+    EXPECT_GE(l.cosInner, l.cosOuter) << l.name;
+  }
+  EXPECT_EQ(s->punctualLights[0].cosOuter, 0.0f);
+  EXPECT_NEAR(s->punctualLights[0].cosInner, std::cos(0.5f), 1e-6f);
+  EXPECT_EQ(s->punctualLights[1].cosInner, s->punctualLights[1].cosOuter);
+  EXPECT_TRUE(anyWarningContains(*s, "clamped")) << allWarnings(*s);
+}
+
 TEST(GltfLoaderFeatures, MeshTransformsFromTheHierarchy) {
   const fs::path dir = scratch();
   OneTriangle t;

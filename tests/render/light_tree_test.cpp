@@ -71,6 +71,62 @@ vec3 randomDirection(std::mt19937& rng) {
   return glm::normalize(vec3(g(rng), g(rng), g(rng)));
 }
 
+// The four-lane kernel that sample() and pmf() weigh nodes with gives, lane
+// by lane, the bits of the one-node importance(): over random bounds and
+// points, with points inside boxes and at their centres, cones that are
+// everything, a direction or anything between, powers of zero, denormal and
+// near FLT_MAX, receivers with and without a normal, and empty lanes.
+TEST(LightTree, FourLanesAreTheBitsOfOneNodeAtATime) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  auto unit = [&] {
+    for (;;) {
+      const vec3 v(u(rng), u(rng), u(rng));
+      if (glm::dot(v, v) > 1e-4f && glm::dot(v, v) <= 1.0f) return glm::normalize(v);
+    }
+  };
+  const float powers[] = {0.0f, 1e-40f, 1e-20f, 1.0f, 3.0e38f};
+  const float cones[] = {-1.0f, 1.0f, 0.0f, 0.999f};
+  uint64_t compared = 0, positive = 0;
+  for (int round = 0; round < 20000; ++round) {
+    LightBounds b[4];
+    const LightBounds* four[4];
+    for (int i = 0; i < 4; ++i) {
+      const vec3 c(3.0f * u(rng), 3.0f * u(rng), 3.0f * u(rng));
+      const vec3 half = round % 7 == 0 ? vec3(0.0f) : vec3(std::abs(u(rng)), std::abs(u(rng)), std::abs(u(rng)));
+      b[i].lo = c - half;
+      b[i].hi = c + half;
+      b[i].axis = unit();
+      b[i].cosThetaO = round % 5 == 4 ? u(rng) : cones[size_t(rng() % 4)];
+      b[i].cosThetaE = round % 3 == 0 ? 0.0f : std::abs(u(rng));  // theta_e <= pi/2, as every light has
+      b[i].power = round % 4 == 0 ? powers[size_t(rng() % 5)] : 0.5f + std::abs(u(rng));
+      b[i].twoSided = rng() % 2 == 0;
+      four[i] = round % 11 == 3 && i == 2 ? nullptr : &b[i];
+    }
+    const int where = round % 6;
+    // Anywhere, inside the first box, at its centre, on a corner.
+    const vec3 x = where == 1 ? 0.5f * (b[0].lo + b[0].hi) + 0.1f * (b[0].hi - b[0].lo)
+                   : where == 2 ? 0.5f * (b[0].lo + b[0].hi)
+                   : where == 3 ? b[0].hi
+                                : vec3(4.0f * u(rng), 4.0f * u(rng), 4.0f * u(rng));
+    const vec3 n = round % 2 == 0 ? vec3(0.0f) : unit();
+    float lanes[4];
+    LightTree::importance4(four, x, n, lanes);
+    for (int i = 0; i < 4; ++i) {
+      const float one = four[i] ? LightTree::importance(b[i], x, n) : 0.0f;
+      uint32_t a, c;
+      std::memcpy(&a, &lanes[i], 4);
+      std::memcpy(&c, &one, 4);
+      ASSERT_EQ(a, c) << "round " << round << " lane " << i << ": " << lanes[i] << " vs " << one;
+      ASSERT_TRUE(std::isfinite(lanes[i]) && lanes[i] >= 0.0f);
+      ++compared;
+      positive += one > 0.0f;
+    }
+  }
+  // The cases above are not all zero: the kernel is compared where it weighs.
+  EXPECT_GT(positive, compared / 4);
+}
+
 TEST(LightTree, SelectionProbabilitiesSumToOneEverywhere) {
   const auto scene = manyLightsScene(60, true);
   const LightSet& lights = scene->lights();

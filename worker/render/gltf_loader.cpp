@@ -408,8 +408,13 @@ class Converter {
       p.type = PunctualType::Point;
     } else if (l.type == "spot") {
       p.type = PunctualType::Spot;
-      p.cosInner = std::cos(float(l.spot.innerConeAngle));
-      p.cosOuter = std::cos(float(l.spot.outerConeAngle));
+      // KHR_lights_punctual: 0 <= inner < outer <= pi/2. A wider cone is
+      // clamped to the hemisphere (SceneBuilder keeps every spot within it).
+      const double outer = l.spot.outerConeAngle, inner = l.spot.innerConeAngle;
+      if (!(outer >= 0.0 && outer <= 0.5 * kPi + 1e-6 && inner >= 0.0 && inner <= outer))
+        warn("spot light '" + l.name + "' has cone angles outside 0 <= inner <= outer <= pi/2; they are clamped");
+      p.cosInner = std::cos(float(inner));
+      p.cosOuter = std::cos(float(outer));
     } else if (l.type == "directional") {
       p.type = PunctualType::Directional;
     } else {

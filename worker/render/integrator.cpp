@@ -120,8 +120,11 @@ void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, Pa
   const Color le = scene.emittedTowards(hit, -path.ray.direction);
   if (!isBlack(le)) {
     // Only mis weighs the light technique's pdf (emissionWeight): bsdf and
-    // light do not pay for it (a solid angle per hit, by solid-angle sampling).
-    const bool weighed = !path.fromCameraOrDelta && settings.strategy == Strategy::Mis;
+    // light do not pay for it (a solid angle per hit, by solid-angle
+    // sampling), nor does mis where it takes no light samples (q = 0: the
+    // weight is 1 whatever the pdf).
+    const bool weighed = !path.fromCameraOrDelta && settings.strategy == Strategy::Mis &&
+                         (path.lightSampleProbability > 0.0f || path.record);
     const float lightPdf = weighed ? scene.lights().pdfTriangle(scene, hit.triangle, path.previousPoint, hit.p, hit.ng,
                                                                  lightSampling(settings), path.previousNormal)
                                    : 0.0f;
@@ -318,8 +321,8 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
       if (!isBlack(env.radiance)) {
         // Where the compensated table has pdf 0 (the sky at or below its
         // mean), light sampling never goes: BRDF sampling gets weight 1.
-        const float lightPdf =
-            path.fromCameraOrDelta ? 0.0f : lights.pdfEnvironment(scene, env.pdf, lightSampling(settings));
+        const bool weighed = !path.fromCameraOrDelta && (path.lightSampleProbability > 0.0f || path.record);
+        const float lightPdf = weighed ? lights.pdfEnvironment(scene, env.pdf, lightSampling(settings)) : 0.0f;
         const float w = emissionWeight(settings, path, lightPdf);
         path.radiance += path.throughput * env.radiance * w;
         if (path.record && !path.fromCameraOrDelta && settings.strategy == Strategy::Mis)

@@ -10,14 +10,6 @@ namespace {
 
 float safeSqrt(float x) { return std::sqrt(std::max(0.0f, x)); }
 
-// cos and sin of max(0, a - b) from those of a and b.
-float cosSubClamped(float sinA, float cosA, float sinB, float cosB) {
-  return cosA > cosB ? 1.0f : cosA * cosB + sinA * sinB;
-}
-float sinSubClamped(float sinA, float cosA, float sinB, float cosB) {
-  return cosA > cosB ? 0.0f : sinA * cosB - cosA * sinB;
-}
-
 // Rodrigues: v turned by `angle` about the unit axis k.
 vec3 rotate(const vec3& v, const vec3& k, float angle) {
   const float c = std::cos(angle), s = std::sin(angle);
@@ -65,49 +57,107 @@ LightBounds unionBounds(const LightBounds& a, const LightBounds& b) {
 
 }  // namespace
 
-LightTree::Bounds LightTree::compact(const LightBounds& b) {
-  Bounds c;
-  c.centre = 0.5f * (b.lo + b.hi);
+namespace {
+
+ImportanceBounds<float> compact(const LightBounds& b) {
+  ImportanceBounds<float> c;
+  c.centreX = 0.5f * (b.lo.x + b.hi.x);
+  c.centreY = 0.5f * (b.lo.y + b.hi.y);
+  c.centreZ = 0.5f * (b.lo.z + b.hi.z);
   const float halfDiagonal = 0.5f * glm::length(b.hi - b.lo);
   c.radius2 = halfDiagonal * halfDiagonal;
-  c.axis = b.axis;
+  c.axisX = b.axis.x;
+  c.axisY = b.axis.y;
+  c.axisZ = b.axis.z;
   c.cosThetaO = b.cosThetaO;
   c.sinThetaO = safeSqrt(1.0f - b.cosThetaO * b.cosThetaO);
   c.cosThetaE = b.cosThetaE;
   c.power = b.power;
-  c.twoSided = b.twoSided;
+  c.twoSided = b.twoSided ? 1.0f : 0.0f;
   return c;
 }
 
-float LightTree::importance(const LightBounds& b, const vec3& x, const vec3& n) { return importance(compact(b), x, n); }
+// cos and sin of max(0, a - b) from those of a and b.
+template <class F>
+F cosSubClamped(F sinA, F cosA, F sinB, F cosB) {
+  return select(cosA > cosB, F(1.0f), cosA * cosB + sinA * sinB);
+}
+template <class F>
+F sinSubClamped(F sinA, F cosA, F sinB, F cosB) {
+  return select(cosA > cosB, F(0.0f), sinA * cosB - cosA * sinB);
+}
 
-float LightTree::importance(const Bounds& b, const vec3& x, const vec3& n) {
-  if (!(b.power > 0.0f)) return 0.0f;
-  const vec3 toX = x - b.centre;
-  const float dist2 = glm::dot(toX, toX);
+// The importance of the header's comment, for one node (F = float) or four
+// (F = Float4), without branches on the node: each lane takes its own side
+// by a select, so all lanes do the arithmetic one node would.
+template <class F>
+F weigh(const ImportanceBounds<F>& b, const vec3& x, const vec3& n) {
+  const F zero(0.0f), one(1.0f);
+  const F toX = F(x.x) - b.centreX, toY = F(x.y) - b.centreY, toZ = F(x.z) - b.centreZ;
+  const F dist2 = toX * toX + toY * toY + toZ * toZ;
+  const auto apart = dist2 > zero;
   // Inside or near the box, 1/d^2 would explode: no closer than its half-diagonal.
-  const float d2 = std::max(dist2, b.radius2);
-  const float invDist = dist2 > 0.0f ? 1.0f / std::sqrt(dist2) : 0.0f;
+  const F d2 = laneMax(b.radius2, dist2);
+  const F invDist = select(apart, one / laneSqrt(dist2), zero);
   // The half-angle of the box's bounding sphere seen from x (everything when inside).
-  const float cosB = dist2 > b.radius2 ? safeSqrt(1.0f - b.radius2 / dist2) : -1.0f;
-  const float sinB = safeSqrt(1.0f - cosB * cosB);
-  float cosThetaP = 1.0f;  // a node that emits every way (point lights, mixed orientations) faces x
-  if (b.cosThetaO > -1.0f) {
-    float cosW = dist2 > 0.0f ? glm::dot(toX, b.axis) * invDist : 1.0f;
-    if (b.twoSided) cosW = std::abs(cosW);
-    const float sinW = safeSqrt(1.0f - cosW * cosW);
-    const float cosX = cosSubClamped(sinW, cosW, b.sinThetaO, b.cosThetaO);
-    const float sinX = sinSubClamped(sinW, cosW, b.sinThetaO, b.cosThetaO);
-    cosThetaP = cosSubClamped(sinX, cosX, sinB, cosB);
-    if (cosThetaP <= b.cosThetaE) return 0.0f;
-  }
-  float importance = b.power * cosThetaP / d2;
+  const F cosB = select(dist2 > b.radius2, laneSafeSqrt(one - b.radius2 / dist2), F(-1.0f));
+  const F sinB = laneSafeSqrt(one - cosB * cosB);
+  // The least angle at which any of the node's lights emits towards x; a
+  // node that emits every way (point lights, mixed orientations) faces x.
+  F cosW = select(apart, (toX * b.axisX + toY * b.axisY + toZ * b.axisZ) * invDist, one);
+  cosW = select(b.twoSided > zero, laneAbs(cosW), cosW);
+  const F sinW = laneSafeSqrt(one - cosW * cosW);
+  const F cosX = cosSubClamped(sinW, cosW, b.sinThetaO, b.cosThetaO);
+  const F sinX = sinSubClamped(sinW, cosW, b.sinThetaO, b.cosThetaO);
+  const F coneCosThetaP = cosSubClamped(sinX, cosX, sinB, cosB);
+  const auto hasCone = b.cosThetaO > F(-1.0f);
+  const F cosThetaP = select(hasCone, coneCosThetaP, one);
+  // No light in the node can shine towards x.
+  const auto facesAway = hasCone && coneCosThetaP <= b.cosThetaE;
+  F importance = b.power * cosThetaP / d2;
   if (n.x != 0.0f || n.y != 0.0f || n.z != 0.0f) {
-    const float cosI = dist2 > 0.0f ? std::abs(glm::dot(toX, n)) * invDist : 1.0f;
-    const float sinI = safeSqrt(1.0f - cosI * cosI);
-    importance *= cosSubClamped(sinI, cosI, sinB, cosB);
+    const F cosI = select(apart, laneAbs(toX * F(n.x) + toY * F(n.y) + toZ * F(n.z)) * invDist, one);
+    const F sinI = laneSafeSqrt(one - cosI * cosI);
+    importance = importance * cosSubClamped(sinI, cosI, sinB, cosB);
   }
-  return std::isfinite(importance) ? importance : 0.0f;
+  return select(b.power > zero && !facesAway && laneIsFinite(importance), importance, zero);
+}
+
+}  // namespace
+
+float LightTree::importance(const LightBounds& b, const vec3& x, const vec3& n) { return weigh(compact(b), x, n); }
+
+void LightTree::importance4(const LightBounds* four[4], const vec3& x, const vec3& n, float out[4]) {
+  LightTree t;
+  const uint32_t block = t.addBlock(four, 4);
+  weigh(t.blocks_[block], x, n).store(out);
+}
+
+uint32_t LightTree::addBlock(const LightBounds* const* bounds, size_t count) {
+  // Field by field, lane by lane; a missing lane has zero power and weighs 0.
+  float lanes[13][4] = {};
+  for (size_t i = 0; i < count && i < 4; ++i) {
+    if (!bounds[i]) continue;
+    const ImportanceBounds<float> c = compact(*bounds[i]);
+    const float fields[13] = {c.centreX, c.centreY,   c.centreZ,   c.radius2,   c.axisX, c.axisY,   c.axisZ,
+                              c.cosThetaO, c.sinThetaO, c.cosThetaE, c.power, c.twoSided, 0.0f};
+    for (int f = 0; f < 13; ++f) lanes[f][i] = fields[f];
+  }
+  LaneBounds b;
+  b.centreX = Float4::load(lanes[0]);
+  b.centreY = Float4::load(lanes[1]);
+  b.centreZ = Float4::load(lanes[2]);
+  b.radius2 = Float4::load(lanes[3]);
+  b.axisX = Float4::load(lanes[4]);
+  b.axisY = Float4::load(lanes[5]);
+  b.axisZ = Float4::load(lanes[6]);
+  b.cosThetaO = Float4::load(lanes[7]);
+  b.sinThetaO = Float4::load(lanes[8]);
+  b.cosThetaE = Float4::load(lanes[9]);
+  b.power = Float4::load(lanes[10]);
+  b.twoSided = Float4::load(lanes[11]);
+  blocks_.push_back(b);
+  return uint32_t(blocks_.size() - 1);
 }
 
 LightTree::LightTree(const std::vector<LightBounds>& lights) {
@@ -130,63 +180,83 @@ int32_t LightTree::build(std::vector<uint32_t>& ids, size_t begin, size_t end, c
   if (end - begin <= kLeafLights) {
     // In light index order: the leaf's weights are summed the same way everywhere.
     std::sort(ids.begin() + long(begin), ids.begin() + long(end));
-    Node& leaf = nodes_[size_t(index)];
-    leaf.first = uint32_t(leafLights_.size());
-    leaf.count = uint32_t(end - begin);
+    nodes_[size_t(index)].leaf = true;
+    nodes_[size_t(index)].first = uint32_t(leafLights_.size());
+    nodes_[size_t(index)].count = uint32_t(end - begin);
     LightBounds all = lights[ids[begin]];
+    const LightBounds* four[4] = {};
     for (size_t i = begin; i < end; ++i) {
       const uint32_t light = ids[i];
       leafLights_.push_back(light);
-      leafBounds_.push_back(compact(lights[light]));
+      leafPower_.push_back(lights[light].power);
       trail_[light] = trail;
       if (i > begin) all = unionBounds(all, lights[light]);
+      four[(i - begin) % 4] = &lights[light];
+      if ((i - begin) % 4 == 3 || i + 1 == end) {
+        const uint32_t block = addBlock(four, (i - begin) % 4 + 1);
+        if (i - begin < 4) nodes_[size_t(index)].block = block;
+      }
     }
     full[size_t(index)] = all;
-    leaf.bounds = compact(all);
     return index;
   }
-  // Split at the median of the centroids along their widest axis; ties by
-  // light index, so the halves (and so the tree) are the same on any standard library.
-  vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
-  for (size_t i = begin; i < end; ++i) {
-    const vec3 c = 0.5f * (lights[ids[i]].lo + lights[ids[i]].hi);
-    lo = glm::min(lo, c);
-    hi = glm::max(hi, c);
+  // Split at the median of the centroids along their widest axis, and each
+  // half that is more than a leaf again: 2 to 4 children. Ties by light
+  // index, so the groups (and so the tree) are the same on any standard library.
+  auto split = [&](size_t b, size_t e) {
+    vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+    for (size_t i = b; i < e; ++i) {
+      const vec3 c = 0.5f * (lights[ids[i]].lo + lights[ids[i]].hi);
+      lo = glm::min(lo, c);
+      hi = glm::max(hi, c);
+    }
+    const vec3 extent = hi - lo;
+    const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
+    const size_t mid = b + (e - b) / 2;
+    std::nth_element(ids.begin() + long(b), ids.begin() + long(mid), ids.begin() + long(e), [&](uint32_t p, uint32_t q) {
+      const float cp = lights[p].lo[axis] + lights[p].hi[axis], cq = lights[q].lo[axis] + lights[q].hi[axis];
+      return cp < cq || (cp == cq && p < q);
+    });
+    return mid;
+  };
+  const size_t mid = split(begin, end);
+  size_t groups[kFanOut + 1];
+  uint32_t count = 0;
+  groups[count++] = begin;
+  if (mid - begin > kLeafLights) groups[count++] = split(begin, mid);
+  groups[count++] = mid;
+  if (end - mid > kLeafLights) groups[count++] = split(mid, end);
+  groups[count] = end;
+  // Depth 32 would overflow the trail; each level halves the lights at least, so 2^32 of them would be needed.
+  int32_t children[kFanOut];
+  for (uint32_t c = 0; c < count; ++c)
+    children[c] = build(ids, groups[c], groups[c + 1], lights, trail | (uint64_t(c) << (2 * depth)), depth + 1, full);
+  Node& node = nodes_[size_t(index)];
+  node.count = count;
+  const LightBounds* bounds[kFanOut] = {};
+  LightBounds all = full[size_t(children[0])];
+  for (uint32_t c = 0; c < count; ++c) {
+    node.child[c] = children[c];
+    bounds[c] = &full[size_t(children[c])];
+    node.childPower[c] = bounds[c]->power;
+    if (c > 0) all = unionBounds(all, *bounds[c]);
   }
-  const vec3 extent = hi - lo;
-  const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
-  const size_t mid = begin + (end - begin) / 2;
-  std::nth_element(ids.begin() + long(begin), ids.begin() + long(mid), ids.begin() + long(end), [&](uint32_t a, uint32_t b) {
-    const float ca = lights[a].lo[axis] + lights[a].hi[axis], cb = lights[b].lo[axis] + lights[b].hi[axis];
-    return ca < cb || (ca == cb && a < b);
-  });
-  // Depth 64 would overflow the trail; a median split halves the lights, so 2^64 of them would be needed.
-  const int32_t left = build(ids, begin, mid, lights, trail, depth + 1, full);
-  const int32_t right = build(ids, mid, end, lights, trail | (uint64_t(1) << depth), depth + 1, full);
-  Node& n = nodes_[size_t(index)];
-  n.left = left;
-  n.right = right;
-  full[size_t(index)] = unionBounds(full[size_t(left)], full[size_t(right)]);
-  n.bounds = compact(full[size_t(index)]);
+  node.block = addBlock(bounds, count);
+  full[size_t(index)] = all;
   return index;
 }
 
-float LightTree::leftProbability(const Node& node, const vec3& x, const vec3& n) const {
-  const Bounds &l = nodes_[size_t(node.left)].bounds, &r = nodes_[size_t(node.right)].bounds;
-  const float i0 = importance(l, x, n), i1 = importance(r, x, n);
-  // Where the bounds rule out both children (they are tighter than their
-  // parent's), by power: then every light keeps a probability, and the
-  // probabilities always sum to 1 (such a light then contributes nothing).
-  if (i0 + i1 > 0.0f) return i0 / (i0 + i1);
-  return l.power / (l.power + r.power);
-}
-
-float LightTree::leafWeights(const Node& leaf, const vec3& x, const vec3& n, float* weights) const {
+float LightTree::weights(const Node& node, const vec3& x, const vec3& n, float* weights) const {
+  const uint32_t blocks = node.leaf ? (node.count + 3) / 4 : 1;
+  for (uint32_t b = 0; b < blocks; ++b) weigh(blocks_[node.block + b], x, n).store(weights + 4 * b);
   float total = 0.0f;
-  for (uint32_t i = 0; i < leaf.count; ++i) total += weights[i] = importance(leafBounds_[leaf.first + i], x, n);
+  for (uint32_t i = 0; i < node.count; ++i) total += weights[i];
   if (total > 0.0f) return total;
-  // Ruled out, all of them (the merged bounds above did not): by power, as leftProbability.
-  for (uint32_t i = 0; i < leaf.count; ++i) total += weights[i] = leafBounds_[leaf.first + i].power;
+  // Ruled out, all of them (the merged bounds above did not): by power.
+  // Then every light keeps a probability, and the probabilities always sum
+  // to 1 (such a light then contributes nothing).
+  for (uint32_t i = 0; i < node.count; ++i)
+    total += weights[i] = node.leaf ? leafPower_[node.first + i] : node.childPower[i];
   return total;
 }
 
@@ -194,52 +264,44 @@ LightTree::Choice LightTree::sample(const vec3& x, const vec3& n, float u) const
   if (nodes_.empty()) return {-1, 0.0f};
   float pmf = 1.0f;
   const Node* node = &nodes_[0];
-  while (!node->isLeaf()) {
-    const float p0 = leftProbability(*node, x, n);
-    if (u < p0) {
-      u = std::min(u / p0, kOneMinusEpsilon);
-      pmf *= p0;
-      node = &nodes_[size_t(node->left)];
-    } else {
-      u = std::min((u - p0) / (1.0f - p0), kOneMinusEpsilon);
-      pmf *= 1.0f - p0;
-      node = &nodes_[size_t(node->right)];
+  for (;;) {
+    float w[kLeafLights];
+    const float total = weights(*node, x, n, w);
+    // The first one whose running sum passes u x total (one of positive weight).
+    const float target = u * total;
+    float before = 0.0f, sum = 0.0f;
+    uint32_t chosen = 0;
+    for (uint32_t i = 0; i < node->count; ++i) {
+      if (!(w[i] > 0.0f)) continue;
+      chosen = i;
+      before = sum;
+      sum += w[i];
+      if (target < sum) break;
     }
+    pmf *= w[chosen] / total;
+    if (node->leaf) return {int32_t(leafLights_[node->first + chosen]), pmf};
+    // Where in the chosen one's share u fell, uniform again for the next level.
+    u = std::min(std::max(0.0f, (target - before) / w[chosen]), kOneMinusEpsilon);
+    node = &nodes_[size_t(node->child[chosen])];
   }
-  float weights[kLeafLights];
-  const float total = leafWeights(*node, x, n, weights);
-  // The first light whose running sum passes u x total (one of positive weight).
-  const float target = u * total;
-  float sum = 0.0f;
-  uint32_t chosen = 0;
-  for (uint32_t i = 0; i < node->count; ++i) {
-    if (!(weights[i] > 0.0f)) continue;
-    chosen = i;
-    sum += weights[i];
-    if (target < sum) break;
-  }
-  return {int32_t(leafLights_[node->first + chosen]), pmf * (weights[chosen] / total)};
 }
 
 float LightTree::pmf(const vec3& x, const vec3& n, uint32_t light) const {
   if (nodes_.empty() || light >= trail_.size()) return 0.0f;
   float pmf = 1.0f;
   const Node* node = &nodes_[0];
-  for (int depth = 0; !node->isLeaf(); ++depth) {
-    const float p0 = leftProbability(*node, x, n);
-    if (trail_[light] >> depth & 1) {
-      pmf *= 1.0f - p0;
-      node = &nodes_[size_t(node->right)];
-    } else {
-      pmf *= p0;
-      node = &nodes_[size_t(node->left)];
-    }
+  for (int depth = 0; !node->leaf; ++depth) {
+    const uint32_t c = uint32_t(trail_[light] >> (2 * depth)) & 3u;
+    float w[kFanOut];
+    const float total = weights(*node, x, n, w);
+    pmf *= w[c] / total;
+    node = &nodes_[size_t(node->child[c])];
   }
   for (uint32_t i = 0; i < node->count; ++i)
     if (leafLights_[node->first + i] == light) {
-      float weights[kLeafLights];
-      const float total = leafWeights(*node, x, n, weights);
-      return pmf * (weights[i] / total);
+      float w[kLeafLights];
+      const float total = weights(*node, x, n, w);
+      return pmf * (w[i] / total);
     }
   return 0.0f;  // a light of zero power: not in the tree
 }

@@ -1,5 +1,8 @@
 #include "scene_builder.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -107,7 +110,17 @@ void SceneBuilder::addSphere(const vec3& centre, float radius, uint32_t material
   addMesh(p, n, uv, idx, material);
 }
 
-void SceneBuilder::addPunctualLight(const PunctualLight& light) { scene_->punctualLights.push_back(light); }
+void SceneBuilder::addPunctualLight(const PunctualLight& light) {
+  PunctualLight l = light;
+  if (l.type == PunctualType::Spot) {
+    // Within the hemisphere around its direction, the inner cone inside the
+    // outer (NaN becomes the hemisphere): the light tree's cone bounds
+    // (light_tree.h) hold for such spots only.
+    l.cosOuter = std::clamp(std::isnan(l.cosOuter) ? 0.0f : l.cosOuter, 0.0f, 1.0f);
+    l.cosInner = std::clamp(std::isnan(l.cosInner) ? l.cosOuter : l.cosInner, l.cosOuter, 1.0f);
+  }
+  scene_->punctualLights.push_back(l);
+}
 void SceneBuilder::setCamera(const Camera& camera) { scene_->camera = camera; }
 void SceneBuilder::setEnvironment(Environment environment) { scene_->environment = std::move(environment); }
 void SceneBuilder::warn(const std::string& message) {

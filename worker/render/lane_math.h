@@ -1,0 +1,119 @@
+#pragma once
+// Four floats handled as one value (SSE2 on x86-64, plain arrays elsewhere),
+// and the same operations on a lone float, so that one template written
+// against either computes the same bits in every lane as the scalar code
+// does: every operation is a correctly rounded IEEE one (no FMA: the build
+// has -ffp-contract=off) and max, comparisons and selects are defined the
+// way SSE defines them, NaN included (laneMax(a, b) = a > b ? a : b).
+//
+// Branches become selects: a template computes both sides and picks per
+// lane, so a side that a lane does not take may divide by zero or take the
+// root of a negative number harmlessly (its result is never selected).
+#include <cmath>
+#include <limits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+namespace tessera {
+
+// ---- one lane ----
+inline float laneMax(float a, float b) { return a > b ? a : b; }
+inline float laneSqrt(float x) { return std::sqrt(x); }
+inline float laneAbs(float x) { return std::fabs(x); }
+inline float select(bool mask, float a, float b) { return mask ? a : b; }
+// Not NaN and not infinite.
+inline bool laneIsFinite(float x) { return std::fabs(x) < std::numeric_limits<float>::infinity(); }
+
+// ---- four lanes ----
+#if defined(__SSE2__)
+struct Mask4 {
+  __m128 m;
+};
+struct Float4 {
+  __m128 v;
+  Float4() = default;
+  explicit Float4(__m128 x) : v(x) {}
+  Float4(float x) : v(_mm_set1_ps(x)) {}  // NOLINT: a scalar broadcasts, as in the scalar template
+  static Float4 load(const float* p) { return Float4(_mm_loadu_ps(p)); }
+  void store(float* p) const { _mm_storeu_ps(p, v); }
+};
+inline Float4 operator+(Float4 a, Float4 b) { return Float4(_mm_add_ps(a.v, b.v)); }
+inline Float4 operator-(Float4 a, Float4 b) { return Float4(_mm_sub_ps(a.v, b.v)); }
+inline Float4 operator*(Float4 a, Float4 b) { return Float4(_mm_mul_ps(a.v, b.v)); }
+inline Float4 operator/(Float4 a, Float4 b) { return Float4(_mm_div_ps(a.v, b.v)); }
+inline Mask4 operator>(Float4 a, Float4 b) { return {_mm_cmpgt_ps(a.v, b.v)}; }
+inline Mask4 operator<(Float4 a, Float4 b) { return {_mm_cmplt_ps(a.v, b.v)}; }
+inline Mask4 operator<=(Float4 a, Float4 b) { return {_mm_cmple_ps(a.v, b.v)}; }
+inline Mask4 operator&&(Mask4 a, Mask4 b) { return {_mm_and_ps(a.m, b.m)}; }
+inline Mask4 operator!(Mask4 a) { return {_mm_xor_ps(a.m, _mm_castsi128_ps(_mm_set1_epi32(-1)))}; }
+inline Float4 laneMax(Float4 a, Float4 b) { return Float4(_mm_max_ps(a.v, b.v)); }
+inline Float4 laneSqrt(Float4 x) { return Float4(_mm_sqrt_ps(x.v)); }
+inline Float4 laneAbs(Float4 x) { return Float4(_mm_andnot_ps(_mm_set1_ps(-0.0f), x.v)); }
+inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
+  return Float4(_mm_or_ps(_mm_and_ps(mask.m, a.v), _mm_andnot_ps(mask.m, b.v)));
+}
+inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(std::numeric_limits<float>::infinity()); }
+#else
+struct Mask4 {
+  bool m[4];
+};
+struct Float4 {
+  float v[4];
+  Float4() = default;
+  Float4(float x) : v{x, x, x, x} {}  // NOLINT: as above
+  static Float4 load(const float* p) {
+    Float4 r;
+    for (int i = 0; i < 4; ++i) r.v[i] = p[i];
+    return r;
+  }
+  void store(float* p) const {
+    for (int i = 0; i < 4; ++i) p[i] = v[i];
+  }
+};
+#define TESSERA_LANEWISE_BINARY(op, R, field)                   \
+  inline R operator op(Float4 a, Float4 b) {                    \
+    R r;                                                        \
+    for (int i = 0; i < 4; ++i) r.field[i] = a.v[i] op b.v[i];  \
+    return r;                                                   \
+  }
+TESSERA_LANEWISE_BINARY(+, Float4, v)
+TESSERA_LANEWISE_BINARY(-, Float4, v)
+TESSERA_LANEWISE_BINARY(*, Float4, v)
+TESSERA_LANEWISE_BINARY(/, Float4, v)
+TESSERA_LANEWISE_BINARY(>, Mask4, m)
+TESSERA_LANEWISE_BINARY(<, Mask4, m)
+TESSERA_LANEWISE_BINARY(<=, Mask4, m)
+#undef TESSERA_LANEWISE_BINARY
+inline Mask4 operator&&(Mask4 a, Mask4 b) { return {{a.m[0] && b.m[0], a.m[1] && b.m[1], a.m[2] && b.m[2], a.m[3] && b.m[3]}}; }
+inline Mask4 operator!(Mask4 a) { return {{!a.m[0], !a.m[1], !a.m[2], !a.m[3]}}; }
+#define TESSERA_LANEWISE_UNARY(name)                         \
+  inline Float4 name(Float4 x) {                             \
+    Float4 r;                                                \
+    for (int i = 0; i < 4; ++i) r.v[i] = name(x.v[i]);       \
+    return r;                                                \
+  }
+TESSERA_LANEWISE_UNARY(laneSqrt)
+TESSERA_LANEWISE_UNARY(laneAbs)
+#undef TESSERA_LANEWISE_UNARY
+inline Float4 laneMax(Float4 a, Float4 b) {
+  Float4 r;
+  for (int i = 0; i < 4; ++i) r.v[i] = laneMax(a.v[i], b.v[i]);
+  return r;
+}
+inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
+  Float4 r;
+  for (int i = 0; i < 4; ++i) r.v[i] = mask.m[i] ? a.v[i] : b.v[i];
+  return r;
+}
+inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(std::numeric_limits<float>::infinity()); }
+#endif
+
+// sqrt(max(x, 0)): 0 for a negative or NaN x, in either form.
+template <class F>
+F laneSafeSqrt(F x) {
+  return laneSqrt(laneMax(x, F(0.0f)));
+}
+
+}  // namespace tessera
