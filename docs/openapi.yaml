@@ -921,7 +921,7 @@ components:
         rr_depth: {type: integer, minimum: 0, maximum: 100000, default: 3}
         light_units: {type: string, enum: [photometric, watts], default: photometric}
         light_sampler: {type: string, enum: [power, tree], default: power}
-        triangle_sampling: {type: string, enum: [area, solid_angle], default: area}
+        triangle_sampling: {type: string, enum: [area, solid_angle, auto], default: auto}
         mis_compensation: {type: boolean, default: true}
         mis_allocation: {type: string, enum: [even, adaptive], default: even, description: "under mis: a light sample at every vertex, or at a rate per 8x8 block chosen from a pilot"}
         camera: {$ref: "#/components/schemas/Camera"}
@@ -953,7 +953,7 @@ components:
         rr_depth: {type: integer}
         light_units: {type: string, enum: [photometric, watts]}
         light_sampler: {type: string, enum: [power, tree]}
-        triangle_sampling: {type: string, enum: [area, solid_angle]}
+        triangle_sampling: {type: string, enum: [area, solid_angle, auto]}
         mis_compensation: {type: boolean}
         mis_allocation: {type: string, enum: [even, adaptive]}
         camera:

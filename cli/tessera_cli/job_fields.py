@@ -33,7 +33,7 @@ FIELDS = [
     ("--rr-depth", "rr_depth", int, None, "vertices before Russian roulette starts"),
     ("--light-units", "light_units", str, ["photometric", "watts"], "how KHR_lights_punctual intensities are read"),
     ("--light-sampler", "light_sampler", str, ["power", "tree"], "how a light is chosen for next-event estimation"),
-    ("--triangle-sampling", "triangle_sampling", str, ["area", "solid_angle"], "how an emissive triangle is sampled"),
+    ("--triangle-sampling", "triangle_sampling", str, ["area", "solid_angle", "auto"], "how an emissive triangle is sampled"),
     ("--mis-compensation", "mis_compensation", on_off, None, "MIS compensation of probes (on|off)"),
     ("--mis-allocation", "mis_allocation", str, ["even", "adaptive"], "light samples at every vertex, or per block from a pilot"),
     ("--probe-mapping", "probe_mapping", str, ["latlong", "angular"], "probe parameterisation (default by aspect)"),

@@ -193,7 +193,7 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.lightSampler = oneOf(text(body, "light_sampler", "power"), "light_sampler", {"power", "tree"});
   s.lightUnits = oneOf(text(body, "light_units", "photometric"), "light_units", {"photometric", "watts"});
   s.misCompensation = boolean(body, "mis_compensation", true);
-  s.triangleSampling = oneOf(text(body, "triangle_sampling", "area"), "triangle_sampling", {"area", "solid_angle"});
+  s.triangleSampling = oneOf(text(body, "triangle_sampling", "auto"), "triangle_sampling", {"area", "solid_angle", "auto"});
   s.misAllocation = oneOf(text(body, "mis_allocation", "even"), "mis_allocation", {"even", "adaptive"});
   const std::string mapping = text(body, "probe_mapping", "");
   if (!mapping.empty()) {

@@ -39,7 +39,7 @@ struct JobSpec {
   std::string lightUnits = "photometric";  // or "watts": how the scene's punctual lights are read
   std::string lightSampler = "power";      // or "tree": how next-event estimation picks a light
   bool misCompensation = true;  // "mis_compensation": MIS samples the probe's excess over its mean
-  std::string triangleSampling = "area";   // or "solid_angle": how light sampling picks points on emissive triangles
+  std::string triangleSampling = "auto";   // "area", "solid_angle" or "auto": how light sampling picks points on emissive triangles
   std::string misAllocation = "even";      // or "adaptive": MIS's light samples per vertex chosen per pixel block
 
   nlohmann::json toJson() const;

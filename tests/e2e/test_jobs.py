@@ -36,7 +36,7 @@ def test_job_lifecycle_status_and_list(client):
         assert first[k] == v, (k, first)
     # The documented defaults.
     assert (first["strategy"], first["seed"], first["sampler"], first["max_depth"], first["rr_depth"],
-            first["triangle_sampling"]) == ("mis", 0, "sobol", 256, 3, "area"), first
+            first["triangle_sampling"]) == ("mis", 0, "sobol", 256, 3, "auto"), first
 
     # The second job takes the other light technique for triangles all the way to the worker.
     second = client.submit(dict(spec, seed=5, strategy="bsdf", priority=-1, triangle_sampling="solid_angle"))

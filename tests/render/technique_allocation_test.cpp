@@ -300,6 +300,9 @@ RenderSettings adaptiveSettings() {
   r.seed = 4;
   r.integrator = misSettings();
   r.integrator.allocation = MisAllocation::Adaptive;
+  // Area sampling of the panel, under which the pilot finds blocks where
+  // fewer light samples pay (by solid angle they pay everywhere on overcast).
+  r.integrator.triangleSampling = TriangleSampling::Area;
   return r;
 }
 

@@ -55,7 +55,7 @@ TEST_F(JobSpecTest, AShortDescriptionGetsTheDefaults) {
   EXPECT_EQ(s.lightUnits, "photometric");
   EXPECT_EQ(s.lightSampler, "power");
   EXPECT_TRUE(s.misCompensation);
-  EXPECT_EQ(s.triangleSampling, "area");
+  EXPECT_EQ(s.triangleSampling, "auto");
   EXPECT_EQ(s.misAllocation, "even");
   EXPECT_FALSE(s.camera);
   EXPECT_TRUE(s.probe.empty());

@@ -24,7 +24,7 @@ void printRenderUsage() {
   std::fprintf(stderr,
                "usage: tessera-worker render SCENE.(glb|gltf) [--probe FILE] [--width W] [--height H]\n"
                "         [--spp N] [--strategy mis|bsdf|light] [--mis-heuristic balance|power] [--seed S]\n"
-               "         [--triangle-sampling area|solid_angle]\n"
+               "         [--triangle-sampling area|solid_angle|auto]\n"
                "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
                "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
                "         [--tile PX] [--max-depth D] [--rr-depth D] [--light-units photometric|watts]\n"
@@ -132,7 +132,7 @@ int runRenderCommand(int argc, char** argv) {
   const std::string triangles =
       args.get("--triangle-sampling", triangleSamplingName(settings.integrator.triangleSampling));
   const std::optional<TriangleSampling> t = parseTriangleSampling(triangles);
-  if (!t) throw InputError("command line", "unknown --triangle-sampling '" + triangles + "' (area or solid_angle)");
+  if (!t) throw InputError("command line", "unknown --triangle-sampling '" + triangles + "' (area, solid_angle or auto)");
   settings.integrator.triangleSampling = *t;
   const std::string allocation = args.get("--mis-allocation", misAllocationName(settings.integrator.allocation));
   const std::optional<MisAllocation> a = parseMisAllocation(allocation);

@@ -92,14 +92,9 @@ float lightSampleWeight(const IntegratorSettings& settings, const PathState& pat
   return misWeight(settings.heuristic, q * ls.pdf, brdfTechniquePdf) / q;
 }
 
-// Whether this vertex takes a light sample, and the number that picks the
-// light: uChoice.x < q, then uChoice.x / q, uniform again.
-bool takesLightSample(const PathState& path, float& uSelect) {
-  const float q = path.lightSampleProbability;
-  if (!(uSelect < q)) return false;
-  uSelect = std::min(uSelect / q, kOneMinusEpsilon);
-  return true;
-}
+// Whether this vertex takes a light sample: uChoice.x < q. (The light and
+// its point come from one pair, uLightPoint: LightSet::sample.)
+bool takesLightSample(const PathState& path, float uDecide) { return uDecide < path.lightSampleProbability; }
 
 // A pilot path's record of the light sample in `shadow` (technique_allocation.h):
 // `unweighted` is throughput x f x Li x cos, before weight and pdf.
@@ -226,11 +221,9 @@ bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, P
   // blocked by any surface, glass included (no transparent shadows: light
   // through glass arrives by BSDF sampling, with caustics, or not at all).
   bool hasShadow = false;
-  float uSelect = uChoice.x;
   if (settings.strategy != Strategy::Bsdf && !lights.empty() && (w < 1.0f || !smooth) &&
-      takesLightSample(path, uSelect)) {
-    const std::optional<LightSample> ls =
-        lights.sample(scene, hit.p, uSelect, uLightPoint, lightSampling(settings), fr.ns);
+      takesLightSample(path, uChoice.x)) {
+    const std::optional<LightSample> ls = lights.sample(scene, hit.p, uLightPoint, lightSampling(settings), fr.ns);
     if (ls) {
       const MixtureEval e = evalGlass(g, fr, wo, ls->wi);
       if (!isBlack(e.f)) {
@@ -351,16 +344,15 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
 
   // The same dimensions every vertex, whatever the strategy.
   const vec2 uLightPoint = sampler.get2D();
-  const vec2 uChoice = sampler.get2D();  // x: which light; y: survival, then which lobe
+  const vec2 uChoice = sampler.get2D();  // x: whether to sample a light (q); y: survival, then which lobe
   const vec2 uDirection = sampler.get2D();
 
   const vec3 spawnOrigin = offsetRayOrigin(hit->p, ng);
 
   // Sample a light: one shadow ray (seed items 2, 4, 5).
   bool hasShadow = false;
-  float uSelect = uChoice.x;
-  if (settings.strategy != Strategy::Bsdf && !lights.empty() && takesLightSample(path, uSelect)) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uSelect, uLightPoint, lightSampling(settings), ns);
+  if (settings.strategy != Strategy::Bsdf && !lights.empty() && takesLightSample(path, uChoice.x)) {
+    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uLightPoint, lightSampling(settings), ns);
     if (ls && glm::dot(ng, ls->wi) > 0.0f) {
       const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
       if (!isBlack(fr.f)) {

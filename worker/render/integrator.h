@@ -41,14 +41,13 @@ struct IntegratorSettings {
   // seed's rule), or by importance at the shading point through a light tree.
   LightSelection lightSelection = LightSelection::Power;
   // How light sampling picks a point on an emissive triangle (lights.h);
-  // both MIS weights ask pdfTriangle with the same choice. Area by default:
-  // solid-angle sampling costs 1.3-1.8x per sample on the suite scenes with
-  // emissive triangles, which light sampling alone repays only under big
-  // near lights (relMSE at equal time 10x lower on big_near_light, 3.5x on
-  // bad_geometry), while mis, whose BRDF technique already covers them, is
-  // slower to a given error with it everywhere (bench/accuracy/run_suite.py
-  // --strategies light,light-sa,mis,mis-sa).
-  TriangleSampling triangleSampling = TriangleSampling::Area;
+  // both MIS weights ask pdfTriangle with the same choice. Auto by default:
+  // solid angle where a triangle is near for its size, area elsewhere. At
+  // equal cost (callgrind) under mis it is 0.69x area's relMSE on overcast,
+  // 0.70x on big_near_light, 0.85x on bad_geometry, and at most 1.03x where
+  // no light is near (cornell, veach); solid angle everywhere pays its cost
+  // on far lights too (1.21x on cornell). docs/rendering.md has the table.
+  TriangleSampling triangleSampling = TriangleSampling::Auto;
   // How mis shares its samples between the two techniques
   // (technique_allocation.h): a light sample at every vertex, or at a rate
   // per pixel block chosen from a pilot of the tile's first samples.

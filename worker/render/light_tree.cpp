@@ -260,7 +260,7 @@ float LightTree::weights(const Node& node, const vec3& x, const vec3& n, float* 
   return total;
 }
 
-LightTree::Choice LightTree::sample(const vec3& x, const vec3& n, float u) const {
+LightTree::Choice LightTree::sample(const vec3& x, const vec3& n, float u, float* remapped) const {
   if (nodes_.empty()) return {-1, 0.0f};
   float pmf = 1.0f;
   const Node* node = &nodes_[0];
@@ -279,9 +279,12 @@ LightTree::Choice LightTree::sample(const vec3& x, const vec3& n, float u) const
       if (target < sum) break;
     }
     pmf *= w[chosen] / total;
-    if (node->leaf) return {int32_t(leafLights_[node->first + chosen]), pmf};
     // Where in the chosen one's share u fell, uniform again for the next level.
     u = std::min(std::max(0.0f, (target - before) / w[chosen]), kOneMinusEpsilon);
+    if (node->leaf) {
+      if (remapped) *remapped = u;
+      return {int32_t(leafLights_[node->first + chosen]), pmf};
+    }
     node = &nodes_[size_t(node->child[chosen])];
   }
 }

@@ -78,7 +78,8 @@ class LightTree {
     float pmf;
   };
   // n: the receiver's unit normal, or zero where it is not known.
-  Choice sample(const vec3& x, const vec3& n, float u) const;
+  // remapped (optional): where u fell within the chosen light's share, uniform in [0, 1) again.
+  Choice sample(const vec3& x, const vec3& n, float u, float* remapped = nullptr) const;
   float pmf(const vec3& x, const vec3& n, uint32_t light) const;
 
   // A node's importance from x, one at a time: the reference the lanes

@@ -1,5 +1,7 @@
 #include "lights.h"
 
+#include <cstdlib>
+
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
@@ -64,10 +66,24 @@ SphericalTriangle seenFrom(const Scene& scene, uint32_t tri, const vec3& x) {
 std::optional<TriangleSampling> parseTriangleSampling(const std::string& name) {
   if (name == "area") return TriangleSampling::Area;
   if (name == "solid_angle") return TriangleSampling::SolidAngle;
+  if (name == "auto") return TriangleSampling::Auto;
   return std::nullopt;
 }
 
-const char* triangleSamplingName(TriangleSampling t) { return t == TriangleSampling::Area ? "area" : "solid_angle"; }
+const char* triangleSamplingName(TriangleSampling t) {
+  switch (t) {
+    case TriangleSampling::Area: return "area";
+    case TriangleSampling::SolidAngle: return "solid_angle";
+    default: return "auto";
+  }
+}
+
+bool LightSet::prefersSolidAngle(size_t entry, const vec3& x, TriangleSampling how) const {
+  if (how != TriangleSampling::Auto) return how == TriangleSampling::SolidAngle;
+  const vec4& sphere = nearSphere_[entry];
+  const vec3 d = x - vec3(sphere);
+  return sphere.w > glm::dot(d, d);
+}
 
 bool LightSet::samplesBySolidAngle(const SphericalTriangle& seen) {
   return seen.solidAngle >= kMinSolidAngle && seen.solidAngle <= kMaxSolidAngle;
@@ -88,6 +104,11 @@ void LightSet::build(const Scene& scene) {
     triangleEntry_[i] = int32_t(entries_.size());
     entries_.push_back({Kind::Triangle, i});
     power.push_back(p);
+    const Triangle& t = scene.triangles[i];
+    const vec3 &p0 = scene.positions[t.v[0]], &p1 = scene.positions[t.v[1]], &p2 = scene.positions[t.v[2]];
+    const vec3 c = (p0 + p1 + p2) * (1.0f / 3.0f);
+    const float r2 = std::max(glm::dot(p0 - c, p0 - c), std::max(glm::dot(p1 - c, p1 - c), glm::dot(p2 - c, p2 - c)));
+    nearSphere_.emplace_back(c, r2 / (kNearRatio * kNearRatio));
   }
   const float radius = sceneRadius(scene);
   punctualEntry_.assign(scene.punctualLights.size(), -1);
@@ -209,14 +230,28 @@ float LightSet::selectionProbability(const Scene& scene, size_t k, const vec3& x
   return t.pInfinite[table] * t.infinite[table].pmf(size_t(t.infiniteOfEntry[k]));
 }
 
+std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, vec2 u, LightSampling how,
+                                            const vec3& n) const {
+  return sample(scene, x, u.x, u, how, n, true);
+}
+
 std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
                                             LightSampling how, const vec3& n) const {
+  return sample(scene, x, uSelect, u, how, n, false);
+}
+
+std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
+                                            LightSampling how, const vec3& n, bool reuse) const {
   if (entries_.empty()) return std::nullopt;
   size_t k;
   float pSelect;
+  // Where in the chosen light's share of [0, 1) uSelect fell: uniform again,
+  // and the point's first coordinate when the pair is reused.
+  float rest = u.x;
   if (how.selection == LightSelection::Power) {
     const Distribution1D& select = selection(how.table);
-    k = entries_.size() == 1 ? 0 : select.sample(uSelect);
+    if (entries_.size() == 1) k = 0;
+    else k = select.sample(uSelect, &rest);
     pSelect = select.pmf(k);
   } else {
     const TreeSelection& t = treeSelection(scene);
@@ -224,25 +259,26 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
     const float pInfinite = t.pInfinite[table];
     if (uSelect < pInfinite) {
       const float v = std::min(uSelect / pInfinite, kOneMinusEpsilon);
-      const size_t i = t.infinite[table].sample(v);
+      const size_t i = t.infinite[table].sample(v, &rest);
       k = t.infiniteEntries[i];
       pSelect = pInfinite * t.infinite[table].pmf(i);
     } else {
       const float v = std::min((uSelect - pInfinite) / (1.0f - pInfinite), kOneMinusEpsilon);
-      const LightTree::Choice c = t.tree.sample(x, n, v);
+      const LightTree::Choice c = t.tree.sample(x, n, v, &rest);
       if (c.light < 0) return std::nullopt;  // an empty tree
       k = t.finiteEntries[size_t(c.light)];
       pSelect = (1.0f - pInfinite) * c.pmf;
     }
     if (!(pSelect > 0.0f)) return std::nullopt;
   }
+  if (reuse) u.x = rest;
   const Entry& e = entries_[k];
   LightSample s;
   s.isDelta = false;
   s.normal = vec3(0.0f);
   switch (e.kind) {
     case Kind::Triangle: {
-      if (how.triangles == TriangleSampling::SolidAngle) {
+      if (prefersSolidAngle(k, x, how.triangles)) {
         const SphericalTriangle seen = seenFrom(scene, e.index, x);
         if (samplesBySolidAngle(seen)) {
           // A direction uniform in the triangle's solid angle, p(wi) = 1 / Omega,
@@ -333,8 +369,8 @@ float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, con
                             LightSampling how, const vec3& n) const {
   const int32_t k = triangleEntry_[tri];
   if (k < 0) return 0.0f;
-  if (how.triangles == TriangleSampling::SolidAngle) {
-    // The same test on the same (x, triangle) as sample() made.
+  if (prefersSolidAngle(size_t(k), x, how.triangles)) {
+    // The same tests on the same (x, triangle) as sample() made.
     const SphericalTriangle seen = seenFrom(scene, tri, x);
     if (samplesBySolidAngle(seen)) return selectionProbability(scene, size_t(k), x, n, how) * float(1.0 / seen.solidAngle);
   }

@@ -40,9 +40,14 @@ struct SphericalTriangle;
 //               LightSet::samplesBySolidAngle). The choice depends on x and
 //               the triangle only, so that light sampling and pdfTriangle,
 //               which both MIS weights read, agree.
-enum class TriangleSampling : uint8_t { Area, SolidAngle };
+//   Auto:       by solid angle where area sampling fails, a triangle near x
+//               for its size (its radius about its centroid more than
+//               kNearRatio of the centroid's distance: there d^2 / cos_y
+//               varies most over it), by area elsewhere, where it is as good
+//               and cheaper (LightSet::prefersSolidAngle).
+enum class TriangleSampling : uint8_t { Area, SolidAngle, Auto };
 
-std::optional<TriangleSampling> parseTriangleSampling(const std::string& name);  // "area" | "solid_angle"
+std::optional<TriangleSampling> parseTriangleSampling(const std::string& name);  // "area" | "solid_angle" | "auto"
 const char* triangleSamplingName(TriangleSampling t);
 
 struct LightSample {
@@ -79,7 +84,14 @@ class LightSet {
   bool empty() const { return entries_.empty(); }
   size_t size() const { return entries_.size(); }
 
-  // n: the shading normal at x, which tree selection weighs lights by (zero: unknown).
+  // A light sample from one pair: u.x chooses the light and, rescaled to
+  // where it fell in that light's share, is with u.y the point on it, so
+  // that a stratified pair stays stratified over the lights together (the
+  // two triangles of a quad light are sampled like one quad). n: the shading
+  // normal at x, which tree selection weighs lights by (zero: unknown).
+  std::optional<LightSample> sample(const Scene& scene, const vec3& x, vec2 u, LightSampling how = {},
+                                    const vec3& n = vec3(0.0f)) const;
+  // The same from a number that chooses the light and a pair for the point.
   std::optional<LightSample> sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
                                     LightSampling how = {}, const vec3& n = vec3(0.0f)) const;
 
@@ -99,6 +111,11 @@ class LightSet {
   static constexpr double kMinSolidAngle = 1e-6;
   static constexpr double kMaxSolidAngle = 2.0 * 3.14159265358979323846 - 1e-4;
   static bool samplesBySolidAngle(const SphericalTriangle& seen);
+  // Whether `how` samples emissive triangle `tri` from x by solid angle
+  // (still subject to samplesBySolidAngle): always, never, or under Auto
+  // where it is near for its size.
+  static constexpr float kNearRatio = 0.5f;
+  bool prefersSolidAngle(size_t entry, const vec3& x, TriangleSampling how) const;
   // pdf (solid angle, selection included) that light sampling picks a direction
   // whose pdf within the environment's `how.table` is environmentPdf (the
   // environment's selection probability is the same from every point).
@@ -113,6 +130,8 @@ class LightSet {
   float treeSelectionProbabilityOfPunctual(const Scene& scene, size_t index, const vec3& x, const vec3& n) const;
 
  private:
+  std::optional<LightSample> sample(const Scene& scene, const vec3& x, float uSelect, vec2 u, LightSampling how,
+                                    const vec3& n, bool reuse) const;
   enum class Kind : uint8_t { Triangle, Punctual, Environment };
   struct Entry {
     Kind kind;
@@ -143,6 +162,8 @@ class LightSet {
   mutable std::once_flag treeOnce_;
   mutable std::unique_ptr<TreeSelection> tree_;
   std::vector<int32_t> triangleEntry_;  // triangle -> entry, -1 if it does not emit
+  // Per triangle entry (they come first), its centroid and (its radius about it / kNearRatio)^2, for Auto.
+  std::vector<vec4> nearSphere_;
   std::vector<int32_t> punctualEntry_;
   int32_t environmentEntry_ = -1;
 };
