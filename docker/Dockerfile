@@ -1,6 +1,15 @@
-# Tessera images: `docker build -f docker/Dockerfile --target server .` and
-# `--target worker`. The package lists come from docker/debian-packages.txt,
-# the same file `make` installs from.
+# Tessera images, from Debian packages alone:
+#   docker build -f docker/Dockerfile --target server .     (and worker, redis)
+# The package lists come from docker/debian-packages.txt, the same file `make`
+# installs from. With podman or buildah, add --format docker: their default
+# (OCI) format has no HEALTHCHECK and drops it.
+#
+# BINARIES picks where /opt/tessera comes from: `build` (the default) compiles
+# it here from source; `prebuilt` copies binaries that `make build` made on a
+# Debian 12 host (same packages, same libraries) from docker/prebuilt/ in the
+# build context, as tests/containers/ does to keep within CI's time.
+ARG BINARIES=build
+
 FROM debian:12 AS build
 COPY docker/debian-packages.txt /tmp/debian-packages.txt
 RUN apt-get update \
@@ -16,17 +25,26 @@ RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=
  && cp /build/lib/libtessera_image_io.so /opt/tessera/lib/ \
  && cp -r /build/web /opt/tessera/web
 
+# docker/prebuilt/ holds bin/, lib/ and web/ as BUILD/ has them.
+FROM debian:12-slim AS prebuilt
+COPY docker/prebuilt/ /opt/tessera/
+
+FROM ${BINARIES} AS binaries
+
 FROM debian:12-slim AS runtime
 COPY docker/debian-packages.txt /tmp/debian-packages.txt
+# One uid and one gid, 10001 both, so that files in the volumes are
+# 10001:10001 (useradd --system alone picks a gid of its own).
 RUN apt-get update \
  && awk '!/^#/ && NF > 1 {print $2}' /tmp/debian-packages.txt | xargs apt-get install -y --no-install-recommends \
  && rm -rf /var/lib/apt/lists/* /tmp/debian-packages.txt \
- && useradd --system --create-home --home-dir /var/lib/tessera --uid 10001 tessera \
+ && groupadd --system --gid 10001 tessera \
+ && useradd --system --create-home --home-dir /var/lib/tessera --uid 10001 --gid 10001 tessera \
  && mkdir -p /data /cache && chown tessera:tessera /data /cache
 # A new volume copies its folder from the image, owner included: made here,
 # as the user the images run as (a VOLUME folder the image lacks is root's,
 # and the server could not create /data/scenes).
-COPY --from=build /opt/tessera /opt/tessera
+COPY --from=binaries /opt/tessera /opt/tessera
 ENV PATH=/opt/tessera/bin:$PATH
 USER tessera
 WORKDIR /var/lib/tessera
@@ -38,7 +56,26 @@ HEALTHCHECK --interval=10s --timeout=3s CMD curl -fs http://127.0.0.1:8080/healt
 ENTRYPOINT ["tessera-server"]
 CMD ["--listen", "0.0.0.0:8080", "--data", "/data", "--workers", "0", "--queue", "redis://redis:6379", "--token-file", "/run/secrets/tessera_token"]
 
+# The cache is no VOLUME: it is a cache, and an anonymous volume per worker
+# container would outlive every `down`. It stays in the container's layer.
 FROM runtime AS worker
-VOLUME /cache
 ENTRYPOINT ["tessera-worker"]
 CMD ["--server", "http://server:8080", "--queue", "redis://redis:6379", "--cache", "/cache", "--token-file", "/run/secrets/tessera_token"]
+
+# Debian's Redis 7.0, AOF on. It has no password: Tessera's Redis client
+# sends no AUTH, so the farm's Redis must sit on a network only the farm
+# reaches (compose's private network, its port not published). On such a
+# network protected mode, which refuses every client that is not on
+# loopback when there is no password, is turned off explicitly.
+FROM debian:12-slim AS redis
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends redis-server \
+ && rm -rf /var/lib/apt/lists/* \
+ && mkdir -p /data && chown redis:redis /data
+USER redis
+WORKDIR /data
+VOLUME /data
+EXPOSE 6379
+HEALTHCHECK --interval=10s --timeout=3s CMD redis-cli ping | grep -q PONG || exit 1
+ENTRYPOINT ["redis-server"]
+CMD ["--bind", "0.0.0.0", "--protected-mode", "no", "--dir", "/data", "--appendonly", "yes", "--appendfsync", "everysec"]

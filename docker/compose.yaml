@@ -1,17 +1,31 @@
-# A Tessera farm: Redis (AOF on), one server, N workers.
-#   echo "$(head -c 24 /dev/urandom | base64)" > docker/tessera-token.txt
+# A Tessera farm: Redis (AOF on), one server, N workers, every image built
+# from docker/Dockerfile on Debian packages (README.md, "A farm in containers"):
+#   head -c 24 /dev/urandom | base64 > docker/tessera-token.txt
 #   chmod 644 docker/tessera-token.txt   # the containers' user (uid 10001) reads it
-#   docker compose -f docker/compose.yaml up --build --scale worker=4
+#   docker compose -f docker/compose.yaml up -d --build --scale worker=4
 # The page and the API are then on http://localhost:8080/ (with the token).
+name: tessera
+
 services:
   redis:
-    image: redis:7.0
-    command: ["redis-server", "--appendonly", "yes", "--appendfsync", "everysec"]
+    image: tessera/redis
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+      target: redis
+    # The image's command: AOF on, no password, protected mode off. Its port
+    # is not published: only the farm's network reaches it (Dockerfile).
     volumes:
       - redis-data:/data
+    healthcheck:
+      test: ["CMD-SHELL", "redis-cli ping | grep -q PONG"]
+      interval: 10s
+      timeout: 3s
+      retries: 3
     restart: unless-stopped
 
   server:
+    image: tessera/server
     build:
       context: ..
       dockerfile: docker/Dockerfile
@@ -19,8 +33,9 @@ services:
     command: ["--listen", "0.0.0.0:8080", "--data", "/data", "--workers", "0",
               "--queue", "redis://redis:6379", "--lease-seconds", "30",
               "--token-file", "/run/secrets/tessera_token", "--public-host", "server"]
+    # TESSERA_PORT: another port on this host (the container's stays 8080).
     ports:
-      - "8080:8080"
+      - "${TESSERA_PORT:-8080}:8080"
     volumes:
       - server-data:/data
     secrets:
@@ -35,6 +50,7 @@ services:
     restart: unless-stopped
 
   worker:
+    image: tessera/worker
     build:
       context: ..
       dockerfile: docker/Dockerfile
@@ -42,6 +58,10 @@ services:
     command: ["--server", "http://server:8080", "--queue", "redis://redis:6379",
               "--lease-seconds", "30", "--cache", "/cache",
               "--token-file", "/run/secrets/tessera_token"]
+    # /cache, the asset cache, is in each worker's own container layer: it
+    # goes with the container, and `down` leaves no volume behind. (A tmpfs
+    # would need its owner set: podman 4.3 ignores tmpfs mode=, and neither
+    # podman's U nor docker's uid= is understood by the other.)
     # Every worker traces with Embree's AVX2 kernels by default, so hosts of
     # different CPU generations give the same bits; set the widest set all
     # hosts share if one lacks AVX2 (docs/farm.md).
@@ -49,6 +69,8 @@ services:
     #   TESSERA_EMBREE_ISA: sse4.2
     secrets:
       - tessera_token
+    # podman-compose starts workers without waiting for this; a worker waits
+    # up to 30 s for the server by itself.
     depends_on:
       server:
         condition: service_healthy
