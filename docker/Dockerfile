@@ -68,9 +68,10 @@ CMD ["--server", "http://server:8080", "--queue", "redis://redis:6379", "--cache
 # network protected mode, which refuses every client that is not on
 # loopback when there is no password, is turned off explicitly.
 FROM debian:12-slim AS redis
+COPY docker/debian-packages.txt /tmp/debian-packages.txt
 RUN apt-get update \
- && apt-get install -y --no-install-recommends redis-server \
- && rm -rf /var/lib/apt/lists/* \
+ && awk '!/^#/ && $1 == "redis-server" {print $1}' /tmp/debian-packages.txt | xargs apt-get install -y --no-install-recommends \
+ && rm -rf /var/lib/apt/lists/* /tmp/debian-packages.txt \
  && mkdir -p /data && chown redis:redis /data
 USER redis
 WORKDIR /data

@@ -45,7 +45,8 @@ def package_columns():
 
 
 def dockerfile_stages():
-    """[(stage name, base, [(INSTRUCTION, argument text)])] with continuations joined."""
+    """[(stage name, base, [(INSTRUCTION, argument text)])] with continuations
+    joined; a base named by a global ARG (FROM ${BINARIES}) is that ARG's default."""
     with open(os.path.join(DOCKER_DIR, "Dockerfile")) as fh:
         text = fh.read()
     logical, cur = [], ""
@@ -57,13 +58,17 @@ def dockerfile_stages():
             continue
         logical.append(cur + raw)
         cur = ""
-    stages = []
+    stages, global_args = [], {}
     for line in logical:
         word, _, rest = line.strip().partition(" ")
         word = word.upper()
-        if word == "FROM":
+        if word == "ARG" and not stages:
+            name, _, default = rest.strip().partition("=")
+            global_args[name] = default
+        elif word == "FROM":
             m = re.match(r"(\S+)(?:\s+AS\s+(\S+))?", rest.strip(), re.I)
-            stages.append((m.group(2) or m.group(1), m.group(1), []))
+            base = re.sub(r"\$\{(\w+)\}", lambda a: global_args[a.group(1)], m.group(1))
+            stages.append((m.group(2) or base, base, []))
         else:
             assert stages, "instruction before FROM: %s" % line
             stages[-1][2].append((word, rest.strip()))
@@ -207,14 +212,15 @@ def test_compose_services():
                 out[v["target"]] = v.get("source")
         return out
 
-    # Redis: AOF on, its /data on a named volume.
+    # Redis: Debian's, built from the Dockerfile (no image from a registry);
+    # AOF on, its /data on a named volume, its port on the farm's network only.
     redis = services["redis"]
-    cmd = redis["command"]
-    cmd = shlex.split(cmd) if isinstance(cmd, str) else cmd
+    assert redis["build"]["target"] == "redis" and redis["build"]["dockerfile"] == "docker/Dockerfile", redis
+    cmd = redis_command()
     assert cmd[0] == "redis-server", cmd
     assert cmd[cmd.index("--appendonly") + 1] == "yes", cmd
     assert "/data" in mounts(redis) and mounts(redis)["/data"] in volumes, (mounts(redis), volumes)
-    assert str(redis.get("image", "")).startswith("redis:7"), redis.get("image")
+    assert "ports" not in redis, "Redis has no password: its port must not be published"
 
     # Server: --data on a named volume, token from a secret, /healthz healthcheck.
     server = services["server"]
@@ -252,13 +258,26 @@ def test_compose_services():
     assert "file" in secrets[secret], secrets
 
 
+def redis_command():
+    """The redis service's command line: compose's, else its image's ENTRYPOINT + CMD."""
+    cmd = compose()["services"]["redis"].get("command")
+    if cmd is not None:
+        return shlex.split(cmd) if isinstance(cmd, str) else list(cmd)
+    settings = stage_settings(dockerfile_stages(), "redis")
+    return exec_form(settings["ENTRYPOINT"]) + exec_form(settings["CMD"])
+
+
 def test_compose_redis_command_runs():
-    """The redis service's flags are real redis-server 7.0 flags (Debian's, as the redis:7.0 image)."""
-    cmd = compose()["services"]["redis"]["command"]
-    cmd = shlex.split(cmd) if isinstance(cmd, str) else list(cmd)
+    """The redis service's flags are real redis-server 7.0 flags (Debian's),
+    protected mode set explicitly (off: no password, a private network)."""
+    cmd = redis_command()
+    assert cmd[cmd.index("--protected-mode") + 1] == "no", cmd
     d = t.new_tmp_dir("docker-redis")
     port = t.free_port()
-    argv = [f.REDIS_SERVER] + cmd[1:] + ["--port", str(port), "--bind", "127.0.0.1", "--dir", d,
+    # Its address and folder are the container's: replaced here (redis-server
+    # applies each flag in turn, and a missing --dir stops it at once).
+    pairs = [(a, b) for a, b in zip(cmd[1::2], cmd[2::2]) if a not in ("--bind", "--dir")]
+    argv = [f.REDIS_SERVER] + [w for pair in pairs for w in pair] + ["--port", str(port), "--bind", "127.0.0.1", "--dir", d,
                                          "--daemonize", "no", "--logfile", ""]
     p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     try:
@@ -272,7 +291,7 @@ def test_compose_redis_command_runs():
                 assert time.time() < deadline, "redis-server %s does not answer" % cmd
                 time.sleep(0.05)
         try:
-            for flag, value in zip(cmd[1::2], cmd[2::2]):
+            for flag, value in pairs:
                 if flag.startswith("--"):
                     assert c.command("CONFIG", "GET", flag[2:]) == [flag[2:].encode(), value.encode()], flag
         finally:
@@ -292,7 +311,9 @@ def test_compose_command_lines_run(local_env):
     server = doc["services"]["server"]
     worker = doc["services"]["worker"]
     local_env["container_port"] = int(server["command"][server["command"].index("--listen") + 1].rsplit(":", 1)[1])
-    assert "%d:%d" % (local_env["container_port"], local_env["container_port"]) in [str(p) for p in server["ports"]]
+    # The host port may be moved with TESSERA_PORT; 8080 by default.
+    ports = [re.sub(r"^\$\{TESSERA_PORT:-(\d+)\}", r"\1", str(p)) for p in server["ports"]]
+    assert "%d:%d" % (local_env["container_port"], local_env["container_port"]) in ports, server["ports"]
     test = server["healthcheck"]["test"]
 
     def healthcheck(port):
@@ -371,7 +392,8 @@ def test_dockerfile_packages_come_from_the_one_list():
                 for cmd in shell_commands(arg):  # no apt-get install of packages named here
                     if "install" in cmd and ("apt-get" in cmd or "apt" in cmd) and "xargs" not in cmd:
                         raise AssertionError("stage %s installs packages it names itself: %s" % (name, cmd))
-    assert set(installs) == {"build", "runtime"}, installs
+    assert set(installs) == {"build", "runtime", "redis"}, installs
+    assert installs["redis"] == ["redis-server"], installs["redis"]
     # Build stage: the first column, less what only tests and the browser need.
     build = installs["build"]
     assert set(build) <= set(first) and len(build) == len(set(build)), build
@@ -462,26 +484,48 @@ def test_build_stage_install_reads_images(tmp_path):
     assert p.returncode == 3 and "broken installation" in p.stderr.decode(), (p.returncode, p.stderr.decode())
 
 
+def stage_volumes(instrs):
+    return [v for word, arg in instrs if word == "VOLUME"
+            for v in (json.loads(arg) if arg.startswith("[") else arg.split())]
+
+
 def test_volumes_belong_to_the_user_the_images_run_as():
     """A new volume copies its folder from the image, owner included; a VOLUME
     folder the image lacks comes out root's. The images run as a non-root user,
-    so each VOLUME folder must be made and given to that user before USER
-    (found: the server exited on 'Permission denied [/data/scenes]' and
-    restart-looped, and a worker failed every job on its /cache)."""
+    so each VOLUME folder, and the worker's cache in its container layer, must
+    be made and given to that user before USER (found: the server exited on
+    'Permission denied [/data/scenes]' and restart-looped, and a worker failed
+    every job on its /cache)."""
     stages = dockerfile_stages()
-    for name in ("server", "worker"):
+    worker_cmd = exec_form(stage_settings(stages, "worker")["CMD"])
+    folders = {"server": [], "worker": [worker_cmd[worker_cmd.index("--cache") + 1]], "redis": []}
+    for name, extra in folders.items():
         instrs = stage_chain_instructions(stages, name)
         users = [(i, arg) for i, (word, arg) in enumerate(instrs) if word == "USER"]
         assert users and users[-1][1] not in ("root", "0"), "stage %s runs as root" % name
         at, user = users[-1]
-        volumes = [v for word, arg in instrs if word == "VOLUME"
-                   for v in (json.loads(arg) if arg.startswith("[") else arg.split())]
-        assert volumes, "stage %s declares no volume" % name
+        wanted = stage_volumes(instrs) + extra
+        assert wanted, "stage %s has no folder of its own" % name
         runs_before_user = " ".join(arg for word, arg in instrs[:at] if word == "RUN")
-        for v in volumes:
+        for v in wanted:
             assert re.search(r"mkdir -p [^&]*%s\b" % re.escape(v), runs_before_user), "%s: %s is never made" % (name, v)
             assert re.search(r"chown %s(:%s)? [^&]*%s\b" % (re.escape(user), re.escape(user), re.escape(v)),
                              runs_before_user), "%s: %s is not given to %s" % (name, v, user)
+
+
+def test_no_service_leaves_an_anonymous_volume():
+    """Every VOLUME of a service's image has a named volume of compose.yaml
+    mounted on it: a VOLUME left bare becomes an anonymous volume per
+    container, which `down` leaves behind (found: one per worker ever run)."""
+    stages = dockerfile_stages()
+    doc = compose()
+    for name, service in doc["services"].items():
+        mounted = {}
+        for v in service.get("volumes", []):
+            src, _, target = v.partition(":") if isinstance(v, str) else (v.get("source"), None, v["target"])
+            mounted[target.split(":")[0]] = src
+        for v in stage_volumes(stage_chain_instructions(stages, service["build"]["target"])):
+            assert mounted.get(v) in (doc.get("volumes") or {}), "%s: VOLUME %s has no named volume" % (name, v)
 
 
 def test_the_build_context_leaves_out_the_secret_and_the_build_trees():
