@@ -5,6 +5,7 @@
 #   make test-sanitize  ASan + UBSan: wire/service unit tests, fuzz replays, the server under the HTTP-facing tests
 #   make fuzz       the libFuzzer targets of tests/fuzz, FUZZ_SECONDS each (FUZZ_TARGETS=...)
 #   make fuzz-smoke the same for FUZZ_SMOKE_SECONDS each, from the seeds, a fixed seed (CI runs it)
+#   make test-containers  docker/compose.yaml's farm in podman containers, images from Debian packages (CI runs it)
 BUILD ?= build
 JOBS ?= $(shell nproc)
 BENCH_OUT ?= $(BUILD)/bench
@@ -20,7 +21,7 @@ FUZZ_TARGETS ?= fuzz_gltf_loader fuzz_probe_reader fuzz_job_spec fuzz_pipe_frami
 # Only the fuzz build needs them (libFuzzer is clang's): not in docker/debian-packages.txt.
 FUZZ_PACKAGES := clang-15 libfuzzer-15-dev
 
-.PHONY: all deps fuzz-deps browser-deps contract-deps build test test-sanitize fuzz-build fuzz fuzz-smoke demo bench clean
+.PHONY: all deps fuzz-deps browser-deps contract-deps build test test-sanitize test-containers fuzz-build fuzz fuzz-smoke demo bench clean
 
 all: build
 
@@ -87,6 +88,17 @@ test-sanitize: build
 	TESSERA_BIN_DIR=$(abspath $(SANITIZE_BUILD))/e2e-bin TESSERA_SCENES_DIR=$(abspath $(BUILD))/scenes \
 	  TESSERA_TEST_TMP=$(abspath $(SANITIZE_BUILD))/test-tmp ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 node --test tests/browser/page_test.mjs
+
+# docker/compose.yaml's farm in containers (tests/containers/run.sh): podman,
+# podman-compose and Debian-made base images under $(BUILD)/containers, the
+# images built with this build's binaries (BINARIES=prebuilt: compiling inside
+# the image would take 10+ minutes), then a job rendered, scaled, a worker
+# killed, stopped and brought up again. Not in ctest: it needs root and minutes.
+# Skips, saying why, where containers cannot run.
+test-containers: deps
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
+	cmake --build $(BUILD) -j $(JOBS) --target tessera-server tessera-worker web scenes
+	tests/containers/run.sh $(BUILD)
 
 # The libFuzzer targets (tests/fuzz) in their own build folder: clang,
 # everything instrumented, ASan + UBSan, any finding fatal. Inputs that fail
