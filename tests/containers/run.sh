@@ -47,7 +47,7 @@ step "the farm"
 status=0
 TESSERA_BIN_DIR=$build/bin TESSERA_SCENES_DIR=$build/scenes TESSERA_TEST_TMP=$work/tmp \
   TESSERA_CONTAINERS_WORK=$work TESSERA_PODMAN_COMPOSE=$work/venv/bin/podman-compose \
-  /usr/bin/python3 -m pytest -q -p no:cacheprovider "$here/test_farm_containers.py" || status=$?
+  /usr/bin/python3 -m pytest -q -p no:cacheprovider --durations=0 "$here/test_farm_containers.py" || status=$?
 if [ "$status" != 0 ] && [ -f "$work/farm/logs.txt" ]; then cat "$work/farm/logs.txt" >&2; fi
 step "done (exit $status)"
 exit "$status"

@@ -179,8 +179,9 @@ def test_two_workers_both_take_tasks(farm):
     """Scaled to 2. Leaves: two workers running."""
     farm.up(workers=2)
     before = {w["id"]: w["tasks_done"] for w in farm.alive_workers(2)}
-    spec = {"scene": farm.shared["scene"], "probe": farm.shared["probe"], "width": 160, "height": 120,
-            "spp": 64, "tile": 16}
+    # Long enough (10 s or so) that a worker still starting up gets its share.
+    spec = {"scene": farm.shared["scene"], "probe": farm.shared["probe"], "width": 256, "height": 192,
+            "spp": 128, "tile": 32}
     render_and_compare(farm, spec, "two workers")
     after = {w["id"]: w["tasks_done"] for w in farm.client.workers() if w["alive"]}
     took = {i: after.get(i, 0) - n for i, n in before.items()}
@@ -203,6 +204,7 @@ def test_a_worker_killed_mid_job_changes_no_bit(farm):
 
     wait_for("worker %s holding tasks of job %s" % (victim, job), victim_holds_tasks, 60, 0.1)
     run(["podman", "kill", victim])
+    assert farm.client.job(job)["state"] in ("queued", "running")
     st = farm.client.wait_job(job, timeout=LEASE + 180)
     assert st["state"] == "done", st
     t.assert_same_bits(farm.client.rgb(job), t.reference_for(spec, SCENE, PROBE), "a worker killed")
