@@ -30,6 +30,10 @@ services:
       context: ..
       dockerfile: docker/Dockerfile
       target: server
+      # Said, not left to the Dockerfile's default: buildah 1.28 (podman 4.3)
+      # decides which stages to build without reading an ARG's default.
+      args:
+        BINARIES: build
     command: ["--listen", "0.0.0.0:8080", "--data", "/data", "--workers", "0",
               "--queue", "redis://redis:6379", "--lease-seconds", "30",
               "--token-file", "/run/secrets/tessera_token", "--public-host", "server"]
@@ -55,6 +59,8 @@ services:
       context: ..
       dockerfile: docker/Dockerfile
       target: worker
+      args:
+        BINARIES: build
     command: ["--server", "http://server:8080", "--queue", "redis://redis:6379",
               "--lease-seconds", "30", "--cache", "/cache",
               "--token-file", "/run/secrets/tessera_token"]
