@@ -26,6 +26,11 @@ for f in tessera-server tessera-worker; do
   [ -x "$build/bin/$f" ] || { echo "error: $build/bin/$f is missing (make build)" >&2; exit 1; }
 done
 
+# Image builds write one file outside the storage they are given (a blob
+# cache, /var/lib/containers/cache, its path fixed for root): removed after,
+# unless the machine had that folder already.
+if [ ! -e /var/lib/containers ]; then trap 'rm -rf /var/lib/containers' EXIT; fi
+
 mkdir -p "$work"
 step "tools (apt, podman-compose)"
 "$here/setup_tools.sh" "$work"
