@@ -10,11 +10,13 @@
 # build context, as tests/containers/ does to keep within CI's time.
 ARG BINARIES=build
 
+# The first column less what only tests, benchmarks and the browser use
+# (python3-yaml stays: the build embeds docs/openapi.yaml with it).
 FROM debian:12 AS build
 COPY docker/debian-packages.txt /tmp/debian-packages.txt
 RUN apt-get update \
  && awk '!/^#/ && NF {print $1}' /tmp/debian-packages.txt \
-    | grep -v -E '^(chromium|nodejs|npm|redis-server|iproute2|python3-.*|openimageio-tools)$' \
+    | grep -v -E '^(chromium|nodejs|npm|redis-server|iproute2|python3-(venv|pytest|numpy|openimageio|matplotlib)|openimageio-tools)$' \
     | xargs apt-get install -y --no-install-recommends \
  && rm -rf /var/lib/apt/lists/*
 COPY . /src

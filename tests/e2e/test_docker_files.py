@@ -9,6 +9,7 @@ import re
 import shlex
 import shutil
 import subprocess
+import sys
 import time
 
 import pytest
@@ -402,6 +403,13 @@ def test_dockerfile_packages_come_from_the_one_list():
         assert not p.endswith("-dev") and p not in ("cmake", "ninja-build", "protobuf-compiler", "pkg-config",
                                                    "build-essential"), "the build stage lacks %s" % p
     assert {"libhiredis-dev", "libembree-dev", "protobuf-compiler", "cmake", "ninja-build"} <= set(build)
+    # What the build's own Python scripts import (found: the image build
+    # stopped at docs/openapi.yaml, with no python3-yaml in the build stage).
+    for script in ("server/openapi/embed_openapi.py",):
+        with open(os.path.join(SOURCE_DIR, script)) as fh:
+            imported = re.findall(r"^(?:import|from)\s+(\w+)", fh.read(), re.M)
+        for module in set(imported) - set(sys.stdlib_module_names):
+            assert "python3-" + module in build, "%s imports %s: the build stage lacks python3-%s" % (script, module, module)
     # Runtime stage: exactly the second column.
     assert installs["runtime"] == second, (installs["runtime"], second)
     # The Makefile installs from the same file.
