@@ -8,7 +8,6 @@ The images (tessera/server, tessera/worker, tessera/redis) must exist:
 tests/containers/run.sh builds them, then runs this file. The tests run in
 order on one farm; each says what it leaves for the next.
 """
-import json
 import os
 import secrets
 import shutil
