@@ -153,11 +153,14 @@ class PatchHistogram {
 
 // Draws n light samples from x into the histogram; checks each sample's
 // fields against the scene on the way.
-void drawSamples(const Scene& scene, const vec3& x, PatchHistogram& h, uint64_t seed, TriangleSampling mode) {
+// onePair: the light and its point from one pair, as the integrator draws them.
+void drawSamples(const Scene& scene, const vec3& x, PatchHistogram& h, uint64_t seed, TriangleSampling mode,
+                 bool onePair = false) {
   stats::Rng rng(seed);
   for (int i = 0; i < kSamples; ++i) {
     const float uSelect = rng.uniform();
-    const std::optional<LightSample> s = scene.lights().sample(scene, x, uSelect, rng.uniform2(), mode);
+    const std::optional<LightSample> s = onePair ? scene.lights().sample(scene, x, rng.uniform2(), mode)
+                                                 : scene.lights().sample(scene, x, uSelect, rng.uniform2(), mode);
     if (!s) {
       h.addFailure();
       continue;
@@ -213,6 +216,33 @@ TEST_P(TriangleLightSampling, TwoLightsSamplesFollowPdfTriangleInSolidAngle) {
   const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w, GetParam()); }, kSamples),
                                  kAlpha);
   EXPECT_TRUE(r.passed) << r.report;
+}
+
+// The same with the light chosen by u.x and u.x rescaled as the point's first
+// coordinate: still the density pdfTriangle reports.
+TEST_P(TriangleLightSampling, TwoLightsFromOnePairFollowPdfTriangleInSolidAngle) {
+  const auto scene = buildScene({kSmallBright, kLargeDim});
+  const vec3 x(0.0f, 0.0f, 0.0f);
+  PatchHistogram h({kSmallBright, kLargeDim}, x, 16);
+  drawSamples(*scene, x, h, 0x14, GetParam(), true);
+  const auto r = stats::chi2Test(h.observed(), h.expected([&](const vec3& w) { return lightPdf(*scene, x, w, GetParam()); }, kSamples),
+                                 kAlpha);
+  EXPECT_TRUE(r.passed) << r.report;
+}
+
+// Auto takes both ways in one scene: solid angle for the large light near x,
+// area for the small one far away (so the chi-square tests above see a mix).
+TEST(TriangleLightSamplingAuto, NearLightsBySolidAngleFarOnesByArea) {
+  const auto scene = buildScene({kSmallBright, kLargeDim});
+  const LightSet& lights = scene->lights();
+  const vec3 x(0.0f, 0.0f, 0.0f);
+  // Entries follow the triangles: 0, 1 the small quad, 2, 3 the large one.
+  EXPECT_FALSE(lights.prefersSolidAngle(0, x, TriangleSampling::Auto));
+  EXPECT_TRUE(lights.prefersSolidAngle(2, x, TriangleSampling::Auto));
+  EXPECT_TRUE(lights.prefersSolidAngle(0, x, TriangleSampling::SolidAngle));
+  EXPECT_FALSE(lights.prefersSolidAngle(2, x, TriangleSampling::Area));
+  // From far away, nothing is near.
+  EXPECT_FALSE(lights.prefersSolidAngle(2, vec3(0.0f, 0.0f, 40.0f), TriangleSampling::Auto));
 }
 
 TEST(LightSelection, ProbabilityIsProportionalToPiTimesAreaTimesLuminance) {
@@ -419,7 +449,7 @@ TEST(LightSelection, PowersThatOverflowAFloatStayFinite) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, TriangleLightSampling,
-                         ::testing::Values(TriangleSampling::Area, TriangleSampling::SolidAngle),
+                         ::testing::Values(TriangleSampling::Area, TriangleSampling::SolidAngle, TriangleSampling::Auto),
                          [](const auto& info) { return std::string(triangleSamplingName(info.param)); });
 
 }  // namespace
