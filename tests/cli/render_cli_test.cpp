@@ -661,7 +661,7 @@ TEST(RenderCli, UnknownTriangleSampling) {
   const fs::path dir = scratch();
   std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
   args.insert(args.end(), {"--triangle-sampling", "solid-angle"});
-  expectBadInput(args, "command line", {"--triangle-sampling", "solid-angle", "area or solid_angle"});
+  expectBadInput(args, "command line", {"--triangle-sampling", "solid-angle", "area, solid_angle or auto"});
 }
 
 TEST(RenderCli, NegativeSpp) {
