@@ -133,29 +133,25 @@ void LightTree::importance4(const LightBounds* four[4], const vec3& x, const vec
   weigh(t.blocks_[block], x, n).store(out);
 }
 
+// ImportanceBounds' fields, in one order for the loops that move them between forms.
+template <class F>
+constexpr F ImportanceBounds<F>::*kImportanceFields[] = {
+    &ImportanceBounds<F>::centreX,   &ImportanceBounds<F>::centreY,   &ImportanceBounds<F>::centreZ,
+    &ImportanceBounds<F>::radius2,   &ImportanceBounds<F>::axisX,     &ImportanceBounds<F>::axisY,
+    &ImportanceBounds<F>::axisZ,     &ImportanceBounds<F>::cosThetaO, &ImportanceBounds<F>::sinThetaO,
+    &ImportanceBounds<F>::cosThetaE, &ImportanceBounds<F>::power,     &ImportanceBounds<F>::twoSided};
+constexpr size_t kImportanceFieldCount = sizeof(kImportanceFields<float>) / sizeof(kImportanceFields<float>[0]);
+
 uint32_t LightTree::addBlock(const LightBounds* const* bounds, size_t count) {
   // Field by field, lane by lane; a missing lane has zero power and weighs 0.
-  float lanes[13][4] = {};
+  float lanes[kImportanceFieldCount][4] = {};
   for (size_t i = 0; i < count && i < 4; ++i) {
     if (!bounds[i]) continue;
     const ImportanceBounds<float> c = compact(*bounds[i]);
-    const float fields[13] = {c.centreX, c.centreY,   c.centreZ,   c.radius2,   c.axisX, c.axisY,   c.axisZ,
-                              c.cosThetaO, c.sinThetaO, c.cosThetaE, c.power, c.twoSided, 0.0f};
-    for (int f = 0; f < 13; ++f) lanes[f][i] = fields[f];
+    for (size_t f = 0; f < kImportanceFieldCount; ++f) lanes[f][i] = c.*kImportanceFields<float>[f];
   }
   LaneBounds b;
-  b.centreX = Float4::load(lanes[0]);
-  b.centreY = Float4::load(lanes[1]);
-  b.centreZ = Float4::load(lanes[2]);
-  b.radius2 = Float4::load(lanes[3]);
-  b.axisX = Float4::load(lanes[4]);
-  b.axisY = Float4::load(lanes[5]);
-  b.axisZ = Float4::load(lanes[6]);
-  b.cosThetaO = Float4::load(lanes[7]);
-  b.sinThetaO = Float4::load(lanes[8]);
-  b.cosThetaE = Float4::load(lanes[9]);
-  b.power = Float4::load(lanes[10]);
-  b.twoSided = Float4::load(lanes[11]);
+  for (size_t f = 0; f < kImportanceFieldCount; ++f) b.*kImportanceFields<Float4>[f] = Float4::load(lanes[f]);
   blocks_.push_back(b);
   return uint32_t(blocks_.size() - 1);
 }
