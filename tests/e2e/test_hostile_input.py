@@ -84,6 +84,11 @@ CASES = [
     ("probe_negative_texel", probe_upload(pfm(2, 1, [1.0, 1.0, 1.0, -0.5, 1.0, 1.0])), 422, "negative"),
     ("probe_truncated_pfm", probe_upload(pfm(2, 1, [1.0] * 6)[:-5]), 422),
     ("probe_random_bytes", probe_upload(random_bytes(2048, 3)), 422),
+    # A PFM header of 4x2 pixels (what the server sizes it by) over a 256x128
+    # Radiance body, which OpenImageIO would fall back to reading (fuzz_probe_reader).
+    ("probe_pfm_header_over_an_hdr_body",
+     lambda c, ids: c.post("/api/v1/probes", b"PF\n4 2\n-1.0x\n" + read_bytes(scene_path("sky.hdr")),
+                           "application/octet-stream"), 422, "not a valid"),
     ("json_100_mb", raw_job(lambda: b'{"scene": "' + b"x" * (100 << 20) + b'"}'), 413),
     ("json_nested_deeply", raw_job(b"[" * 100000 + b"]" * 100000), 400),
     ("width_1e9", job({"width": 1e9}), 422, "width"),

@@ -4,7 +4,10 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <memory>
+#include <string>
 
 #include "image_reader_module.h"
 
@@ -41,15 +44,46 @@ ImageReadResult openFailure() {
   return failure("cannot open image: " + (err.empty() ? std::string("unknown format") : err));
 }
 
+// The OpenImageIO format that the first bytes of a file name by their
+// magic, for the five formats the server sizes from their headers before
+// anything is decoded (server/storage/declared_size.cpp: PNG, JPEG,
+// Radiance, PFM, OpenEXR); "" for any other.
+std::string formatByMagic(const unsigned char* b, size_t n) {
+  auto starts = [&](const char* magic, size_t len) { return n >= len && std::memcmp(b, magic, len) == 0; };
+  if (starts("\x89PNG\r\n\x1a\n", 8)) return "png";
+  if (starts("\xff\xd8", 2)) return "jpeg";
+  if (starts("#?", 2)) return "hdr";
+  if (starts("PF", 2) || starts("Pf", 2)) return "pnm";
+  if (starts("\x76\x2f\x31\x01", 4)) return "openexr";
+  return "";
+}
+
+// OpenImageIO, when the plugin of a name's extension cannot open the bytes,
+// tries every other plugin on them. The server sized the file by the header
+// its magic names: a PFM header of 8 pixels over a Radiance body that the
+// HDR reader finds would slip past that limit. So a file whose magic names
+// one of those formats is read in that format or not at all (a texture
+// whose extension lies about its format still reads, by its magic).
+ImageReadResult readChecked(std::unique_ptr<OIIO::ImageInput> in, const std::string& magicFormat) {
+  if (!in) return openFailure();
+  if (!magicFormat.empty() && magicFormat != in->format_name())
+    return failure("cannot open image: not a valid " + magicFormat + " file (it reads as " + in->format_name() + ")");
+  return readFrom(*in);
+}
+
 ImageReadResult readFile(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
-  return in ? readFrom(*in) : openFailure();
+  unsigned char head[8] = {};
+  size_t n = 0;
+  if (FILE* f = std::fopen(path.c_str(), "rb")) {
+    n = std::fread(head, 1, sizeof head, f);
+    std::fclose(f);
+  }
+  return readChecked(OIIO::ImageInput::open(path), formatByMagic(head, n));
 }
 
 ImageReadResult readMemory(const std::vector<unsigned char>& bytes, const std::string& nameHint) {
   OIIO::Filesystem::IOMemReader reader(bytes.data(), bytes.size());
-  auto in = OIIO::ImageInput::open(nameHint, nullptr, &reader);
-  return in ? readFrom(*in) : openFailure();
+  return readChecked(OIIO::ImageInput::open(nameHint, nullptr, &reader), formatByMagic(bytes.data(), bytes.size()));
 }
 
 const ImageReaderModule kModule{sizeof(ImageReadResult), sizeof(FloatImage), sizeof(std::string), readFile, readMemory};
