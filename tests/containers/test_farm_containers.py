@@ -215,7 +215,13 @@ def test_a_worker_killed_mid_job_changes_no_bit(farm):
 
 def test_stops_cleanly_in_dependency_order(farm):
     """Workers (each finishes what it holds), then the server, then Redis:
-    every one exits 0. `down` then leaves no volume but the two named ones."""
+    every one exits 0, with a job halfway. `down` then leaves no volume but
+    the two named ones. Leaves: the halfway job, for the restart."""
+    spec = {"scene": farm.shared["scene"], "probe": farm.shared["probe"], "width": 256, "height": 192,
+            "spp": 512, "tile": 32}
+    job = farm.client.submit(spec)["id"]
+    wait_for("job %s under way" % job, lambda: farm.client.job(job)["tiles_done"] > 0, 60, 0.1)
+    farm.shared["interrupted"] = (job, spec)
     for service in ("worker", "server", "redis"):
         names = farm.containers(service)
         assert names, "no %s running" % service
@@ -233,6 +239,12 @@ def test_up_again_finds_its_jobs(farm):
     job, exr = farm.shared["first"]
     assert farm.client.job(job)["state"] == "done"
     assert farm.client.exr_bytes(job) == exr
+    # The job stopped halfway by the stop goes on from where it was, to the offline bits.
+    halfway, spec = farm.shared["interrupted"]
+    assert farm.client.job(halfway)["state"] in ("queued", "running"), farm.client.job(halfway)
+    st = farm.client.wait_job(halfway, timeout=LEASE + 180)
+    assert st["state"] == "done", st
+    t.assert_same_bits(farm.client.rgb(halfway), t.reference_for(spec, SCENE, PROBE), "resumed after down and up")
     # And the farm still renders (Redis's streams are made again).
     spec = {"scene": farm.shared["scene"], "probe": farm.shared["probe"], "width": 32, "height": 24, "spp": 16,
             "tile": 16}
