@@ -1,7 +1,5 @@
 #include "lights.h"
 
-#include <cstdlib>
-
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
