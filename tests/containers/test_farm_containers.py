@@ -11,10 +11,8 @@ order on one farm; each says what it leaves for the next.
 import os
 import secrets
 import shutil
-import socket
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -22,6 +20,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(SOURCE, "tests", "e2e"))
 import tessera_e2e as t  # noqa: E402  (the e2e client, offline references, EXR reader)
+from tessera_farm import wait_for  # noqa: E402
 
 COMPOSE = os.environ.get("TESSERA_PODMAN_COMPOSE", "podman-compose")
 WORK = os.environ.get("TESSERA_CONTAINERS_WORK") or t.new_tmp_dir("containers")
@@ -40,22 +39,6 @@ def run(argv, timeout=300, check=True):
     return p
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(what, probe, timeout, step=0.2):
-    deadline = time.time() + timeout
-    while True:
-        got = probe()
-        if got:
-            return got
-        assert time.time() < deadline, "%s: not after %.0f s" % (what, timeout)
-        time.sleep(step)
-
-
 class Farm:
     """The compose project: compose.yaml copied unchanged beside a fresh token."""
 
@@ -70,7 +53,7 @@ class Farm:
         with open(token_file, "w") as fh:
             fh.write(self.token + "\n")
         os.chmod(token_file, 0o644)  # the containers' user reads it
-        self.port = free_port()
+        self.port = t.free_port()
         os.environ["TESSERA_PORT"] = str(self.port)
         self.client = t.Client("http://127.0.0.1:%d" % self.port, token=self.token)
 
