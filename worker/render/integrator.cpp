@@ -92,6 +92,16 @@ float lightSampleWeight(const IntegratorSettings& settings, const PathState& pat
   return misWeight(settings.heuristic, q * ls.pdf, brdfTechniquePdf) / q;
 }
 
+// Whether emission that the path's ray found by itself needs the light
+// technique's pdf for its weight: only under mis, only where the ray was
+// BSDF-sampled (camera and delta rays have weight 1), and not where the
+// vertex takes no light samples (q = 0: the weight is 1 whatever the pdf)
+// unless a pilot records the pdf for its candidates.
+bool weighsLightPdf(const IntegratorSettings& settings, const PathState& path) {
+  return settings.strategy == Strategy::Mis && !path.fromCameraOrDelta &&
+         (path.lightSampleProbability > 0.0f || path.record);
+}
+
 // Whether this vertex takes a light sample: uChoice.x < q. (The light and
 // its point come from one pair, uLightPoint: LightSet::sample.)
 bool takesLightSample(const PathState& path, float uDecide) { return uDecide < path.lightSampleProbability; }
@@ -114,12 +124,8 @@ void addEmissionFound(const Scene& scene, const IntegratorSettings& settings, Pa
                       const SurfacePoint& hit) {
   const Color le = scene.emittedTowards(hit, -path.ray.direction);
   if (!isBlack(le)) {
-    // Only mis weighs the light technique's pdf (emissionWeight): bsdf and
-    // light do not pay for it (a solid angle per hit, by solid-angle
-    // sampling), nor does mis where it takes no light samples (q = 0: the
-    // weight is 1 whatever the pdf).
-    const bool weighed = !path.fromCameraOrDelta && settings.strategy == Strategy::Mis &&
-                         (path.lightSampleProbability > 0.0f || path.record);
+    // bsdf and light do not pay for the pdf (a solid angle per hit, by solid-angle sampling).
+    const bool weighed = weighsLightPdf(settings, path);
     const float lightPdf = weighed ? scene.lights().pdfTriangle(scene, hit.triangle, path.previousPoint, hit.p, hit.ng,
                                                                  lightSampling(settings), path.previousNormal)
                                    : 0.0f;
@@ -314,8 +320,8 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
       if (!isBlack(env.radiance)) {
         // Where the compensated table has pdf 0 (the sky at or below its
         // mean), light sampling never goes: BRDF sampling gets weight 1.
-        const bool weighed = !path.fromCameraOrDelta && (path.lightSampleProbability > 0.0f || path.record);
-        const float lightPdf = weighed ? lights.pdfEnvironment(scene, env.pdf, lightSampling(settings)) : 0.0f;
+        const float lightPdf =
+            weighsLightPdf(settings, path) ? lights.pdfEnvironment(scene, env.pdf, lightSampling(settings)) : 0.0f;
         const float w = emissionWeight(settings, path, lightPdf);
         path.radiance += path.throughput * env.radiance * w;
         if (path.record && !path.fromCameraOrDelta && settings.strategy == Strategy::Mis)

@@ -128,9 +128,7 @@ F weigh(const ImportanceBounds<F>& b, const vec3& x, const vec3& n) {
 float LightTree::importance(const LightBounds& b, const vec3& x, const vec3& n) { return weigh(compact(b), x, n); }
 
 void LightTree::importance4(const LightBounds* four[4], const vec3& x, const vec3& n, float out[4]) {
-  LightTree t;
-  const uint32_t block = t.addBlock(four, 4);
-  weigh(t.blocks_[block], x, n).store(out);
+  weigh(lanesOf(four, 4), x, n).store(out);
 }
 
 // ImportanceBounds' fields, in one order for the loops that move them between forms.
@@ -142,7 +140,7 @@ constexpr F ImportanceBounds<F>::*kImportanceFields[] = {
     &ImportanceBounds<F>::cosThetaE, &ImportanceBounds<F>::power,     &ImportanceBounds<F>::twoSided};
 constexpr size_t kImportanceFieldCount = sizeof(kImportanceFields<float>) / sizeof(kImportanceFields<float>[0]);
 
-uint32_t LightTree::addBlock(const LightBounds* const* bounds, size_t count) {
+LightTree::LaneBounds LightTree::lanesOf(const LightBounds* const* bounds, size_t count) {
   // Field by field, lane by lane; a missing lane has zero power and weighs 0.
   float lanes[kImportanceFieldCount][4] = {};
   for (size_t i = 0; i < count && i < 4; ++i) {
@@ -152,7 +150,11 @@ uint32_t LightTree::addBlock(const LightBounds* const* bounds, size_t count) {
   }
   LaneBounds b;
   for (size_t f = 0; f < kImportanceFieldCount; ++f) b.*kImportanceFields<Float4>[f] = Float4::load(lanes[f]);
-  blocks_.push_back(b);
+  return b;
+}
+
+uint32_t LightTree::addBlock(const LightBounds* const* bounds, size_t count) {
+  blocks_.push_back(lanesOf(bounds, count));
   return uint32_t(blocks_.size() - 1);
 }
 

@@ -110,7 +110,9 @@ class LightTree {
   // `full`: each node's bounds as the unions need them, beside nodes_ while building.
   int32_t build(std::vector<uint32_t>& ids, size_t begin, size_t end, const std::vector<LightBounds>& lights,
                 uint64_t trail, int depth, std::vector<LightBounds>& full);
-  // Appends a block holding these bounds in its first lanes, the rest of zero power.
+  // These bounds in the first lanes, the rest of zero power (a null bound: zero power too).
+  static LaneBounds lanesOf(const LightBounds* const* bounds, size_t count);
+  // Appends lanesOf(bounds, count) to blocks_, returning its index.
   uint32_t addBlock(const LightBounds* const* bounds, size_t count);
   std::vector<Node> nodes_;
   std::vector<uint32_t> leafLights_;  // the leaves' lights, leaf by leaf
