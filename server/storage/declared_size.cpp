@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "files.h"
+#include "render/image_magic.h"
 #include "service_error.h"
 
 namespace tessera {
@@ -29,13 +30,13 @@ uint32_t le32(const std::string& b, size_t at) {
          (uint32_t(uint8_t(b[at + 3])) << 24);
 }
 
+// Each reader below is handed the bytes of its format (imageFormatByMagic).
 uint64_t pngPixels(const std::string& b) {
-  if (b.size() < 24 || b.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0 || b.compare(12, 4, "IHDR") != 0) return 0;
+  if (b.size() < 24 || b.compare(12, 4, "IHDR") != 0) return 0;
   return uint64_t(be32(b, 16)) * be32(b, 20);
 }
 
 uint64_t jpegPixels(const std::string& b) {
-  if (b.size() < 4 || uint8_t(b[0]) != 0xFF || uint8_t(b[1]) != 0xD8) return 0;
   size_t at = 2;
   while (at + 4 <= b.size()) {
     if (uint8_t(b[at]) != 0xFF) return 0;
@@ -63,7 +64,6 @@ uint64_t jpegPixels(const std::string& b) {
 }
 
 uint64_t hdrPixels(const std::string& b) {
-  if (b.rfind("#?", 0) != 0) return 0;
   size_t at = 0;
   for (int lines = 0; lines < 256; ++lines) {  // header lines, then an empty one, then the size
     const size_t end = b.find('\n', at);
@@ -82,7 +82,6 @@ uint64_t hdrPixels(const std::string& b) {
 }
 
 uint64_t pfmPixels(const std::string& b) {
-  if (b.size() < 3 || b[0] != 'P' || (b[1] != 'F' && b[1] != 'f')) return 0;
   std::istringstream in(b.substr(2, 64));
   uint64_t w = 0, h = 0;
   if (in >> w >> h) return w * h;
@@ -90,7 +89,7 @@ uint64_t pfmPixels(const std::string& b) {
 }
 
 uint64_t exrPixels(const std::string& b) {
-  if (b.size() < 8 || le32(b, 0) != 20000630u) return 0;
+  if (b.size() < 8) return 0;
   size_t at = 8;
   while (at < b.size() && at < (size_t(1) << 20)) {
     const size_t nameEnd = b.find('\0', at);
@@ -184,9 +183,14 @@ void refuseNegative(const nlohmann::json& doc, const char* array, const char* fi
 }  // namespace
 
 uint64_t declaredPixels(const std::string& bytes) {
-  for (auto f : {pngPixels, jpegPixels, hdrPixels, pfmPixels, exrPixels})
-    if (uint64_t n = f(bytes)) return n;
-  return 0;
+  switch (imageFormatByMagic(bytes)) {
+    case ImageFormat::Png: return pngPixels(bytes);
+    case ImageFormat::Jpeg: return jpegPixels(bytes);
+    case ImageFormat::Radiance: return hdrPixels(bytes);
+    case ImageFormat::Pfm: return pfmPixels(bytes);
+    case ImageFormat::OpenExr: return exrPixels(bytes);
+    default: return 0;
+  }
 }
 
 GltfHeader readGltfHeader(const UploadedFile& main) {
@@ -298,10 +302,13 @@ std::vector<std::string> unreferencedFiles(const GltfHeader& h, const UploadedFi
 }
 
 std::string probeExtension(const std::string& b) {
-  if (b.rfind("#?RADIANCE", 0) == 0 || b.rfind("#?RGBE", 0) == 0) return ".hdr";
-  if (b.size() >= 4 && uint8_t(b[0]) == 0x76 && uint8_t(b[1]) == 0x2f && uint8_t(b[2]) == 0x31 && uint8_t(b[3]) == 0x01) return ".exr";
-  if (b.rfind("PF", 0) == 0 || b.rfind("Pf", 0) == 0) return ".pfm";
-  return "";
+  switch (imageFormatByMagic(b)) {
+    // The two program names Radiance files start with ("#?" alone is any comment).
+    case ImageFormat::Radiance: return b.rfind("#?RADIANCE", 0) == 0 || b.rfind("#?RGBE", 0) == 0 ? ".hdr" : "";
+    case ImageFormat::OpenExr: return ".exr";
+    case ImageFormat::Pfm: return ".pfm";
+    default: return "";
+  }
 }
 
 }  // namespace tessera

@@ -5,10 +5,10 @@
 
 #include <cstdint>
 #include <cstdio>
-#include <cstring>
 #include <memory>
 #include <string>
 
+#include "image_magic.h"
 #include "image_reader_module.h"
 
 namespace tessera {
@@ -44,18 +44,16 @@ ImageReadResult openFailure() {
   return failure("cannot open image: " + (err.empty() ? std::string("unknown format") : err));
 }
 
-// The OpenImageIO format that the first bytes of a file name by their
-// magic, for the five formats the server sizes from their headers before
-// anything is decoded (server/storage/declared_size.cpp: PNG, JPEG,
-// Radiance, PFM, OpenEXR); "" for any other.
-std::string formatByMagic(const unsigned char* b, size_t n) {
-  auto starts = [&](const char* magic, size_t len) { return n >= len && std::memcmp(b, magic, len) == 0; };
-  if (starts("\x89PNG\r\n\x1a\n", 8)) return "png";
-  if (starts("\xff\xd8", 2)) return "jpeg";
-  if (starts("#?", 2)) return "hdr";
-  if (starts("PF", 2) || starts("Pf", 2)) return "pnm";
-  if (starts("\x76\x2f\x31\x01", 4)) return "openexr";
-  return "";
+// The OpenImageIO name of a format the magic bytes name; "" for none of the five.
+std::string oiioFormat(ImageFormat f) {
+  switch (f) {
+    case ImageFormat::Png: return "png";
+    case ImageFormat::Jpeg: return "jpeg";
+    case ImageFormat::Radiance: return "hdr";
+    case ImageFormat::Pfm: return "pnm";
+    case ImageFormat::OpenExr: return "openexr";
+    default: return "";
+  }
 }
 
 // OpenImageIO, when the plugin of a name's extension cannot open the bytes,
@@ -78,12 +76,13 @@ ImageReadResult readFile(const std::string& path) {
     n = std::fread(head, 1, sizeof head, f);
     std::fclose(f);
   }
-  return readChecked(OIIO::ImageInput::open(path), formatByMagic(head, n));
+  return readChecked(OIIO::ImageInput::open(path), oiioFormat(imageFormatByMagic(head, n)));
 }
 
 ImageReadResult readMemory(const std::vector<unsigned char>& bytes, const std::string& nameHint) {
   OIIO::Filesystem::IOMemReader reader(bytes.data(), bytes.size());
-  return readChecked(OIIO::ImageInput::open(nameHint, nullptr, &reader), formatByMagic(bytes.data(), bytes.size()));
+  return readChecked(OIIO::ImageInput::open(nameHint, nullptr, &reader),
+                     oiioFormat(imageFormatByMagic(bytes.data(), bytes.size())));
 }
 
 const ImageReaderModule kModule{sizeof(ImageReadResult), sizeof(FloatImage), sizeof(std::string), readFile, readMemory};
