@@ -10,6 +10,8 @@
 // lane, so a side that a lane does not take may divide by zero or take the
 // root of a negative number harmlessly (its result is never selected).
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #if defined(__SSE2__)
@@ -25,6 +27,23 @@ inline float laneAbs(float x) { return std::fabs(x); }
 inline float select(bool mask, float a, float b) { return mask ? a : b; }
 // Not NaN and not infinite.
 inline bool laneIsFinite(float x) { return std::fabs(x) < std::numeric_limits<float>::infinity(); }
+inline bool laneIsNan(float x) { return !(x == x); }
+// 2^n for an integer-valued n in [-126, 127], from its exponent bits.
+inline float lanePow2(float n) {
+  const uint32_t bits = uint32_t(int32_t(n) + 127) << 23;
+  float r;
+  std::memcpy(&r, &bits, sizeof r);
+  return r;
+}
+// x = m 2^e with m in [1, 2), for a positive normal x (other inputs give
+// numbers the callers select away).
+inline void laneSplitExponent(float x, float& e, float& m) {
+  uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  e = float(int32_t(bits >> 23) - 127);
+  bits = (bits & 0x007fffffu) | 0x3f800000u;
+  std::memcpy(&m, &bits, sizeof m);
+}
 
 // ---- four lanes ----
 #if defined(__SSE2__)
@@ -46,7 +65,10 @@ inline Float4 operator/(Float4 a, Float4 b) { return Float4(_mm_div_ps(a.v, b.v)
 inline Mask4 operator>(Float4 a, Float4 b) { return {_mm_cmpgt_ps(a.v, b.v)}; }
 inline Mask4 operator<(Float4 a, Float4 b) { return {_mm_cmplt_ps(a.v, b.v)}; }
 inline Mask4 operator<=(Float4 a, Float4 b) { return {_mm_cmple_ps(a.v, b.v)}; }
+inline Mask4 operator>=(Float4 a, Float4 b) { return {_mm_cmpge_ps(a.v, b.v)}; }
+inline Mask4 operator==(Float4 a, Float4 b) { return {_mm_cmpeq_ps(a.v, b.v)}; }
 inline Mask4 operator&&(Mask4 a, Mask4 b) { return {_mm_and_ps(a.m, b.m)}; }
+inline Mask4 operator||(Mask4 a, Mask4 b) { return {_mm_or_ps(a.m, b.m)}; }
 inline Mask4 operator!(Mask4 a) { return {_mm_xor_ps(a.m, _mm_castsi128_ps(_mm_set1_epi32(-1)))}; }
 inline Float4 laneMax(Float4 a, Float4 b) { return Float4(_mm_max_ps(a.v, b.v)); }
 inline Float4 laneSqrt(Float4 x) { return Float4(_mm_sqrt_ps(x.v)); }
@@ -55,6 +77,16 @@ inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
   return Float4(_mm_or_ps(_mm_and_ps(mask.m, a.v), _mm_andnot_ps(mask.m, b.v)));
 }
 inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(std::numeric_limits<float>::infinity()); }
+inline Mask4 laneIsNan(Float4 x) { return {_mm_cmpunord_ps(x.v, x.v)}; }
+inline Float4 lanePow2(Float4 n) {
+  return Float4(_mm_castsi128_ps(_mm_slli_epi32(_mm_add_epi32(_mm_cvttps_epi32(n.v), _mm_set1_epi32(127)), 23)));
+}
+inline void laneSplitExponent(Float4 x, Float4& e, Float4& m) {
+  const __m128i bits = _mm_castps_si128(x.v);
+  e = Float4(_mm_cvtepi32_ps(_mm_sub_epi32(_mm_srli_epi32(bits, 23), _mm_set1_epi32(127))));
+  m = Float4(_mm_castsi128_ps(
+      _mm_or_si128(_mm_and_si128(bits, _mm_set1_epi32(0x007fffff)), _mm_set1_epi32(0x3f800000))));
+}
 #else
 struct Mask4 {
   bool m[4];
@@ -85,8 +117,11 @@ TESSERA_LANEWISE_BINARY(/, Float4, v)
 TESSERA_LANEWISE_BINARY(>, Mask4, m)
 TESSERA_LANEWISE_BINARY(<, Mask4, m)
 TESSERA_LANEWISE_BINARY(<=, Mask4, m)
+TESSERA_LANEWISE_BINARY(>=, Mask4, m)
+TESSERA_LANEWISE_BINARY(==, Mask4, m)
 #undef TESSERA_LANEWISE_BINARY
 inline Mask4 operator&&(Mask4 a, Mask4 b) { return {{a.m[0] && b.m[0], a.m[1] && b.m[1], a.m[2] && b.m[2], a.m[3] && b.m[3]}}; }
+inline Mask4 operator||(Mask4 a, Mask4 b) { return {{a.m[0] || b.m[0], a.m[1] || b.m[1], a.m[2] || b.m[2], a.m[3] || b.m[3]}}; }
 inline Mask4 operator!(Mask4 a) { return {{!a.m[0], !a.m[1], !a.m[2], !a.m[3]}}; }
 #define TESSERA_LANEWISE_UNARY(name)                         \
   inline Float4 name(Float4 x) {                             \
@@ -96,7 +131,12 @@ inline Mask4 operator!(Mask4 a) { return {{!a.m[0], !a.m[1], !a.m[2], !a.m[3]}};
   }
 TESSERA_LANEWISE_UNARY(laneSqrt)
 TESSERA_LANEWISE_UNARY(laneAbs)
+TESSERA_LANEWISE_UNARY(lanePow2)
 #undef TESSERA_LANEWISE_UNARY
+inline Mask4 laneIsNan(Float4 x) { return {{laneIsNan(x.v[0]), laneIsNan(x.v[1]), laneIsNan(x.v[2]), laneIsNan(x.v[3])}}; }
+inline void laneSplitExponent(Float4 x, Float4& e, Float4& m) {
+  for (int i = 0; i < 4; ++i) laneSplitExponent(x.v[i], e.v[i], m.v[i]);
+}
 inline Float4 laneMax(Float4 a, Float4 b) {
   Float4 r;
   for (int i = 0; i < 4; ++i) r.v[i] = laneMax(a.v[i], b.v[i]);
@@ -109,6 +149,11 @@ inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
 }
 inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(std::numeric_limits<float>::infinity()); }
 #endif
+
+template <class F>
+F laneMin(F a, F b) {
+  return select(a < b, a, b);
+}
 
 // sqrt(max(x, 0)): 0 for a negative or NaN x, in either form.
 template <class F>
