@@ -282,11 +282,11 @@ TEST(TechniqueAllocation, ChooserKeepsEvenSamplingUnlessAnotherRateIsClearlyBett
   // A small light: BRDF sampling alone is far worse.
   b.moment = {2 * 50.0, 2 * 3.0, 2 * 2.0, 2 * 1.0};
   EXPECT_EQ(chooseLightSampleProbability(b), 1.0f);
-  // Equal variance: BRDF sampling alone saves a fifth of the cost, more than the margin.
+  // Equal variance: BRDF sampling alone saves a third of the cost, more than the margin.
   b.moment = {2.0, 2.0, 2.0, 2.0};
   EXPECT_EQ(chooseLightSampleProbability(b), 0.0f);
-  // Slightly worse variance that the saving does not repay: stay.
-  b.moment = {2 * 1.3, 2 * 1.2, 2 * 1.1, 2 * 1.0};
+  // Worse variance that the saving does not repay (1.6 x 2/3 > 1): stay.
+  b.moment = {2 * 1.6, 2 * 1.4, 2 * 1.2, 2 * 1.0};
   EXPECT_EQ(chooseLightSampleProbability(b), 1.0f);
   // No pilot: stay.
   EXPECT_EQ(chooseLightSampleProbability(BlockPilot{}), 1.0f);

@@ -8,9 +8,17 @@ namespace tessera {
 namespace {
 
 // A shadow ray with its light sample and BRDF evaluation, against one
-// extension ray with its vertex (intersection, shading, BRDF sampling):
-// callgrind instruction counts of mis against bsdf on overcast, per traced ray.
-constexpr double kShadowRayCost = 0.6;
+// extension ray with its vertex (intersection, shading, BRDF sampling).
+// Equal time is what the choice is for, and in CPU time a light sample
+// costs more than its instructions say (0.6 in callgrind on overcast): the
+// solid-angle sampler's double trigonometry and divisions are few
+// instructions of long latency. Measured as (T_mis / T_bsdf - 1) x
+// extensions / shadow rays, one thread, 96x96 @ 64: 0.6-0.8 on cornell,
+// 1.7-2.1 on big_near_light and veach, 2.2 on overcast. 1.0 is the price at
+// which the pilot moves overcast towards BRDF sampling and leaves every
+// other suite scene at q = 1 (docs/rendering.md); 1.5 already costs
+// big_near_light 4% of relMSE for no time.
+constexpr double kShadowRayCost = 1.0;
 // Another q must beat q = 1 by this factor: the pilot's estimates are noisy,
 // and a needless switch costs variance that the pilot cannot see.
 constexpr double kSwitchMargin = 0.95;
