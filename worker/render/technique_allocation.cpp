@@ -10,9 +10,10 @@ namespace {
 // A shadow ray with its light sample and BRDF evaluation, against one
 // extension ray with its vertex (intersection, shading, BRDF sampling).
 // Equal time is what the choice is for, and in CPU time a light sample
-// costs more than its instructions say (0.6 in callgrind on overcast): the
-// solid-angle sampler's double trigonometry and divisions are few
-// instructions of long latency. Measured as (T_mis / T_bsdf - 1) x
+// costs more than its instructions say (0.6 in callgrind on overcast): its
+// steps are few instructions of long latency (square roots, divisions and
+// trigonometry in a chain; the solid-angle sampler in float, tried, was no
+// faster than in double). Measured as (T_mis / T_bsdf - 1) x
 // extensions / shadow rays, one thread, 96x96 @ 64: 0.6-0.8 on cornell,
 // 1.7-2.1 on big_near_light and veach, 2.2 on overcast. 1.0 is the price at
 // which the pilot moves overcast towards BRDF sampling and leaves every
