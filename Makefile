@@ -68,7 +68,7 @@ test: contract-deps build
 # before them the wire and service unit tests and the fuzz targets' replays,
 # built the same way (the render tests, the CPU-heavy part of the suite, are
 # left to make test so that CI keeps to its time). Its
-# workers and validator are the release build's: a sanitized validator cannot
+# workers and validator (tessera-validate) are the release build's: a sanitized validator cannot
 # run under the memory limit it gets (ASan reserves terabytes of address space).
 test-sanitize: build
 	cmake -S . -B $(SANITIZE_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_LTO=OFF \
@@ -81,6 +81,7 @@ test-sanitize: build
 	rm -rf $(SANITIZE_BUILD)/e2e-bin && mkdir -p $(SANITIZE_BUILD)/e2e-bin
 	cp $(SANITIZE_BUILD)/bin/tessera-server $(SANITIZE_BUILD)/e2e-bin/
 	ln -s $(abspath $(BUILD))/bin/tessera-worker $(SANITIZE_BUILD)/e2e-bin/tessera-worker
+	ln -s $(abspath $(BUILD))/bin/tessera-validate $(SANITIZE_BUILD)/e2e-bin/tessera-validate
 	cd tests/e2e && TESSERA_BIN_DIR=$(abspath $(SANITIZE_BUILD))/e2e-bin TESSERA_SCENES_DIR=$(abspath $(BUILD))/scenes \
 	  TESSERA_SOURCE_DIR=$(CURDIR) TESSERA_TEST_TMP=$(abspath $(SANITIZE_BUILD))/test-tmp TESSERA_SHARED_DATA=$(CURDIR)/../shared/data \
 	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
@@ -97,7 +98,7 @@ test-sanitize: build
 # Skips, saying why, where containers cannot run.
 test-containers: deps
 	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release
-	cmake --build $(BUILD) -j $(JOBS) --target tessera-server tessera-worker web scenes
+	cmake --build $(BUILD) -j $(JOBS) --target tessera-server tessera-worker tessera-validate web scenes
 	tests/containers/run.sh $(BUILD)
 
 # The libFuzzer targets (tests/fuzz) in their own build folder: clang,

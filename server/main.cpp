@@ -53,7 +53,7 @@ void usage() {
                "         [--max-event-streams N] [--max-event-streams-per-client N] [--stream-buffer-kb KB]\n"
                "         [--event-keepalive-ms MS] [--max-header-kb KB] [--max-headers N] [--idle-timeout-ms MS]\n"
                "         [--header-timeout-ms MS] [--body-timeout-ms MS] [--send-timeout-ms MS]\n"
-               "         [--http-threads N] [--max-validations N] [--max-waiting-uploads N]\n"
+               "         [--http-threads N] [--max-validations N] [--max-waiting-uploads N] [--validator FILE]\n"
                "         [--max-texture-megapixels MPX] [--max-probe-megapixels MPX] [--max-queued-jobs N]\n"
                "         [--max-queued-jobs-per-token N] [--max-storage-gb GB] [--keep-jobs-days D]\n"
                "         [--log-level debug|info|warn|error] [--log-format text|json]\n");
@@ -98,7 +98,7 @@ int run(int argc, char** argv) {
                                  "--max-event-streams", "--max-event-streams-per-client", "--stream-buffer-kb",
                                  "--event-keepalive-ms", "--max-header-kb", "--max-headers", "--idle-timeout-ms",
                                  "--header-timeout-ms", "--body-timeout-ms", "--send-timeout-ms", "--http-threads",
-                                 "--max-validations", "--max-waiting-uploads", "--max-texture-megapixels",
+                                 "--max-validations", "--max-waiting-uploads", "--max-texture-megapixels", "--validator",
                                  "--max-probe-megapixels", "--max-queued-jobs", "--max-queued-jobs-per-token",
                                  "--max-storage-gb", "--keep-jobs-days", "--log-level", "--log-format"},
                                 {"--help"});
@@ -154,7 +154,9 @@ int run(int argc, char** argv) {
   q.threadsPerWorker = int(args.getInt("--threads-per-worker", 0, 0, 4096));
   q.leaseSeconds = args.getReal("--lease-seconds", 30.0);
   if (q.leaseSeconds <= 0) throw InputError("command line", "--lease-seconds must be > 0");
-  if (access(q.workerBinary.c_str(), X_OK) != 0)
+  // Only a server that starts workers needs their binary: the farm's server
+  // image (--workers 0 with Redis) has no tessera-worker, nor its libraries.
+  if ((!redisAddress || q.workers > 0) && access(q.workerBinary.c_str(), X_OK) != 0)
     throw InputError(q.workerBinary, "the worker binary is missing (it must sit beside tessera-server)");
 
   tessera::HttpLimits http;
@@ -182,7 +184,10 @@ int run(int argc, char** argv) {
   api.maxUploadBytes = size_t(args.getInt("--max-upload-mb", 512, 1, 1 << 20)) << 20;
 
   tessera::ValidatorOptions validator;
-  validator.workerBinary = q.workerBinary;
+  validator.validatorBinary = args.get("--validator", executableDir() + "/tessera-validate");
+  if (access(validator.validatorBinary.c_str(), X_OK) != 0)
+    throw InputError(validator.validatorBinary,
+                     "the upload validator is missing (it sits beside tessera-server, or --validator names it)");
   validator.maxScenePixels = uint64_t(args.getInt("--max-texture-megapixels", 256, 1, 1 << 20)) * 1000000;
   validator.maxProbePixels = uint64_t(args.getInt("--max-probe-megapixels", 64, 1, 1 << 20)) * 1000000;
   tessera::AssetStore assets(dataDir, validator);

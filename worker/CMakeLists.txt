@@ -8,11 +8,14 @@ add_library(tessera_film STATIC
 target_include_directories(tessera_film PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_film PUBLIC PkgConfig::OPENEXR PkgConfig::PNG)
 
-# The render core: a library that knows nothing of the network. The worker
-# binary, the tests and the benchmarks link it.
-add_library(tessera_render STATIC
-  render/sampler.cpp
-  render/scrambled_sobol.cpp
+# A scene from its files, without tracing it: the glTF loader, materials,
+# textures, the probe and the light table, committed without the Embree BVH
+# (Scene::Tracing::None). It links no Embree and no image reader: image_io.cpp
+# calls imageReaderModule(), which each binary gets from exactly one of
+# tessera_image_reader_oiio (the worker: the OpenImageIO module, dlopen) and
+# tessera_image_reader_builtin (tessera-validate: decode/), linked after it.
+# Embree's headers are used (scene.h names its handles), its library is not.
+add_library(tessera_scene STATIC
   render/distribution.cpp
   render/warp.cpp
   render/phong.cpp
@@ -27,12 +30,52 @@ add_library(tessera_render STATIC
   render/lights.cpp
   render/light_tree.cpp
   render/spherical_triangle.cpp
-  render/technique_allocation.cpp
   render/camera.cpp
   render/gltf_loader.cpp
   render/gltf_accessor.cpp
   render/tangent_frames.cpp
   render/gltf_material.cpp
+)
+target_include_directories(tessera_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+get_target_property(tessera_embree_includes embree INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(tessera_scene SYSTEM PUBLIC ${tessera_embree_includes})
+# The reader is picked by the binary being linked (its TESSERA_BUILTIN_IMAGE_READER
+# property), so that it comes after tessera_scene on its link line.
+target_link_libraries(tessera_scene PUBLIC tessera_film glm::glm TinyGLTF::TinyGLTF TBB::tbb Threads::Threads
+  $<IF:$<BOOL:$<TARGET_PROPERTY:TESSERA_BUILTIN_IMAGE_READER>>,tessera_image_reader_builtin,tessera_image_reader_oiio>)
+
+# The worker's image reader: the OpenImageIO module, loaded on the first image.
+add_library(tessera_image_reader_oiio STATIC render/image_reader_loader.cpp)
+target_include_directories(tessera_image_reader_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/render)
+target_link_libraries(tessera_image_reader_oiio PUBLIC ${CMAKE_DL_LIBS})
+
+# tessera-validate's image reader: PNG, JPEG, Radiance, PFM and OpenEXR
+# decoded as OpenImageIO 2.4 decodes them (decode/image_decoders.h), with
+# Debian's small libpng, libjpeg-turbo and OpenEXR. tessera_image_decoders is
+# the decoders alone (the parity test compares them with the module);
+# tessera_image_reader_builtin makes them the binary's imageReaderModule().
+find_package(JPEG REQUIRED)
+add_library(tessera_image_decoders STATIC
+  render/builtin_image_reader.cpp
+  render/decode/failures.cpp
+  render/decode/png.cpp
+  render/decode/jpeg.cpp
+  render/decode/radiance.cpp
+  render/decode/pfm.cpp
+  render/decode/openexr.cpp
+)
+target_include_directories(tessera_image_decoders PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/render)
+target_link_libraries(tessera_image_decoders PUBLIC PkgConfig::PNG PkgConfig::OPENEXR JPEG::JPEG glm::glm)
+add_library(tessera_image_reader_builtin STATIC render/builtin_image_reader_module.cpp)
+target_link_libraries(tessera_image_reader_builtin PUBLIC tessera_image_decoders)
+
+# The render core: a library that knows nothing of the network. The worker
+# binary, the tests and the benchmarks link it.
+add_library(tessera_render STATIC
+  render/sampler.cpp
+  render/scrambled_sobol.cpp
+  render/technique_allocation.cpp
+  render/scene_trace.cpp
   render/integrator.cpp
   render/path_wave.cpp
   render/embree_device.cpp
@@ -54,8 +97,7 @@ if(TESSERA_LTO)
     message(STATUS "TESSERA_LTO: not supported here (${tessera_ipo_output}); building without it")
   endif()
 endif()
-target_link_libraries(tessera_render PUBLIC tessera_film embree glm::glm TinyGLTF::TinyGLTF
-  TBB::tbb Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(tessera_render PUBLIC tessera_scene embree)
 
 # Image reading through OpenImageIO, a module the render core loads on the
 # first image it reads (render/image_reader_module.h): BUILD/lib, found from
@@ -82,9 +124,20 @@ target_link_libraries(tessera_worker_service PUBLIC tessera_render tessera_proto
 add_library(tessera_cli_arguments STATIC cli/arguments.cpp)
 target_include_directories(tessera_cli_arguments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
+# What `validate scene|probe` prints, for both binaries that run it.
+add_library(tessera_asset_statistics STATIC validate/asset_statistics.cpp)
+target_include_directories(tessera_asset_statistics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tessera_asset_statistics PUBLIC tessera_scene tessera_cli_arguments nlohmann_json::nlohmann_json)
+
 add_executable(tessera-worker
   cli/main.cpp
   cli/render_command.cpp
   cli/validate_command.cpp
 )
-target_link_libraries(tessera-worker PRIVATE tessera_worker_service tessera_cli_arguments nlohmann_json::nlohmann_json)
+target_link_libraries(tessera-worker PRIVATE tessera_asset_statistics tessera_worker_service tessera_cli_arguments nlohmann_json::nlohmann_json)
+
+# The server's upload validator: tessera_scene with the builtin image reader,
+# no Embree, no OpenImageIO (validate/main.cpp).
+add_executable(tessera-validate validate/main.cpp)
+target_link_libraries(tessera-validate PRIVATE tessera_asset_statistics)
+set_target_properties(tessera-validate PROPERTIES TESSERA_BUILTIN_IMAGE_READER ON)

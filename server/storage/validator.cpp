@@ -14,7 +14,7 @@
 #include <thread>
 
 #include "files.h"
-#include "render/errors.h"  // the worker's exit statuses
+#include "render/errors.h"  // the validator's exit statuses (those of the worker)
 #include "service_error.h"
 
 namespace tessera {
@@ -29,10 +29,10 @@ std::string readAll(int fd) {
   return bytes;
 }
 
-// The worker's own error line ("tessera-worker: FILE: problem"), without its
-// prefix; libraries (libpng) may have written lines of their own around it.
-std::string workerErrorLine(const std::string& stderrText) {
-  const std::string prefix = "tessera-worker: ";
+// The validator's own error line ("tessera-validate: FILE: problem"), without
+// its prefix; libraries (libpng) may have written lines of their own around it.
+std::string validatorErrorLine(const std::string& stderrText) {
+  const std::string prefix = "tessera-validate: ";
   std::string last;
   size_t start = 0;
   while (start < stderrText.size()) {
@@ -76,7 +76,7 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
     struct rlimit limit;
     limit.rlim_cur = limit.rlim_max = rlim_t(options.memoryLimitBytes);
     ::setrlimit(RLIMIT_AS, &limit);
-    const char* argv[] = {options.workerBinary.c_str(), "validate", kind.c_str(), path.c_str(), nullptr};
+    const char* argv[] = {options.validatorBinary.c_str(), kind.c_str(), path.c_str(), nullptr};
     ::execv(argv[0], const_cast<char* const*>(argv));
     ::_exit(127);
   }
@@ -108,7 +108,7 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
                                             ": its installation is incomplete (see the server's log)");
   }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    message = workerErrorLine(message);
+    message = validatorErrorLine(message);
     // The validator names its temporary path; the client knows the file by its own name.
     message = renamingLocalPath(message, path, displayName);
     if (message.empty()) message = displayName + ": rejected (exit " + std::to_string(WEXITSTATUS(status)) + ")";

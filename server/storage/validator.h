@@ -1,5 +1,5 @@
 #pragma once
-// Runs `tessera-worker validate scene|probe FILE` in a child process with a
+// Runs `tessera-validate scene|probe FILE` in a child process with a
 // time and memory limit and returns its JSON. A file the validator rejects
 // becomes a 422 with its message; one that crashes or hangs it, a 422 too:
 // the server itself never parses untrusted scene or image bytes.
@@ -10,7 +10,10 @@
 namespace tessera {
 
 struct ValidatorOptions {
-  std::string workerBinary;
+  // tessera-validate, beside tessera-server unless --validator names another:
+  // the validation code of `tessera-worker validate` without Embree or
+  // OpenImageIO, so that the server's image carries neither.
+  std::string validatorBinary;
   double timeoutSeconds = 120;
   size_t memoryLimitBytes = size_t(8) << 30;  // the most; each file gets less, from its declared sizes
   // Refused before validation (422): the pixels a scene's images declare in

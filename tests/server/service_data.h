@@ -33,7 +33,7 @@ struct ServiceData {
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     ValidatorOptions validator;
-    validator.workerBinary = envOr("TESSERA_BIN_DIR", "bin") + "/tessera-worker";
+    validator.validatorBinary = envOr("TESSERA_BIN_DIR", "bin") + "/tessera-validate";
     assets = std::make_unique<AssetStore>(dir, validator);
     // An upload as the HTTP layer leaves it: a file in the store's upload folder.
     const std::string cornell = envOr("TESSERA_SCENES_DIR", "scenes") + "/cornell.glb";

@@ -23,6 +23,7 @@
 #include "server_get.h"
 #include "render_command.h"
 #include "validate_command.h"
+#include "validate/asset_statistics.h"
 
 int main(int argc, char** argv) {
   // Log lines (the service modes) in the format the server set for its
@@ -108,22 +109,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "tessera-worker: nothing to do: use 'render', or --server URL [--queue redis://HOST:PORT]\n");
     tessera::printRenderUsage();
     return 2;
-  } catch (const tessera::InputError& e) {
-    std::fprintf(stderr, "tessera-worker: %s\n", e.what());
-    return 2;
-  } catch (const tessera::ConfigurationError& e) {
-    std::fprintf(stderr, "tessera-worker: configuration error: %s\n", e.what());
-    return tessera::kExitInstallationError;
-  } catch (const tessera::InstallationError& e) {
-    std::fprintf(stderr, "tessera-worker: broken installation: %s\n", e.what());
-    return tessera::kExitInstallationError;
-  } catch (const std::bad_alloc&) {
-    std::fprintf(stderr,
-                 "tessera-worker: out of memory: the scene or the image is too large for this machine "
-                 "(or for the process's memory limit)\n");
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tessera-worker: internal error: %s\n", e.what());
-    return 1;
+  } catch (...) {
+    return tessera::reportFailure("tessera-worker");  // validate/asset_statistics.h
   }
 }

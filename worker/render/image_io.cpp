@@ -1,12 +1,6 @@
 #include "image_io.h"
 
-#include <dlfcn.h>
-#include <limits.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cstdlib>
-#include <mutex>
 #include <stdexcept>
 
 #include "errors.h"
@@ -16,65 +10,6 @@ namespace tessera {
 
 namespace {
 
-// "" when /proc/self/exe cannot be read.
-std::string executableDirectory() {
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return "";
-  const std::string path(buf, size_t(n));
-  const size_t slash = path.rfind('/');
-  return slash == std::string::npos ? "" : path.substr(0, slash);
-}
-
-// Where the module is looked for: $TESSERA_IMAGE_IO_MODULE alone when it is
-// set (a path: never looked up on the system's library path), else the lib/
-// folder beside the executable's bin/ (BUILD/lib, /opt/tessera/lib), then
-// beside the executable itself.
-std::vector<std::string> moduleCandidates() {
-  if (const char* env = std::getenv("TESSERA_IMAGE_IO_MODULE"); env && *env) {
-    const std::string path(env);
-    return {path.find('/') == std::string::npos ? "./" + path : path};
-  }
-  const std::string dir = executableDirectory();
-  if (dir.empty()) return {};
-  return {dir + "/../lib/" + kImageReaderModuleFile, dir + "/" + kImageReaderModuleFile};
-}
-
-bool matchesThisBuild(const ImageReaderModule& m) {
-  return m.resultSize == sizeof(ImageReadResult) && m.imageSize == sizeof(FloatImage) &&
-         m.stringSize == sizeof(std::string) && m.readFile && m.readMemory;
-}
-
-const ImageReaderModule& imageReader() {
-  static const ImageReaderModule* module = nullptr;
-  static std::string failure;
-  static std::once_flag once;
-  std::call_once(once, [] {
-    const std::vector<std::string> candidates = moduleCandidates();
-    std::string tried = candidates.empty() ? " nothing (cannot read /proc/self/exe to find the executable's folder)" : "";
-    for (const std::string& path : candidates) {
-      void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-      if (!handle) {
-        tried += std::string(tried.empty() ? " " : "; ") + dlerror();  // names the path
-        continue;
-      }
-      using Entry = const ImageReaderModule* (*)();
-      const auto entry = reinterpret_cast<Entry>(dlsym(handle, kImageReaderModuleSymbol));
-      const ImageReaderModule* m = entry ? entry() : nullptr;
-      if (m && matchesThisBuild(*m)) {
-        module = m;
-        return;  // stays loaded for the life of the process
-      }
-      tried += std::string(tried.empty() ? " " : "; ") + path + (entry ? ": built from another version of Tessera" : std::string(": has no ") + kImageReaderModuleSymbol);
-      dlclose(handle);
-    }
-    failure = std::string("cannot load ") + kImageReaderModuleFile +
-              ", which reads images (keep it in the lib/ folder beside bin/, or name it in TESSERA_IMAGE_IO_MODULE); tried:" + tried;
-  });
-  if (!module) throw InstallationError(failure);
-  return *module;
-}
-
 FloatImage orThrow(ImageReadResult r, const std::string& source) {
   if (!r.error.empty()) throw InputError(source, r.error);
   return std::move(r.image);
@@ -82,13 +17,13 @@ FloatImage orThrow(ImageReadResult r, const std::string& source) {
 
 }  // namespace
 
-void loadImageReader() { imageReader(); }
+void loadImageReader() { imageReaderModule(); }
 
-FloatImage readImageFile(const std::string& path) { return orThrow(imageReader().readFile(path), path); }
+FloatImage readImageFile(const std::string& path) { return orThrow(imageReaderModule().readFile(path), path); }
 
 FloatImage readImageMemory(const std::vector<unsigned char>& bytes, const std::string& nameHint,
                            const std::string& source) {
-  return orThrow(imageReader().readMemory(bytes, nameHint), source);
+  return orThrow(imageReaderModule().readMemory(bytes, nameHint), source);
 }
 
 bool isEightBitFormat(const std::string& nameHint) {

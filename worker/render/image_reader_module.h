@@ -21,6 +21,24 @@ struct ImageReadResult {
   std::string error;  // empty: success
 };
 
+// The one size check both readers make before decoding: "" when an image of
+// that header may be decoded, else why not (the worker's OpenImageIO module
+// and tessera-validate's own decoders must refuse the same files).
+inline std::string imageSizeProblem(long long width, long long height, long long channels, long long depth = 1) {
+  if (width <= 0 || height <= 0 || channels <= 0) return "image has no pixels";
+  if (width * height > (1LL << 28) || depth > 1)
+    return "image too large (" + std::to_string(width) + "x" + std::to_string(height) + ")";
+  return "";
+}
+
+// The reader the render core's image_io.cpp calls: the OpenImageIO module
+// loaded with dlopen (image_reader_loader.cpp, in the worker) or the
+// validator's own decoders (builtin_image_reader.cpp, in tessera-validate).
+// Which one is a link-time choice: each binary links exactly one definition.
+// Throws InstallationError if it cannot be had.
+struct ImageReaderModule;
+const ImageReaderModule& imageReaderModule();
+
 struct ImageReaderModule {
   // The layout this side was built with: a module from another build (an
   // upgrade in place under a running worker) is refused, not trusted.

@@ -24,9 +24,8 @@ ImageReadResult failure(std::string message) {
 ImageReadResult readFrom(OIIO::ImageInput& in) {
   const OIIO::ImageSpec& spec = in.spec();
   const int64_t pixels = int64_t(spec.width) * spec.height;
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) return failure("image has no pixels");
-  if (pixels > (int64_t(1) << 28) || spec.depth > 1)
-    return failure("image too large (" + std::to_string(spec.width) + "x" + std::to_string(spec.height) + ")");
+  if (std::string problem = imageSizeProblem(spec.width, spec.height, spec.nchannels, spec.depth); !problem.empty())
+    return failure(problem);
   ImageReadResult r;
   r.image.width = spec.width;
   r.image.height = spec.height;

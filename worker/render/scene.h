@@ -76,7 +76,11 @@ class Scene {
   std::vector<std::string> warnings;
 
   // Builds the BVH and the light table; call once, after everything is set.
+  // (scene_trace.cpp, with the Embree half of the class.)
   void commit();
+  // The same without the BVH: everything but the ray queries, for
+  // tessera-validate, which reports what a file holds and links no Embree.
+  void commitWithoutTracing();
 
   vec3 boundsMin() const { return lo_; }
   vec3 boundsMax() const { return hi_; }
@@ -156,6 +160,9 @@ class Scene {
   // when some material is MASK or BLEND.
   static void coverageFilter(const RTCFilterFunctionNArguments* args);
   bool hasCoverage_ = false;
+  void commitGeometry();  // commit's part before the BVH
+  void buildTracing();
+  void (*releaseTracing_)(Scene&) = nullptr;
   RTCDevice device_ = nullptr;
   RTCScene rtcScene_ = nullptr;
   vec3 lo_{0.0f}, hi_{0.0f};

@@ -128,11 +128,16 @@ void SceneBuilder::warn(const std::string& message) {
   if (warned_.insert(message).second) scene_->warnings.push_back(message);
 }
 
-std::unique_ptr<Scene> SceneBuilder::build() {
+std::unique_ptr<Scene> SceneBuilder::finish() {
   if (droppedTriangles_ > 0)
     warn(std::to_string(droppedTriangles_) + " triangle(s) with a vertex that is not finite or lies beyond +-1e15 dropped");
-  scene_->commit();
   return std::move(scene_);
+}
+
+std::unique_ptr<Scene> SceneBuilder::buildWithoutTracing() {
+  std::unique_ptr<Scene> scene = finish();
+  scene->commitWithoutTracing();
+  return scene;
 }
 
 }  // namespace tessera

@@ -41,10 +41,13 @@ class SceneBuilder {
   void setEnvironment(Environment environment);
   void warn(const std::string& message);
 
-  std::unique_ptr<Scene> build();
+  std::unique_ptr<Scene> build();  // defined in scene_trace.cpp (Embree)
+  // No BVH (Scene::commitWithoutTracing): tessera-validate, which links no Embree.
+  std::unique_ptr<Scene> buildWithoutTracing();
   Scene& scene() { return *scene_; }
 
  private:
+  std::unique_ptr<Scene> finish();  // the warnings, then the scene, to commit
   std::unique_ptr<Scene> scene_;
   size_t droppedTriangles_ = 0;
   std::unordered_set<std::string> warned_;
