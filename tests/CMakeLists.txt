@@ -18,7 +18,17 @@ set(TESSERA_TEST_ENV
   TESSERA_SCENES_DIR=${TESSERA_SCENES_DIR}
   TESSERA_SOURCE_DIR=${CMAKE_SOURCE_DIR}
   TESSERA_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data
-  TESSERA_TEST_TMP=${CMAKE_BINARY_DIR}/test-tmp)
+  TESSERA_TEST_TMP=${CMAKE_BINARY_DIR}/test-tmp
+  TESSERA_PARITY_IMAGES_DIR=${CMAKE_BINARY_DIR}/parity-images)
+
+# The images render.ImageReaderParity decodes through both readers (the
+# worker's OpenImageIO, tessera-validate's own): generated, never downloaded.
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/parity-images/png8_c1.png
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/images/make_parity_images.py ${CMAKE_BINARY_DIR}/parity-images
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/images/make_parity_images.py
+  COMMENT "Generating the image reader parity images")
+add_custom_target(parity_images ALL DEPENDS ${CMAKE_BINARY_DIR}/parity-images/png8_c1.png)
 
 # tessera_test_folder(folder [LABEL label] [STATS regex]): every test of the
 # folder gets LABEL (default unit), those whose ctest name matches STATS the
@@ -64,6 +74,9 @@ endfunction()
 # suites and the loader over ../shared/data: seconds each, minutes together.
 tessera_test_folder(render STATS
   "^render[.](Suite|Cases/|GltfLoaderOutsideData|Brdfs/|PhongEnergy[.]|Probes/EnvironmentSampling|Probes/CompensatedTableChi2|Modes/|SphericalTriangleSampling|Exponents/|TechniqueAllocation|LightTree|Strateg|Samplers/|SobolSampler|MisCompensationRender|PathWave)")
+# tessera-validate's decoders beside the OpenImageIO module (image_reader_parity_test).
+target_link_libraries(render_tests PRIVATE tessera_image_decoders nlohmann_json::nlohmann_json)
+add_dependencies(render_tests parity_images tessera-validate)
 tessera_test_folder(cli LABEL cli)
 tessera_test_folder(service)
 target_link_libraries(service_tests PRIVATE tessera_worker_service)
