@@ -22,7 +22,7 @@ unshare --mount --net --pid --fork true 2>/dev/null \
   || skip "this machine cannot make mount, network and PID namespaces (a container without privileges?)"
 grep -qw overlay /proc/filesystems || modprobe overlay 2>/dev/null || grep -qw overlay /proc/filesystems \
   || skip "the kernel has no overlay file system"
-for f in tessera-server tessera-worker; do
+for f in tessera-server tessera-validate tessera-worker; do
   [ -x "$build/bin/$f" ] || { echo "error: $build/bin/$f is missing (make build)" >&2; exit 1; }
 done
 

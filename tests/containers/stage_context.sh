@@ -11,6 +11,6 @@ src=$(cd "$(dirname "$0")/../.." && pwd)
 rm -rf "$ctx"
 mkdir -p "$ctx/docker/prebuilt/bin" "$ctx/docker/prebuilt/lib"
 cp "$src/docker/Dockerfile" "$src/docker/debian-packages.txt" "$ctx/docker/"
-cp "$build/bin/tessera-server" "$build/bin/tessera-worker" "$ctx/docker/prebuilt/bin/"
+cp "$build/bin/tessera-server" "$build/bin/tessera-validate" "$build/bin/tessera-worker" "$ctx/docker/prebuilt/bin/"
 cp "$build/lib/libtessera_image_io.so" "$ctx/docker/prebuilt/lib/"
 cp -r "$build/web" "$ctx/docker/prebuilt/web"

@@ -129,6 +129,22 @@ def render_and_compare(farm, spec, what):
     return job
 
 
+def test_the_server_image_has_no_render_libraries():
+    """The server image carries tessera-server and tessera-validate, the
+    upload validator built without Embree or OpenImageIO (OpenImageIO's
+    Debian package brings OpenCV, ffmpeg and more): neither library, nor the
+    worker, is in it. The worker image has them."""
+    def libraries(image):
+        return run(["podman", "run", "--rm", "--entrypoint", "sh", image, "-c", "ldconfig -p; ls /opt/tessera/bin"]
+                   ).stdout.decode()
+    server, worker = libraries("tessera/server"), libraries("tessera/worker")
+    for lib in ("libembree", "libOpenImageIO", "libopencv", "libavcodec"):
+        assert lib not in server, "the server image has %s" % lib
+        assert lib in worker, "the worker image lacks %s" % lib
+    assert "tessera-validate" in server and "tessera-worker" not in server, server
+    assert "tessera-worker" in worker, worker
+
+
 def test_compose_comes_up_with_a_token(farm):
     """Leaves: Redis, the server and one worker running."""
     farm.up(workers=1)
@@ -146,6 +162,10 @@ def test_a_job_renders_the_offline_bits(farm):
     on Redis, assets fetched by the worker. Leaves: the job, for the restart."""
     farm.shared["scene"] = farm.client.upload_scene(t.read_bytes(t.scene_path(SCENE)))["id"]
     farm.shared["probe"] = farm.client.upload_probe(t.read_bytes(t.scene_path(PROBE)))["id"]
+    # Refused in the server image too, by its validator: a PFM cut short.
+    pfm = b"PF\n2 1\n-1.0\n" + b"\x00\x00\x80\x3f" * 6
+    r = farm.client.post("/api/v1/probes", pfm[:-5], "application/octet-stream")
+    assert r.status == 422, (r.status, r.body)
     spec = {"scene": farm.shared["scene"], "probe": farm.shared["probe"], "width": 64, "height": 48, "spp": 32,
             "tile": 16}
     job = render_and_compare(farm, spec, "one worker")

@@ -20,9 +20,12 @@ import tessera_farm as f
 
 SOURCE_DIR = os.environ.get("TESSERA_SOURCE_DIR") or os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 DOCKER_DIR = os.path.join(SOURCE_DIR, "docker")
-BINARIES = {"tessera-server": t.SERVER_BIN, "tessera-worker": t.WORKER_BIN,
+# Which image carries each binary (docker/debian-packages.txt's third column).
+BINARIES = {"tessera-server": (t.SERVER_BIN, "server"),
+            "tessera-validate": (os.path.join(t.BIN_DIR, "tessera-validate"), "server"),
+            "tessera-worker": (t.WORKER_BIN, "worker"),
             # the worker's image reader, loaded on the first image it reads
-            "libtessera_image_io.so": os.path.join(t.BIN_DIR, "..", "lib", "libtessera_image_io.so")}
+            "libtessera_image_io.so": (os.path.join(t.BIN_DIR, "..", "lib", "libtessera_image_io.so"), "worker")}
 # Libraries that debian:12-slim already has.
 BASE_PACKAGES = {"libc6", "libstdc++6", "libgcc-s1", "zlib1g"}
 
@@ -33,7 +36,8 @@ def compose():
 
 
 def package_columns():
-    first, second = [], []
+    """The first column, and the second by the image (third column) that installs it."""
+    first, second = [], {"server": [], "worker": []}
     with open(os.path.join(DOCKER_DIR, "debian-packages.txt")) as fh:
         for line in fh:
             words = line.split()
@@ -41,7 +45,11 @@ def package_columns():
                 continue
             first.append(words[0])
             if len(words) > 1:
-                second.append(words[1])
+                assert len(words) == 3, "a runtime package without its images: %s" % line
+                images = words[2].split(",")
+                assert images and set(images) <= set(second), line
+                for image in images:
+                    second[image].append(words[1])
     return first, second
 
 
@@ -148,7 +156,7 @@ def run_farm(env, server_argv, worker_argv, healthcheck):
     the local port) passes and the worker joins the farm."""
     env["port"] = t.free_port()
     server = localize(server_argv, env)
-    server[0] = BINARIES[server[0]]
+    server[0] = BINARIES[server[0]][0]
     log = open(os.path.join(env["dir"], "server.log"), "ab")
     sp = subprocess.Popen(server, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     env["procs"].append(sp)
@@ -168,7 +176,7 @@ def run_farm(env, server_argv, worker_argv, healthcheck):
     assert p.returncode == 0, "healthcheck %s failed: %r" % (check, p)
 
     worker = localize(worker_argv, env)
-    worker[0] = BINARIES[worker[0]]
+    worker[0] = BINARIES[worker[0]][0]
     wlog = os.path.join(env["dir"], "worker.log")
     with open(wlog, "ab") as fh:
         wp = subprocess.Popen(worker, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
@@ -393,7 +401,7 @@ def test_dockerfile_packages_come_from_the_one_list():
                 for cmd in shell_commands(arg):  # no apt-get install of packages named here
                     if "install" in cmd and ("apt-get" in cmd or "apt" in cmd) and "xargs" not in cmd:
                         raise AssertionError("stage %s installs packages it names itself: %s" % (name, cmd))
-    assert set(installs) == {"build", "runtime", "redis"}, installs
+    assert set(installs) == {"build", "server", "worker", "redis"}, installs
     assert installs["redis"] == ["redis-server"], installs["redis"]
     # Build stage: the first column, less what only tests and the browser need.
     build = installs["build"]
@@ -410,8 +418,11 @@ def test_dockerfile_packages_come_from_the_one_list():
             imported = re.findall(r"^(?:import|from)\s+(\w+)", fh.read(), re.M)
         for module in set(imported) - set(sys.stdlib_module_names):
             assert "python3-" + module in build, "%s imports %s: the build stage lacks python3-%s" % (script, module, module)
-    # Runtime stage: exactly the second column.
-    assert installs["runtime"] == second, (installs["runtime"], second)
+    # Each image: exactly the runtime packages the third column gives it.
+    for image in ("server", "worker"):
+        assert installs[image] == second[image], (image, installs[image], second[image])
+    # The point of two lists: the server image renders nothing.
+    assert not {"libembree3-3", "libopenimageio2.4"} & set(second["server"]), second["server"]
     # The Makefile installs from the same file.
     with open(os.path.join(SOURCE_DIR, "Makefile")) as fh:
         assert "docker/debian-packages.txt" in fh.read()
@@ -432,10 +443,11 @@ def _package_of(path):
 
 @pytest.mark.skipif(not shutil.which("dpkg") or not shutil.which("readelf"), reason="needs dpkg and readelf")
 def test_runtime_packages_cover_the_binaries_libraries():
-    """Every shared library the two binaries link directly comes from a runtime package (column 2)."""
+    """Every shared library each binary links directly comes from a runtime
+    package (column 2) of the image that carries it (column 3)."""
     _, second = package_columns()
     missing = {}
-    for name, binary in BINARIES.items():
+    for name, (binary, image) in BINARIES.items():
         needed = re.findall(r"\(NEEDED\).*\[(.+?)\]", subprocess.run(["readelf", "-d", binary], capture_output=True,
                                                                     timeout=20).stdout.decode())
         ldd = subprocess.run(["ldd", binary], capture_output=True, timeout=20).stdout.decode()
@@ -443,12 +455,12 @@ def test_runtime_packages_cover_the_binaries_libraries():
         for lib in needed:
             pkg = _package_of(paths.get(lib, lib))
             assert pkg, "%s: no Debian package has %s" % (name, lib)
-            if pkg not in second and pkg not in BASE_PACKAGES:
-                missing.setdefault(pkg, []).append("%s (%s)" % (lib, name))
+            if pkg not in second[image] and pkg not in BASE_PACKAGES:
+                missing.setdefault(pkg, []).append("%s (%s, %s image)" % (lib, name, image))
     assert not missing, "runtime images would lack: %s" % missing
     stages = dockerfile_stages()
     hc = stage_settings(stages, "server")["HEALTHCHECK"]
-    assert "curl" not in hc or "curl" in second, "the healthcheck needs curl in the runtime image"
+    assert "curl" not in hc or "curl" in second["server"], "the healthcheck needs curl in the server image"
 
 
 def test_build_stage_install_reads_images(tmp_path):
