@@ -17,7 +17,7 @@ PACKAGES := $(shell awk '!/^\#/ && NF {print $$1}' docker/debian-packages.txt)
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 600
 FUZZ_SMOKE_SECONDS ?= 25
-FUZZ_TARGETS ?= fuzz_gltf_loader fuzz_probe_reader fuzz_job_spec fuzz_pipe_framing fuzz_redis_wire fuzz_http_request
+FUZZ_TARGETS ?= fuzz_gltf_loader fuzz_probe_reader fuzz_image_parity fuzz_job_spec fuzz_pipe_framing fuzz_redis_wire fuzz_http_request
 # Only the fuzz build needs them (libFuzzer is clang's): not in docker/debian-packages.txt.
 FUZZ_PACKAGES := clang-15 libfuzzer-15-dev
 

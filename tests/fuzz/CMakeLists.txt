@@ -3,8 +3,8 @@
 # binaries; in the normal build each is a replay binary that ctest runs over
 # the seed corpus and the regressions, so `make test` keeps checking every
 # crash ever found.
-set(TESSERA_FUZZ_TARGETS fuzz_gltf_loader fuzz_probe_reader fuzz_job_spec fuzz_pipe_framing fuzz_redis_wire
-    fuzz_http_request)
+set(TESSERA_FUZZ_TARGETS fuzz_gltf_loader fuzz_probe_reader fuzz_image_parity fuzz_job_spec fuzz_pipe_framing
+    fuzz_redis_wire fuzz_http_request)
 
 if(TESSERA_FUZZ)
   # The server code the targets need, without the rest of tessera_service
@@ -21,6 +21,9 @@ if(TESSERA_FUZZ)
   set(suffix "")
 else()
   set(TESSERA_FUZZ_SERVER tessera_service)
+  # The image parity target replays the probe fuzzer's seeds as well.
+  set(TESSERA_FUZZ_EXTRA_SEEDS_fuzz_image_parity ${CMAKE_CURRENT_SOURCE_DIR}/corpus/fuzz_probe_reader
+      ${CMAKE_CURRENT_SOURCE_DIR}/regressions/fuzz_probe_reader)
   set(suffix _replay)
 endif()
 
@@ -35,7 +38,7 @@ foreach(target ${TESSERA_FUZZ_TARGETS})
     set(exe ${target}_replay)
     add_executable(${exe} ${target}.cpp replay_main.cpp)
     add_test(NAME fuzz.${target} COMMAND ${exe} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target}
-             ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${target})
+             ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${target} ${TESSERA_FUZZ_EXTRA_SEEDS_${target}})
     set_tests_properties(fuzz.${target} PROPERTIES TIMEOUT 300)
   endif()
 endforeach()
@@ -43,6 +46,7 @@ endforeach()
 # What each target parses, and nothing more to build.
 target_link_libraries(fuzz_gltf_loader${suffix} PRIVATE tessera_render)
 target_link_libraries(fuzz_probe_reader${suffix} PRIVATE tessera_render ${TESSERA_FUZZ_SERVER})
+target_link_libraries(fuzz_image_parity${suffix} PRIVATE tessera_render tessera_image_decoders ${TESSERA_FUZZ_SERVER})
 target_link_libraries(fuzz_job_spec${suffix} PRIVATE ${TESSERA_FUZZ_SERVER})
 target_link_libraries(fuzz_pipe_framing${suffix} PRIVATE tessera_proto)
 target_link_libraries(fuzz_redis_wire${suffix} PRIVATE tessera_proto)
