@@ -44,8 +44,13 @@ foreach(target ${TESSERA_FUZZ_TARGETS})
 endforeach()
 
 # What each target parses, and nothing more to build.
-target_link_libraries(fuzz_gltf_loader${suffix} PRIVATE tessera_render)
-target_link_libraries(fuzz_probe_reader${suffix} PRIVATE tessera_render ${TESSERA_FUZZ_SERVER})
+# The loader and the probe reader as tessera-validate runs them: the scene
+# without its BVH, images through the builtin decoders (worker/render/decode/),
+# no Embree, no OpenImageIO. fuzz_image_parity holds those decoders to the
+# worker's OpenImageIO.
+target_link_libraries(fuzz_gltf_loader${suffix} PRIVATE tessera_scene)
+target_link_libraries(fuzz_probe_reader${suffix} PRIVATE tessera_scene ${TESSERA_FUZZ_SERVER})
+set_target_properties(fuzz_gltf_loader${suffix} fuzz_probe_reader${suffix} PROPERTIES TESSERA_BUILTIN_IMAGE_READER ON)
 target_link_libraries(fuzz_image_parity${suffix} PRIVATE tessera_render tessera_image_decoders ${TESSERA_FUZZ_SERVER})
 target_link_libraries(fuzz_job_spec${suffix} PRIVATE ${TESSERA_FUZZ_SERVER})
 target_link_libraries(fuzz_pipe_framing${suffix} PRIVATE tessera_proto)

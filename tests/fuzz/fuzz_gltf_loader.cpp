@@ -1,4 +1,4 @@
-// The validator's scene path (worker/cli/validate_command.cpp: the loader
+// The validator's scene path (worker/validate/asset_statistics.cpp: the loader
 // with the sandbox on, then the scene built) on one .glb or .gltf upload
 // from memory. No folder: a URI that names a file is refused, as for an
 // upload that brought no other files; data: URIs and embedded images are read.
@@ -17,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     tessera::SceneBuilder builder;
     tessera::loadGltfMemory(bytes, "", "fuzz.glb", builder, options);
-    builder.build();
+    builder.buildWithoutTracing();  // as tessera-validate builds it
   } catch (const tessera::InputError&) {
     // The loader's contract: a bad file is an InputError, nothing else.
   }

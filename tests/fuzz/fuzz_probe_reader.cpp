@@ -1,6 +1,6 @@
 // A probe upload as the service reads it: the server's own header reader
 // (declaredPixels, in the server's process) and its limit, then the
-// validator's probe path (worker/cli/validate_command.cpp): the image
+// validator's probe path (worker/validate/asset_statistics.cpp, tessera-validate's decoders): the image
 // decoded and an Environment built from it in the mapping its size implies.
 #include <cstddef>
 #include <cstdint>
