@@ -100,10 +100,13 @@ nlohmann::json validateAsset(const ValidatorOptions& options, const std::string&
   if (WIFSIGNALED(status))
     throw unprocessable(displayName + ": the file crashed the parser (signal " + std::to_string(WTERMSIG(status)) +
                         "); it is rejected");
-  if (WIFEXITED(status) && WEXITSTATUS(status) == kExitInstallationError) {
+  // 127: the validator did not start (execv failed, or the dynamic loader
+  // lacks one of its libraries); it never exits so itself.
+  if (WIFEXITED(status) && (WEXITSTATUS(status) == kExitInstallationError || WEXITSTATUS(status) == 127)) {
     // Not the upload's fault: the server's own install is incomplete. The log
     // gets the details (paths), the client a 500 that says so.
-    logging::error("validating " + displayName + ": " + message);
+    logging::error("validating " + displayName + ": " +
+                   (WEXITSTATUS(status) == 127 ? options.validatorBinary + " did not start (exit 127): " : "") + message);
     throw ServiceError(500, "internal", "the server cannot validate " + displayName +
                                             ": its installation is incomplete (see the server's log)");
   }

@@ -4,6 +4,8 @@ import json
 import os
 import struct
 
+import pytest
+
 import tessera_e2e as t
 from tessera_e2e import assert_error, read_bytes, scene_path
 
@@ -140,22 +142,30 @@ def test_upload_over_the_size_limit_is_413(start_server):
     assert json.loads(s.client.get("/api/v1/jobs").body) == {"jobs": []}
 
 
-def test_probe_upload_on_a_broken_install_is_a_server_error(start_server, monkeypatch, tmp_path):
-    """Binaries copied without lib/libtessera_image_io.so: a probe upload is the
-    server's fault (500, told so, details in its log), not a rejected file (422),
-    and nothing is stored. Scenes without images still validate."""
+@pytest.mark.parametrize("validator,logged", [
+    # It runs and says its installation is broken (exit 3, as tessera-worker does without its image module).
+    ("#!/bin/sh\necho 'tessera-validate: broken installation: cannot load libpng16.so.16' >&2\nexit 3\n",
+     "cannot load libpng16.so.16"),
+    # It cannot start at all (the dynamic loader lacks a library, or no interpreter): exit 127.
+    ("#!/nonexistent/interpreter\n", "did not start (exit 127)"),
+], ids=["says_broken", "cannot_start"])
+def test_upload_on_a_broken_validator_is_a_server_error(start_server, monkeypatch, tmp_path, validator, logged):
+    """tessera-server beside a tessera-validate that is broken: an upload is
+    the server's fault (500, told so, details in its log), not a rejected file
+    (422), and nothing is stored."""
     import shutil
     bin_dir = tmp_path / "bin"
     bin_dir.mkdir()
     for name in ("tessera-server", "tessera-worker"):
         shutil.copy2(os.path.join(t.BIN_DIR, name), bin_dir / name)
+    (bin_dir / "tessera-validate").write_text(validator)
+    (bin_dir / "tessera-validate").chmod(0o755)
     monkeypatch.setattr(t, "SERVER_BIN", str(bin_dir / "tessera-server"))
-    monkeypatch.delenv("TESSERA_IMAGE_IO_MODULE", raising=False)
     s = start_server(workers=0)
-    err = assert_error(s.client.post("/api/v1/probes", read_bytes(scene_path("sky.hdr")), "application/octet-stream"),
-                       500, "internal")
-    assert "installation is incomplete" in err["message"], err
-    assert str(tmp_path) not in err["message"], "the client is not shown the server's paths: %s" % err
-    assert "cannot load libtessera_image_io.so" in s.log()
-    assert stored_ids(s, "probes") == []
-    assert s.client.upload_scene(read_bytes(scene_path("cornell.glb")))["triangles"] == 36
+    for path, body, ctype in (("/api/v1/probes", read_bytes(scene_path("sky.hdr")), "application/octet-stream"),
+                              ("/api/v1/scenes", read_bytes(scene_path("cornell.glb")), "model/gltf-binary")):
+        err = assert_error(s.client.post(path, body, ctype), 500, "internal")
+        assert "installation is incomplete" in err["message"], err
+        assert str(tmp_path) not in err["message"], "the client is not shown the server's paths: %s" % err
+    assert logged in s.log()
+    assert stored_ids(s, "probes") == [] and stored_ids(s, "scenes") == []
