@@ -20,9 +20,10 @@ for target in "$@"; do
   # -timeout: one input taking 20 s is a hang (the validator gets 120 s for a
   # whole upload); -rss_limit_mb: the seeds decode to kilobytes, 2.5 GB is a leak or a bomb.
   # Leaks are matched to lsan.supp by their whole stack, which the fast
-  # unwinder loses in the uninstrumented libraries (OpenImageIO's PNG reader).
+  # unwinder loses in the uninstrumented libraries (OpenImageIO's PNG reader,
+  # which fuzz_image_parity runs beside tessera-validate's decoders).
   unwind=1
-  case $target in fuzz_gltf_loader) unwind=0;; esac
+  case $target in fuzz_gltf_loader|fuzz_image_parity) unwind=0;; esac
   if ! ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=$unwind LSAN_OPTIONS=suppressions=$source_dir/lsan.supp \
       UBSAN_OPTIONS=print_stacktrace=1 "$build/bin/$target" -max_total_time="$seconds" -seed="${FUZZ_SEED:-0}" -timeout=20 -rss_limit_mb=2560 \
       -max_len=65536 -print_final_stats=1 -artifact_prefix="$artifacts/" "$work" "$source_dir/corpus/$target" \
