@@ -50,7 +50,7 @@ RUN groupadd --system --gid 10001 tessera \
 ENV PATH=/opt/tessera/bin:$PATH
 WORKDIR /var/lib/tessera
 
-# 200 MB rather than the worker's 850: no render libraries.
+# 184 MB against the worker's 850: no render libraries (docs/farm.md).
 FROM runtime AS server
 COPY docker/debian-packages.txt /tmp/debian-packages.txt
 RUN apt-get update \
