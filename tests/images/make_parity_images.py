@@ -146,6 +146,13 @@ def main(out):
     keep("scaled.pfm", pfm(6, 3, 3, True, rnd, scale=2.5))
     keep("comment.pfm", pfm(6, 3, 3, True, rnd, comment=True))
 
+    # White space as OpenImageIO's Strutil sees it (space, tab, CR, LF; not
+    # vertical tab or form feed): found by fuzz_image_parity.
+    keep("vtab_size.hdr", b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1\x0b+X 2\n" + b"\x80\x80\x80\x81" * 2)
+    keep("vtab_header.pfm", b"PF\x0b2 1\n-1.0\n" + b"\x00\x00\x80\x3f" * 6)
+    keep("vtab_end.pfm", b"PF\n2 1\n-1.0\x0b" + b"\x00\x00\x80\x3f" * 6)
+    keep("cr_header.pfm", b"PF\r2 1\r-1.0\r" + b"\x00\x00\x80\x3f" * 6)
+
     # Each of them truncated and with bytes flipped: refusals must agree as well.
     for path in list(made):
         data = open(path, "rb").read()

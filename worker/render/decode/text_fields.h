@@ -10,7 +10,9 @@
 
 namespace tessera::decode::text {
 
-inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r'; }
+// Strutil::isspace: not C's, no vertical tab or form feed (fuzz_image_parity
+// found a Radiance size line with a vertical tab that OpenImageIO refuses).
+inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
 
 inline void skipSpace(std::string_view& s) {
   while (!s.empty() && isSpace(s.front())) s.remove_prefix(1);
