@@ -44,6 +44,40 @@ def png_bytes(width, height, colour, depth, rows, extra=b"", interlace=0):
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + extra + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
 
 
+def exr_uncompressed(width, height, channels, rnd, window=(0, 0)):
+    """An uncompressed scanline OpenEXR by hand, for the pixel types OpenImageIO
+    writes as half (UINT). channels: [(name, type)], type 0 UINT, 1 HALF, 2 FLOAT."""
+    def attr(name, kind, value):
+        return name.encode() + b"\0" + kind.encode() + b"\0" + struct.pack("<i", len(value)) + value
+    channels = sorted(channels)
+    chlist = b"".join(n.encode() + b"\0" + struct.pack("<iB3xii", t, 0, 1, 1) for n, t in channels) + b"\0"
+    x0, y0 = window
+    box = struct.pack("<iiii", x0, y0, x0 + width - 1, y0 + height - 1)
+    header = (b"\x76\x2f\x31\x01" + struct.pack("<i", 2) + attr("channels", "chlist", chlist) +
+              attr("compression", "compression", b"\0") + attr("dataWindow", "box2i", box) +
+              attr("displayWindow", "box2i", box) + attr("lineOrder", "lineOrder", b"\0") +
+              attr("pixelAspectRatio", "float", struct.pack("<f", 1.0)) +
+              attr("screenWindowCenter", "v2f", struct.pack("<ff", 0, 0)) +
+              attr("screenWindowWidth", "float", struct.pack("<f", 1.0)) + b"\0")
+    blocks = []
+    for y in range(height):
+        line = b""
+        for _, t in channels:
+            if t == 0:
+                line += struct.pack("<%dI" % width, *[rnd.randrange(1 << 32) for _ in range(width)])
+            elif t == 1:
+                line += struct.pack("<%dH" % width, *[rnd.randrange(0x7c00) for _ in range(width)])
+            else:
+                line += struct.pack("<%df" % width, *[rnd.uniform(0, 10) for _ in range(width)])
+        blocks.append(struct.pack("<ii", y0 + y, len(line)) + line)
+    at = len(header) + 8 * height
+    offsets = []
+    for b in blocks:
+        offsets.append(at)
+        at += len(b)
+    return header + struct.pack("<%dQ" % height, *offsets) + b"".join(blocks)
+
+
 def rgbe_flat(width, height, rnd):
     head = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y %d +X %d\n" % (height, width)
     return head + bytes(rnd.randrange(256) if i % 4 != 3 else rnd.randrange(100, 160) for i in range(4 * width * height))
@@ -133,6 +167,10 @@ def main(out):
     o.write_image(np.random.rand(9, 17, 5).astype(np.float32))
     o.close()
     keep("layers.exr")
+    # Hand-made OpenEXR: 32-bit unsigned channels beside half and float ones
+    # (OpenImageIO scales them by 1 / (2^32 - 1)), and a UINT-only one.
+    keep("uint_mixed.exr", exr_uncompressed(9, 4, [("R", 0), ("G", 1), ("B", 2)], rnd, (2, 1)))
+    keep("uint_only.exr", exr_uncompressed(5, 3, [("Y", 0)], rnd))
     # Radiance: flat, run-length, other orientations, a narrow (always flat) one.
     keep("flat.hdr", rgbe_flat(40, 12, rnd))
     keep("rle.hdr", rgbe_rle(64, 9, rnd))

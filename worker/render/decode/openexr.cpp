@@ -44,6 +44,7 @@ class MemoryStream : public Imf::IStream {
 struct Channel {
   std::string name, layer, suffix;
   int special = 10000;
+  Imf::PixelType type = Imf::HALF;
 };
 
 int specialIndex(const std::string& suffix, bool xyz) {
@@ -68,6 +69,7 @@ std::vector<Channel> sortedChannels(const Imf::ChannelList& list) {
     const size_t dot = ch.name.rfind('.');
     ch.layer = dot == std::string::npos ? "" : ch.name.substr(0, dot);
     ch.suffix = dot == std::string::npos ? ch.name : ch.name.substr(dot + 1);
+    ch.type = c.channel().type;
     all.push_back(ch);
   }
   std::sort(all.begin(), all.end(), [](const Channel& a, const Channel& b) { return a.layer < b.layer; });
@@ -109,16 +111,32 @@ ImageReadResult openExr(Bytes in) {
   // The frame buffer's origin is the data window's corner: pixel (min.x, min.y) is element 0.
   char* base = reinterpret_cast<char*>(r.image.pixels.data()) -
                (ptrdiff_t(window.min.x) + ptrdiff_t(window.min.y) * width) * ptrdiff_t(nc * sizeof(float));
+  // HALF and FLOAT channels straight into the image (OpenEXR's half to float
+  // is exact); UINT ones apart, then scaled as OpenImageIO converts integers
+  // to float: v * (1 / 2^32-1) in double (found with a hand-made UINT file).
   Imf::FrameBuffer fb;
-  for (size_t c = 0; c < nc; ++c)
-    fb.insert(channels[c].name, Imf::Slice(Imf::FLOAT, base + c * sizeof(float), nc * sizeof(float),
-                                           size_t(width) * nc * sizeof(float)));
+  std::vector<std::vector<uint32_t>> integers(nc);
+  const size_t pixels = size_t(width) * size_t(height);
+  for (size_t c = 0; c < nc; ++c) {
+    if (channels[c].type == Imf::UINT) {
+      integers[c].resize(pixels);
+      char* ibase = reinterpret_cast<char*>(integers[c].data()) -
+                    (ptrdiff_t(window.min.x) + ptrdiff_t(window.min.y) * width) * ptrdiff_t(sizeof(uint32_t));
+      fb.insert(channels[c].name, Imf::Slice(Imf::UINT, ibase, sizeof(uint32_t), size_t(width) * sizeof(uint32_t)));
+    } else {
+      fb.insert(channels[c].name, Imf::Slice(Imf::FLOAT, base + c * sizeof(float), nc * sizeof(float),
+                                             size_t(width) * nc * sizeof(float)));
+    }
+  }
   try {
     file->setFrameBuffer(fb);
     file->readPixels(window.min.y, window.max.y);
   } catch (const std::exception& e) {
     return decodeFailure(e.what());
   }
+  const double scale = 1.0 / 4294967295.0;
+  for (size_t c = 0; c < nc; ++c)
+    for (size_t i = 0; i < integers[c].size(); ++i) r.image.pixels[i * nc + c] = float(integers[c][i] * scale);
   return r;
 }
 
