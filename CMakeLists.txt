@@ -44,6 +44,7 @@ find_package(Threads REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(OPENEXR REQUIRED IMPORTED_TARGET OpenEXR)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+find_package(JPEG REQUIRED)  # libjpeg-turbo: tessera-validate's JPEG decoder
 
 # Debian's python3 first: the tests use its python3-openimageio, -numpy and -pytest.
 set(Python3_ROOT_DIR /usr)

@@ -23,10 +23,13 @@ set(TESSERA_TEST_ENV
 
 # The images render.ImageReaderParity decodes through both readers (the
 # worker's OpenImageIO, tessera-validate's own): generated, never downloaded.
+add_executable(write_cmyk_jpeg images/write_cmyk_jpeg.cpp)
+target_link_libraries(write_cmyk_jpeg PRIVATE JPEG::JPEG)
 add_custom_command(
   OUTPUT ${CMAKE_BINARY_DIR}/parity-images/png8_c1.png
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/images/make_parity_images.py ${CMAKE_BINARY_DIR}/parity-images
-  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/images/make_parity_images.py
+  COMMAND write_cmyk_jpeg ${CMAKE_BINARY_DIR}/parity-images
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/images/make_parity_images.py write_cmyk_jpeg
   COMMENT "Generating the image reader parity images")
 add_custom_target(parity_images ALL DEPENDS ${CMAKE_BINARY_DIR}/parity-images/png8_c1.png)
 

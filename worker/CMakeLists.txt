@@ -54,7 +54,6 @@ target_link_libraries(tessera_image_reader_oiio PUBLIC ${CMAKE_DL_LIBS})
 # Debian's small libpng, libjpeg-turbo and OpenEXR. tessera_image_decoders is
 # the decoders alone (the parity test compares them with the module);
 # tessera_image_reader_builtin makes them the binary's imageReaderModule().
-find_package(JPEG REQUIRED)
 add_library(tessera_image_decoders STATIC
   render/builtin_image_reader.cpp
   render/decode/failures.cpp
