@@ -207,7 +207,9 @@ TEST(LightTree, SamplingDrawsEachLightWithItsPmf) {
       }
       observed[size_t(c.light)] += 1.0;
       // The probability a draw reports is pmf()'s for the same light, to the bit.
-      if (k < 2000) ASSERT_EQ(c.pmf, tree.pmf(x, n, uint32_t(c.light)));
+      if (k < 2000) {
+        ASSERT_EQ(c.pmf, tree.pmf(x, n, uint32_t(c.light)));
+      }
     }
     const stats::Chi2Result r = stats::chi2Test(observed, expected, stats::sidakAlpha(0.01, 3));
     EXPECT_TRUE(r.passed) << r.report;
@@ -235,7 +237,9 @@ TEST(LightTree, ALightThatCanShineOnAPointIsNeverGivenZero) {
       ++checked;
       const float p = lights.treeSelectionProbabilityOfTriangle(*scene, t, x, n);
       if (p == 0.0f) ++zero;
-      if (canShine) EXPECT_GT(p, 0.0f) << "triangle " << t << " shines on the point but has probability 0";
+      if (canShine) {
+        EXPECT_GT(p, 0.0f) << "triangle " << t << " shines on the point but has probability 0";
+      }
     }
   }
   EXPECT_GT(checked, 10000u);
