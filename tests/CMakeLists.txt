@@ -80,6 +80,13 @@ tessera_test_folder(render STATS
 # tessera-validate's decoders beside the OpenImageIO module (image_reader_parity_test).
 target_link_libraries(render_tests PRIVATE tessera_image_decoders nlohmann_json::nlohmann_json)
 add_dependencies(render_tests parity_images tessera-validate)
+# The eight-lane (AVX2) twins of the lane kernels, in a file of their own
+# compiled for AVX2 (never FMA): the tests call it only on hosts with AVX2.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_sources(render_tests PRIVATE render/lanes_avx2.cpp)
+  set_source_files_properties(render/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+  target_compile_definitions(render_tests PRIVATE TESSERA_AVX2_LANE_TESTS=1)
+endif()
 tessera_test_folder(cli LABEL cli)
 tessera_test_folder(service)
 target_link_libraries(service_tests PRIVATE tessera_worker_service)

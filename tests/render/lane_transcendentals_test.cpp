@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "lanes_avx2.h"
 #include "render/lane_transcendentals.h"
 
 namespace tessera {
@@ -79,6 +80,11 @@ TEST(LaneTranscendentals, WithinTwoOrThreeUlpOfLibmInDouble) {
                      [](double x) { return std::expm1(-x * std::log(2.0)); }),
             2.0)
       << "tiny negative exponents (1 - cos of a sharp lobe)";
+  // e^x through 2^(x log2 e): the product's rounding costs |x| ulp more.
+  double worstExp = 0.0;
+  for (float x : uniform(-8.0f, 8.0f, 100000, 10))
+    worstExp = std::max(worstExp, ulpError(laneExp(x), std::exp(double(x))) - std::fabs(x));
+  EXPECT_LE(worstExp, 2.0);
   const double twoPi = 2.0 * 3.14159265358979323846;
   // Only where the result is not a cancellation near a zero of sin or cos
   // (there the error is absolute, checked below).
@@ -160,60 +166,96 @@ TEST(LaneTranscendentals, SpecialValues) {
   EXPECT_FLOAT_EQ(laneAcos(0.0f), 1.57079637f);
 }
 
-// Every lane of a Float4 call is the scalar call's bits, for ordinary
-// inputs and for zeros of both signs, denormals, huge values, infinities
-// and NaN mixed in the same vector.
-TEST(LaneTranscendentals, FourLanesAreTheBitsOfOneAtATime) {
-  std::mt19937 rng(23);
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  const float specials[] = {0.0f, -0.0f, 1e-40f, -1e-40f, 3e38f, -3e38f, kInf, -kInf, kNan, 1.0f, 0.5f, 0.125f,
-                            0.375f, -0.25f, 1.41421354f, 0.70710677f, 0.414213568f, 128.0f, -150.5f};
-  auto input = [&](int round) {
+// Inputs for the lane tests: zeros of both signs, denormals, huge values,
+// infinities and NaN mixed with ordinary numbers in the same vector.
+class LaneInputs {
+ public:
+  explicit LaneInputs(uint32_t seed) : rng_(seed), u_(-1.0f, 1.0f) {}
+  float operator()(int round) {
+    static const float specials[] = {0.0f,   -0.0f,       1e-40f,      -1e-40f, 3e38f,        -3e38f, kInf,
+                                     -kInf,  kNan,        1.0f,        0.5f,    0.125f,       0.375f, -0.25f,
+                                     1.41421354f, 0.70710677f, 0.414213568f, 128.0f, -150.5f};
     switch (round % 4) {
-      case 0: return specials[size_t(rng() % (sizeof specials / sizeof specials[0]))];
-      case 1: return u(rng);
-      case 2: return u(rng) * 200.0f;
-      default: return std::ldexp(u(rng), int(rng() % 260) - 150);
+      case 0: return specials[size_t(rng_() % (sizeof specials / sizeof specials[0]))];
+      case 1: return u_(rng_);
+      case 2: return u_(rng_) * 200.0f;
+      default: return std::ldexp(u_(rng_), int(rng_() % 260) - 150);
     }
-  };
-  auto same = [](Float4 lanes, const float (&one)[4], const char* what, int round) {
-    float out[4];
-    lanes.store(out);
-    for (int i = 0; i < 4; ++i)
-      ASSERT_EQ(bitsOf(out[i]), bitsOf(one[i])) << what << " round " << round << " lane " << i << ": " << out[i]
-                                                << " vs " << one[i];
-  };
+  }
+
+ private:
+  std::mt19937 rng_;
+  std::uniform_real_distribution<float> u_;
+};
+
+// The scalar calls, in the order of lane_test::transcendentalsInEightLanes.
+using lane_test::kFunctions;
+const char* const kFunctionNames[kFunctions] = {"log2", "exp2", "exp", "exp2m1", "pow", "sin", "cos", "atan2", "acos"};
+void oneAtATime(float x, float y, float out[kFunctions]) {
+  out[0] = laneLog2(x);
+  out[1] = laneExp2(x);
+  out[2] = laneExp(x);
+  out[3] = laneExp2m1(x);
+  out[4] = lanePow(laneAbs(x), y);
+  const LaneSinCos<float> sc = laneSinCos2Pi(x);
+  out[5] = sc.sin;
+  out[6] = sc.cos;
+  out[7] = laneAtan2(y, x);
+  out[8] = laneAcos(x);
+}
+
+// Every lane of a Float4 call is the scalar call's bits.
+TEST(LaneTranscendentals, FourLanesAreTheBitsOfOneAtATime) {
+  LaneInputs input(23);
   for (int round = 0; round < 50000; ++round) {
-    float x[4], y[4];
+    float x[4], y[4], lanes[kFunctions][4];
     for (int i = 0; i < 4; ++i) {
       x[i] = input(round + i);
       y[i] = input(round + 2 * i + 1);
     }
     const Float4 X = Float4::load(x), Y = Float4::load(y);
-    float r[4];
-    for (int i = 0; i < 4; ++i) r[i] = laneLog2(x[i]);
-    same(laneLog2(X), r, "log2", round);
-    for (int i = 0; i < 4; ++i) r[i] = laneExp2(x[i]);
-    same(laneExp2(X), r, "exp2", round);
-    for (int i = 0; i < 4; ++i) r[i] = laneExp2m1(x[i]);
-    same(laneExp2m1(X), r, "exp2m1", round);
-    for (int i = 0; i < 4; ++i) r[i] = lanePow(laneAbs(x[i]), y[i]);
-    same(lanePow(laneAbs(X), Y), r, "pow", round);
-    float s[4];
+    laneLog2(X).store(lanes[0]);
+    laneExp2(X).store(lanes[1]);
+    laneExp(X).store(lanes[2]);
+    laneExp2m1(X).store(lanes[3]);
+    lanePow(laneAbs(X), Y).store(lanes[4]);
+    const LaneSinCos<Float4> sc = laneSinCos2Pi(X);
+    sc.sin.store(lanes[5]);
+    sc.cos.store(lanes[6]);
+    laneAtan2(Y, X).store(lanes[7]);
+    laneAcos(X).store(lanes[8]);
     for (int i = 0; i < 4; ++i) {
-      const LaneSinCos<float> sc = laneSinCos2Pi(x[i]);
-      r[i] = sc.sin;
-      s[i] = sc.cos;
+      float one[kFunctions];
+      oneAtATime(x[i], y[i], one);
+      for (int f = 0; f < kFunctions; ++f)
+        ASSERT_EQ(bitsOf(lanes[f][i]), bitsOf(one[f]))
+            << kFunctionNames[f] << "(" << x[i] << ", " << y[i] << ") round " << round << " lane " << i;
     }
-    const LaneSinCos<Float4> sc4 = laneSinCos2Pi(X);
-    same(sc4.sin, r, "sin", round);
-    same(sc4.cos, s, "cos", round);
-    for (int i = 0; i < 4; ++i) r[i] = laneAtan2(y[i], x[i]);
-    same(laneAtan2(Y, X), r, "atan2", round);
-    for (int i = 0; i < 4; ++i) r[i] = laneAcos(x[i]);
-    same(laneAcos(X), r, "acos", round);
   }
 }
+
+#if TESSERA_AVX2_LANE_TESTS
+// And every lane of a Float8 call, compiled for AVX2 in a file of its own.
+TEST(LaneTranscendentals, EightAvx2LanesAreTheBitsOfOneAtATime) {
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2";
+  LaneInputs input(29);
+  for (int round = 0; round < 25000; ++round) {
+    float x[8], y[8], lanes[kFunctions][8];
+    for (int i = 0; i < 8; ++i) {
+      x[i] = input(round + i);
+      y[i] = input(round + 2 * i + 1);
+    }
+    lane_test::transcendentalsInEightLanes(x, y, lanes);
+    for (int i = 0; i < 8; ++i) {
+      float one[kFunctions];
+      oneAtATime(x[i], y[i], one);
+      for (int f = 0; f < kFunctions; ++f)
+        ASSERT_EQ(bitsOf(lanes[f][i]), bitsOf(one[f]))
+            << kFunctionNames[f] << "(" << x[i] << ", " << y[i] << ") round " << round << " lane " << i;
+    }
+  }
+}
+#endif
 
 }  // namespace
 }  // namespace tessera

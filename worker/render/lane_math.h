@@ -9,6 +9,13 @@
 // Branches become selects: a template computes both sides and picks per
 // lane, so a side that a lane does not take may divide by zero or take the
 // root of a negative number harmlessly (its result is never selected).
+//
+// Eight floats (Float8) where the file is compiled for AVX2 (-mavx2, never
+// -mfma): the same operations, so eight lanes give the scalar bits too. Such
+// a file is built apart from the rest and chosen at run time; everything
+// here lives in a namespace named after the instruction set it was compiled
+// for, so that its inline functions can never stand in for the baseline
+// build's at link time (an AVX2 body called on a host without AVX2).
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -17,8 +24,15 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__AVX2__)
+#include <immintrin.h>
+#define TESSERA_LANE_ISA avx2
+#else
+#define TESSERA_LANE_ISA baseline
+#endif
 
 namespace tessera {
+inline namespace TESSERA_LANE_ISA {
 
 // ---- one lane ----
 inline float laneMax(float a, float b) { return a > b ? a : b; }
@@ -150,6 +164,50 @@ inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
 inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(std::numeric_limits<float>::infinity()); }
 #endif
 
+// ---- eight lanes (AVX2 builds only) ----
+#if defined(__AVX2__)
+struct Mask8 {
+  __m256 m;
+};
+struct Float8 {
+  __m256 v;
+  Float8() = default;
+  explicit Float8(__m256 x) : v(x) {}
+  Float8(float x) : v(_mm256_set1_ps(x)) {}  // NOLINT: a scalar broadcasts, as in the scalar template
+  static Float8 load(const float* p) { return Float8(_mm256_loadu_ps(p)); }
+  void store(float* p) const { _mm256_storeu_ps(p, v); }
+};
+inline Float8 operator+(Float8 a, Float8 b) { return Float8(_mm256_add_ps(a.v, b.v)); }
+inline Float8 operator-(Float8 a, Float8 b) { return Float8(_mm256_sub_ps(a.v, b.v)); }
+inline Float8 operator*(Float8 a, Float8 b) { return Float8(_mm256_mul_ps(a.v, b.v)); }
+inline Float8 operator/(Float8 a, Float8 b) { return Float8(_mm256_div_ps(a.v, b.v)); }
+// Ordered, quiet predicates: false where either side is NaN, as SSE's cmpps.
+inline Mask8 operator>(Float8 a, Float8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GT_OQ)}; }
+inline Mask8 operator<(Float8 a, Float8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ)}; }
+inline Mask8 operator<=(Float8 a, Float8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_LE_OQ)}; }
+inline Mask8 operator>=(Float8 a, Float8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_GE_OQ)}; }
+inline Mask8 operator==(Float8 a, Float8 b) { return {_mm256_cmp_ps(a.v, b.v, _CMP_EQ_OQ)}; }
+inline Mask8 operator&&(Mask8 a, Mask8 b) { return {_mm256_and_ps(a.m, b.m)}; }
+inline Mask8 operator||(Mask8 a, Mask8 b) { return {_mm256_or_ps(a.m, b.m)}; }
+inline Mask8 operator!(Mask8 a) { return {_mm256_xor_ps(a.m, _mm256_castsi256_ps(_mm256_set1_epi32(-1)))}; }
+inline Float8 laneMax(Float8 a, Float8 b) { return Float8(_mm256_max_ps(a.v, b.v)); }
+inline Float8 laneSqrt(Float8 x) { return Float8(_mm256_sqrt_ps(x.v)); }
+inline Float8 laneAbs(Float8 x) { return Float8(_mm256_andnot_ps(_mm256_set1_ps(-0.0f), x.v)); }
+inline Float8 select(Mask8 mask, Float8 a, Float8 b) { return Float8(_mm256_blendv_ps(b.v, a.v, mask.m)); }
+inline Mask8 laneIsFinite(Float8 x) { return laneAbs(x) < Float8(std::numeric_limits<float>::infinity()); }
+inline Mask8 laneIsNan(Float8 x) { return {_mm256_cmp_ps(x.v, x.v, _CMP_UNORD_Q)}; }
+inline Float8 lanePow2(Float8 n) {
+  return Float8(
+      _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(_mm256_cvttps_epi32(n.v), _mm256_set1_epi32(127)), 23)));
+}
+inline void laneSplitExponent(Float8 x, Float8& e, Float8& m) {
+  const __m256i bits = _mm256_castps_si256(x.v);
+  e = Float8(_mm256_cvtepi32_ps(_mm256_sub_epi32(_mm256_srli_epi32(bits, 23), _mm256_set1_epi32(127))));
+  m = Float8(_mm256_castsi256_ps(
+      _mm256_or_si256(_mm256_and_si256(bits, _mm256_set1_epi32(0x007fffff)), _mm256_set1_epi32(0x3f800000))));
+}
+#endif
+
 template <class F>
 F laneMin(F a, F b) {
   return select(a < b, a, b);
@@ -161,4 +219,5 @@ F laneSafeSqrt(F x) {
   return laneSqrt(laneMax(x, F(0.0f)));
 }
 
+}  // namespace TESSERA_LANE_ISA
 }  // namespace tessera

@@ -15,6 +15,7 @@
 // where libm's double routines rounded to float gave 0.5. Domains:
 //   laneLog2       x >= 0 (0: -inf; negative or NaN: NaN; +inf: +inf)
 //   laneExp2       any x (underflows gradually to 0, overflows to +inf; NaN: NaN)
+//   laneExp       e^x = 2^(x log2 e), any x
 //   laneExp2m1     2^x - 1, accurate near 0 too; any x
 //   lanePow        x >= 0, y finite: exp2(y log2 x), relative error ~ |y log2 x| ulp
 //   laneSinCos2Pi  sin and cos of 2 pi u (u in turns), |u| < 2^20
@@ -23,6 +24,7 @@
 #include "lane_math.h"
 
 namespace tessera {
+inline namespace TESSERA_LANE_ISA {
 
 namespace lane_detail {
 
@@ -92,6 +94,13 @@ F laneExp2(F x) {
   return select(laneIsNan(x), x, r);
 }
 
+// e^x as 2^(x log2 e): the product's rounding is a relative error of |x| ulp
+// in the result (Beer-Lambert attenuation, where |x| is a few units).
+template <class F>
+F laneExp(F x) {
+  return laneExp2(x * F(1.442695041f));
+}
+
 template <class F>
 F laneExp2m1(F x) {
   using namespace lane_detail;
@@ -158,4 +167,5 @@ F laneAcos(F x) {
   return laneAtan2(laneSafeSqrt((F(1.0f) - x) * (F(1.0f) + x)), x);
 }
 
+}  // namespace TESSERA_LANE_ISA
 }  // namespace tessera
