@@ -147,6 +147,11 @@ TEST(LaneTranscendentals, SpecialValues) {
   EXPECT_EQ(lanePow(0.0f, 3.0f), 0.0f);
   EXPECT_EQ(lanePow(1.0f, 1e4f), 1.0f);
   EXPECT_EQ(lanePow(0.5f, 2.0f), 0.25f);
+  EXPECT_EQ(lanePow(0.0f, 0.0f), 1.0f);  // a Phong lobe of exponent 0 at cos 0
+  EXPECT_EQ(lanePow(kInf, 0.0f), 1.0f);
+  EXPECT_EQ(lanePow(0.0f, -1.0f), kInf);
+  EXPECT_EQ(laneExp2(-140.5f), float(std::exp2(-140.5)));  // rounded once into the denormals
+  EXPECT_EQ(laneExp2(-126.25f), float(std::exp2(-126.25)));
   // Quarter turns land exactly on the axes.
   for (int k = -8; k <= 8; ++k) {
     const LaneSinCos<float> sc = laneSinCos2Pi(0.25f * float(k));
@@ -159,6 +164,10 @@ TEST(LaneTranscendentals, SpecialValues) {
   EXPECT_FLOAT_EQ(laneAtan2(1.0f, 0.0f), 1.57079637f);
   EXPECT_FLOAT_EQ(laneAtan2(0.0f, -1.0f), 3.14159274f);
   EXPECT_FLOAT_EQ(laneAtan2(-1.0f, -1.0f), -2.35619450f);
+  // The sign of a zero y is not kept (the header says so): never -pi.
+  EXPECT_EQ(laneAtan2(-0.0f, 1.0f), 0.0f);
+  EXPECT_FLOAT_EQ(laneAtan2(-0.0f, -1.0f), 3.14159274f);
+  EXPECT_EQ(laneAtan2(0.0f, -0.0f), 0.0f);
   EXPECT_TRUE(std::isnan(laneAtan2(kNan, 1.0f)));
   EXPECT_TRUE(std::isnan(laneAtan2(1.0f, kNan)));
   EXPECT_EQ(laneAcos(1.0f), 0.0f);

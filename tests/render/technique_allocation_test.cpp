@@ -285,6 +285,11 @@ TEST(TechniqueAllocation, ChooserKeepsEvenSamplingUnlessAnotherRateIsClearlyBett
   // Equal variance: BRDF sampling alone saves a third of the cost, more than the margin.
   b.moment = {2.0, 2.0, 2.0, 2.0};
   EXPECT_EQ(chooseLightSampleProbability(b), 0.0f);
+  // Variance 1.3x worse, which the saving of a shadow ray at 1.0 extension
+  // ray's price repays (1.3 x 2/3 < 0.95) and at callgrind's 0.6 would not
+  // (1.3 x 2/2.6 > 0.95): switch. This pins the price.
+  b.moment = {2 * 1.3, 2 * 1.2, 2 * 1.1, 2 * 1.0};
+  EXPECT_EQ(chooseLightSampleProbability(b), 0.0f);
   // Worse variance that the saving does not repay (1.6 x 2/3 > 1): stay.
   b.moment = {2 * 1.6, 2 * 1.4, 2 * 1.2, 2 * 1.0};
   EXPECT_EQ(chooseLightSampleProbability(b), 1.0f);

@@ -16,17 +16,25 @@
 // here lives in a namespace named after the instruction set it was compiled
 // for, so that its inline functions can never stand in for the baseline
 // build's at link time (an AVX2 body called on a host without AVX2).
-#include <cmath>
 #include <cstdint>
-#include <cstring>
-#include <limits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 #if defined(__AVX2__)
 #include <immintrin.h>
+#endif
+// The namespace names every instruction-set level a file can be built for.
+// Nothing in these headers calls the standard library's inline functions
+// (compiler builtins instead): a weak copy of one, compiled for AVX2, could
+// stand in for the baseline copy at link time, and the namespace cannot
+// rename it.
+#if defined(__AVX512F__)
+#define TESSERA_LANE_ISA avx512
+#elif defined(__AVX2__)
 #define TESSERA_LANE_ISA avx2
+#elif defined(__AVX__)
+#define TESSERA_LANE_ISA avx
 #else
 #define TESSERA_LANE_ISA baseline
 #endif
@@ -36,27 +44,27 @@ inline namespace TESSERA_LANE_ISA {
 
 // ---- one lane ----
 inline float laneMax(float a, float b) { return a > b ? a : b; }
-inline float laneSqrt(float x) { return std::sqrt(x); }
-inline float laneAbs(float x) { return std::fabs(x); }
+inline float laneSqrt(float x) { return __builtin_sqrtf(x); }
+inline float laneAbs(float x) { return __builtin_fabsf(x); }
 inline float select(bool mask, float a, float b) { return mask ? a : b; }
 // Not NaN and not infinite.
-inline bool laneIsFinite(float x) { return std::fabs(x) < std::numeric_limits<float>::infinity(); }
+inline bool laneIsFinite(float x) { return __builtin_fabsf(x) < __builtin_inff(); }
 inline bool laneIsNan(float x) { return !(x == x); }
 // 2^n for an integer-valued n in [-126, 127], from its exponent bits.
 inline float lanePow2(float n) {
   const uint32_t bits = uint32_t(int32_t(n) + 127) << 23;
   float r;
-  std::memcpy(&r, &bits, sizeof r);
+  __builtin_memcpy(&r, &bits, sizeof r);
   return r;
 }
 // x = m 2^e with m in [1, 2), for a positive normal x (other inputs give
 // numbers the callers select away).
 inline void laneSplitExponent(float x, float& e, float& m) {
   uint32_t bits;
-  std::memcpy(&bits, &x, sizeof bits);
+  __builtin_memcpy(&bits, &x, sizeof bits);
   e = float(int32_t(bits >> 23) - 127);
   bits = (bits & 0x007fffffu) | 0x3f800000u;
-  std::memcpy(&m, &bits, sizeof m);
+  __builtin_memcpy(&m, &bits, sizeof m);
 }
 
 // ---- four lanes ----
@@ -90,7 +98,7 @@ inline Float4 laneAbs(Float4 x) { return Float4(_mm_andnot_ps(_mm_set1_ps(-0.0f)
 inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
   return Float4(_mm_or_ps(_mm_and_ps(mask.m, a.v), _mm_andnot_ps(mask.m, b.v)));
 }
-inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(std::numeric_limits<float>::infinity()); }
+inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(__builtin_inff()); }
 inline Mask4 laneIsNan(Float4 x) { return {_mm_cmpunord_ps(x.v, x.v)}; }
 inline Float4 lanePow2(Float4 n) {
   return Float4(_mm_castsi128_ps(_mm_slli_epi32(_mm_add_epi32(_mm_cvttps_epi32(n.v), _mm_set1_epi32(127)), 23)));
@@ -161,7 +169,7 @@ inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
   for (int i = 0; i < 4; ++i) r.v[i] = mask.m[i] ? a.v[i] : b.v[i];
   return r;
 }
-inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(std::numeric_limits<float>::infinity()); }
+inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(__builtin_inff()); }
 #endif
 
 // ---- eight lanes (AVX2 builds only) ----
@@ -194,7 +202,7 @@ inline Float8 laneMax(Float8 a, Float8 b) { return Float8(_mm256_max_ps(a.v, b.v
 inline Float8 laneSqrt(Float8 x) { return Float8(_mm256_sqrt_ps(x.v)); }
 inline Float8 laneAbs(Float8 x) { return Float8(_mm256_andnot_ps(_mm256_set1_ps(-0.0f), x.v)); }
 inline Float8 select(Mask8 mask, Float8 a, Float8 b) { return Float8(_mm256_blendv_ps(b.v, a.v, mask.m)); }
-inline Mask8 laneIsFinite(Float8 x) { return laneAbs(x) < Float8(std::numeric_limits<float>::infinity()); }
+inline Mask8 laneIsFinite(Float8 x) { return laneAbs(x) < Float8(__builtin_inff()); }
 inline Mask8 laneIsNan(Float8 x) { return {_mm256_cmp_ps(x.v, x.v, _CMP_UNORD_Q)}; }
 inline Float8 lanePow2(Float8 n) {
   return Float8(

@@ -19,8 +19,12 @@
 //   laneExp2m1     2^x - 1, accurate near 0 too; any x
 //   lanePow        x >= 0, y finite: exp2(y log2 x), relative error ~ |y log2 x| ulp
 //   laneSinCos2Pi  sin and cos of 2 pi u (u in turns), |u| < 2^20
-//   laneAtan2      finite y, x (atan2(0, 0) = 0); NaN: NaN
+//   laneAtan2      finite y, x; NaN: NaN. Unlike libm it ignores the sign of
+//                  a zero: atan2(+-0, x) = 0 for x >= 0 and pi for x < 0
+//                  (never -pi), and atan2(+-0, +-0) = 0
 //   laneAcos       x in [-1, 1]
+#include <cstddef>
+
 #include "lane_math.h"
 
 namespace tessera {
@@ -64,9 +68,9 @@ F roundToInteger(F x) {
 template <class F>
 F laneLog2(F x) {
   using namespace lane_detail;
-  constexpr float kInf = std::numeric_limits<float>::infinity();
+  constexpr float kInf = __builtin_inff();
   // Denormals are scaled into the normal range first.
-  const auto tiny = x < F(std::numeric_limits<float>::min());
+  const auto tiny = x < F(1.17549435e-38f);
   F e, m;
   laneSplitExponent(select(tiny, x * F(16777216.0f), x), e, m);
   // m in [sqrt(1/2), sqrt(2)): f = m - 1 is exact and small on both sides of 1.
@@ -77,7 +81,7 @@ F laneLog2(F x) {
   F r = e + f * horner(kLog2, f);
   r = select(x == F(0.0f), F(-kInf), r);
   r = select(x == F(kInf), F(kInf), r);
-  return select(!(x >= F(0.0f)), F(std::numeric_limits<float>::quiet_NaN()), r);
+  return select(!(x >= F(0.0f)), F(__builtin_nanf("")), r);
 }
 
 template <class F>
@@ -111,7 +115,8 @@ F laneExp2m1(F x) {
 
 template <class F>
 F lanePow(F x, F y) {
-  return laneExp2(y * laneLog2(x));
+  // x^0 = 1 for every x, 0 and +inf included (where y log2 x would be NaN).
+  return select(y == F(0.0f), F(1.0f), laneExp2(y * laneLog2(x)));
 }
 
 template <class F>

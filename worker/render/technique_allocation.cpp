@@ -16,9 +16,10 @@ namespace {
 // faster than in double). Measured as (T_mis / T_bsdf - 1) x
 // extensions / shadow rays, one thread, 96x96 @ 64: 0.6-0.8 on cornell,
 // 1.7-2.1 on big_near_light and veach, 2.2 on overcast. 1.0 is the price at
-// which the pilot moves overcast towards BRDF sampling and leaves every
-// other suite scene at q = 1 (docs/rendering.md); 1.5 already costs
-// big_near_light 4% of relMSE for no time.
+// which the pilot moves overcast towards BRDF sampling and leaves the six
+// other scenes measured within 0.1% of even's relMSE (five of them bit for
+// bit; docs/rendering.md); 1.5 already costs big_near_light 4% of relMSE
+// for no time.
 constexpr double kShadowRayCost = 1.0;
 // Another q must beat q = 1 by this factor: the pilot's estimates are noisy,
 // and a needless switch costs variance that the pilot cannot see.

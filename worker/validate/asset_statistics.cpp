@@ -92,6 +92,9 @@ int reportFailure(const char* program) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: internal error: %s\n", program, e.what());
     return 1;
+  } catch (...) {  // not a std::exception: still an answer, not an abort
+    std::fprintf(stderr, "%s: internal error: an unknown exception\n", program);
+    return 1;
   }
 }
 

@@ -1,9 +1,10 @@
 #pragma once
 // The validator's own image decoders (tessera-validate links neither
 // OpenImageIO nor the 260 libraries it drags in): one per format that
-// imageFormatByMagic names, each a copy of what OpenImageIO 2.4's plugin for
-// that format does to the pixels (same Debian libpng, libjpeg-turbo and
-// OpenEXR underneath, the same conversions to float), so that a file decodes
+// imageFormatByMagic names, each re-implementing (not copying) what
+// OpenImageIO 2.4's plugin for that format does to the pixels (same Debian
+// libpng, libjpeg-turbo and OpenEXR underneath, the same conversions to
+// float), so that a file decodes
 // to the same bits either way. image_reader_parity_test decodes every test
 // image both ways and compares them bit for bit.
 #include <cstddef>

@@ -81,6 +81,9 @@ ImageReadResult jpeg(Bytes in) {
     jpeg_decompress_struct& c;
     ~Destroy() { jpeg_destroy_decompress(&c); }
   } destroy{c};
+  // jpeg_mem_src fails (longjmp, outside any setjmp here) only on empty
+  // input, which the magic check before this decoder already refused.
+  if (in.size == 0) return openFailure("not a valid jpeg file (empty)");
   jpeg_mem_src(&c, in.data, (unsigned long)in.size);
   Header h;
   if (!readHeader(c, e, h)) return openFailure(std::string("not a valid jpeg file (") + e.message + ")");

@@ -35,9 +35,19 @@ ImageReadResult pfm(Bytes in) {
   if (s.empty() || !text::isSpace(s.front())) return notPfm;
   s.remove_prefix(1);
 
+  if (std::string problem = imageSizeProblem(width, height, channels); !problem.empty()) {
+    ImageReadResult refused;
+    refused.error = problem;
+    return refused;
+  }
+  const size_t rowFloats = size_t(width) * channels, rowBytes = rowFloats * 4;
+  // Every row must be in the file before the image is allocated, so that a
+  // header of a few bytes cannot make the validator zero gigabytes. (The
+  // loop below would refuse the same file, the same way, at its first row:
+  // the last in the file.)
+  if (size_t(height) * rowBytes > s.size()) return decodeFailure("");
   ImageReadResult r = sized(width, height, channels);
   if (!r.error.empty()) return r;
-  const size_t rowFloats = size_t(width) * channels, rowBytes = rowFloats * 4;
   const bool bigEndian = !(scale < 0);
   const float factor = std::fabs(scale);
   for (int y = 0; y < height; ++y) {

@@ -1,4 +1,5 @@
-// PNG as OpenImageIO 2.4's png plugin reads it (pnginput.cpp, png_pvt.h):
+// PNG decoded to the pixels OpenImageIO 2.4's png plugin gives (its
+// behaviour re-implemented, not its code):
 // Debian's libpng with png_set_expand (palette, low bit depths and tRNS to
 // 8-bit channels) and the 16-bit samples byte-swapped; rows one at a time
 // (interlaced: the whole image, then png_read_end); alpha associated in the
@@ -38,19 +39,21 @@ void onError(png_structp p, png_const_charp message) {
 
 void onWarning(png_structp, png_const_charp) {}  // OpenImageIO ignores them too
 
+// OpenImageIO keeps a PNG's colour premultiplied by alpha, and does it in
+// the file's integer samples: with linear alpha (gamma 1), colour x alpha /
+// max in integers, truncated; with the gAMA chunk's gamma g, colour times
+// the float weight (alpha / max)^g, truncated to the sample type.
 template <class T>
-void associateAlpha(T* data, size_t pixels, int channels, int alpha, float gamma) {
-  const T max = std::numeric_limits<T>::max();
-  if (gamma == 1) {
-    for (size_t x = 0; x < pixels; ++x, data += channels)
-      for (int c = 0; c < channels; ++c)
-        if (c != alpha) data[c] = T((unsigned(data[c]) * data[alpha]) / max);
-  } else {
-    const float invMax = 1.0 / max;
-    for (size_t x = 0; x < pixels; ++x, data += channels) {
-      const float a = std::pow(data[alpha] * invMax, gamma);
-      for (int c = 0; c < channels; ++c)
-        if (c != alpha) data[c] = static_cast<T>(data[c] * a);
+void premultiply(T* pixels, size_t count, int channels, int alphaChannel, float gamma) {
+  constexpr unsigned kMax = std::numeric_limits<T>::max();
+  const float toUnit = float(1.0 / kMax);
+  for (size_t p = 0; p < count; ++p) {
+    T* px = pixels + p * size_t(channels);
+    const unsigned alpha = px[alphaChannel];
+    const float weight = gamma == 1.0f ? 0.0f : std::pow(float(alpha) * toUnit, gamma);
+    for (int c = 0; c < channels; ++c) {
+      if (c == alphaChannel) continue;
+      px[c] = gamma == 1.0f ? T(unsigned(px[c]) * alpha / kMax) : T(float(px[c]) * weight);
     }
   }
 }
@@ -82,8 +85,9 @@ bool readHeader(png_structp png, png_infop info, Header& h) {
   int intent = 0;
   double fileGamma = 0.0;
   if (!png_get_sRGB(png, info, &intent) && png_get_gAMA(png, info, &fileGamma) && fileGamma > 0.0) {
-    const float g = float(1.0 / fileGamma);
-    h.gamma = roundf(100.0 * g) / 100.0f;
+    // The display gamma 1 / file gamma, kept to two decimals (as OpenImageIO keeps it).
+    const float displayGamma = float(1.0 / fileGamma);
+    h.gamma = std::round(float(100.0 * double(displayGamma))) / 100.0f;
   }
   return true;
 }
@@ -134,10 +138,10 @@ ImageReadResult png(Bytes in) {
     float* out = r.image.pixels.data() + size_t(y) * samples;
     if (h.depth == 16) {
       auto* row = reinterpret_cast<uint16_t*>(rows[y]);
-      if (alpha >= 0) associateAlpha(row, h.width, h.channels, alpha, h.gamma);
+      if (alpha >= 0) premultiply(row, h.width, h.channels, alpha, h.gamma);
       toFloat(row, out, samples);
     } else {
-      if (alpha >= 0) associateAlpha(rows[y], h.width, h.channels, alpha, h.gamma);
+      if (alpha >= 0) premultiply(rows[y], h.width, h.channels, alpha, h.gamma);
       toFloat(rows[y], out, samples);
     }
   }

@@ -1,4 +1,5 @@
-// Radiance .hdr as OpenImageIO 2.4's hdr plugin reads it (hdrinput.cpp):
+// Radiance .hdr decoded to the pixels OpenImageIO 2.4's hdr plugin gives
+// (its behaviour re-implemented, not its code):
 // header lines of at most 128 bytes up to a blank one, a FORMAT line that
 // must be there, the size line in any of the eight orientations (pixels kept
 // in file order: OpenImageIO only records the orientation), then scanlines,
@@ -74,41 +75,47 @@ bool flat(Reader& r, float* data, size_t pixels) {
   return true;
 }
 
-// One scanline (RGBE_ReadPixels_RLE with num_scanlines 1).
+// One component (r, g, b or e) of a run-length scanline, as packets: a
+// count byte above 128 repeats the byte after it count - 128 times; any
+// other count is followed by that many literal bytes. An empty packet, or
+// one that would overrun the component's width, makes the scanline bad.
+bool component(Reader& r, unsigned char* plane, size_t width) {
+  size_t filled = 0;
+  while (filled < width) {
+    unsigned char packet[2];  // the count, and the repeated byte or the first literal
+    if (!r.read(packet, 2)) return false;
+    const bool repeat = packet[0] > 128;
+    const size_t length = repeat ? size_t(packet[0] - 128) : size_t(packet[0]);
+    if (length == 0 || length > width - filled) return false;
+    if (repeat) {
+      std::memset(plane + filled, packet[1], length);
+    } else {
+      plane[filled] = packet[1];
+      if (length > 1 && !r.read(plane + filled + 1, length - 1)) return false;
+    }
+    filled += length;
+  }
+  return true;
+}
+
+// One scanline: flat RGBE texels, or (widths 8 to 32767 that start with the
+// marker 2, 2 and the width) the four components run-length encoded one
+// after the other.
 bool scanline(Reader& r, float* data, size_t width) {
   if (width < 8 || width > 0x7fff) return flat(r, data, width);
-  unsigned char rgbe[4];
-  if (!r.read(rgbe, 4)) return false;
-  if (rgbe[0] != 2 || rgbe[1] != 2 || (rgbe[2] & 0x80)) {
-    toFloat(data, rgbe);
+  unsigned char first[4];
+  if (!r.read(first, 4)) return false;
+  if (first[0] != 2 || first[1] != 2 || (first[2] & 0x80)) {
+    toFloat(data, first);  // no marker: that was the first flat texel
     return flat(r, data + 3, width - 1);
   }
-  if (((size_t(rgbe[2]) << 8) | rgbe[3]) != width) return false;
-  std::vector<unsigned char> buffer(4 * width);
-  unsigned char* ptr = buffer.data();
-  for (int i = 0; i < 4; ++i) {
-    unsigned char* end = buffer.data() + (i + 1) * width;
-    while (ptr < end) {
-      unsigned char b[2];
-      if (!r.read(b, 2)) return false;
-      if (b[0] > 128) {
-        int count = b[0] - 128;
-        if (count == 0 || count > end - ptr) return false;
-        while (count-- > 0) *ptr++ = b[1];
-      } else {
-        int count = b[0];
-        if (count == 0 || count > end - ptr) return false;
-        *ptr++ = b[1];
-        if (--count > 0) {
-          if (!r.read(ptr, size_t(count))) return false;
-          ptr += count;
-        }
-      }
-    }
-  }
+  if (((size_t(first[2]) << 8) | first[3]) != width) return false;
+  std::vector<unsigned char> planes(4 * width);
+  for (size_t c = 0; c < 4; ++c)
+    if (!component(r, planes.data() + c * width, width)) return false;
   for (size_t i = 0; i < width; ++i) {
-    const unsigned char t[4] = {buffer[i], buffer[i + width], buffer[i + 2 * width], buffer[i + 3 * width]};
-    toFloat(data + 3 * i, t);
+    const unsigned char texel[4] = {planes[i], planes[width + i], planes[2 * width + i], planes[3 * width + i]};
+    toFloat(data + 3 * i, texel);
   }
   return true;
 }
