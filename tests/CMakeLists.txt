@@ -83,9 +83,18 @@ add_dependencies(render_tests parity_images tessera-validate)
 # The eight-lane (AVX2) twins of the lane kernels, in a file of their own
 # compiled for AVX2 (never FMA): the tests call it only on hosts with AVX2.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  target_sources(render_tests PRIVATE render/lanes_avx2.cpp)
-  set_source_files_properties(render/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+  add_library(render_lanes_avx2 OBJECT render/lanes_avx2.cpp)
+  target_compile_options(render_lanes_avx2 PRIVATE -mavx2)
+  target_include_directories(render_lanes_avx2 PRIVATE ${CMAKE_SOURCE_DIR}/worker)
+  target_sources(render_tests PRIVATE $<TARGET_OBJECTS:render_lanes_avx2>)
   target_compile_definitions(render_tests PRIVATE TESSERA_AVX2_LANE_TESTS=1)
+  # Every weak (inline, template) symbol the AVX2 object defines must be in
+  # the avx2 namespace: any other could replace the baseline build's copy
+  # at link time and run AVX2 instructions on a host without them.
+  add_test(NAME render.LanesAvx2ObjectDefinesNoSharedInlineSymbol
+    COMMAND sh -c "nm -C --defined-only \"$1\" | awk '$2 ~ /^[WwVuT]$/' | grep -v 'tessera::avx2::\\|tessera::lane_test::transcendentalsInEightLanes' | grep . && exit 1; exit 0"
+            nm-check $<TARGET_OBJECTS:render_lanes_avx2>)
+  set_tests_properties(render.LanesAvx2ObjectDefinesNoSharedInlineSymbol PROPERTIES LABELS unit)
 endif()
 tessera_test_folder(cli LABEL cli)
 tessera_test_folder(service)
