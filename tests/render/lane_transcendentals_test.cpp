@@ -11,8 +11,7 @@
 #include <random>
 #include <vector>
 
-#include "lanes_avx2.h"
-#include "render/lane_transcendentals.h"
+#include "lane_functions.h"
 
 namespace tessera {
 namespace {
@@ -197,72 +196,41 @@ class LaneInputs {
   std::uniform_real_distribution<float> u_;
 };
 
-// The scalar calls, in the order of lane_test::transcendentalsInEightLanes.
+using lane_test::kFunctionNames;
 using lane_test::kFunctions;
-const char* const kFunctionNames[kFunctions] = {"log2", "exp2", "exp", "exp2m1", "pow", "sin", "cos", "atan2", "acos"};
-void oneAtATime(float x, float y, float out[kFunctions]) {
-  out[0] = laneLog2(x);
-  out[1] = laneExp2(x);
-  out[2] = laneExp(x);
-  out[3] = laneExp2m1(x);
-  out[4] = lanePow(laneAbs(x), y);
-  const LaneSinCos<float> sc = laneSinCos2Pi(x);
-  out[5] = sc.sin;
-  out[6] = sc.cos;
-  out[7] = laneAtan2(y, x);
-  out[8] = laneAcos(x);
+
+// The bits of N lanes, lane by lane, against the scalar call's.
+template <int N>
+void expectLanesAreTheBitsOfOneAtATime(uint32_t seed, int rounds,
+                                       void (*lanes)(const float*, const float*, float (*)[N])) {
+  LaneInputs input(seed);
+  for (int round = 0; round < rounds; ++round) {
+    float x[N], y[N], wide[kFunctions][N];
+    for (int i = 0; i < N; ++i) {
+      x[i] = input(round + i);
+      y[i] = input(round + 2 * i + 1);
+    }
+    lanes(x, y, wide);
+    for (int i = 0; i < N; ++i) {
+      float one[kFunctions][1];
+      lane_test::transcendentalsInLanes<float, 1>(&x[i], &y[i], one);
+      for (int f = 0; f < kFunctions; ++f)
+        ASSERT_EQ(bitsOf(wide[f][i]), bitsOf(one[f][0]))
+            << kFunctionNames[f] << "(" << x[i] << ", " << y[i] << ") round " << round << " lane " << i;
+    }
+  }
 }
 
 // Every lane of a Float4 call is the scalar call's bits.
 TEST(LaneTranscendentals, FourLanesAreTheBitsOfOneAtATime) {
-  LaneInputs input(23);
-  for (int round = 0; round < 50000; ++round) {
-    float x[4], y[4], lanes[kFunctions][4];
-    for (int i = 0; i < 4; ++i) {
-      x[i] = input(round + i);
-      y[i] = input(round + 2 * i + 1);
-    }
-    const Float4 X = Float4::load(x), Y = Float4::load(y);
-    laneLog2(X).store(lanes[0]);
-    laneExp2(X).store(lanes[1]);
-    laneExp(X).store(lanes[2]);
-    laneExp2m1(X).store(lanes[3]);
-    lanePow(laneAbs(X), Y).store(lanes[4]);
-    const LaneSinCos<Float4> sc = laneSinCos2Pi(X);
-    sc.sin.store(lanes[5]);
-    sc.cos.store(lanes[6]);
-    laneAtan2(Y, X).store(lanes[7]);
-    laneAcos(X).store(lanes[8]);
-    for (int i = 0; i < 4; ++i) {
-      float one[kFunctions];
-      oneAtATime(x[i], y[i], one);
-      for (int f = 0; f < kFunctions; ++f)
-        ASSERT_EQ(bitsOf(lanes[f][i]), bitsOf(one[f]))
-            << kFunctionNames[f] << "(" << x[i] << ", " << y[i] << ") round " << round << " lane " << i;
-    }
-  }
+  expectLanesAreTheBitsOfOneAtATime<4>(23, 50000, lane_test::transcendentalsInLanes<Float4, 4>);
 }
 
 #if TESSERA_AVX2_LANE_TESTS
 // And every lane of a Float8 call, compiled for AVX2 in a file of its own.
 TEST(LaneTranscendentals, EightAvx2LanesAreTheBitsOfOneAtATime) {
   if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2";
-  LaneInputs input(29);
-  for (int round = 0; round < 25000; ++round) {
-    float x[8], y[8], lanes[kFunctions][8];
-    for (int i = 0; i < 8; ++i) {
-      x[i] = input(round + i);
-      y[i] = input(round + 2 * i + 1);
-    }
-    lane_test::transcendentalsInEightLanes(x, y, lanes);
-    for (int i = 0; i < 8; ++i) {
-      float one[kFunctions];
-      oneAtATime(x[i], y[i], one);
-      for (int f = 0; f < kFunctions; ++f)
-        ASSERT_EQ(bitsOf(lanes[f][i]), bitsOf(one[f]))
-            << kFunctionNames[f] << "(" << x[i] << ", " << y[i] << ") round " << round << " lane " << i;
-    }
-  }
+  expectLanesAreTheBitsOfOneAtATime<8>(29, 25000, lane_test::transcendentalsInEightLanes);
 }
 #endif
 
