@@ -93,3 +93,20 @@ def test_probes_validate_the_same_with_either_binary():
         statuses.append(compare("probe", stored))
     assert len(statuses) > 50
     assert 0 in statuses and 2 in statuses
+
+
+def test_a_pfm_header_that_claims_the_largest_image_is_refused_without_allocating_it(tmp_path):
+    """Attack: 30 bytes declaring 16384 x 16384 RGB floats (2^28 pixels, the
+    most imageSizeProblem allows: 3 GiB). The rows must be in the file before
+    the image is allocated, so under a 512 MiB address-space limit the
+    validator still answers "truncated" (exit 2). Before the check it zeroed
+    the 3 GiB first and, under the limit, died out of memory (exit 1)."""
+    import resource
+
+    path = tmp_path / "claims_3_gib.pfm"
+    path.write_bytes(b"PF\n16384 16384\n-1.0\n" + b"\0" * 16)
+    limit = 512 << 20
+    p = subprocess.run([os.path.join(BIN, "tessera-validate"), "probe", str(path)], capture_output=True, timeout=60,
+                       preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (limit, limit)))
+    assert p.returncode == 2, p.stderr
+    assert b"truncated or corrupt" in p.stderr, p.stderr
