@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "lane_transcendentals.h"
+
 namespace tessera {
 
 namespace {
@@ -48,10 +50,11 @@ vec3 sampleVisibleNormal(const vec3& wo, float alpha, vec2 u) {
   const float len2 = v.x * v.x + v.y * v.y;
   const vec3 t1 = len2 > 0.0f ? vec3(-v.y, v.x, 0.0f) / std::sqrt(len2) : vec3(1.0f, 0.0f, 0.0f);
   const vec3 t2 = glm::cross(v, t1);
-  const float r = std::sqrt(u.x), phi = kTwoPi * u.y;
-  const float p1 = r * std::cos(phi);
+  const float r = std::sqrt(u.x);
+  const LaneSinCos<float> phi = laneSinCos2Pi(u.y);
+  const float p1 = r * phi.cos;
   const float s = 0.5f * (1.0f + v.z);
-  const float p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * r * std::sin(phi);
+  const float p2 = (1.0f - s) * std::sqrt(std::max(0.0f, 1.0f - p1 * p1)) + s * r * phi.sin;
   const vec3 h = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0f, 1.0f - p1 * p1 - p2 * p2)) * v;
   return glm::normalize(vec3(alpha * h.x, alpha * h.y, std::max(0.0f, h.z)));
 }

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "errors.h"
+#include "lane_transcendentals.h"
 
 namespace tessera {
 
@@ -213,10 +214,9 @@ std::optional<EnvironmentSample> Environment::sample(vec2 u, EnvironmentTable t)
     const double cosTheta = cos0 + (cos1 - cos0) * cell.offset.y;
     const double sinTheta = std::sqrt(std::max(0.0, 1.0 - cosTheta * cosTheta));
     // cos(theta) needs double near the poles; phi does not (float resolves a
-    // texel of a 2^20-wide probe), and float sincos is a third of the cost.
-    const float phi = ((float(cell.col) + cell.offset.x) / float(width_) - 0.5f) * kTwoPi;
-    const float sinPhi = std::sin(phi), cosPhi = std::cos(phi);
-    local = vec3(float(sinTheta) * sinPhi, float(cosTheta), -float(sinTheta) * cosPhi);
+    // texel of a 2^20-wide probe).
+    const LaneSinCos<float> phi = laneSinCos2Pi((float(cell.col) + cell.offset.x) / float(width_) - 0.5f);
+    local = vec3(float(sinTheta) * phi.sin, float(cosTheta), -float(sinTheta) * phi.cos);
     pdf = cell.pmf / latlongTexelSolidAngle(int(cell.row));
   } else {
     const vec2 st((cell.col + cell.offset.x) / width_, (cell.row + cell.offset.y) / height_);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "lane_transcendentals.h"
 #include "phong.h"
 #include "ray_offset.h"
 
@@ -153,7 +154,7 @@ ShadingFrame shadingFrame(const SurfacePoint& hit, const vec3& wo, bool front) {
 Color transmittance(const Color& sigma, float distance) {
   Color t(1.0f);
   for (int k = 0; k < 3; ++k)
-    if (sigma[k] > 0.0f) t[k] = std::exp(-sigma[k] * distance);
+    if (sigma[k] > 0.0f) t[k] = laneExp(-sigma[k] * distance);
   return t;
 }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "lane_transcendentals.h"
+
 namespace tessera {
 
 std::optional<ProbeMapping> parseProbeMapping(const std::string& name) {
@@ -22,15 +24,15 @@ bool probeMappingFits(ProbeMapping mapping, int width, int height) {
 
 vec2 directionToImage(ProbeMapping mapping, const vec3& d) {
   if (mapping == ProbeMapping::LatLong) {
-    const float s = 0.5f + std::atan2(d.x, -d.z) / kTwoPi;
-    const float t = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
+    const float s = 0.5f + laneAtan2(d.x, -d.z) / kTwoPi;
+    const float t = laneAcos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
     return vec2(s, t);
   }
   const float planar = std::sqrt(d.x * d.x + d.y * d.y);
   float u = 0.0f, v = 0.0f;
   if (planar > 0.0f) {
     // atan2, not acos(-d.z): near straight back d.z rounds to 1 and acos loses the angle.
-    const float r = std::atan2(planar, -d.z) / (kPi * planar);
+    const float r = laneAtan2(planar, -d.z) / (kPi * planar);
     u = d.x * r;
     v = d.y * r;
   } else if (d.z > 0.0f) {
@@ -41,26 +43,25 @@ vec2 directionToImage(ProbeMapping mapping, const vec3& d) {
 
 std::optional<vec3> imageToDirection(ProbeMapping mapping, vec2 st) {
   if (mapping == ProbeMapping::LatLong) {
-    const float phi = (st.x - 0.5f) * kTwoPi, theta = st.y * kPi;
-    const float sinTheta = std::sin(theta);
-    return vec3(sinTheta * std::sin(phi), std::cos(theta), -sinTheta * std::cos(phi));
+    // phi = 2 pi (s - 1/2), theta = pi t, in turns.
+    const LaneSinCos<float> phi = laneSinCos2Pi(st.x - 0.5f), theta = laneSinCos2Pi(0.5f * st.y);
+    return vec3(theta.sin * phi.sin, theta.cos, -theta.sin * phi.cos);
   }
   const float u = 2.0f * st.x - 1.0f, v = 1.0f - 2.0f * st.y;
   const float rho = std::sqrt(u * u + v * v);
   if (rho > 1.0f) return std::nullopt;
-  const float phi = kPi * rho;
   if (rho <= 0.0f) return vec3(0.0f, 0.0f, -1.0f);
-  const float sinPhi = std::sin(phi);
-  return vec3(sinPhi * u / rho, sinPhi * v / rho, -std::cos(phi));
+  const LaneSinCos<float> phi = laneSinCos2Pi(0.5f * rho);  // phi = pi rho
+  return vec3(phi.sin * u / rho, phi.sin * v / rho, -phi.cos);
 }
 
 float imageJacobian(ProbeMapping mapping, vec2 st) {
-  if (mapping == ProbeMapping::LatLong) return 2.0f * kPi * kPi * std::sin(st.y * kPi);
+  if (mapping == ProbeMapping::LatLong) return 2.0f * kPi * kPi * laneSinCos2Pi(0.5f * st.y).sin;
   const float u = 2.0f * st.x - 1.0f, v = 1.0f - 2.0f * st.y;
   const float rho = std::sqrt(u * u + v * v);
   if (rho > 1.0f) return 0.0f;
   if (rho < 1e-6f) return 4.0f * kPi * kPi;  // limit of sin(pi rho) / rho
-  return 4.0f * kPi * std::sin(kPi * rho) / rho;
+  return 4.0f * kPi * laneSinCos2Pi(0.5f * rho).sin / rho;
 }
 
 }  // namespace tessera
