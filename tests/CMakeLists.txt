@@ -95,6 +95,12 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     COMMAND sh -c "nm -C --defined-only \"$1\" | awk '$2 ~ /^[WwVuT]$/' | grep -v 'tessera::avx2::\\|tessera::lane_test::transcendentalsInEightLanes' | grep . && exit 1; exit 0"
             nm-check $<TARGET_OBJECTS:render_lanes_avx2>)
   set_tests_properties(render.LanesAvx2ObjectDefinesNoSharedInlineSymbol PROPERTIES LABELS unit)
+  # The same for the render core's own AVX2 object (the Phong vertex kernel),
+  # which every binary links: everything it defines is in tessera::avx2.
+  add_test(NAME render.RenderCoreAvx2ObjectDefinesOnlyAvx2Symbols
+    COMMAND sh -c "nm -C --defined-only \"$1\" | awk '$2 ~ /^[WwVuT]$/' | grep -v 'tessera::avx2::' | grep . && exit 1 || nm -C --defined-only \"$1\" | grep -q 'tessera::avx2::shadePhongVerticesInEightLanes'"
+            nm-check $<TARGET_OBJECTS:tessera_render_avx2>)
+  set_tests_properties(render.RenderCoreAvx2ObjectDefinesOnlyAvx2Symbols PROPERTIES LABELS unit)
 endif()
 tessera_test_folder(cli LABEL cli)
 tessera_test_folder(service)

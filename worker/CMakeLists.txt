@@ -76,6 +76,7 @@ add_library(tessera_render STATIC
   render/technique_allocation.cpp
   render/scene_trace.cpp
   render/integrator.cpp
+  render/phong_vertex.cpp
   render/path_wave.cpp
   render/embree_device.cpp
   render/render.cpp
@@ -97,6 +98,19 @@ if(TESSERA_LTO)
   endif()
 endif()
 target_link_libraries(tessera_render PUBLIC tessera_scene embree)
+
+# The lane kernels' eight-lane (AVX2) build: one object compiled with -mavx2
+# (never -mfma, whose fused operations would change bits), without
+# link-time optimisation so that no AVX2 code is inlined into baseline
+# code; render/phong_vertex.cpp calls it only where the CPU has AVX2.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  add_library(tessera_render_avx2 OBJECT render/phong_vertex_avx2.cpp)
+  target_compile_options(tessera_render_avx2 PRIVATE -mavx2)
+  target_include_directories(tessera_render_avx2 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set_property(TARGET tessera_render_avx2 PROPERTY INTERPROCEDURAL_OPTIMIZATION FALSE)
+  target_sources(tessera_render PRIVATE $<TARGET_OBJECTS:tessera_render_avx2>)
+  target_compile_definitions(tessera_render PRIVATE TESSERA_AVX2_KERNELS=1)
+endif()
 
 # Image reading through OpenImageIO, a module the render core loads on the
 # first image it reads (render/image_reader_module.h): BUILD/lib, found from

@@ -306,10 +306,16 @@ bool extendPathAtGlass(const Scene& scene, const IntegratorSettings& settings, P
 
 }  // namespace
 
-bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
-                Sampler& sampler, ShadowRay& shadow) {
+PhongVertexRule phongVertexRule(const IntegratorSettings& settings) {
+  return {settings.strategy == Strategy::Mis, settings.heuristic == MisHeuristic::Power};
+}
+
+VertexStage beginVertex(const Scene& scene, const IntegratorSettings& settings, PathState& path,
+                        const SurfacePoint* hit, Sampler& sampler, ShadowRay& shadow, bool& hasShadow,
+                        PhongVertexLanes& lanes, int lane, PendingPhongVertex& pending) {
   const LightSet& lights = scene.lights();
   const vec3 dir = path.ray.direction;
+  hasShadow = false;
 
   path.alive = false;  // until a continuation ray is sampled
   if (path.record) ++path.record->extensions;
@@ -329,23 +335,25 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
           path.record->addBrdfHit(luminance(path.throughput * env.radiance), path.brdfTechniquePdf, lightPdf);
       }
     }
-    return false;
+    return VertexStage::Done;
   }
   // Glass has a vertex of its own: decided once here, so that a scene
   // without glass takes exactly the Phong steps below.
-  if (hit->material->isGlass()) return extendPathAtGlass(scene, settings, path, *hit, sampler, shadow);
+  if (hit->material->isGlass()) {
+    hasShadow = extendPathAtGlass(scene, settings, path, *hit, sampler, shadow);
+    return VertexStage::Done;
+  }
 
   addEmissionFound(scene, settings, path, *hit);
-  if (path.depth >= settings.maxDepth) return false;
+  if (path.depth >= settings.maxDepth) return VertexStage::Done;
 
   const vec3 wo = -dir;
   const bool front = glm::dot(hit->ng, wo) > 0.0f;
   const ShadingFrame fr = shadingFrame(*hit, wo, front);
-  const vec3 &ng = fr.ng, &ns = fr.ns;
 
   const PhongBrdf brdf = scene.brdfAt(*hit);
   const float reflectance = phongReflectance(brdf);
-  if (reflectance <= 0.0f) return false;  // a black surface absorbs everything
+  if (reflectance <= 0.0f) return VertexStage::Done;  // a black surface absorbs everything
   // Survival probability: 1 on the first vertices (any 0 < rho <= 1 is unbiased), then the reflectance.
   const float rho = path.depth < settings.rrStartDepth ? 1.0f : reflectance;
 
@@ -354,45 +362,78 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
   const vec2 uChoice = sampler.get2D();  // x: whether to sample a light (q); y: survival, then which lobe
   const vec2 uDirection = sampler.get2D();
 
-  const vec3 spawnOrigin = offsetRayOrigin(hit->p, ng);
-
-  // Sample a light: one shadow ray (seed items 2, 4, 5).
-  bool hasShadow = false;
+  // Sample a light: one shadow ray (seed items 2, 4, 5); the kernel weighs it.
+  bool hasLight = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty() && takesLightSample(path, uChoice.x)) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uLightPoint, lightSampling(settings), ns);
-    if (ls && glm::dot(ng, ls->wi) > 0.0f) {
-      const PhongEval fr = evalPhongWithPdf(brdf, ns, wo, ls->wi);
-      if (!isBlack(fr.f)) {
-        // Delta lights: light sampling is the only technique, weight 1 (1 / q).
-        const float w = lightSampleWeight(settings, path, *ls, rho * fr.pdf);
-        shadowRayTo(spawnOrigin, *ls, shadow);
-        shadow.contribution = path.throughput * fr.f * ls->Li * (glm::dot(ns, ls->wi) * w / ls->pdf);
-        if (path.record)
-          recordLightSample(path, *ls, path.throughput * fr.f * ls->Li * glm::dot(ns, ls->wi), rho * fr.pdf, shadow);
-        hasShadow = true;
+    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uLightPoint, lightSampling(settings), fr.ns);
+    if (ls) {
+      hasLight = true;
+      pending.light = *ls;
+      for (int c = 0; c < 3; ++c) {
+        lanes.lightWi[c][lane] = ls->wi[c];
+        lanes.lightLi[c][lane] = ls->Li[c];
       }
+      lanes.lightPdf[lane] = ls->pdf;
+      lanes.lightIsDelta[lane] = ls->isDelta ? 1.0f : 0.0f;
     }
   }
+  for (int c = 0; c < 3; ++c) {
+    lanes.ns[c][lane] = fr.ns[c];
+    lanes.ng[c][lane] = fr.ng[c];
+    lanes.wo[c][lane] = wo[c];
+    lanes.kd[c][lane] = brdf.kd[c];
+    lanes.ks[c][lane] = brdf.ks[c];
+    lanes.throughput[c][lane] = path.throughput[c];
+  }
+  lanes.exponent[lane] = brdf.exponent;
+  lanes.rho[lane] = rho;
+  lanes.q[lane] = path.lightSampleProbability;
+  lanes.uSurvive[lane] = uChoice.y;
+  lanes.uDirection[0][lane] = uDirection.x;
+  lanes.uDirection[1][lane] = uDirection.y;
+  lanes.hasLight[lane] = hasLight ? 1.0f : 0.0f;
+  pending.p = hit->p;
+  pending.ng = fr.ng;
+  pending.ns = fr.ns;
+  return VertexStage::PhongPending;
+}
 
-  // Russian roulette: continue with probability rho. Given survival,
-  // uChoice.y / rho is again uniform in [0, 1) and independent of the
-  // decision, so it can pick the lobe: one dimension fewer per vertex.
-  if (uChoice.y >= rho) return hasShadow;
-  const float uLobe = std::min(uChoice.y / rho, kOneMinusEpsilon);
-
-  // Sample the BRDF for the continuation ray (shared by direct and indirect light).
-  const std::optional<BrdfSample> bs = samplePhong(brdf, ns, wo, uLobe, uDirection);
-  if (!bs || glm::dot(ng, bs->wi) <= 0.0f) return hasShadow;  // wasted sample: fr = 0 below the surface
-  path.throughput *= bs->weight / rho;
-  path.brdfTechniquePdf = rho * bs->pdf;
-  path.previousPoint = hit->p;
-  path.previousNormal = ns;
+bool finishPhongVertex(PathState& path, const PhongVertexLanes& lanes, int lane, const PendingPhongVertex& pending,
+                       ShadowRay& shadow) {
+  const vec3 spawnOrigin = offsetRayOrigin(pending.p, pending.ng);
+  const bool hasShadow = lanes.shadowValid[lane] != 0.0f;
+  if (hasShadow) {
+    const LightSample& ls = pending.light;
+    shadowRayTo(spawnOrigin, ls, shadow);
+    shadow.contribution =
+        Color(lanes.shadowContribution[0][lane], lanes.shadowContribution[1][lane], lanes.shadowContribution[2][lane]);
+    if (path.record) {
+      const Color f(lanes.lightF[0][lane], lanes.lightF[1][lane], lanes.lightF[2][lane]);
+      recordLightSample(path, ls, path.throughput * f * ls.Li * lanes.lightCos[lane], lanes.lightBrdfPdf[lane], shadow);
+    }
+  }
+  if (lanes.nextValid[lane] == 0.0f) return hasShadow;
+  path.throughput = Color(lanes.nextThroughput[0][lane], lanes.nextThroughput[1][lane], lanes.nextThroughput[2][lane]);
+  path.brdfTechniquePdf = lanes.nextPdf[lane];
+  path.previousPoint = pending.p;
+  path.previousNormal = pending.ns;
   path.fromCameraOrDelta = false;
   path.ray.origin = spawnOrigin;
-  path.ray.direction = bs->wi;
+  path.ray.direction = vec3(lanes.nextWi[0][lane], lanes.nextWi[1][lane], lanes.nextWi[2][lane]);
   ++path.depth;
   path.alive = true;
   return hasShadow;
+}
+
+bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
+                Sampler& sampler, ShadowRay& shadow) {
+  PhongVertexLanes lanes;
+  PendingPhongVertex pending;
+  bool hasShadow = false;
+  if (beginVertex(scene, settings, path, hit, sampler, shadow, hasShadow, lanes, 0, pending) == VertexStage::Done)
+    return hasShadow;
+  shadePhongVertex(lanes, 0, phongVertexRule(settings));
+  return finishPhongVertex(path, lanes, 0, pending, shadow);
 }
 
 Color pathRadiance(const Scene& scene, const IntegratorSettings& settings, const Ray& cameraRay, Sampler& sampler,

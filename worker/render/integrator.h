@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 #include "camera.h"
+#include "phong_vertex.h"
 #include "sampler.h"
 #include "scene.h"
 #include "technique_allocation.h"
@@ -106,6 +107,27 @@ inline void addUnblockedShadowRay(PathState& path, const ShadowRay& shadow) {
 // keep the loop's order.
 bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
                 Sampler& sampler, ShadowRay& shadow);
+
+// extendPath in three stages, so that a wave can run the middle one, the
+// arithmetic of a Phong vertex, in SIMD lanes over many paths
+// (phong_vertex.h). beginVertex does all of an escaped, glass or ending
+// vertex (Done: hasShadow says whether it left a shadow ray) and otherwise
+// draws the vertex's numbers and light sample and writes lane `lane` of
+// `lanes` (PhongPending); after shadePhongVertices, finishPhongVertex makes
+// the shadow ray and the next ray of that lane. extendPath is the three on
+// one lane, one float at a time.
+enum class VertexStage { Done, PhongPending };
+// What the scalar stages keep of a pending vertex.
+struct PendingPhongVertex {
+  LightSample light;
+  vec3 p, ng, ns;  // the hit point and the frame on the viewer's side
+};
+PhongVertexRule phongVertexRule(const IntegratorSettings& settings);
+VertexStage beginVertex(const Scene& scene, const IntegratorSettings& settings, PathState& path,
+                        const SurfacePoint* hit, Sampler& sampler, ShadowRay& shadow, bool& hasShadow,
+                        PhongVertexLanes& lanes, int lane, PendingPhongVertex& pending);
+bool finishPhongVertex(PathState& path, const PhongVertexLanes& lanes, int lane, const PendingPhongVertex& pending,
+                       ShadowRay& shadow);
 
 // Radiance along the camera ray, one sample, tracing one ray at a time; q
 // and record as PathState has them.

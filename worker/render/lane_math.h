@@ -47,6 +47,9 @@ inline float laneMax(float a, float b) { return a > b ? a : b; }
 inline float laneSqrt(float x) { return __builtin_sqrtf(x); }
 inline float laneAbs(float x) { return __builtin_fabsf(x); }
 inline float select(bool mask, float a, float b) { return mask ? a : b; }
+inline bool anyLane(bool mask) { return mask; }
+// +1 or -1 with the sign bit of x (zeros and NaN included): copysign(1, x).
+inline float laneSignOne(float x) { return __builtin_copysignf(1.0f, x); }
 // Not NaN and not infinite.
 inline bool laneIsFinite(float x) { return __builtin_fabsf(x) < __builtin_inff(); }
 inline bool laneIsNan(float x) { return !(x == x); }
@@ -100,6 +103,10 @@ inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
 }
 inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(__builtin_inff()); }
 inline Mask4 laneIsNan(Float4 x) { return {_mm_cmpunord_ps(x.v, x.v)}; }
+inline bool anyLane(Mask4 mask) { return _mm_movemask_ps(mask.m) != 0; }
+inline Float4 laneSignOne(Float4 x) {
+  return Float4(_mm_or_ps(_mm_and_ps(x.v, _mm_set1_ps(-0.0f)), _mm_set1_ps(1.0f)));
+}
 inline Float4 lanePow2(Float4 n) {
   return Float4(_mm_castsi128_ps(_mm_slli_epi32(_mm_add_epi32(_mm_cvttps_epi32(n.v), _mm_set1_epi32(127)), 23)));
 }
@@ -170,6 +177,12 @@ inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
   return r;
 }
 inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(__builtin_inff()); }
+inline bool anyLane(Mask4 mask) { return mask.m[0] || mask.m[1] || mask.m[2] || mask.m[3]; }
+inline Float4 laneSignOne(Float4 x) {
+  Float4 r;
+  for (int i = 0; i < 4; ++i) r.v[i] = laneSignOne(x.v[i]);
+  return r;
+}
 #endif
 
 // ---- eight lanes (AVX2 builds only) ----
@@ -204,6 +217,10 @@ inline Float8 laneAbs(Float8 x) { return Float8(_mm256_andnot_ps(_mm256_set1_ps(
 inline Float8 select(Mask8 mask, Float8 a, Float8 b) { return Float8(_mm256_blendv_ps(b.v, a.v, mask.m)); }
 inline Mask8 laneIsFinite(Float8 x) { return laneAbs(x) < Float8(__builtin_inff()); }
 inline Mask8 laneIsNan(Float8 x) { return {_mm256_cmp_ps(x.v, x.v, _CMP_UNORD_Q)}; }
+inline bool anyLane(Mask8 mask) { return _mm256_movemask_ps(mask.m) != 0; }
+inline Float8 laneSignOne(Float8 x) {
+  return Float8(_mm256_or_ps(_mm256_and_ps(x.v, _mm256_set1_ps(-0.0f)), _mm256_set1_ps(1.0f)));
+}
 inline Float8 lanePow2(Float8 n) {
   return Float8(
       _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(_mm256_cvttps_epi32(n.v), _mm256_set1_epi32(127)), 23)));
@@ -215,6 +232,30 @@ inline void laneSplitExponent(Float8 x, Float8& e, Float8& m) {
       _mm256_or_si256(_mm256_and_si256(bits, _mm256_set1_epi32(0x007fffff)), _mm256_set1_epi32(0x3f800000))));
 }
 #endif
+
+// Loads and stores of a lane value from consecutive floats, the same call
+// for a lone float (one float) and for the lane types (their width).
+inline float laneLoad(const float* p, float) { return *p; }
+inline void laneStore(float x, float* p) { *p = x; }
+inline Float4 laneLoad(const float* p, Float4) { return Float4::load(p); }
+inline void laneStore(Float4 x, float* p) { x.store(p); }
+#if defined(__AVX2__)
+inline Float8 laneLoad(const float* p, Float8) { return Float8::load(p); }
+inline void laneStore(Float8 x, float* p) { x.store(p); }
+#endif
+template <class F>
+F laneLoad(const float* p) {
+  return laneLoad(p, F(0.0f));
+}
+// A mask kept in memory as 1.0 (set) or 0.0 per lane.
+template <class F, class M>
+void laneStoreFlag(M mask, float* p) {
+  laneStore(select(mask, F(1.0f), F(0.0f)), p);
+}
+template <class F>
+auto laneLoadFlag(const float* p) {
+  return laneLoad<F>(p) > F(0.5f);
+}
 
 template <class F>
 F laneMin(F a, F b) {

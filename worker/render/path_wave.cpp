@@ -13,6 +13,16 @@ struct WaveScratch {
   std::vector<ShadowRay> shadows;
 };
 
+// Phong vertices waiting for the lane kernel, from any packet of the round:
+// a batch is always full but for the round's last, whatever mix of misses,
+// glass and absorbed paths the packets held.
+struct PhongBatch {
+  PhongVertexLanes lanes;
+  PendingPhongVertex pending[kVertexLanes];
+  uint32_t owner[kVertexLanes];
+  int count = 0;
+};
+
 }  // namespace
 
 void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState* paths, Sampler* samplers,
@@ -33,10 +43,26 @@ void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState
   ShadowRay* shadows = scratch.shadows.data();
   uint32_t* shadowOwners = scratch.shadowOwners.data();
 
+  const PhongVertexRule rule = phongVertexRule(settings);
+  PhongBatch batch{};  // zeroed: a lane without a light sample still computes on its (unread) light inputs
+  size_t shadowCount = 0;
+  // The kernel over the batch, then each of its paths' shadow and next ray.
+  auto runBatch = [&] {
+    if (batch.count == 0) return;
+    padPhongVertexLanes(batch.lanes, batch.count);
+    shadePhongVertices(batch.lanes, batch.count, rule);
+    for (int lane = 0; lane < batch.count; ++lane) {
+      const uint32_t i = batch.owner[lane];
+      if (finishPhongVertex(paths[i], batch.lanes, lane, batch.pending[lane], shadows[shadowCount]))
+        shadowOwners[shadowCount++] = i;
+    }
+    batch.count = 0;
+  };
+
   while (!active.empty()) {
     // Every live path's next ray, a packet at a time; each path then takes
     // its vertex and may leave a shadow ray.
-    size_t shadowCount = 0;
+    shadowCount = 0;
     for (size_t first = 0; first < active.size(); first += kPacket) {
       const int n = int(std::min<size_t>(kPacket, active.size() - first));
       Scene::Segment rays[kPacket];
@@ -56,10 +82,19 @@ void traceWave(const Scene& scene, const IntegratorSettings& settings, PathState
       Sampler::computeAhead(drawing, drawingCount, Sampler::kAheadPairs);
       for (int k = 0; k < n; ++k) {
         const uint32_t i = active[first + k];
-        if (extendPath(scene, settings, paths[i], found[k] ? &hits[k] : nullptr, samplers[i], shadows[shadowCount]))
+        bool hasShadow = false;
+        const VertexStage stage = beginVertex(scene, settings, paths[i], found[k] ? &hits[k] : nullptr, samplers[i],
+                                              shadows[shadowCount], hasShadow, batch.lanes, batch.count,
+                                              batch.pending[batch.count]);
+        if (stage == VertexStage::PhongPending) {
+          batch.owner[batch.count++] = i;
+          if (batch.count == kVertexLanes) runBatch();
+        } else if (hasShadow) {
           shadowOwners[shadowCount++] = i;
+        }
       }
     }
+    runBatch();
 
     // The shadow rays: an unblocked one adds its light before its path's next vertex.
     for (size_t first = 0; first < shadowCount; first += kPacket) {

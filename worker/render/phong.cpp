@@ -2,31 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include "warp.h"
+#include "phong_lanes.h"
 
 namespace tessera {
 
 namespace {
 
-struct LobeProbabilities {
-  float diffuse, glossy;
-};
+LaneVec3<float> lanes(const vec3& v) { return {v.x, v.y, v.z}; }
+vec3 fromLanes(const LaneVec3<float>& v) { return vec3(v.x, v.y, v.z); }
+LanePhong<float> lanes(const PhongBrdf& b) { return {lanes(b.kd), lanes(b.ks), b.exponent}; }
 
-// cos(alpha) between wi and the mirror direction R of wo. R and wi are unit
-// vectors only up to float rounding, and cos^e multiplies a relative error
-// by e (0.3% at e = 1e4, enough to create energy): normalise, in double.
-float cosToMirror(const vec3& n, const vec3& wo, const vec3& wi) {
-  const glm::dvec3 r = mirror(glm::dvec3(wo), glm::dvec3(n)), w(wi);
-  const double len = std::sqrt(glm::dot(r, r) * glm::dot(w, w));
-  return len > 0.0 ? float(glm::dot(r, w) / len) : 0.0f;
-}
-
-LobeProbabilities lobeProbabilities(const PhongBrdf& brdf) {
-  const float pd = maxComponent(brdf.kd), ps = maxComponent(brdf.ks);
-  const float sum = pd + ps;
-  if (sum <= 0.0f) return {0.0f, 0.0f};
-  return {pd / sum, ps / sum};
-}
+static_assert(0x1.45f306p-2f == kInvPi && 0x1.921fb6p+2f == kTwoPi, "warp_lanes.h spells out 1 / pi and 2 pi");
 
 }  // namespace
 
@@ -44,17 +30,8 @@ bool PhongBrdf::enforceEnergyConservation() {
 }
 
 PhongEval evalPhongWithPdf(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi) {
-  const LobeProbabilities p = lobeProbabilities(brdf);
-  const float cosI = glm::dot(n, wi), cosO = glm::dot(n, wo);
-  // The glossy lobe's pdf (e + 1) / (2 pi) cos^e(alpha) also gives the glossy
-  // term of fr, (e + 2) / (2 pi) cos^e(alpha): one pow for both.
-  const float lobePdf = p.glossy > 0.0f ? phongLobePdf(cosToMirror(n, wo, wi), brdf.exponent) : 0.0f;
-  PhongEval r;
-  r.pdf = p.diffuse * cosineHemispherePdf(cosI) + p.glossy * lobePdf;
-  r.f = Color(0.0f);
-  if (cosI > 0.0f && cosO > 0.0f)
-    r.f = brdf.kd * kInvPi + brdf.ks * ((brdf.exponent + 2.0f) / (brdf.exponent + 1.0f) * lobePdf);
-  return r;
+  const LanePhongEval<float> e = evalPhongLanes(lanes(brdf), lanes(n), lanes(wo), lanes(wi));
+  return {fromLanes(e.f), e.pdf};
 }
 
 Color evalPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3& wi) {
@@ -67,33 +44,11 @@ float pdfPhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, const vec3&
 
 std::optional<BrdfSample> samplePhong(const PhongBrdf& brdf, const vec3& n, const vec3& wo, float uLobe,
                                       vec2 u) {
-  const LobeProbabilities p = lobeProbabilities(brdf);
-  if (p.diffuse + p.glossy <= 0.0f || glm::dot(n, wo) <= 0.0f) return std::nullopt;
-
-  if (p.glossy <= 0.0f) {
-    // Lambertian: fr cos / pdf = (kd / pi) cos / (cos / pi) = kd exactly.
-    const vec3 wi = Frame(n).toWorld(squareToCosineHemisphere(u));
-    const float cosI = glm::dot(n, wi);
-    if (!(cosI > 0.0f)) return std::nullopt;
-    return std::optional<BrdfSample>(std::in_place, wi, brdf.kd, cosineHemispherePdf(cosI));
-  }
-
-  vec3 wi;
-  if (uLobe < p.diffuse) {
-    wi = Frame(n).toWorld(squareToCosineHemisphere(u));
-  } else {
-    wi = Frame(glm::normalize(mirror(wo, n))).toWorld(squareToPhongLobe(u, brdf.exponent));
-  }
-  const float cosI = glm::dot(n, wi);
-  if (cosI <= 0.0f) return std::nullopt;  // below the surface: fr = 0, the sample is wasted
-
-  const PhongEval e = evalPhongWithPdf(brdf, n, wo, wi);
-  if (!(e.pdf > 0.0f)) return std::nullopt;
-  return std::optional<BrdfSample>(std::in_place, wi, e.f * (cosI / e.pdf), e.pdf);
+  const auto s = samplePhongLanes(lanes(brdf), lanes(n), lanes(wo), uLobe, u.x, u.y);
+  if (!s.valid) return std::nullopt;
+  return std::optional<BrdfSample>(std::in_place, fromLanes(s.wi), fromLanes(s.weight), s.pdf);
 }
 
-float phongReflectance(const PhongBrdf& brdf) {
-  return std::min(1.0f, maxComponent(brdf.kd + brdf.ks));
-}
+float phongReflectance(const PhongBrdf& brdf) { return phongReflectanceLanes(lanes(brdf)); }
 
 }  // namespace tessera
