@@ -1,7 +1,8 @@
 # Tessera: the two commands of the README, and the benchmarks.
 #   make demo   install what is missing, build, start the server with a demo job
 #   make test   install what is missing, build, run every test (ctest)
-#   make bench  the speed-vs-accuracy benchmarks (BENCH_QUICK=1, BENCH_OUT=DIR)
+#   make bench  the speed-vs-accuracy benchmarks (BENCH_QUICK=1, BENCH_OUT=DIR,
+#               BENCH_BEFORE_WORKER=PATH: an older tessera-worker, compared side by side)
 #   make test-sanitize  ASan + UBSan: wire/service unit tests, fuzz replays, the server under the HTTP-facing tests
 #   make fuzz       the libFuzzer targets of tests/fuzz, FUZZ_SECONDS each (FUZZ_TARGETS=...)
 #   make fuzz-smoke the same for FUZZ_SMOKE_SECONDS each, from the seeds, a fixed seed (CI runs it)
@@ -121,7 +122,7 @@ demo: build
 	server/scripts/demo.sh $(BUILD)
 
 bench: build
-	BENCH_QUICK=$(BENCH_QUICK) BENCH_OUT=$(BENCH_OUT) bench/run.sh $(BUILD)
+	BENCH_QUICK=$(BENCH_QUICK) BENCH_OUT=$(BENCH_OUT) BENCH_BEFORE_WORKER=$(BENCH_BEFORE_WORKER) bench/run.sh $(BUILD)
 
 clean:
 	rm -rf $(BUILD)

@@ -3,10 +3,19 @@
 #   BENCH_QUICK=1       the few-minute version (smaller images, fewer samples)
 #   BENCH_OUT=DIR       where results go (default BUILD/bench)
 #   BENCH_SKIP_MITSUBA=1  only the render benchmark (no venv, no PyPI)
+#   BENCH_BEFORE_WORKER=PATH  an older tessera-worker: step 1c side by side, and step 1d
 # 1. tessera-bench-render: the bundled scenes at a fixed size/spp, against a raw
 #    Embree loop tracing as many rays -> BENCH_OUT/render_bench.{txt,csv}
 #    tessera-bench-probe: load time and bytes a texel of a 4096x2048 .hdr probe
 #    (and a 2048x2048 angular one) it writes itself -> BENCH_OUT/probe_bench.txt
+# 1c. bench/profile_share.py: the Cornell box and probe_scene + sky.hdr, one
+#    thread: wall and CPU time (user+sys), callgrind instructions (whole
+#    process and inside renderImage), and the shares of Embree, the sampler,
+#    shading and other in the perf (cpu-clock) samples of the render window
+#    -> BENCH_OUT/profile_share.{txt,csv}. With BENCH_BEFORE_WORKER=PATH (an
+#    older tessera-worker) the same for it, side by side (after/before), and
+#    1d. bench/compare_builds.py --before PATH --after BUILD's worker: the
+#    images of both on the suite -> BENCH_OUT/compare_builds.{txt,csv}
 # 2. bench/mitsuba/compare.py: Tessera vs Mitsuba 3 (llvm_ad_rgb and scalar_rgb)
 #    on the Cornell box and the suite's Lambertian scenes, at equal spp and at
 #    equal time, relMSE against each one's converged reference, converged means
@@ -46,6 +55,41 @@ if ! "$BUILD/bin/tessera-bench-probe" --dir "$OUT" "${quick[@]}" 2>&1 | tee "$OU
   status=1
 fi
 
+echo "== 1c. profile: time, instructions, where the CPU goes (bench/profile_share.py)"
+before=${BENCH_BEFORE_WORKER:-}
+if [ -n "$before" ] && [ ! -x "$before" ]; then
+  echo "bench/run.sh: BENCH_BEFORE_WORKER=$before is not an executable" >&2
+  status=1
+  before=
+fi
+if [ "$QUICK" = 0 ]; then
+  prof=(--size 128 --spp 32 --repeat 3 --callgrind --callgrind-size 32 --callgrind-spp 4)
+else
+  prof=(--size 64 --spp 16 --repeat 1 --callgrind --callgrind-size 16 --callgrind-spp 2)
+fi
+[ -z "$before" ] || prof+=(--before "$before")
+rm -f "$OUT/profile_share.csv" "$OUT/profile_share.txt"
+for spec in "cornell.gltf:" "probe_scene.glb:sky.hdr"; do
+  scene=${spec%%:*} probe=${spec#*:}
+  probe_arg=()
+  [ -z "$probe" ] || probe_arg=(--probe "$BUILD/scenes/$probe")
+  if ! /usr/bin/python3 "$root/bench/profile_share.py" --worker "$BUILD/bin/tessera-worker" \
+      --scene "$BUILD/scenes/$scene" "${probe_arg[@]}" "${prof[@]}" --csv "$OUT/profile_share.csv" \
+      2>&1 | tee -a "$OUT/profile_share.txt"; then
+    echo "bench/run.sh: profile of $scene FAILED" >&2
+    status=1
+  fi
+done
+
+if [ -n "$before" ]; then
+  echo "== 1d. before/after images: $before against $BUILD/bin/tessera-worker (bench/compare_builds.py)"
+  if ! /usr/bin/python3 "$root/bench/compare_builds.py" --before "$before" --after "$BUILD/bin/tessera-worker" \
+      --scenes "$BUILD/scenes" --out "$OUT" --refs "$OUT/compare_refs" "${quick[@]}"; then
+    echo "bench/run.sh: before/after comparison FAILED" >&2
+    status=1
+  fi
+fi
+
 if [ "${BENCH_SKIP_MITSUBA:-0}" = 1 ]; then
   echo "== 2. Mitsuba comparison skipped (BENCH_SKIP_MITSUBA=1)"
 else
@@ -71,6 +115,16 @@ if [ -s "$OUT/render_bench.csv" ]; then
 fi
 if [ -s "$OUT/probe_bench.txt" ]; then
   sed -n 's/^\(latlong\|angular\) /  probe &/p' "$OUT/probe_bench.txt"
+fi
+if [ -s "$OUT/profile_share.csv" ]; then
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+    { printf "  profile %-16s %-6s %4dx%-4d %3d spp wall %7.3f s CPU %7.3f s  Ir %s (render %s)  embree %5.1f%% sampler %5.1f%% shading %5.1f%% other %5.1f%%\n",
+        $c["scene"], $c["build"], $c["size"], $c["size"], $c["spp"], $c["wall_s"], $c["cpu_s"],
+        ($c["callgrind_ir"] == "" ? "n/a" : $c["callgrind_ir"]), ($c["callgrind_ir_render"] == "" ? "n/a" : $c["callgrind_ir_render"]),
+        100 * $c["embree_share"], 100 * $c["sampler_share"], 100 * $c["shading_share"], 100 * $c["other_share"] }' "$OUT/profile_share.csv"
+fi
+if [ -n "${BENCH_BEFORE_WORKER:-}" ] && [ -s "$OUT/compare_builds.txt" ]; then
+  grep '^summary:' "$OUT/compare_builds.txt" | sed 's/^/  before\/after images: /'
 fi
 if [ -s "$OUT/mitsuba_compare.csv" ] && [ "${BENCH_SKIP_MITSUBA:-0}" != 1 ]; then
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
