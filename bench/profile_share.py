@@ -5,6 +5,7 @@ usage: profile_share.py --worker BIN [--before OLD_BIN] --scene SCENE.(gltf|glb)
                         [--size 64] [--spp 16] [--threads 1] [--repeat 1]
                         [--callgrind] [--callgrind-size 16] [--callgrind-spp 4]
                         [--csv FILE] [--label NAME] [--keep DIR]
+                        [--render-symbol REGEX] [--render-function REGEX]
 
 For each binary (--worker, and --before if given, side by side with the
 ratio after/before), `BIN render SCENE [--probe P] --width S --height S
@@ -16,8 +17,15 @@ ratio after/before), `BIN render SCENE [--probe P] --width S --height S
                   summary line, without loading)
   shares          `perf record -e cpu-clock -c 100000` (a sample every 100 us
                   of CPU, software clock: this runs where no hardware cycle
-                  counter is exposed), `perf report --sort dso,sym`, each
-                  sample put in one class by its DSO and symbol:
+                  counter is exposed), read back with `perf script`. Only the
+                  render window counts: from the first to the last sample in
+                  the per-tile render loop (--render-symbol, TileTracer::);
+                  start-up (for a probe scene mostly the dynamic linking of
+                  OpenImageIO's libraries), loading, the BVH build and the
+                  EXR write fall outside it and are reported as "outside
+                  render ms" (no sample in the loop: the whole process, said
+                  so). Each sample in the window goes in one class by its DSO
+                  and symbol (what `perf report --sort dso,sym` shows):
                     embree   the DSO is libembree*.so (the build links Embree
                              as a shared library: its internals are stripped
                              and show as raw addresses inside it); were it
@@ -29,19 +37,21 @@ ratio after/before), `BIN render SCENE [--probe P] --width S --height S
                              PixelSampler) or "scrambled_sobol"
                     shading  every other tessera:: symbol (the integrator,
                              BSDFs, lights, scene queries, packet set-up)
-                    other    the rest: libm (__sincosf_fma ...), libc,
-                             libstdc++, TBB, ld.so, the kernel, the worker's
-                             non-tessera symbols (std:: instantiations), loading
-                             and the EXR write
+                    other    the rest: libm (__sincos_fma, atan2 ...), libc,
+                             libstdc++, TBB, the kernel, the worker's
+                             non-tessera symbols (std:: instantiations)
                   Shares are by symbol: code the compiler inlined counts for
                   the function it was inlined into (a sampler call inlined into
                   TileTracer::trace is shading). "CPU ms" = samples x 0.1 ms.
-  callgrind Ir    with --callgrind: total instructions executed
-                  (`valgrind --tool=callgrind`, the "totals" of its output) for
-                  one image at --callgrind-size / --callgrind-spp, 1 thread:
-                  deterministic, so the one figure a noisy machine cannot blur;
-                  it includes start-up, loading and the EXR write, as the
-                  timings do. About 50x slower than a plain render.
+  callgrind Ir    with --callgrind: instructions executed
+                  (`valgrind --tool=callgrind --trace-children=yes`) for one
+                  image at --callgrind-size / --callgrind-spp, 1 thread: the
+                  process's "totals" (start-up, loading and the EXR write
+                  included, as in the timings) and, from `callgrind_annotate
+                  --inclusive=yes`, those inside tessera::renderImage
+                  (--render-function): deterministic, so the figures a noisy
+                  machine cannot blur. About 50x slower than a plain render
+                  (a probe scene: ~25 s, valgrind loading OpenImageIO).
 
 A tool that is missing (perf, valgrind) or refused (perf_event_paranoid)
 leaves its rows "n/a" with the reason; the script still exits 0. Exit 2 if a
