@@ -101,6 +101,9 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ACCURACY = os.path.join(HERE, "accuracy")
 VENV_PY = os.path.join(HERE, ".venv", "bin", "python")
+sys.path.insert(0, ACCURACY)
+# bench/accuracy's helpers (standard library at import; exr.py, numpy, is imported when an image is read)
+from run_suite import reference_noise, sha256_file  # noqa: E402
 
 STRATEGIES = ["mis", "bsdf", "light"]
 SAMPLERS = ["sobol", "independent"]
@@ -126,14 +129,6 @@ def ensure_numpy():
         if os.path.exists(py) and os.path.realpath(py) != os.path.realpath(sys.executable):
             os.execv(py, [py, os.path.abspath(__file__)] + sys.argv[1:])
     sys.exit("compare_builds: needs numpy (python3-numpy, or bench/.venv)")
-
-
-def sha256_file(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def load_manifest(scenes_dir, only):
@@ -272,7 +267,7 @@ def make_reference(worker, scene, ref_spp, refs_dir, worker_hash):
             json.dump({"scene": scene["name"], "spp": ref_spp, "render_s": stats["render_s"], "key": key_src}, f,
                       indent=1)
     ref = load(base + ".exr")
-    ref["noise"] = float((ref["var"] / (ref["rgb"] ** 2 + EPS)).mean())
+    ref["noise"] = reference_noise(ref["rgb"], ref["var"])
     ref["cached"] = cached
     return ref
 
@@ -492,7 +487,6 @@ def main():
     if not args.self_test and not args.after:
         ap.error("--after is required (or --self-test)")
     ensure_numpy()
-    sys.path.insert(0, ACCURACY)
     return run(args)
 
 
