@@ -443,7 +443,7 @@ def run(args):
     gmean = math.exp(sum(math.log(x) for x in ratios) / len(ratios)) if ratios else float("nan")
     say("")
     for r in changed:
-        say("CHANGED: %s/%s/%s: %s (z_mean %s, z_relmse %s, relMSE x%s)" % (
+        say("  %s/%s/%s: %s (z_mean %s, z_relmse %s, relMSE x%s)" % (
             r["scene"], r["strategy"], r["sampler"], r["verdict"], fmt(r["z_mean"], "%+.1f"),
             fmt(r["z_relmse"], "%+.1f"), fmt(r["relmse_ratio"], "%.4f")))
     say("summary: %d rows, %d bit-identical; %s; relMSE after/before geometric mean x%.4f over %d rows; "
