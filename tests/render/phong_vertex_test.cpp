@@ -3,7 +3,8 @@
 // vertices that include grazing directions, black, Lambertian and needle
 // glossy surfaces, zero, tiny and huge pdfs, denormal inputs, delta lights
 // and lanes without a light sample or without survival: the wave's tiles
-// depend on it to equal the one-path render bit for bit.
+// depend on it to equal the one-path render bit for bit. Half the light
+// samples are points the kernel picks itself on an area light.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -77,6 +78,33 @@ void randomVertex(PhongVertexLanes& v, int lane, std::mt19937& rng) {
   v.hasLight[lane] = u01(rng) < 0.8f ? 1.0f : 0.0f;
   v.lightPdf[lane] = pick(rng, {0.0f, 1e-38f, 1e-40f, 0.7f, 3e4f, 1e30f});
   v.lightIsDelta[lane] = u01(rng) < 0.2f ? 1.0f : 0.0f;
+  // Half the light samples on an area light the kernel samples itself: a
+  // triangle near or far, seen edge-on, from behind, or from its own plane.
+  v.areaLight[lane] = v.hasLight[lane] != 0.0f && u01(rng) < 0.5f ? 1.0f : 0.0f;
+  if (v.areaLight[lane] != 0.0f) {
+    v.lightIsDelta[lane] = 0.0f;
+    const float size = pick(rng, {1e-4f, 0.3f, 5.0f});
+    const vec3 centre = randomUnit(rng) * pick(rng, {0.0f, 0.01f, 1.0f, 1e4f});
+    vec3 e1 = randomUnit(rng) * size, e2 = randomUnit(rng) * size;
+    if (u01(rng) < 0.1f) e2 = e1 * 0.5f;  // degenerate: no area, no normal
+    const vec3 p0 = centre, p1 = centre + e1, p2 = centre + e2;
+    const vec3 c = glm::cross(e1, e2);
+    const float len = glm::length(c);
+    const vec3 ngLight = len > 0.0f ? c / len : vec3(0.0f);
+    for (int k = 0; k < 3; ++k) {
+      v.x[k][lane] = u01(rng) < 0.1f ? p0[k] : 0.0f;  // on the light's corner
+      v.lightP0[k][lane] = p0[k];
+      v.lightP1[k][lane] = p1[k];
+      v.lightP2[k][lane] = p2[k];
+      v.lightNg[k][lane] = ngLight[k];
+      v.lightEmission[k][lane] = pick(rng, {0.0f, 1.0f, 1e30f}) * u01(rng);
+    }
+    v.lightArea[lane] = 0.5f * len;
+    v.lightDoubleSided[lane] = u01(rng) < 0.5f ? 1.0f : 0.0f;
+    v.lightSelectPdf[lane] = pick(rng, {1.0f, 0.5f, 1e-30f});
+    v.lightU[0][lane] = pick(rng, {0.0f, u01(rng), 0x1.fffffep-1f});
+    v.lightU[1][lane] = pick(rng, {0.0f, u01(rng), 0x1.fffffep-1f});
+  }
 }
 
 // Each output a lane defines (its flags always, the rest where the flag is
@@ -85,6 +113,17 @@ void expectSameLanes(const PhongVertexLanes& ref, const PhongVertexLanes& got, i
   for (int lane = 0; lane < kVertexLanes; ++lane) {
     SCOPED_TRACE(::testing::Message() << "trial " << trial << " lane " << lane);
     ASSERT_EQ(bitsOf(ref.shadowValid[lane]), bitsOf(got.shadowValid[lane]));
+    ASSERT_EQ(bitsOf(ref.hasLight[lane]), bitsOf(got.hasLight[lane]));
+    if (ref.areaLight[lane] != 0.0f && ref.hasLight[lane] != 0.0f) {
+      // The point the kernel sampled on the area light, which the shadow ray aims at.
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(bitsOf(ref.lightWi[c][lane]), bitsOf(got.lightWi[c][lane])) << c;
+        ASSERT_EQ(bitsOf(ref.lightLi[c][lane]), bitsOf(got.lightLi[c][lane])) << c;
+        ASSERT_EQ(bitsOf(ref.lightPoint[c][lane]), bitsOf(got.lightPoint[c][lane])) << c;
+      }
+      ASSERT_EQ(bitsOf(ref.lightPdf[lane]), bitsOf(got.lightPdf[lane]));
+      ASSERT_EQ(bitsOf(ref.lightDistance[lane]), bitsOf(got.lightDistance[lane]));
+    }
     ASSERT_EQ(bitsOf(ref.nextValid[lane]), bitsOf(got.nextValid[lane]));
     if (ref.shadowValid[lane] != 0.0f) {
       for (int c = 0; c < 3; ++c) {
@@ -109,7 +148,7 @@ void expectSameLanes(const PhongVertexLanes& ref, const PhongVertexLanes& got, i
 void checkWidth(int width) {
   std::mt19937 rng(20261224);
   const PhongVertexRule rules[] = {{true, false}, {true, true}, {false, false}};
-  int shadows = 0, continuations = 0;
+  int shadows = 0, continuations = 0, areaShadows = 0;
   for (int trial = 0; trial < 20000; ++trial) {
     PhongVertexLanes in;
     std::memset(&in, 0, sizeof in);
@@ -129,12 +168,14 @@ void checkWidth(int width) {
     expectSameLanes(ref, got, trial);
     for (int lane = 0; lane < count; ++lane) {
       shadows += ref.shadowValid[lane] != 0.0f;
+      areaShadows += ref.shadowValid[lane] != 0.0f && ref.areaLight[lane] != 0.0f;
       continuations += ref.nextValid[lane] != 0.0f;
     }
   }
   // The random vertices exercise both halves (not all rejected).
   EXPECT_GT(shadows, 20000);
   EXPECT_GT(continuations, 20000);
+  EXPECT_GT(areaShadows, 5000);
 }
 
 TEST(PhongVertexLanes, FourLanesAreTheBitsOfOneAtATime) { checkWidth(4); }

@@ -363,20 +363,45 @@ VertexStage beginVertex(const Scene& scene, const IntegratorSettings& settings, 
   const vec2 uDirection = sampler.get2D();
 
   // Sample a light: one shadow ray (seed items 2, 4, 5); the kernel weighs it.
-  bool hasLight = false;
+  // A plain area light's point is left to the kernel (areaLight).
+  bool hasLight = false, areaLight = false;
   if (settings.strategy != Strategy::Bsdf && !lights.empty() && takesLightSample(path, uChoice.x)) {
-    const std::optional<LightSample> ls = lights.sample(scene, hit->p, uLightPoint, lightSampling(settings), fr.ns);
-    if (ls) {
+    const LightChoice choice = lights.choose(scene, hit->p, uLightPoint, lightSampling(settings), fr.ns);
+    if (choice.kind == LightChoice::Kind::Sample) {
+      const LightSample& ls = choice.sample;
       hasLight = true;
-      pending.light = *ls;
+      pending.light = ls;
       for (int c = 0; c < 3; ++c) {
-        lanes.lightWi[c][lane] = ls->wi[c];
-        lanes.lightLi[c][lane] = ls->Li[c];
+        lanes.lightWi[c][lane] = ls.wi[c];
+        lanes.lightLi[c][lane] = ls.Li[c];
       }
-      lanes.lightPdf[lane] = ls->pdf;
-      lanes.lightIsDelta[lane] = ls->isDelta ? 1.0f : 0.0f;
+      lanes.lightPdf[lane] = ls.pdf;
+      lanes.lightIsDelta[lane] = ls.isDelta ? 1.0f : 0.0f;
+    } else if (choice.kind == LightChoice::Kind::AreaTriangle) {
+      hasLight = areaLight = true;
+      const Triangle& t = scene.triangles[choice.triangle];
+      const Material& m = scene.materials[t.material];
+      const vec3 &p0 = scene.positions[t.v[0]], &p1 = scene.positions[t.v[1]], &p2 = scene.positions[t.v[2]];
+      const vec3& ng = scene.triangleNormal(choice.triangle);
+      for (int c = 0; c < 3; ++c) {
+        lanes.x[c][lane] = hit->p[c];
+        lanes.lightP0[c][lane] = p0[c];
+        lanes.lightP1[c][lane] = p1[c];
+        lanes.lightP2[c][lane] = p2[c];
+        lanes.lightNg[c][lane] = ng[c];
+        lanes.lightEmission[c][lane] = m.emission[c];
+      }
+      lanes.lightArea[lane] = scene.triangleArea(choice.triangle);
+      lanes.lightDoubleSided[lane] = m.doubleSided ? 1.0f : 0.0f;
+      lanes.lightSelectPdf[lane] = choice.pSelect;
+      lanes.lightU[0][lane] = choice.u.x;
+      lanes.lightU[1][lane] = choice.u.y;
+      lanes.lightIsDelta[lane] = 0.0f;
+      pending.light.normal = ng;
     }
   }
+  pending.areaLight = areaLight;
+  lanes.areaLight[lane] = areaLight ? 1.0f : 0.0f;
   for (int c = 0; c < 3; ++c) {
     lanes.ns[c][lane] = fr.ns[c];
     lanes.ng[c][lane] = fr.ng[c];
@@ -403,7 +428,16 @@ bool finishPhongVertex(PathState& path, const PhongVertexLanes& lanes, int lane,
   const vec3 spawnOrigin = offsetRayOrigin(pending.p, pending.ng);
   const bool hasShadow = lanes.shadowValid[lane] != 0.0f;
   if (hasShadow) {
-    const LightSample& ls = pending.light;
+    LightSample ls = pending.light;
+    if (pending.areaLight) {
+      // The kernel sampled the point (normal: the triangle's, set by beginVertex).
+      ls.isDelta = false;
+      ls.wi = vec3(lanes.lightWi[0][lane], lanes.lightWi[1][lane], lanes.lightWi[2][lane]);
+      ls.Li = Color(lanes.lightLi[0][lane], lanes.lightLi[1][lane], lanes.lightLi[2][lane]);
+      ls.pdf = lanes.lightPdf[lane];
+      ls.distance = lanes.lightDistance[lane];
+      ls.point = vec3(lanes.lightPoint[0][lane], lanes.lightPoint[1][lane], lanes.lightPoint[2][lane]);
+    }
     shadowRayTo(spawnOrigin, ls, shadow);
     shadow.contribution =
         Color(lanes.shadowContribution[0][lane], lanes.shadowContribution[1][lane], lanes.shadowContribution[2][lane]);

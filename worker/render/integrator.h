@@ -119,7 +119,8 @@ bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathStat
 enum class VertexStage { Done, PhongPending };
 // What the scalar stages keep of a pending vertex.
 struct PendingPhongVertex {
-  LightSample light;
+  LightSample light;  // the light sample; for an area light (areaLight) only its normal
+  bool areaLight;
   vec3 p, ng, ns;  // the hit point and the frame on the viewer's side
 };
 PhongVertexRule phongVertexRule(const IntegratorSettings& settings);

@@ -48,6 +48,7 @@ inline float laneSqrt(float x) { return __builtin_sqrtf(x); }
 inline float laneAbs(float x) { return __builtin_fabsf(x); }
 inline float select(bool mask, float a, float b) { return mask ? a : b; }
 inline bool anyLane(bool mask) { return mask; }
+inline bool allLanes(bool mask) { return mask; }
 // +1 or -1 with the sign bit of x (zeros and NaN included): copysign(1, x).
 inline float laneSignOne(float x) { return __builtin_copysignf(1.0f, x); }
 // Not NaN and not infinite.
@@ -104,6 +105,7 @@ inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
 inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(__builtin_inff()); }
 inline Mask4 laneIsNan(Float4 x) { return {_mm_cmpunord_ps(x.v, x.v)}; }
 inline bool anyLane(Mask4 mask) { return _mm_movemask_ps(mask.m) != 0; }
+inline bool allLanes(Mask4 mask) { return _mm_movemask_ps(mask.m) == 0xf; }
 inline Float4 laneSignOne(Float4 x) {
   return Float4(_mm_or_ps(_mm_and_ps(x.v, _mm_set1_ps(-0.0f)), _mm_set1_ps(1.0f)));
 }
@@ -178,6 +180,7 @@ inline Float4 select(Mask4 mask, Float4 a, Float4 b) {
 }
 inline Mask4 laneIsFinite(Float4 x) { return laneAbs(x) < Float4(__builtin_inff()); }
 inline bool anyLane(Mask4 mask) { return mask.m[0] || mask.m[1] || mask.m[2] || mask.m[3]; }
+inline bool allLanes(Mask4 mask) { return mask.m[0] && mask.m[1] && mask.m[2] && mask.m[3]; }
 inline Float4 laneSignOne(Float4 x) {
   Float4 r;
   for (int i = 0; i < 4; ++i) r.v[i] = laneSignOne(x.v[i]);
@@ -218,6 +221,7 @@ inline Float8 select(Mask8 mask, Float8 a, Float8 b) { return Float8(_mm256_blen
 inline Mask8 laneIsFinite(Float8 x) { return laneAbs(x) < Float8(__builtin_inff()); }
 inline Mask8 laneIsNan(Float8 x) { return {_mm256_cmp_ps(x.v, x.v, _CMP_UNORD_Q)}; }
 inline bool anyLane(Mask8 mask) { return _mm256_movemask_ps(mask.m) != 0; }
+inline bool allLanes(Mask8 mask) { return _mm256_movemask_ps(mask.m) == 0xff; }
 inline Float8 laneSignOne(Float8 x) {
   return Float8(_mm256_or_ps(_mm256_and_ps(x.v, _mm256_set1_ps(-0.0f)), _mm256_set1_ps(1.0f)));
 }

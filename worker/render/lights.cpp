@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "scene.h"
+#include "area_light_lanes.h"
 #include "spherical_triangle.h"
 #include "warp.h"
 
@@ -101,6 +102,7 @@ void LightSet::build(const Scene& scene) {
     if (!(p > 0.0)) continue;
     triangleEntry_[i] = int32_t(entries_.size());
     entries_.push_back({Kind::Triangle, i});
+    plainEntry_.push_back(!m.emissionTexture.used() && !m.hasCoverage());
     power.push_back(p);
     const Triangle& t = scene.triangles[i];
     const vec3 &p0 = scene.positions[t.v[0]], &p1 = scene.positions[t.v[1]], &p2 = scene.positions[t.v[2]];
@@ -115,6 +117,7 @@ void LightSet::build(const Scene& scene) {
     if (!(p > 0.0)) continue;
     punctualEntry_[i] = int32_t(entries_.size());
     entries_.push_back({Kind::Punctual, i});
+    plainEntry_.push_back(0);
     power.push_back(p);
   }
   // The environment's power: its luminance integral over the sphere, through
@@ -125,6 +128,7 @@ void LightSet::build(const Scene& scene) {
   if (scene.environment && scene.environment->integratedLuminance() > 0.0f) {
     environmentEntry_ = int32_t(entries_.size());
     entries_.push_back({Kind::Environment, 0});
+    plainEntry_.push_back(0);
     power.push_back(environmentPower(EnvironmentTable::Full));
   }
   if (environmentEntry_ >= 0 && scene.environment->isCompensated()) {
@@ -228,19 +232,52 @@ float LightSet::selectionProbability(const Scene& scene, size_t k, const vec3& x
   return t.pInfinite[table] * t.infinite[table].pmf(size_t(t.infiniteOfEntry[k]));
 }
 
+std::optional<LightSample> LightSet::complete(const Scene& scene, const vec3& x, const LightChoice& c) {
+  switch (c.kind) {
+    case LightChoice::Kind::Sample: return c.sample;
+    case LightChoice::Kind::AreaTriangle: return sampleAreaTriangle(scene, x, c.triangle, c.pSelect, c.u);
+    default: return std::nullopt;
+  }
+}
+
 std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, vec2 u, LightSampling how,
                                             const vec3& n) const {
-  return sample(scene, x, u.x, u, how, n, true);
+  return complete(scene, x, choose(scene, x, u.x, u, how, n, true));
 }
 
 std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
                                             LightSampling how, const vec3& n) const {
-  return sample(scene, x, uSelect, u, how, n, false);
+  return complete(scene, x, choose(scene, x, uSelect, u, how, n, false));
 }
 
-std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
-                                            LightSampling how, const vec3& n, bool reuse) const {
-  if (entries_.empty()) return std::nullopt;
+LightChoice LightSet::choose(const Scene& scene, const vec3& x, vec2 u, LightSampling how, const vec3& n) const {
+  return choose(scene, x, u.x, u, how, n, true);
+}
+
+std::optional<LightSample> LightSet::sampleAreaTriangle(const Scene& scene, const vec3& x, uint32_t tri,
+                                                        float pSelect, vec2 u) {
+  const Triangle& t = scene.triangles[tri];
+  const Material& m = scene.materials[t.material];
+  auto lanes = [](const vec3& v) { return LaneVec3<float>{v.x, v.y, v.z}; };
+  const auto a = sampleAreaTriangleLanes(lanes(x), lanes(scene.positions[t.v[0]]), lanes(scene.positions[t.v[1]]),
+                                         lanes(scene.positions[t.v[2]]), lanes(scene.triangleNormal(tri)),
+                                         scene.triangleArea(tri), lanes(m.emission), m.doubleSided, pSelect, u.x, u.y);
+  if (!a.valid) return std::nullopt;
+  LightSample s;
+  s.isDelta = false;
+  s.wi = vec3(a.wi.x, a.wi.y, a.wi.z);
+  s.distance = a.distance;
+  s.Li = Color(a.li.x, a.li.y, a.li.z);
+  s.pdf = a.pdf;
+  s.point = vec3(a.point.x, a.point.y, a.point.z);
+  s.normal = scene.triangleNormal(tri);
+  return s;
+}
+
+LightChoice LightSet::choose(const Scene& scene, const vec3& x, float uSelect, vec2 u, LightSampling how,
+                             const vec3& n, bool reuse) const {
+  LightChoice choice;
+  if (entries_.empty()) return choice;
   size_t k;
   float pSelect;
   // Where in the chosen light's share of [0, 1) uSelect fell: uniform again,
@@ -263,11 +300,11 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
     } else {
       const float v = std::min((uSelect - pInfinite) / (1.0f - pInfinite), kOneMinusEpsilon);
       const LightTree::Choice c = t.tree.sample(x, n, v, &rest);
-      if (c.light < 0) return std::nullopt;  // an empty tree
+      if (c.light < 0) return choice;  // an empty tree
       k = t.finiteEntries[size_t(c.light)];
       pSelect = (1.0f - pInfinite) * c.pmf;
     }
-    if (!(pSelect > 0.0f)) return std::nullopt;
+    if (!(pSelect > 0.0f)) return choice;
   }
   if (reuse) u.x = rest;
   const Entry& e = entries_[k];
@@ -282,23 +319,23 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
           // A direction uniform in the triangle's solid angle, p(wi) = 1 / Omega,
           // and the point of the triangle it sees (kept off the edges, as below).
           const std::optional<glm::dvec3> w = sampleSphericalTriangle(seen, u);
-          if (!w) return std::nullopt;
+          if (!w) return choice;
           const Triangle& t = scene.triangles[e.index];
           const std::optional<glm::dvec2> bw =
               barycentricsAlong(x, *w, scene.positions[t.v[0]], scene.positions[t.v[1]], scene.positions[t.v[2]]);
-          if (!bw) return std::nullopt;
+          if (!bw) return choice;
           const vec2 b = Scene::insideTriangle(float(bw->x), float(bw->y));
           const SurfacePoint y = scene.emitterPoint(e.index, b.x, b.y);
           // The direction the shadow ray takes is the one to the point found.
           const vec3 d = y.p - x;
           const float dist2 = glm::dot(d, d);
-          if (!(dist2 > 0.0f)) return std::nullopt;
+          if (!(dist2 > 0.0f)) return choice;
           s.distance = std::sqrt(dist2);
           s.wi = d / s.distance;
-          if (!(std::abs(glm::dot(y.ng, s.wi)) > 0.0f)) return std::nullopt;
+          if (!(std::abs(glm::dot(y.ng, s.wi)) > 0.0f)) return choice;
           s.Li = scene.emittedTowards(y, -s.wi);
           if (y.material->hasCoverage()) s.Li *= scene.coverage(e.index, y.barycentric);
-          if (isBlack(s.Li)) return std::nullopt;
+          if (isBlack(s.Li)) return choice;
           s.pdf = pSelect * float(1.0 / seen.solidAngle);
           s.point = y.p;
           s.normal = y.ng;
@@ -306,20 +343,28 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
         }
       }
       // Area sampling, converted to solid angle: p(wi) = (1/A) |x-y|^2 / cos_y.
+      // A plain emitter's point is the caller's (area_light_lanes.h), in lanes or not.
+      if (plainEntry_[k]) {
+        choice.kind = LightChoice::Kind::AreaTriangle;
+        choice.triangle = e.index;
+        choice.pSelect = pSelect;
+        choice.u = u;
+        return choice;
+      }
       // (Kept off the edges: a light touching a wall must not aim shadow rays at the wall's plane.)
       const vec2 uniform = squareToUniformTriangle(u);
       const vec2 b = Scene::insideTriangle(uniform.x, uniform.y);
       const SurfacePoint y = scene.emitterPoint(e.index, b.x, b.y);
       vec3 d = y.p - x;
       const float dist2 = glm::dot(d, d);
-      if (!(dist2 > 0.0f)) return std::nullopt;
+      if (!(dist2 > 0.0f)) return choice;
       s.distance = std::sqrt(dist2);
       s.wi = d / s.distance;
       const float cosY = std::abs(glm::dot(y.ng, s.wi));
-      if (!(cosY > 0.0f)) return std::nullopt;
+      if (!(cosY > 0.0f)) return choice;
       s.Li = scene.emittedTowards(y, -s.wi);
       if (y.material->hasCoverage()) s.Li *= scene.coverage(e.index, y.barycentric);
-      if (isBlack(s.Li)) return std::nullopt;
+      if (isBlack(s.Li)) return choice;
       s.pdf = pSelect * dist2 / (scene.triangleArea(e.index) * cosY);
       s.point = y.p;
       s.normal = y.ng;
@@ -337,30 +382,32 @@ std::optional<LightSample> LightSet::sample(const Scene& scene, const vec3& x, f
       } else {
         const vec3 d = l.position - x;
         const float dist2 = glm::dot(d, d);
-        if (!(dist2 > 0.0f)) return std::nullopt;
+        if (!(dist2 > 0.0f)) return choice;
         s.distance = std::sqrt(dist2);
         s.wi = d / s.distance;
         s.Li = l.intensity / dist2;
         if (l.type == PunctualType::Spot) s.Li *= spotAttenuation(l, -s.wi);
         s.point = l.position;
       }
-      if (isBlack(s.Li)) return std::nullopt;
+      if (isBlack(s.Li)) return choice;
       break;
     }
     case Kind::Environment: {
       const std::optional<EnvironmentSample> es = scene.environment->sample(u, how.table);
-      if (!es) return std::nullopt;
+      if (!es) return choice;
       s.wi = es->direction;
       s.distance = std::numeric_limits<float>::infinity();
       s.Li = es->radiance;
       s.pdf = pSelect * es->pdf;
       s.point = vec3(0.0f);
-      if (isBlack(s.Li)) return std::nullopt;
+      if (isBlack(s.Li)) return choice;
       break;
     }
   }
-  if (!(s.pdf > 0.0f) || !std::isfinite(s.pdf)) return std::nullopt;
-  return s;
+  if (!(s.pdf > 0.0f) || !std::isfinite(s.pdf)) return choice;
+  choice.kind = LightChoice::Kind::Sample;
+  choice.sample = s;
+  return choice;
 }
 
 float LightSet::pdfTriangle(const Scene& scene, uint32_t tri, const vec3& x, const vec3& y, const vec3& ny,

@@ -78,6 +78,18 @@ struct LightSampling {
   TriangleSampling triangles = TriangleSampling::Area;
 };
 
+// What LightSet::choose leaves to its caller: nothing (no light), a whole
+// sample, or a plain emissive triangle (constant emission, opaque) to be
+// sampled by area, which the Phong vertex kernel does in lanes with
+// sampleAreaTriangleLanes (area_light_lanes.h).
+struct LightChoice {
+  enum class Kind : uint8_t { None, Sample, AreaTriangle } kind = Kind::None;
+  LightSample sample;     // Kind::Sample
+  uint32_t triangle = 0;  // Kind::AreaTriangle: the triangle,
+  float pSelect = 0.0f;   // the probability it was chosen with,
+  vec2 u{0.0f};           // and the pair for its point
+};
+
 class LightSet {
  public:
   void build(const Scene& scene);
@@ -94,6 +106,12 @@ class LightSet {
   // The same from a number that chooses the light and a pair for the point.
   std::optional<LightSample> sample(const Scene& scene, const vec3& x, float uSelect, vec2 u,
                                     LightSampling how = {}, const vec3& n = vec3(0.0f)) const;
+
+  // sample(x, u, how, n) up to a plain triangle's area-sampled point, which
+  // sampleAreaTriangle (or the lanes) completes with the same bits.
+  LightChoice choose(const Scene& scene, const vec3& x, vec2 u, LightSampling how, const vec3& n) const;
+  static std::optional<LightSample> sampleAreaTriangle(const Scene& scene, const vec3& x, uint32_t triangle,
+                                                       float pSelect, vec2 u);
 
   // pdf (solid angle at x, selection included) that light sampling from x
   // with the same `how` produces the point y on emissive triangle `tri`
@@ -130,8 +148,9 @@ class LightSet {
   float treeSelectionProbabilityOfPunctual(const Scene& scene, size_t index, const vec3& x, const vec3& n) const;
 
  private:
-  std::optional<LightSample> sample(const Scene& scene, const vec3& x, float uSelect, vec2 u, LightSampling how,
-                                    const vec3& n, bool reuse) const;
+  LightChoice choose(const Scene& scene, const vec3& x, float uSelect, vec2 u, LightSampling how, const vec3& n,
+                     bool reuse) const;
+  static std::optional<LightSample> complete(const Scene& scene, const vec3& x, const LightChoice& c);
   enum class Kind : uint8_t { Triangle, Punctual, Environment };
   struct Entry {
     Kind kind;
@@ -162,6 +181,7 @@ class LightSet {
   mutable std::once_flag treeOnce_;
   mutable std::unique_ptr<TreeSelection> tree_;
   std::vector<int32_t> triangleEntry_;  // triangle -> entry, -1 if it does not emit
+  std::vector<uint8_t> plainEntry_;     // per entry: a triangle of constant emission, opaque
   // Per triangle entry (they come first), its centroid and (its radius about it / kNearRatio)^2, for Auto.
   std::vector<vec4> nearSphere_;
   std::vector<int32_t> punctualEntry_;

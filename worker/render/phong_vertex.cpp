@@ -48,6 +48,7 @@ void padPhongVertexLanes(PhongVertexLanes& v, int count) {
     v.uSurvive[lane] = 2.0f;  // never below rho <= 1
     v.uDirection[0][lane] = v.uDirection[1][lane] = 0.5f;
     v.hasLight[lane] = 0.0f;
+    v.areaLight[lane] = 0.0f;
     v.lightPdf[lane] = 1.0f;
     v.lightIsDelta[lane] = 0.0f;
   }

@@ -1,11 +1,13 @@
 #pragma once
 // The arithmetic of a path's vertex on a Phong surface, for up to eight
-// paths at once: the value, pdf and MIS weight of the light sample it took,
+// paths at once: the point on an area-sampled emissive triangle (where the
+// light chosen is one), the value, pdf and MIS weight of the light sample,
 // Russian roulette, BRDF sampling of the continuation, and the throughput
 // it carries on. The integrator gathers what this needs per path (frame,
 // material, numbers, the light sample), this runs it in SIMD lanes, and the
 // integrator scatters the results back. One path (pathRadiance) runs the same
 // template on a lone float: every lane's result is the scalar's bits.
+#include "area_light_lanes.h"
 #include "phong_lanes.h"
 
 namespace tessera {
@@ -27,12 +29,30 @@ struct PhongVertexLanes {
   alignas(32) float q[kVertexLanes];          // light-sample probability (technique_allocation.h)
   alignas(32) float uSurvive[kVertexLanes];   // uChoice.y: survival, then the lobe
   alignas(32) float uDirection[2][kVertexLanes];
+  // A light chosen to be sampled here (areaLight 1: LightChoice::AreaTriangle):
+  // the shading point, the triangle's corners, unit normal, area, emission and
+  // sidedness, the probability it was chosen with, and the pair for its point.
+  alignas(32) float areaLight[kVertexLanes];
+  alignas(32) float x[3][kVertexLanes];
+  alignas(32) float lightP0[3][kVertexLanes];
+  alignas(32) float lightP1[3][kVertexLanes];
+  alignas(32) float lightP2[3][kVertexLanes];
+  alignas(32) float lightNg[3][kVertexLanes];
+  alignas(32) float lightArea[kVertexLanes];
+  alignas(32) float lightEmission[3][kVertexLanes];
+  alignas(32) float lightDoubleSided[kVertexLanes];
+  alignas(32) float lightSelectPdf[kVertexLanes];
+  alignas(32) float lightU[2][kVertexLanes];
   // The light sample: hasLight 1 where one was taken and found a light.
+  // In for other lights; for an area light the kernel writes these (and
+  // lightPoint, lightDistance) before it weighs the sample.
   alignas(32) float hasLight[kVertexLanes];
   alignas(32) float lightWi[3][kVertexLanes];
   alignas(32) float lightLi[3][kVertexLanes];
   alignas(32) float lightPdf[kVertexLanes];
   alignas(32) float lightIsDelta[kVertexLanes];
+  alignas(32) float lightPoint[3][kVertexLanes];
+  alignas(32) float lightDistance[kVertexLanes];
   // Out: the shadow ray's contribution where shadowValid is 1, with what a
   // pilot record needs (fr, the BRDF technique's pdf rho p_b, cos at ns).
   alignas(32) float shadowValid[kVertexLanes];
@@ -91,6 +111,22 @@ void shadePhongVertexLanes(PhongVertexLanes& v, int first, const PhongVertexRule
   const LanePhong<F> brdf{laneLoadVec3<F>(v.kd, first), laneLoadVec3<F>(v.ks, first), laneLoad<F>(&v.exponent[first])};
   const LaneVec3<F> throughput = laneLoadVec3<F>(v.throughput, first);
   const F rho = laneLoad<F>(&v.rho[first]);
+
+  // The point on an area light, where one was chosen.
+  const auto areaLight = laneLoadFlag<F>(&v.areaLight[first]);
+  if (anyLane(areaLight)) {
+    const auto a = sampleAreaTriangleLanes(
+        laneLoadVec3<F>(v.x, first), laneLoadVec3<F>(v.lightP0, first), laneLoadVec3<F>(v.lightP1, first),
+        laneLoadVec3<F>(v.lightP2, first), laneLoadVec3<F>(v.lightNg, first), laneLoad<F>(&v.lightArea[first]),
+        laneLoadVec3<F>(v.lightEmission, first), laneLoadFlag<F>(&v.lightDoubleSided[first]),
+        laneLoad<F>(&v.lightSelectPdf[first]), laneLoad<F>(&v.lightU[0][first]), laneLoad<F>(&v.lightU[1][first]));
+    laneStoreVec3(select(areaLight, a.wi, laneLoadVec3<F>(v.lightWi, first)), v.lightWi, first);
+    laneStoreVec3(select(areaLight, a.li, laneLoadVec3<F>(v.lightLi, first)), v.lightLi, first);
+    laneStore(select(areaLight, a.pdf, laneLoad<F>(&v.lightPdf[first])), &v.lightPdf[first]);
+    laneStoreVec3(a.point, v.lightPoint, first);
+    laneStore(a.distance, &v.lightDistance[first]);
+    laneStoreFlag<F>((areaLight && a.valid) || (!areaLight && laneLoadFlag<F>(&v.hasLight[first])), &v.hasLight[first]);
+  }
 
   // The light sample: fr and its pdf at the light's direction, the
   // technique drawn with probability q and counted as q samples:

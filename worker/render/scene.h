@@ -125,6 +125,7 @@ class Scene {
   // neighbour from behind at t ~ 0 and leak through a concave corner.
   static vec2 insideTriangle(float b1, float b2);
   float triangleArea(uint32_t tri) const { return triangleAreas_[tri]; }
+  const vec3& triangleNormal(uint32_t tri) const { return triangleNormals_[tri]; }  // unit; zero when degenerate
   PhongBrdf brdfAt(const SurfacePoint& sp) const;
   PhongBrdf detailedBrdfAt(const SurfacePoint& sp) const;
   // Coverage of a MASK or BLEND material at a point on triangle `tri` (1 for opaque ones).
