@@ -55,9 +55,14 @@ difference over sqrt(SE_after^2 + SE_before^2) with SE^2 = sum of the
 variance channels (variance of each pixel's mean) / pixels^2: it ignores the
 shared seed and is far less sensitive (a -4% bias, sun_sky at --max-depth 2,
 read z = -2.1 at 32x32 @ 16 spp where the paired test read -16.6). A
-CHANGED verdict is statistical, not practical: the ratio and rel_mean_diff
-columns say how big the change is (a change of 0.4% in relMSE can be
-significant when it is in every pixel).
+significant mean shift is still "unchanged within noise" when it is below
+NEGLIGIBLE_Z (1%) of one render's own standard error (|z_mean_unpaired| <
+0.01) and relMSE moved by less than NEGLIGIBLE_RELMSE (0.1%): a change of
+float maths moves every path by rounding, which the paired test can resolve
+(a shift of 1e-8 of the mean read z = -35 on the furnace) though no render
+could show it. Otherwise a CHANGED verdict is statistical: the ratio and
+rel_mean_diff columns say how big the change is (a change of 0.4% in relMSE
+can be significant when it is in every pixel).
 Rows: "identical" (bit-identical, nothing to test), "unchanged within noise",
 "CHANGED: mean" / "CHANGED: relMSE worse" / "CHANGED: relMSE better" (which
 test failed), "black as expected" (delta-lights-only scenes under --strategy
@@ -272,6 +277,12 @@ def make_reference(worker, scene, ref_spp, refs_dir, worker_hash):
     return ref
 
 
+# A shift the paired test resolves but that is below this fraction of one
+# render's standard error, with relMSE within this ratio of 1, is rounding.
+NEGLIGIBLE_Z = 0.01
+NEGLIGIBLE_RELMSE = 1e-3
+
+
 def compare(scene, strategy, before, after, calib, ref, z_max):
     """One row: before/after (and optionally before seed 2) against each other and the reference."""
     black_expected = bool(scene.get("expect_black")) or (bool(scene.get("delta_lights_only")) and strategy == "bsdf")
@@ -307,6 +318,11 @@ def compare(scene, strategy, before, after, calib, ref, z_max):
         return row
     if not (math.isfinite(ma) and math.isfinite(mb)):
         row["verdict"] = "CHANGED: non-finite pixels"
+    elif abs(row["z_mean"]) >= z_max and abs(row["z_mean_unpaired"]) < NEGLIGIBLE_Z and \
+            abs(row["relmse_ratio"] - 1.0) < NEGLIGIBLE_RELMSE:
+        # Real (the paired test sees it) but far below either render's own
+        # noise: the rounding of changed float maths, not a changed estimator.
+        row["verdict"] = "unchanged within noise (a shift of %.1e of one render's noise)" % abs(row["z_mean_unpaired"])
     elif abs(row["z_mean"]) >= z_max:
         row["verdict"] = "CHANGED: mean"
     elif abs(row["z_relmse"]) >= z_max:
