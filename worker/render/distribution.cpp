@@ -35,11 +35,20 @@ Distribution1D::Distribution1D(std::vector<double> weights) {
   }
 }
 
+constexpr size_t kCountedSearch = 8;
+
 size_t Distribution1D::search(double u) const {
   // Largest i in [0, n] with cdf_[i] <= u (what upper_bound - 1 gives), from
   // the guide of u's slice; the backward step only matters where u * n
   // rounded up into the next slice.
   const size_t n = pmf_.size();
+  // A few entries (a quad light, a handful of lamps): count the cdf values
+  // at or below u without a branch that u decides; the same index.
+  if (n <= kCountedSearch) {
+    size_t i = 0;
+    for (size_t j = 1; j <= n; ++j) i += cdf_[j] <= u ? 1 : 0;
+    return i;
+  }
   if (guide_.empty()) return size_t(std::max<std::ptrdiff_t>(0, (std::upper_bound(cdf_.begin(), cdf_.end(), u) - cdf_.begin()) - 1));
   size_t i = guide_[std::min(size_t(u * double(n)), n - 1)];
   while (i > 0 && cdf_[i] > u) --i;
