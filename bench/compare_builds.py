@@ -450,7 +450,7 @@ def run(args):
     n_id = sum(r["identical"] for r in rows)
     counts = {}
     for r in rows:
-        key = r["verdict"].split(" (calibration")[0]
+        key = r["verdict"].split(" (")[0]
         counts[key] = counts.get(key, 0) + 1
     calib_failed = sum("calibration failed" in r["verdict"] for r in rows)
     changed = [r for r in rows if r["verdict"].startswith("CHANGED")]
