@@ -82,9 +82,9 @@ target_link_libraries(render_tests PRIVATE tessera_image_decoders nlohmann_json:
 add_dependencies(render_tests parity_images tessera-validate)
 # The eight-lane (AVX2) twins of the lane kernels, in a file of their own
 # compiled for AVX2 (never FMA): the tests call it only on hosts with AVX2.
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   add_library(render_lanes_avx2 OBJECT render/lanes_avx2.cpp)
-  target_compile_options(render_lanes_avx2 PRIVATE -mavx2)
+  target_compile_options(render_lanes_avx2 PRIVATE -mavx2 -mno-avx512f)
   target_include_directories(render_lanes_avx2 PRIVATE ${CMAKE_SOURCE_DIR}/worker)
   target_sources(render_tests PRIVATE $<TARGET_OBJECTS:render_lanes_avx2>)
   target_compile_definitions(render_tests PRIVATE TESSERA_AVX2_LANE_TESTS=1)

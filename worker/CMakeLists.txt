@@ -105,7 +105,10 @@ target_link_libraries(tessera_render PUBLIC tessera_scene embree)
 # code; render/phong_vertex.cpp calls it only where the CPU has AVX2.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   add_library(tessera_render_avx2 OBJECT render/phong_vertex_avx2.cpp)
-  target_compile_options(tessera_render_avx2 PRIVATE -mavx2)
+  # -mno-avx512f: with AVX-512 in the global flags (-march=native on such a
+  # host) the object would otherwise name its namespace avx512 and share
+  # inline bodies with the rest of the build.
+  target_compile_options(tessera_render_avx2 PRIVATE -mavx2 -mno-avx512f)
   target_include_directories(tessera_render_avx2 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   set_property(TARGET tessera_render_avx2 PROPERTY INTERPROCEDURAL_OPTIMIZATION FALSE)
   target_sources(tessera_render PRIVATE $<TARGET_OBJECTS:tessera_render_avx2>)

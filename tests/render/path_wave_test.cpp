@@ -121,7 +121,9 @@ void expectWaveEqualsOnePathAtATime(const Scene& scene) {
                                   {Strategy::Bsdf, TriangleSampling::Area},
                                   {Strategy::Light, TriangleSampling::Area},
                                   {Strategy::Mis, TriangleSampling::SolidAngle},
-                                  {Strategy::Light, TriangleSampling::SolidAngle}};
+                                  {Strategy::Light, TriangleSampling::SolidAngle},
+                                  // The default: area and solid-angle lights in one batch of lanes.
+                                  {Strategy::Mis, TriangleSampling::Auto}};
   for (const TileCase& c : cases)
     for (const auto [strategy, triangles] : techniques)
       for (SamplerKind sampler : {SamplerKind::Sobol, SamplerKind::Independent}) {

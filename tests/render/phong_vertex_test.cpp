@@ -4,7 +4,8 @@
 // glossy surfaces, zero, tiny and huge pdfs, denormal inputs, delta lights
 // and lanes without a light sample or without survival: the wave's tiles
 // depend on it to equal the one-path render bit for bit. Half the light
-// samples are points the kernel picks itself on an area light.
+// samples are points the kernel picks itself on an area light. Fields a
+// lane does not use hold different junk in the two runs compared.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -107,10 +108,45 @@ void randomVertex(PhongVertexLanes& v, int lane, std::mt19937& rng) {
   }
 }
 
+// Junk (NaN, denormals, huge values) in every field a lane does not use:
+// the light inputs of a lane without a light sample, the area light's of a
+// lane without one, and every output. The lanes must not read them, so two
+// different scribbles must give the same defined outputs.
+void scribbleUnused(PhongVertexLanes& v, int count, std::mt19937& rng) {
+  const float junk[] = {std::nanf(""), 1e-40f, -1e30f, -0.0f, 3.0f};
+  std::uniform_int_distribution<int> pickJunk(0, 4);
+  auto j = [&] { return junk[pickJunk(rng)]; };
+  for (int lane = 0; lane < count; ++lane) {
+    const bool light = v.hasLight[lane] != 0.0f, area = v.areaLight[lane] != 0.0f;
+    for (int c = 0; c < 3; ++c) {
+      if (!light || area) v.lightWi[c][lane] = v.lightLi[c][lane] = j();
+      if (!area) {
+        v.x[c][lane] = j();
+        v.lightP0[c][lane] = v.lightP1[c][lane] = v.lightP2[c][lane] = j();
+        v.lightNg[c][lane] = v.lightEmission[c][lane] = j();
+      }
+    }
+    if (!light || area) v.lightPdf[lane] = j();
+    if (!light) v.lightIsDelta[lane] = j() > 0.0f ? 1.0f : 0.0f;
+    if (!area) {
+      v.lightArea[lane] = v.lightSelectPdf[lane] = v.lightU[0][lane] = v.lightU[1][lane] = j();
+      v.lightDoubleSided[lane] = j();
+    }
+  }
+  for (int lane = 0; lane < kVertexLanes; ++lane) {
+    for (int c = 0; c < 3; ++c) {
+      v.shadowContribution[c][lane] = v.lightF[c][lane] = v.nextWi[c][lane] = j();
+      v.nextThroughput[c][lane] = v.lightPoint[c][lane] = j();
+    }
+    v.lightBrdfPdf[lane] = v.lightCos[lane] = v.nextPdf[lane] = v.lightDistance[lane] = j();
+    v.shadowValid[lane] = v.nextValid[lane] = j();
+  }
+}
+
 // Each output a lane defines (its flags always, the rest where the flag is
 // set), bit for bit against the one-float reference.
-void expectSameLanes(const PhongVertexLanes& ref, const PhongVertexLanes& got, int trial) {
-  for (int lane = 0; lane < kVertexLanes; ++lane) {
+void expectSameLanes(const PhongVertexLanes& ref, const PhongVertexLanes& got, int count, int trial) {
+  for (int lane = 0; lane < count; ++lane) {
     SCOPED_TRACE(::testing::Message() << "trial " << trial << " lane " << lane);
     ASSERT_EQ(bitsOf(ref.shadowValid[lane]), bitsOf(got.shadowValid[lane]));
     ASSERT_EQ(bitsOf(ref.hasLight[lane]), bitsOf(got.hasLight[lane]));
@@ -158,14 +194,16 @@ void checkWidth(int width) {
     padPhongVertexLanes(in, count);
     const PhongVertexRule& rule = rules[trial % 3];
     PhongVertexLanes ref = in, got = in;
+    scribbleUnused(ref, count, rng);
+    scribbleUnused(got, count, rng);
     shadePhongVerticesInWidth(ref, count, rule, 1);
     shadePhongVerticesInWidth(got, count, rule, width);
-    // Padded lanes take no light sample and never survive.
-    for (int lane = count; lane < kVertexLanes; ++lane) {
+    // Padded lanes that the kernel ran take no light sample and never survive.
+    for (int lane = count; lane < (count + width - 1) / width * width; ++lane) {
       ASSERT_EQ(got.shadowValid[lane], 0.0f);
       ASSERT_EQ(got.nextValid[lane], 0.0f);
     }
-    expectSameLanes(ref, got, trial);
+    expectSameLanes(ref, got, count, trial);
     for (int lane = 0; lane < count; ++lane) {
       shadows += ref.shadowValid[lane] != 0.0f;
       areaShadows += ref.shadowValid[lane] != 0.0f && ref.areaLight[lane] != 0.0f;

@@ -397,6 +397,10 @@ VertexStage beginVertex(const Scene& scene, const IntegratorSettings& settings, 
       lanes.lightU[0][lane] = choice.u.x;
       lanes.lightU[1][lane] = choice.u.y;
       lanes.lightIsDelta[lane] = 0.0f;
+      // The kernel's unselected inputs: defined, though it overwrites them here.
+      for (int c = 0; c < 3; ++c) lanes.lightWi[c][lane] = lanes.lightLi[c][lane] = 0.0f;
+      lanes.lightPdf[lane] = 0.0f;
+      pending.light.isDelta = false;
       pending.light.normal = ng;
     }
   }
@@ -461,8 +465,8 @@ bool finishPhongVertex(PathState& path, const PhongVertexLanes& lanes, int lane,
 
 bool extendPath(const Scene& scene, const IntegratorSettings& settings, PathState& path, const SurfacePoint* hit,
                 Sampler& sampler, ShadowRay& shadow) {
-  PhongVertexLanes lanes;
-  PendingPhongVertex pending;
+  PhongVertexLanes lanes;  // only lane 0, and only what beginVertex writes, is read
+  PendingPhongVertex pending{};
   bool hasShadow = false;
   if (beginVertex(scene, settings, path, hit, sampler, shadow, hasShadow, lanes, 0, pending) == VertexStage::Done)
     return hasShadow;

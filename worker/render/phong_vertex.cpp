@@ -41,7 +41,17 @@ void padPhongVertexLanes(PhongVertexLanes& v, int count) {
       v.throughput[c][lane] = v.throughput[c][0];
       v.lightWi[c][lane] = v.ns[c][0];
       v.lightLi[c][lane] = 0.0f;
+      v.x[c][lane] = v.x[c][0];
+      v.lightP0[c][lane] = v.lightP0[c][0];
+      v.lightP1[c][lane] = v.lightP1[c][0];
+      v.lightP2[c][lane] = v.lightP2[c][0];
+      v.lightNg[c][lane] = v.lightNg[c][0];
+      v.lightEmission[c][lane] = v.lightEmission[c][0];
     }
+    v.lightArea[lane] = v.lightArea[0];
+    v.lightDoubleSided[lane] = v.lightDoubleSided[0];
+    v.lightSelectPdf[lane] = v.lightSelectPdf[0];
+    v.lightU[0][lane] = v.lightU[1][lane] = 0.5f;
     v.exponent[lane] = v.exponent[0];
     v.rho[lane] = v.rho[0];
     v.q[lane] = 1.0f;

@@ -75,8 +75,12 @@ struct PhongVertexRule {
 };
 
 // Fills the lanes [count, kVertexLanes) with lane 0's inputs and no light
-// sample or survival: a batch's unused lanes then compute harmless numbers
-// (not garbage, which could be denormal or NaN) and are never read.
+// sample or survival: a batch's unused lanes then compute lane 0's numbers
+// (not garbage, which could be denormal) and are never read.
+//
+// Isolation: an output is defined only where its flag is set (shadowValid,
+// nextValid, hasLight for the area light's point); elsewhere a lane's
+// outputs depend on what its neighbours needed computed and must not be read.
 void padPhongVertexLanes(PhongVertexLanes& v, int count);
 
 // Lanes [0, count) of v, in the widest lanes this host runs (AVX2 or SSE2;
