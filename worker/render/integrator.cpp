@@ -400,7 +400,6 @@ VertexStage beginVertex(const Scene& scene, const IntegratorSettings& settings, 
       // The kernel's unselected inputs: defined, though it overwrites them here.
       for (int c = 0; c < 3; ++c) lanes.lightWi[c][lane] = lanes.lightLi[c][lane] = 0.0f;
       lanes.lightPdf[lane] = 0.0f;
-      pending.light.isDelta = false;
       pending.light.normal = ng;
     }
   }
@@ -422,42 +421,47 @@ VertexStage beginVertex(const Scene& scene, const IntegratorSettings& settings, 
   lanes.uDirection[1][lane] = uDirection.y;
   lanes.hasLight[lane] = hasLight ? 1.0f : 0.0f;
   pending.p = hit->p;
-  pending.ng = fr.ng;
-  pending.ns = fr.ns;
   return VertexStage::PhongPending;
 }
 
+namespace {
+// Lane `lane` of a structure-of-arrays vector.
+vec3 column(const float (*v)[kVertexLanes], int lane) { return vec3(v[0][lane], v[1][lane], v[2][lane]); }
+}  // namespace
+
 bool finishPhongVertex(PathState& path, const PhongVertexLanes& lanes, int lane, const PendingPhongVertex& pending,
                        ShadowRay& shadow) {
-  const vec3 spawnOrigin = offsetRayOrigin(pending.p, pending.ng);
-  const bool hasShadow = lanes.shadowValid[lane] != 0.0f;
+  const bool hasShadow = lanes.shadowValid[lane] != 0.0f, continues = lanes.nextValid[lane] != 0.0f;
+  if (!hasShadow && !continues) return false;
+  const vec3 spawnOrigin = offsetRayOrigin(pending.p, column(lanes.ng, lane));
   if (hasShadow) {
-    LightSample ls = pending.light;
+    const LightSample* ls = &pending.light;
+    LightSample sampledInLanes;
     if (pending.areaLight) {
       // The kernel sampled the point (normal: the triangle's, set by beginVertex).
-      ls.isDelta = false;
-      ls.wi = vec3(lanes.lightWi[0][lane], lanes.lightWi[1][lane], lanes.lightWi[2][lane]);
-      ls.Li = Color(lanes.lightLi[0][lane], lanes.lightLi[1][lane], lanes.lightLi[2][lane]);
-      ls.pdf = lanes.lightPdf[lane];
-      ls.distance = lanes.lightDistance[lane];
-      ls.point = vec3(lanes.lightPoint[0][lane], lanes.lightPoint[1][lane], lanes.lightPoint[2][lane]);
+      sampledInLanes.isDelta = false;
+      sampledInLanes.wi = column(lanes.lightWi, lane);
+      sampledInLanes.Li = column(lanes.lightLi, lane);
+      sampledInLanes.pdf = lanes.lightPdf[lane];
+      sampledInLanes.distance = lanes.lightDistance[lane];
+      sampledInLanes.point = column(lanes.lightPoint, lane);
+      sampledInLanes.normal = pending.light.normal;
+      ls = &sampledInLanes;
     }
-    shadowRayTo(spawnOrigin, ls, shadow);
-    shadow.contribution =
-        Color(lanes.shadowContribution[0][lane], lanes.shadowContribution[1][lane], lanes.shadowContribution[2][lane]);
-    if (path.record) {
-      const Color f(lanes.lightF[0][lane], lanes.lightF[1][lane], lanes.lightF[2][lane]);
-      recordLightSample(path, ls, path.throughput * f * ls.Li * lanes.lightCos[lane], lanes.lightBrdfPdf[lane], shadow);
-    }
+    shadowRayTo(spawnOrigin, *ls, shadow);
+    shadow.contribution = column(lanes.shadowContribution, lane);
+    if (path.record)
+      recordLightSample(path, *ls, path.throughput * column(lanes.lightF, lane) * ls->Li * lanes.lightCos[lane],
+                        lanes.lightBrdfPdf[lane], shadow);
   }
-  if (lanes.nextValid[lane] == 0.0f) return hasShadow;
-  path.throughput = Color(lanes.nextThroughput[0][lane], lanes.nextThroughput[1][lane], lanes.nextThroughput[2][lane]);
+  if (!continues) return hasShadow;
+  path.throughput = column(lanes.nextThroughput, lane);
   path.brdfTechniquePdf = lanes.nextPdf[lane];
   path.previousPoint = pending.p;
-  path.previousNormal = pending.ns;
+  path.previousNormal = column(lanes.ns, lane);
   path.fromCameraOrDelta = false;
   path.ray.origin = spawnOrigin;
-  path.ray.direction = vec3(lanes.nextWi[0][lane], lanes.nextWi[1][lane], lanes.nextWi[2][lane]);
+  path.ray.direction = column(lanes.nextWi, lane);
   ++path.depth;
   path.alive = true;
   return hasShadow;

@@ -121,7 +121,7 @@ enum class VertexStage { Done, PhongPending };
 struct PendingPhongVertex {
   LightSample light;  // the light sample; for an area light (areaLight) only its normal
   bool areaLight;
-  vec3 p, ng, ns;  // the hit point and the frame on the viewer's side
+  vec3 p;  // the hit point (its frame is in the lanes: ns, ng)
 };
 PhongVertexRule phongVertexRule(const IntegratorSettings& settings);
 VertexStage beginVertex(const Scene& scene, const IntegratorSettings& settings, PathState& path,

@@ -72,8 +72,6 @@ bool laneWidthAvailable(int width) {
   return false;
 }
 
-int widestLaneWidth() { return laneWidthAvailable(8) ? 8 : 4; }
-
 void shadePhongVertices(PhongVertexLanes& v, int count, const PhongVertexRule& rule) {
   static const PhongVertexKernel kernel = widestKernel();
   kernel(v, count, rule);

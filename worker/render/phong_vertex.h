@@ -89,9 +89,8 @@ void shadePhongVertices(PhongVertexLanes& v, int count, const PhongVertexRule& r
 // Lane `lane` alone, one float at a time: the one-path reference.
 void shadePhongVertex(PhongVertexLanes& v, int lane, const PhongVertexRule& rule);
 // For the tests: lanes [0, count) in lanes of the given width (1, 4, or 8
-// where laneWidthAvailable(8)); the widest one this host runs.
+// where laneWidthAvailable(8)).
 bool laneWidthAvailable(int width);
-int widestLaneWidth();
 void shadePhongVerticesInWidth(PhongVertexLanes& v, int count, const PhongVertexRule& rule, int width);
 
 inline namespace TESSERA_LANE_ISA {
