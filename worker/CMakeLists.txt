@@ -3,6 +3,8 @@
 add_library(tessera_film STATIC
   render/tiling.cpp
   render/film.cpp
+  render/adaptive_sampling.cpp
+  render/samples_map.cpp
   render/image_write.cpp
 )
 target_include_directories(tessera_film PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,5 +1,6 @@
 #include "job.h"
 
+#include <algorithm>
 #include <cstdlib>
 
 namespace tessera {
@@ -25,22 +26,108 @@ JobStatus Job::status() const {
   s.elapsedSeconds = elapsedSeconds();
   s.nonFiniteSamples = nonFiniteSamples;
   s.duplicatesDropped = duplicates;
+  if (!tileProgress.empty()) {
+    s.errorEstimate = errorEstimate();
+    s.samplesMean = meanSamples();
+    s.tilesActive = tilesActive();
+    if (!isTerminal(state)) s.etaSeconds = etaSeconds();
+  } else {
+    // Ended (its tiles released): what its end event recorded.
+    for (auto e = events.rbegin(); e != events.rend(); ++e)
+      if (e->ends()) {
+        s.errorEstimate = e->errorEstimate;
+        s.samplesMean = e->samplesMean;
+        break;
+      }
+  }
+  if (state == JobState::Done) s.stopReason = stopReasonName(stopReason);
   return s;
 }
 
 void Job::prepareTiles() {
-  if (tilePasses.empty()) tilePasses.assign(tiles.count(), 0);
+  if (!tileProgress.empty()) return;
+  tileProgress.assign(tiles.count(), TileProgress{});
+  rebuildReady();
+}
+
+void Job::rebuildReady() {
+  ready.clear();
+  if (!adaptive()) return;
+  for (uint32_t t = 0; t < tileProgress.size(); ++t)
+    if (wantsPass(tileProgress[t], passes.size())) ready.insert({tileProgress[t].rendered, t});
+}
+
+StopReason Job::reasonAtTheEnd() const {
+  if (!adaptive() || tileProgress.empty()) return StopReason::Samples;
+  for (const TileProgress& t : tileProgress)
+    if (!t.stopped()) return StopReason::Samples;
+  return StopReason::TargetError;
 }
 
 void Job::releaseTiles() {
-  std::vector<uint32_t>().swap(tilePasses);
+  std::vector<TileProgress>().swap(tileProgress);
+  ready.clear();
   deaths.clear();
+}
+
+uint32_t Job::passesCompleteNow() const {
+  if (tileProgress.empty()) return passesComplete;
+  // The least any tile still rendering has done; once none is, the most any did.
+  uint32_t least = UINT32_MAX, most = 0;
+  for (const TileProgress& t : tileProgress) {
+    most = std::max(most, t.rendered);
+    if (wantsPass(t, passes.size())) least = std::min(least, t.rendered);
+  }
+  return least == UINT32_MAX ? most : least;
+}
+
+namespace {
+struct RectsOf {
+  const TileGrid& grid;
+  TileRect operator()(size_t i) const { return grid.rect(uint32_t(i)); }
+};
+}  // namespace
+
+double Job::errorEstimate() const {
+  return tileProgress.empty() ? -1.0 : imageErrorEstimate(tileProgress, RectsOf{tiles});
+}
+
+double Job::etaSeconds() const {
+  if (tileProgress.empty() || samplesAccepted == 0) return -1.0;
+  const double elapsed = elapsedSeconds();
+  if (elapsed <= 0.0) return -1.0;
+  const double pixels = double(tiles.width) * tiles.height;
+  const double left = remainingSamples(tileProgress, RectsOf{tiles}, passes, stopping) * pixels;
+  double eta = left / (double(samplesAccepted) / elapsed);
+  if (spec.timeLimitSeconds > 0) eta = std::min(eta, std::max(0.0, spec.timeLimitSeconds - elapsed));
+  return eta;
+}
+
+double Job::meanSamples() const {
+  if (tileProgress.empty()) return samplesDone();
+  double samples = 0.0;
+  for (size_t i = 0; i < tileProgress.size(); ++i) {
+    const TileRect r = tiles.rect(uint32_t(i));
+    for (int h = 0; h < 2; ++h) {
+      const uint32_t c = tileProgress[i].counted[h];
+      if (c) samples += double(passes[c - 1].end) * halfPixels(r, h);
+    }
+  }
+  return samples / (double(tiles.width) * tiles.height);
+}
+
+size_t Job::tilesActive() const {
+  if (tileProgress.empty()) return tiles.count();  // none started
+  size_t n = 0;
+  for (const TileProgress& t : tileProgress) n += wantsPass(t, passes.size()) ? 1 : 0;
+  return n;
 }
 
 size_t Job::bytesHeld() const {
   // A std::map / std::set node: the value and about four words of links.
   constexpr size_t kNode = 4 * sizeof(void*);
-  size_t bytes = tilePasses.capacity() * sizeof(uint32_t) + passes.capacity() * sizeof(SampleRange);
+  size_t bytes = tileProgress.capacity() * sizeof(TileProgress) + passes.capacity() * sizeof(SampleRange);
+  bytes += ready.size() * (sizeof(TaskKey) + kNode);
   bytes += inFlight.size() * (sizeof(TaskKey) + kNode) + deaths.size() * (sizeof(TaskKey) + sizeof(int) + kNode);
   bytes += retry.size() * sizeof(TaskKey);
   for (const auto& [key, result] : early) bytes += sizeof(key) + kNode + result.ByteSizeLong();

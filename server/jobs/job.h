@@ -19,6 +19,7 @@
 #include "job_spec.h"
 #include "job_state.h"
 #include "job_status.h"
+#include "render/adaptive_sampling.h"
 #include "render/film.h"
 #include "render/tiling.h"
 #include "tessera.pb.h"
@@ -45,11 +46,17 @@ struct Job {
   bool filmOnDisk = false;
   uint64_t checkpointTicket = 0;  // the store's write of the latest checkpoint (0: on disk at start)
   uint64_t nonFiniteSamples = 0;
-  // Passes already added to the film, per tile: results are added to a tile
-  // strictly in pass order, so the sums are the same bits however they arrive.
-  // Empty while the job is queued and again once it has ended (prepareTiles,
-  // releaseTiles): the one per-tile vector, 4 bytes a tile.
-  std::vector<uint32_t> tilePasses;
+  // Each tile's passes added to the film (`rendered`) and, for a target-error
+  // job, which halves still count (adaptive_sampling.h): results are added to
+  // a tile strictly in pass order, so the sums and the decisions are the same
+  // bits however they arrive. Empty while the job is queued and again once it
+  // has ended (prepareTiles, releaseTiles): the one per-tile vector, 36 bytes a tile.
+  std::vector<TileProgress> tileProgress;
+  // A target-error job's next passes, (pass, tile) in pass-major order: a
+  // tile's next pass is known to be wanted only once its last one is added.
+  std::set<TaskKey> ready;
+  StoppingRule stopping;             // from the spec
+  StopReason stopReason = StopReason::Samples;  // why a done job ended
   std::map<TaskKey, proto::TaskResult> early;  // results waiting for an earlier pass of their tile
   std::set<TaskKey> inFlight;
   std::deque<TaskKey> retry;                   // lost tasks to hand out again first
@@ -57,6 +64,7 @@ struct Job {
   size_t cursor = 0;                           // next pass-major task index to hand out
   uint32_t passesComplete = 0;                 // passes finished for every tile
   uint64_t tasksAccepted = 0, duplicates = 0;
+  uint64_t samplesAccepted = 0;  // pixel samples rendered into the film (counted or not)
   // Samples per pixel in the checkpoint on disk: what a SIGKILL now would
   // keep. Set by the store's writer thread, hence atomic and shared.
   std::shared_ptr<std::atomic<uint32_t>> samplesSaved = std::make_shared<std::atomic<uint32_t>>(0);
@@ -76,7 +84,21 @@ struct Job {
   // An ended job needs no per-tile state: its checkpoint has it.
   void releaseTiles();
   // Passes accepted for `tile`; 0 before prepareTiles.
-  uint32_t passesOf(uint32_t tile) const { return tilePasses.empty() ? 0 : tilePasses[tile]; }
+  uint32_t passesOf(uint32_t tile) const { return tileProgress.empty() ? 0 : tileProgress[tile].rendered; }
+  bool adaptive() const { return stopping.adaptive(); }
+  // Passes every tile has rendered or stopped before: a pass boundary of the job.
+  uint32_t passesCompleteNow() const;
+  // imageErrorEstimate over the tiles; negative before the second pass.
+  double errorEstimate() const;
+  // Seconds to the end at the job's own rate so far; negative if unknown.
+  double etaSeconds() const;
+  // Samples per pixel over the whole image.
+  double meanSamples() const;
+  size_t tilesActive() const;
+  // For a target-error job: every tile in `ready` that wants its next pass (after a restart).
+  void rebuildReady();
+  // Why a job whose tiles all finished ended: every tile stopped by the target, or some reached the cap.
+  StopReason reasonAtTheEnd() const;
   // What the job holds in memory beyond its fixed-size fields: per-tile and
   // per-task containers, events and cached PNGs (the film counted apart: it
   // is there only while results come). What a queued job costs the server.

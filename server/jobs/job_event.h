@@ -16,12 +16,17 @@ struct JobEvent {
   // progress only.
   size_t passes = 0;
   uint32_t spp = 0;
-  double errorEstimate = 0;
+  double errorEstimate = -1;  // negative: not known yet (before the second pass)
+  double targetError = 0;     // 0: none
+  double etaSeconds = -1;     // negative: not known
+  double samplesMean = 0;     // samples per pixel over the image
+  size_t tilesActive = 0;     // tiles still wanting passes
   uint64_t tilesDone = 0;
   size_t tilesTotal = 0;
   double elapsedSeconds = 0;  // progress and the end events
   std::string png;            // preview: the URL of the pass's image
   std::string error;          // failed (and any end with a reason)
+  std::string stopReason;     // done: spp | target_error | time_limit
 
   bool ends() const { return type == "done" || type == "failed" || type == "canceled"; }
 };

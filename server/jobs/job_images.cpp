@@ -5,12 +5,13 @@
 
 #include "log.h"
 #include "render/image_write.h"
+#include "render/samples_map.h"
 #include "storage/files.h"
 
 namespace tessera {
 
 std::optional<Film> JobImages::loadFilm(const Job& job) {
-  std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height, job.checkpointTicket);
+  std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height, job.checkpointTicket, job.adaptive());
   if (!film) logging::error("its checkpoint cannot be read back", {{"job", job.id}});
   return film;
 }
@@ -57,6 +58,29 @@ std::vector<unsigned char> JobImages::previewPng(std::unique_lock<std::mutex>& l
   const uint32_t pass = job->previewPass;
   lock.unlock();
   std::vector<unsigned char> png = encodePng(width, height, mean, exposure);
+  lock.lock();
+  if (job->previewPass == pass) {
+    if (job->previewPngs.size() > 8) job->previewPngs.clear();
+    job->previewPngs[key] = png;
+  }
+  return png;
+}
+
+std::vector<unsigned char> JobImages::samplesPng(std::unique_lock<std::mutex>& lock, const std::shared_ptr<Job>& job) {
+  if (job->previewPass != job->passesComplete) {
+    job->previewPngs.clear();
+    job->previewPass = job->passesComplete;
+  }
+  const std::string key = "samples";
+  auto cached = job->previewPngs.find(key);
+  if (cached != job->previewPngs.end()) return cached->second;
+  Film scratch;
+  const Film& film = filmForImage(job, scratch);
+  const int width = film.width(), height = film.height();
+  const std::vector<float> map = samplesHeatMap(film, job->spec.spp);
+  const uint32_t pass = job->previewPass;
+  lock.unlock();
+  std::vector<unsigned char> png = encodePng(width, height, map, 0.0f);
   lock.lock();
   if (job->previewPass == pass) {
     if (job->previewPngs.size() > 8) job->previewPngs.clear();

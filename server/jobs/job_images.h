@@ -30,6 +30,8 @@ class JobImages {
   std::optional<Film> loadFilm(const Job& job);
   std::vector<unsigned char> previewPng(std::unique_lock<std::mutex>& lock, const std::shared_ptr<Job>& job,
                                         float exposure);
+  // samples.png: where the samples went (render/samples_map.h), cached per pass like the preview.
+  std::vector<unsigned char> samplesPng(std::unique_lock<std::mutex>& lock, const std::shared_ptr<Job>& job);
   // An EXR of the current mean (the final image once done).
   std::string exr(std::unique_lock<std::mutex>& lock, const std::shared_ptr<Job>& job);
 

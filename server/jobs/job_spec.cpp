@@ -151,6 +151,9 @@ json JobSpec::toJson() const {
             {"mis_compensation", misCompensation},
             {"triangle_sampling", triangleSampling},
             {"mis_allocation", misAllocation}};
+  // Only when set: a fixed-spp job's persisted spec reads as it always did.
+  if (targetError > 0) j["target_error"] = targetError;
+  if (timeLimitSeconds > 0) j["time_limit_s"] = timeLimitSeconds;
   if (camera)
     j["camera"] = {{"position", camera->position}, {"look_at", camera->lookAt}, {"up", camera->up}, {"yfov_deg", camera->yfovDeg}};
   if (!probe.empty()) {
@@ -168,7 +171,8 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
                                               "sampler", "seed", "tile", "camera", "probe_mapping",
                                               "probe_rotation_deg", "probe_intensity", "priority", "max_depth", "rr_depth",
                                               "light_units", "light_sampler", "mis_compensation",
-                                              "triangle_sampling", "mis_allocation"};
+                                              "triangle_sampling", "mis_allocation", "target_error",
+                                              "time_limit_s"};
   for (auto it = body.begin(); it != body.end(); ++it)
     if (!known.count(it.key())) throw unprocessable("unknown field '" + it.key() + "'");
 
@@ -195,6 +199,12 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.misCompensation = boolean(body, "mis_compensation", true);
   s.triangleSampling = oneOf(text(body, "triangle_sampling", "auto"), "triangle_sampling", {"area", "solid_angle", "auto"});
   s.misAllocation = oneOf(text(body, "mis_allocation", "even"), "mis_allocation", {"even", "adaptive"});
+  s.targetError = real(body, "target_error", 0.0);
+  if (field(body, "target_error") && !(s.targetError >= 1e-9 && s.targetError <= 1.0))
+    throw unprocessable("'target_error' must be a relative MSE in [1e-9, 1] (e.g. 1e-3)");
+  s.timeLimitSeconds = real(body, "time_limit_s", 0.0);
+  if (field(body, "time_limit_s") && !(s.timeLimitSeconds > 0 && s.timeLimitSeconds <= 30.0 * 86400.0))
+    throw unprocessable("'time_limit_s' must be in (0, 2592000] seconds");
   const std::string mapping = text(body, "probe_mapping", "");
   if (!mapping.empty()) {
     s.probeMapping = oneOf(mapping, "probe_mapping", {"latlong", "angular"});

@@ -21,6 +21,11 @@ struct JobStatus {
   size_t tilesTotal = 0;    // tasks in all
   double elapsedSeconds = 0;
   uint64_t nonFiniteSamples = 0, duplicatesDropped = 0;
+  double errorEstimate = -1;  // negative: not known (before the second pass, or the tiles not in memory)
+  double etaSeconds = -1;     // negative: not known (or ended)
+  double samplesMean = 0;     // samples per pixel over the image
+  size_t tilesActive = 0;
+  std::string stopReason;     // done: spp | target_error | time_limit
 };
 
 }  // namespace tessera

@@ -46,8 +46,37 @@ class BytesBuffer : public std::streambuf {
   }
 };
 
+constexpr size_t kProgressWords = 8;
+
+uint32_t bitsOf(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+float floatOf(uint32_t u) {
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
+std::vector<uint32_t> encodeProgress(const std::vector<TileProgress>& tiles) {
+  std::vector<uint32_t> words;
+  words.reserve(tiles.size() * kProgressWords);
+  for (const TileProgress& t : tiles) {
+    const uint32_t active = (t.active[0] ? 1u : 0u) | (t.active[1] ? 2u : 0u);
+    for (uint32_t w : {t.rendered, t.counted[0], t.counted[1], active, bitsOf(t.error[0]), bitsOf(t.error[1]),
+                       bitsOf(t.latest[0]), bitsOf(t.latest[1])})
+      words.push_back(w);
+  }
+  return words;
+}
+
+void samplesAcceptedField(std::string& out, uint64_t n) { out.append(reinterpret_cast<const char*>(&n), 8); }
+
 // checkpoint.bin: the magic, then sums, squares, counts and tile passes, each
-// a uint64 count and the elements, then the non-finite count. Read in place
+// a uint64 count and the elements, then the non-finite count; since
+// target-error jobs, then the tiles' progress (kProgressWords each), the
+// rendered sums and the samples accepted. Read in place
 // (a film is 52 bytes a pixel: gigabytes for a large image), so that the
 // parts not wanted are skipped rather than read.
 class CheckpointReader {
@@ -255,8 +284,9 @@ void JobStore::saveSpec(const Job& job) {
 }
 
 void JobStore::saveState(const Job& job) {
-  const nlohmann::json j = {{"state", jobStateName(job.state)}, {"error", job.error}, {"elapsed_s", job.elapsedSeconds()},
-                            {"samples_done", job.samplesDone()}, {"duplicates", job.duplicates}};
+  nlohmann::json j = {{"state", jobStateName(job.state)}, {"error", job.error}, {"elapsed_s", job.elapsedSeconds()},
+                      {"samples_done", job.samplesDone()}, {"duplicates", job.duplicates}};
+  if (job.state == JobState::Done) j["stop_reason"] = stopReasonName(job.stopReason);
   const std::string path = dir(job.id) + "/state.json";
   enqueue([path, text = j.dump(1)] { writeFileAtomic(path, text); });
 }
@@ -266,9 +296,17 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
   append(out, job.film.sums());
   append(out, job.film.sumSquares());
   append(out, job.film.counts());
-  append(out, job.tilePasses);
+  std::vector<uint32_t> rendered(job.tileProgress.size());
+  for (size_t i = 0; i < rendered.size(); ++i) rendered[i] = job.tileProgress[i].rendered;
+  append(out, rendered);
   const uint64_t nf = job.film.nonFinite();
   out.append(reinterpret_cast<const char*>(&nf), 8);
+  // Since target-error jobs: each tile's halves and estimates, and the
+  // rendered sums (empty unless a half can stop apart). A checkpoint from
+  // before ends here; its tiles read as every half counting, estimate unknown.
+  append(out, encodeProgress(job.tileProgress));
+  append(out, job.film.keepsRenderedSums() ? job.film.renderedSums() : std::vector<double>{});
+  samplesAcceptedField(out, job.samplesAccepted);
   const std::string path = dir(job.id) + "/checkpoint.bin";
   const KeptWrite checkpoint{std::make_shared<const std::string>(std::move(out)), job.samplesSaved, job.samplesDone()};
   const uint64_t ticket = enqueue([this, path, checkpoint] { writeOrKeep(path, checkpoint); });
@@ -278,6 +316,16 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
 
 ExrLayers JobStore::imageLayers(const Job& job, const Film& film) {
   ExrLayers layers = film.toExr(false);
+  // Where pixels hold different sample counts, the counts are part of the image.
+  if (job.adaptive() || job.spec.timeLimitSeconds > 0) {
+    layers.sampleCount.assign(film.counts().begin(), film.counts().end());
+    if (job.adaptive()) {
+      char target[32];
+      std::snprintf(target, sizeof target, "%.6g", job.spec.targetError);
+      layers.metadata["target_error"] = target;
+    }
+  }
+  if (job.state == JobState::Done) layers.metadata["stop_reason"] = stopReasonName(job.stopReason);
   layers.metadata["strategy"] = job.spec.strategy;
   layers.metadata["spp"] = std::to_string(job.spec.spp);
   layers.metadata["seed"] = std::to_string(job.spec.seed);
@@ -315,16 +363,43 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
     }
     if (!s.state.is_object()) s.state = nlohmann::json::object();
     CheckpointReader checkpoint(entry.path().string() + "/checkpoint.bin");
+    std::vector<uint32_t> rendered, progress;
     s.hasCheckpoint = checkpoint.take<double>(nullptr) && checkpoint.take<double>(nullptr) &&
-                      checkpoint.take<uint32_t>(nullptr) && checkpoint.take(&s.tilePasses) &&
+                      checkpoint.take<uint32_t>(nullptr) && checkpoint.take(&rendered) &&
                       checkpoint.takeCount(s.nonFinite);
-    if (!s.hasCheckpoint) s.tilePasses.clear();
+    if (s.hasCheckpoint) {
+      s.tileProgress.resize(rendered.size());
+      for (size_t i = 0; i < rendered.size(); ++i) {
+        s.tileProgress[i].rendered = rendered[i];
+        s.tileProgress[i].counted[0] = s.tileProgress[i].counted[1] = rendered[i];
+      }
+      if (checkpoint.take(&progress) && progress.size() == rendered.size() * kProgressWords &&
+          checkpoint.take<double>(nullptr) && checkpoint.takeCount(s.samplesAccepted)) {
+        for (size_t i = 0; i < rendered.size(); ++i) {
+          const uint32_t* w = &progress[i * kProgressWords];
+          TileProgress& t = s.tileProgress[i];
+          t = TileProgress{};
+          t.rendered = w[0];
+          t.counted[0] = w[1];
+          t.counted[1] = w[2];
+          t.active[0] = (w[3] & 1u) != 0;
+          t.active[1] = (w[3] & 2u) != 0;
+          t.error[0] = floatOf(w[4]);
+          t.error[1] = floatOf(w[5]);
+          t.latest[0] = floatOf(w[6]);
+          t.latest[1] = floatOf(w[7]);
+          if (t.counted[0] > t.rendered || t.counted[1] > t.rendered) s.hasCheckpoint = false;
+        }
+      }
+    }
+    if (!s.hasCheckpoint) s.tileProgress.clear();
     out.push_back(std::move(s));
   }
   return out;
 }
 
-std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint) {
+std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint,
+                                       bool keepRenderedSums) {
   // Only that write: waiting for the whole queue would also wait for the
   // final EXR that follows a done job's last checkpoint (seconds, at 4096x4096).
   waitFor(checkpoint);
@@ -336,14 +411,18 @@ std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int 
     if (it != unwritten_.end()) kept = it->second.bytes;
   }
   CheckpointReader reader = kept ? CheckpointReader(kept.get()) : CheckpointReader(path);
-  std::vector<double> sum, sumSq;
+  std::vector<double> sum, sumSq, renderedSum;
   std::vector<uint32_t> counts;
   uint64_t nonFinite = 0;
   if (!(reader.take(&sum) && reader.take(&sumSq) && reader.take(&counts) && reader.take<uint32_t>(nullptr) &&
         reader.takeCount(nonFinite)))
     return std::nullopt;
+  // A checkpoint from before target-error jobs ends here.
+  if (reader.take<uint32_t>(nullptr)) reader.take(&renderedSum);
+  if (keepRenderedSums && renderedSum.empty()) renderedSum = sum;  // no half ever stopped apart
+  if (!keepRenderedSums) renderedSum.clear();
   try {
-    return Film(width, height, std::move(sum), std::move(sumSq), std::move(counts), nonFinite);
+    return Film(width, height, std::move(sum), std::move(sumSq), std::move(counts), nonFinite, std::move(renderedSum));
   } catch (const std::invalid_argument&) {
     return std::nullopt;
   }

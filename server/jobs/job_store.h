@@ -64,14 +64,16 @@ class JobStore {
     std::string id;
     nlohmann::json spec, state;
     bool hasCheckpoint = false;
-    std::vector<uint32_t> tilePasses;
-    uint64_t nonFinite = 0;
+    std::vector<TileProgress> tileProgress;
+    uint64_t nonFinite = 0, samplesAccepted = 0;
   };
   std::vector<Stored> loadAll() const;
   // The film of the job's checkpoint, once the write with ticket `checkpoint`
   // (saveCheckpoint's) has been tried (its bytes kept in memory if it
   // failed); nothing if there is none or it does not match the size.
-  std::optional<Film> loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint);
+  // A target-error job's film keeps its rendered sums (`keepRenderedSums`).
+  std::optional<Film> loadFilm(const std::string& jobId, int width, int height, uint64_t checkpoint,
+                               bool keepRenderedSums);
 
   // What the disk has refused, for GET /metrics.
   struct Unwritten {

@@ -43,6 +43,7 @@ std::shared_ptr<Job> Scheduler::makeJob(const std::string& id, const JobSpec& sp
   job->sequence = sequence;
   job->tiles = TileGrid(spec.width, spec.height, spec.tile);
   job->passes = passSchedule(spec.spp);
+  job->stopping.targetError = spec.targetError;
   // No per-tile state yet (prepareTiles, at the first dispatch) and no film
   // (filmLocked, at the first result).
   return job;
@@ -55,7 +56,7 @@ const char* const kUnreadableCheckpoint = "its checkpoint cannot be read back fr
 Film* Scheduler::filmLocked(Job& job) {
   if (job.film.width() > 0) return &job.film;
   if (!job.filmOnDisk) {
-    job.film = Film(job.spec.width, job.spec.height);
+    job.film = Film(job.spec.width, job.spec.height, job.adaptive());
     return &job.film;
   }
   std::optional<Film> saved = images_.loadFilm(job);
@@ -84,17 +85,24 @@ void Scheduler::restore() {
       nextSequence_ = std::max(nextSequence_, sequence + 1);
       if (s.hasCheckpoint) {
         // The film stays on disk until a result or an image request needs it.
-        if (s.tilePasses.size() != job->tiles.count()) throw std::runtime_error("checkpoint does not match the tiles");
+        if (s.tileProgress.size() != job->tiles.count()) throw std::runtime_error("checkpoint does not match the tiles");
         job->filmOnDisk = true;
         job->nonFiniteSamples = s.nonFinite;
-        job->tilePasses = s.tilePasses;
-        job->passesComplete = *std::min_element(job->tilePasses.begin(), job->tilePasses.end());
-        for (uint32_t p : job->tilePasses) job->tasksAccepted += p;
+        job->samplesAccepted = s.samplesAccepted;
+        job->tileProgress = s.tileProgress;
+        job->rebuildReady();
+        job->passesComplete = job->passesCompleteNow();
+        for (const TileProgress& t : job->tileProgress) job->tasksAccepted += t.rendered;
         job->samplesSaved->store(job->samplesDone());
       }
       job->elapsedBefore = s.state.value("elapsed_s", 0.0);
       std::string state = s.state.value("state", "queued");
-      if (state == "done" && job->passesComplete < job->passes.size()) {
+      const std::string stopReason = s.state.value("stop_reason", "spp");
+      job->stopReason = stopReason == "time_limit"     ? StopReason::TimeLimit
+                        : stopReason == "target_error" ? StopReason::TargetError
+                                                       : StopReason::Samples;
+      // A job stopped by its clock ended with what it had.
+      if (state == "done" && job->tilesActive() > 0 && job->stopReason != StopReason::TimeLimit) {
         // state.json landed but the checkpoint it followed did not (a full
         // disk): the passes missing from disk are rendered again, to the same bits.
         logging::warn("it ended, but its checkpoint on disk holds " + std::to_string(job->passesComplete) + " of its " +
@@ -111,7 +119,10 @@ void Scheduler::restore() {
         job->releaseTiles();
       }
       jobs_[job->id] = job;
-      if (!isTerminal(job->state) && job->passesComplete == job->passes.size()) transitionLocked(*job, JobState::Done);
+      if (!isTerminal(job->state) && s.hasCheckpoint && job->tilesActive() == 0) {
+        job->stopReason = job->reasonAtTheEnd();
+        transitionLocked(*job, JobState::Done);
+      }
     } catch (const std::exception& e) {
       logging::error(std::string("cannot resume the job: ") + e.what(), {{"job", s.id}});
     }
@@ -176,12 +187,20 @@ std::vector<std::string> Scheduler::endedBefore(std::filesystem::file_time_type 
 bool Scheduler::nextTask(Job& job, TaskKey& key) {
   job.prepareTiles();
   auto available = [&](TaskKey k) {
-    return k.first >= job.tilePasses[k.second] && !job.early.count(k) && !job.inFlight.count(k);
+    return k.first >= job.tileProgress[k.second].rendered && !job.early.count(k) && !job.inFlight.count(k);
   };
   while (!job.retry.empty()) {
     key = job.retry.front();
     job.retry.pop_front();
     if (available(key)) return true;
+  }
+  if (job.adaptive()) {
+    while (!job.ready.empty()) {
+      key = *job.ready.begin();
+      job.ready.erase(job.ready.begin());
+      if (available(key)) return true;
+    }
+    return false;
   }
   const size_t nTiles = job.tiles.count();
   while (job.cursor < job.taskCount()) {
@@ -283,17 +302,19 @@ void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& res
   tile.nonFinite = result.non_finite();
   Film* film = filmLocked(job);
   if (!film) return;
-  film->add(tile);
+  TileProgress& progress = job.tileProgress[key.second];
+  applyPass(progress, film->add(tile, progress.countedNext()), tile.samples.end, job.stopping);
+  if (job.adaptive() && wantsPass(progress, job.passes.size())) job.ready.insert({progress.rendered, key.second});
   job.nonFiniteSamples += tile.nonFinite;
-  ++job.tilePasses[key.second];
   ++job.tasksAccepted;
   const uint64_t samples = uint64_t(tile.rect.pixelCount()) * tile.samples.count();
+  job.samplesAccepted += samples;
   samplesTotal_ += samples;
   const auto now = std::chrono::steady_clock::now();
   recentSamples_.emplace_back(now, samples);
   while (!recentSamples_.empty() && now - recentSamples_.front().first > std::chrono::seconds(10)) recentSamples_.pop_front();
   // A later pass of this tile may already be waiting.
-  auto next = job.early.find({job.tilePasses[key.second], key.second});
+  auto next = job.early.find({progress.rendered, key.second});
   if (next != job.early.end()) {
     const proto::TaskResult waiting = std::move(next->second);
     const TaskKey nextKey = next->first;
@@ -326,7 +347,7 @@ void Scheduler::onResult(const proto::TaskResult& result) {
   }
   job.inFlight.erase(key);
   job.prepareTiles();  // a farm's result from before a restart may come before the first dispatch
-  if (key.first < job.tilePasses[key.second] || job.early.count(key)) {
+  if (key.first < job.passesOf(key.second) || job.early.count(key)) {
     ++job.duplicates;  // already accepted: never counted twice
     ++duplicates_;
     dispatchLocked();
@@ -339,17 +360,21 @@ void Scheduler::onResult(const proto::TaskResult& result) {
     dispatchLocked();
     return;
   }
-  if (key.first == job.tilePasses[key.second]) acceptLocked(job, key, result);
+  if (key.first == job.passesOf(key.second)) acceptLocked(job, key, result);
   else job.early[key] = result;
   if (isTerminal(job.state)) {  // its checkpoint could not be read back: failed, its tiles released
     dispatchLocked();
     return;
   }
 
-  const uint32_t complete = *std::min_element(job.tilePasses.begin(), job.tilePasses.end());
+  const uint32_t complete = job.passesCompleteNow();
   while (job.passesComplete < complete && !isTerminal(job.state)) {
     ++job.passesComplete;
     passCompletedLocked(job);
+  }
+  if (!isTerminal(job.state) && job.spec.timeLimitSeconds > 0 && job.elapsedSeconds() >= job.spec.timeLimitSeconds) {
+    job.stopReason = StopReason::TimeLimit;
+    transitionLocked(job, JobState::Done);
   }
   dispatchLocked();
 }
@@ -368,7 +393,11 @@ void Scheduler::passCompletedLocked(Job& job) {
   progress.samplesPerPixel = job.samplesDone();
   progress.spp = job.spec.spp;
   progress.elapsedSeconds = job.elapsedSeconds();
-  progress.errorEstimate = job.film.estimatedRelativeError();  // held: a result just came
+  progress.errorEstimate = job.errorEstimate();
+  progress.targetError = job.spec.targetError;
+  progress.etaSeconds = job.etaSeconds();
+  progress.samplesMean = job.meanSamples();
+  progress.tilesActive = job.tilesActive();
   progress.tilesDone = job.tasksAccepted;
   progress.tilesTotal = job.taskCount();
   publishLocked(job, std::move(progress));
@@ -379,7 +408,10 @@ void Scheduler::passCompletedLocked(Job& job) {
   preview.samplesPerPixel = job.samplesDone();
   preview.png = "/api/v1/jobs/" + job.id + "/image.png?pass=" + std::to_string(job.passesComplete);
   publishLocked(job, std::move(preview));
-  if (job.passesComplete == job.passes.size()) transitionLocked(job, JobState::Done);
+  if (job.tilesActive() == 0) {
+    job.stopReason = job.reasonAtTheEnd();
+    transitionLocked(job, JobState::Done);
+  }
 }
 
 bool Scheduler::transitionLocked(Job& job, JobState to, std::string error) {
@@ -424,7 +456,9 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
     // failed one may hold tiles of an unfinished pass, which its checkpoint
     // keeps (a done one's last checkpoint is its last pass already).
     if (job.film.width() > 0) {
-      if (state != JobState::Done) job.checkpointTicket = store_.saveCheckpoint(job);
+      // So does one its clock stopped between passes.
+      if (state != JobState::Done || job.stopReason == StopReason::TimeLimit)
+        job.checkpointTicket = store_.saveCheckpoint(job);
       job.film = Film();
       job.filmOnDisk = true;
     }
@@ -432,8 +466,9 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
   } catch (const std::exception& e) {
     logging::error(std::string("cannot store the job: ") + e.what(), {{"job", job.id}});
   }
+  JobEvent end = endEvent(job);  // before the tiles go: it records their estimate
   job.releaseTiles();
-  publishLocked(job, endEvent(job));
+  publishLocked(job, std::move(end));
 }
 
 JobEvent Scheduler::endEvent(const Job& job) {
@@ -443,6 +478,11 @@ JobEvent Scheduler::endEvent(const Job& job) {
   e.elapsedSeconds = job.elapsedSeconds();
   e.samplesPerPixel = job.samplesDone();
   e.error = job.error;
+  if (job.state == JobState::Done) e.stopReason = stopReasonName(job.stopReason);
+  if (!job.tileProgress.empty()) {
+    e.errorEstimate = job.errorEstimate();
+    e.samplesMean = job.meanSamples();
+  }
   return e;
 }
 
@@ -473,7 +513,7 @@ void Scheduler::onTaskLost(const std::string& taskId, bool wasRunning, const std
   ++tasksLost_;
   job.inFlight.erase(key);
   job.prepareTiles();
-  if (key.first < job.tilePasses[key.second] || job.early.count(key)) return;
+  if (key.first < job.passesOf(key.second) || job.early.count(key)) return;
   if (wasRunning && ++job.deaths[key] >= kMaxWorkerDeathsPerTask) {
     transitionLocked(job, JobState::Failed,
                  "tile " + std::to_string(key.second) + " of pass " + std::to_string(key.first) + " killed its worker " +
@@ -522,6 +562,14 @@ std::optional<std::vector<unsigned char>> Scheduler::previewPng(const std::strin
   return images_.previewPng(lock, job, exposure);
 }
 
+std::optional<std::vector<unsigned char>> Scheduler::samplesPng(const std::string& id) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  auto it = jobs_.find(id);
+  if (it == jobs_.end()) return std::nullopt;
+  const std::shared_ptr<Job> job = it->second;
+  return images_.samplesPng(lock, job);
+}
+
 std::optional<std::string> Scheduler::imageExr(const std::string& id) {
   std::unique_lock<std::mutex> lock(mutex_);
   auto it = jobs_.find(id);
@@ -550,7 +598,9 @@ SchedulerMetrics Scheduler::metrics() const {
     ++m.jobsByState[jobStateName(job->state)];
     if (isTerminal(job->state)) continue;
     m.tasksInFlight += job->inFlight.size();
-    m.tasksQueued += job->taskCount() - job->tasksAccepted - job->inFlight.size() - job->early.size();
+    // A target-error job's later passes are not known yet: only the ready ones count.
+    m.tasksQueued += job->adaptive() ? job->ready.size() + job->retry.size()
+                                     : job->taskCount() - job->tasksAccepted - job->inFlight.size() - job->early.size();
   }
   m.samplesTotal = samplesTotal_;
   m.duplicatesDropped = duplicates_;

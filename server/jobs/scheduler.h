@@ -56,6 +56,8 @@ class Scheduler : public WorkQueue::Listener {
   std::vector<JobStatus> list() const;  // in submission order
   // JobImages::previewPng; nothing if the job does not exist.
   std::optional<std::vector<unsigned char>> previewPng(const std::string& id, float exposure);
+  // JobImages::samplesPng; nothing if the job does not exist.
+  std::optional<std::vector<unsigned char>> samplesPng(const std::string& id);
   // An EXR of the current mean (the final image once done).
   std::optional<std::string> imageExr(const std::string& id);
   // Job::bytesHeld: what the job costs the server's memory besides its film.

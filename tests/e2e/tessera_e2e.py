@@ -405,6 +405,9 @@ def reference_for(spec, scene_file, probe_file=None):
         extra += ["--mis-allocation", spec["mis_allocation"]]
     if "mis_compensation" in spec:
         extra += ["--mis-compensation", "on" if spec["mis_compensation"] else "off"]
+    if "target_error" in spec:
+        # The tiles are where a target-error job decides: the same size, the same bits.
+        extra += ["--target-error", repr(spec["target_error"]), "--tile", str(spec.get("tile", 32))]
     return offline_render(scene_path(scene_file), spec["width"], spec["height"], spec["spp"],
                           strategy=spec.get("strategy"), seed=spec.get("seed"),
                           probe=scene_path(probe_file) if probe_file else None, extra=extra)

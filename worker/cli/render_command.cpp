@@ -16,6 +16,7 @@
 #include "render/gltf_loader.h"
 #include "render/image_io.h"
 #include "render/render.h"
+#include "render/samples_map.h"
 #include "render/scene_builder.h"
 
 namespace tessera {
@@ -23,7 +24,8 @@ namespace tessera {
 void printRenderUsage() {
   std::fprintf(stderr,
                "usage: tessera-worker render SCENE.(glb|gltf) [--probe FILE] [--width W] [--height H]\n"
-               "         [--spp N] [--strategy mis|bsdf|light] [--mis-heuristic balance|power] [--seed S]\n"
+               "         [--spp N] [--target-error E] [--time-limit S] [--samples-map OUT.png]\n"
+               "         [--strategy mis|bsdf|light] [--mis-heuristic balance|power] [--seed S]\n"
                "         [--triangle-sampling area|solid_angle|auto]\n"
                "         [--sampler sobol|independent] [--probe-mapping latlong|angular]\n"
                "         [--probe-rotation DEG] [--probe-intensity K] [--exposure EV] [--threads N]\n"
@@ -107,7 +109,8 @@ int runRenderCommand(int argc, char** argv) {
                         "--sampler", "--probe-mapping", "--probe-rotation", "--probe-intensity", "--exposure",
                         "--threads", "--tile", "--max-depth", "--rr-depth", "-o", "--output", "--camera-position",
                         "--camera-look-at", "--camera-up", "--camera-yfov", "--light-units", "--light-sampler",
-                        "--mis-compensation", "--triangle-sampling", "--mis-allocation"},
+                        "--mis-compensation", "--triangle-sampling", "--mis-allocation", "--target-error",
+                        "--time-limit", "--samples-map"},
                        {"--variance", "--quiet"});
   if (args.positional().size() != 1) throw InputError("command line", "expected exactly one scene file");
   const std::string scenePath = args.positional()[0];
@@ -120,7 +123,24 @@ int runRenderCommand(int argc, char** argv) {
   RenderSettings settings;
   settings.width = int(args.getInt("--width", 512, 1, 16384));
   settings.height = int(args.getInt("--height", 512, 1, 16384));
-  settings.spp = uint32_t(args.getInt("--spp", 64, 1, 1 << 20));
+  // With a target, --spp is the cap: the target decides, unless it is out of reach.
+  const bool hasTarget = args.get("--target-error").has_value();
+  settings.spp = uint32_t(args.getInt("--spp", hasTarget ? 1024 : 64, 1, 1 << 20));
+  if (hasTarget) {
+    settings.stopping.targetError = args.getReal("--target-error", 0.0);
+    if (!(settings.stopping.targetError > 0.0 && settings.stopping.targetError <= 1.0))
+      throw InputError("command line", "--target-error must be in (0, 1] (a relative MSE, e.g. 1e-3)");
+  }
+  if (args.get("--time-limit")) {
+    settings.timeLimitSeconds = args.getReal("--time-limit", 0.0);
+    if (!(settings.timeLimitSeconds > 0.0 && settings.timeLimitSeconds <= 1e7))
+      throw InputError("command line", "--time-limit must be a number of seconds in (0, 1e7]");
+  }
+  const std::string samplesMap = args.get("--samples-map", "");
+  if (!samplesMap.empty()) {
+    if (extensionOf(samplesMap) != ".png") throw InputError(samplesMap, "--samples-map must end in .png");
+    requireWritableOutput(samplesMap);
+  }
   settings.seed = uint64_t(args.getInt("--seed", 0, 0, (1LL << 62)));
   const std::string strategy = args.get("--strategy", "mis");
   auto s = parseStrategy(strategy);
@@ -198,19 +218,30 @@ int runRenderCommand(int argc, char** argv) {
   const auto loaded = std::chrono::steady_clock::now();
 
   PathCounters counters;
+  RenderReport report;
   const Film film = renderImage(*scene, settings, tile, threads,
                                 [&](const Film&, const RenderProgress& p) {
-                                  if (!quiet)
-                                    std::fprintf(stderr, "\rpass %zu/%zu  %u spp", p.passIndex + 1, p.passCount,
-                                                 p.samplesDone);
+                                  if (quiet) return;
+                                  std::fprintf(stderr, "\rpass %zu/%zu  %u spp", p.passIndex + 1, p.passCount,
+                                               p.samplesDone);
+                                  if (p.errorEstimate >= 0.0) std::fprintf(stderr, "  error %.3g", p.errorEstimate);
+                                  if (settings.stopping.adaptive())
+                                    std::fprintf(stderr, " (target %.3g), %zu tiles rendering ",
+                                                 settings.stopping.targetError, p.tilesActive);
                                 },
-                                &counters);
+                                &counters, &report);
   const auto rendered = std::chrono::steady_clock::now();
   if (!quiet) std::fprintf(stderr, "\n");
 
   try {
     if (outExt == ".exr") {
+      // Where samples differ from pixel to pixel the count is part of the image.
       ExrLayers layers = film.toExr(args.has("--variance"));
+      if (settings.stopping.adaptive() || settings.timeLimitSeconds > 0.0)
+        layers.sampleCount.assign(film.counts().begin(), film.counts().end());
+      if (settings.stopping.adaptive()) layers.metadata["target_error"] = std::to_string(settings.stopping.targetError);
+      if (report.errorEstimate >= 0.0) layers.metadata["error_estimate"] = std::to_string(report.errorEstimate);
+      layers.metadata["stop_reason"] = stopReasonName(report.reason);
       layers.metadata["strategy"] = strategyName(settings.integrator.strategy);
       layers.metadata["spp"] = std::to_string(settings.spp);
       layers.metadata["seed"] = std::to_string(settings.seed);
@@ -221,6 +252,8 @@ int runRenderCommand(int argc, char** argv) {
     } else {
       writePng(output, film.width(), film.height(), film.mean(), exposure);
     }
+    if (!samplesMap.empty())
+      writePng(samplesMap, film.width(), film.height(), samplesHeatMap(film, settings.spp), 0.0f);
   } catch (const std::runtime_error& e) {
     // The writers name the path already; an unwritable output is the user's input.
     std::string message = e.what();
@@ -234,6 +267,13 @@ int runRenderCommand(int argc, char** argv) {
   if (film.nonFinite() > 0)
     std::fprintf(stderr, "warning: %llu non-finite sample(s) were dropped (a bug: please report the scene)\n",
                  (unsigned long long)film.nonFinite());
+  if (!quiet && (settings.stopping.adaptive() || settings.timeLimitSeconds > 0.0)) {
+    double samples = 0.0;
+    for (uint32_t c : film.counts()) samples += c;
+    std::fprintf(stderr, "stopped by %s: estimated relMSE %.3g, %.1f samples per pixel on average (cap %u)\n",
+                 stopReasonName(report.reason), report.errorEstimate, samples / double(film.counts().size()),
+                 settings.spp);
+  }
   if (!quiet)
     std::fprintf(stderr,
                  "rendered %dx%d at %u spp (%s) in %.3f s (load %.3f s): %.3f Mpaths/s, %.3f Mrays/s, %.2f rays/path, "

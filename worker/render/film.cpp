@@ -3,38 +3,58 @@
 #include <algorithm>
 #include <stdexcept>
 
-
 namespace tessera {
 
-Film::Film(int width, int height)
+Film::Film(int width, int height, bool keepRenderedSums)
     : width_(width), height_(height), sum_(size_t(width) * height * 3, 0.0), sumSq_(sum_.size(), 0.0),
-      counts_(size_t(width) * height, 0) {}
+      counts_(size_t(width) * height, 0) {
+  if (keepRenderedSums) renderedSum_.assign(sum_.size(), 0.0);
+}
 
 Film::Film(int width, int height, std::vector<double> sum, std::vector<double> sumSq, std::vector<uint32_t> counts,
-           uint64_t nonFinite)
+           uint64_t nonFinite, std::vector<double> renderedSum)
     : width_(width), height_(height), sum_(std::move(sum)), sumSq_(std::move(sumSq)), counts_(std::move(counts)),
-      nonFinite_(nonFinite) {
+      renderedSum_(std::move(renderedSum)), nonFinite_(nonFinite) {
   const size_t pixels = size_t(width) * size_t(height);
-  if (sum_.size() != 3 * pixels || sumSq_.size() != 3 * pixels || counts_.size() != pixels)
+  if (sum_.size() != 3 * pixels || sumSq_.size() != 3 * pixels || counts_.size() != pixels ||
+      (!renderedSum_.empty() && renderedSum_.size() != 3 * pixels))
     throw std::invalid_argument("checkpoint does not match the film size");
 }
 
-void Film::add(const TileResult& t) {
+PassError Film::add(const TileResult& t, CountedHalves counted) {
   const TileRect& r = t.rect;
   if (r.x0 < 0 || r.y0 < 0 || r.x1 > width_ || r.y1 > height_ || r.x0 >= r.x1 || r.y0 >= r.y1 ||
-      t.sum.size() != r.pixelCount() * 3 || t.sumSquares.size() != t.sum.size())
+      t.sum.size() != r.pixelCount() * 3 || t.sumSquares.size() != t.sum.size() || t.samples.count() == 0)
     throw std::invalid_argument("tile does not fit the film");
+  if (!keepsRenderedSums() && !(counted.half[0] && counted.half[1]))
+    throw std::invalid_argument("a film without rendered sums counts every pixel");
+  PassError error;
+  const double nA = t.samples.begin, nB = t.samples.count(), n = nA + nB;
+  const double weight = nA * nB / (n * n);
+  std::vector<double>& rendered = keepsRenderedSums() ? renderedSum_ : sum_;
   for (int y = r.y0; y < r.y1; ++y)
     for (int x = r.x0; x < r.x1; ++x) {
+      const int half = pixelHalf(x, y);
       const size_t src = (size_t(y - r.y0) * r.width() + (x - r.x0)) * 3;
-      const size_t dst = (size_t(y) * width_ + x) * 3;
+      const size_t pixel = size_t(y) * width_ + x, dst = pixel * 3;
+      if (nA > 0)
+        for (int k = 0; k < 3; ++k) {
+          const double before = rendered[dst + k], pass = t.sum[src + k];
+          const double a = before / nA, b = pass / nB, mean = (before + pass) / n;
+          error.sum[half] += (a - b) * (a - b) * weight / (mean * mean + 1e-2);
+          error.terms[half] += 1;
+        }
+      if (keepsRenderedSums())
+        for (int k = 0; k < 3; ++k) renderedSum_[dst + k] += t.sum[src + k];
+      if (!counted.half[half]) continue;
       for (int k = 0; k < 3; ++k) {
         sum_[dst + k] += t.sum[src + k];
         sumSq_[dst + k] += t.sumSquares[src + k];
       }
-      counts_[size_t(y) * width_ + x] += t.samples.count();
+      counts_[pixel] += t.samples.count();
     }
   nonFinite_ += t.nonFinite;
+  return error;
 }
 
 uint32_t Film::minSamples() const {
@@ -61,13 +81,6 @@ std::vector<float> Film::varianceOfMean() const {
     }
   }
   return v;
-}
-
-double Film::estimatedRelativeError() const {
-  const std::vector<float> m = mean(), v = varianceOfMean();
-  double total = 0.0;
-  for (size_t i = 0; i < m.size(); ++i) total += v[i] / (double(m[i]) * m[i] + 1e-2);
-  return m.empty() ? 0.0 : total / double(m.size());
 }
 
 ExrLayers Film::toExr(bool withVariance) const {

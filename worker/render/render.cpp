@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <mutex>
 
@@ -182,22 +183,43 @@ Camera cameraFor(const Scene& scene, const RenderSettings& settings) {
 }
 
 Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSize, int threads,
-                 const std::function<void(const Film&, const RenderProgress&)>& onPass, PathCounters* counters) {
+                 const std::function<void(const Film&, const RenderProgress&)>& onPass, PathCounters* counters,
+                 RenderReport* report) {
   const Camera camera = cameraFor(scene, settings);
   const std::vector<TileRect> tiles = tileGrid(settings.width, settings.height, tileSize);
   const std::vector<SampleRange> passes = passSchedule(settings.spp);
-  Film film(settings.width, settings.height);
+  const StoppingRule& rule = settings.stopping;
+  Film film(settings.width, settings.height, rule.adaptive());
+  std::vector<TileProgress> progress(tiles.size());
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  const auto start = std::chrono::steady_clock::now();
+  auto outOfTime = [&] {
+    return settings.timeLimitSeconds > 0.0 &&
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >= settings.timeLimitSeconds;
+  };
+  bool timedOut = false;
   // Each tile goes into the film as soon as it is done: within a pass every
   // pixel gets exactly one addition, so the order of the tiles does not
   // change the bits, and no pass's worth of tile buffers is held at once.
   std::mutex filmMutex;
-  for (size_t p = 0; p < passes.size(); ++p) {
+  for (size_t p = 0; p < passes.size() && !timedOut; ++p) {
+    std::vector<size_t> wanted;
+    for (size_t i = 0; i < tiles.size(); ++i)
+      if (wantsPass(progress[i], passes.size())) wanted.push_back(i);
+    if (wanted.empty()) break;
     arena.execute([&] {
-      tbb::parallel_for(size_t(0), tiles.size(), [&](size_t i) {
+      tbb::parallel_for(size_t(0), wanted.size(), [&](size_t w) {
+        const size_t i = wanted[w];
+        // A tile that does not start this pass stays where it is: its
+        // passes must follow each other, so it starts no later one either.
+        if (outOfTime()) {
+          const std::lock_guard<std::mutex> lock(filmMutex);
+          timedOut = true;
+          return;
+        }
         const TileResult r = renderTile(scene, camera, settings, tiles[i], passes[p]);
         const std::lock_guard<std::mutex> lock(filmMutex);
-        film.add(r);
+        applyPass(progress[i], film.add(r, progress[i].countedNext()), passes[p].end, rule);
         if (counters) {
           counters->paths += r.counters.paths;
           counters->rays.intersect += r.counters.rays.intersect;
@@ -205,7 +227,20 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
         }
       });
     });
-    if (onPass) onPass(film, RenderProgress{p, passes.size(), passes[p].end});
+    if (onPass) {
+      size_t active = 0;
+      for (const TileProgress& t : progress) active += wantsPass(t, passes.size()) ? 1 : 0;
+      onPass(film, RenderProgress{p, passes.size(), passes[p].end, imageErrorEstimate(progress, [&](size_t i) { return tiles[i]; }), active});
+    }
+  }
+  if (report) {
+    // Every tile stopped by the rule, or some ran to the cap (or the clock ran out).
+    const bool allMet = rule.adaptive() && std::all_of(progress.begin(), progress.end(),
+                                                       [](const TileProgress& t) { return t.stopped(); });
+    report->reason = timedOut ? StopReason::TimeLimit : allMet ? StopReason::TargetError : StopReason::Samples;
+    report->errorEstimate = imageErrorEstimate(progress, [&](size_t i) { return tiles[i]; });
+    report->tiles = tiles;
+    report->progress = std::move(progress);
   }
   return film;
 }

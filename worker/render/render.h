@@ -9,6 +9,7 @@
 #include <optional>
 #include <vector>
 
+#include "adaptive_sampling.h"
 #include "film.h"
 #include "integrator.h"
 #include "sampler.h"
@@ -30,6 +31,12 @@ struct RenderSettings {
   uint64_t seed = 0;
   SamplerKind sampler = SamplerKind::Sobol;
   IntegratorSettings integrator;
+  // spp is the cap when the rule has a target (adaptive_sampling.h).
+  StoppingRule stopping;
+  // Seconds of rendering after which no tile starts another pass (0: none).
+  // The one setting whose image depends on the machine: where it stops
+  // depends on how fast the passes ran.
+  double timeLimitSeconds = 0.0;
 };
 
 // The override if there is one, else the scene's camera (or one framing its bounds).
@@ -40,13 +47,24 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
 
 struct RenderProgress {
   size_t passIndex, passCount;
-  uint32_t samplesDone;
+  uint32_t samplesDone;     // samples per pixel of the tiles still rendering
+  double errorEstimate;     // imageErrorEstimate; negative before the second pass
+  size_t tilesActive;       // tiles that want another pass
 };
 
-// Renders every pass on `threads` threads (0 = all cores).
-// `counters`, if given, receives the rays and paths traced.
+// What renderImage did, beyond the film.
+struct RenderReport {
+  std::vector<TileRect> tiles;
+  std::vector<TileProgress> progress;  // per tile
+  StopReason reason = StopReason::Samples;
+  double errorEstimate = -1.0;
+};
+
+// Renders every pass on `threads` threads (0 = all cores), each tile until
+// the stopping rule stops it. `counters`, if given, receives the rays and
+// paths traced; `report` the tiles' progress and why the render stopped.
 Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSize, int threads,
                  const std::function<void(const Film&, const RenderProgress&)>& onPass = {},
-                 PathCounters* counters = nullptr);
+                 PathCounters* counters = nullptr, RenderReport* report = nullptr);
 
 }  // namespace tessera

@@ -76,6 +76,12 @@ void installJobRoutes(Router& router, const RouteKinds& kinds, AssetStore& asset
     res.setHeader("Cache-Control", "no-store");
     res.setContent(std::string(png->begin(), png->end()), "image/png");
   }));
+  router.add("GET", R"(/api/v1/jobs/([^/]+)/samples\.png)", kinds.view, guarded([&scheduler](const Request& req, Response& res) {
+    auto png = scheduler.samplesPng(req.matches[0]);
+    if (!png) throw notFound("job '" + req.matches[0] + "' does not exist");
+    res.setHeader("Cache-Control", "no-store");
+    res.setContent(std::string(png->begin(), png->end()), "image/png");
+  }));
   router.add("GET", R"(/api/v1/jobs/([^/]+)/image\.exr)", kinds.view, guarded([&scheduler](const Request& req, Response& res) {
     auto exr = scheduler.imageExr(req.matches[0]);
     if (!exr) throw notFound("job '" + req.matches[0] + "' does not exist");

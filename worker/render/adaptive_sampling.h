@@ -1,0 +1,114 @@
+#pragma once
+// Tiles that stop at a target error, with the same bits under any schedule
+// and no bias from stopping.
+//
+// After each pass of a tile, the film measures the error that pass leaves
+// (film.h's PassError: the pass against the passes before it, two
+// independent half-films of every pixel), separately for the two
+// checkerboard halves of the tile's pixels. Each half stops counting passes
+// once the *other* half's estimate is at or below the target. So the number
+// of samples in a pixel is a function of samples in other pixels only, and
+// those are independent of its own (every pixel has its own scramble and
+// hash, sampler.h): each pixel's mean is the mean of a number of its samples
+// fixed independently of them, which is unbiased. Stopping on a pixel's own
+// samples would not be: a tile stops early where its samples happened to
+// miss a bright rare path, and the image would be darker on average.
+//
+// A half that stopped is still rendered while the other goes on (the other's
+// decisions need its estimate at every pass) but not added to the image.
+//
+// Every decision is taken when a tile's pass is added, from the film's sums
+// for that tile and the rule: a pure function of the tile's results in pass
+// order. The scheduler and the offline render both apply it (applyPass), so
+// a target-error image is the same bits on any number of workers, in any
+// order, after a crash or restart, and offline with the same tile size.
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "film.h"
+#include "tiling.h"
+
+namespace tessera {
+
+struct StoppingRule {
+  double targetError = 0.0;       // relMSE; 0: no target, every pass of the schedule
+  // No half stops before its tile has this many samples per pixel: below it
+  // the estimate misses the rare bright paths too often (docs/adaptive.md).
+  uint32_t minSamples = 16;
+  bool adaptive() const { return targetError > 0.0; }
+};
+
+// One tile's progress through the pass schedule.
+struct TileProgress {
+  uint32_t rendered = 0;           // passes rendered and added to the film
+  uint32_t counted[2] = {0, 0};    // passes each half holds in the image
+  bool active[2] = {true, true};   // whether each half still counts passes
+  // Each half's own estimate (PassError's mean) at its last counted pass;
+  // negative until the second pass.
+  float error[2] = {-1.0f, -1.0f};
+  // Each half's estimate at the last rendered pass, counted or not: what the
+  // other half's decision reads.
+  float latest[2] = {-1.0f, -1.0f};
+
+  CountedHalves countedNext() const { return {{active[0], active[1]}}; }
+  bool stopped() const { return !active[0] && !active[1]; }
+};
+
+// Records a pass of the tile that the film just added with countedNext():
+// the counted halves take the pass and their estimates, and a half stops if
+// the other half's estimate, after `samplesAfter` samples, meets the target.
+void applyPass(TileProgress& tile, const PassError& error, uint32_t samplesAfter, const StoppingRule& rule);
+
+// Whether the tile still needs a pass of a schedule of `passCount`.
+inline bool wantsPass(const TileProgress& t, size_t passCount) { return !t.stopped() && t.rendered < passCount; }
+
+// Pixels of each half in a rectangle.
+uint32_t halfPixels(const TileRect& r, int half);
+
+// The image's estimated relMSE: each half's own estimate weighted by its
+// pixels; negative while a tile has no estimate yet. `rectOf(i)` is tile i's
+// rectangle (a vector's or a TileGrid's).
+template <class RectOf>
+double imageErrorEstimate(const std::vector<TileProgress>& tiles, RectOf rectOf) {
+  double sum = 0.0, pixels = 0.0;
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    const TileRect r = rectOf(i);
+    for (int h = 0; h < 2; ++h) {
+      const uint32_t n = halfPixels(r, h);
+      if (n == 0) continue;
+      if (tiles[i].error[h] < 0.0f) return -1.0;
+      sum += double(tiles[i].error[h]) * n;
+      pixels += n;
+    }
+  }
+  return pixels > 0 ? sum / pixels : -1.0;
+}
+
+// The samples of the pass schedule at which a tile is expected to stop:
+// each active half's decision estimate falling as 1/n (the rate of Monte
+// Carlo) to the target, rounded up to a pass boundary; the cap without a target.
+uint32_t expectedStop(const TileProgress& t, const std::vector<SampleRange>& passes, const StoppingRule& rule);
+
+// Samples per pixel still to come over the image (expectedStop), for the ETA.
+template <class RectOf>
+double remainingSamples(const std::vector<TileProgress>& tiles, RectOf rectOf, const std::vector<SampleRange>& passes,
+                        const StoppingRule& rule) {
+  double total = 0.0, pixels = 0.0;
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    const double n = double(rectOf(i).pixelCount());
+    pixels += n;
+    if (!wantsPass(tiles[i], passes.size())) continue;
+    const uint32_t done = tiles[i].rendered ? passes[tiles[i].rendered - 1].end : 0;
+    const uint32_t until = expectedStop(tiles[i], passes, rule);
+    if (until > done) total += double(until - done) * n;
+  }
+  return pixels > 0 ? total / pixels : 0.0;
+}
+
+// Why a job or a render stopped.
+enum class StopReason { Samples, TargetError, TimeLimit };
+const char* stopReasonName(StopReason r);  // "spp" | "target_error" | "time_limit"
+
+}  // namespace tessera
