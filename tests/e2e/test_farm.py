@@ -165,6 +165,29 @@ def test_one_and_three_workers_match_offline_and_streams_are_trimmed(farm):
     f.wait_for("every worker to report tasks done", all_worked, 5, 0.1)
 
 
+def test_a_target_error_job_on_two_workers_matches_offline(farm):
+    """Issue 15: a job that stops each tile at a target error, rendered by two
+    farm workers over Redis, ends with the offline render's bits: its
+    decisions are made from the film alone, whoever rendered which tile."""
+    s = farm.start_server()
+    c = s.client
+    workers = [farm.add_worker(s) for _ in range(2)]
+    farm.wait_workers(c, [w.id for w in workers])
+    before = {w["id"]: w["tasks_done"] for w in c.workers()}
+    spec = dict(scene=c.scene_id(), width=48, height=32, spp=256, tile=16, target_error=3e-3)
+    job = c.submit(spec)["id"]
+    st = c.wait_job(job, timeout=180)
+    assert st["state"] == "done" and st["stop_reason"] == "target_error", st
+    assert st["samples_mean"] < spec["spp"], st
+    t.assert_same_bits(c.rgb(job), t.reference_for(spec, "cornell.glb"), "target-error job on 2 farm workers vs offline")
+    # Both took part, as their heartbeats tell (a moment after the job ends).
+    def both_worked():
+        ws = {w["id"]: w for w in c.workers()}
+        return all(ws.get(w.id, {}).get("tasks_done", 0) > before.get(w.id, 0) for w in workers) and ws
+    f.wait_for("both workers to report tasks done", both_worked, 5, 0.1)
+    farm.redis.assert_streams_empty()
+
+
 def test_workers_listed_with_queue_redis(farm):
     s = farm.start_server()
     c = s.client

@@ -5,7 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <functional>
+#include <map>
 #include <ostream>
+#include <random>
+#include <set>
 #include <string>
 
 #include "fake_work_queue.h"
@@ -299,6 +304,126 @@ TEST_F(SchedulerWithRoomTest, ARestartResumesAfterTheLastCheckpointedPass) {
   EXPECT_EQ(workers.dispatched[0].pass_index(), 1u);
   for (const auto& t : workers.dispatched) workers.deliver(t);
   EXPECT_EQ(restarted.status(id)->state, JobState::Done);
+}
+
+// Target-error jobs (render/adaptive_sampling.h). A worker's answer here is
+// a value per (tile, pass): tile 0 the same every pass (its error is 0 at
+// once), the others alternating around 1 by amounts that fall at different
+// rates, so that their tiles stop at different passes.
+class TargetErrorTest : public SchedulerWithRoomTest {
+ protected:
+  static constexpr uint32_t kCap = 256;
+  std::string submitTarget(json fields = json::object()) {
+    json body = {{"spp", kCap}, {"target_error", 2e-3}};
+    body.update(fields);
+    return submit(body);
+  }
+  static double valueOf(const proto::RenderTask& t) {
+    // Estimates (film.h) fall below 2e-3 at 32, 64 and 256 samples.
+    const double falls[kTiles] = {0.0, 0.3, 0.6, 0.7};
+    const double amplitude = t.tile_index() == 0 ? 0.0 : std::pow(falls[t.tile_index()], double(t.pass_index()));
+    return 1.0 + ((t.pass_index() & 1) ? amplitude : -amplitude);
+  }
+  // Delivers the job's outstanding tasks, picked by `pick` among those
+  // dispatched and not yet answered, until none is left.
+  void run(const std::string& id, const std::function<size_t(size_t)>& pick) {
+    std::set<std::string> answered;
+    for (;;) {
+      std::vector<proto::RenderTask> open;
+      for (const auto& t : tasksOf(id))
+        if (!answered.count(t.task_id())) open.push_back(t);
+      if (open.empty()) return;
+      const proto::RenderTask task = open[pick(open.size())];
+      answered.insert(task.task_id());
+      queue.deliver(task, valueOf(task));
+    }
+  }
+};
+
+TEST_F(TargetErrorTest, ATilesNextPassIsDispatchedOnlyOnceItsLastIsAdded) {
+  const std::string id = submitTarget();
+  auto tasks = tasksOf(id);
+  ASSERT_EQ(tasks.size(), kTiles) << "only the first pass is known to be wanted";
+  for (const auto& t : tasks) EXPECT_EQ(t.pass_index(), 0u);
+  queue.deliver(tasks[2], valueOf(tasks[2]));
+  tasks = tasksOf(id);
+  ASSERT_EQ(tasks.size(), kTiles + 1);
+  EXPECT_EQ(tasks.back().tile_index(), 2u);
+  EXPECT_EQ(tasks.back().pass_index(), 1u);
+}
+
+TEST_F(TargetErrorTest, TilesStopApartAndTheJobEndsDoneAtTheTarget) {
+  const std::string id = submitTarget();
+  run(id, [](size_t) { return 0; });
+  const JobStatus s = status(id);
+  ASSERT_EQ(s.state, JobState::Done);
+  EXPECT_EQ(s.stopReason, "target_error");
+  std::map<uint32_t, uint32_t> lastPass;  // tile -> its last pass
+  for (const auto& t : tasksOf(id)) lastPass[t.tile_index()] = std::max(lastPass[t.tile_index()], t.pass_index());
+  // Tile 0 never varies: it stops at the rule's 16 samples (pass 4: 1,1,2,4,8).
+  EXPECT_EQ(lastPass[0], 4u);
+  EXPECT_EQ(lastPass[1], 5u);
+  EXPECT_EQ(lastPass[2], 6u);
+  EXPECT_EQ(lastPass[3], 8u) << "the last pass meets the target: stopped by it, not by the cap";
+  EXPECT_GT(s.errorEstimate, 0.0);
+  EXPECT_LE(s.errorEstimate, 2e-3);
+  EXPECT_GT(s.samplesMean, 16.0);
+  EXPECT_LT(s.samplesMean, double(kCap));
+}
+
+TEST_F(TargetErrorTest, TheImageIsTheSameBitsWhateverOrderResultsArrive) {
+  auto image = [&](const std::function<size_t(size_t)>& pick) {
+    const std::string id = submitTarget();
+    run(id, pick);
+    EXPECT_EQ(status(id).state, JobState::Done);
+    return *scheduler.imageExr(id);
+  };
+  const std::string first = image([](size_t) { return 0; });
+  EXPECT_EQ(image([](size_t n) { return n - 1; }), first) << "newest first";
+  std::mt19937 rng(7);
+  EXPECT_EQ(image([&](size_t n) { return size_t(rng() % n); }), first) << "random order";
+}
+
+TEST_F(TargetErrorTest, TheSppCapEndsATileThatNeverMeetsTheTarget) {
+  const std::string id = submitTarget({{"spp", 32}, {"target_error", 1e-9}});
+  run(id, [](size_t) { return 0; });
+  const JobStatus s = status(id);
+  ASSERT_EQ(s.state, JobState::Done);
+  EXPECT_EQ(s.stopReason, "spp");
+  // Tile 0 stops at 16 samples (5 passes); the others run all 6 passes of 32.
+  EXPECT_EQ(tasksOf(id).size(), 5 + (kTiles - 1) * passSchedule(32).size());
+}
+
+TEST_F(TargetErrorTest, ARestartResumesToTheSameBits) {
+  const std::string uninterrupted = submitTarget();
+  run(uninterrupted, [](size_t) { return 0; });
+  const std::string expected = *scheduler.imageExr(uninterrupted);
+
+  const std::string id = submitTarget();
+  // Tiles 0 and 1 stop (after 5 and 6 of the 27 tasks), the others go on; then the server stops.
+  for (int step = 0; step < 22; ++step) {
+    const auto tasks = tasksOf(id);
+    queue.deliver(tasks[size_t(step)], valueOf(tasks[size_t(step)]));
+  }
+  EXPECT_EQ(status(id).state, JobState::Running);
+  EXPECT_EQ(status(id).tilesActive, 2u);
+  data.store->flush();
+
+  JobStore store(data.dir);
+  FakeWorkQueue workers(100);
+  Scheduler restarted(workers, store, *data.assets);
+  restarted.restore();
+  workers.start(&restarted);
+  workers.setCapacity(100);
+  std::set<std::string> answered;
+  for (size_t i = 0; i < workers.dispatched.size(); ++i) {
+    const proto::RenderTask t = workers.dispatched[i];
+    if (t.job_id() != id || !answered.insert(t.task_id()).second) continue;
+    workers.deliver(t, valueOf(t));
+  }
+  ASSERT_EQ(restarted.status(id)->state, JobState::Done);
+  EXPECT_EQ(restarted.status(id)->stopReason, "target_error");
+  EXPECT_EQ(*restarted.imageExr(id), expected) << "the same bits as the job that was not interrupted";
 }
 
 TEST_F(SchedulerWithRoomTest, ListIsInSubmissionOrder) {

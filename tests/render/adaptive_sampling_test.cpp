@@ -1,0 +1,282 @@
+// Target-error rendering (adaptive_sampling.h, film.h's PassError): the
+// half-film estimate's formula, the stopping rule, the offline render's
+// bits under any thread count and tile order, and the claim that stopping
+// each half on the other half's estimate leaves the image unbiased where
+// stopping on its own estimate does not.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "render/adaptive_sampling.h"
+#include "render/render.h"
+#include "render/sampler.h"
+#include "render/scene_builder.h"
+
+namespace tessera {
+namespace {
+
+TileResult constantPass(const TileRect& rect, SampleRange samples, const std::vector<double>& perSample) {
+  TileResult t;
+  t.rect = rect;
+  t.samples = samples;
+  for (size_t p = 0; p < rect.pixelCount(); ++p)
+    for (int k = 0; k < 3; ++k) {
+      const double v = perSample[p * 3 + k];
+      t.sum.push_back(v * samples.count());
+      t.sumSquares.push_back(v * v * samples.count());
+    }
+  return t;
+}
+
+TEST(PassError, IsTheHalfFilmDifferenceOfEachPixelWeighedAsRelMse) {
+  // 2x1 pixels: pixel (0,0) is half 0, (1,0) half 1. Passes of 3 then 1 samples.
+  const TileRect rect{0, 0, 2, 1};
+  Film film(2, 1);
+  const std::vector<double> first = {1, 2, 3, 0, 0, 0}, second = {2, 2, 1, 5, 0, 0};
+  const PassError none = film.add(constantPass(rect, {0, 3}, first));
+  EXPECT_FALSE(none.known(0));
+  EXPECT_FALSE(none.known(1));
+  const PassError e = film.add(constantPass(rect, {3, 4}, second));
+  ASSERT_TRUE(e.known(0) && e.known(1));
+  auto term = [](double a, double b) {
+    const double nA = 3, nB = 1, n = 4, mean = (nA * a + nB * b) / n;
+    return (a - b) * (a - b) * nA * nB / (n * n) / (mean * mean + 1e-2);
+  };
+  EXPECT_DOUBLE_EQ(e.mean(0), (term(1, 2) + term(2, 2) + term(3, 1)) / 3);
+  EXPECT_DOUBLE_EQ(e.mean(1), (term(0, 5) + term(0, 0) + term(0, 0)) / 3);
+}
+
+TEST(PassError, OfAHalfThatStoppedCountsItsRenderedPassesNotTheImages) {
+  const TileRect rect{0, 0, 2, 1};
+  Film film(2, 1, true);
+  const std::vector<double> a = {1, 1, 1, 1, 1, 1}, b = {3, 3, 3, 3, 3, 3};
+  film.add(constantPass(rect, {0, 1}, a));
+  film.add(constantPass(rect, {1, 2}, a), CountedHalves{{true, false}});  // half 1 stopped
+  const PassError e = film.add(constantPass(rect, {2, 4}, b), CountedHalves{{true, false}});
+  // Both halves were rendered the same: the same estimate, from 2 samples of 1 against 2 of 3.
+  EXPECT_DOUBLE_EQ(e.mean(0), e.mean(1));
+  EXPECT_DOUBLE_EQ(e.mean(1), 4.0 * 0.25 / (4.0 + 1e-2));
+  // The image holds half 1's first pass only.
+  EXPECT_EQ(film.samples(0, 0), 4u);
+  EXPECT_EQ(film.samples(1, 0), 1u);
+  EXPECT_FLOAT_EQ(film.mean()[3], 1.0f);
+  EXPECT_FLOAT_EQ(film.mean()[0], 2.0f);
+  EXPECT_THROW(Film(2, 1).add(constantPass(rect, {0, 1}, a), CountedHalves{{true, false}}), std::invalid_argument);
+}
+
+TEST(HalfPixels, CountTheCheckerboardOfAnyRectangle) {
+  std::mt19937 rng(3);
+  for (int i = 0; i < 200; ++i) {
+    const int x0 = int(rng() % 9), y0 = int(rng() % 9);
+    const TileRect r{x0, y0, x0 + 1 + int(rng() % 9), y0 + 1 + int(rng() % 9)};
+    uint32_t count[2] = {0, 0};
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) ++count[pixelHalf(x, y)];
+    EXPECT_EQ(halfPixels(r, 0), count[0]);
+    EXPECT_EQ(halfPixels(r, 1), count[1]);
+  }
+}
+
+TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsEstimateFromTheMinimumOn) {
+  StoppingRule rule;
+  rule.targetError = 1e-3;
+  PassError e;
+  e.terms[0] = e.terms[1] = 1;
+  e.sum[0] = 5e-4;  // half 0 meets the target, half 1 does not
+  e.sum[1] = 2e-3;
+  TileProgress t;
+  applyPass(t, e, rule.minSamples / 2, rule);
+  EXPECT_TRUE(t.active[0] && t.active[1]) << "nothing stops below the minimum";
+  applyPass(t, e, rule.minSamples, rule);
+  EXPECT_TRUE(t.active[0]) << "half 0 stops on half 1's estimate, which misses the target";
+  EXPECT_FALSE(t.active[1]) << "half 1 stops on half 0's estimate, which meets it";
+  EXPECT_EQ(t.counted[1], 2u);
+  EXPECT_FLOAT_EQ(t.error[1], 2e-3f);
+  e.sum[1] = 1e-4;
+  applyPass(t, e, rule.minSamples * 2, rule);
+  EXPECT_TRUE(t.stopped());
+  EXPECT_EQ(t.rendered, 3u);
+  EXPECT_EQ(t.counted[0], 3u) << "half 0 counts the pass that stopped it";
+  EXPECT_EQ(t.counted[1], 2u) << "half 1 no longer counts";
+  EXPECT_FLOAT_EQ(t.error[1], 2e-3f) << "its own estimate stays at its last counted pass";
+  EXPECT_FLOAT_EQ(t.latest[1], 1e-4f);
+  EXPECT_FALSE(wantsPass(t, 10));
+
+  TileProgress fixed;  // no target: every pass, both halves
+  applyPass(fixed, e, 1000, StoppingRule{});
+  EXPECT_TRUE(fixed.active[0] && fixed.active[1]);
+  EXPECT_TRUE(wantsPass(fixed, 2));
+  EXPECT_FALSE(wantsPass(fixed, 1));
+}
+
+std::unique_ptr<Scene> smallBox() {
+  SceneBuilder b;
+  Material white;
+  white.kdFactor = Color(0.7f);
+  Material light;
+  light.kdFactor = Color(0.0f);
+  light.emission = Color(12.0f);
+  const uint32_t w = b.addMaterial(white), l = b.addMaterial(light);
+  b.addQuad(vec3(-1, 0, 1), vec3(2, 0, 0), vec3(0, 0, -2), w);
+  b.addQuad(vec3(-1, 0, -1), vec3(2, 0, 0), vec3(0, 2, 0), w);
+  b.addQuad(vec3(-0.2f, 1.9f, -0.2f), vec3(0.4f, 0, 0), vec3(0, 0, 0.4f), l);
+  b.addSphere(vec3(0.3f, 0.4f, -0.2f), 0.4f, w, 12);
+  Camera cam;
+  cam.position = vec3(0, 1, 3.5f);
+  cam.yfov = 0.7f;
+  b.setCamera(cam);
+  return b.build();
+}
+
+RenderSettings targetSettings() {
+  RenderSettings s;
+  s.width = 40;
+  s.height = 24;
+  s.spp = 1024;
+  s.seed = 5;
+  s.stopping.targetError = 1e-2;
+  return s;
+}
+
+TEST(TargetErrorRender, IsTheSameBitsOnAnyThreadsAndInAnyTileOrder) {
+  const auto scene = smallBox();
+  const RenderSettings s = targetSettings();
+  RenderReport report;
+  const Film one = renderImage(*scene, s, 8, 1, {}, nullptr, &report);
+  const Film two = renderImage(*scene, s, 8, 2);
+  EXPECT_EQ(one.sums(), two.sums());
+  EXPECT_EQ(one.counts(), two.counts());
+  EXPECT_EQ(report.reason, StopReason::TargetError);
+  std::vector<uint32_t> counts = one.counts();
+  std::sort(counts.begin(), counts.end());
+  EXPECT_LT(counts.front(), counts.back()) << "the tiles should stop at different passes";
+  EXPECT_LT(counts.back(), s.spp);
+
+  // By hand, tile by tile in reverse order within each pass.
+  const Camera camera = cameraFor(*scene, s);
+  const std::vector<TileRect> tiles = tileGrid(s.width, s.height, 8);
+  const std::vector<SampleRange> passes = passSchedule(s.spp);
+  Film manual(s.width, s.height, true);
+  std::vector<TileProgress> progress(tiles.size());
+  for (size_t p = 0; p < passes.size(); ++p)
+    for (size_t i = tiles.size(); i-- > 0;) {
+      if (!wantsPass(progress[i], passes.size())) continue;
+      const TileResult r = renderTile(*scene, camera, s, tiles[i], passes[p]);
+      applyPass(progress[i], manual.add(r, progress[i].countedNext()), passes[p].end, s.stopping);
+    }
+  EXPECT_EQ(manual.sums(), one.sums());
+  EXPECT_EQ(manual.counts(), one.counts());
+}
+
+TEST(TargetErrorRender, TheReportedEstimateIsTheTilesAndMeetsTheTarget) {
+  const auto scene = smallBox();
+  const RenderSettings s = targetSettings();
+  RenderReport report;
+  renderImage(*scene, s, 8, 0, {}, nullptr, &report);
+  ASSERT_EQ(report.progress.size(), report.tiles.size());
+  double sum = 0, pixels = 0;
+  for (size_t i = 0; i < report.tiles.size(); ++i)
+    for (int h = 0; h < 2; ++h) {
+      sum += report.progress[i].error[h] * double(halfPixels(report.tiles[i], h));
+      pixels += halfPixels(report.tiles[i], h);
+    }
+  EXPECT_NEAR(report.errorEstimate, sum / pixels, 1e-9);
+  // Each half stopped on the other's estimate: its own is near the target, not far above.
+  EXPECT_LT(report.errorEstimate, 2.0 * s.stopping.targetError);
+}
+
+// The unbiasedness of the rule, on synthetic tiles whose every pixel draws
+// i.i.d. samples from one heavy-tailed distribution: 40 with probability
+// 1/40, else 0 (mean 1, variance 39), the shape of a caustic or a firefly,
+// at a target met after about 120 samples a pixel.
+// Stopping a half on its own estimate stops it where it happened to see few
+// bright samples, so its pixels' mean is low; stopping it on the other
+// half's estimate does not look at its own samples. 64 replicates of an
+// image of 64 tiles of 8x8; z from the spread of the replicates' means.
+constexpr double kSyntheticTarget = 0.3;  // about 120 samples a pixel
+
+struct SyntheticImage {
+  double mean = 0, samplesPerPixel = 0;
+};
+
+SyntheticImage syntheticImage(uint64_t seed, bool decideOnOwnHalf, double target) {
+  constexpr int kTile = 8, kTilesPerSide = 8, kSize = kTile * kTilesPerSide;
+  const std::vector<TileRect> tiles = tileGrid(kSize, kSize, kTile);
+  const std::vector<SampleRange> passes = passSchedule(1024);
+  StoppingRule rule;
+  rule.targetError = target;
+  Film film(kSize, kSize, true);
+  std::vector<TileProgress> progress(tiles.size());
+  for (size_t p = 0; p < passes.size(); ++p)
+    for (size_t i = 0; i < tiles.size(); ++i) {
+      if (!wantsPass(progress[i], passes.size())) continue;
+      TileResult r;
+      r.rect = tiles[i];
+      r.samples = passes[p];
+      for (int y = r.rect.y0; y < r.rect.y1; ++y)
+        for (int x = r.rect.x0; x < r.rect.x1; ++x) {
+          // A pixel's samples depend only on (seed, pixel, sample index), as the renderer's do.
+          double sum = 0, sumSq = 0;
+          for (uint32_t k = r.samples.begin; k < r.samples.end; ++k) {
+            const uint64_t h = mix64(seed * 0x9e3779b97f4a7c15ull ^ mix64((uint64_t(y * kSize + x) << 32) | k));
+            const double v = (h % 40) == 0 ? 40.0 : 0.0;
+            sum += v;
+            sumSq += v * v;
+          }
+          for (int c = 0; c < 3; ++c) {
+            r.sum.push_back(sum);
+            r.sumSquares.push_back(sumSq);
+          }
+        }
+      const PassError e = film.add(r, progress[i].countedNext());
+      if (!decideOnOwnHalf) {
+        applyPass(progress[i], e, passes[p].end, rule);
+        continue;
+      }
+      PassError own = e;  // the tempting rule: each half on its own estimate
+      std::swap(own.sum[0], own.sum[1]);
+      std::swap(own.terms[0], own.terms[1]);
+      applyPass(progress[i], own, passes[p].end, rule);
+    }
+  SyntheticImage out;
+  const std::vector<float> m = film.mean();
+  for (size_t i = 0; i < m.size(); i += 3) out.mean += m[i];
+  out.mean /= double(m.size() / 3);
+  for (uint32_t c : film.counts()) out.samplesPerPixel += c;
+  out.samplesPerPixel /= double(film.counts().size());
+  return out;
+}
+
+double zOfReplicates(bool decideOnOwnHalf, double& samplesPerPixel, double target = kSyntheticTarget) {
+  constexpr int kReplicates = 64;
+  double sum = 0, sumSq = 0;
+  samplesPerPixel = 0;
+  for (int r = 0; r < kReplicates; ++r) {
+    const SyntheticImage img = syntheticImage(uint64_t(1000 + r), decideOnOwnHalf, target);
+    sum += img.mean;
+    sumSq += img.mean * img.mean;
+    samplesPerPixel += img.samplesPerPixel / kReplicates;
+  }
+  const double mean = sum / kReplicates;
+  const double var = (sumSq - kReplicates * mean * mean) / (kReplicates - 1);
+  return (mean - 1.0) / std::sqrt(var / kReplicates);
+}
+
+TEST(TargetErrorRender, StoppingOnTheOtherHalfLeavesTheMeanUnbiased) {
+  double spp = 0;
+  const double z = zOfReplicates(false, spp);
+  // 4 sigma: two-sided p = 6e-5 for an unbiased rule.
+  EXPECT_LT(std::abs(z), 4.0) << "mean samples per pixel " << spp;
+  EXPECT_GT(spp, 32.0) << "the target should need more than the minimum";
+  EXPECT_LT(spp, 1000.0) << "the target should be met before the cap";
+  double ownSpp = 0;
+  const double ownZ = zOfReplicates(true, ownSpp);
+  // The control: the same test finds the bias of stopping on a half's own samples.
+  EXPECT_LT(ownZ, -6.0) << "deciding on the half's own estimate should be biased low (z " << ownZ << ")";
+}
+
+}  // namespace
+}  // namespace tessera
