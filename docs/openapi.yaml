@@ -559,6 +559,32 @@ paths:
         "431": {$ref: "#/components/responses/HeadersTooLarge"}
         "503": {$ref: "#/components/responses/Unavailable"}
 
+  /api/v1/jobs/{id}/samples.png:
+    parameters: [{$ref: "#/components/parameters/JobId"}]
+    get:
+      tags: [jobs]
+      operationId: jobSamplesPng
+      summary: Where the samples went, as a heat map PNG.
+      description: |
+        Samples per pixel so far, dark blue (1) through green to yellow (the
+        job's spp), on a log2 scale; black where a pixel has none yet. A
+        target-error job's tiles (and the two checkerboard halves of a tile)
+        stop at different passes; the EXR's `samples` channel holds the counts.
+      responses:
+        "200":
+          description: the PNG
+          headers:
+            Cache-Control: {$ref: "#/components/headers/NoStore"}
+          content:
+            image/png:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "403": {$ref: "#/components/responses/Forbidden"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "408": {$ref: "#/components/responses/Timeout"}
+        "431": {$ref: "#/components/responses/HeadersTooLarge"}
+        "503": {$ref: "#/components/responses/Unavailable"}
+
   /api/v1/jobs/{id}/image.exr:
     parameters: [{$ref: "#/components/parameters/JobId"}]
     get:
@@ -569,7 +595,9 @@ paths:
         The mean of the samples so far, also while the job runs. A done job's
         EXR is bit-identical whatever the number of workers, the tile order,
         crashes and restarts. The attribute `tessera:nonfinite_samples` counts
-        the samples left out because they were not finite.
+        the samples left out because they were not finite. A job with a
+        `target_error` or a `time_limit_s` has a `samples` channel (samples per
+        pixel) and `tessera:stop_reason`; a target-error job `tessera:target_error`.
       responses:
         "200":
           description: the EXR
@@ -924,6 +952,20 @@ components:
         triangle_sampling: {type: string, enum: [area, solid_angle, auto], default: auto}
         mis_compensation: {type: boolean, default: true}
         mis_allocation: {type: string, enum: [even, adaptive], default: even, description: "under mis: a light sample at every vertex, or at a rate per 8x8 block chosen from a pilot"}
+        target_error:
+          type: number
+          minimum: 1.0e-9
+          maximum: 1
+          description: |
+            stop each tile once its estimated relative MSE (the quantity of
+            `error_estimate`) meets this; `spp` is then the cap. The image is the
+            same bits under any schedule, and offline with the same `tile`
+            (docs/adaptive.md)
+        time_limit_s:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 2592000
+          description: end the job `done`, with what it has, once it has run this long (checked as results arrive)
         camera: {$ref: "#/components/schemas/Camera"}
         probe_mapping: {type: string, enum: [latlong, angular], description: "default by aspect ratio; needs a probe"}
         probe_rotation_deg: {type: number, minimum: -3.4e+38, maximum: 3.4e+38, default: 0, description: about +Y; needs a probe}
@@ -934,7 +976,7 @@ components:
       required: [id, state, scene, width, height, spp, strategy, mis_heuristic, sampler, seed, tile, priority,
                  max_depth, rr_depth, light_units, light_sampler, triangle_sampling, mis_compensation, mis_allocation,
                  samples_done, samples_saved, passes_done, passes_total, tiles_done, tiles_total, elapsed_s, error,
-                 nonfinite_samples, duplicates_dropped]
+                 nonfinite_samples, duplicates_dropped, error_estimate, eta_s, samples_mean, tiles_active, stop_reason]
       properties:
         id: {type: string}
         state: {$ref: "#/components/schemas/JobState"}
@@ -956,6 +998,8 @@ components:
         triangle_sampling: {type: string, enum: [area, solid_angle, auto]}
         mis_compensation: {type: boolean}
         mis_allocation: {type: string, enum: [even, adaptive]}
+        target_error: {type: number, description: only when the job has one}
+        time_limit_s: {type: number, description: only when the job has one}
         camera:
           type: object
           required: [position, look_at, up, yfov_deg]
@@ -972,6 +1016,11 @@ components:
         error: {type: [string, "null"], description: why the job failed}
         nonfinite_samples: {type: integer, minimum: 0, description: samples left out because they were not finite}
         duplicates_dropped: {type: integer, minimum: 0, description: results that came twice (a retried task)}
+        error_estimate: {$ref: "#/components/schemas/ErrorEstimate"}
+        eta_s: {type: [number, "null"], minimum: 0, description: "seconds to the end at the job's rate so far (a target-error job: from each tile's estimate falling as 1/n); null when unknown or ended"}
+        samples_mean: {type: number, minimum: 0, description: samples per pixel over the whole image (a target-error job's differ from tile to tile)}
+        tiles_active: {type: integer, minimum: 0, description: tiles that still want passes}
+        stop_reason: {type: [string, "null"], enum: [spp, target_error, time_limit, null], description: "why a done job ended: every tile reached the spp cap (or, with a target, some did), every tile met the target, or the time limit"}
 
     JobState:
       type: string
@@ -1009,22 +1058,33 @@ components:
       pattern: "^[0-9]+-[0-9]+$"
       description: "`<server start>-<index>`: send it back as Last-Event-ID to resume after it"
 
+    ErrorEstimate:
+      type: [number, "null"]
+      minimum: 0
+      description: |
+        the image's estimated relative MSE, mean over pixels and channels of
+        (x - ref)^2 / (ref^2 + 0.01) estimated without a reference: for each
+        tile's last pass, with A the mean of the n_A samples before it and B
+        the mean of its n_B, (A - B)^2 n_A n_B / n^2 / (mean^2 + 0.01); null
+        before the second pass. docs/adaptive.md
     ProgressEvent:
       type: object
-      required: [job, pass, passes, samples_per_pixel, spp, elapsed_s, error_estimate, tiles_done, tiles_total]
+      required: [job, pass, passes, samples_per_pixel, samples_mean, spp, elapsed_s, error_estimate, eta_s, tiles_done,
+                 tiles_total, tiles_active]
       properties:
         job: {type: string}
         pass: {type: integer, minimum: 1, description: passes complete}
         passes: {type: integer, minimum: 1}
-        samples_per_pixel: {type: integer, minimum: 1}
-        spp: {type: integer, minimum: 1, description: the job's target}
+        samples_per_pixel: {type: integer, minimum: 1, description: "samples per pixel of the tiles still rendering"}
+        samples_mean: {type: number, minimum: 0, description: samples per pixel over the whole image}
+        spp: {type: integer, minimum: 1, description: the job's spp (the cap of a target-error job)}
         elapsed_s: {type: number, minimum: 0}
-        error_estimate:
-          type: number
-          minimum: 0
-          description: estimated relative MSE of the image, mean over pixels of Var(mean) / (mean^2 + 0.01); 0 after the first pass
+        error_estimate: {$ref: "#/components/schemas/ErrorEstimate"}
+        target_error: {type: number, description: only when the job has one}
+        eta_s: {type: [number, "null"], minimum: 0, description: seconds to the end at the job's rate so far; null when unknown}
         tiles_done: {type: integer, minimum: 0}
-        tiles_total: {type: integer, minimum: 1}
+        tiles_total: {type: integer, minimum: 1, description: "tasks of the whole schedule (a target-error job's are at most that)"}
+        tiles_active: {type: integer, minimum: 0, description: tiles that still want passes}
     PreviewEvent:
       type: object
       required: [job, pass, samples_per_pixel, png]
@@ -1043,6 +1103,9 @@ components:
         elapsed_s: {type: number, minimum: 0}
         samples_per_pixel: {type: integer, minimum: 0}
         error: {type: string, description: "`failed` only: why"}
+        stop_reason: {type: string, enum: [spp, target_error, time_limit], description: "`done` only: why it ended"}
+        error_estimate: {type: number, minimum: 0, description: the image's estimated relative MSE at the end, when known}
+        samples_mean: {type: number, minimum: 0, description: samples per pixel over the whole image}
 
     Workers:
       type: object

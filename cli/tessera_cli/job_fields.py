@@ -22,7 +22,9 @@ on_off.__name__ = "on|off"
 FIELDS = [
     ("--width", "width", int, None, "image width in pixels (default 512)"),
     ("--height", "height", int, None, "image height in pixels (default 512)"),
-    ("--spp", "spp", int, None, "samples per pixel (default 64)"),
+    ("--spp", "spp", int, None, "samples per pixel (default 64; the cap with --target-error)"),
+    ("--target-error", "target_error", float, None, "stop each tile at this estimated relative MSE (e.g. 1e-3)"),
+    ("--time-limit", "time_limit_s", float, None, "end the job, done, after this many seconds running"),
     ("--strategy", "strategy", str, ["mis", "bsdf", "light"], "sampling strategy (server default mis)"),
     ("--mis-heuristic", "mis_heuristic", str, ["balance", "power"], "MIS weights"),
     ("--sampler", "sampler", str, ["sobol", "independent"], "sample generator"),

@@ -26,11 +26,17 @@ def figures(p, pixels):
     done, spp, elapsed = p["samples_per_pixel"], p["spp"], p["elapsed_s"]
     parts = ["%d/%d spp" % (done, spp)]
     if p.get("error_estimate"):
-        parts.append("error %.2e" % p["error_estimate"])
+        text = "error %.2e" % p["error_estimate"]
+        if p.get("target_error"):
+            text += " (target %.2e)" % p["target_error"]
+        parts.append(text)
+    mean = p.get("samples_mean", done)
     if pixels and elapsed > 0:
-        parts.append("%.2f Msamples/s" % (pixels * done / elapsed / 1e6))
+        parts.append("%.2f Msamples/s" % (pixels * mean / elapsed / 1e6))
     parts.append("%.1f s" % elapsed)
-    parts.append("ETA " + duration(eta_seconds(done, spp, elapsed)))
+    # The server's ETA knows where a target-error job's tiles will stop.
+    eta = p["eta_s"] if "eta_s" in p else eta_seconds(done, spp, elapsed)
+    parts.append("ETA " + duration(eta))
     return parts
 
 
@@ -59,6 +65,9 @@ class Display:
         if self.drawn:
             self.out.write("\n")
         text = "%s after %.1f s, %d spp" % (event, data.get("elapsed_s") or 0.0, data.get("samples_per_pixel") or 0)
+        reasons = {"target_error": "reached the target error", "time_limit": "reached the time limit"}
+        if data.get("stop_reason") in reasons:
+            text += " (%s, %.1f spp on average)" % (reasons[data["stop_reason"]], data.get("samples_mean") or 0.0)
         if data.get("error"):
             text += ": " + data["error"]
         self.out.write(text + "\n")

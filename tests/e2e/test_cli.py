@@ -59,6 +59,18 @@ def test_submit_watch_get_with_a_probe(server, scratch):
     assert server.client.job(again.stdout.strip())["scene"] == status["scene"]
 
 
+def test_submit_with_a_target_error_watches_it_to_the_target(server):
+    p = tessera(server, "submit", t.scene_path("cornell.glb"), "--width", "48", "--height", "32", "--spp", "256",
+                "--tile", "16", "--target-error", "3e-3", "--watch")
+    assert p.returncode == 0, p
+    lines = p.stdout.splitlines()
+    progress = [l for l in lines if l.startswith("progress: ")]
+    assert progress and all("(target 3.00e-03)" in l for l in progress[1:]), progress
+    assert lines[-1].startswith("done after ") and "reached the target error" in lines[-1], lines[-1]
+    status = server.client.job(lines[0])
+    assert status["target_error"] == 3e-3 and status["stop_reason"] == "target_error", status
+
+
 def test_a_multi_file_gltf_is_uploaded_once(server, scratch):
     gltf, blob = t.split_gltf(t.read_bytes(t.scene_path("cornell.gltf")), "cornell.bin")
     (scratch / "cornell.gltf").write_bytes(gltf)

@@ -239,8 +239,13 @@ int runRenderCommand(int argc, char** argv) {
       ExrLayers layers = film.toExr(args.has("--variance"));
       if (settings.stopping.adaptive() || settings.timeLimitSeconds > 0.0)
         layers.sampleCount.assign(film.counts().begin(), film.counts().end());
-      if (settings.stopping.adaptive()) layers.metadata["target_error"] = std::to_string(settings.stopping.targetError);
-      if (report.errorEstimate >= 0.0) layers.metadata["error_estimate"] = std::to_string(report.errorEstimate);
+      auto general = [](double v) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.6g", v);
+        return std::string(text);
+      };
+      if (settings.stopping.adaptive()) layers.metadata["target_error"] = general(settings.stopping.targetError);
+      if (report.errorEstimate >= 0.0) layers.metadata["error_estimate"] = general(report.errorEstimate);
       layers.metadata["stop_reason"] = stopReasonName(report.reason);
       layers.metadata["strategy"] = strategyName(settings.integrator.strategy);
       layers.metadata["spp"] = std::to_string(settings.spp);
