@@ -76,7 +76,7 @@ endfunction()
 # The statistical tests (chi-square, furnace, strategy agreement), the scene
 # suites and the loader over ../shared/data: seconds each, minutes together.
 tessera_test_folder(render STATS
-  "^render[.](Suite|Cases/|GltfLoaderOutsideData|Brdfs/|PhongEnergy[.]|Probes/EnvironmentSampling|Probes/CompensatedTableChi2|Modes/|SphericalTriangleSampling|Exponents/|TechniqueAllocation|LightTree|Strateg|Samplers/|SobolSampler|MisCompensationRender|PathWave|TargetErrorRender[.]Stopping)")
+  "^render[.](Suite|Cases/|GltfLoaderOutsideData|Brdfs/|PhongEnergy[.]|Probes/EnvironmentSampling|Probes/CompensatedTableChi2|Modes/|SphericalTriangleSampling|Exponents/|TechniqueAllocation|LightTree|Strateg|Samplers/|SobolSampler|MisCompensationRender|PathWave|TargetErrorRender[.]Stopping|Samplers/ErrorEstimate)")
 # tessera-validate's decoders beside the OpenImageIO module (image_reader_parity_test).
 target_link_libraries(render_tests PRIVATE tessera_image_decoders nlohmann_json::nlohmann_json)
 add_dependencies(render_tests parity_images tessera-validate)

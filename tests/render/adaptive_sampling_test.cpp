@@ -188,6 +188,70 @@ TEST(TargetErrorRender, TheReportedEstimateIsTheTilesAndMeetsTheTarget) {
   EXPECT_LT(report.errorEstimate, 2.0 * s.stopping.targetError);
 }
 
+// The estimate against the true error, where the truth is known without a
+// reference: inside a closed sphere whose walls emit 0.5 and reflect half,
+// every pixel's radiance is 1 (furnace_test.cpp's case (b); the square of
+// the tessellation's small bias is checked to be under 2% of the error).
+// With i.i.d. samples the half-film estimate is unbiased: estimated / true
+// within 0.85-1.18, about four standard deviations of the ratio over 4096
+// gray pixels at a kurtosis of 3-5. With Sobol samples the difference of the
+// two half-films overestimates by what stratification gains, and the bound is
+// issue 15's: 0.67-1.5.
+struct EstimateCase {
+  SamplerKind sampler;
+  uint32_t spp;
+  double low, high;
+  const char* name;
+};
+
+class ErrorEstimate : public ::testing::TestWithParam<EstimateCase> {};
+
+TEST_P(ErrorEstimate, AgreesWithTheTrueErrorOfAKnownImage) {
+  const EstimateCase& c = GetParam();
+  SceneBuilder b;
+  Material m;
+  m.kdFactor = Color(0.5f);
+  m.ksConstant = Color(0.0f);
+  m.emission = Color(0.5f);
+  m.doubleSided = false;
+  b.addSphere(vec3(0.0f), 1.0f, b.addMaterial(m), 48, /*inward=*/true);
+  Camera cam;
+  cam.yfov = 1.2f;
+  b.setCamera(cam);
+  const auto scene = b.build();
+  double estimated = 0.0, truth = 0.0;
+  for (uint64_t seed : {11u, 12u}) {
+    RenderSettings s;
+    s.width = s.height = 64;
+    s.spp = c.spp;
+    s.seed = seed;
+    s.sampler = c.sampler;
+    RenderReport report;
+    const Film film = renderImage(*scene, s, 32, 0, {}, nullptr, &report);
+    ASSERT_GT(report.errorEstimate, 0.0);
+    estimated += report.errorEstimate;
+    const std::vector<float> mean = film.mean();
+    double sq = 0.0, average = 0.0;
+    for (float v : mean) {
+      sq += (double(v) - 1.0) * (double(v) - 1.0) / (1.0 + 1e-2);
+      average += v;
+    }
+    truth += sq / double(mean.size());
+    average /= double(mean.size());
+    EXPECT_LT((average - 1.0) * (average - 1.0), 0.02 * sq / double(mean.size())) << "the image is not 1 enough";
+  }
+  const double ratio = estimated / truth;
+  EXPECT_GT(ratio, c.low) << c.name << ": estimated " << estimated / 2 << ", true " << truth / 2;
+  EXPECT_LT(ratio, c.high) << c.name << ": estimated " << estimated / 2 << ", true " << truth / 2;
+}
+
+INSTANTIATE_TEST_SUITE_P(Samplers, ErrorEstimate,
+                         ::testing::Values(EstimateCase{SamplerKind::Independent, 16, 0.85, 1.18, "independent_16"},
+                                           EstimateCase{SamplerKind::Independent, 64, 0.85, 1.18, "independent_64"},
+                                           EstimateCase{SamplerKind::Sobol, 16, 0.67, 1.5, "sobol_16"},
+                                           EstimateCase{SamplerKind::Sobol, 64, 0.67, 1.5, "sobol_64"}),
+                         [](const ::testing::TestParamInfo<EstimateCase>& i) { return std::string(i.param.name); });
+
 // The unbiasedness of the rule, on synthetic tiles whose every pixel draws
 // i.i.d. samples from one heavy-tailed distribution: 40 with probability
 // 1/40, else 0 (mean 1, variance 39), the shape of a caustic or a firefly,
