@@ -409,7 +409,7 @@ paths:
         application/json` (415 otherwise). 400: not JSON, a wrong type or a missing
         field; 404: an unknown scene or probe; 413: a body over 1 MiB; 429:
         too many queued jobs (`--max-queued-jobs`, `--max-queued-jobs-per-token`);
-        507: past `--max-storage-gb` (a job counts 68 bytes a pixel); 422: a
+        507: past `--max-storage-gb` (a job counts 68 bytes a pixel, 96 with `target_error`); 422: a
         value out of range (the server's `--max-size`, `--max-spp`, at most
         2^36 samples in all), an unknown field or choice, probe settings
         without a probe, or a probe intensity the renderer cannot represent.

@@ -63,8 +63,9 @@ void requireWritableOutput(const std::string& output) {
 // (up to 28 bytes a pixel with variance, and the writer's copy) are held at
 // once: a size this machine (or the process's address-space limit) cannot
 // hold is refused before rendering rather than failing at the end.
-void requireMemoryFor(int width, int height) {
-  const double needed = double(width) * double(height) * 96.0;
+void requireMemoryFor(int width, int height, bool adaptive) {
+  // A target-error film also keeps every rendered pass's sums (24 bytes a pixel).
+  const double needed = double(width) * double(height) * (adaptive ? 120.0 : 96.0);
   double available = std::numeric_limits<double>::infinity();
   const long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
   if (pages > 0 && pageSize > 0) available = double(pages) * double(pageSize);
@@ -206,7 +207,7 @@ int runRenderCommand(int argc, char** argv) {
   const std::optional<LightUnits> lightUnits = parseLightUnits(units);
   if (!lightUnits) throw InputError("command line", "unknown --light-units '" + units + "' (photometric or watts)");
   gltfOptions.lightUnits = *lightUnits;
-  requireMemoryFor(settings.width, settings.height);
+  requireMemoryFor(settings.width, settings.height, settings.stopping.adaptive());
 
   const auto start = std::chrono::steady_clock::now();
   SceneBuilder builder;
