@@ -86,6 +86,8 @@ void Scheduler::restore() {
       if (s.hasCheckpoint) {
         // The film stays on disk until a result or an image request needs it.
         if (s.tileProgress.size() != job->tiles.count()) throw std::runtime_error("checkpoint does not match the tiles");
+        for (const TileProgress& t : s.tileProgress)
+          if (t.rendered > job->passes.size()) throw std::runtime_error("checkpoint does not match the passes");
         job->filmOnDisk = true;
         job->nonFiniteSamples = s.nonFinite;
         job->samplesAccepted = s.samplesAccepted;
