@@ -97,6 +97,11 @@ function jobSpec(strategy) {
   const spec = { scene: state.scene };
   for (const key of ["width", "height", "spp", "seed", "tile", "priority"]) spec[key] = Number(form.get(key));
   spec.strategy = strategy || form.get("strategy");
+  // Empty: off. Sent as typed otherwise: the server says what is out of range (422).
+  for (const key of ["target_error", "time_limit_s"]) {
+    const v = String(form.get(key) || "").trim();
+    if (v) spec[key] = Number(v);
+  }
   if (state.probe) {
     spec.probe = state.probe;
     if (form.get("probe_mapping")) spec.probe_mapping = form.get("probe_mapping");
@@ -121,6 +126,11 @@ async function submit(strategies) {
   }
 }
 $("job-form").addEventListener("submit", (e) => { e.preventDefault(); submit([null]); });
+// With a target error, the samples per pixel are the most a pixel gets.
+const targetInput = document.querySelector("#job-form input[name=target_error]");
+targetInput.addEventListener("input", () => {
+  setText($("spp-label"), targetInput.value.trim() ? "Samples/pixel (cap)" : "Samples/pixel");
+});
 $("compare").addEventListener("click", () => submit(["bsdf", "light", "mis"]));
 
 // The jobs table comes from polling GET /jobs; only the jobs in the viewer
