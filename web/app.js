@@ -167,8 +167,10 @@ function stream(id) {
   es.addEventListener("progress", (e) => {
     const p = JSON.parse(e.data);
     state.curves.get(id).push({ t: p.elapsed_s, spp: p.samples_per_pixel, err: p.error_estimate });
-    track({ id, state: "running", samples_done: p.samples_per_pixel, tiles_done: p.tiles_done,
-            tiles_total: p.tiles_total, elapsed_s: p.elapsed_s });
+    track(known({ id, state: "running", samples_done: p.samples_per_pixel, tiles_done: p.tiles_done,
+                  tiles_total: p.tiles_total, elapsed_s: p.elapsed_s, error_estimate: p.error_estimate,
+                  eta_s: p.eta_s, samples_mean: p.samples_mean, tiles_active: p.tiles_active,
+                  target_error: p.target_error }));
     drawChart();
   });
   es.addEventListener("preview", (e) => {
@@ -180,11 +182,16 @@ function stream(id) {
     es.addEventListener(end, (e) => {
       closeStream(id);
       const data = JSON.parse(e.data);
-      track({ id, state: end, error: data.error || null,
-              elapsed_s: data.elapsed_s !== undefined ? data.elapsed_s : job().elapsed_s });
+      track(known({ id, state: end, error: data.error || null, eta_s: null,
+                    elapsed_s: data.elapsed_s !== undefined ? data.elapsed_s : job().elapsed_s,
+                    stop_reason: data.stop_reason, error_estimate: data.error_estimate, samples_mean: data.samples_mean }));
       if (state.shown.includes(id)) refreshPreview(id);
     });
   }
+}
+// The fields an event carried (an older server's events lack the newer ones).
+function known(fields) {
+  return Object.fromEntries(Object.entries(fields).filter(([, v]) => v !== undefined));
 }
 function closeStream(id) {
   const es = state.streams.get(id);
@@ -257,8 +264,30 @@ function renderStats() {
   setText($("stat-elapsed"), job ? elapsed.toFixed(2) + " s" : "–");
   const rate = job && elapsed > 0 && job.width ? job.width * job.height * done / elapsed : 0;
   setText($("stat-rate"), rate ? formatRate(rate) : "–");
-  setText($("stat-error"), last && last.err > 0 ? last.err.toExponential(2) : "–");
+  const err = last && last.err > 0 ? last.err : job && job.error_estimate > 0 ? job.error_estimate : 0;
+  setText($("stat-error"), err ? err.toExponential(2) : "–");
+  const ended = job && terminal(job);
+  setText($("stat-mean"), job && job.samples_mean > 0 ? formatMean(job.samples_mean) : "–");
+  const tiles = job && job.width && job.tile ? Math.ceil(job.width / job.tile) * Math.ceil(job.height / job.tile) : 0;
+  setText($("stat-active"), job && typeof job.tiles_active === "number" && !ended
+    ? job.tiles_active + (tiles ? ` of ${tiles}` : "") : "–");
+  setText($("stat-eta"), job && !ended && typeof job.eta_s === "number" ? formatEta(job.eta_s) : "–");
+  setText($("stat-stop"), job && job.state === "done" && job.stop_reason ? stopWords(job.stop_reason) : "–");
+  // While it runs: the tiles and the time left; once ended: why it stopped.
+  $("stat-active").parentElement.hidden = $("stat-eta").parentElement.hidden = Boolean(ended);
+  $("stat-stop").parentElement.hidden = !ended;
 }
+// Why a job ended, in words (GET /jobs/{id} and the done event's stop_reason).
+function stopWords(reason) {
+  return { spp: "reached the spp cap", target_error: "reached the target error", time_limit: "time limit" }[reason] || reason;
+}
+function formatEta(s) {
+  if (s < 1) return "less than 1 s left";
+  if (s < 90) return `about ${Math.round(s)} s left`;
+  if (s < 5400) return `about ${Math.round(s / 60)} min left`;
+  return `about ${(s / 3600).toFixed(1)} h left`;
+}
+function formatMean(m) { return m >= 100 ? m.toFixed(0) : m.toFixed(1); }
 function formatRate(r) {
   if (r >= 1e9) return (r / 1e9).toFixed(2) + " G";
   if (r >= 1e6) return (r / 1e6).toFixed(2) + " M";
