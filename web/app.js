@@ -14,6 +14,7 @@ const state = {
 };
 const $ = (id) => document.getElementById(id);
 const strategyColor = { mis: "#7fb3ff", bsdf: "#ffb36b", light: "#8fe39a" };
+const targetColor = "#f2f2f2";  // a job's target error on the chart
 
 // ---- API helpers: a token typed in is exchanged once for the server's
 // session cookie (HttpOnly, SameSite=Strict), which then goes with every
@@ -166,6 +167,7 @@ function stream(id) {
   const job = () => state.jobs.get(id) || {};
   es.addEventListener("progress", (e) => {
     const p = JSON.parse(e.data);
+    // error_estimate is null before the second pass: kept as null, never drawn.
     state.curves.get(id).push({ t: p.elapsed_s, spp: p.samples_per_pixel, err: p.error_estimate });
     track(known({ id, state: "running", samples_done: p.samples_per_pixel, tiles_done: p.tiles_done,
                   tiles_total: p.tiles_total, elapsed_s: p.elapsed_s, error_estimate: p.error_estimate,
@@ -360,8 +362,10 @@ $("exposure").addEventListener("input", () => {
 });
 
 // ---- Chart: the estimated relative error (solid, left log axis) and the
-// samples per pixel (dashed, right log axis) against elapsed seconds. The
-// texts drawn are also kept in the canvas's data-labels (for tests and tools).
+// samples per pixel (dashed, right log axis) against elapsed seconds, and a
+// job's target error as a long-dashed level. The texts drawn are also kept in
+// the canvas's data-labels, and each target line (its value and pixel row) in
+// data-targets (for tests and tools).
 function niceStep(range, count) {
   const raw = range / count, mag = Math.pow(10, Math.floor(Math.log10(raw)));
   const n = raw / mag;
@@ -376,15 +380,19 @@ function drawChart() {
     g.save(); g.translate(x, y); g.rotate(angle); g.textAlign = align; g.fillText(s, 0, 0); g.restore();
   };
   const series = state.shown.map((id) => ({ id, pts: state.curves.get(id) || [], color: strategyColor[(state.jobs.get(id) || {}).strategy] || "#ccc" }));
-  // The first pass has one sample per pixel: no variance estimate yet.
-  for (const s of series) s.pts = s.pts.filter((p) => p.err > 0);
+  // The first pass has one sample per pixel: no variance estimate yet (null),
+  // skipped rather than drawn as 0.
+  for (const s of series) s.pts = s.pts.filter((p) => typeof p.err === "number" && p.err > 0);
   const all = series.flatMap((s) => s.pts);
+  // The targets of the jobs shown, each once (a comparison's three jobs share theirs).
+  const targets = [...new Set(state.shown.map((id) => (state.jobs.get(id) || {}).target_error).filter((v) => v > 0))];
   c.dataset.labels = "[]";
+  c.dataset.targets = "[]";
   if (!all.length) return;
   const left = 64, right = 52, top = 12, bottom = 42;
   const w = c.width - left - right, h = c.height - top - bottom;
   const tMax = Math.max(...all.map((p) => p.t), 1e-3);
-  const errLogs = all.map((p) => Math.log10(p.err));
+  const errLogs = all.map((p) => Math.log10(p.err)).concat(targets.map((v) => Math.log10(v)));
   const eLo = Math.floor(Math.min(...errLogs)), eHi = Math.max(Math.ceil(Math.max(...errLogs)), eLo + 1);
   const sHi = Math.max(1, Math.ceil(Math.log10(Math.max(...all.map((p) => Math.max(p.spp, 1))))));
   const x = (t) => left + (t / tMax) * w;
@@ -411,6 +419,18 @@ function drawChart() {
     text(String(Math.pow(10, v)), left + w + 6, ySpp(v) + 4, "left");
   }
   text("samples per pixel", c.width - 8, top + h / 2, "center", Math.PI / 2);
+  // The targets: a long-dashed level across the plot on a whole pixel row, labelled.
+  const drawnTargets = [];
+  for (const v of targets) {
+    const row = Math.round(yErr(Math.log10(v)));
+    g.strokeStyle = targetColor; g.lineWidth = 1; g.setLineDash([8, 4]);
+    g.beginPath(); g.moveTo(left, row + 0.5); g.lineTo(left + w, row + 0.5); g.stroke();
+    g.fillStyle = targetColor;
+    text("target " + Number(v.toPrecision(3)).toExponential(), left + 6, row > top + 14 ? row - 4 : row + 13);
+    g.fillStyle = "#9aa0a8";
+    drawnTargets.push({ target: v, row });
+  }
+  g.setLineDash([]);
   g.lineWidth = 2;
   for (const s of series) {
     for (const [key, dash] of [["err", []], ["spp", [4, 4]]]) {
@@ -426,6 +446,7 @@ function drawChart() {
   }
   g.setLineDash([]);
   c.dataset.labels = JSON.stringify(labels);
+  c.dataset.targets = JSON.stringify(drawnTargets);
 }
 
 // ---- Workers: GET /workers, every few seconds while the page is visible.
