@@ -335,11 +335,18 @@ function refreshPreview(id) {
   const ev = $("exposure").value;
   const pass = state.pass.get(id) || 0;
   const job = state.jobs.get(id) || {};
+  const samples = $("show-samples").checked;
   // The spp in the URL too: with the job's stream down, the pass stays put
   // while the job list reports progress, and an unchanged URL loads nothing.
-  img.src = `${api}/jobs/${id}/image.png?exposure=${ev}&pass=${pass}&spp=${job.samples_done || 0}`;
-  $("caption-" + id).textContent = `${job.strategy || ""} — ${job.samples_done || 0} spp, ${job.state || ""}`;
+  // The heat map of samples per pixel, asked for again at each pass like the image.
+  const key = `pass=${pass}&spp=${job.samples_done || 0}`;
+  img.src = samples ? `${api}/jobs/${id}/samples.png?${key}` : `${api}/jobs/${id}/image.png?exposure=${ev}&${key}`;
+  img.alt = (samples ? "samples per pixel of " : "preview of ") + id;
+  const ended = job.state === "done" && job.stop_reason ? ` (${stopWords(job.stop_reason)})` : "";
+  $("caption-" + id).textContent = `${job.strategy || ""} — ${job.samples_done || 0} spp, ${job.state || ""}${ended}` +
+    (samples ? ` — samples per pixel: dark blue few, yellow ${job.spp || "the cap"} (log2)` : "");
   img.dataset.pass = String(pass);
+  img.dataset.view = samples ? "samples" : "image";
   if (state.shown[0] === id) {
     $("download-exr").href = `${api}/jobs/${id}/image.exr`;
     $("download-exr").download = id + ".exr";
@@ -356,6 +363,7 @@ function sizePreview(img) {
   const scale = Math.max(1, 320 / Math.max(w, h));
   img.style.width = w * scale + "px";
 }
+$("show-samples").addEventListener("change", () => state.shown.forEach(refreshPreview));
 $("exposure").addEventListener("input", () => {
   $("exposure-value").textContent = $("exposure").value;
   state.shown.forEach(refreshPreview);
