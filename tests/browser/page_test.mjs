@@ -418,3 +418,149 @@ test("the page works under its Content-Security-Policy, with its token in a sess
     assert.deepEqual(consoleErrors, []);
   }, undefined, { serverArgs: ["--token-file", tokenFile], bypassCSP: false });
 });
+
+// Issue 15: a job that stops at a target error, from the form. The chart draws
+// the target as a level across the plot, the viewer says how long is left,
+// the mean spp and the tiles still rendering, then why the job stopped; the
+// "samples" toggle shows the heat map of samples per pixel; a target out of
+// range shows the server's message; a time limit ends a job "time limit".
+test("a target-error job from the form: its target on the chart, ETA, stop reason, samples heat map", async () => {
+  await onPage(async (page, url) => {
+    const pageErrors = [];
+    page.on("pageerror", (e) => pageErrors.push(e.message));
+    await page.goto(url + "/");
+    await page.setInputFiles("#files", [join(scenes, "cornell.glb")]);
+    await page.waitForFunction(() => document.getElementById("scene-id").textContent !== "none", null, { timeout: 30000 });
+    // Everything the viewer's figures say, as it changes.
+    await page.evaluate(() => {
+      window.__said = { eta: new Set(), active: new Set(), mean: new Set() };
+      new MutationObserver(() => {
+        for (const k of ["eta", "active", "mean"]) window.__said[k].add(document.getElementById("stat-" + k).textContent);
+      }).observe(document.getElementById("stats"), { subtree: true, childList: true, characterData: true });
+    });
+
+    // Out of range: the server's 422 message, shown as an error, and no job.
+    await page.fill("input[name=width]", "48");
+    await page.fill("input[name=height]", "32");
+    await page.fill("input[name=spp]", "256");
+    await page.fill("input[name=tile]", "16");
+    await page.fill("input[name=target_error]", "5");
+    assert.match(await page.textContent("#spp-label"), /cap/, "with a target, spp is not labelled the cap");
+    await page.click("#submit-job");
+    await page.waitForFunction(() => /^rejected: /.test(document.getElementById("job-status").textContent), null, { timeout: 10000 })
+      .catch(async () => { throw new Error(`a target of 5 was not refused; the page says: ${await page.textContent("#job-status")}`); });
+    assert.match(await page.textContent("#job-status"), /'target_error' must be a relative MSE in \[1e-9, 1\]/);
+    assert.ok(await page.evaluate(() => document.getElementById("job-status").classList.contains("error")));
+    assert.equal(await page.evaluate(() => document.querySelectorAll("#job-rows tr").length), 0);
+
+    // The target-error job: Cornell box 48x32, at most 256 spp, tiles of 16, target 3e-3.
+    await page.fill("input[name=target_error]", "3e-3");
+    await page.click("#submit-job");
+    await page.waitForFunction(() => /^submitted /.test(document.getElementById("job-status").textContent), null, { timeout: 10000 });
+    const job = await page.evaluate(() => document.getElementById("job-status").textContent.replace(/^submitted /, ""));
+    const sent = await (await fetch(`${url}/api/v1/jobs/${job}`)).json();
+    assert.equal(sent.target_error, 3e-3, "the form did not send target_error: " + JSON.stringify(sent));
+    await page.waitForFunction(() => {
+      const row = document.querySelector("#job-rows tr");
+      return row && /^done/.test(row.children[1].textContent);
+    }, null, { timeout: 120000 });
+    const status = await (await fetch(`${url}/api/v1/jobs/${job}`)).json();
+    assert.equal(status.stop_reason, "target_error", JSON.stringify(status));
+
+    // Why it stopped, in words, in the figures and the caption.
+    await page.waitForFunction(() => document.getElementById("stat-stop").textContent === "reached the target error", null, { timeout: 10000 })
+      .catch(async () => { throw new Error(`the stop reason reads "${await page.textContent("#stat-stop")}"`); });
+    assert.match(await page.textContent(`#caption-${job}`), /reached the target error/);
+    assert.ok(await page.isVisible("#stat-stop") && !(await page.isVisible("#stat-eta")), "the ended job's figures still show a time left");
+    // While it ran: a time left, the tiles still rendering out of the 6, a mean spp.
+    const said = await page.evaluate(() => Object.fromEntries(Object.entries(window.__said).map(([k, v]) => [k, Array.from(v)])));
+    assert.ok(said.eta.some((t) => /^(about \d+ (s|min) left|less than 1 s left)$/.test(t)), "no time left shown: " + JSON.stringify(said));
+    assert.ok(said.active.some((t) => /^[1-6] of 6$/.test(t)), "no tiles rendering shown: " + JSON.stringify(said));
+    // The mean spp the job reports, as the page rounds it (a tenth below 100).
+    const mean = status.samples_mean;
+    assert.ok(mean >= 16 && mean < 256, JSON.stringify(status));
+    assert.equal(await page.textContent("#stat-mean"), mean >= 100 ? mean.toFixed(0) : mean.toFixed(1));
+
+    // The chart: the target labelled, and drawn as a level across the plot on its row
+    // (near-white pixels on most of that row; the curves cross it at a few points).
+    await page.waitForFunction(() => JSON.parse(document.getElementById("chart").dataset.targets || "[]").length === 1, null, { timeout: 10000 });
+    const chart = await page.evaluate(() => {
+      const c = document.getElementById("chart");
+      const [{ target, row }] = JSON.parse(c.dataset.targets);
+      const d = c.getContext("2d").getImageData(64, row, c.width - 64 - 52, 1).data;
+      const white = (y) => {
+        const e = c.getContext("2d").getImageData(64, y, c.width - 64 - 52, 1).data;
+        let n = 0;
+        for (let i = 0; i < e.length; i += 4) if (e[i] > 200 && e[i + 1] > 200 && e[i + 2] > 200 && e[i + 3] > 200) ++n;
+        return n;
+      };
+      return { target, row, width: d.length / 4, onRow: white(row), rowsAway: [white(row - 3), white(row + 3)],
+               labels: JSON.parse(c.dataset.labels) };
+    });
+    assert.equal(chart.target, 3e-3);
+    assert.ok(chart.labels.includes("target 3e-3"), "the target is not labelled: " + chart.labels.join(" | "));
+    assert.ok(chart.onRow > 0.5 * chart.width, `the target row has ${chart.onRow} of ${chart.width} pixels of the line`);
+    assert.ok(chart.rowsAway.every((n) => n < 0.2 * chart.width), "a near-white band, not a line: " + JSON.stringify(chart));
+    // Its row is where 3e-3 sits on the chart's log axis, between the decade labels' rows.
+    const decades = await page.evaluate(() => JSON.parse(document.getElementById("chart").dataset.labels).filter((l) => /^1e-?\d+$/.test(l)));
+    assert.ok(decades.includes("1e-3") && decades.includes("1e-2"), "the error axis does not span the target: " + decades.join(" "));
+
+    // The samples heat map instead of the image: its URL, loaded, the job's size and
+    // the server's samples.png pixel for pixel; unticked, the image again.
+    assert.match(await page.getAttribute(".previews img", "src"), /\/image\.png\?/);
+    await page.check("#show-samples");
+    await page.waitForFunction((id) => {
+      const img = document.querySelector(".previews img");
+      return img && img.getAttribute("src").startsWith(`/api/v1/jobs/${id}/samples.png`) && img.complete && img.naturalWidth === 48;
+    }, job, { timeout: 10000 }).catch(async () => { throw new Error(`the image shows ${await page.getAttribute(".previews img", "src")}`); });
+    const sameAsServer = await page.evaluate(async (id) => {
+      const pixels = (source) => {
+        const c = document.createElement("canvas");
+        c.width = 48; c.height = 32;
+        const g = c.getContext("2d");
+        g.drawImage(source, 0, 0);
+        return g.getImageData(0, 0, 48, 32).data;
+      };
+      const heat = pixels(await createImageBitmap(await (await fetch(`/api/v1/jobs/${id}/samples.png`, { cache: "no-store" })).blob()));
+      const shown = pixels(document.querySelector(".previews img"));
+      return [shown.every((v, i) => v === heat[i]), document.querySelector(".previews img").naturalHeight];
+    }, job);
+    assert.deepEqual(sameAsServer, [true, 32], "the image shown is not the job's samples.png");
+    assert.match(await page.textContent(`#caption-${job}`), /samples per pixel/);
+    await page.uncheck("#show-samples");
+    await page.waitForFunction(() => /\/image\.png\?/.test(document.querySelector(".previews img").getAttribute("src")), null, { timeout: 5000 });
+
+    // A time limit: sent as time_limit_s, the job ends "time limit" with its time left shown meanwhile.
+    await page.fill("input[name=target_error]", "");
+    assert.doesNotMatch(await page.textContent("#spp-label"), /cap/);
+    await page.fill("input[name=spp]", "65536");
+    await page.fill("input[name=time_limit_s]", "2");
+    await page.evaluate(() => { window.__said.eta.clear(); });
+    await page.click("#submit-job");
+    await page.waitForFunction((n) => document.querySelectorAll("#job-rows tr").length === n, 2, { timeout: 10000 });
+    const limited = await page.evaluate(() => document.querySelector("#job-rows tr").dataset.job);
+    const asked = await (await fetch(`${url}/api/v1/jobs/${limited}`)).json();
+    if (asked.time_limit_s !== 2) await fetch(`${url}/api/v1/jobs/${limited}`, { method: "DELETE" });
+    assert.equal(asked.time_limit_s, 2, "the form did not send time_limit_s: " + JSON.stringify(asked));
+    assert.equal(asked.target_error, undefined, "an emptied target was still sent");
+    await page.waitForFunction(() => document.getElementById("stat-stop").textContent === "time limit", null, { timeout: 60000 })
+      .catch(async () => { throw new Error(`the stop reason reads "${await page.textContent("#stat-stop")}"`); });
+    assert.equal((await (await fetch(`${url}/api/v1/jobs/${limited}`)).json()).stop_reason, "time_limit");
+    const etas = await page.evaluate(() => Array.from(window.__said.eta));
+    assert.ok(etas.some((t) => /^(about [12] s left|less than 1 s left)$/.test(t)), "no time left within the 2 s limit: " + etas.join(" | "));
+    assert.equal(await page.evaluate(() => JSON.parse(document.getElementById("chart").dataset.targets).length), 0,
+                 "a job without a target has a target line");
+
+    const shotDir = join(tmpRoot, "browser");
+    mkdirSync(shotDir, { recursive: true });
+    // Back to the target-error job, its heat map shown, for the screenshot.
+    await page.click(`#job-rows tr[data-job="${job}"]`);
+    await page.check("#show-samples");
+    await page.waitForFunction(() => { const i = document.querySelector(".previews img"); return i && i.complete && i.naturalWidth === 48; }, null, { timeout: 10000 });
+    await page.waitForFunction(() => JSON.parse(document.getElementById("chart").dataset.targets || "[]").length === 1, null, { timeout: 10000 });
+    const shot = join(shotDir, "page-target.png");
+    await page.screenshot({ path: shot, fullPage: true });
+    console.log(`screenshot: ${shot}`);
+    assert.deepEqual(pageErrors, []);
+  });
+});
