@@ -14,6 +14,7 @@ const state = {
 };
 const $ = (id) => document.getElementById(id);
 const strategyColor = { mis: "#7fb3ff", bsdf: "#ffb36b", light: "#8fe39a" };
+const targetColor = "#f2f2f2";  // a job's target error on the chart
 
 // ---- API helpers: a token typed in is exchanged once for the server's
 // session cookie (HttpOnly, SameSite=Strict), which then goes with every
@@ -97,6 +98,11 @@ function jobSpec(strategy) {
   const spec = { scene: state.scene };
   for (const key of ["width", "height", "spp", "seed", "tile", "priority"]) spec[key] = Number(form.get(key));
   spec.strategy = strategy || form.get("strategy");
+  // Empty: off. Sent as typed otherwise: the server says what is out of range (422).
+  for (const key of ["target_error", "time_limit_s"]) {
+    const v = String(form.get(key) || "").trim();
+    if (v) spec[key] = Number(v);
+  }
   if (state.probe) {
     spec.probe = state.probe;
     if (form.get("probe_mapping")) spec.probe_mapping = form.get("probe_mapping");
@@ -121,6 +127,11 @@ async function submit(strategies) {
   }
 }
 $("job-form").addEventListener("submit", (e) => { e.preventDefault(); submit([null]); });
+// With a target error, the samples per pixel are the most a pixel gets.
+const targetInput = document.querySelector("#job-form input[name=target_error]");
+targetInput.addEventListener("input", () => {
+  setText($("spp-label"), targetInput.value.trim() ? "Samples/pixel (cap)" : "Samples/pixel");
+});
 $("compare").addEventListener("click", () => submit(["bsdf", "light", "mis"]));
 
 // The jobs table comes from polling GET /jobs; only the jobs in the viewer
@@ -156,9 +167,12 @@ function stream(id) {
   const job = () => state.jobs.get(id) || {};
   es.addEventListener("progress", (e) => {
     const p = JSON.parse(e.data);
+    // error_estimate is null before the second pass: kept as null, never drawn.
     state.curves.get(id).push({ t: p.elapsed_s, spp: p.samples_per_pixel, err: p.error_estimate });
-    track({ id, state: "running", samples_done: p.samples_per_pixel, tiles_done: p.tiles_done,
-            tiles_total: p.tiles_total, elapsed_s: p.elapsed_s });
+    track(known({ id, state: "running", samples_done: p.samples_per_pixel, tiles_done: p.tiles_done,
+                  tiles_total: p.tiles_total, elapsed_s: p.elapsed_s, error_estimate: p.error_estimate,
+                  eta_s: p.eta_s, samples_mean: p.samples_mean, tiles_active: p.tiles_active,
+                  target_error: p.target_error }));
     drawChart();
   });
   es.addEventListener("preview", (e) => {
@@ -170,11 +184,16 @@ function stream(id) {
     es.addEventListener(end, (e) => {
       closeStream(id);
       const data = JSON.parse(e.data);
-      track({ id, state: end, error: data.error || null,
-              elapsed_s: data.elapsed_s !== undefined ? data.elapsed_s : job().elapsed_s });
+      track(known({ id, state: end, error: data.error || null, eta_s: null,
+                    elapsed_s: data.elapsed_s !== undefined ? data.elapsed_s : job().elapsed_s,
+                    stop_reason: data.stop_reason, error_estimate: data.error_estimate, samples_mean: data.samples_mean }));
       if (state.shown.includes(id)) refreshPreview(id);
     });
   }
+}
+// The fields an event carried (an older server's events lack the newer ones).
+function known(fields) {
+  return Object.fromEntries(Object.entries(fields).filter(([, v]) => v !== undefined));
 }
 function closeStream(id) {
   const es = state.streams.get(id);
@@ -247,8 +266,30 @@ function renderStats() {
   setText($("stat-elapsed"), job ? elapsed.toFixed(2) + " s" : "–");
   const rate = job && elapsed > 0 && job.width ? job.width * job.height * done / elapsed : 0;
   setText($("stat-rate"), rate ? formatRate(rate) : "–");
-  setText($("stat-error"), last && last.err > 0 ? last.err.toExponential(2) : "–");
+  const err = last && last.err > 0 ? last.err : job && job.error_estimate > 0 ? job.error_estimate : 0;
+  setText($("stat-error"), err ? err.toExponential(2) : "–");
+  const ended = job && terminal(job);
+  setText($("stat-mean"), job && job.samples_mean > 0 ? formatMean(job.samples_mean) : "–");
+  const tiles = job && job.width && job.tile ? Math.ceil(job.width / job.tile) * Math.ceil(job.height / job.tile) : 0;
+  setText($("stat-active"), job && typeof job.tiles_active === "number" && !ended
+    ? job.tiles_active + (tiles ? ` of ${tiles}` : "") : "–");
+  setText($("stat-eta"), job && !ended && typeof job.eta_s === "number" ? formatEta(job.eta_s) : "–");
+  setText($("stat-stop"), job && job.state === "done" && job.stop_reason ? stopWords(job.stop_reason) : "–");
+  // While it runs: the tiles and the time left; once ended: why it stopped.
+  $("stat-active").parentElement.hidden = $("stat-eta").parentElement.hidden = Boolean(ended);
+  $("stat-stop").parentElement.hidden = !ended;
 }
+// Why a job ended, in words (GET /jobs/{id} and the done event's stop_reason).
+function stopWords(reason) {
+  return { spp: "reached the spp cap", target_error: "reached the target error", time_limit: "time limit" }[reason] || reason;
+}
+function formatEta(s) {
+  if (s < 1) return "less than 1 s left";
+  if (s < 90) return `about ${Math.round(s)} s left`;
+  if (s < 5400) return `about ${Math.round(s / 60)} min left`;
+  return `about ${(s / 3600).toFixed(1)} h left`;
+}
+function formatMean(m) { return m >= 100 ? m.toFixed(0) : m.toFixed(1); }
 function formatRate(r) {
   if (r >= 1e9) return (r / 1e9).toFixed(2) + " G";
   if (r >= 1e6) return (r / 1e6).toFixed(2) + " M";
@@ -294,11 +335,18 @@ function refreshPreview(id) {
   const ev = $("exposure").value;
   const pass = state.pass.get(id) || 0;
   const job = state.jobs.get(id) || {};
+  const samples = $("show-samples").checked;
   // The spp in the URL too: with the job's stream down, the pass stays put
   // while the job list reports progress, and an unchanged URL loads nothing.
-  img.src = `${api}/jobs/${id}/image.png?exposure=${ev}&pass=${pass}&spp=${job.samples_done || 0}`;
-  $("caption-" + id).textContent = `${job.strategy || ""} — ${job.samples_done || 0} spp, ${job.state || ""}`;
+  // The heat map of samples per pixel, asked for again at each pass like the image.
+  const key = `pass=${pass}&spp=${job.samples_done || 0}`;
+  img.src = samples ? `${api}/jobs/${id}/samples.png?${key}` : `${api}/jobs/${id}/image.png?exposure=${ev}&${key}`;
+  img.alt = (samples ? "samples per pixel of " : "preview of ") + id;
+  const ended = job.state === "done" && job.stop_reason ? ` (${stopWords(job.stop_reason)})` : "";
+  $("caption-" + id).textContent = `${job.strategy || ""} — ${job.samples_done || 0} spp, ${job.state || ""}${ended}` +
+    (samples ? ` — samples per pixel: dark blue few, yellow ${job.spp || "the cap"} (log2)` : "");
   img.dataset.pass = String(pass);
+  img.dataset.view = samples ? "samples" : "image";
   if (state.shown[0] === id) {
     $("download-exr").href = `${api}/jobs/${id}/image.exr`;
     $("download-exr").download = id + ".exr";
@@ -315,14 +363,17 @@ function sizePreview(img) {
   const scale = Math.max(1, 320 / Math.max(w, h));
   img.style.width = w * scale + "px";
 }
+$("show-samples").addEventListener("change", () => state.shown.forEach(refreshPreview));
 $("exposure").addEventListener("input", () => {
   $("exposure-value").textContent = $("exposure").value;
   state.shown.forEach(refreshPreview);
 });
 
 // ---- Chart: the estimated relative error (solid, left log axis) and the
-// samples per pixel (dashed, right log axis) against elapsed seconds. The
-// texts drawn are also kept in the canvas's data-labels (for tests and tools).
+// samples per pixel (dashed, right log axis) against elapsed seconds, and a
+// job's target error as a long-dashed level. The texts drawn are also kept in
+// the canvas's data-labels, and each target line (its value and pixel row) in
+// data-targets (for tests and tools).
 function niceStep(range, count) {
   const raw = range / count, mag = Math.pow(10, Math.floor(Math.log10(raw)));
   const n = raw / mag;
@@ -337,15 +388,19 @@ function drawChart() {
     g.save(); g.translate(x, y); g.rotate(angle); g.textAlign = align; g.fillText(s, 0, 0); g.restore();
   };
   const series = state.shown.map((id) => ({ id, pts: state.curves.get(id) || [], color: strategyColor[(state.jobs.get(id) || {}).strategy] || "#ccc" }));
-  // The first pass has one sample per pixel: no variance estimate yet.
-  for (const s of series) s.pts = s.pts.filter((p) => p.err > 0);
+  // The first pass has one sample per pixel: no variance estimate yet (null),
+  // skipped rather than drawn as 0.
+  for (const s of series) s.pts = s.pts.filter((p) => typeof p.err === "number" && p.err > 0);
   const all = series.flatMap((s) => s.pts);
+  // The targets of the jobs shown, each once (a comparison's three jobs share theirs).
+  const targets = [...new Set(state.shown.map((id) => (state.jobs.get(id) || {}).target_error).filter((v) => v > 0))];
   c.dataset.labels = "[]";
+  c.dataset.targets = "[]";
   if (!all.length) return;
   const left = 64, right = 52, top = 12, bottom = 42;
   const w = c.width - left - right, h = c.height - top - bottom;
   const tMax = Math.max(...all.map((p) => p.t), 1e-3);
-  const errLogs = all.map((p) => Math.log10(p.err));
+  const errLogs = all.map((p) => Math.log10(p.err)).concat(targets.map((v) => Math.log10(v)));
   const eLo = Math.floor(Math.min(...errLogs)), eHi = Math.max(Math.ceil(Math.max(...errLogs)), eLo + 1);
   const sHi = Math.max(1, Math.ceil(Math.log10(Math.max(...all.map((p) => Math.max(p.spp, 1))))));
   const x = (t) => left + (t / tMax) * w;
@@ -372,6 +427,18 @@ function drawChart() {
     text(String(Math.pow(10, v)), left + w + 6, ySpp(v) + 4, "left");
   }
   text("samples per pixel", c.width - 8, top + h / 2, "center", Math.PI / 2);
+  // The targets: a long-dashed level across the plot on a whole pixel row, labelled.
+  const drawnTargets = [];
+  for (const v of targets) {
+    const row = Math.round(yErr(Math.log10(v)));
+    g.strokeStyle = targetColor; g.lineWidth = 1; g.setLineDash([8, 4]);
+    g.beginPath(); g.moveTo(left, row + 0.5); g.lineTo(left + w, row + 0.5); g.stroke();
+    g.fillStyle = targetColor;
+    text("target " + Number(v.toPrecision(3)).toExponential(), left + 6, row > top + 14 ? row - 4 : row + 13);
+    g.fillStyle = "#9aa0a8";
+    drawnTargets.push({ target: v, row });
+  }
+  g.setLineDash([]);
   g.lineWidth = 2;
   for (const s of series) {
     for (const [key, dash] of [["err", []], ["spp", [4, 4]]]) {
@@ -387,6 +454,7 @@ function drawChart() {
   }
   g.setLineDash([]);
   c.dataset.labels = JSON.stringify(labels);
+  c.dataset.targets = JSON.stringify(drawnTargets);
 }
 
 // ---- Workers: GET /workers, every few seconds while the page is visible.
