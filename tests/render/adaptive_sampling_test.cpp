@@ -112,6 +112,27 @@ TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsEstimateFromTheMinimumOn) {
   EXPECT_FALSE(wantsPass(fixed, 1));
 }
 
+TEST(StoppingRule, ExpectsATileToStopWhereItsEstimateFallingAsOneOverNMeetsTheTarget) {
+  const std::vector<SampleRange> passes = passSchedule(1024);  // ends 1, 2, 4, ..., 1024
+  StoppingRule rule;
+  rule.targetError = 1e-3;
+  TileProgress t;
+  EXPECT_EQ(expectedStop(t, passes, rule), 16u) << "nothing known: the minimum";
+  t.rendered = 5;  // 16 samples
+  t.latest[0] = 3.5e-3f;  // half 1 decides on half 0's: 16 x 3.5 = 56 -> the pass ending at 64
+  t.latest[1] = 1.5e-3f;  // half 0 on half 1's: 24 -> 32
+  EXPECT_EQ(expectedStop(t, passes, rule), 64u) << "the tile goes on until its last half stops";
+  t.active[1] = false;
+  EXPECT_EQ(expectedStop(t, passes, rule), 32u);
+  t.latest[1] = 1.0f;
+  EXPECT_EQ(expectedStop(t, passes, rule), 1024u) << "capped by the schedule";
+  EXPECT_EQ(expectedStop(t, passes, StoppingRule{}), 1024u) << "no target: the whole schedule";
+  const std::vector<TileProgress> tiles = {t, TileProgress{}};
+  const std::vector<TileRect> rects = {{0, 0, 4, 4}, {4, 0, 8, 4}};
+  // Tile 0 has 1008 samples to go, tile 1 (not started) 16: over equal areas, 512 a pixel.
+  EXPECT_DOUBLE_EQ(remainingSamples(tiles, [&](size_t i) { return rects[i]; }, passes, rule), 512.0);
+}
+
 std::unique_ptr<Scene> smallBox() {
   SceneBuilder b;
   Material white;
