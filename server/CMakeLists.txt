@@ -12,6 +12,7 @@ add_library(tessera_service STATIC
   jobs/job_store.cpp
   jobs/scheduler.cpp
   jobs/retention.cpp
+  jobs/job_clock.cpp
   queue/embedded_queue.cpp
   queue/redis_queue.cpp
   queue/local_workers.cpp

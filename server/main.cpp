@@ -24,6 +24,7 @@
 #include "http/quotas.h"
 #include "jobs/job_spec.h"
 #include "jobs/job_store.h"
+#include "jobs/job_clock.h"
 #include "jobs/retention.h"
 #include "jobs/scheduler.h"
 #include "queue/embedded_queue.h"
@@ -236,6 +237,7 @@ int run(int argc, char** argv) {
   const double keepDays = args.getReal("--keep-jobs-days", 0.0);
   if (keepDays < 0) throw InputError("command line", "--keep-jobs-days must be >= 0 (0: keep ended jobs)");
   tessera::Retention retention(scheduler, keepDays);
+  tessera::JobClock jobClock(scheduler);
   installApi(router, assets, scheduler, queue, limits, api, credentials, owners, quotas);
   std::string bindError;
   if (!server.bind(host, port, bindError)) throw InputError("command line", "cannot listen on " + listen + ": " + bindError);
@@ -244,10 +246,12 @@ int run(int argc, char** argv) {
   queue.start(&scheduler);
   streams.start();
   retention.start();
+  jobClock.start();
   if (localFarmWorkers) localFarmWorkers->start();
   tessera::logging::info("listening on http://" + tessera::joinHostPort(host, port) + "/ (data " + dataDir + ", queue " +
                          queueKind + ", " + std::to_string(q.workers) + " local worker(s))");
   server.run();
+  jobClock.stop();
   retention.stop();
   streams.stop();
   if (localFarmWorkers) localFarmWorkers->stop();

@@ -5,6 +5,13 @@
 
 namespace tessera {
 
+namespace {
+struct RectsOf {
+  const TileGrid& grid;
+  TileRect operator()(size_t i) const { return grid.rect(uint32_t(i)); }
+};
+}  // namespace
+
 double Job::elapsedSeconds() const {
   double e = elapsedBefore;
   if (clockRunning) e += std::chrono::duration<double>(std::chrono::steady_clock::now() - runningSince).count();
@@ -40,6 +47,7 @@ JobStatus Job::status() const {
         break;
       }
   }
+  if (tileProgress.empty() && !isTerminal(state)) s.tilesActive = tiles.count();  // none started
   if (state == JobState::Done) s.stopReason = stopReasonName(stopReason);
   return s;
 }
@@ -59,9 +67,7 @@ void Job::rebuildReady() {
 
 StopReason Job::reasonAtTheEnd() const {
   if (!adaptive() || tileProgress.empty()) return StopReason::Samples;
-  for (const TileProgress& t : tileProgress)
-    if (!t.stopped()) return StopReason::Samples;
-  return StopReason::TargetError;
+  return everyTileMetTheTarget(tileProgress, RectsOf{tiles}) ? StopReason::TargetError : StopReason::Samples;
 }
 
 void Job::releaseTiles() {
@@ -80,13 +86,6 @@ uint32_t Job::passesCompleteNow() const {
   }
   return least == UINT32_MAX ? most : least;
 }
-
-namespace {
-struct RectsOf {
-  const TileGrid& grid;
-  TileRect operator()(size_t i) const { return grid.rect(uint32_t(i)); }
-};
-}  // namespace
 
 double Job::errorEstimate() const {
   return tileProgress.empty() ? -1.0 : imageErrorEstimate(tileProgress, RectsOf{tiles});

@@ -11,7 +11,9 @@
 namespace tessera {
 
 std::optional<Film> JobImages::loadFilm(const Job& job) {
-  std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height, job.checkpointTicket, job.adaptive());
+  std::optional<Film> film = store_.loadFilm(job.id, job.spec.width, job.spec.height, job.checkpointTicket,
+                                                   // An ended job's film only makes images: no rendered sums.
+                                                   job.adaptive() && !isTerminal(job.state));
   if (!film) logging::error("its checkpoint cannot be read back", {{"job", job.id}});
   return film;
 }

@@ -202,6 +202,10 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   s.targetError = real(body, "target_error", 0.0);
   if (field(body, "target_error") && !(s.targetError >= 1e-9 && s.targetError <= 1.0))
     throw unprocessable("'target_error' must be a relative MSE in [1e-9, 1] (e.g. 1e-3)");
+  // Its pilot picks a rate per 8x8 block from both halves' samples, which
+  // would tie each half's stopping to its own samples (docs/adaptive.md).
+  if (s.targetError > 0 && s.misAllocation == "adaptive")
+    throw unprocessable("'target_error' cannot be combined with 'mis_allocation' 'adaptive'");
   s.timeLimitSeconds = real(body, "time_limit_s", 0.0);
   if (field(body, "time_limit_s") && !(s.timeLimitSeconds > 0 && s.timeLimitSeconds <= 30.0 * 86400.0))
     throw unprocessable("'time_limit_s' must be in (0, 2592000] seconds");

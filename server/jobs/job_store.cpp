@@ -326,6 +326,12 @@ ExrLayers JobStore::imageLayers(const Job& job, const Film& film) {
     }
   }
   if (job.state == JobState::Done) layers.metadata["stop_reason"] = stopReasonName(job.stopReason);
+  const double estimate = job.errorEstimate();
+  if (estimate >= 0) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6g", estimate);
+    layers.metadata["error_estimate"] = text;
+  }
   layers.metadata["strategy"] = job.spec.strategy;
   layers.metadata["spp"] = std::to_string(job.spec.spp);
   layers.metadata["seed"] = std::to_string(job.spec.seed);
@@ -373,9 +379,12 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
         s.tileProgress[i].rendered = rendered[i];
         s.tileProgress[i].counted[0] = s.tileProgress[i].counted[1] = rendered[i];
       }
-      if (checkpoint.take(&progress) && progress.size() == rendered.size() * kProgressWords &&
-          checkpoint.take<double>(nullptr) && checkpoint.takeCount(s.samplesAccepted)) {
-        for (size_t i = 0; i < rendered.size(); ++i) {
+      // Absent in a checkpoint from before target-error jobs; present, it must hold together.
+      if (checkpoint.take(&progress)) {
+        if (progress.size() != rendered.size() * kProgressWords || !checkpoint.take<double>(nullptr) ||
+            !checkpoint.takeCount(s.samplesAccepted))
+          s.hasCheckpoint = false;
+        for (size_t i = 0; s.hasCheckpoint && i < rendered.size(); ++i) {
           const uint32_t* w = &progress[i * kProgressWords];
           TileProgress& t = s.tileProgress[i];
           t = TileProgress{};
@@ -388,7 +397,8 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
           t.error[1] = floatOf(w[5]);
           t.latest[0] = floatOf(w[6]);
           t.latest[1] = floatOf(w[7]);
-          if (t.counted[0] > t.rendered || t.counted[1] > t.rendered) s.hasCheckpoint = false;
+          if (t.rendered != rendered[i] || t.counted[0] > t.rendered || t.counted[1] > t.rendered || w[3] > 3u)
+            s.hasCheckpoint = false;
         }
       }
     }
@@ -419,7 +429,8 @@ std::optional<Film> JobStore::loadFilm(const std::string& jobId, int width, int 
     return std::nullopt;
   // A checkpoint from before target-error jobs ends here.
   if (reader.take<uint32_t>(nullptr)) reader.take(&renderedSum);
-  if (keepRenderedSums && renderedSum.empty()) renderedSum = sum;  // no half ever stopped apart
+  // A target-error job's checkpoint always has them: without, its halves cannot go on.
+  if (keepRenderedSums && renderedSum.empty()) return std::nullopt;
   if (!keepRenderedSums) renderedSum.clear();
   try {
     return Film(width, height, std::move(sum), std::move(sumSq), std::move(counts), nonFinite, std::move(renderedSum));

@@ -86,8 +86,13 @@ void Scheduler::restore() {
       if (s.hasCheckpoint) {
         // The film stays on disk until a result or an image request needs it.
         if (s.tileProgress.size() != job->tiles.count()) throw std::runtime_error("checkpoint does not match the tiles");
-        for (const TileProgress& t : s.tileProgress)
+        for (const TileProgress& t : s.tileProgress) {
           if (t.rendered > job->passes.size()) throw std::runtime_error("checkpoint does not match the passes");
+          // Only a target-error job's halves stop, and a half that counts has every rendered pass.
+          for (int h = 0; h < 2; ++h)
+            if ((!t.active[h] && !job->adaptive()) || (t.active[h] && t.counted[h] != t.rendered))
+              throw std::runtime_error("checkpoint's tile progress does not hold together");
+        }
         job->filmOnDisk = true;
         job->nonFiniteSamples = s.nonFinite;
         job->samplesAccepted = s.samplesAccepted;
@@ -125,6 +130,7 @@ void Scheduler::restore() {
         job->stopReason = job->reasonAtTheEnd();
         transitionLocked(*job, JobState::Done);
       }
+      if (!isTerminal(job->state) && s.hasCheckpoint) enforceTimeLimitLocked(*job);
     } catch (const std::exception& e) {
       logging::error(std::string("cannot resume the job: ") + e.what(), {{"job", s.id}});
     }
@@ -305,7 +311,15 @@ void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& res
   Film* film = filmLocked(job);
   if (!film) return;
   TileProgress& progress = job.tileProgress[key.second];
-  applyPass(progress, film->add(tile, progress.countedNext()), tile.samples.end, job.stopping);
+  PassError error;
+  try {
+    error = film->add(tile, progress.countedNext());
+  } catch (const std::invalid_argument& e) {
+    // The film and the tile's progress disagree: a checkpoint that does not hold together.
+    transitionLocked(job, JobState::Failed, std::string("its saved state does not hold together: ") + e.what());
+    return;
+  }
+  applyPass(progress, error, tile.samples.end, job.stopping);
   if (job.adaptive() && wantsPass(progress, job.passes.size())) job.ready.insert({progress.rendered, key.second});
   job.nonFiniteSamples += tile.nonFinite;
   ++job.tasksAccepted;
@@ -340,7 +354,8 @@ void Scheduler::onResult(const proto::TaskResult& result) {
     if (result.render_seconds() <= bucketBounds_[b]) ++bucketCounts_[b];
   if (key.first >= job.passes.size() || key.second >= job.tiles.count()) return;
   if (isTerminal(job.state)) {
-    if (job.state == JobState::Done) {  // every task was accepted already: a late copy
+    // Every task was accepted already: a late copy (a time-limited job's were canceled, not copies).
+    if (job.state == JobState::Done && job.stopReason != StopReason::TimeLimit) {
       ++job.duplicates;
       ++duplicates_;
     }
@@ -370,23 +385,28 @@ void Scheduler::onResult(const proto::TaskResult& result) {
   }
 
   const uint32_t complete = job.passesCompleteNow();
-  while (job.passesComplete < complete && !isTerminal(job.state)) {
-    ++job.passesComplete;
-    passCompletedLocked(job);
+  if (job.passesComplete < complete) {
+    // One checkpoint for all of them: a target-error job's boundary can jump
+    // several passes when its slowest tile stops.
+    try {
+      job.checkpointTicket = store_.saveCheckpoint(job);
+    } catch (const std::exception& e) {
+      logging::error(std::string("checkpoint failed: ") + e.what(), {{"job", job.id}});
+    }
+    while (job.passesComplete < complete) {
+      ++job.passesComplete;
+      publishPassLocked(job);
+    }
+    if (job.tilesActive() == 0) {
+      job.stopReason = job.reasonAtTheEnd();
+      transitionLocked(job, JobState::Done);
+    }
   }
-  if (!isTerminal(job.state) && job.spec.timeLimitSeconds > 0 && job.elapsedSeconds() >= job.spec.timeLimitSeconds) {
-    job.stopReason = StopReason::TimeLimit;
-    transitionLocked(job, JobState::Done);
-  }
+  if (!isTerminal(job.state)) enforceTimeLimitLocked(job);
   dispatchLocked();
 }
 
-void Scheduler::passCompletedLocked(Job& job) {
-  try {
-    job.checkpointTicket = store_.saveCheckpoint(job);
-  } catch (const std::exception& e) {
-    logging::error(std::string("checkpoint failed: ") + e.what(), {{"job", job.id}});
-  }
+void Scheduler::publishPassLocked(Job& job) {
   JobEvent progress;
   progress.type = "progress";
   progress.job = job.id;
@@ -410,10 +430,24 @@ void Scheduler::passCompletedLocked(Job& job) {
   preview.samplesPerPixel = job.samplesDone();
   preview.png = "/api/v1/jobs/" + job.id + "/image.png?pass=" + std::to_string(job.passesComplete);
   publishLocked(job, std::move(preview));
-  if (job.tilesActive() == 0) {
-    job.stopReason = job.reasonAtTheEnd();
-    transitionLocked(job, JobState::Done);
+}
+
+void Scheduler::enforceTimeLimitLocked(Job& job) {
+  if (isTerminal(job.state) || job.spec.timeLimitSeconds <= 0 || job.elapsedSeconds() < job.spec.timeLimitSeconds)
+    return;
+  job.stopReason = StopReason::TimeLimit;
+  transitionLocked(job, JobState::Done);
+}
+
+void Scheduler::enforceTimeLimits() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  bool ended = false;
+  for (auto& [id, job] : jobs_) {
+    if (isTerminal(job->state) || job->spec.timeLimitSeconds <= 0) continue;
+    enforceTimeLimitLocked(*job);
+    ended = ended || isTerminal(job->state);
   }
+  if (ended) dispatchLocked();  // their slots go to the next job
 }
 
 bool Scheduler::transitionLocked(Job& job, JobState to, std::string error) {
@@ -451,7 +485,9 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
   job.inFlight.clear();
   job.retry.clear();
   job.early.clear();
-  if (state != JobState::Done) queue_.cancelJob(job.id);
+  // A job its clock ended has tasks out: the workers drop them.
+  if (state != JobState::Done || job.stopReason == StopReason::TimeLimit) queue_.cancelJob(job.id);
+  job.previewPngs.clear();  // the last preview may predate the end
   try {
     if (state == JobState::Done) store_.saveFinalImage(job);
     // An ended job's film goes to disk and out of memory; a cancelled or

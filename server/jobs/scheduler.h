@@ -67,6 +67,8 @@ class Scheduler : public WorkQueue::Listener {
   bool events(const std::string& id, size_t from, std::vector<JobEvent>& out, bool& terminal,
               std::chrono::milliseconds timeout);
   SchedulerMetrics metrics() const;
+  // Ends every job past its time_limit_s (JobClock calls it a few times a second).
+  void enforceTimeLimits();
 
   // WorkQueue::Listener
   void onResult(const proto::TaskResult& result) override;
@@ -80,7 +82,10 @@ class Scheduler : public WorkQueue::Listener {
   bool nextTask(Job& job, TaskKey& key);
   proto::RenderTask taskFor(const Job& job, TaskKey key) const;
   void acceptLocked(Job& job, TaskKey key, const proto::TaskResult& result);
-  void passCompletedLocked(Job& job);
+  // The progress and preview events of the pass the job just completed.
+  void publishPassLocked(Job& job);
+  // Ends the job done, with what it has, once it has run its time_limit_s.
+  void enforceTimeLimitLocked(Job& job);
   // The one place a live job's state changes (job_state.h's table): writes
   // state.json; an end also stops its tasks, stores its film and final
   // image and publishes the end event. false (and nothing changed) for a

@@ -84,9 +84,9 @@ TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsEstimateFromTheMinimumOn) {
   StoppingRule rule;
   rule.targetError = 1e-3;
   PassError e;
-  e.terms[0] = e.terms[1] = 1;
-  e.sum[0] = 5e-4;  // half 0 meets the target, half 1 does not
-  e.sum[1] = 2e-3;
+  e.terms[0] = e.terms[1] = 3 * kMinDecisionPixels;
+  e.sum[0] = 5e-4 * e.terms[0];  // half 0 meets the target, half 1 does not
+  e.sum[1] = 2e-3 * e.terms[1];
   TileProgress t;
   applyPass(t, e, rule.minSamples / 2, rule);
   EXPECT_TRUE(t.active[0] && t.active[1]) << "nothing stops below the minimum";
@@ -95,7 +95,7 @@ TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsEstimateFromTheMinimumOn) {
   EXPECT_FALSE(t.active[1]) << "half 1 stops on half 0's estimate, which meets it";
   EXPECT_EQ(t.counted[1], 2u);
   EXPECT_FLOAT_EQ(t.error[1], 2e-3f);
-  e.sum[1] = 1e-4;
+  e.sum[1] = 1e-4 * e.terms[1];
   applyPass(t, e, rule.minSamples * 2, rule);
   EXPECT_TRUE(t.stopped());
   EXPECT_EQ(t.rendered, 3u);
@@ -104,6 +104,13 @@ TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsEstimateFromTheMinimumOn) {
   EXPECT_FLOAT_EQ(t.error[1], 2e-3f) << "its own estimate stays at its last counted pass";
   EXPECT_FLOAT_EQ(t.latest[1], 1e-4f);
   EXPECT_FALSE(wantsPass(t, 10));
+
+  TileProgress small;  // the other half has too few pixels to decide on: no stop
+  PassError few = e;
+  few.terms[1] = 3 * kMinDecisionPixels - 3;
+  few.sum[1] = 0.0;
+  applyPass(small, few, 1000, rule);
+  EXPECT_TRUE(small.active[0]);
 
   TileProgress fixed;  // no target: every pass, both halves
   applyPass(fixed, e, 1000, StoppingRule{});
@@ -116,19 +123,22 @@ TEST(StoppingRule, ExpectsATileToStopWhereItsEstimateFallingAsOneOverNMeetsTheTa
   const std::vector<SampleRange> passes = passSchedule(1024);  // ends 1, 2, 4, ..., 1024
   StoppingRule rule;
   rule.targetError = 1e-3;
+  const TileRect rect{0, 0, 8, 8};
   TileProgress t;
-  EXPECT_EQ(expectedStop(t, passes, rule), 16u) << "nothing known: the minimum";
+  EXPECT_EQ(expectedStop(t, rect, passes, rule), 16u) << "nothing known: the minimum";
   t.rendered = 5;  // 16 samples
   t.latest[0] = 3.5e-3f;  // half 1 decides on half 0's: 16 x 3.5 = 56 -> the pass ending at 64
   t.latest[1] = 1.5e-3f;  // half 0 on half 1's: 24 -> 32
-  EXPECT_EQ(expectedStop(t, passes, rule), 64u) << "the tile goes on until its last half stops";
+  EXPECT_EQ(expectedStop(t, rect, passes, rule), 64u) << "the tile goes on until its last half stops";
   t.active[1] = false;
-  EXPECT_EQ(expectedStop(t, passes, rule), 32u);
+  EXPECT_EQ(expectedStop(t, rect, passes, rule), 32u);
   t.latest[1] = 1.0f;
-  EXPECT_EQ(expectedStop(t, passes, rule), 1024u) << "capped by the schedule";
-  EXPECT_EQ(expectedStop(t, passes, StoppingRule{}), 1024u) << "no target: the whole schedule";
+  EXPECT_EQ(expectedStop(t, rect, passes, rule), 1024u) << "capped by the schedule";
+  EXPECT_EQ(expectedStop(t, rect, passes, StoppingRule{}), 1024u) << "no target: the whole schedule";
   const std::vector<TileProgress> tiles = {t, TileProgress{}};
-  const std::vector<TileRect> rects = {{0, 0, 4, 4}, {4, 0, 8, 4}};
+  const std::vector<TileRect> rects = {{0, 0, 8, 8}, {8, 0, 16, 8}};
+  EXPECT_EQ(expectedStop(TileProgress{}, TileRect{0, 0, 1, 1}, passes, rule), 1024u)
+      << "a 1x1 tile's half cannot stop: it runs to the cap";
   // Tile 0 has 1008 samples to go, tile 1 (not started) 16: over equal areas, 512 a pixel.
   EXPECT_DOUBLE_EQ(remainingSamples(tiles, [&](size_t i) { return rects[i]; }, passes, rule), 512.0);
 }

@@ -129,13 +129,14 @@ int runRenderCommand(int argc, char** argv) {
   settings.spp = uint32_t(args.getInt("--spp", hasTarget ? 1024 : 64, 1, 1 << 20));
   if (hasTarget) {
     settings.stopping.targetError = args.getReal("--target-error", 0.0);
-    if (!(settings.stopping.targetError > 0.0 && settings.stopping.targetError <= 1.0))
-      throw InputError("command line", "--target-error must be in (0, 1] (a relative MSE, e.g. 1e-3)");
+    // The job API's range.
+    if (!(settings.stopping.targetError >= 1e-9 && settings.stopping.targetError <= 1.0))
+      throw InputError("command line", "--target-error must be in [1e-9, 1] (a relative MSE, e.g. 1e-3)");
   }
   if (args.get("--time-limit")) {
     settings.timeLimitSeconds = args.getReal("--time-limit", 0.0);
-    if (!(settings.timeLimitSeconds > 0.0 && settings.timeLimitSeconds <= 1e7))
-      throw InputError("command line", "--time-limit must be a number of seconds in (0, 1e7]");
+    if (!(settings.timeLimitSeconds > 0.0 && settings.timeLimitSeconds <= 2592000.0))
+      throw InputError("command line", "--time-limit must be a number of seconds in (0, 2592000]");
   }
   const std::string samplesMap = args.get("--samples-map", "");
   if (!samplesMap.empty()) {
@@ -159,6 +160,10 @@ int runRenderCommand(int argc, char** argv) {
   const std::optional<MisAllocation> a = parseMisAllocation(allocation);
   if (!a) throw InputError("command line", "unknown --mis-allocation '" + allocation + "' (even or adaptive)");
   settings.integrator.allocation = *a;
+  // Its pilot picks a rate per 8x8 block from both halves' samples, which
+  // would tie each half's stopping to its own samples (docs/adaptive.md).
+  if (*a == MisAllocation::Adaptive && args.get("--target-error"))
+    throw InputError("command line", "--target-error cannot be combined with --mis-allocation adaptive");
   const std::string sampler = args.get("--sampler", "sobol");
   if (sampler == "independent") settings.sampler = SamplerKind::Independent;
   else if (sampler != "sobol") throw InputError("command line", "unknown --sampler '" + sampler + "'");

@@ -16,7 +16,10 @@ void applyPass(TileProgress& t, const PassError& e, uint32_t samplesAfter, const
   if (!rule.adaptive() || samplesAfter < rule.minSamples) return;
   // Both decisions read the estimates before either changes: each is a
   // function of the other half alone.
-  const bool met[2] = {e.known(1) && e.mean(1) <= rule.targetError, e.known(0) && e.mean(0) <= rule.targetError};
+  auto meets = [&](int other) {
+    return e.terms[other] >= 3 * kMinDecisionPixels && e.mean(other) <= rule.targetError;
+  };
+  const bool met[2] = {meets(1), meets(0)};
   for (int h = 0; h < 2; ++h)
     if (met[h]) t.active[h] = false;
 }
@@ -32,14 +35,16 @@ uint32_t halfPixels(const TileRect& r, int half) {
   return n;
 }
 
-uint32_t expectedStop(const TileProgress& t, const std::vector<SampleRange>& passes, const StoppingRule& rule) {
+uint32_t expectedStop(const TileProgress& t, const TileRect& rect, const std::vector<SampleRange>& passes,
+                      const StoppingRule& rule) {
   if (passes.empty()) return 0;
   if (!rule.adaptive()) return passes.back().end;
   const uint32_t done = t.rendered ? passes[t.rendered - 1].end : 0;
   // The tile is rendered until both halves stop.
   double need = 0.0;
   for (int h = 0; h < 2; ++h) {
-    if (!t.active[h]) continue;
+    if (!t.active[h] || halfPixels(rect, h) == 0) continue;
+    if (!halfCanStop(rect, h)) return passes.back().end;
     const float decision = t.latest[1 - h];
     const double expected = decision < 0.0f ? 0.0 : done * double(decision) / rule.targetError;
     need = std::max(need, std::max(double(rule.minSamples), expected));

@@ -56,6 +56,17 @@ struct TileProgress {
   bool stopped() const { return !active[0] && !active[1]; }
 };
 
+// A half decides on the other half's estimate only if that half has this many
+// pixels: a 1x1 corner tile (whose other half is empty) or a thin edge strip
+// would decide on a handful of values. Such a half runs to the cap, which
+// costs little (they are small), and does not count in a job's stop reason.
+constexpr uint32_t kMinDecisionPixels = 16;
+uint32_t halfPixels(const TileRect& r, int half);
+inline bool halfCanStop(const TileRect& r, int half) { return halfPixels(r, 1 - half) >= kMinDecisionPixels; }
+// Whether every tile that can stop did (the job stopped by the target, not the cap).
+template <class RectOf>
+bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf);
+
 // Records a pass of the tile that the film just added with countedNext():
 // the counted halves take the pass and their estimates, and a half stops if
 // the other half's estimate, after `samplesAfter` samples, meets the target.
@@ -64,8 +75,6 @@ void applyPass(TileProgress& tile, const PassError& error, uint32_t samplesAfter
 // Whether the tile still needs a pass of a schedule of `passCount`.
 inline bool wantsPass(const TileProgress& t, size_t passCount) { return !t.stopped() && t.rendered < passCount; }
 
-// Pixels of each half in a rectangle.
-uint32_t halfPixels(const TileRect& r, int half);
 
 // The image's estimated relMSE: each half's own estimate weighted by its
 // pixels; negative while a tile has no estimate yet. `rectOf(i)` is tile i's
@@ -89,7 +98,8 @@ double imageErrorEstimate(const std::vector<TileProgress>& tiles, RectOf rectOf)
 // The samples of the pass schedule at which a tile is expected to stop:
 // each active half's decision estimate falling as 1/n (the rate of Monte
 // Carlo) to the target, rounded up to a pass boundary; the cap without a target.
-uint32_t expectedStop(const TileProgress& t, const std::vector<SampleRange>& passes, const StoppingRule& rule);
+uint32_t expectedStop(const TileProgress& t, const TileRect& rect, const std::vector<SampleRange>& passes,
+                      const StoppingRule& rule);
 
 // Samples per pixel still to come over the image (expectedStop), for the ETA.
 template <class RectOf>
@@ -101,10 +111,20 @@ double remainingSamples(const std::vector<TileProgress>& tiles, RectOf rectOf, c
     pixels += n;
     if (!wantsPass(tiles[i], passes.size())) continue;
     const uint32_t done = tiles[i].rendered ? passes[tiles[i].rendered - 1].end : 0;
-    const uint32_t until = expectedStop(tiles[i], passes, rule);
+    const uint32_t until = expectedStop(tiles[i], rectOf(i), passes, rule);
     if (until > done) total += double(until - done) * n;
   }
   return pixels > 0 ? total / pixels : 0.0;
+}
+
+template <class RectOf>
+bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf) {
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    const TileRect r = rectOf(i);
+    for (int h = 0; h < 2; ++h)
+      if (tiles[i].active[h] && halfCanStop(r, h) && halfPixels(r, h) > 0) return false;
+  }
+  return true;
 }
 
 // Why a job or a render stopped.

@@ -29,8 +29,9 @@ void installJobRoutes(Router& router, const RouteKinds& kinds, AssetStore& asset
     quotas.checkQueued(req.owner);
     const JobSpec spec = JobSpec::parse(body, limits, assets);
     // Its checkpoint (the film: 52 bytes a pixel) and final EXR (16 a pixel);
-    // a target-error job's checkpoint also has the rendered sums (24) and its EXR the samples (4).
-    const uint64_t bytesPerPixel = spec.targetError > 0 ? 96 : 68;
+    // a target-error job's checkpoint also has the rendered sums (24), and its
+    // EXR, like a time-limited job's, the samples (4).
+    const uint64_t bytesPerPixel = spec.targetError > 0 ? 96 : spec.timeLimitSeconds > 0 ? 72 : 68;
     quotas.checkStorage(uint64_t(spec.width) * uint64_t(spec.height) * bytesPerPixel, "this job");
     const std::string id = scheduler.submit(spec);
     owners.set(id, req.owner);
