@@ -3,7 +3,10 @@ job fields, the events that carry the estimate, the target and an ETA, the
 heat map of where the samples went, and the guarantee that a target-error
 job's EXR is the same bits on one worker, on two, after a server SIGKILL and
 offline (with the same tile size, where the decisions are made)."""
+import os
+import signal
 import struct
+import subprocess
 import time
 import zlib
 
@@ -14,6 +17,32 @@ import tessera_e2e as t
 # Cornell box, 6 tiles of 16 px: at this target its tiles stop between 16 and
 # 256 spp (measured), 63 on average.
 TARGET = dict(width=48, height=32, spp=256, tile=16, target_error=3e-3)
+# 24 tiles, about 130 spp on average and a few seconds of one worker: long
+# enough to break things after the first tiles have stopped.
+LONG_TARGET = dict(width=96, height=64, spp=1024, tile=16, target_error=1e-3)
+
+
+def offline_samples(spec):
+    """The `samples` channel of the offline render of a target-error spec."""
+    out = os.path.join(t.new_tmp_dir("offline-samples"), "out.exr")
+    p = subprocess.run([t.WORKER_BIN, "render", t.scene_path("cornell.glb"), "--width", str(spec["width"]),
+                        "--height", str(spec["height"]), "--spp", str(spec["spp"]), "--tile", str(spec["tile"]),
+                        "--target-error", repr(spec["target_error"]), "--quiet", "-o", out],
+                       capture_output=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    pixels, names = t.exr_file_pixels(out)
+    return pixels[:, :, names.index("samples")]
+
+
+def wait_some_tiles_stopped(c, job, total):
+    """Until a checkpoint holds tiles the rule stopped; the status then."""
+    deadline = time.time() + 60
+    while True:
+        st = c.job(job)
+        if st["tiles_active"] < total and st["samples_saved"] >= 32:
+            return st
+        assert st["state"] == "running" and time.time() < deadline, st
+        time.sleep(0.005)
 
 
 def exr_channel(data, name):
@@ -50,9 +79,19 @@ def test_one_and_two_workers_match_offline_and_tiles_stop_apart(start_server):
     t.assert_same_bits(images[1], images[2], "1 worker vs 2 workers")
     assert np.array_equal(samples[1], samples[2])
     t.assert_same_bits(images[1], t.reference_for(dict(TARGET), "cornell.glb"), "service vs offline render")
+    assert np.array_equal(samples[1], offline_samples(TARGET)), "samples per pixel: service vs offline"
     counts = set(np.unique(samples[1]).tolist())
-    # Tiles (and halves of tiles) stopped at different passes, none before the rule's 16 samples.
+    # Tiles stopped at different passes, none before the rule's 16 samples.
     assert len(counts) >= 3 and max(counts) <= TARGET["spp"] and min(counts) >= 16, counts
+    # And the two checkerboard halves of some tile at different ones.
+    tile = TARGET["tile"]
+    split = False
+    for ty in range(0, TARGET["height"], tile):
+        for tx in range(0, TARGET["width"], tile):
+            block = samples[1][ty:ty + tile, tx:tx + tile]
+            parity = (np.add.outer(np.arange(ty, ty + block.shape[0]), np.arange(tx, tx + block.shape[1])) & 1)
+            split = split or set(np.unique(block[parity == 0])) != set(np.unique(block[parity == 1]))
+    assert split, "no tile's halves stopped apart"
 
 
 def test_events_carry_the_estimate_the_target_and_an_eta(start_server):
@@ -68,7 +107,6 @@ def test_events_carry_the_estimate_the_target_and_an_eta(start_server):
     assert all(p["eta_s"] is not None and p["eta_s"] >= 0 for p in later), later
     active = [p["tiles_active"] for p in progress]
     assert active == sorted(active, reverse=True) and active[0] == 6, active
-    assert progress[-1]["tiles_active"] == 0 or events[-1][1]["stop_reason"] == "target_error"
     kind, end = events[-1]
     assert kind == "done" and end["stop_reason"] == "target_error", end
     assert end["error_estimate"] == c.job(job)["error_estimate"]
@@ -152,7 +190,12 @@ def test_time_limit_ends_the_job_done_with_what_it_has(start_server):
     job = c.submit(spec)["id"]
     st = c.wait_job(job, timeout=60)
     assert st["state"] == "done" and st["stop_reason"] == "time_limit", st
-    assert 0 < st["samples_mean"] < 65536 and st["elapsed_s"] < 30, st
+    # On time (the clock checks ten times a second), whatever the pass in flight.
+    assert 1.5 <= st["elapsed_s"] < 2.5 and 0 < st["samples_mean"] < 65536, st
+    # Its tasks were canceled: the worker is free for the next job at once, and nothing came back as a duplicate.
+    small = c.submit(dict(scene=spec["scene"], width=16, height=16, spp=4, tile=16))["id"]
+    assert c.wait_job(small, timeout=10)["state"] == "done"
+    assert c.job(job)["duplicates_dropped"] == 0
     exr = c.exr_bytes(job)
     assert exr_attribute(exr, "stop_reason") == "time_limit"
     samples = exr_channel(exr, "samples")
@@ -160,16 +203,38 @@ def test_time_limit_ends_the_job_done_with_what_it_has(start_server):
     assert samples.min() >= 1 and np.isfinite(rgb).all() and rgb.max() > 0
 
 
-def test_server_kill9_mid_job_resumes_to_the_same_bits(start_server):
+def test_server_kill9_after_tiles_stopped_resumes_to_the_same_bits(start_server):
     first = start_server(workers=1)
     c = first.client
-    spec = dict(TARGET, scene=c.scene_id("cornell.glb"))
+    spec = dict(LONG_TARGET, scene=c.scene_id("cornell.glb"))
     job = c.submit(spec)["id"]
-    c.wait_saved(job, 8)
+    before = wait_some_tiles_stopped(c, job, 24)
     first.kill()
     first.reap_workers()
     second = start_server(workers=2, data_dir=first.data_dir)
     c = second.client
+    resumed = c.job(job)
+    assert resumed["tiles_active"] <= before["tiles_active"] or resumed["state"] == "done", (before, resumed)
     st = c.wait_job(job, timeout=180)
     assert st["state"] == "done" and st["stop_reason"] == "target_error", st
-    t.assert_same_bits(c.rgb(job), t.reference_for(dict(TARGET), "cornell.glb"), "resumed target-error job vs offline")
+    t.assert_same_bits(c.rgb(job), t.reference_for(dict(LONG_TARGET), "cornell.glb"), "resumed job vs offline")
+    assert np.array_equal(t.exr_pixels(c.exr_bytes(job))[0][:, :, t.exr_pixels(c.exr_bytes(job))[1].index("samples")],
+                          offline_samples(LONG_TARGET))
+
+
+def test_worker_kill9_mid_job_changes_no_bit(start_server):
+    s = start_server(workers=2)
+    c = s.client
+    spec = dict(LONG_TARGET, scene=c.scene_id("cornell.glb"))
+    job = c.submit(spec)["id"]
+    wait_some_tiles_stopped(c, job, 24)
+    victim = None
+    deadline = time.time() + 30
+    while victim is None:
+        victim = next((w for w in c.workers() if w["alive"] and w["tasks_held"] > 0), None)
+        assert time.time() < deadline, "no worker holds a task: %s" % c.workers()
+    os.kill(victim["pid"], signal.SIGKILL)
+    st = c.wait_job(job, timeout=180)
+    assert st["state"] == "done" and st["stop_reason"] == "target_error", st
+    t.assert_same_bits(c.rgb(job), t.reference_for(dict(LONG_TARGET), "cornell.glb"), "job with a killed worker vs offline")
+    s.known_worker_pids.update(w["pid"] for w in c.workers())

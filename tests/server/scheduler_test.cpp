@@ -314,6 +314,7 @@ class TargetErrorTest : public SchedulerWithRoomTest {
  protected:
   static constexpr uint32_t kCap = 256;
   std::string submitTarget(json fields = json::object()) {
+    // (TargetErrorTest's falls, below, and SplitHalvesTest's halves assume 2e-3.)
     json body = {{"spp", kCap}, {"target_error", 2e-3}};
     body.update(fields);
     return submit(body);
@@ -339,6 +340,66 @@ class TargetErrorTest : public SchedulerWithRoomTest {
     }
   }
 };
+
+// Tiles whose two checkerboard halves differ: half 0's pixels vary as tile
+// 1's above, half 1's as tile 3's, so half 1 (deciding on half 0) stops at
+// 32 samples and half 0 at 256, and the tile renders half 1 uncounted from
+// 32 on (the rendered sums apart from the image's).
+class SplitHalvesTest : public TargetErrorTest {
+ protected:
+  static proto::TaskResult resultOf(const proto::RenderTask& t) {
+    proto::TaskResult r = FakeWorkQueue::resultFor(t, 0.0);
+    r.clear_sum();
+    r.clear_sum_squares();
+    const double samples = t.sample_end() - t.sample_begin();
+    for (uint32_t y = t.y0(); y < t.y1(); ++y)
+      for (uint32_t x = t.x0(); x < t.x1(); ++x) {
+        const double fall = pixelHalf(int(x), int(y)) == 0 ? 0.3 : 0.7;
+        const double amplitude = std::pow(fall, double(t.pass_index()));
+        const double v = 1.0 + ((t.pass_index() & 1) ? amplitude : -amplitude);
+        for (int c = 0; c < 3; ++c) {
+          r.add_sum(v * samples);
+          r.add_sum_squares(v * v * samples);
+        }
+      }
+    return r;
+  }
+  static void deliverAll(FakeWorkQueue& q, const std::string& id, size_t limit = SIZE_MAX) {
+    std::set<std::string> answered;
+    for (size_t i = 0; i < q.dispatched.size() && answered.size() < limit; ++i) {
+      const proto::RenderTask t = q.dispatched[i];
+      if (t.job_id() != id || !answered.insert(t.task_id()).second) continue;
+      q.deliver(resultOf(t));
+    }
+  }
+};
+
+TEST_F(SplitHalvesTest, AStoppedHalfIsRenderedButNotCountedAndSurvivesARestart) {
+  const std::string uninterrupted = submitTarget();
+  deliverAll(queue, uninterrupted);
+  ASSERT_EQ(status(uninterrupted).state, JobState::Done);
+  const std::string expected = *scheduler.imageExr(uninterrupted);
+  const JobStatus done = status(uninterrupted);
+  // Half 0 pixels hold 256 samples, half 1's 32: the mean of the two.
+  EXPECT_DOUBLE_EQ(done.samplesMean, (256.0 + 32.0) / 2.0);
+  EXPECT_EQ(done.stopReason, "target_error");
+
+  // The same job, stopped after its half 1 stopped (6 passes of each tile) and restarted.
+  const std::string id = submitTarget();
+  deliverAll(queue, id, kTiles * 7);
+  ASSERT_EQ(status(id).state, JobState::Running);
+  EXPECT_DOUBLE_EQ(status(id).samplesMean, (64.0 + 32.0) / 2.0) << "half 1 no longer counts";
+  data.store->flush();
+  JobStore store(data.dir);
+  FakeWorkQueue workers(100);
+  Scheduler restarted(workers, store, *data.assets);
+  restarted.restore();
+  workers.start(&restarted);
+  workers.setCapacity(100);
+  deliverAll(workers, id);
+  ASSERT_EQ(restarted.status(id)->state, JobState::Done);
+  EXPECT_EQ(*restarted.imageExr(id), expected) << "the same bits as the job that was not interrupted";
+}
 
 TEST_F(TargetErrorTest, ATilesNextPassIsDispatchedOnlyOnceItsLastIsAdded) {
   const std::string id = submitTarget();
