@@ -597,7 +597,8 @@ paths:
         crashes and restarts. The attribute `tessera:nonfinite_samples` counts
         the samples left out because they were not finite. A job with a
         `target_error` or a `time_limit_s` has a `samples` channel (samples per
-        pixel) and `tessera:stop_reason`; a target-error job `tessera:target_error`.
+        pixel), a target-error job `tessera:target_error`; a done job's has
+        `tessera:stop_reason` and `tessera:error_estimate`.
       responses:
         "200":
           description: the EXR
@@ -960,12 +961,12 @@ components:
             stop each tile once its estimated relative MSE (the quantity of
             `error_estimate`) meets this; `spp` is then the cap. The image is the
             same bits under any schedule, and offline with the same `tile`
-            (docs/adaptive.md)
+            (docs/adaptive.md). Not with `mis_allocation` `adaptive` (422)
         time_limit_s:
           type: number
           exclusiveMinimum: 0
           maximum: 2592000
-          description: end the job `done`, with what it has, once it has run this long (checked as results arrive)
+          description: end the job `done`, with what it has, once it has run this long; its tasks in flight are dropped
         camera: {$ref: "#/components/schemas/Camera"}
         probe_mapping: {type: string, enum: [latlong, angular], description: "default by aspect ratio; needs a probe"}
         probe_rotation_deg: {type: number, minimum: -3.4e+38, maximum: 3.4e+38, default: 0, description: about +Y; needs a probe}
