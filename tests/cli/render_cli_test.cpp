@@ -411,6 +411,24 @@ TEST(RenderCli, CameraOverrideBeyondTheBoundIsRefused) {
   EXPECT_FALSE(fs::exists(dir / "out.exr"));
 }
 
+TEST(RenderCli, TargetErrorFlagsOutOfRangeAreRefused) {
+  const fs::path dir = scratch();
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--target-error", "0"}, "--target-error"},
+      {{"--target-error", "2"}, "--target-error"},
+      {{"--target-error", "1e-3", "--mis-allocation", "adaptive"}, "--mis-allocation adaptive"},
+      {{"--time-limit", "0"}, "--time-limit"},
+      {{"--time-limit", "1e9"}, "--time-limit"},
+      {{"--samples-map", (dir / "map.jpg").string()}, ".png"},
+  };
+  for (const auto& [flags, says] : cases) {
+    std::vector<std::string> args = smallRender(scene("cornell.glb"), (dir / "out.exr").string());
+    args.insert(args.end(), flags.begin(), flags.end());
+    expectBadInput(args, flags[0] == "--samples-map" ? (dir / "map.jpg").string() : "command line", {says});
+  }
+  EXPECT_FALSE(fs::exists(dir / "out.exr"));
+}
+
 // An image whose film cannot fit is refused at once, with the size it needs,
 // instead of failing (or being killed) after the render. The limit here is
 // the process's address space, set for the child: 1 GiB against the ~24 GiB

@@ -97,6 +97,12 @@ TEST_F(JobSpecTest, ValuesOutOfRangeAreInvalid) {
   EXPECT_EQ(status(with({{"priority", 1000001}})), "422 invalid");
   EXPECT_EQ(status(with({{"probe_rotation_deg", 1e300}})), "422 invalid");
   EXPECT_EQ(status(with({{"mis_compensation", 1}})), "422 invalid");
+  EXPECT_EQ(status(with({{"target_error", 0}})), "422 invalid");
+  EXPECT_EQ(status(with({{"target_error", 1.5}})), "422 invalid");
+  EXPECT_EQ(status(with({{"target_error", "1e-3"}})), "400 bad_request");
+  EXPECT_EQ(status(with({{"target_error", 1e-3}, {"mis_allocation", "adaptive"}})), "422 invalid");
+  EXPECT_EQ(status(with({{"time_limit_s", 0}})), "422 invalid");
+  EXPECT_EQ(status(with({{"time_limit_s", 2592001}})), "422 invalid");
 }
 
 TEST_F(JobSpecTest, TheSampleLimitCountsWidthHeightAndSpp) {
