@@ -62,7 +62,24 @@ void Job::rebuildReady() {
   ready.clear();
   if (!adaptive()) return;
   for (uint32_t t = 0; t < tileProgress.size(); ++t)
-    if (wantsPass(tileProgress[t], passes.size())) ready.insert({tileProgress[t].rendered, t});
+    if (mayDispatchNext(t)) ready.insert({tileProgress[t].rendered, t});
+}
+
+bool Job::mayDispatchNext(uint32_t tile) const {
+  const TileProgress& t = tileProgress[tile];
+  if (!wantsPass(t, passes.size())) return false;
+  const size_t choosing = allowancePass(passes, stopping);
+  return stopping.allowanceChosen() || choosing == SIZE_MAX || t.rendered <= choosing;
+}
+
+void Job::chooseAllowanceIfDue() {
+  const size_t choosing = allowancePass(passes, stopping);
+  if (!adaptive() || stopping.allowanceChosen() || choosing == SIZE_MAX || tileProgress.empty()) return;
+  for (const TileProgress& t : tileProgress)
+    if (t.rendered != choosing + 1) return;  // not every tile has its first minSamples yet
+  chooseAllowance(stopping, tileProgress, RectsOf{tiles}, passes.back().end);
+  for (uint32_t i = 0; i < tileProgress.size(); ++i) decideStops(tileProgress[i], tiles.rect(i), passes[choosing].end, stopping);
+  rebuildReady();
 }
 
 StopReason Job::reasonAtTheEnd() const {

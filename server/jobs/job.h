@@ -55,7 +55,7 @@ struct Job {
   // A target-error job's next passes, (pass, tile) in pass-major order: a
   // tile's next pass is known to be wanted only once its last one is added.
   std::set<TaskKey> ready;
-  StoppingRule stopping;             // from the spec
+  StoppingRule stopping;             // from the spec, and the allowance once chosen (checkpointed)
   StopReason stopReason = StopReason::Samples;  // why a done job ended
   std::map<TaskKey, proto::TaskResult> early;  // results waiting for an earlier pass of their tile
   std::set<TaskKey> inFlight;
@@ -95,8 +95,15 @@ struct Job {
   // Samples per pixel over the whole image.
   double meanSamples() const;
   size_t tilesActive() const;
-  // For a target-error job: every tile in `ready` that wants its next pass (after a restart).
+  // For a target-error job: every tile in `ready` that wants its next pass
+  // and may have it (mayDispatchNext), after a restart or the allowance.
   void rebuildReady();
+  // Whether a target-error tile's next pass may go out: it wants one, and
+  // past the allowance's pass only once the allowance is chosen.
+  bool mayDispatchNext(uint32_t tile) const;
+  // Once every tile has its first minSamples: chooses the allowance, takes
+  // that pass's decisions and puts the tiles that go on in `ready`.
+  void chooseAllowanceIfDue();
   // Why a job whose tiles all finished ended: every tile stopped by the target, or some reached the cap.
   StopReason reasonAtTheEnd() const;
   // What the job holds in memory beyond its fixed-size fields: per-tile and

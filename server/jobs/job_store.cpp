@@ -76,7 +76,8 @@ void samplesAcceptedField(std::string& out, uint64_t n) { out.append(reinterpret
 // checkpoint.bin: the magic, then sums, squares, counts and tile passes, each
 // a uint64 count and the elements, then the non-finite count; since
 // target-error jobs, then the tiles' progress (kProgressWords each), the
-// rendered sums and the samples accepted. Read in place
+// rendered sums, the samples accepted and the allowance (none or one a
+// half). Read in place
 // (a film is 52 bytes a pixel: gigabytes for a large image), so that the
 // parts not wanted are skipped rather than read.
 class CheckpointReader {
@@ -307,6 +308,9 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
   append(out, encodeProgress(job.tileProgress));
   append(out, job.film.keepsRenderedSums() ? job.film.renderedSums() : std::vector<double>{});
   samplesAcceptedField(out, job.samplesAccepted);
+  append(out, job.stopping.allowanceChosen()
+                  ? std::vector<double>{job.stopping.allowance[0], job.stopping.allowance[1]}
+                  : std::vector<double>{});
   const std::string path = dir(job.id) + "/checkpoint.bin";
   const KeptWrite checkpoint{std::make_shared<const std::string>(std::move(out)), job.samplesSaved, job.samplesDone()};
   const uint64_t ticket = enqueue([this, path, checkpoint] { writeOrKeep(path, checkpoint); });
@@ -382,8 +386,11 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
       // Absent in a checkpoint from before target-error jobs; present, it must hold together.
       if (checkpoint.take(&progress)) {
         if (progress.size() != rendered.size() * kProgressWords || !checkpoint.take<double>(nullptr) ||
-            !checkpoint.takeCount(s.samplesAccepted))
+            !checkpoint.takeCount(s.samplesAccepted) || !checkpoint.take(&s.allowance) ||
+            (s.allowance.size() != 0 && s.allowance.size() != 2))
           s.hasCheckpoint = false;
+        for (double a : s.allowance)
+          if (!(a >= 0.0)) s.hasCheckpoint = false;
         for (size_t i = 0; s.hasCheckpoint && i < rendered.size(); ++i) {
           const uint32_t* w = &progress[i * kProgressWords];
           TileProgress& t = s.tileProgress[i];

@@ -66,6 +66,7 @@ class JobStore {
     bool hasCheckpoint = false;
     std::vector<TileProgress> tileProgress;
     uint64_t nonFinite = 0, samplesAccepted = 0;
+    std::vector<double> allowance;  // a target-error job's, once chosen
   };
   std::vector<Stored> loadAll() const;
   // The film of the job's checkpoint, once the write with ticket `checkpoint`

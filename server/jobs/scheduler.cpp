@@ -97,7 +97,12 @@ void Scheduler::restore() {
         job->nonFiniteSamples = s.nonFinite;
         job->samplesAccepted = s.samplesAccepted;
         job->tileProgress = s.tileProgress;
+        if (s.allowance.size() == 2 && job->adaptive()) {
+          job->stopping.allowance[0] = s.allowance[0];
+          job->stopping.allowance[1] = s.allowance[1];
+        }
         job->rebuildReady();
+        job->chooseAllowanceIfDue();
         job->passesComplete = job->passesCompleteNow();
         for (const TileProgress& t : job->tileProgress) job->tasksAccepted += t.rendered;
         job->samplesSaved->store(job->samplesDone());
@@ -319,8 +324,11 @@ void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& res
     transitionLocked(job, JobState::Failed, std::string("its saved state does not hold together: ") + e.what());
     return;
   }
-  applyPass(progress, error, tile.samples.end, job.stopping);
-  if (job.adaptive() && wantsPass(progress, job.passes.size())) job.ready.insert({progress.rendered, key.second});
+  applyPass(progress, tile.rect, error, tile.samples.end, job.stopping);
+  if (job.adaptive()) {
+    if (job.mayDispatchNext(key.second)) job.ready.insert({progress.rendered, key.second});
+    job.chooseAllowanceIfDue();
+  }
   job.nonFiniteSamples += tile.nonFinite;
   ++job.tasksAccepted;
   const uint64_t samples = uint64_t(tile.rect.pixelCount()) * tile.samples.count();

@@ -80,46 +80,76 @@ TEST(HalfPixels, CountTheCheckerboardOfAnyRectangle) {
   }
 }
 
-TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsEstimateFromTheMinimumOn) {
+TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsRateWithinItsAllowance) {
   StoppingRule rule;
   rule.targetError = 1e-3;
+  const TileRect rect{0, 0, 8, 8}, strip{0, 0, 4, 4};  // 32 and 8 pixels a half
   PassError e;
-  e.terms[0] = e.terms[1] = 3 * kMinDecisionPixels;
-  e.sum[0] = 5e-4 * e.terms[0];  // half 0 meets the target, half 1 does not
-  e.sum[1] = 2e-3 * e.terms[1];
+  e.terms[0] = e.terms[1] = 96;
+  e.sum[0] = 5e-4 * 96;  // after 16 samples: 3.1e-5 a sample
+  e.sum[1] = 2e-3 * 96;  // 1.25e-4 a sample
   TileProgress t;
-  applyPass(t, e, rule.minSamples / 2, rule);
+  applyPass(t, rect, e, rule.minSamples, rule);
+  EXPECT_TRUE(t.active[0] && t.active[1]) << "nothing stops before the allowance is chosen";
+  rule.allowance[0] = rule.allowance[1] = 1e-4;
+  applyPass(t, rect, e, rule.minSamples / 2, rule);
   EXPECT_TRUE(t.active[0] && t.active[1]) << "nothing stops below the minimum";
-  applyPass(t, e, rule.minSamples, rule);
-  EXPECT_TRUE(t.active[0]) << "half 0 stops on half 1's estimate, which misses the target";
-  EXPECT_FALSE(t.active[1]) << "half 1 stops on half 0's estimate, which meets it";
-  EXPECT_EQ(t.counted[1], 2u);
+  applyPass(t, rect, e, rule.minSamples, rule);
+  EXPECT_TRUE(t.active[0]) << "half 0 decides on half 1's rate, 1.25e-4 a sample";
+  EXPECT_FALSE(t.active[1]) << "half 1 decides on half 0's, 3.1e-5";
+  EXPECT_EQ(t.counted[1], 3u);
   EXPECT_FLOAT_EQ(t.error[1], 2e-3f);
-  e.sum[1] = 1e-4 * e.terms[1];
-  applyPass(t, e, rule.minSamples * 2, rule);
+  e.sum[1] = 1e-3 * 96;  // 3.1e-5 a sample after 32
+  applyPass(t, rect, e, rule.minSamples * 2, rule);
   EXPECT_TRUE(t.stopped());
-  EXPECT_EQ(t.rendered, 3u);
-  EXPECT_EQ(t.counted[0], 3u) << "half 0 counts the pass that stopped it";
-  EXPECT_EQ(t.counted[1], 2u) << "half 1 no longer counts";
+  EXPECT_EQ(t.rendered, 4u);
+  EXPECT_EQ(t.counted[0], 4u) << "half 0 counts the pass that stopped it";
+  EXPECT_EQ(t.counted[1], 3u) << "half 1 no longer counts";
   EXPECT_FLOAT_EQ(t.error[1], 2e-3f) << "its own estimate stays at its last counted pass";
-  EXPECT_FLOAT_EQ(t.latest[1], 1e-4f);
+  EXPECT_FLOAT_EQ(t.latest[1], 1e-3f);
   EXPECT_FALSE(wantsPass(t, 10));
 
   TileProgress small;  // the other half has too few pixels to decide on: no stop
-  PassError few = e;
-  few.terms[1] = 3 * kMinDecisionPixels - 3;
-  few.sum[1] = 0.0;
-  applyPass(small, few, 1000, rule);
-  EXPECT_TRUE(small.active[0]);
+  e.sum[0] = e.sum[1] = 0.0;
+  applyPass(small, strip, e, 1000, rule);
+  EXPECT_TRUE(small.active[0] && small.active[1]);
 
   TileProgress fixed;  // no target: every pass, both halves
-  applyPass(fixed, e, 1000, StoppingRule{});
+  applyPass(fixed, rect, e, 1000, StoppingRule{});
   EXPECT_TRUE(fixed.active[0] && fixed.active[1]);
   EXPECT_TRUE(wantsPass(fixed, 2));
   EXPECT_FALSE(wantsPass(fixed, 1));
 }
 
-TEST(StoppingRule, ExpectsATileToStopWhereItsEstimateFallingAsOneOverNMeetsTheTarget) {
+// The allowance puts samples where they lower the image's error most: n in
+// proportion to s, so that e / n is the same everywhere (the error of a half
+// with s^2 = 0.09 ends three times that of one with s^2 = 0.01, on three
+// times the samples), at the lambda where the mean error is the target.
+TEST(StoppingRule, TheAllowanceMakesTheMeanErrorTheTarget) {
+  const std::vector<std::pair<double, double>> halves = {{32, 0.01}, {32, 0.09}};
+  const double lambda = allowanceFor(halves, 1e-3, 16, 1024);
+  // s = 0.1 and 0.3: sqrt(lambda) = target / mean(s) = 1e-3 / 0.2.
+  EXPECT_NEAR(lambda, 2.5e-5, 2.5e-5 * 1e-9);
+  // n = 20 and 60: errors 5e-4 and 1.5e-3, mean 1e-3.
+  EXPECT_NEAR(std::sqrt(0.01 / lambda), 20.0, 1e-6);
+  // The minimum and the cap bound n: a half with no noise takes 16 and adds nothing.
+  const double withFlat = allowanceFor({{32, 0.0}, {32, 0.09}}, 1e-3, 16, 1024);
+  EXPECT_NEAR(std::sqrt(0.09 / withFlat) , 0.09 / 2e-3, 1e-6) << "the noisy half alone carries twice the mean";
+  EXPECT_EQ(allowanceFor({{32, 100.0}}, 1e-3, 16, 1024), 0.0) << "out of reach: every half to the cap";
+  EXPECT_GT(allowanceFor({{32, 1e-4}}, 1e-3, 16, 1024), 1e-4 / (16.0 * 16.0)) << "met at the minimum";
+  // Choosing it from the tiles reads each half's variance off the other half.
+  StoppingRule rule;
+  rule.targetError = 1e-3;
+  std::vector<TileProgress> tiles(2);
+  tiles[0].latest[0] = tiles[0].latest[1] = float(0.01 / 16);
+  tiles[1].latest[0] = tiles[1].latest[1] = float(0.09 / 16);
+  const std::vector<TileRect> rects = {{0, 0, 8, 8}, {8, 0, 16, 8}};
+  chooseAllowance(rule, tiles, [&](size_t i) { return rects[i]; }, 1024);
+  EXPECT_NEAR(rule.allowance[0], 2.5e-5, 2.5e-5 * 1e-6);
+  EXPECT_NEAR(rule.allowance[1], 2.5e-5, 2.5e-5 * 1e-6);
+}
+
+TEST(StoppingRule, ExpectsATileToStopWhereItsEstimateFallingAsOneOverNMeetsItsAllowance) {
   const std::vector<SampleRange> passes = passSchedule(1024);  // ends 1, 2, 4, ..., 1024
   StoppingRule rule;
   rule.targetError = 1e-3;
@@ -127,11 +157,16 @@ TEST(StoppingRule, ExpectsATileToStopWhereItsEstimateFallingAsOneOverNMeetsTheTa
   TileProgress t;
   EXPECT_EQ(expectedStop(t, rect, passes, rule), 16u) << "nothing known: the minimum";
   t.rendered = 5;  // 16 samples
+  // Before the allowance, n = s^2 / target:
   t.latest[0] = 3.5e-3f;  // half 1 decides on half 0's: 16 x 3.5 = 56 -> the pass ending at 64
   t.latest[1] = 1.5e-3f;  // half 0 on half 1's: 24 -> 32
   EXPECT_EQ(expectedStop(t, rect, passes, rule), 64u) << "the tile goes on until its last half stops";
   t.active[1] = false;
   EXPECT_EQ(expectedStop(t, rect, passes, rule), 32u);
+  // With it, n = s / sqrt(lambda): s^2 = 16 x 1.5e-3 = 0.024, lambda 1e-6 -> 155 -> 256.
+  rule.allowance[0] = rule.allowance[1] = 1e-6;
+  EXPECT_EQ(expectedStop(t, rect, passes, rule), 256u);
+  rule.allowance[0] = rule.allowance[1] = -1.0;
   t.latest[1] = 1.0f;
   EXPECT_EQ(expectedStop(t, rect, passes, rule), 1024u) << "capped by the schedule";
   EXPECT_EQ(expectedStop(t, rect, passes, StoppingRule{}), 1024u) << "no target: the whole schedule";
@@ -168,7 +203,7 @@ RenderSettings targetSettings() {
   s.height = 24;
   s.spp = 1024;
   s.seed = 5;
-  s.stopping.targetError = 1e-2;
+  s.stopping.targetError = 2e-3;
   return s;
 }
 
@@ -192,12 +227,18 @@ TEST(TargetErrorRender, IsTheSameBitsOnAnyThreadsAndInAnyTileOrder) {
   const std::vector<SampleRange> passes = passSchedule(s.spp);
   Film manual(s.width, s.height, true);
   std::vector<TileProgress> progress(tiles.size());
-  for (size_t p = 0; p < passes.size(); ++p)
+  StoppingRule rule = s.stopping;
+  for (size_t p = 0; p < passes.size(); ++p) {
     for (size_t i = tiles.size(); i-- > 0;) {
       if (!wantsPass(progress[i], passes.size())) continue;
       const TileResult r = renderTile(*scene, camera, s, tiles[i], passes[p]);
-      applyPass(progress[i], manual.add(r, progress[i].countedNext()), passes[p].end, s.stopping);
+      applyPass(progress[i], tiles[i], manual.add(r, progress[i].countedNext()), passes[p].end, rule);
     }
+    if (p == allowancePass(passes, rule)) {
+      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, s.spp);
+      for (size_t i = 0; i < tiles.size(); ++i) decideStops(progress[i], tiles[i], passes[p].end, rule);
+    }
+  }
   EXPECT_EQ(manual.sums(), one.sums());
   EXPECT_EQ(manual.counts(), one.counts());
 }
@@ -284,14 +325,16 @@ INSTANTIATE_TEST_SUITE_P(Samplers, ErrorEstimate,
                          [](const ::testing::TestParamInfo<EstimateCase>& i) { return std::string(i.param.name); });
 
 // The unbiasedness of the rule, on synthetic tiles whose every pixel draws
-// i.i.d. samples from one heavy-tailed distribution: 40 with probability
-// 1/40, else 0 (mean 1, variance 39), the shape of a caustic or a firefly,
-// at a target met after about 120 samples a pixel.
-// Stopping a half on its own estimate stops it where it happened to see few
-// bright samples, so its pixels' mean is low; stopping it on the other
-// half's estimate does not look at its own samples. 64 replicates of an
-// image of 64 tiles of 8x8; z from the spread of the replicates' means.
-constexpr double kSyntheticTarget = 0.3;  // about 120 samples a pixel
+// i.i.d. samples from one skewed distribution: 10 with probability 1/10,
+// else 0 (mean 1, variance 9), the shape of a caustic or a firefly.
+// Stopping a half on its own estimate stops it where its own samples look
+// converged, and a pixel whose last pass found a bright sample looks so (its
+// squared mean, which the estimate divides by, rose with it): its mean comes
+// out biased. Stopping it on the other half's estimate and allowance does not
+// look at its own samples. 64 replicates of an image of 64 tiles of 8x8; z
+// from the spread of the replicates' means.
+constexpr double kSyntheticTarget = 0.3;  // about 47 samples a pixel
+constexpr uint64_t kSyntheticOdds = 10;
 
 struct SyntheticImage {
   double mean = 0, samplesPerPixel = 0;
@@ -305,7 +348,7 @@ SyntheticImage syntheticImage(uint64_t seed, bool decideOnOwnHalf, double target
   rule.targetError = target;
   Film film(kSize, kSize, true);
   std::vector<TileProgress> progress(tiles.size());
-  for (size_t p = 0; p < passes.size(); ++p)
+  for (size_t p = 0; p < passes.size(); ++p) {
     for (size_t i = 0; i < tiles.size(); ++i) {
       if (!wantsPass(progress[i], passes.size())) continue;
       TileResult r;
@@ -317,7 +360,7 @@ SyntheticImage syntheticImage(uint64_t seed, bool decideOnOwnHalf, double target
           double sum = 0, sumSq = 0;
           for (uint32_t k = r.samples.begin; k < r.samples.end; ++k) {
             const uint64_t h = mix64(seed * 0x9e3779b97f4a7c15ull ^ mix64((uint64_t(y * kSize + x) << 32) | k));
-            const double v = (h % 40) == 0 ? 40.0 : 0.0;
+            const double v = (h % kSyntheticOdds) == 0 ? double(kSyntheticOdds) : 0.0;
             sum += v;
             sumSq += v * v;
           }
@@ -328,14 +371,20 @@ SyntheticImage syntheticImage(uint64_t seed, bool decideOnOwnHalf, double target
         }
       const PassError e = film.add(r, progress[i].countedNext());
       if (!decideOnOwnHalf) {
-        applyPass(progress[i], e, passes[p].end, rule);
+        applyPass(progress[i], tiles[i], e, passes[p].end, rule);
         continue;
       }
-      PassError own = e;  // the tempting rule: each half on its own estimate
+      // The tempting rule: each half on its own estimate (its allowance too).
+      PassError own = e;
       std::swap(own.sum[0], own.sum[1]);
       std::swap(own.terms[0], own.terms[1]);
-      applyPass(progress[i], own, passes[p].end, rule);
+      applyPass(progress[i], tiles[i], own, passes[p].end, rule);
     }
+    if (p == allowancePass(passes, rule)) {
+      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, 1024);
+      for (size_t i = 0; i < tiles.size(); ++i) decideStops(progress[i], tiles[i], passes[p].end, rule);
+    }
+  }
   SyntheticImage out;
   const std::vector<float> m = film.mean();
   for (size_t i = 0; i < m.size(); i += 3) out.mean += m[i];
@@ -370,7 +419,7 @@ TEST(TargetErrorRender, StoppingOnTheOtherHalfLeavesTheMeanUnbiased) {
   double ownSpp = 0;
   const double ownZ = zOfReplicates(true, ownSpp);
   // The control: the same test finds the bias of stopping on a half's own samples.
-  EXPECT_LT(ownZ, -6.0) << "deciding on the half's own estimate should be biased low (z " << ownZ << ")";
+  EXPECT_GT(std::abs(ownZ), 6.0) << "deciding on the half's own estimate should be biased (z " << ownZ << ")";
 }
 
 }  // namespace

@@ -5,7 +5,7 @@
 
 namespace tessera {
 
-void applyPass(TileProgress& t, const PassError& e, uint32_t samplesAfter, const StoppingRule& rule) {
+void recordPass(TileProgress& t, const PassError& e) {
   ++t.rendered;
   for (int h = 0; h < 2; ++h) {
     t.latest[h] = e.known(h) ? float(e.mean(h)) : -1.0f;
@@ -13,15 +13,55 @@ void applyPass(TileProgress& t, const PassError& e, uint32_t samplesAfter, const
     t.counted[h] = t.rendered;
     t.error[h] = t.latest[h];
   }
-  if (!rule.adaptive() || samplesAfter < rule.minSamples) return;
+}
+
+void decideStops(TileProgress& t, const TileRect& rect, uint32_t samplesAfter, const StoppingRule& rule) {
+  if (!rule.adaptive() || !rule.allowanceChosen() || samplesAfter < rule.minSamples) return;
   // Both decisions read the estimates before either changes: each is a
   // function of the other half alone.
-  auto meets = [&](int other) {
-    return e.terms[other] >= 3 * kMinDecisionPixels && e.mean(other) <= rule.targetError;
-  };
-  const bool met[2] = {meets(1), meets(0)};
+  bool stop[2];
+  for (int h = 0; h < 2; ++h) {
+    const float other = t.latest[1 - h];
+    stop[h] = halfCanStop(rect, h) && other >= 0.0f && double(other) / samplesAfter <= rule.allowance[h];
+  }
   for (int h = 0; h < 2; ++h)
-    if (met[h]) t.active[h] = false;
+    if (stop[h]) t.active[h] = false;
+}
+
+void applyPass(TileProgress& t, const TileRect& rect, const PassError& e, uint32_t samplesAfter,
+               const StoppingRule& rule) {
+  recordPass(t, e);
+  decideStops(t, rect, samplesAfter, rule);
+}
+
+size_t allowancePass(const std::vector<SampleRange>& passes, const StoppingRule& rule) {
+  for (size_t p = 0; p < passes.size(); ++p)
+    if (passes[p].end == rule.minSamples) return p;
+  return SIZE_MAX;
+}
+
+double allowanceFor(const std::vector<std::pair<double, double>>& halves, double target, uint32_t minSamples,
+                    uint32_t cap) {
+  // The mean error over the halves if each stops where e / n <= lambda: at
+  // n = s / sqrt(lambda), within [minSamples, cap]. It rises with lambda.
+  auto meanError = [&](double lambda) {
+    double error = 0.0, pixels = 0.0;
+    for (const auto& [p, variance] : halves) {
+      const double n = std::clamp(std::sqrt(variance / lambda), double(minSamples), double(cap));
+      error += p * variance / n;
+      pixels += p;
+    }
+    return pixels > 0 ? error / pixels : 0.0;
+  };
+  double lo = 1e-30, hi = 1e30;
+  if (meanError(lo) > target) return 0.0;  // not even the cap reaches it: every half to the cap
+  if (meanError(hi) <= target) return hi;  // the minimum does
+  // Bisection in log lambda: the same operations, the same bits, everywhere.
+  for (int i = 0; i < 200; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    (meanError(mid) <= target ? lo : hi) = mid;
+  }
+  return lo;
 }
 
 uint32_t halfPixels(const TileRect& r, int half) {
@@ -40,13 +80,20 @@ uint32_t expectedStop(const TileProgress& t, const TileRect& rect, const std::ve
   if (passes.empty()) return 0;
   if (!rule.adaptive()) return passes.back().end;
   const uint32_t done = t.rendered ? passes[t.rendered - 1].end : 0;
-  // The tile is rendered until both halves stop.
+  // The tile is rendered until both halves stop. With e = s^2 / n: n = s /
+  // sqrt(lambda) once the allowance is chosen, n = s^2 / target before.
   double need = 0.0;
   for (int h = 0; h < 2; ++h) {
     if (!t.active[h] || halfPixels(rect, h) == 0) continue;
     if (!halfCanStop(rect, h)) return passes.back().end;
     const float decision = t.latest[1 - h];
-    const double expected = decision < 0.0f ? 0.0 : done * double(decision) / rule.targetError;
+    double expected = 0.0;
+    if (decision >= 0.0f) {
+      const double variance = done * double(decision);
+      expected = !rule.allowanceChosen()   ? variance / rule.targetError
+                 : rule.allowance[h] > 0.0 ? std::sqrt(variance / rule.allowance[h])
+                                           : double(passes.back().end);
+    }
     need = std::max(need, std::max(double(rule.minSamples), expected));
   }
   for (const SampleRange& p : passes)

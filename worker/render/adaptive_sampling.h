@@ -5,26 +5,44 @@
 // After each pass of a tile, the film measures the error that pass leaves
 // (film.h's PassError: the pass against the passes before it, two
 // independent half-films of every pixel), separately for the two
-// checkerboard halves of the tile's pixels. Each half stops counting passes
-// once the *other* half's estimate is at or below the target. So the number
-// of samples in a pixel is a function of samples in other pixels only, and
-// those are independent of its own (every pixel has its own scramble and
-// hash, sampler.h): each pixel's mean is the mean of a number of its samples
-// fixed independently of them, which is unbiased. Stopping on a pixel's own
-// samples would not be: a tile stops early where its samples happened to
-// miss a bright rare path, and the image would be darker on average.
+// checkerboard halves of the tile's pixels.
 //
-// A half that stopped is still rendered while the other goes on (the other's
-// decisions need its estimate at every pass) but not added to the image.
+// Where to stop. A tile whose relMSE after n samples is e = s^2 / n (s^2 its
+// relative variance per sample) lowers the image's error by e / n per
+// further sample. The image's mean error at a given number of samples is
+// least when every tile stops at the same such rate, e / n <= lambda, that
+// is at n = s / sqrt(lambda): samples in proportion to s, not to s^2. (Stopping
+// every tile at the same error, n in proportion to s^2, gives the image the
+// same mean error as rendering every tile alike, by Cauchy-Schwarz's equality
+// case: it only saves the tiles with no noise at all.) lambda, the allowance,
+// is chosen once, when every tile has its first minSamples samples, as the
+// one at which the image's predicted error (each tile's s^2 from its estimate
+// then, falling as 1/n, between minSamples and the cap) is the target.
 //
-// Every decision is taken when a tile's pass is added, from the film's sums
-// for that tile and the rule: a pure function of the tile's results in pass
-// order. The scheduler and the offline render both apply it (applyPass), so
-// a target-error image is the same bits on any number of workers, in any
-// order, after a crash or restart, and offline with the same tile size.
+// Unbiased. Each half decides on the *other* half's estimate, and its
+// allowance is chosen from the other halves of all tiles, so the number of
+// samples in a pixel is a function of samples in other pixels only, which
+// are independent of its own (every pixel has its own scramble and hash,
+// sampler.h): each pixel's mean is then the mean of a number of its samples
+// fixed independently of them. Stopping on a pixel's own samples would not
+// be: a tile stops early where its samples happened to miss a bright rare
+// path, and the image would be darker on average. A half that stopped is
+// still rendered while the other goes on (the other's decisions need its
+// estimate) but not added to the image; every tile renders minSamples, so
+// the allowance's inputs exist whatever was decided.
+//
+// Deterministic. Every decision is taken when a tile's pass is added (or,
+// at minSamples, when the last tile's is), from the film's sums and the
+// rule: a pure function of the tiles' results in pass order. The scheduler
+// and the offline render both apply it, so a target-error image is the same
+// bits on any number of workers, in any order, after a crash or restart,
+// and offline with the same tile size.
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "film.h"
@@ -34,10 +52,15 @@ namespace tessera {
 
 struct StoppingRule {
   double targetError = 0.0;       // relMSE; 0: no target, every pass of the schedule
-  // No half stops before its tile has this many samples per pixel: below it
-  // the estimate misses the rare bright paths too often (docs/adaptive.md).
+  // No half stops before its tile has this many samples per pixel (below it
+  // the estimate misses the rare bright paths too often), and the allowance
+  // is chosen from the estimates there. A power of two: a pass ends there.
   uint32_t minSamples = 16;
+  // Per half: the error per sample (e / n) at which a half stops, chosen
+  // from the other halves; negative until chosen (chooseAllowance).
+  double allowance[2] = {-1.0, -1.0};
   bool adaptive() const { return targetError > 0.0; }
+  bool allowanceChosen() const { return allowance[0] >= 0.0 && allowance[1] >= 0.0; }
 };
 
 // One tile's progress through the pass schedule.
@@ -68,9 +91,18 @@ template <class RectOf>
 bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf);
 
 // Records a pass of the tile that the film just added with countedNext():
-// the counted halves take the pass and their estimates, and a half stops if
-// the other half's estimate, after `samplesAfter` samples, meets the target.
-void applyPass(TileProgress& tile, const PassError& error, uint32_t samplesAfter, const StoppingRule& rule);
+// the counted halves take the pass, and every half its estimate.
+void recordPass(TileProgress& tile, const PassError& error);
+// After the pass ending at `samplesAfter` (from minSamples on, the allowance
+// chosen): a half stops if the other half's estimate per sample is within
+// its allowance. Both read the estimates before either changes.
+void decideStops(TileProgress& tile, const TileRect& rect, uint32_t samplesAfter, const StoppingRule& rule);
+// recordPass, then decideStops once the allowance is chosen.
+void applyPass(TileProgress& tile, const TileRect& rect, const PassError& error, uint32_t samplesAfter,
+               const StoppingRule& rule);
+// The index of the pass that ends at rule.minSamples (the allowance is
+// chosen when every tile has it), or SIZE_MAX if the schedule has none.
+size_t allowancePass(const std::vector<SampleRange>& passes, const StoppingRule& rule);
 
 // Whether the tile still needs a pass of a schedule of `passCount`.
 inline bool wantsPass(const TileProgress& t, size_t passCount) { return !t.stopped() && t.rendered < passCount; }
@@ -95,9 +127,10 @@ double imageErrorEstimate(const std::vector<TileProgress>& tiles, RectOf rectOf)
   return pixels > 0 ? sum / pixels : -1.0;
 }
 
-// The samples of the pass schedule at which a tile is expected to stop:
-// each active half's decision estimate falling as 1/n (the rate of Monte
-// Carlo) to the target, rounded up to a pass boundary; the cap without a target.
+// The samples of the pass schedule at which a tile is expected to stop: each
+// active half's decision estimate falling as 1/n (the rate of Monte Carlo)
+// until its rate e / n is within the allowance (before it is chosen: until
+// e is the target), rounded up to a pass boundary; the cap without a target.
 uint32_t expectedStop(const TileProgress& t, const TileRect& rect, const std::vector<SampleRange>& passes,
                       const StoppingRule& rule);
 
@@ -125,6 +158,45 @@ bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf
       if (tiles[i].active[h] && halfCanStop(r, h) && halfPixels(r, h) > 0) return false;
   }
   return true;
+}
+
+// Chooses rule.allowance from every tile's estimates after minSamples
+// (TileProgress::latest, each tile having rendered exactly that far), so
+// that the image's predicted mean error is the target; `cap` is the most
+// samples a tile may take.
+template <class RectOf>
+void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles, RectOf rectOf, uint32_t cap);
+// The same from plain numbers (for tests): each entry the pixels of a half
+// that can stop, and the relative variance per sample s^2 read off the other half.
+double allowanceFor(const std::vector<std::pair<double, double>>& pixelsAndVariance, double target,
+                    uint32_t minSamples, uint32_t cap);
+
+template <class RectOf>
+void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles, RectOf rectOf, uint32_t cap) {
+  for (int h = 0; h < 2; ++h) {
+    std::vector<std::pair<double, double>> halves;
+    double fixedError = 0.0, fixedPixels = 0.0;
+    for (size_t i = 0; i < tiles.size(); ++i) {
+      const TileRect r = rectOf(i);
+      const double pixels = halfPixels(r, h);
+      if (pixels == 0) continue;
+      // Half h's variance read off the other half, which decides it.
+      const double variance = std::max(0.0, double(tiles[i].latest[1 - h])) * rule.minSamples;
+      if (halfCanStop(r, h)) {
+        halves.emplace_back(pixels, variance);
+      } else {  // runs to the cap
+        fixedError += pixels * variance / cap;
+        fixedPixels += pixels;
+      }
+    }
+    // The halves that cannot stop take their share of the target as they are.
+    double pixels = fixedPixels;
+    for (const auto& [p, v] : halves) pixels += p;
+    const double target = pixels > 0 ? (rule.targetError * pixels - fixedError) : 0.0;
+    double stoppable = 0.0;
+    for (const auto& [p, v] : halves) stoppable += p;
+    rule.allowance[h] = stoppable > 0 ? allowanceFor(halves, std::max(0.0, target) / stoppable, rule.minSamples, cap) : 0.0;
+  }
 }
 
 // Why a job or a render stopped.

@@ -188,7 +188,8 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
   const Camera camera = cameraFor(scene, settings);
   const std::vector<TileRect> tiles = tileGrid(settings.width, settings.height, tileSize);
   const std::vector<SampleRange> passes = passSchedule(settings.spp);
-  const StoppingRule& rule = settings.stopping;
+  StoppingRule rule = settings.stopping;
+  const size_t choosingPass = rule.adaptive() ? allowancePass(passes, rule) : SIZE_MAX;
   Film film(settings.width, settings.height, rule.adaptive());
   std::vector<TileProgress> progress(tiles.size());
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
@@ -219,7 +220,7 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
         }
         const TileResult r = renderTile(scene, camera, settings, tiles[i], passes[p]);
         const std::lock_guard<std::mutex> lock(filmMutex);
-        applyPass(progress[i], film.add(r, progress[i].countedNext()), passes[p].end, rule);
+        applyPass(progress[i], tiles[i], film.add(r, progress[i].countedNext()), passes[p].end, rule);
         if (counters) {
           counters->paths += r.counters.paths;
           counters->rays.intersect += r.counters.rays.intersect;
@@ -227,6 +228,11 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
         }
       });
     });
+    if (p == choosingPass && !timedOut) {
+      // Every tile has its first minSamples: the allowance, then that pass's decisions.
+      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, passes.back().end);
+      for (size_t i = 0; i < tiles.size(); ++i) decideStops(progress[i], tiles[i], passes[p].end, rule);
+    }
     if (onPass) {
       size_t active = 0;
       for (const TileProgress& t : progress) active += wantsPass(t, passes.size()) ? 1 : 0;
