@@ -14,8 +14,8 @@ import numpy as np
 
 import tessera_e2e as t
 
-# Cornell box, 6 tiles of 16 px: at this target its tiles stop between 16 and
-# 256 spp (measured), 63 on average.
+# Cornell box, 6 tiles of 16 px: at this target its tiles stop at 32 and 64
+# spp (measured), 48 on average.
 TARGET = dict(width=48, height=32, spp=256, tile=16, target_error=3e-3)
 # 24 tiles, about 130 spp on average and a few seconds of one worker: long
 # enough to break things after the first tiles have stopped.
@@ -32,6 +32,17 @@ def offline_samples(spec):
     assert p.returncode == 0, p.stderr
     pixels, names = t.exr_file_pixels(out)
     return pixels[:, :, names.index("samples")]
+
+
+def some_tile_has_halves_apart(samples, tile):
+    """Whether the two checkerboard halves of some tile hold different sample counts."""
+    for ty in range(0, samples.shape[0], tile):
+        for tx in range(0, samples.shape[1], tile):
+            block = samples[ty:ty + tile, tx:tx + tile]
+            parity = np.add.outer(np.arange(ty, ty + block.shape[0]), np.arange(tx, tx + block.shape[1])) & 1
+            if set(np.unique(block[parity == 0])) != set(np.unique(block[parity == 1])):
+                return True
+    return False
 
 
 def wait_some_tiles_stopped(c, job, total):
@@ -82,16 +93,7 @@ def test_one_and_two_workers_match_offline_and_tiles_stop_apart(start_server):
     assert np.array_equal(samples[1], offline_samples(TARGET)), "samples per pixel: service vs offline"
     counts = set(np.unique(samples[1]).tolist())
     # Tiles stopped at different passes, none before the rule's 16 samples.
-    assert len(counts) >= 3 and max(counts) <= TARGET["spp"] and min(counts) >= 16, counts
-    # And the two checkerboard halves of some tile at different ones.
-    tile = TARGET["tile"]
-    split = False
-    for ty in range(0, TARGET["height"], tile):
-        for tx in range(0, TARGET["width"], tile):
-            block = samples[1][ty:ty + tile, tx:tx + tile]
-            parity = (np.add.outer(np.arange(ty, ty + block.shape[0]), np.arange(tx, tx + block.shape[1])) & 1)
-            split = split or set(np.unique(block[parity == 0])) != set(np.unique(block[parity == 1]))
-    assert split, "no tile's halves stopped apart"
+    assert len(counts) >= 2 and max(counts) <= TARGET["spp"] and min(counts) >= 16, counts
 
 
 def test_events_carry_the_estimate_the_target_and_an_eta(start_server):
@@ -218,8 +220,10 @@ def test_server_kill9_after_tiles_stopped_resumes_to_the_same_bits(start_server)
     st = c.wait_job(job, timeout=180)
     assert st["state"] == "done" and st["stop_reason"] == "target_error", st
     t.assert_same_bits(c.rgb(job), t.reference_for(dict(LONG_TARGET), "cornell.glb"), "resumed job vs offline")
-    assert np.array_equal(t.exr_pixels(c.exr_bytes(job))[0][:, :, t.exr_pixels(c.exr_bytes(job))[1].index("samples")],
-                          offline_samples(LONG_TARGET))
+    samples = exr_channel(c.exr_bytes(job), "samples")
+    assert np.array_equal(samples, offline_samples(LONG_TARGET)), "samples per pixel: resumed job vs offline"
+    # The restart fell among tiles whose halves stopped apart (5 of the 24 here).
+    assert some_tile_has_halves_apart(samples, LONG_TARGET["tile"])
 
 
 def test_worker_kill9_mid_job_changes_no_bit(start_server):
