@@ -958,8 +958,9 @@ components:
           minimum: 1.0e-9
           maximum: 1
           description: |
-            stop each tile once its estimated relative MSE (the quantity of
-            `error_estimate`) meets this; `spp` is then the cap. The image is the
+            aim the image's estimated relative MSE (the quantity of
+            `error_estimate`) at this, stopping each tile where more samples
+            would lower it less than elsewhere; `spp` is then the cap. The image is the
             same bits under any schedule, and offline with the same `tile`
             (docs/adaptive.md). Not with `mis_allocation` `adaptive` (422)
         time_limit_s:
