@@ -122,20 +122,22 @@ TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsRateWithinItsAllowance) {
 }
 
 // The allowance puts samples where they lower the image's error most: n in
-// proportion to s, so that e / n is the same everywhere (the error of a half
-// with s^2 = 0.09 ends three times that of one with s^2 = 0.01, on three
-// times the samples), at the lambda where the mean error is the target.
+// proportion to s, so that e / n is about the same everywhere, at the
+// largest lambda whose predicted mean error, with each half stopping at the
+// pass end (16, 32, 64, ...) where s^2 / n^2 <= lambda, is the target.
 TEST(StoppingRule, TheAllowanceMakesTheMeanErrorTheTarget) {
   const std::vector<std::pair<double, double>> halves = {{32, 0.01}, {32, 0.09}};
+  // s = 0.1 and 0.3: at lambda = 2.5e-5 they want 20 and 60 samples, stop
+  // at 32 and 64, errors 3.1e-4 and 1.4e-3: mean 8.6e-4.
+  EXPECT_NEAR(predictedError(halves, 2.5e-5, 16, 1024), (0.01 / 32 + 0.09 / 64) / 2, 1e-15);
   const double lambda = allowanceFor(halves, 1e-3, 16, 1024);
-  // s = 0.1 and 0.3: sqrt(lambda) = target / mean(s) = 1e-3 / 0.2.
-  EXPECT_NEAR(lambda, 2.5e-5, 2.5e-5 * 1e-9);
-  // n = 20 and 60: errors 5e-4 and 1.5e-3, mean 1e-3.
-  EXPECT_NEAR(std::sqrt(0.01 / lambda), 20.0, 1e-6);
-  // The minimum and the cap bound n: a half with no noise takes 16 and adds nothing.
-  const double withFlat = allowanceFor({{32, 0.0}, {32, 0.09}}, 1e-3, 16, 1024);
-  EXPECT_NEAR(std::sqrt(0.09 / withFlat) , 0.09 / 2e-3, 1e-6) << "the noisy half alone carries twice the mean";
+  EXPECT_LE(predictedError(halves, lambda, 16, 1024), 1e-3);
+  EXPECT_GT(predictedError(halves, lambda * 1.001, 16, 1024), 1e-3) << "the largest such lambda";
+  // Within the target, and just: the noisier half at 64 and the other at 16
+  // (1.4e-3 and 6.3e-4, mean 1.02e-3) misses it, 64 and 32 meets it.
+  EXPECT_NEAR(predictedError(halves, lambda, 16, 1024), (0.01 / 32 + 0.09 / 64) / 2, 1e-15);
   EXPECT_EQ(allowanceFor({{32, 100.0}}, 1e-3, 16, 1024), 0.0) << "out of reach: every half to the cap";
+  EXPECT_EQ(predictedError({{32, 100.0}}, 0.0, 16, 1000), 100.0 / 1000) << "the cap ends the schedule";
   EXPECT_GT(allowanceFor({{32, 1e-4}}, 1e-3, 16, 1024), 1e-4 / (16.0 * 16.0)) << "met at the minimum";
   // Choosing it from the tiles reads each half's variance off the other half.
   StoppingRule rule;
@@ -145,8 +147,8 @@ TEST(StoppingRule, TheAllowanceMakesTheMeanErrorTheTarget) {
   tiles[1].latest[0] = tiles[1].latest[1] = float(0.09 / 16);
   const std::vector<TileRect> rects = {{0, 0, 8, 8}, {8, 0, 16, 8}};
   chooseAllowance(rule, tiles, [&](size_t i) { return rects[i]; }, 1024);
-  EXPECT_NEAR(rule.allowance[0], 2.5e-5, 2.5e-5 * 1e-6);
-  EXPECT_NEAR(rule.allowance[1], 2.5e-5, 2.5e-5 * 1e-6);
+  EXPECT_NEAR(rule.allowance[0], lambda, lambda * 1e-5);
+  EXPECT_NEAR(rule.allowance[1], lambda, lambda * 1e-5);
 }
 
 TEST(StoppingRule, ExpectsATileToStopWhereItsEstimateFallingAsOneOverNMeetsItsAllowance) {
@@ -325,16 +327,16 @@ INSTANTIATE_TEST_SUITE_P(Samplers, ErrorEstimate,
                          [](const ::testing::TestParamInfo<EstimateCase>& i) { return std::string(i.param.name); });
 
 // The unbiasedness of the rule, on synthetic tiles whose every pixel draws
-// i.i.d. samples from one skewed distribution: 10 with probability 1/10,
-// else 0 (mean 1, variance 9), the shape of a caustic or a firefly.
+// i.i.d. samples from one skewed distribution: 40 with probability 1/40,
+// else 0 (mean 1, variance 39), the shape of a caustic or a firefly.
 // Stopping a half on its own estimate stops it where its own samples look
 // converged, and a pixel whose last pass found a bright sample looks so (its
 // squared mean, which the estimate divides by, rose with it): its mean comes
 // out biased. Stopping it on the other half's estimate and allowance does not
 // look at its own samples. 64 replicates of an image of 64 tiles of 8x8; z
 // from the spread of the replicates' means.
-constexpr double kSyntheticTarget = 0.3;  // about 47 samples a pixel
-constexpr uint64_t kSyntheticOdds = 10;
+constexpr double kSyntheticTarget = 0.2;  // about 28 samples a pixel
+constexpr uint64_t kSyntheticOdds = 40;
 
 struct SyntheticImage {
   double mean = 0, samplesPerPixel = 0;
@@ -414,7 +416,7 @@ TEST(TargetErrorRender, StoppingOnTheOtherHalfLeavesTheMeanUnbiased) {
   const double z = zOfReplicates(false, spp);
   // 4 sigma: two-sided p = 6e-5 for an unbiased rule.
   EXPECT_LT(std::abs(z), 4.0) << "mean samples per pixel " << spp;
-  EXPECT_GT(spp, 32.0) << "the target should need more than the minimum";
+  EXPECT_GT(spp, 20.0) << "the target should need more than the minimum";
   EXPECT_LT(spp, 1000.0) << "the target should be met before the cap";
   double ownSpp = 0;
   const double ownZ = zOfReplicates(true, ownSpp);

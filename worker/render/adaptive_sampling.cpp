@@ -40,26 +40,32 @@ size_t allowancePass(const std::vector<SampleRange>& passes, const StoppingRule&
   return SIZE_MAX;
 }
 
+double predictedError(const std::vector<std::pair<double, double>>& halves, double lambda, uint32_t minSamples,
+                      uint32_t cap) {
+  // Each half stops at the first pass end n (the schedule doubles from
+  // minSamples to the cap) where s^2 / n^2 <= lambda, with error s^2 / n.
+  double error = 0.0, pixels = 0.0;
+  for (const auto& [p, variance] : halves) {
+    const double wanted = lambda > 0.0 ? std::sqrt(variance / lambda) : double(cap);
+    double n = minSamples;
+    while (n < wanted && n < cap) n = std::min(2.0 * n, double(cap));
+    error += p * variance / n;
+    pixels += p;
+  }
+  return pixels > 0 ? error / pixels : 0.0;
+}
+
 double allowanceFor(const std::vector<std::pair<double, double>>& halves, double target, uint32_t minSamples,
                     uint32_t cap) {
-  // The mean error over the halves if each stops where e / n <= lambda: at
-  // n = s / sqrt(lambda), within [minSamples, cap]. It rises with lambda.
-  auto meanError = [&](double lambda) {
-    double error = 0.0, pixels = 0.0;
-    for (const auto& [p, variance] : halves) {
-      const double n = std::clamp(std::sqrt(variance / lambda), double(minSamples), double(cap));
-      error += p * variance / n;
-      pixels += p;
-    }
-    return pixels > 0 ? error / pixels : 0.0;
-  };
+  // The predicted error rises with lambda (in steps, a pass at a time): the
+  // largest lambda that keeps it within the target.
   double lo = 1e-30, hi = 1e30;
-  if (meanError(lo) > target) return 0.0;  // not even the cap reaches it: every half to the cap
-  if (meanError(hi) <= target) return hi;  // the minimum does
+  if (predictedError(halves, lo, minSamples, cap) > target) return 0.0;  // not even the cap: every half to it
+  if (predictedError(halves, hi, minSamples, cap) <= target) return hi;  // the minimum is enough
   // Bisection in log lambda: the same operations, the same bits, everywhere.
   for (int i = 0; i < 200; ++i) {
     const double mid = std::sqrt(lo * hi);
-    (meanError(mid) <= target ? lo : hi) = mid;
+    (predictedError(halves, mid, minSamples, cap) <= target ? lo : hi) = mid;
   }
   return lo;
 }

@@ -16,8 +16,9 @@
 // same mean error as rendering every tile alike, by Cauchy-Schwarz's equality
 // case: it only saves the tiles with no noise at all.) lambda, the allowance,
 // is chosen once, when every tile has its first minSamples samples, as the
-// one at which the image's predicted error (each tile's s^2 from its estimate
-// then, falling as 1/n, between minSamples and the cap) is the target.
+// largest at which the image's predicted error (each tile's s^2 from its
+// estimate then, falling as 1/n to the pass where it would stop, between
+// minSamples and the cap) is within the target.
 //
 // Unbiased. Each half decides on the *other* half's estimate, and its
 // allowance is chosen from the other halves of all tiles, so the number of
@@ -167,7 +168,10 @@ bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf
 template <class RectOf>
 void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles, RectOf rectOf, uint32_t cap);
 // The same from plain numbers (for tests): each entry the pixels of a half
-// that can stop, and the relative variance per sample s^2 read off the other half.
+// that can stop, and the relative variance per sample s^2 read off the other
+// half; the largest lambda whose predictedError is within the target.
+double predictedError(const std::vector<std::pair<double, double>>& pixelsAndVariance, double lambda,
+                      uint32_t minSamples, uint32_t cap);
 double allowanceFor(const std::vector<std::pair<double, double>>& pixelsAndVariance, double target,
                     uint32_t minSamples, uint32_t cap);
 
