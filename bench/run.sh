@@ -24,6 +24,10 @@
 # 3. bench/accuracy/run_suite.py: the speed-against-accuracy suite
 # 4. bench/service_bench.py: service overhead, first preview, server RSS
 # 5. bench/farm_bench.py: embedded vs Redis samples/s with 1 and 2 workers
+# 6. bench/adaptive_bench.py: target-error rendering (issue 15): error against
+#    time uniform vs adaptive, honesty of the error estimate, no bias from
+#    stopping, against Mitsuba best (skipped with BENCH_SKIP_MITSUBA=1)
+#    -> BENCH_OUT/adaptive_summary.md, adaptive.csv, adaptive/*.png
 # Exits non-zero if any part fails. Timings are only as quiet as the machine:
 # the load average is printed with them.
 set -euo pipefail
@@ -152,6 +156,12 @@ fi
 echo "== 5. the farm (bench/farm_bench.py)"
 if ! /usr/bin/python3 "$root/bench/farm_bench.py" "$BUILD" --out "$OUT" "${quick[@]}" 2>&1 | tee "$OUT/farm_bench.txt"; then
   echo "bench/run.sh: farm benchmark FAILED" >&2
+  status=1
+fi
+# 6. Target-error rendering: uniform vs adaptive, the estimate's honesty, bias, Mitsuba.
+echo "== 6. target-error rendering (bench/adaptive_bench.py)"
+if ! /usr/bin/python3 "$root/bench/adaptive_bench.py" --build "$BUILD" --out "$OUT" "${quick[@]}" 2>&1 | tee "$OUT/adaptive.txt"; then
+  echo "bench/run.sh: target-error benchmark FAILED" >&2
   status=1
 fi
 echo "results in $OUT"
