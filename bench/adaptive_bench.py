@@ -91,8 +91,10 @@ MODES = {
     "full": {"size": 64, "cap": 1024, "targets": [3e-2, 1e-2, 3e-3, 1e-3, 3e-4], "stop_below": 2e-4,
              "seeds": 4, "bias_seeds": 8, "ref_min": 4096, "ref_max": 16384, "ref_cap": 20.0,
              "m_size": 256, "m_spp": 256, "m_ref_spp": 2048, "m_pass_spp": 256, "repeat": 2},
-    "quick": {"size": 32, "cap": 256, "targets": [3e-2, 1e-2, 3e-3, 1e-3], "stop_below": 3e-4,
-              "seeds": 2, "bias_seeds": 6, "ref_min": 2048, "ref_max": 4096, "ref_cap": 4.0,
+    # Quick: the five bias scenes only, cap 256, smaller references.
+    "quick": {"size": 64, "cap": 256, "targets": [3e-2, 1e-2, 3e-3, 1e-3], "stop_below": 3e-4,
+              "seeds": 2, "bias_seeds": 6, "ref_min": 1024, "ref_max": 2048, "ref_cap": 4.0,
+              "scenes": BIAS_SCENES,
               "m_size": 64, "m_spp": 64, "m_ref_spp": 1024, "m_pass_spp": 128, "repeat": 2},
 }
 STOP_RE = re.compile(r"stopped by (\w+): estimated relMSE ([0-9.eE+-]+|nan|inf), ([0-9.]+) samples per pixel")
@@ -247,7 +249,9 @@ def ladders(worker, scene, ref, ref_var, mode, rows):
 
 def time_to(points, key):
     from run_suite import time_to as tt
-    pts = sorted((p[key], max(p["relmse"], 1e-300)) for p in points)
+    # In ladder order (spp up, target down), not sorted by time: on a loaded
+    # machine a bigger render can take less wall time than a smaller one.
+    pts = [(p[key], max(p["relmse"], 1e-300)) for p in points]
     return tt(pts, THRESHOLD)
 
 
@@ -423,19 +427,20 @@ def mitsuba_part(a, mode, worker, rows, build, out):
                                                                              wall, e))
     for d in list(res.values()) + list(tess.values()):
         d["time"] = float(np.median(d["times"]))
+        d["cpu_time"] = float(np.median(d["cpu"]))
     best = min(samplers, key=lambda s: res[s]["time"] * res[s]["relmse"])
     T_m, E_m = res[best]["time"], res[best]["relmse"]
     for s in samplers:
         rows.append({"part": "4-mitsuba", "scene": "cornell", "kind": "mitsuba %s %s" % (variant, s),
-                     "size": size, "spp": res[s]["spp"], "wall_s": res[s]["time"], "relmse": res[s]["relmse"],
+                     "size": size, "spp": res[s]["spp"], "wall_s": res[s]["time"], "cpu_s": res[s]["cpu_time"], "relmse": res[s]["relmse"],
                      "note": "best" if s == best else "", "ref_spp": m_meta["spp"]})
     for kind in ("uniform", "adaptive"):
         d = tess[kind]
         rows.append({"part": "4-mitsuba", "scene": "cornell", "kind": "tessera %s" % kind, "size": size,
                      "spp": spp if kind == "uniform" else 1024, "target": d.get("target", ""),
-                     "mean_spp": d.get("mean_spp", spp), "wall_s": d["time"], "relmse": d["relmse"],
+                     "mean_spp": d.get("mean_spp", spp), "wall_s": d["time"], "cpu_s": d["cpu_time"], "relmse": d["relmse"],
                      "ref_spp": t_meta["spp"]})
-    return {"samplers": res, "best": best, "T_m": T_m, "E_m": E_m, "tess": tess, "tries": tries, "size": size,
+    return {"samplers": res, "best": best, "T_m": T_m, "E_m": E_m, "C_m": res[best]["cpu_time"], "tess": tess, "tries": tries, "size": size,
             "spp": spp, "ref_spp": ref_spp, "notes": notes, "t_ref_noise": C.ref_noise(t_var, t_ref),
             "m_ref_noise": C.ref_noise(m_var, m_ref),
             "means_pct": float(100 * (t_ref.mean() - m_ref.mean()) / m_ref.mean())}
@@ -468,19 +473,20 @@ def chart(path, name, uniform, adaptive, floor):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6.4, 4.6), dpi=110)
-    for pts, label, color, key in ((uniform, "uniform (spp 4, 8, ...)", "#1f77b4", "render_s"),
-                                   (adaptive, "adaptive (--target-error)", "#d62728", "render_s")):
-        p = sorted((r[key], r["relmse"]) for r in pts if r[key] > 0 and r["relmse"] > 0)
+    key = "cpu_s"
+    for pts, label, color in ((uniform, "uniform (spp 4, 8, ...)", "#1f77b4"),
+                              (adaptive, "adaptive (--target-error)", "#d62728")):
+        p = [(r[key], r["relmse"]) for r in pts if r[key] > 0 and r["relmse"] > 0]
         if p:
             ax.loglog(*zip(*p), "o-", color=color, label=label, markersize=4)
     for r in adaptive:
-        if r["render_s"] > 0 and r["relmse"] > 0:
-            ax.annotate("%g\n%.0f spp" % (r["target"], r["mean_spp"]), (r["render_s"], r["relmse"]), fontsize=6,
+        if r[key] > 0 and r["relmse"] > 0:
+            ax.annotate("%g\n%.0f spp" % (r["target"], r["mean_spp"]), (r[key], r["relmse"]), fontsize=6,
                         color="#d62728", xytext=(3, 3), textcoords="offset points")
     ax.axhline(THRESHOLD, color="0.7", linewidth=0.8)
     if floor > 0:
         ax.axhline(floor, color="0.3", linestyle=":", linewidth=1, label="reference noise (subtracted)")
-    ax.set_xlabel("render time, s (the CLI's, loading excluded)")
+    ax.set_xlabel("CPU time of the process, s (user + system)")
     ax.set_ylabel("true relMSE (reference noise subtracted)")
     ax.set_title("%s: error against time, uniform vs adaptive" % name)
     ax.grid(True, which="both", alpha=0.3)
@@ -535,8 +541,8 @@ def main():
                  probe_path=os.path.join(suite, s["probe"]) if s.get("probe") else None)
         scenes.append(s)
     scenes.append({"name": "cornell", "path": os.path.join(build, "scenes", "cornell.glb"), "probe_path": None})
-    if a.scenes:
-        wanted = a.scenes.split(",")
+    if a.scenes or mode.get("scenes"):
+        wanted = a.scenes.split(",") if a.scenes else mode["scenes"]
         scenes = [s for s in scenes if s["name"] in wanted]
     worker = Worker(binary, mode["size"], a.threads, scratch)
     started = time.monotonic()
@@ -577,11 +583,12 @@ def main():
                     os.cpu_count(), open("/proc/loadavg").read().split()[0]), ""]
     # Part 1 table
     md += ["## 1. Error against time: time to true relMSE %g, uniform vs adaptive" % THRESHOLD, "",
-           "Render time is the CLI's (loading excluded); process = the whole process. `~`: extrapolated along "
+           "render: the CLI's render wall time (loading excluded); CPU: the whole process's user + system "
+           "seconds (steadier than wall time on a loaded machine). `~`: extrapolated along "
            "slope -1 past the ladder. CV: coefficient of variation of the per-tile true relMSE, uniform 64 spp "
            "(uneven: CV >= %.1f)." % UNEVEN_CV, "",
-           "| scene | ref spp (noise) | tile CV | uneven | uniform t(1e-3) render / process | adaptive t(1e-3) "
-           "render / process | uniform/adaptive render | process | adaptive ladder: target -> true relMSE "
+           "| scene | ref spp (noise) | tile CV | uneven | uniform t(1e-3) render / CPU | adaptive t(1e-3) "
+           "render / CPU | uniform/adaptive render | CPU | adaptive ladder: target -> true relMSE "
            "(mean spp) |", "|---|---|---|---|---|---|---|---|---|"]
     for name, res in results.items():
         if "uniform" not in res:
@@ -590,8 +597,8 @@ def main():
         cv = u64["cv"] if u64 else float("nan")
         tu, mu = time_to(res["uniform"], "render_s")
         ta, ma = time_to(res["adaptive"], "render_s")
-        tuw, muw = time_to(res["uniform"], "wall_s")
-        taw, maw = time_to(res["adaptive"], "wall_s")
+        tuw, muw = time_to(res["uniform"], "cpu_s")
+        taw, maw = time_to(res["adaptive"], "cpu_s")
         first = min(res["uniform"], key=lambda r: r["spp"])
         below = first["relmse"] <= THRESHOLD
         ratio = tu / ta if tu and ta and not below else float("nan")
@@ -655,20 +662,23 @@ def main():
                    "", "Whole-process wall times, medians of %d interleaved runs; true relMSE against each renderer's "
                    "own %d-spp reference (noise %.1e Tessera, %.1e Mitsuba, subtracted); converged means differ by "
                    "%+.3f%%." % (mode["repeat"], mr["ref_spp"], mr["t_ref_noise"], mr["m_ref_noise"], mr["means_pct"]),
-                   "", "| renderer | spp | wall s (runs) | true relMSE | wall x relMSE | / Mitsuba best |",
-                   "|---|---|---|---|---|---|"]
+                   "", "| renderer | spp | wall s (runs) | CPU s | true relMSE | wall x relMSE | / Mitsuba best "
+                   "(wall) | (CPU) |", "|---|---|---|---|---|---|---|---|"]
+            C_m = mr["C_m"]
             for s, d in mr["samplers"].items():
-                md.append("| Mitsuba %s%s | %d | %.2f (%s) | %.3e | %.3e | %.2f |" % (
+                md.append("| Mitsuba %s%s | %d | %.2f (%s) | %.2f | %.3e | %.3e | %.2f | %.2f |" % (
                     s, " (**best**)" if s == mr["best"] else "", d["spp"], d["time"],
-                    ", ".join("%.2f" % x for x in d["times"]), d["relmse"], d["time"] * d["relmse"],
-                    d["time"] * d["relmse"] / (T_m * E_m)))
+                    ", ".join("%.2f" % x for x in d["times"]), d["cpu_time"], d["relmse"], d["time"] * d["relmse"],
+                    d["time"] * d["relmse"] / (T_m * E_m), d["cpu_time"] * d["relmse"] / (C_m * E_m)))
             u, ad = mr["tess"]["uniform"], mr["tess"]["adaptive"]
-            md.append("| Tessera uniform | %d | %.2f (%s) | %.3e | %.3e | %.2f |" % (
-                mr["spp"], u["time"], ", ".join("%.2f" % x for x in u["times"]), u["relmse"], u["time"] * u["relmse"],
-                u["time"] * u["relmse"] / (T_m * E_m)))
-            md.append("| Tessera --target-error %.3g | %.1f mean (cap 1024) | %.2f (%s) | %.3e | %.3e | **%.2f** |" % (
-                ad["target"], ad["mean_spp"], ad["time"], ", ".join("%.2f" % x for x in ad["times"]), ad["relmse"],
-                ad["time"] * ad["relmse"], ad["time"] * ad["relmse"] / (T_m * E_m)))
+            md.append("| Tessera uniform | %d | %.2f (%s) | %.2f | %.3e | %.3e | %.2f | %.2f |" % (
+                mr["spp"], u["time"], ", ".join("%.2f" % x for x in u["times"]), u["cpu_time"], u["relmse"],
+                u["time"] * u["relmse"], u["time"] * u["relmse"] / (T_m * E_m),
+                u["cpu_time"] * u["relmse"] / (C_m * E_m)))
+            md.append("| Tessera --target-error %.3g | %.1f mean (cap 1024) | %.2f (%s) | %.2f | %.3e | %.3e | **%.2f** | "
+                      "%.2f |" % (ad["target"], ad["mean_spp"], ad["time"], ", ".join("%.2f" % x for x in ad["times"]),
+                                  ad["cpu_time"], ad["relmse"], ad["time"] * ad["relmse"],
+                                  ad["time"] * ad["relmse"] / (T_m * E_m), ad["cpu_time"] * ad["relmse"] / (C_m * E_m)))
             md += ["", "Target-error tries: " + "; ".join("%.3g -> %.3e in %.2f s (%.1f spp)" % (
                 t["target"], t["relmse"], t["wall"], t["mean_spp"]) for t in mr["tries"]),
                    "", "T_t E_t / (T_m E_m) = %.2f (issue target <= 0.5: %s); uniform %d spp: %.2f." % (
