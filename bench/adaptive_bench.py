@@ -9,23 +9,26 @@ error a TRUE relMSE = mean over pixels and channels of (x - ref)^2 /
 uses):
 
  1. error against time, uniform vs adaptive: every suite scene (but
-    light_leak, black by design) and the Cornell box (cornell.glb) at SIZE x
-    SIZE (64 x 64 full, 32 x 32 quick): uniform renders at 4, 8, ... spp up
-    to the cap (1024 full, 256 quick) and adaptive renders at a ladder of
-    --target-error values (3e-2, 1e-2, 3e-3, 1e-3, 3e-4; cap 1024), each
-    ladder stopping once its true relMSE is well below 1e-3. Per scene: the
-    render time (the CLI's, loading excluded) and the whole-process time to
-    reach relMSE 1e-3, interpolated log-log (`~`: extrapolated along slope -1
-    past the ladder), the ratio uniform/adaptive, and how uneven the error is:
-    the coefficient of variation of the per-tile (32 x 32) true relMSE of the
-    uniform render at 64 spp (CV >= 0.5: "uneven"; the issue asks >= 1.5x
-    there). Chart: OUT/adaptive/<scene>_error_vs_time.png (log-log).
+    light_leak, black by design) and the Cornell box (cornell.glb), 64 x 64
+    px (4 tiles of 32 x 32; quick: only the five scenes of part 3): uniform
+    renders at 4, 8, ... spp up to the cap (1024 full, 256 quick) and adaptive
+    renders at a ladder of --target-error values (3e-2, 1e-2, 3e-3, 1e-3,
+    3e-4; --spp = the cap), each ladder stopping once its true relMSE is well
+    below 1e-3. Per scene: the time to reach relMSE 1e-3, interpolated log-log
+    in ladder order (`~`: extrapolated along slope -1 past the ladder), as
+    the CLI's render wall time and as the process's CPU time (user + system:
+    steadier than wall time when the machine is shared), the ratios
+    uniform/adaptive, and how uneven the error is: the coefficient of
+    variation of the per-tile (32 x 32) true relMSE of the uniform render at
+    64 spp (CV >= 0.5: "uneven"; the issue asks >= 1.5x there). Chart:
+    OUT/adaptive/<scene>_error_vs_time.png (true relMSE against CPU time,
+    log-log, both ladders, each adaptive point labelled with its target and
+    mean spp).
  2. honesty of the estimate: every scene at 16, 32, 64, 128, 256 spp
     (uniform, Sobol, SEEDS seeds, the first shared with part 1): the ratio
     estimated / true relMSE, both averaged over the seeds. The estimate is
-    the EXR attribute tessera:error_estimate, read with more digits from the
-    CLI's last "error X" progress line (the attribute is written with
-    std::to_string, six decimals: 1.4e-5 reads 0.000014, 1e-7 reads 0).
+    the EXR attribute tessera:error_estimate (%.6g since main's 7bc628d; for
+    older builds, which wrote six decimals, the CLI's "error X" line).
     Target 0.67x-1.5x.
  3. no bias from stopping: furnace, veach, sun_sky, many_lights,
     bad_geometry rendered adaptively with 8 seeds at the part-1 target whose
@@ -152,15 +155,18 @@ class Worker:
             raise RuntimeError("no summary line from %s: %s" % (" ".join(cmd), p.stderr[-500:]))
         planes, attrs = read_exr(out)
         img = np.stack([planes["R"], planes["G"], planes["B"]], axis=-1).astype(np.float64)
-        est_attr = float(attrs.get("tessera:error_estimate", "nan"))
+        attr = attrs.get("tessera:error_estimate", "nan")
+        est_attr = float(attr)
         errors = ERROR_RE.findall(p.stderr)
         stop = STOP_RE.search(p.stderr)
-        if stop:
-            estimate = float(stop.group(2))
-        elif errors:
-            estimate = float(errors[-1])
-        else:
-            estimate = est_attr
+        estimate = est_attr
+        # Builds before 7bc628d wrote the attribute with std::to_string (six
+        # decimals: 1.4e-5 reads 0.000014): then the CLI's %.3g line is better.
+        if re.fullmatch(r"\d+\.\d{6}", attr) and est_attr < 0.1:
+            if stop:
+                estimate = float(stop.group(2))
+            elif errors:
+                estimate = float(errors[-1])
         if "samples" in planes:
             mean_spp = float(planes["samples"].astype(np.float64).mean())
         else:
