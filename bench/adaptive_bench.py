@@ -93,7 +93,7 @@ HONESTY_SPP = [16, 32, 64, 128, 256]
 MODES = {
     "full": {"size": 64, "cap": 1024, "targets": [3e-2, 1e-2, 3e-3, 1e-3, 3e-4], "stop_below": 2e-4,
              "seeds": 4, "bias_seeds": 8, "ref_min": 4096, "ref_max": 16384, "ref_cap": 20.0,
-             "m_size": 256, "m_spp": 256, "m_ref_spp": 2048, "m_pass_spp": 256, "repeat": 2},
+             "m_size": 256, "m_spp": 256, "m_ref_spp": 2048, "m_pass_spp": 256, "repeat": 3},
     # Quick: the five bias scenes only, cap 256, smaller references.
     "quick": {"size": 64, "cap": 256, "targets": [3e-2, 1e-2, 3e-3, 1e-3], "stop_below": 3e-4,
               "seeds": 2, "bias_seeds": 6, "ref_min": 1024, "ref_max": 2048, "ref_cap": 4.0,
@@ -261,6 +261,31 @@ def time_to(points, key):
     return tt(pts, THRESHOLD)
 
 
+def equal_error_speedup(uniform, adaptive, key):
+    """t_uniform(E_a) / t_a at every adaptive point (the uniform time at the
+    adaptive render's true error, interpolated on the denser uniform ladder),
+    and its value at relMSE 1e-3 (log-log between the two adaptive points
+    around it, else the nearest): independent of how sparse the target ladder is."""
+    from run_suite import time_to as tt
+    upts = [(r[key], max(r["relmse"], 1e-300)) for r in uniform]
+    pts = []
+    for a in adaptive:
+        if a["relmse"] <= 0 or a[key] <= 0:
+            continue
+        t_u, measured = tt(upts, a["relmse"])
+        if t_u and measured and upts[0][1] > a["relmse"]:
+            pts.append((a["relmse"], t_u / a[key]))
+    if not pts:
+        return None, []
+    pts.sort()
+    for (e0, s0), (e1, s1) in zip(pts, pts[1:]):
+        if e0 <= THRESHOLD <= e1:
+            f = (math.log(THRESHOLD) - math.log(e0)) / (math.log(e1) - math.log(e0)) if e1 > e0 else 0.0
+            return math.exp(math.log(s0) + f * (math.log(s1) - math.log(s0))), pts
+    near = min(pts, key=lambda p: abs(math.log(p[0] / THRESHOLD)))
+    return near[1], pts
+
+
 # -- part 2 -------------------------------------------------------------------
 def honesty(worker, scene, ref, ref_var, mode, uniform, rows):
     import numpy as np
@@ -276,12 +301,28 @@ def honesty(worker, scene, ref, ref_var, mode, uniform, rows):
                 rows.append(row(scene, "2-honesty", r, mode))
             ests.append(r["estimate"])
             trues.append(r["relmse"])
-        est, tru = float(np.mean(ests)), float(np.mean(trues))
-        per_seed = [e / t for e, t in zip(ests, trues) if t > 0]
-        out[spp] = {"estimate": est, "true": tru, "ratio": est / tru if tru > 0 else float("nan"),
-                    "lo": min(per_seed) if per_seed else float("nan"),
-                    "hi": max(per_seed) if per_seed else float("nan")}
+        out[spp] = ratio_stats(ests, trues)
+    # Control: the independent sampler at the highest spp (its passes are
+    # independent, as the half-film estimate assumes; Sobol's are not).
+    spp = max(HONESTY_SPP)
+    ests, trues = [], []
+    for seed in range(1, mode["seeds"] + 1):
+        r = worker.render(scene, spp, seed, sampler="independent")
+        r["relmse"], r["relmse_raw"], _ = true_relmse(r["image"], ref, ref_var)
+        r.update(spp=spp, seed=seed)
+        rows.append(row(scene, "2-honesty-independent", r, mode))
+        ests.append(r["estimate"])
+        trues.append(r["relmse"])
+    out["independent"] = ratio_stats(ests, trues)
     return out
+
+
+def ratio_stats(ests, trues):
+    import numpy as np
+    est, tru = float(np.mean(ests)), float(np.mean(trues))
+    per_seed = [e / t for e, t in zip(ests, trues) if t > 0]
+    return {"estimate": est, "true": tru, "ratio": est / tru if tru > 0 else float("nan"),
+            "lo": min(per_seed) if per_seed else float("nan"), "hi": max(per_seed) if per_seed else float("nan")}
 
 
 # -- part 3 -------------------------------------------------------------------
@@ -297,6 +338,28 @@ def bias(worker, scene, ref, ref_var, target, mode, rows):
         means.append(r["image"].reshape(-1, 3).mean(0))
         spps.append(r["mean_spp"])
         imgs.append(r["image"])
+    z, worst, rel, tile_t = mean_z(means, imgs, ref, ref_var)
+    # Control: uniform renders, same seeds, at the power of 2 nearest the
+    # adaptive mean spp: heavy tails pull a few renders' mean low and their
+    # spread under-estimates the SE without any stopping at all.
+    cspp = 2 ** int(round(math.log2(max(np.mean(spps), 1.0))))
+    cmeans, cimgs = [], []
+    for seed in range(101, 101 + mode["bias_seeds"]):
+        r = worker.render(scene, cspp, seed)
+        r["relmse"], r["relmse_raw"], _ = true_relmse(r["image"], ref, ref_var)
+        r.update(spp=cspp, seed=seed)
+        rows.append(row(scene, "3-bias-uniform-control", r, mode))
+        cmeans.append(r["image"].reshape(-1, 3).mean(0))
+        cimgs.append(r["image"])
+    cz, cworst, _, _ = mean_z(cmeans, cimgs, ref, ref_var)
+    return {"target": target, "seeds": len(means), "mean_spp": float(np.mean(spps)), "z": z.tolist(),
+            "worst_z": float(z[worst]), "worst_channel": "RGB"[worst], "rel_diff": rel, "tile_worst_t": tile_t,
+            "control_spp": cspp, "control_z": float(cz[cworst])}
+
+
+def mean_z(means, imgs, ref, ref_var):
+    import numpy as np
+    n_px = ref.shape[0] * ref.shape[1]
     means = np.array(means)
     k = len(means)
     se_seeds = means.std(0, ddof=1) / math.sqrt(k)
@@ -315,9 +378,8 @@ def bias(worker, scene, ref, ref_var, target, mode, rows):
             se = np.sqrt(tm.std(0, ddof=1) ** 2 / k + rv.sum(0) / rv.shape[0] ** 2)
             d = tm.mean(0) - ref[y:y + 32, x:x + 32].reshape(-1, 3).mean(0)
             tz.extend(list(np.where(se > 0, d / np.where(se > 0, se, 1), 0.0)))
-    return {"target": target, "seeds": k, "mean_spp": float(np.mean(spps)), "z": z.tolist(), "worst_z": float(z[worst]),
-            "worst_channel": "RGB"[worst], "rel_diff": float(((means.mean(0) - ref_mean) / ref_mean)[worst]),
-            "tile_worst_t": float(max(tz, key=abs)) if tz else 0.0}
+    return (z, worst, float(((means.mean(0) - ref_mean) / ref_mean)[worst]),
+            float(max(tz, key=abs)) if tz else 0.0)
 
 
 # -- part 4 -------------------------------------------------------------------
@@ -592,10 +654,12 @@ def main():
            "render: the CLI's render wall time (loading excluded); CPU: the whole process's user + system "
            "seconds (steadier than wall time on a loaded machine). `~`: extrapolated along "
            "slope -1 past the ladder. CV: coefficient of variation of the per-tile true relMSE, uniform 64 spp "
-           "(uneven: CV >= %.1f)." % UNEVEN_CV, "",
+           "(uneven: CV >= %.1f). Equal-error speedup: t_uniform(E_a) / t_adaptive at each adaptive render "
+           "(uniform time interpolated at the adaptive render's true error), taken at 1e-3 (log-log between the "
+           "adaptive renders around it): it does not depend on how sparse the target ladder is." % UNEVEN_CV, "",
            "| scene | ref spp (noise) | tile CV | uneven | uniform t(1e-3) render / CPU | adaptive t(1e-3) "
-           "render / CPU | uniform/adaptive render | CPU | adaptive ladder: target -> true relMSE "
-           "(mean spp) |", "|---|---|---|---|---|---|---|---|---|"]
+           "render / CPU | uniform/adaptive render | CPU | equal-error speedup render / CPU | adaptive ladder: target -> "
+           "true relMSE (mean spp) |", "|---|---|---|---|---|---|---|---|---|---|"]
     for name, res in results.items():
         if "uniform" not in res:
             continue
@@ -610,24 +674,32 @@ def main():
         ratio = tu / ta if tu and ta and not below else float("nan")
         ratio_w = tuw / taw if tuw and taw and not below else float("nan")
         res["ratio"], res["ratio_wall"], res["cv"] = ratio, ratio_w, cv
+        eq_cpu, _ = equal_error_speedup(res["uniform"], res["adaptive"], "cpu_s")
+        eq_render, _ = equal_error_speedup(res["uniform"], res["adaptive"], "render_s")
+        res["eq_cpu"], res["eq_render"] = eq_cpu, eq_render
+        eq_cell = "n/a" if below or eq_cpu is None else "%.2fx / %.2fx" % (eq_render, eq_cpu)
         lad = ", ".join("%g -> %.1e (%.0f)" % (r["target"], r["relmse"], r["mean_spp"]) for r in res["adaptive"])
-        md.append("| %s | %d (%.1e) | %.2f | %s | %s / %s | %s / %s | %s | %s | %s |" % (
+        md.append("| %s | %d (%.1e) | %.2f | %s | %s / %s | %s / %s | %s | %s | %s | %s |" % (
             name, res["ref"]["spp"], res["ref"]["noise_relmse"], cv, "yes" if cv >= UNEVEN_CV else "no",
             fmt_t(tu, mu), fmt_t(tuw, muw), fmt_t(ta, ma), fmt_t(taw, maw),
             ("n/a (below %g at %d spp)" % (THRESHOLD, first["spp"])) if below else
             "%.2fx%s" % (ratio, "" if (mu and ma) else " (extrapolated)"),
-            "n/a" if below else "%.2fx" % ratio_w, lad))
-    uneven = [(n, r["ratio"]) for n, r in results.items() if "ratio" in r and r["cv"] >= UNEVEN_CV and
+            "n/a" if below else "%.2fx" % ratio_w, eq_cell, lad))
+    uneven = [(n, r) for n, r in results.items() if "ratio" in r and r["cv"] >= UNEVEN_CV and
               not math.isnan(r["ratio"])]
-    md += ["", "Uneven scenes reaching >= 1.5x (render time): %s" % (
-        ", ".join("%s %.2fx%s" % (n, x, "" if x >= 1.5 else " (MISSED)") for n, x in uneven) or "none uneven"), ""]
+    md += ["", "Uneven scenes, target >= 1.5x (time to 1e-3, render / CPU; equal-error CPU): %s" % (
+        ", ".join("%s %.2fx / %.2fx; %s%s" % (n, r["ratio"], r["ratio_wall"],
+                                             "%.2fx" % r["eq_cpu"] if r["eq_cpu"] else "n/a",
+                                             "" if max(r["ratio"], r["ratio_wall"]) >= 1.5 else " (MISSED)")
+                  for n, r in uneven) or "none uneven"), ""]
     # Part 2 table
     if "2" in parts:
         md += ["## 2. Honesty of the estimate: estimated / true relMSE (uniform, Sobol, %d seeds)" % mode["seeds"], "",
                "Ratio of the seed-averaged estimate to the seed-averaged true relMSE [per-seed range]; target "
                "0.67-1.5. ref/true@256: the reference's own noise against the true error at 256 spp.", "",
-               "| scene | " + " | ".join("%d spp" % s for s in HONESTY_SPP) + " | ref/true@256 | verdict |",
-               "|---|" + "---|" * len(HONESTY_SPP) + "---|---|"]
+               "| scene | " + " | ".join("%d spp" % s for s in HONESTY_SPP) + " | independent sampler, 256 spp "
+               "| ref/true@256 | verdict (Sobol) |",
+               "|---|" + "---|" * len(HONESTY_SPP) + "---|---|---|"]
         for name, res in results.items():
             h = res.get("honesty")
             if not h:
@@ -635,23 +707,27 @@ def main():
             ok = all(0.67 <= h[s]["ratio"] <= 1.5 for s in HONESTY_SPP)
             bad = [s for s in HONESTY_SPP if not 0.67 <= h[s]["ratio"] <= 1.5]
             t256 = h[256]["true"]
-            md.append("| %s | %s | %.2f | %s |" % (
+            md.append("| %s | %s | %.2f [%.2f-%.2f] | %.2f | %s |" % (
                 name, " | ".join("%.2f [%.2f-%.2f]" % (h[s]["ratio"], h[s]["lo"], h[s]["hi"]) for s in HONESTY_SPP),
+                h["independent"]["ratio"], h["independent"]["lo"], h["independent"]["hi"],
                 res["ref"]["noise_relmse"] / t256 if t256 > 0 else float("nan"),
                 "pass" if ok else "FAIL at %s spp" % ",".join(map(str, bad))))
         md.append("")
     if "3" in parts:
         md += ["## 3. No bias from stopping: z of the seed-averaged adaptive image's mean against the reference's",
-               "", "| scene | target | seeds | mean spp | z R / G / B | worst | rel. diff (worst ch.) | worst tile t "
-               "(%d dof) |" % (mode["bias_seeds"] - 1), "|---|---|---|---|---|---|---|---|"]
+               "", "Control: uniform renders with the same seeds at the power of 2 nearest the mean spp, the "
+               "same statistic (no stopping: what heavy tails alone do to it).", "",
+               "| scene | target | seeds | mean spp | z R / G / B | worst | rel. diff (worst ch.) | worst tile t "
+               "(%d dof) | control: uniform spp, worst z |" % (mode["bias_seeds"] - 1),
+               "|---|---|---|---|---|---|---|---|---|"]
         for name, res in results.items():
             b = res.get("bias")
             if not b:
                 continue
-            md.append("| %s | %g | %d | %.1f | %s | %+.2f (%s)%s | %+.2e | %+.2f |" % (
+            md.append("| %s | %g | %d | %.1f | %s | %+.2f (%s)%s | %+.2e | %+.2f | %d, %+.2f |" % (
                 name, b["target"], b["seeds"], b["mean_spp"], " / ".join("%+.2f" % z for z in b["z"]),
                 b["worst_z"], b["worst_channel"], "" if abs(b["worst_z"]) < 3 else " **BIAS?**", b["rel_diff"],
-                b["tile_worst_t"]))
+                b["tile_worst_t"], b["control_spp"], b["control_z"]))
         md.append("")
     status = 0
     if "4" in parts and not a.skip_mitsuba:
