@@ -20,7 +20,10 @@ uses):
     steadier than wall time when the machine is shared), the ratios
     uniform/adaptive, and how uneven the error is: the coefficient of
     variation of the per-tile (32 x 32) true relMSE of the uniform render at
-    64 spp (CV >= 0.5: "uneven"; the issue asks >= 1.5x there). Chart:
+    64 spp (CV >= 0.5: "uneven"; the issue asks >= 1.5x there), and the
+    equal-error speedup t_uniform(E_a) / t_a at each adaptive render (the
+    uniform ladder's time interpolated at that render's true error), taken
+    at 1e-3: it does not depend on how sparse the target ladder is. Chart:
     OUT/adaptive/<scene>_error_vs_time.png (true relMSE against CPU time,
     log-log, both ladders, each adaptive point labelled with its target and
     mean spp).
@@ -29,21 +32,27 @@ uses):
     estimated / true relMSE, both averaged over the seeds. The estimate is
     the EXR attribute tessera:error_estimate (%.6g since main's 7bc628d; for
     older builds, which wrote six decimals, the CLI's "error X" line).
-    Target 0.67x-1.5x.
+    Target 0.67x-1.5x. Control: the independent sampler at 256 spp (the
+    half-film estimate treats passes as independent; Sobol's are not, and
+    their sum converges faster than the estimate assumes).
  3. no bias from stopping: furnace, veach, sun_sky, many_lights,
     bad_geometry rendered adaptively with 8 seeds at the part-1 target whose
     mean spp was nearest 48; z per channel of the image mean of the
     seed-averaged image against the reference's: (mean_adaptive - mean_ref) /
     sqrt(SE_seeds^2 + SE_ref^2), SE_seeds from the spread across seeds,
-    SE_ref from the reference's variance layer. Worst channel; |z| < 3 expected.
+    SE_ref from the reference's variance layer. Worst channel; |z| < 3
+    expected. Also the worst per-tile t (7 degrees of freedom) and a control:
+    uniform renders, the same seeds, at the power of 2 nearest the mean spp,
+    the same statistic (heavy tails alone can push it past 3).
  4. against Mitsuba 3 at its best sampler (bench/mitsuba/compare.py's
     functions): Cornell box 256 x 256 (64 x 64 quick), Mitsuba llvm_ad_rgb with
     each sampler at 256 spp (64 quick); Mitsuba best = least process time x
-    true relMSE (E_m, T_m: medians of 2 interleaved runs). Tessera with
-    --target-error first E_m, then smaller while its true error overshoots
-    E_m by more than 15% (at most 3 tries); its process time T_t and true
-    error E_t (median of 2 runs, interleaved with Mitsuba's) and uniform
-    Tessera at 256 spp: T_t E_t / (T_m E_m) (the issue's target: <= 0.5).
+    true relMSE (E_m, T_m: medians of 3 interleaved runs, 2 quick). Tessera
+    with --target-error first E_m, then scaled by E_m / E_t while its true
+    error is not within [0.67, 1.15] x E_m (at most 3 tries); its process
+    time T_t and true error E_t (median of the runs, interleaved with
+    Mitsuba's) and uniform Tessera at 256 spp: T_t E_t / (T_m E_m) (the
+    issue's target: <= 0.5), in wall time and in CPU time.
     Each renderer against its own converged reference (compare.py's, cached
     in OUT/refs under compare.py's keys: a reference `make bench` part 2 made
     is reused). sun_sky is not compared: its glossy Phong plate has no Mitsuba
@@ -63,9 +72,14 @@ usage: adaptive_bench.py [--build BUILD] [--out OUT] [--quick] [--threads 2]
 
 Runs in bench/.venv (numpy, matplotlib, mitsuba), re-executing itself there;
 with BENCH_SKIP_MITSUBA=1 or --skip-mitsuba part 4 is left out (and without
-the venv, numpy from the system and no charts). Full mode: about 15 minutes on
-2 cores with cached references (the first run renders them: ~8 minutes more);
-quick: about 3 minutes.
+the venv, numpy from the system and no charts). Full mode: 14-17 minutes on 2
+shared cores with cached references (2026-12-24, load average 3-6); the first
+run renders them: ~4 minutes for parts 1-3 and, unless `make bench` part 2
+left compare.py's in OUT/refs, ~10 minutes for the two Cornell 256 x 256
+references. Quick: about 3 minutes.
+
+The worker can be any build: `--build DIR` needs DIR/bin/tessera-worker,
+DIR/lib/libtessera_image_io.so (probes) and DIR/scenes/ (made by the build).
 """
 import argparse
 import csv
