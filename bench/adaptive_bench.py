@@ -207,6 +207,12 @@ def tile_cv(per_pixel, tile=32):
     return float(vals.std() / vals.mean()) if vals.mean() > 0 else 0.0, len(vals)
 
 
+def tile_errors(per_pixel, tile=32):
+    import numpy as np
+    h, w = per_pixel.shape
+    return np.array([per_pixel[y:y + tile, x:x + tile].mean() for y in range(0, h, tile) for x in range(0, w, tile)])
+
+
 def reference(worker, scene, mode, refs_dir):
     """An independent-sampler mis reference with a variance layer (run_suite's
     renderer and noise measure): at least ref_min spp, more (up to ref_max,
@@ -250,6 +256,9 @@ def ladders(worker, scene, ref, ref_var, mode, rows):
         r["relmse"], r["relmse_raw"], per = true_relmse(r["image"], ref, ref_var)
         if spp == 64:
             r["cv"], r["tiles"] = tile_cv(per)
+            te = tile_errors(per)
+            r["max_over_mean"] = float(te.max() / te.mean()) if te.mean() > 0 else float("nan")
+        r["worst_tile"] = float(tile_errors(per).max())
         r.update(spp=spp, seed=1)
         uniform.append(r)
         rows.append(row(scene, "1-uniform", r, mode))
@@ -258,7 +267,8 @@ def ladders(worker, scene, ref, ref_var, mode, rows):
         spp *= 2
     for target in mode["targets"]:
         r = worker.render(scene, mode["cap"], 1, target=target)
-        r["relmse"], r["relmse_raw"], _ = true_relmse(r["image"], ref, ref_var)
+        r["relmse"], r["relmse_raw"], per = true_relmse(r["image"], ref, ref_var)
+        r["worst_tile"] = float(tile_errors(per).max())
         r.update(spp=mode["cap"], seed=1, target=target)
         adaptive.append(r)
         rows.append(row(scene, "1-adaptive", r, mode))
@@ -267,11 +277,11 @@ def ladders(worker, scene, ref, ref_var, mode, rows):
     return uniform, adaptive
 
 
-def time_to(points, key):
+def time_to(points, key, metric="relmse"):
     from run_suite import time_to as tt
     # In ladder order (spp up, target down), not sorted by time: on a loaded
     # machine a bigger render can take less wall time than a smaller one.
-    pts = [(p[key], max(p["relmse"], 1e-300)) for p in points]
+    pts = [(p[key], max(p[metric], 1e-300)) for p in points]
     return tt(pts, THRESHOLD)
 
 
@@ -530,7 +540,7 @@ def mitsuba_part(a, mode, worker, rows, build, out):
 
 # -- output -------------------------------------------------------------------
 CSV_FIELDS = ["part", "scene", "kind", "size", "spp", "seed", "target", "mean_spp", "stop_reason", "render_s", "wall_s",
-              "cpu_s", "relmse", "relmse_raw", "estimate", "estimate_attr", "ref_spp", "ref_noise", "note"]
+              "cpu_s", "relmse", "relmse_raw", "worst_tile", "estimate", "estimate_attr", "ref_spp", "ref_noise", "note"]
 
 
 def row(scene, part, r, mode):
@@ -538,6 +548,7 @@ def row(scene, part, r, mode):
             "size": mode["size"], "spp": r["spp"], "seed": r["seed"], "target": r.get("target", ""),
             "mean_spp": r["mean_spp"], "stop_reason": r["stop_reason"], "render_s": r["render_s"],
             "wall_s": r["wall_s"], "cpu_s": r["cpu_s"], "relmse": r["relmse"], "relmse_raw": r["relmse_raw"],
+            "worst_tile": r.get("worst_tile", ""),
             "estimate": r["estimate"], "estimate_attr": r["estimate_attr"], "ref_spp": scene.get("ref_spp", ""),
             "ref_noise": scene.get("ref_noise", "")}
 
@@ -699,6 +710,26 @@ def main():
             ("n/a (below %g at %d spp)" % (THRESHOLD, first["spp"])) if below else
             "%.2fx%s" % (ratio, "" if (mu and ma) else " (extrapolated)"),
             "n/a" if below else "%.2fx" % ratio_w, eq_cell, lad))
+    md += ["", "### 1b. Time until every tile is at true relMSE <= 1e-3 (the worst 32x32 tile's), CPU seconds", "",
+           "What a per-tile stopping rule equalises. With equal cost per sample, reaching a MEAN relMSE E costs "
+           "sum(v_i)/E both ways (uniform: n = sum(v_i)/(N E) in each of N tiles; adaptive: v_i/E in tile i), so the "
+           "mean-error speedup is ~1 by construction; reaching E in the WORST tile costs N max(v_i)/E uniform and "
+           "sum(v_i)/E adaptive: max/mean of the per-tile error (uniform, 64 spp) is the ideal speedup.", "",
+           "| scene | tile max/mean (ideal) | uniform t | adaptive t | uniform/adaptive |", "|---|---|---|---|---|"]
+    for name, res in results.items():
+        if "uniform" not in res:
+            continue
+        u64 = next((r for r in res["uniform"] if "max_over_mean" in r), None)
+        tu, mu = time_to(res["uniform"], "cpu_s", "worst_tile")
+        ta, ma = time_to(res["adaptive"], "cpu_s", "worst_tile")
+        first = min(res["uniform"], key=lambda r: r["spp"])
+        if first["worst_tile"] <= THRESHOLD:
+            cell = "n/a (below at %d spp)" % first["spp"]
+        else:
+            cell = "%.2fx%s" % (tu / ta, "" if (mu and ma) else " (extrapolated)") if tu and ta else "n/a"
+        res["worst_ratio"] = tu / ta if tu and ta else float("nan")
+        md.append("| %s | %.2f | %s | %s | %s |" % (name, u64["max_over_mean"] if u64 else float("nan"),
+                                                   fmt_t(tu, mu), fmt_t(ta, ma), cell))
     uneven = [(n, r) for n, r in results.items() if "ratio" in r and r["cv"] >= UNEVEN_CV and
               not math.isnan(r["ratio"])]
     md += ["", "Uneven scenes, target >= 1.5x (time to 1e-3, render / CPU; equal-error CPU): %s" % (
