@@ -715,7 +715,11 @@ def main():
            "sum(v_i)/E both ways (uniform: n = sum(v_i)/(N E) in each of N tiles; adaptive: v_i/E in tile i), so the "
            "mean-error speedup is ~1 by construction; reaching E in the WORST tile costs N max(v_i)/E uniform and "
            "sum(v_i)/E adaptive: max/mean of the per-tile error (uniform, 64 spp) is the ideal speedup.", "",
-           "| scene | tile max/mean (ideal) | uniform t | adaptive t | uniform/adaptive |", "|---|---|---|---|---|"]
+           "Samples: the spp (adaptive: mean spp) to reach 1e-3, uniform / adaptive = ratio (no timing noise, but "
+           "blind to the tiles' different costs per sample; cap-bound: the adaptive ladder reached the cap before "
+           "1e-3, so both extrapolate from the same render).", "",
+           "| scene | tile max/mean (ideal) | uniform t (worst tile) | adaptive t | uniform/adaptive | samples to mean "
+           "1e-3 | samples to worst-tile 1e-3 |", "|---|---|---|---|---|---|---|"]
     for name, res in results.items():
         if "uniform" not in res:
             continue
@@ -728,8 +732,17 @@ def main():
         else:
             cell = "%.2fx%s" % (tu / ta, "" if (mu and ma) else " (extrapolated)") if tu and ta else "n/a"
         res["worst_ratio"] = tu / ta if tu and ta else float("nan")
-        md.append("| %s | %.2f | %s | %s | %s |" % (name, u64["max_over_mean"] if u64 else float("nan"),
-                                                   fmt_t(tu, mu), fmt_t(ta, ma), cell))
+        # Samples (mean spp) instead of seconds: free of timing noise, blind to per-tile sample costs.
+        spp_cells = []
+        for metric in ("relmse", "worst_tile"):
+            su, msu = time_to(res["uniform"], "mean_spp", metric)
+            sa, msa = time_to(res["adaptive"], "mean_spp", metric)
+            best = min(res["adaptive"], key=lambda r: r[metric])
+            capped = best[metric] > THRESHOLD and best["mean_spp"] >= mode["cap"]
+            spp_cells.append("%s%.0f / %s%.0f = %s%s" % ("" if msu else "~", su, "" if msa else "~", sa,
+                                                        "%.2fx" % (su / sa), " (cap-bound)" if capped else ""))
+        md.append("| %s | %.2f | %s | %s | %s | %s | %s |" % (name, u64["max_over_mean"] if u64 else float("nan"),
+                                                             fmt_t(tu, mu), fmt_t(ta, ma), cell, *spp_cells))
     uneven = [(n, r) for n, r in results.items() if "ratio" in r and r["cv"] >= UNEVEN_CV and
               not math.isnan(r["ratio"])]
     md += ["", "Uneven scenes, target >= 1.5x (time to 1e-3, render / CPU; equal-error CPU): %s" % (
