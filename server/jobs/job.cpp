@@ -40,9 +40,9 @@ JobStatus Job::status() const {
     if (!isTerminal(state)) s.etaSeconds = etaSeconds();
   } else {
     // Ended (its tiles released): what its end event recorded.
+    s.errorEstimate = endErrorEstimate;
     for (auto e = events.rbegin(); e != events.rend(); ++e)
       if (e->ends()) {
-        s.errorEstimate = e->errorEstimate;
         s.samplesMean = e->samplesMean;
         break;
       }
@@ -105,7 +105,7 @@ uint32_t Job::passesCompleteNow() const {
 }
 
 double Job::errorEstimate() const {
-  return tileProgress.empty() ? -1.0 : imageErrorEstimate(tileProgress, RectsOf{tiles});
+  return tileProgress.empty() ? endErrorEstimate : imageErrorEstimate(tileProgress, RectsOf{tiles});
 }
 
 double Job::etaSeconds() const {

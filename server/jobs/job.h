@@ -57,6 +57,7 @@ struct Job {
   std::set<TaskKey> ready;
   StoppingRule stopping;             // from the spec, and the allowance once chosen (checkpointed)
   StopReason stopReason = StopReason::Samples;  // why a done job ended
+  double endErrorEstimate = -1;  // the estimate when it ended (its tiles released then)
   std::map<TaskKey, proto::TaskResult> early;  // results waiting for an earlier pass of their tile
   std::set<TaskKey> inFlight;
   std::deque<TaskKey> retry;                   // lost tasks to hand out again first

@@ -128,6 +128,7 @@ void Scheduler::restore() {
         job->error = s.state.value("error", "");
         // The same end event as it had before the restart (finishLocked).
         job->events.push_back(endEvent(*job));
+        job->endErrorEstimate = job->events.back().errorEstimate;
         job->releaseTiles();
       }
       jobs_[job->id] = job;
@@ -394,17 +395,16 @@ void Scheduler::onResult(const proto::TaskResult& result) {
 
   const uint32_t complete = job.passesCompleteNow();
   if (job.passesComplete < complete) {
-    // One checkpoint for all of them: a target-error job's boundary can jump
-    // several passes when its slowest tile stops.
+    // One checkpoint for all of them (it records the samples it saves): a
+    // target-error job's boundary can jump several passes when its slowest tile stops.
+    const uint32_t from = job.passesComplete;
+    job.passesComplete = complete;
     try {
       job.checkpointTicket = store_.saveCheckpoint(job);
     } catch (const std::exception& e) {
       logging::error(std::string("checkpoint failed: ") + e.what(), {{"job", job.id}});
     }
-    while (job.passesComplete < complete) {
-      ++job.passesComplete;
-      publishPassLocked(job);
-    }
+    for (uint32_t pass = from + 1; pass <= complete; ++pass) publishPassLocked(job, pass);
     if (job.tilesActive() == 0) {
       job.stopReason = job.reasonAtTheEnd();
       transitionLocked(job, JobState::Done);
@@ -414,13 +414,14 @@ void Scheduler::onResult(const proto::TaskResult& result) {
   dispatchLocked();
 }
 
-void Scheduler::publishPassLocked(Job& job) {
+void Scheduler::publishPassLocked(Job& job, uint32_t pass) {
+  const uint32_t samples = job.passes[pass - 1].end;
   JobEvent progress;
   progress.type = "progress";
   progress.job = job.id;
-  progress.pass = job.passesComplete;
+  progress.pass = pass;
   progress.passes = job.passes.size();
-  progress.samplesPerPixel = job.samplesDone();
+  progress.samplesPerPixel = samples;
   progress.spp = job.spec.spp;
   progress.elapsedSeconds = job.elapsedSeconds();
   progress.errorEstimate = job.errorEstimate();
@@ -434,9 +435,9 @@ void Scheduler::publishPassLocked(Job& job) {
   JobEvent preview;
   preview.type = "preview";
   preview.job = job.id;
-  preview.pass = job.passesComplete;
-  preview.samplesPerPixel = job.samplesDone();
-  preview.png = "/api/v1/jobs/" + job.id + "/image.png?pass=" + std::to_string(job.passesComplete);
+  preview.pass = pass;
+  preview.samplesPerPixel = samples;
+  preview.png = "/api/v1/jobs/" + job.id + "/image.png?pass=" + std::to_string(pass);
   publishLocked(job, std::move(preview));
 }
 
@@ -513,6 +514,7 @@ void Scheduler::finishLocked(Job& job, JobState state, std::string error) {
     logging::error(std::string("cannot store the job: ") + e.what(), {{"job", job.id}});
   }
   JobEvent end = endEvent(job);  // before the tiles go: it records their estimate
+  job.endErrorEstimate = end.errorEstimate;
   job.releaseTiles();
   publishLocked(job, std::move(end));
 }

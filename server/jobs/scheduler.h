@@ -82,8 +82,8 @@ class Scheduler : public WorkQueue::Listener {
   bool nextTask(Job& job, TaskKey& key);
   proto::RenderTask taskFor(const Job& job, TaskKey key) const;
   void acceptLocked(Job& job, TaskKey key, const proto::TaskResult& result);
-  // The progress and preview events of the pass the job just completed.
-  void publishPassLocked(Job& job);
+  // The progress and preview events of pass `pass` (1-based), just completed.
+  void publishPassLocked(Job& job, uint32_t pass);
   // Ends the job done, with what it has, once it has run its time_limit_s.
   void enforceTimeLimitLocked(Job& job);
   // The one place a live job's state changes (job_state.h's table): writes
