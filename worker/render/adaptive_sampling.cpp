@@ -71,14 +71,11 @@ double allowanceFor(const std::vector<std::pair<double, double>>& halves, double
 }
 
 uint32_t halfPixels(const TileRect& r, int half) {
-  // Rows alternate which parity comes first; a row of odd width has one more of its first.
-  uint32_t n = 0;
-  for (int y = r.y0; y < r.y1; ++y) {
-    const int first = pixelHalf(r.x0, y);
-    const uint32_t w = uint32_t(r.width());
-    n += first == half ? (w + 1) / 2 : w / 2;
-  }
-  return n;
+  // A checkerboard splits an even count evenly; an odd one (both sides odd)
+  // gives the corner's half the one more. O(1): the job's status asks per tile.
+  const uint32_t n = uint32_t(r.pixelCount());
+  if (n % 2 == 0) return n / 2;
+  return pixelHalf(r.x0, r.y0) == half ? (n + 1) / 2 : n / 2;
 }
 
 uint32_t expectedStop(const TileProgress& t, const TileRect& rect, const std::vector<SampleRange>& passes,
