@@ -138,8 +138,9 @@ def ensure_environment(args):
 
 # -- Tessera renders ----------------------------------------------------------
 class Worker:
-    def __init__(self, binary, size, threads, scratch):
+    def __init__(self, binary, size, threads, scratch, tile=None):
         self.binary, self.size, self.threads, self.scratch = binary, size, threads, scratch
+        self.tile = tile
 
     def render(self, scene, spp, seed, target=None, sampler="sobol", size=None, out=None):
         """One render; returns timings, the image, the estimate and (adaptive) the stop line."""
@@ -155,6 +156,8 @@ class Worker:
                 "--sampler", sampler, "--strategy", "mis", "-o", out]
         if self.threads:
             cmd += ["--threads", str(self.threads)]
+        if self.tile:
+            cmd += ["--tile", str(self.tile)]
         if target is not None:
             cmd += ["--target-error", "%g" % target]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -604,6 +607,7 @@ def main():
     ap.add_argument("--scenes", default=None, help="comma-separated subset (suite names and cornell)")
     ap.add_argument("--skip-mitsuba", action="store_true", default=os.environ.get("BENCH_SKIP_MITSUBA", "0") == "1")
     ap.add_argument("--parts", default="1,2,3,4")
+    ap.add_argument("--tile", type=int, default=None, help="tessera-worker --tile (default: the worker's, 32)")
     ap.add_argument("--no-venv", action="store_true")
     a = ap.parse_args()
     ensure_environment(a)
@@ -637,7 +641,7 @@ def main():
     if a.scenes or mode.get("scenes"):
         wanted = a.scenes.split(",") if a.scenes else mode["scenes"]
         scenes = [s for s in scenes if s["name"] in wanted]
-    worker = Worker(binary, mode["size"], a.threads, scratch)
+    worker = Worker(binary, mode["size"], a.threads, scratch, a.tile)
     started = time.monotonic()
     log("== adaptive rendering (%s): %d scenes, %dx%d px, cap %d spp, %d threads, load average %s" % (
         mode_name, len(scenes), mode["size"], mode["size"], mode["cap"], a.threads,

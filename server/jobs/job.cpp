@@ -77,7 +77,7 @@ void Job::chooseAllowanceIfDue() {
   if (!adaptive() || stopping.allowanceChosen() || choosing == SIZE_MAX || tileProgress.empty()) return;
   for (const TileProgress& t : tileProgress)
     if (t.rendered != choosing + 1) return;  // not every tile has its first minSamples yet
-  chooseAllowance(stopping, tileProgress, RectsOf{tiles}, passes.back().end);
+  chooseAllowance(stopping, tileProgress, RectsOf{tiles}, stopPoints(passes, stopping.minSamples));
   for (uint32_t i = 0; i < tileProgress.size(); ++i) decideStops(tileProgress[i], tiles.rect(i), passes[choosing].end, stopping);
   rebuildReady();
 }

@@ -77,7 +77,7 @@ void samplesAcceptedField(std::string& out, uint64_t n) { out.append(reinterpret
 // a uint64 count and the elements, then the non-finite count; since
 // target-error jobs, then the tiles' progress (kProgressWords each), the
 // rendered sums, the samples accepted and the allowance (none or one a
-// half). Read in place
+// half); since the finer schedule, the pass ends. Read in place
 // (a film is 52 bytes a pixel: gigabytes for a large image), so that the
 // parts not wanted are skipped rather than read.
 class CheckpointReader {
@@ -311,6 +311,11 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
   append(out, job.stopping.allowanceChosen()
                   ? std::vector<double>{job.stopping.allowance[0], job.stopping.allowance[1]}
                   : std::vector<double>{});
+  // Since the finer schedule: the pass ends, so that a job keeps the
+  // schedule its tiles were rendered with across an upgrade.
+  std::vector<uint32_t> ends;
+  for (const SampleRange& p : job.passes) ends.push_back(p.end);
+  append(out, ends);
   const std::string path = dir(job.id) + "/checkpoint.bin";
   const KeptWrite checkpoint{std::make_shared<const std::string>(std::move(out)), job.samplesSaved, job.samplesDone()};
   const uint64_t ticket = enqueue([this, path, checkpoint] { writeOrKeep(path, checkpoint); });
@@ -391,6 +396,8 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
           s.hasCheckpoint = false;
         for (double a : s.allowance)
           if (!(a >= 0.0)) s.hasCheckpoint = false;
+        // Absent from before the finer schedule (the reader fails at the end).
+        if (s.hasCheckpoint && !checkpoint.take(&s.passEnds)) s.passEnds.clear();
         for (size_t i = 0; s.hasCheckpoint && i < rendered.size(); ++i) {
           const uint32_t* w = &progress[i * kProgressWords];
           TileProgress& t = s.tileProgress[i];

@@ -67,6 +67,9 @@ class JobStore {
     std::vector<TileProgress> tileProgress;
     uint64_t nonFinite = 0, samplesAccepted = 0;
     std::vector<double> allowance;  // a target-error job's, once chosen
+    // The ends of the job's passes; empty in a checkpoint from before
+    // target-error jobs' finer schedule (tiling.h), when every job's doubled.
+    std::vector<uint32_t> passEnds;
   };
   std::vector<Stored> loadAll() const;
   // The film of the job's checkpoint, once the write with ticket `checkpoint`

@@ -42,7 +42,7 @@ std::shared_ptr<Job> Scheduler::makeJob(const std::string& id, const JobSpec& sp
   job->spec = spec;
   job->sequence = sequence;
   job->tiles = TileGrid(spec.width, spec.height, spec.tile);
-  job->passes = passSchedule(spec.spp);
+  job->passes = passSchedule(spec.spp, spec.targetError > 0 ? PassGrowth::Fine : PassGrowth::Doubling);
   job->stopping.targetError = spec.targetError;
   // No per-tile state yet (prepareTiles, at the first dispatch) and no film
   // (filmLocked, at the first result).
@@ -86,6 +86,13 @@ void Scheduler::restore() {
       if (s.hasCheckpoint) {
         // The film stays on disk until a result or an image request needs it.
         if (s.tileProgress.size() != job->tiles.count()) throw std::runtime_error("checkpoint does not match the tiles");
+        if (s.passEnds.empty()) {
+          job->passes = passSchedule(spec.spp, PassGrowth::Doubling);  // rendered before the finer schedule
+        } else {
+          std::vector<uint32_t> ends;
+          for (const SampleRange& p : job->passes) ends.push_back(p.end);
+          if (ends != s.passEnds) throw std::runtime_error("checkpoint does not match the passes");
+        }
         for (const TileProgress& t : s.tileProgress) {
           if (t.rendered > job->passes.size()) throw std::runtime_error("checkpoint does not match the passes");
           // Only a target-error job's halves stop, and a half that counts has every rendered pass.

@@ -31,6 +31,38 @@ TileResult constantPass(const TileRect& rect, SampleRange samples, const std::ve
   return t;
 }
 
+std::vector<uint32_t> passEnds(const std::vector<SampleRange>& passes) {
+  std::vector<uint32_t> ends;
+  for (const SampleRange& p : passes) ends.push_back(p.end);
+  return ends;
+}
+
+// A target-error job's passes: doubling to 16, then each size twice, so a
+// tile stops at most 1.5x past what it needs; every pass a power-of-two
+// block of sample indices aligned to its size (a whole Sobol net).
+TEST(PassSchedule, AfterSixteenSamplesATargetErrorJobsPassesGrowByHalvesAndThirds) {
+  EXPECT_EQ(passEnds(passSchedule(200)), (std::vector<uint32_t>{1, 2, 4, 8, 16, 32, 64, 128, 200}));
+  EXPECT_EQ(passEnds(passSchedule(200, PassGrowth::Fine)),
+            (std::vector<uint32_t>{1, 2, 4, 8, 16, 24, 32, 48, 64, 96, 128, 192, 200}));
+  for (uint32_t spp : {1u, 7u, 16u, 17u, 1000u, 1u << 20}) {
+    const std::vector<SampleRange> passes = passSchedule(spp, PassGrowth::Fine);
+    uint32_t done = 0;
+    for (size_t i = 0; i < passes.size(); ++i) {
+      ASSERT_EQ(passes[i].begin, done);
+      const uint32_t n = passes[i].count();
+      ASSERT_GT(n, 0u);
+      if (i + 1 < passes.size()) {  // the last is cut to reach spp
+        EXPECT_EQ(n & (n - 1), 0u) << "a power of two";
+        EXPECT_EQ(passes[i].begin % n, 0u) << "aligned to its size";
+        if (passes[i].end >= 16) EXPECT_LE(passes[i + 1].end, passes[i].end * 3 / 2) << "at most 1.5x a step";
+      }
+      done = passes[i].end;
+    }
+    EXPECT_EQ(done, spp);
+  }
+  EXPECT_EQ(passSchedule(1u << 20, PassGrowth::Fine).size(), 37u);
+}
+
 TEST(PassError, IsTheHalfFilmDifferenceOfEachPixelWeighedAsRelMse) {
   // 2x1 pixels: pixel (0,0) is half 0, (1,0) half 1. Passes of 3 then 1 samples.
   const TileRect rect{0, 0, 2, 1};
@@ -129,16 +161,22 @@ TEST(StoppingRule, TheAllowanceMakesTheMeanErrorTheTarget) {
   const std::vector<std::pair<double, double>> halves = {{32, 0.01}, {32, 0.09}};
   // s = 0.1 and 0.3: at lambda = 2.5e-5 they want 20 and 60 samples, stop
   // at 32 and 64, errors 3.1e-4 and 1.4e-3: mean 8.6e-4.
-  EXPECT_NEAR(predictedError(halves, 2.5e-5, 16, 1024), (0.01 / 32 + 0.09 / 64) / 2, 1e-15);
-  const double lambda = allowanceFor(halves, 1e-3, 16, 1024);
-  EXPECT_LE(predictedError(halves, lambda, 16, 1024), 1e-3);
-  EXPECT_GT(predictedError(halves, lambda * 1.001, 16, 1024), 1e-3) << "the largest such lambda";
+  const std::vector<uint32_t> doubling = stopPoints(passSchedule(1024), 16);  // 16, 32, 64, ..., 1024
+  EXPECT_NEAR(predictedError(halves, 2.5e-5, doubling), (0.01 / 32 + 0.09 / 64) / 2, 1e-15);
+  const double lambda = allowanceFor(halves, 1e-3, doubling);
+  EXPECT_LE(predictedError(halves, lambda, doubling), 1e-3);
+  EXPECT_GT(predictedError(halves, lambda * 1.001, doubling), 1e-3) << "the largest such lambda";
   // Within the target, and just: the noisier half at 64 and the other at 16
   // (1.4e-3 and 6.3e-4, mean 1.02e-3) misses it, 64 and 32 meets it.
-  EXPECT_NEAR(predictedError(halves, lambda, 16, 1024), (0.01 / 32 + 0.09 / 64) / 2, 1e-15);
-  EXPECT_EQ(allowanceFor({{32, 100.0}}, 1e-3, 16, 1024), 0.0) << "out of reach: every half to the cap";
-  EXPECT_EQ(predictedError({{32, 100.0}}, 0.0, 16, 1000), 100.0 / 1000) << "the cap ends the schedule";
-  EXPECT_GT(allowanceFor({{32, 1e-4}}, 1e-3, 16, 1024), 1e-4 / (16.0 * 16.0)) << "met at the minimum";
+  EXPECT_NEAR(predictedError(halves, lambda, doubling), (0.01 / 32 + 0.09 / 64) / 2, 1e-15);
+  EXPECT_EQ(allowanceFor({{32, 100.0}}, 1e-3, doubling), 0.0) << "out of reach: every half to the cap";
+  EXPECT_EQ(predictedError({{32, 100.0}}, 0.0, stopPoints(passSchedule(1000), 16)), 100.0 / 1000)
+      << "the cap ends the schedule";
+  EXPECT_GT(allowanceFor({{32, 1e-4}}, 1e-3, doubling), 1e-4 / (16.0 * 16.0)) << "met at the minimum";
+  // A target-error job's finer schedule stops each half nearer what it
+  // wants: 20 and 60 samples stop at 24 and 64.
+  const std::vector<uint32_t> fine = stopPoints(passSchedule(1024, PassGrowth::Fine), 16);
+  EXPECT_NEAR(predictedError(halves, 2.5e-5, fine), (0.01 / 24 + 0.09 / 64) / 2, 1e-15);
   // Choosing it from the tiles reads each half's variance off the other half.
   StoppingRule rule;
   rule.targetError = 1e-3;
@@ -146,7 +184,7 @@ TEST(StoppingRule, TheAllowanceMakesTheMeanErrorTheTarget) {
   tiles[0].latest[0] = tiles[0].latest[1] = float(0.01 / 16);
   tiles[1].latest[0] = tiles[1].latest[1] = float(0.09 / 16);
   const std::vector<TileRect> rects = {{0, 0, 8, 8}, {8, 0, 16, 8}};
-  chooseAllowance(rule, tiles, [&](size_t i) { return rects[i]; }, 1024);
+  chooseAllowance(rule, tiles, [&](size_t i) { return rects[i]; }, doubling);
   EXPECT_NEAR(rule.allowance[0], lambda, lambda * 1e-5);
   EXPECT_NEAR(rule.allowance[1], lambda, lambda * 1e-5);
 }
@@ -226,7 +264,7 @@ TEST(TargetErrorRender, IsTheSameBitsOnAnyThreadsAndInAnyTileOrder) {
   // By hand, tile by tile in reverse order within each pass.
   const Camera camera = cameraFor(*scene, s);
   const std::vector<TileRect> tiles = tileGrid(s.width, s.height, 8);
-  const std::vector<SampleRange> passes = passSchedule(s.spp);
+  const std::vector<SampleRange> passes = passSchedule(s.spp, PassGrowth::Fine);
   Film manual(s.width, s.height, true);
   std::vector<TileProgress> progress(tiles.size());
   StoppingRule rule = s.stopping;
@@ -237,7 +275,7 @@ TEST(TargetErrorRender, IsTheSameBitsOnAnyThreadsAndInAnyTileOrder) {
       applyPass(progress[i], tiles[i], manual.add(r, progress[i].countedNext()), passes[p].end, rule);
     }
     if (p == allowancePass(passes, rule)) {
-      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, s.spp);
+      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, stopPoints(passes, rule.minSamples));
       for (size_t i = 0; i < tiles.size(); ++i) decideStops(progress[i], tiles[i], passes[p].end, rule);
     }
   }
@@ -345,7 +383,7 @@ struct SyntheticImage {
 SyntheticImage syntheticImage(uint64_t seed, bool decideOnOwnHalf, double target) {
   constexpr int kTile = 8, kTilesPerSide = 8, kSize = kTile * kTilesPerSide;
   const std::vector<TileRect> tiles = tileGrid(kSize, kSize, kTile);
-  const std::vector<SampleRange> passes = passSchedule(1024);
+  const std::vector<SampleRange> passes = passSchedule(1024, PassGrowth::Fine);
   StoppingRule rule;
   rule.targetError = target;
   Film film(kSize, kSize, true);
@@ -383,7 +421,7 @@ SyntheticImage syntheticImage(uint64_t seed, bool decideOnOwnHalf, double target
       applyPass(progress[i], tiles[i], own, passes[p].end, rule);
     }
     if (p == allowancePass(passes, rule)) {
-      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, 1024);
+      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, stopPoints(passes, rule.minSamples));
       for (size_t i = 0; i < tiles.size(); ++i) decideStops(progress[i], tiles[i], passes[p].end, rule);
     }
   }

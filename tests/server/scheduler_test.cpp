@@ -343,8 +343,8 @@ class TargetErrorTest : public SchedulerWithRoomTest {
 
 // Tiles whose two checkerboard halves differ: half 0's pixels vary as tile
 // 1's above, half 1's as tile 3's, so half 1 (deciding on half 0) stops at
-// 32 samples and half 0 at 256, and the tile renders half 1 uncounted from
-// 32 on (the rendered sums apart from the image's).
+// 24 samples and half 0 at 64, and the tile renders half 1 uncounted from
+// 24 on (the rendered sums apart from the image's).
 class SplitHalvesTest : public TargetErrorTest {
  protected:
   static proto::TaskResult resultOf(const proto::RenderTask& t) {
@@ -380,15 +380,16 @@ TEST_F(SplitHalvesTest, AStoppedHalfIsRenderedButNotCountedAndSurvivesARestart) 
   ASSERT_EQ(status(uninterrupted).state, JobState::Done);
   const std::string expected = *scheduler.imageExr(uninterrupted);
   const JobStatus done = status(uninterrupted);
-  // Half 0 pixels hold 256 samples, half 1's 32: the mean of the two.
-  EXPECT_DOUBLE_EQ(done.samplesMean, (256.0 + 32.0) / 2.0);
+  // Half 0 pixels hold 64 samples, half 1's 24: the mean of the two.
+  EXPECT_DOUBLE_EQ(done.samplesMean, (64.0 + 24.0) / 2.0);
   EXPECT_EQ(done.stopReason, "target_error");
 
-  // The same job, stopped after its half 1 stopped (6 passes of each tile) and restarted.
+  // The same job, stopped after its half 1 stopped (at 24 samples, the 6th
+  // pass of each tile) and restarted after the 7th (32 samples).
   const std::string id = submitTarget();
   deliverAll(queue, id, kTiles * 7);
   ASSERT_EQ(status(id).state, JobState::Running);
-  EXPECT_DOUBLE_EQ(status(id).samplesMean, (64.0 + 32.0) / 2.0) << "half 1 no longer counts";
+  EXPECT_DOUBLE_EQ(status(id).samplesMean, (32.0 + 24.0) / 2.0) << "half 1 no longer counts";
   data.store->flush();
   JobStore store(data.dir);
   FakeWorkQueue workers(100);
@@ -451,8 +452,9 @@ TEST_F(TargetErrorTest, TheSppCapEndsATileThatNeverMeetsTheTarget) {
   const JobStatus s = status(id);
   ASSERT_EQ(s.state, JobState::Done);
   EXPECT_EQ(s.stopReason, "spp");
-  // Tile 0 stops at 16 samples (5 passes); the others run all 6 passes of 32.
-  EXPECT_EQ(tasksOf(id).size(), 5 + (kTiles - 1) * passSchedule(32).size());
+  // Tile 0 stops at 16 samples (5 passes); the others run all 7 passes of 32
+  // (a target-error job's schedule: 1, 2, 4, 8, 16, 24, 32).
+  EXPECT_EQ(tasksOf(id).size(), 5 + (kTiles - 1) * passSchedule(32, PassGrowth::Fine).size());
 }
 
 TEST_F(TargetErrorTest, ARestartResumesToTheSameBits) {
@@ -461,7 +463,7 @@ TEST_F(TargetErrorTest, ARestartResumesToTheSameBits) {
   const std::string expected = *scheduler.imageExr(uninterrupted);
 
   const std::string id = submitTarget();
-  // Tiles 0 and 1 stop (after 5 and 6 of the 27 tasks), the others go on; then the server stops.
+  // Tiles 0 and 1 stop (after 5 and 6 passes), the others go on; then the server stops.
   for (int step = 0; step < 22; ++step) {
     const auto tasks = tasksOf(id);
     queue.deliver(tasks[size_t(step)], valueOf(tasks[size_t(step)]));

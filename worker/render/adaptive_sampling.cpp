@@ -40,32 +40,41 @@ size_t allowancePass(const std::vector<SampleRange>& passes, const StoppingRule&
   return SIZE_MAX;
 }
 
-double predictedError(const std::vector<std::pair<double, double>>& halves, double lambda, uint32_t minSamples,
-                      uint32_t cap) {
-  // Each half stops at the first pass end n (the schedule doubles from
-  // minSamples to the cap) where s^2 / n^2 <= lambda, with error s^2 / n.
+std::vector<uint32_t> stopPoints(const std::vector<SampleRange>& passes, uint32_t minSamples) {
+  std::vector<uint32_t> stops;
+  for (const SampleRange& p : passes)
+    if (p.end >= minSamples) stops.push_back(p.end);
+  return stops;
+}
+
+double predictedError(const std::vector<std::pair<double, double>>& halves, double lambda,
+                      const std::vector<uint32_t>& stops) {
+  // Each half stops at the first stop point n where s^2 / n^2 <= lambda
+  // (the last: the cap), with error s^2 / n.
+  if (stops.empty()) return 0.0;
   double error = 0.0, pixels = 0.0;
   for (const auto& [p, variance] : halves) {
-    const double wanted = lambda > 0.0 ? std::sqrt(variance / lambda) : double(cap);
-    double n = minSamples;
-    while (n < wanted && n < cap) n = std::min(2.0 * n, double(cap));
+    const double wanted = lambda > 0.0 ? std::sqrt(variance / lambda) : double(stops.back());
+    const auto at = std::lower_bound(stops.begin(), stops.end(), wanted,
+                                     [](uint32_t stop, double w) { return double(stop) < w; });
+    const double n = at == stops.end() ? stops.back() : *at;
     error += p * variance / n;
     pixels += p;
   }
   return pixels > 0 ? error / pixels : 0.0;
 }
 
-double allowanceFor(const std::vector<std::pair<double, double>>& halves, double target, uint32_t minSamples,
-                    uint32_t cap) {
+double allowanceFor(const std::vector<std::pair<double, double>>& halves, double target,
+                    const std::vector<uint32_t>& stops) {
   // The predicted error rises with lambda (in steps, a pass at a time): the
   // largest lambda that keeps it within the target.
   double lo = 1e-30, hi = 1e30;
-  if (predictedError(halves, lo, minSamples, cap) > target) return 0.0;  // not even the cap: every half to it
-  if (predictedError(halves, hi, minSamples, cap) <= target) return hi;  // the minimum is enough
+  if (predictedError(halves, lo, stops) > target) return 0.0;  // not even the cap: every half to it
+  if (predictedError(halves, hi, stops) <= target) return hi;  // the minimum is enough
   // Bisection in log lambda: the same operations, the same bits, everywhere.
   for (int i = 0; i < 200; ++i) {
     const double mid = std::sqrt(lo * hi);
-    (predictedError(halves, mid, minSamples, cap) <= target ? lo : hi) = mid;
+    (predictedError(halves, mid, stops) <= target ? lo : hi) = mid;
   }
   return lo;
 }

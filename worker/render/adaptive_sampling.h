@@ -161,22 +161,29 @@ bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf
   return true;
 }
 
+// The sample counts at which a half can stop: the ends of the passes from
+// minSamples on (the last is the cap).
+std::vector<uint32_t> stopPoints(const std::vector<SampleRange>& passes, uint32_t minSamples);
+
 // Chooses rule.allowance from every tile's estimates after minSamples
 // (TileProgress::latest, each tile having rendered exactly that far), so
-// that the image's predicted mean error is the target; `cap` is the most
-// samples a tile may take.
+// that the image's predicted mean error is the target, each half stopping
+// at one of `stops` (stopPoints).
 template <class RectOf>
-void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles, RectOf rectOf, uint32_t cap);
+void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles, RectOf rectOf,
+                     const std::vector<uint32_t>& stops);
 // The same from plain numbers (for tests): each entry the pixels of a half
 // that can stop, and the relative variance per sample s^2 read off the other
 // half; the largest lambda whose predictedError is within the target.
 double predictedError(const std::vector<std::pair<double, double>>& pixelsAndVariance, double lambda,
-                      uint32_t minSamples, uint32_t cap);
+                      const std::vector<uint32_t>& stops);
 double allowanceFor(const std::vector<std::pair<double, double>>& pixelsAndVariance, double target,
-                    uint32_t minSamples, uint32_t cap);
+                    const std::vector<uint32_t>& stops);
 
 template <class RectOf>
-void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles, RectOf rectOf, uint32_t cap) {
+void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles, RectOf rectOf,
+                     const std::vector<uint32_t>& stops) {
+  const double cap = stops.empty() ? 1.0 : stops.back();
   for (int h = 0; h < 2; ++h) {
     std::vector<std::pair<double, double>> halves;
     double fixedError = 0.0, fixedPixels = 0.0;
@@ -199,7 +206,7 @@ void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles,
     const double target = pixels > 0 ? (rule.targetError * pixels - fixedError) : 0.0;
     double stoppable = 0.0;
     for (const auto& [p, v] : halves) stoppable += p;
-    rule.allowance[h] = stoppable > 0 ? allowanceFor(halves, std::max(0.0, target) / stoppable, rule.minSamples, cap) : 0.0;
+    rule.allowance[h] = stoppable > 0 ? allowanceFor(halves, std::max(0.0, target) / stoppable, stops) : 0.0;
   }
 }
 

@@ -187,8 +187,9 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
                  RenderReport* report) {
   const Camera camera = cameraFor(scene, settings);
   const std::vector<TileRect> tiles = tileGrid(settings.width, settings.height, tileSize);
-  const std::vector<SampleRange> passes = passSchedule(settings.spp);
   StoppingRule rule = settings.stopping;
+  const std::vector<SampleRange> passes =
+      passSchedule(settings.spp, rule.adaptive() ? PassGrowth::Fine : PassGrowth::Doubling);
   const size_t choosingPass = rule.adaptive() ? allowancePass(passes, rule) : SIZE_MAX;
   Film film(settings.width, settings.height, rule.adaptive());
   std::vector<TileProgress> progress(tiles.size());
@@ -230,7 +231,7 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
     });
     if (p == choosingPass && !timedOut) {
       // Every tile has its first minSamples: the allowance, then that pass's decisions.
-      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, passes.back().end);
+      chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; }, stopPoints(passes, rule.minSamples));
       for (size_t i = 0; i < tiles.size(); ++i) decideStops(progress[i], tiles[i], passes[p].end, rule);
     }
     if (onPass) {

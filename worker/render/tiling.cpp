@@ -4,16 +4,23 @@
 
 namespace tessera {
 
-std::vector<SampleRange> passSchedule(uint32_t spp) {
+std::vector<SampleRange> passSchedule(uint32_t spp, PassGrowth growth) {
+  constexpr uint32_t kFineFrom = 16;
   std::vector<SampleRange> passes;
   uint32_t done = 0, size = 1;
-  bool first = true;
   while (done < spp) {
     const uint32_t n = std::min(size, spp - done);
     passes.push_back({done, done + n});
     done += n;
-    if (first) first = false;  // 1, 1, 2, 4, ...
-    else size = size <= (1u << 30) ? size * 2 : size;
+    if (done == 1) continue;  // 1, 1, 2, 4, ...
+    if (growth == PassGrowth::Fine && done >= kFineFrom) {
+      // The largest power of two within half of what is done: 8 after 16
+      // and 24, 16 after 32 and 48. It divides `done`, so passes stay aligned.
+      size = 1;
+      while (size <= done / 4) size *= 2;
+    } else {
+      size = size <= (1u << 30) ? size * 2 : size;
+    }
   }
   return passes;
 }

@@ -30,9 +30,16 @@ struct TileResult {
   PathCounters counters;
 };
 
-// Progressive passes of 1, 1, 2, 4, 8, ... samples per pixel (the last one cut
-// to reach spp): a whole-image preview exists after the first sample.
-std::vector<SampleRange> passSchedule(uint32_t spp);
+// How the passes grow. Doubling: 1, 1, 2, 4, 8, ... samples per pixel.
+// Fine, for target-error jobs, which stop a tile at a pass end: the same to
+// 16 samples, then each size twice (8, 8, 16, 16, 32, ...: ends 24, 32, 48,
+// 64, 96, ...), so that a tile stops at most 1.5x past the samples it needs,
+// not 2x. Either way every pass is a power-of-two block of sample indices
+// aligned to its size: a whole Sobol net.
+enum class PassGrowth { Doubling, Fine };
+// Progressive passes (the last one cut to reach spp): a whole-image preview
+// exists after the first sample.
+std::vector<SampleRange> passSchedule(uint32_t spp, PassGrowth growth = PassGrowth::Doubling);
 std::vector<TileRect> tileGrid(int width, int height, int tileSize);
 
 }  // namespace tessera
