@@ -10,6 +10,7 @@ add_library(tessera_service STATIC
   jobs/job_state.cpp
   jobs/job_images.cpp
   jobs/job_store.cpp
+  jobs/progress_codec.cpp
   jobs/scheduler.cpp
   jobs/retention.cpp
   jobs/job_clock.cpp

@@ -54,7 +54,8 @@ JobStatus Job::status() const {
 
 void Job::prepareTiles() {
   if (!tileProgress.empty()) return;
-  tileProgress.assign(tiles.count(), TileProgress{});
+  tileProgress.reserve(tiles.count());
+  for (uint32_t i = 0; i < tiles.count(); ++i) tileProgress.emplace_back(tiles.rect(i));
   rebuildReady();
 }
 
@@ -122,13 +123,13 @@ double Job::etaSeconds() const {
 double Job::meanSamples() const {
   if (tileProgress.empty()) return samplesDone();
   double samples = 0.0;
-  for (size_t i = 0; i < tileProgress.size(); ++i) {
-    const TileRect r = tiles.rect(uint32_t(i));
-    for (int h = 0; h < 2; ++h) {
-      const uint32_t c = tileProgress[i].counted[h];
-      if (c) samples += double(passes[c - 1].end) * halfPixels(r, h);
-    }
-  }
+  for (size_t i = 0; i < tileProgress.size(); ++i)
+    forEachDecisionBlock(tiles.rect(uint32_t(i)), [&](size_t b, const TileRect& r) {
+      for (int h = 0; h < 2; ++h) {
+        const uint32_t c = tileProgress[i].blocks[b].counted[h];
+        if (c) samples += double(passes[c - 1].end) * halfPixels(r, h);
+      }
+    });
   return samples / (double(tiles.width) * tiles.height);
 }
 
@@ -143,6 +144,7 @@ size_t Job::bytesHeld() const {
   // A std::map / std::set node: the value and about four words of links.
   constexpr size_t kNode = 4 * sizeof(void*);
   size_t bytes = tileProgress.capacity() * sizeof(TileProgress) + passes.capacity() * sizeof(SampleRange);
+  for (const TileProgress& t : tileProgress) bytes += t.blocks.capacity() * sizeof(BlockProgress) + 2 * sizeof(void*);
   bytes += ready.size() * (sizeof(TaskKey) + kNode);
   bytes += inFlight.size() * (sizeof(TaskKey) + kNode) + deaths.size() * (sizeof(TaskKey) + sizeof(int) + kNode);
   bytes += retry.size() * sizeof(TaskKey);

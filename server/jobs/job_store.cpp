@@ -1,4 +1,5 @@
 #include "job_store.h"
+#include "progress_codec.h"
 
 #include <algorithm>
 #include <chrono>
@@ -46,36 +47,11 @@ class BytesBuffer : public std::streambuf {
   }
 };
 
-constexpr size_t kProgressWords = 8;
-
-uint32_t bitsOf(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
-}
-float floatOf(uint32_t u) {
-  float f;
-  std::memcpy(&f, &u, 4);
-  return f;
-}
-
-std::vector<uint32_t> encodeProgress(const std::vector<TileProgress>& tiles) {
-  std::vector<uint32_t> words;
-  words.reserve(tiles.size() * kProgressWords);
-  for (const TileProgress& t : tiles) {
-    const uint32_t active = (t.active[0] ? 1u : 0u) | (t.active[1] ? 2u : 0u);
-    for (uint32_t w : {t.rendered, t.counted[0], t.counted[1], active, bitsOf(t.error[0]), bitsOf(t.error[1]),
-                       bitsOf(t.latest[0]), bitsOf(t.latest[1])})
-      words.push_back(w);
-  }
-  return words;
-}
-
 void samplesAcceptedField(std::string& out, uint64_t n) { out.append(reinterpret_cast<const char*>(&n), 8); }
 
 // checkpoint.bin: the magic, then sums, squares, counts and tile passes, each
 // a uint64 count and the elements, then the non-finite count; since
-// target-error jobs, then the tiles' progress (kProgressWords each), the
+// target-error jobs, then the blocks' progress (progress_codec.h), the
 // rendered sums, the samples accepted and the allowance (none or one a
 // half); since the finer schedule, the pass ends. Read in place
 // (a film is 52 bytes a pixel: gigabytes for a large image), so that the
@@ -305,7 +281,7 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
   // Since target-error jobs: each tile's halves and estimates, and the
   // rendered sums (empty unless a half can stop apart). A checkpoint from
   // before ends here; its tiles read as every half counting, estimate unknown.
-  append(out, encodeProgress(job.tileProgress));
+  append(out, encodeBlockProgress(job.tileProgress));
   append(out, job.film.keepsRenderedSums() ? job.film.renderedSums() : std::vector<double>{});
   samplesAcceptedField(out, job.samplesAccepted);
   append(out, job.stopping.allowanceChosen()
@@ -378,45 +354,20 @@ std::vector<JobStore::Stored> JobStore::loadAll() const {
     }
     if (!s.state.is_object()) s.state = nlohmann::json::object();
     CheckpointReader checkpoint(entry.path().string() + "/checkpoint.bin");
-    std::vector<uint32_t> rendered, progress;
     s.hasCheckpoint = checkpoint.take<double>(nullptr) && checkpoint.take<double>(nullptr) &&
-                      checkpoint.take<uint32_t>(nullptr) && checkpoint.take(&rendered) &&
+                      checkpoint.take<uint32_t>(nullptr) && checkpoint.take(&s.rendered) &&
                       checkpoint.takeCount(s.nonFinite);
-    if (s.hasCheckpoint) {
-      s.tileProgress.resize(rendered.size());
-      for (size_t i = 0; i < rendered.size(); ++i) {
-        s.tileProgress[i].rendered = rendered[i];
-        s.tileProgress[i].counted[0] = s.tileProgress[i].counted[1] = rendered[i];
-      }
-      // Absent in a checkpoint from before target-error jobs; present, it must hold together.
-      if (checkpoint.take(&progress)) {
-        if (progress.size() != rendered.size() * kProgressWords || !checkpoint.take<double>(nullptr) ||
-            !checkpoint.takeCount(s.samplesAccepted) || !checkpoint.take(&s.allowance) ||
-            (s.allowance.size() != 0 && s.allowance.size() != 2))
-          s.hasCheckpoint = false;
-        for (double a : s.allowance)
-          if (!(a >= 0.0)) s.hasCheckpoint = false;
-        // Absent from before the finer schedule (the reader fails at the end).
-        if (s.hasCheckpoint && !checkpoint.take(&s.passEnds)) s.passEnds.clear();
-        for (size_t i = 0; s.hasCheckpoint && i < rendered.size(); ++i) {
-          const uint32_t* w = &progress[i * kProgressWords];
-          TileProgress& t = s.tileProgress[i];
-          t = TileProgress{};
-          t.rendered = w[0];
-          t.counted[0] = w[1];
-          t.counted[1] = w[2];
-          t.active[0] = (w[3] & 1u) != 0;
-          t.active[1] = (w[3] & 2u) != 0;
-          t.error[0] = floatOf(w[4]);
-          t.error[1] = floatOf(w[5]);
-          t.latest[0] = floatOf(w[6]);
-          t.latest[1] = floatOf(w[7]);
-          if (t.rendered != rendered[i] || t.counted[0] > t.rendered || t.counted[1] > t.rendered || w[3] > 3u)
-            s.hasCheckpoint = false;
-        }
-      }
+    // Absent in a checkpoint from before target-error jobs; present, it must hold together.
+    if (s.hasCheckpoint && checkpoint.take(&s.progress)) {
+      if (!checkpoint.take<double>(nullptr) || !checkpoint.takeCount(s.samplesAccepted) ||
+          !checkpoint.take(&s.allowance) || (s.allowance.size() != 0 && s.allowance.size() != 2))
+        s.hasCheckpoint = false;
+      for (double a : s.allowance)
+        if (!(a >= 0.0)) s.hasCheckpoint = false;
+      // Absent from before the finer schedule (the reader fails at the end).
+      if (s.hasCheckpoint && !checkpoint.take(&s.passEnds)) s.passEnds.clear();
     }
-    if (!s.hasCheckpoint) s.tileProgress.clear();
+    if (!s.hasCheckpoint) s.rendered.clear(), s.progress.clear();
     out.push_back(std::move(s));
   }
   return out;

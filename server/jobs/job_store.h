@@ -64,11 +64,14 @@ class JobStore {
     std::string id;
     nlohmann::json spec, state;
     bool hasCheckpoint = false;
-    std::vector<TileProgress> tileProgress;
+    // Passes each tile rendered, and its blocks' progress (progress_codec.h;
+    // empty from before target-error jobs).
+    std::vector<uint32_t> rendered, progress;
     uint64_t nonFinite = 0, samplesAccepted = 0;
     std::vector<double> allowance;  // a target-error job's, once chosen
     // The ends of the job's passes; empty in a checkpoint from before
-    // target-error jobs' finer schedule (tiling.h), when every job's doubled.
+    // target-error jobs' finer schedule (tiling.h) and per-block decisions,
+    // when every job's passes doubled and `progress` was per tile.
     std::vector<uint32_t> passEnds;
   };
   std::vector<Stored> loadAll() const;

@@ -1,4 +1,5 @@
 #include "scheduler.h"
+#include "progress_codec.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -83,27 +84,33 @@ void Scheduler::restore() {
       const JobSpec spec = JobSpec::parse(specJson, unlimited(), assets_);
       auto job = makeJob(s.id, spec, sequence);
       nextSequence_ = std::max(nextSequence_, sequence + 1);
+      const std::string stateName = s.state.value("state", "queued");
+      const bool ended = stateName == "done" || stateName == "failed" || stateName == "canceled";
+      // Written before per-block decisions and the finer schedule: every
+      // job's passes doubled, and a target-error job's progress was per tile.
+      const bool perTile = s.hasCheckpoint && s.passEnds.empty();
+      if (perTile && job->adaptive() && !s.progress.empty() && !ended) {
+        logging::warn("its checkpoint is from before per-block decisions: rendering it again from the start",
+                      {{"job", s.id}});
+        s.hasCheckpoint = false;
+      }
       if (s.hasCheckpoint) {
         // The film stays on disk until a result or an image request needs it.
-        if (s.tileProgress.size() != job->tiles.count()) throw std::runtime_error("checkpoint does not match the tiles");
-        if (s.passEnds.empty()) {
-          job->passes = passSchedule(spec.spp, PassGrowth::Doubling);  // rendered before the finer schedule
+        if (perTile) {
+          job->passes = passSchedule(spec.spp, PassGrowth::Doubling);
         } else {
           std::vector<uint32_t> ends;
           for (const SampleRange& p : job->passes) ends.push_back(p.end);
           if (ends != s.passEnds) throw std::runtime_error("checkpoint does not match the passes");
         }
-        for (const TileProgress& t : s.tileProgress) {
-          if (t.rendered > job->passes.size()) throw std::runtime_error("checkpoint does not match the passes");
-          // Only a target-error job's halves stop, and a half that counts has every rendered pass.
-          for (int h = 0; h < 2; ++h)
-            if ((!t.active[h] && !job->adaptive()) || (t.active[h] && t.counted[h] != t.rendered))
-              throw std::runtime_error("checkpoint's tile progress does not hold together");
-        }
+        job->tileProgress = decodeBlockProgress(s.rendered, perTile ? std::vector<uint32_t>{} : s.progress, job->tiles,
+                                                job->passes.size(), job->adaptive());
+        if (perTile && job->adaptive())  // an ended one: nothing renders again
+          for (TileProgress& t : job->tileProgress)
+            for (BlockProgress& block : t.blocks) block.active[0] = block.active[1] = false;
         job->filmOnDisk = true;
         job->nonFiniteSamples = s.nonFinite;
         job->samplesAccepted = s.samplesAccepted;
-        job->tileProgress = s.tileProgress;
         if (s.allowance.size() == 2 && job->adaptive()) {
           job->stopping.allowance[0] = s.allowance[0];
           job->stopping.allowance[1] = s.allowance[1];
@@ -115,7 +122,7 @@ void Scheduler::restore() {
         job->samplesSaved->store(job->samplesDone());
       }
       job->elapsedBefore = s.state.value("elapsed_s", 0.0);
-      std::string state = s.state.value("state", "queued");
+      std::string state = stateName;
       const std::string stopReason = s.state.value("stop_reason", "spp");
       job->stopReason = stopReason == "time_limit"     ? StopReason::TimeLimit
                         : stopReason == "target_error" ? StopReason::TargetError
@@ -268,6 +275,10 @@ proto::RenderTask Scheduler::taskFor(const Job& job, TaskKey key) const {
   t.set_y0(uint32_t(r.y0));
   t.set_x1(uint32_t(r.x1));
   t.set_y1(uint32_t(r.y1));
+  // A target-error tile's next pass is handed out only once its last is
+  // added: its blocks that go on are known.
+  if (job.adaptive() && key.second < job.tileProgress.size())
+    t.set_live_blocks(liveBlockMask(job.tileProgress[key.second]));
   t.set_sample_begin(job.passes[key.first].begin);
   t.set_sample_end(job.passes[key.first].end);
   if (s.camera) {
@@ -321,10 +332,21 @@ void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& res
   tile.sum.assign(result.sum().begin(), result.sum().end());
   tile.sumSquares.assign(result.sum_squares().begin(), result.sum_squares().end());
   tile.nonFinite = result.non_finite();
+  TileProgress& progress = job.tileProgress[key.second];
+  if (result.live_blocks() != (job.adaptive() ? liveBlockMask(progress) : std::string())) {
+    // Rendered for other blocks than this pass has (a bug, or a result from
+    // a server whose decisions differed): its zeros would count as samples.
+    logging::warn("result for the wrong blocks dropped", {{"job", job.id}, {"task", result.task_id()}});
+    job.retry.push_back(key);
+    return;
+  }
   Film* film = filmLocked(job);
   if (!film) return;
-  TileProgress& progress = job.tileProgress[key.second];
-  PassError error;
+  uint64_t pixelsRendered = 0;
+  forEachDecisionBlock(tile.rect, [&](size_t b, const TileRect& r) {
+    if (progress.blocks[b].rendering()) pixelsRendered += r.pixelCount();
+  });
+  std::vector<PassError> error;
   try {
     error = film->add(tile, progress.countedNext());
   } catch (const std::invalid_argument& e) {
@@ -339,7 +361,7 @@ void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& res
   }
   job.nonFiniteSamples += tile.nonFinite;
   ++job.tasksAccepted;
-  const uint64_t samples = uint64_t(tile.rect.pixelCount()) * tile.samples.count();
+  const uint64_t samples = pixelsRendered * tile.samples.count();
   job.samplesAccepted += samples;
   samplesTotal_ += samples;
   const auto now = std::chrono::steady_clock::now();

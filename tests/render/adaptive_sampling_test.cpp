@@ -68,10 +68,10 @@ TEST(PassError, IsTheHalfFilmDifferenceOfEachPixelWeighedAsRelMse) {
   const TileRect rect{0, 0, 2, 1};
   Film film(2, 1);
   const std::vector<double> first = {1, 2, 3, 0, 0, 0}, second = {2, 2, 1, 5, 0, 0};
-  const PassError none = film.add(constantPass(rect, {0, 3}, first));
+  const PassError none = film.add(constantPass(rect, {0, 3}, first)).at(0);  // one block
   EXPECT_FALSE(none.known(0));
   EXPECT_FALSE(none.known(1));
-  const PassError e = film.add(constantPass(rect, {3, 4}, second));
+  const PassError e = film.add(constantPass(rect, {3, 4}, second)).at(0);
   ASSERT_TRUE(e.known(0) && e.known(1));
   auto term = [](double a, double b) {
     const double nA = 3, nB = 1, n = 4, mean = (nA * a + nB * b) / n;
@@ -86,8 +86,9 @@ TEST(PassError, OfAHalfThatStoppedCountsItsRenderedPassesNotTheImages) {
   Film film(2, 1, true);
   const std::vector<double> a = {1, 1, 1, 1, 1, 1}, b = {3, 3, 3, 3, 3, 3};
   film.add(constantPass(rect, {0, 1}, a));
-  film.add(constantPass(rect, {1, 2}, a), CountedHalves{{true, false}});  // half 1 stopped
-  const PassError e = film.add(constantPass(rect, {2, 4}, b), CountedHalves{{true, false}});
+  const std::vector<CountedHalves> halfOne = {CountedHalves{{true, false}}};  // the tile's one block: half 1 stopped
+  film.add(constantPass(rect, {1, 2}, a), halfOne);
+  const PassError e = film.add(constantPass(rect, {2, 4}, b), halfOne).at(0);
   // Both halves were rendered the same: the same estimate, from 2 samples of 1 against 2 of 3.
   EXPECT_DOUBLE_EQ(e.mean(0), e.mean(1));
   EXPECT_DOUBLE_EQ(e.mean(1), 4.0 * 0.25 / (4.0 + 1e-2));
@@ -96,7 +97,9 @@ TEST(PassError, OfAHalfThatStoppedCountsItsRenderedPassesNotTheImages) {
   EXPECT_EQ(film.samples(1, 0), 1u);
   EXPECT_FLOAT_EQ(film.mean()[3], 1.0f);
   EXPECT_FLOAT_EQ(film.mean()[0], 2.0f);
-  EXPECT_THROW(Film(2, 1).add(constantPass(rect, {0, 1}, a), CountedHalves{{true, false}}), std::invalid_argument);
+  EXPECT_THROW(Film(2, 1).add(constantPass(rect, {0, 1}, a), halfOne), std::invalid_argument);
+  EXPECT_THROW(film.add(constantPass(rect, {4, 5}, a), {halfOne[0], halfOne[0]}), std::invalid_argument)
+      << "one entry a block";
 }
 
 TEST(HalfPixels, CountTheCheckerboardOfAnyRectangle) {
@@ -120,35 +123,36 @@ TEST(StoppingRule, EachHalfStopsOnTheOtherHalfsRateWithinItsAllowance) {
   e.terms[0] = e.terms[1] = 96;
   e.sum[0] = 5e-4 * 96;  // after 16 samples: 3.1e-5 a sample
   e.sum[1] = 2e-3 * 96;  // 1.25e-4 a sample
-  TileProgress t;
-  applyPass(t, rect, e, rule.minSamples, rule);
-  EXPECT_TRUE(t.active[0] && t.active[1]) << "nothing stops before the allowance is chosen";
+  TileProgress t(rect);  // one block
+  const BlockProgress& block = t.blocks.at(0);
+  applyPass(t, rect, {e}, rule.minSamples, rule);
+  EXPECT_TRUE(block.active[0] && block.active[1]) << "nothing stops before the allowance is chosen";
   rule.allowance[0] = rule.allowance[1] = 1e-4;
-  applyPass(t, rect, e, rule.minSamples / 2, rule);
-  EXPECT_TRUE(t.active[0] && t.active[1]) << "nothing stops below the minimum";
-  applyPass(t, rect, e, rule.minSamples, rule);
-  EXPECT_TRUE(t.active[0]) << "half 0 decides on half 1's rate, 1.25e-4 a sample";
-  EXPECT_FALSE(t.active[1]) << "half 1 decides on half 0's, 3.1e-5";
-  EXPECT_EQ(t.counted[1], 3u);
-  EXPECT_FLOAT_EQ(t.error[1], 2e-3f);
+  applyPass(t, rect, {e}, rule.minSamples / 2, rule);
+  EXPECT_TRUE(block.active[0] && block.active[1]) << "nothing stops below the minimum";
+  applyPass(t, rect, {e}, rule.minSamples, rule);
+  EXPECT_TRUE(block.active[0]) << "half 0 decides on half 1's rate, 1.25e-4 a sample";
+  EXPECT_FALSE(block.active[1]) << "half 1 decides on half 0's, 3.1e-5";
+  EXPECT_EQ(block.counted[1], 3u);
+  EXPECT_FLOAT_EQ(block.error[1], 2e-3f);
   e.sum[1] = 1e-3 * 96;  // 3.1e-5 a sample after 32
-  applyPass(t, rect, e, rule.minSamples * 2, rule);
+  applyPass(t, rect, {e}, rule.minSamples * 2, rule);
   EXPECT_TRUE(t.stopped());
   EXPECT_EQ(t.rendered, 4u);
-  EXPECT_EQ(t.counted[0], 4u) << "half 0 counts the pass that stopped it";
-  EXPECT_EQ(t.counted[1], 3u) << "half 1 no longer counts";
-  EXPECT_FLOAT_EQ(t.error[1], 2e-3f) << "its own estimate stays at its last counted pass";
-  EXPECT_FLOAT_EQ(t.latest[1], 1e-3f);
+  EXPECT_EQ(block.counted[0], 4u) << "half 0 counts the pass that stopped it";
+  EXPECT_EQ(block.counted[1], 3u) << "half 1 no longer counts";
+  EXPECT_FLOAT_EQ(block.error[1], 2e-3f) << "its own estimate stays at its last counted pass";
+  EXPECT_FLOAT_EQ(block.latest[1], 1e-3f);
   EXPECT_FALSE(wantsPass(t, 10));
 
-  TileProgress small;  // the other half has too few pixels to decide on: no stop
+  TileProgress small(strip);  // the other half has too few pixels to decide on: no stop
   e.sum[0] = e.sum[1] = 0.0;
-  applyPass(small, strip, e, 1000, rule);
-  EXPECT_TRUE(small.active[0] && small.active[1]);
+  applyPass(small, strip, {e}, 1000, rule);
+  EXPECT_TRUE(small.blocks[0].active[0] && small.blocks[0].active[1]);
 
-  TileProgress fixed;  // no target: every pass, both halves
-  applyPass(fixed, rect, e, 1000, StoppingRule{});
-  EXPECT_TRUE(fixed.active[0] && fixed.active[1]);
+  TileProgress fixed(rect);  // no target: every pass, both halves
+  applyPass(fixed, rect, {e}, 1000, StoppingRule{});
+  EXPECT_TRUE(fixed.blocks[0].active[0] && fixed.blocks[0].active[1]);
   EXPECT_TRUE(wantsPass(fixed, 2));
   EXPECT_FALSE(wantsPass(fixed, 1));
 }
@@ -180,10 +184,10 @@ TEST(StoppingRule, TheAllowanceMakesTheMeanErrorTheTarget) {
   // Choosing it from the tiles reads each half's variance off the other half.
   StoppingRule rule;
   rule.targetError = 1e-3;
-  std::vector<TileProgress> tiles(2);
-  tiles[0].latest[0] = tiles[0].latest[1] = float(0.01 / 16);
-  tiles[1].latest[0] = tiles[1].latest[1] = float(0.09 / 16);
   const std::vector<TileRect> rects = {{0, 0, 8, 8}, {8, 0, 16, 8}};
+  std::vector<TileProgress> tiles = {TileProgress(rects[0]), TileProgress(rects[1])};
+  tiles[0].blocks[0].latest[0] = tiles[0].blocks[0].latest[1] = float(0.01 / 16);
+  tiles[1].blocks[0].latest[0] = tiles[1].blocks[0].latest[1] = float(0.09 / 16);
   chooseAllowance(rule, tiles, [&](size_t i) { return rects[i]; }, doubling);
   EXPECT_NEAR(rule.allowance[0], lambda, lambda * 1e-5);
   EXPECT_NEAR(rule.allowance[1], lambda, lambda * 1e-5);
@@ -194,25 +198,26 @@ TEST(StoppingRule, ExpectsATileToStopWhereItsEstimateFallingAsOneOverNMeetsItsAl
   StoppingRule rule;
   rule.targetError = 1e-3;
   const TileRect rect{0, 0, 8, 8};
-  TileProgress t;
-  EXPECT_EQ(expectedStop(t, rect, passes, rule), 16u) << "nothing known: the minimum";
+  TileProgress t(rect);  // one block
+  BlockProgress& block = t.blocks.at(0);
+  EXPECT_EQ(expectedStop(block, rect, 0, passes, rule), 16u) << "nothing known: the minimum";
   t.rendered = 5;  // 16 samples
   // Before the allowance, n = s^2 / target:
-  t.latest[0] = 3.5e-3f;  // half 1 decides on half 0's: 16 x 3.5 = 56 -> the pass ending at 64
-  t.latest[1] = 1.5e-3f;  // half 0 on half 1's: 24 -> 32
-  EXPECT_EQ(expectedStop(t, rect, passes, rule), 64u) << "the tile goes on until its last half stops";
-  t.active[1] = false;
-  EXPECT_EQ(expectedStop(t, rect, passes, rule), 32u);
+  block.latest[0] = 3.5e-3f;  // half 1 decides on half 0's: 16 x 3.5 = 56 -> the pass ending at 64
+  block.latest[1] = 1.5e-3f;  // half 0 on half 1's: 24 -> 32
+  EXPECT_EQ(expectedStop(block, rect, 16, passes, rule), 64u) << "the tile goes on until its last half stops";
+  block.active[1] = false;
+  EXPECT_EQ(expectedStop(block, rect, 16, passes, rule), 32u);
   // With it, n = s / sqrt(lambda): s^2 = 16 x 1.5e-3 = 0.024, lambda 1e-6 -> 155 -> 256.
   rule.allowance[0] = rule.allowance[1] = 1e-6;
-  EXPECT_EQ(expectedStop(t, rect, passes, rule), 256u);
+  EXPECT_EQ(expectedStop(block, rect, 16, passes, rule), 256u);
   rule.allowance[0] = rule.allowance[1] = -1.0;
-  t.latest[1] = 1.0f;
-  EXPECT_EQ(expectedStop(t, rect, passes, rule), 1024u) << "capped by the schedule";
-  EXPECT_EQ(expectedStop(t, rect, passes, StoppingRule{}), 1024u) << "no target: the whole schedule";
-  const std::vector<TileProgress> tiles = {t, TileProgress{}};
+  block.latest[1] = 1.0f;
+  EXPECT_EQ(expectedStop(block, rect, 16, passes, rule), 1024u) << "capped by the schedule";
+  EXPECT_EQ(expectedStop(block, rect, 16, passes, StoppingRule{}), 1024u) << "no target: the whole schedule";
   const std::vector<TileRect> rects = {{0, 0, 8, 8}, {8, 0, 16, 8}};
-  EXPECT_EQ(expectedStop(TileProgress{}, TileRect{0, 0, 1, 1}, passes, rule), 1024u)
+  const std::vector<TileProgress> tiles = {t, TileProgress(rects[1])};
+  EXPECT_EQ(expectedStop(BlockProgress{}, TileRect{0, 0, 1, 1}, 0, passes, rule), 1024u)
       << "a 1x1 tile's half cannot stop: it runs to the cap";
   // Tile 0 has 1008 samples to go, tile 1 (not started) 16: over equal areas, 512 a pixel.
   EXPECT_DOUBLE_EQ(remainingSamples(tiles, [&](size_t i) { return rects[i]; }, passes, rule), 512.0);
@@ -266,7 +271,7 @@ TEST(TargetErrorRender, IsTheSameBitsOnAnyThreadsAndInAnyTileOrder) {
   const std::vector<TileRect> tiles = tileGrid(s.width, s.height, 8);
   const std::vector<SampleRange> passes = passSchedule(s.spp, PassGrowth::Fine);
   Film manual(s.width, s.height, true);
-  std::vector<TileProgress> progress(tiles.size());
+  std::vector<TileProgress> progress(tiles.begin(), tiles.end());
   StoppingRule rule = s.stopping;
   for (size_t p = 0; p < passes.size(); ++p) {
     for (size_t i = tiles.size(); i-- > 0;) {
@@ -283,6 +288,26 @@ TEST(TargetErrorRender, IsTheSameBitsOnAnyThreadsAndInAnyTileOrder) {
   EXPECT_EQ(manual.counts(), one.counts());
 }
 
+// Decisions are per 8x8 block of the image's grid and the allowance is
+// summed in a canonical order: any tile size that is a multiple of 8 gives
+// the same image, though its tiles hold several blocks that stop apart (and
+// are then not rendered).
+TEST(TargetErrorRender, IsTheSameBitsWithAnyTileSizeOfWholeBlocks) {
+  const auto scene = smallBox();
+  const RenderSettings s = targetSettings();
+  RenderReport report;
+  const Film eight = renderImage(*scene, s, 8, 2);
+  const Film sixteen = renderImage(*scene, s, 16, 2, {}, nullptr, &report);
+  EXPECT_EQ(renderImage(*scene, s, 24, 2).sums(), eight.sums());
+  EXPECT_EQ(sixteen.sums(), eight.sums());
+  EXPECT_EQ(sixteen.counts(), eight.counts());
+  // Some 16-pixel tile holds blocks that stopped at different passes.
+  bool apart = false;
+  for (const TileRect& t : report.tiles)  // the same half of its left and right blocks
+    for (int y = t.y0; y < t.y1 && t.width() == 16; ++y) apart = apart || sixteen.samples(t.x0, y) != sixteen.samples(t.x0 + 8, y);
+  EXPECT_TRUE(apart) << "the blocks of a tile should stop apart";
+}
+
 TEST(TargetErrorRender, TheReportedEstimateIsTheTilesAndMeetsTheTarget) {
   const auto scene = smallBox();
   const RenderSettings s = targetSettings();
@@ -291,10 +316,12 @@ TEST(TargetErrorRender, TheReportedEstimateIsTheTilesAndMeetsTheTarget) {
   ASSERT_EQ(report.progress.size(), report.tiles.size());
   double sum = 0, pixels = 0;
   for (size_t i = 0; i < report.tiles.size(); ++i)
-    for (int h = 0; h < 2; ++h) {
-      sum += report.progress[i].error[h] * double(halfPixels(report.tiles[i], h));
-      pixels += halfPixels(report.tiles[i], h);
-    }
+    forEachDecisionBlock(report.tiles[i], [&](size_t b, const TileRect& r) {
+      for (int h = 0; h < 2; ++h) {
+        sum += report.progress[i].blocks[b].error[h] * double(halfPixels(r, h));
+        pixels += halfPixels(r, h);
+      }
+    });
   EXPECT_NEAR(report.errorEstimate, sum / pixels, 1e-9);
   // Each half stopped on the other's estimate: its own is near the target, not far above.
   EXPECT_LT(report.errorEstimate, 2.0 * s.stopping.targetError);
@@ -387,7 +414,7 @@ SyntheticImage syntheticImage(uint64_t seed, bool decideOnOwnHalf, double target
   StoppingRule rule;
   rule.targetError = target;
   Film film(kSize, kSize, true);
-  std::vector<TileProgress> progress(tiles.size());
+  std::vector<TileProgress> progress(tiles.begin(), tiles.end());
   for (size_t p = 0; p < passes.size(); ++p) {
     for (size_t i = 0; i < tiles.size(); ++i) {
       if (!wantsPass(progress[i], passes.size())) continue;
@@ -409,15 +436,17 @@ SyntheticImage syntheticImage(uint64_t seed, bool decideOnOwnHalf, double target
             r.sumSquares.push_back(sumSq);
           }
         }
-      const PassError e = film.add(r, progress[i].countedNext());
+      const std::vector<PassError> e = film.add(r, progress[i].countedNext());
       if (!decideOnOwnHalf) {
         applyPass(progress[i], tiles[i], e, passes[p].end, rule);
         continue;
       }
       // The tempting rule: each half on its own estimate (its allowance too).
-      PassError own = e;
-      std::swap(own.sum[0], own.sum[1]);
-      std::swap(own.terms[0], own.terms[1]);
+      std::vector<PassError> own = e;
+      for (PassError& o : own) {
+        std::swap(o.sum[0], o.sum[1]);
+        std::swap(o.terms[0], o.terms[1]);
+      }
       applyPass(progress[i], tiles[i], own, passes[p].end, rule);
     }
     if (p == allowancePass(passes, rule)) {

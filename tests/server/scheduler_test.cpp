@@ -402,6 +402,85 @@ TEST_F(SplitHalvesTest, AStoppedHalfIsRenderedButNotCountedAndSurvivesARestart) 
   EXPECT_EQ(*restarted.imageExr(id), expected) << "the same bits as the job that was not interrupted";
 }
 
+// The same image as one 16x16 tile: its four 8x8 blocks vary as the four
+// 8x8 tiles above do, and a block not live in the task comes back as zeros,
+// as a worker renders it.
+class BlocksTest : public TargetErrorTest {
+ protected:
+  static proto::TaskResult resultOf(const proto::RenderTask& t) {
+    proto::TaskResult r = FakeWorkQueue::resultFor(t, 0.0);
+    r.clear_sum();
+    r.clear_sum_squares();
+    const double samples = t.sample_end() - t.sample_begin();
+    for (uint32_t y = t.y0(); y < t.y1(); ++y)
+      for (uint32_t x = t.x0(); x < t.x1(); ++x) {
+        const uint32_t block = x / 8 + 2 * (y / 8);  // the one tile is the image
+        proto::RenderTask asTile = t;
+        asTile.set_tile_index(block);
+        const double v = blockIsLive(t.live_blocks(), block) ? valueOf(asTile) : 0.0;
+        for (int c = 0; c < 3; ++c) {
+          r.add_sum(v * samples);
+          r.add_sum_squares(v * v * samples);
+        }
+      }
+    return r;
+  }
+  // Answers every task once (`tamper` may change a result first), until none is left.
+  void answerAll(const std::string& id, const std::function<void(proto::TaskResult&)>& tamper = {}) {
+    for (size_t i = 0; i < queue.dispatched.size(); ++i) {
+      const proto::RenderTask t = queue.dispatched[i];
+      if (t.job_id() != id) continue;
+      proto::TaskResult r = resultOf(t);
+      if (tamper) tamper(r);
+      queue.deliver(r);
+    }
+  }
+  std::string eightPixelTiles() {
+    const std::string id = submitTarget();
+    run(id, [](size_t) { return 0; });
+    EXPECT_EQ(status(id).state, JobState::Done);
+    return *scheduler.imageExr(id);
+  }
+};
+
+TEST_F(BlocksTest, ATilesBlocksStopApartAndTheImageIsThatOfEightPixelTiles) {
+  const std::string expected = eightPixelTiles();
+  const std::string id = submitTarget({{"tile", 16}});
+  answerAll(id);
+  ASSERT_EQ(status(id).state, JobState::Done);
+  EXPECT_EQ(status(id).stopReason, "target_error");
+  std::set<std::string> masks;
+  for (const auto& t : tasksOf(id)) masks.insert(t.live_blocks());
+  // All four, then without block 0 (stopped at 16 samples), then only blocks 2 and 3.
+  EXPECT_EQ(masks, (std::set<std::string>{"", "\x0e", "\x0c"}));
+  EXPECT_EQ(*scheduler.imageExr(id), expected) << "the same bits as in 8x8 tiles";
+}
+
+TEST_F(BlocksTest, AResultRenderedForOtherBlocksIsDroppedAndRenderedAgain) {
+  const std::string expected = eightPixelTiles();
+  const std::string id = submitTarget({{"tile", 16}});
+  size_t tampered = 0;
+  // A worker that skipped block 1 of a pass that renders all four (its
+  // zeros would count as samples of a block still rendering).
+  answerAll(id, [&](proto::TaskResult& r) {
+    if (!r.live_blocks().empty() || r.pass_index() < 2 || tampered++ > 0) return;
+    r.set_live_blocks("\x0d");
+    for (int y = 0; y < 8; ++y)
+      for (int x = 8; x < 16; ++x)
+        for (int c = 0; c < 3; ++c) {
+          r.set_sum((y * 16 + x) * 3 + c, 0.0);
+          r.set_sum_squares((y * 16 + x) * 3 + c, 0.0);
+        }
+  });
+  ASSERT_EQ(tampered > 0, true);
+  ASSERT_EQ(status(id).state, JobState::Done);
+  EXPECT_EQ(*scheduler.imageExr(id), expected);
+  std::map<std::string, int> sent;
+  for (const auto& t : tasksOf(id)) ++sent[t.task_id()];
+  EXPECT_EQ(std::count_if(sent.begin(), sent.end(), [](const auto& kv) { return kv.second == 2; }), 1)
+      << "the task of the dropped result went out again";
+}
+
 TEST_F(TargetErrorTest, ATilesNextPassIsDispatchedOnlyOnceItsLastIsAdded) {
   const std::string id = submitTarget();
   auto tasks = tasksOf(id);

@@ -5,32 +5,63 @@
 
 namespace tessera {
 
-void recordPass(TileProgress& t, const PassError& e) {
+std::vector<CountedHalves> TileProgress::countedNext() const {
+  std::vector<CountedHalves> counted(blocks.size());
+  for (size_t b = 0; b < blocks.size(); ++b) counted[b] = {{blocks[b].active[0], blocks[b].active[1]}};
+  return counted;
+}
+
+bool TileProgress::stopped() const {
+  for (const BlockProgress& b : blocks)
+    if (b.rendering()) return false;
+  return true;
+}
+
+std::string liveBlockMask(const TileProgress& t) {
+  bool all = true;
+  std::string mask((t.blocks.size() + 7) / 8, '\0');
+  for (size_t b = 0; b < t.blocks.size(); ++b) {
+    if (t.blocks[b].rendering()) mask[b / 8] = char(uint8_t(mask[b / 8]) | (1u << (b % 8)));
+    else all = false;
+  }
+  return all ? std::string() : mask;
+}
+
+void recordPass(TileProgress& t, const std::vector<PassError>& errors) {
   ++t.rendered;
-  for (int h = 0; h < 2; ++h) {
-    t.latest[h] = e.known(h) ? float(e.mean(h)) : -1.0f;
-    if (!t.active[h]) continue;
-    t.counted[h] = t.rendered;
-    t.error[h] = t.latest[h];
+  for (size_t b = 0; b < t.blocks.size() && b < errors.size(); ++b) {
+    BlockProgress& block = t.blocks[b];
+    if (!block.rendering()) continue;  // not rendered: its estimates stay
+    const PassError& e = errors[b];
+    for (int h = 0; h < 2; ++h) {
+      block.latest[h] = e.known(h) ? float(e.mean(h)) : -1.0f;
+      if (!block.active[h]) continue;
+      block.counted[h] = t.rendered;
+      block.error[h] = block.latest[h];
+    }
   }
 }
 
 void decideStops(TileProgress& t, const TileRect& rect, uint32_t samplesAfter, const StoppingRule& rule) {
   if (!rule.adaptive() || !rule.allowanceChosen() || samplesAfter < rule.minSamples) return;
-  // Both decisions read the estimates before either changes: each is a
-  // function of the other half alone.
-  bool stop[2];
-  for (int h = 0; h < 2; ++h) {
-    const float other = t.latest[1 - h];
-    stop[h] = halfCanStop(rect, h) && other >= 0.0f && double(other) / samplesAfter <= rule.allowance[h];
-  }
-  for (int h = 0; h < 2; ++h)
-    if (stop[h]) t.active[h] = false;
+  forEachDecisionBlock(rect, [&](size_t b, const TileRect& r) {
+    BlockProgress& block = t.blocks[b];
+    if (!block.rendering()) return;
+    // Both decisions read the estimates before either changes: each is a
+    // function of the other half alone.
+    bool stop[2];
+    for (int h = 0; h < 2; ++h) {
+      const float other = block.latest[1 - h];
+      stop[h] = halfCanStop(r, h) && other >= 0.0f && double(other) / samplesAfter <= rule.allowance[h];
+    }
+    for (int h = 0; h < 2; ++h)
+      if (stop[h]) block.active[h] = false;
+  });
 }
 
-void applyPass(TileProgress& t, const TileRect& rect, const PassError& e, uint32_t samplesAfter,
+void applyPass(TileProgress& t, const TileRect& rect, const std::vector<PassError>& errors, uint32_t samplesAfter,
                const StoppingRule& rule) {
-  recordPass(t, e);
+  recordPass(t, errors);
   decideStops(t, rect, samplesAfter, rule);
 }
 
@@ -87,18 +118,17 @@ uint32_t halfPixels(const TileRect& r, int half) {
   return pixelHalf(r.x0, r.y0) == half ? (n + 1) / 2 : n / 2;
 }
 
-uint32_t expectedStop(const TileProgress& t, const TileRect& rect, const std::vector<SampleRange>& passes,
-                      const StoppingRule& rule) {
+uint32_t expectedStop(const BlockProgress& block, const TileRect& rect, uint32_t done,
+                      const std::vector<SampleRange>& passes, const StoppingRule& rule) {
   if (passes.empty()) return 0;
   if (!rule.adaptive()) return passes.back().end;
-  const uint32_t done = t.rendered ? passes[t.rendered - 1].end : 0;
-  // The tile is rendered until both halves stop. With e = s^2 / n: n = s /
+  // The block is rendered until both halves stop. With e = s^2 / n: n = s /
   // sqrt(lambda) once the allowance is chosen, n = s^2 / target before.
   double need = 0.0;
   for (int h = 0; h < 2; ++h) {
-    if (!t.active[h] || halfPixels(rect, h) == 0) continue;
+    if (!block.active[h] || halfPixels(rect, h) == 0) continue;
     if (!halfCanStop(rect, h)) return passes.back().end;
-    const float decision = t.latest[1 - h];
+    const float decision = block.latest[1 - h];
     double expected = 0.0;
     if (decision >= 0.0f) {
       const double variance = done * double(decision);

@@ -64,9 +64,8 @@ struct StoppingRule {
   bool allowanceChosen() const { return allowance[0] >= 0.0 && allowance[1] >= 0.0; }
 };
 
-// One tile's progress through the pass schedule.
-struct TileProgress {
-  uint32_t rendered = 0;           // passes rendered and added to the film
+// One block's halves.
+struct BlockProgress {
   uint32_t counted[2] = {0, 0};    // passes each half holds in the image
   bool active[2] = {true, true};   // whether each half still counts passes
   // Each half's own estimate (PassError's mean) at its last counted pass;
@@ -75,31 +74,53 @@ struct TileProgress {
   // Each half's estimate at the last rendered pass, counted or not: what the
   // other half's decision reads.
   float latest[2] = {-1.0f, -1.0f};
-
-  CountedHalves countedNext() const { return {{active[0], active[1]}}; }
-  bool stopped() const { return !active[0] && !active[1]; }
+  // Rendered while either half counts; once both stopped, never again (so a
+  // rendered block has every pass from the first).
+  bool rendering() const { return active[0] || active[1]; }
 };
 
+// One tile's progress through the pass schedule.
+struct TileProgress {
+  TileProgress() = default;
+  explicit TileProgress(const TileRect& tile) : blocks(decisionBlockCount(tile)) {}
+  uint32_t rendered = 0;              // passes rendered and added to the film
+  std::vector<BlockProgress> blocks;  // in forEachDecisionBlock's order
+
+  // Per block, the halves the next pass adds to the image (neither: the
+  // block is not rendered).
+  std::vector<CountedHalves> countedNext() const;
+  bool stopped() const;
+};
+
+// The task's live_blocks: bit i (of byte i / 8, least significant first)
+// set where block i is rendered; empty when every block is.
+std::string liveBlockMask(const TileProgress& tile);
+// Whether block `index` is live in a mask (empty: all are).
+inline bool blockIsLive(const std::string& mask, size_t index) {
+  return mask.empty() || (index / 8 < mask.size() && ((uint8_t(mask[index / 8]) >> (index % 8)) & 1u));
+}
+
 // A half decides on the other half's estimate only if that half has this many
-// pixels: a 1x1 corner tile (whose other half is empty) or a thin edge strip
+// pixels: a 1x1 corner block (whose other half is empty) or a thin edge strip
 // would decide on a handful of values. Such a half runs to the cap, which
 // costs little (they are small), and does not count in a job's stop reason.
 constexpr uint32_t kMinDecisionPixels = 16;
 uint32_t halfPixels(const TileRect& r, int half);
 inline bool halfCanStop(const TileRect& r, int half) { return halfPixels(r, 1 - half) >= kMinDecisionPixels; }
-// Whether every tile that can stop did (the job stopped by the target, not the cap).
+// Whether every block that can stop did (the job stopped by the target, not the cap).
 template <class RectOf>
 bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf);
 
-// Records a pass of the tile that the film just added with countedNext():
-// the counted halves take the pass, and every half its estimate.
-void recordPass(TileProgress& tile, const PassError& error);
+// Records a pass of the tile that the film just added with countedNext()
+// (one PassError per block): the counted halves take the pass, and every
+// rendered half its estimate.
+void recordPass(TileProgress& tile, const std::vector<PassError>& errors);
 // After the pass ending at `samplesAfter` (from minSamples on, the allowance
 // chosen): a half stops if the other half's estimate per sample is within
 // its allowance. Both read the estimates before either changes.
 void decideStops(TileProgress& tile, const TileRect& rect, uint32_t samplesAfter, const StoppingRule& rule);
 // recordPass, then decideStops once the allowance is chosen.
-void applyPass(TileProgress& tile, const TileRect& rect, const PassError& error, uint32_t samplesAfter,
+void applyPass(TileProgress& tile, const TileRect& rect, const std::vector<PassError>& errors, uint32_t samplesAfter,
                const StoppingRule& rule);
 // The index of the pass that ends at rule.minSamples (the allowance is
 // chosen when every tile has it), or SIZE_MAX if the schedule has none.
@@ -110,30 +131,32 @@ inline bool wantsPass(const TileProgress& t, size_t passCount) { return !t.stopp
 
 
 // The image's estimated relMSE: each half's own estimate weighted by its
-// pixels; negative while a tile has no estimate yet. `rectOf(i)` is tile i's
+// pixels; negative while a block has no estimate yet. `rectOf(i)` is tile i's
 // rectangle (a vector's or a TileGrid's).
 template <class RectOf>
 double imageErrorEstimate(const std::vector<TileProgress>& tiles, RectOf rectOf) {
   double sum = 0.0, pixels = 0.0;
-  for (size_t i = 0; i < tiles.size(); ++i) {
-    const TileRect r = rectOf(i);
-    for (int h = 0; h < 2; ++h) {
-      const uint32_t n = halfPixels(r, h);
-      if (n == 0) continue;
-      if (tiles[i].error[h] < 0.0f) return -1.0;
-      sum += double(tiles[i].error[h]) * n;
-      pixels += n;
-    }
-  }
-  return pixels > 0 ? sum / pixels : -1.0;
+  bool unknown = false;
+  for (size_t i = 0; i < tiles.size() && !unknown; ++i)
+    forEachDecisionBlock(rectOf(i), [&](size_t b, const TileRect& r) {
+      for (int h = 0; h < 2; ++h) {
+        const uint32_t n = halfPixels(r, h);
+        if (n == 0) continue;
+        if (tiles[i].blocks[b].error[h] < 0.0f) unknown = true;
+        sum += double(tiles[i].blocks[b].error[h]) * n;
+        pixels += n;
+      }
+    });
+  return unknown ? -1.0 : pixels > 0 ? sum / pixels : -1.0;
 }
 
-// The samples of the pass schedule at which a tile is expected to stop: each
-// active half's decision estimate falling as 1/n (the rate of Monte Carlo)
-// until its rate e / n is within the allowance (before it is chosen: until
-// e is the target), rounded up to a pass boundary; the cap without a target.
-uint32_t expectedStop(const TileProgress& t, const TileRect& rect, const std::vector<SampleRange>& passes,
-                      const StoppingRule& rule);
+// The samples of the pass schedule at which a block is expected to stop:
+// each active half's decision estimate falling as 1/n (the rate of Monte
+// Carlo) until its rate e / n is within the allowance (before it is chosen:
+// until e is the target), rounded up to a pass boundary; the cap without a
+// target. `done`: the samples the block has.
+uint32_t expectedStop(const BlockProgress& b, const TileRect& rect, uint32_t done,
+                      const std::vector<SampleRange>& passes, const StoppingRule& rule);
 
 // Samples per pixel still to come over the image (expectedStop), for the ETA.
 template <class RectOf>
@@ -141,32 +164,36 @@ double remainingSamples(const std::vector<TileProgress>& tiles, RectOf rectOf, c
                         const StoppingRule& rule) {
   double total = 0.0, pixels = 0.0;
   for (size_t i = 0; i < tiles.size(); ++i) {
-    const double n = double(rectOf(i).pixelCount());
-    pixels += n;
+    const TileRect tile = rectOf(i);
+    pixels += double(tile.pixelCount());
     if (!wantsPass(tiles[i], passes.size())) continue;
     const uint32_t done = tiles[i].rendered ? passes[tiles[i].rendered - 1].end : 0;
-    const uint32_t until = expectedStop(tiles[i], rectOf(i), passes, rule);
-    if (until > done) total += double(until - done) * n;
+    forEachDecisionBlock(tile, [&](size_t b, const TileRect& r) {
+      if (!tiles[i].blocks[b].rendering()) return;
+      const uint32_t until = expectedStop(tiles[i].blocks[b], r, done, passes, rule);
+      if (until > done) total += double(until - done) * double(r.pixelCount());
+    });
   }
   return pixels > 0 ? total / pixels : 0.0;
 }
 
 template <class RectOf>
 bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf) {
-  for (size_t i = 0; i < tiles.size(); ++i) {
-    const TileRect r = rectOf(i);
-    for (int h = 0; h < 2; ++h)
-      if (tiles[i].active[h] && halfCanStop(r, h) && halfPixels(r, h) > 0) return false;
-  }
-  return true;
+  bool met = true;
+  for (size_t i = 0; i < tiles.size() && met; ++i)
+    forEachDecisionBlock(rectOf(i), [&](size_t b, const TileRect& r) {
+      for (int h = 0; h < 2; ++h)
+        if (tiles[i].blocks[b].active[h] && halfCanStop(r, h) && halfPixels(r, h) > 0) met = false;
+    });
+  return met;
 }
 
 // The sample counts at which a half can stop: the ends of the passes from
 // minSamples on (the last is the cap).
 std::vector<uint32_t> stopPoints(const std::vector<SampleRange>& passes, uint32_t minSamples);
 
-// Chooses rule.allowance from every tile's estimates after minSamples
-// (TileProgress::latest, each tile having rendered exactly that far), so
+// Chooses rule.allowance from every block's estimates after minSamples
+// (BlockProgress::latest, each tile having rendered exactly that far), so
 // that the image's predicted mean error is the target, each half stopping
 // at one of `stops` (stopPoints).
 template <class RectOf>
@@ -185,20 +212,23 @@ void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles,
                      const std::vector<uint32_t>& stops) {
   const double cap = stops.empty() ? 1.0 : stops.back();
   for (int h = 0; h < 2; ++h) {
-    std::vector<std::pair<double, double>> halves;
+    std::vector<std::pair<double, double>> halves, fixed;
+    for (size_t i = 0; i < tiles.size(); ++i)
+      forEachDecisionBlock(rectOf(i), [&](size_t b, const TileRect& r) {
+        const double pixels = halfPixels(r, h);
+        if (pixels == 0) return;
+        // Half h's variance read off the other half, which decides it.
+        const double variance = std::max(0.0, double(tiles[i].blocks[b].latest[1 - h])) * rule.minSamples;
+        (halfCanStop(r, h) ? halves : fixed).emplace_back(pixels, variance);  // fixed: runs to the cap
+      });
+    // Summed in one order whatever the tiles (the same blocks in other
+    // tiles, the same bits): a multiple of 8 as the tile size does not change the image.
+    std::sort(halves.begin(), halves.end());
+    std::sort(fixed.begin(), fixed.end());
     double fixedError = 0.0, fixedPixels = 0.0;
-    for (size_t i = 0; i < tiles.size(); ++i) {
-      const TileRect r = rectOf(i);
-      const double pixels = halfPixels(r, h);
-      if (pixels == 0) continue;
-      // Half h's variance read off the other half, which decides it.
-      const double variance = std::max(0.0, double(tiles[i].latest[1 - h])) * rule.minSamples;
-      if (halfCanStop(r, h)) {
-        halves.emplace_back(pixels, variance);
-      } else {  // runs to the cap
-        fixedError += pixels * variance / cap;
-        fixedPixels += pixels;
-      }
+    for (const auto& [p, v] : fixed) {
+      fixedError += p * v / cap;
+      fixedPixels += p;
     }
     // The halves that cannot stop take their share of the target as they are.
     double pixels = fixedPixels;

@@ -21,40 +21,48 @@ Film::Film(int width, int height, std::vector<double> sum, std::vector<double> s
     throw std::invalid_argument("checkpoint does not match the film size");
 }
 
-PassError Film::add(const TileResult& t, CountedHalves counted) {
+std::vector<PassError> Film::add(const TileResult& t, const std::vector<CountedHalves>& counted) {
   const TileRect& r = t.rect;
   if (r.x0 < 0 || r.y0 < 0 || r.x1 > width_ || r.y1 > height_ || r.x0 >= r.x1 || r.y0 >= r.y1 ||
       t.sum.size() != r.pixelCount() * 3 || t.sumSquares.size() != t.sum.size() || t.samples.count() == 0)
     throw std::invalid_argument("tile does not fit the film");
-  if (!keepsRenderedSums() && !(counted.half[0] && counted.half[1]))
-    throw std::invalid_argument("a film without rendered sums counts every pixel");
-  PassError error;
+  const size_t blocks = decisionBlockCount(r);
+  if (!counted.empty() && counted.size() != blocks) throw std::invalid_argument("the tile's blocks do not match");
+  bool every = true;
+  for (const CountedHalves& c : counted) every = every && c.half[0] && c.half[1];
+  if (!keepsRenderedSums() && !every) throw std::invalid_argument("a film without rendered sums counts every pixel");
+  std::vector<PassError> errors(blocks);
   const double nA = t.samples.begin, nB = t.samples.count(), n = nA + nB;
   const double weight = nA * nB / (n * n);
   std::vector<double>& rendered = keepsRenderedSums() ? renderedSum_ : sum_;
-  for (int y = r.y0; y < r.y1; ++y)
-    for (int x = r.x0; x < r.x1; ++x) {
-      const int half = pixelHalf(x, y);
-      const size_t src = (size_t(y - r.y0) * r.width() + (x - r.x0)) * 3;
-      const size_t pixel = size_t(y) * width_ + x, dst = pixel * 3;
-      if (nA > 0)
+  forEachDecisionBlock(r, [&](size_t index, const TileRect& block) {
+    const CountedHalves halves = counted.empty() ? CountedHalves{} : counted[index];
+    if (!halves.half[0] && !halves.half[1]) return;  // not rendered
+    PassError& error = errors[index];
+    for (int y = block.y0; y < block.y1; ++y)
+      for (int x = block.x0; x < block.x1; ++x) {
+        const int half = pixelHalf(x, y);
+        const size_t src = (size_t(y - r.y0) * r.width() + (x - r.x0)) * 3;
+        const size_t pixel = size_t(y) * width_ + x, dst = pixel * 3;
+        if (nA > 0)
+          for (int k = 0; k < 3; ++k) {
+            const double before = rendered[dst + k], pass = t.sum[src + k];
+            const double a = before / nA, b = pass / nB, mean = (before + pass) / n;
+            error.sum[half] += (a - b) * (a - b) * weight / (mean * mean + 1e-2);
+            error.terms[half] += 1;
+          }
+        if (keepsRenderedSums())
+          for (int k = 0; k < 3; ++k) renderedSum_[dst + k] += t.sum[src + k];
+        if (!halves.half[half]) continue;
         for (int k = 0; k < 3; ++k) {
-          const double before = rendered[dst + k], pass = t.sum[src + k];
-          const double a = before / nA, b = pass / nB, mean = (before + pass) / n;
-          error.sum[half] += (a - b) * (a - b) * weight / (mean * mean + 1e-2);
-          error.terms[half] += 1;
+          sum_[dst + k] += t.sum[src + k];
+          sumSq_[dst + k] += t.sumSquares[src + k];
         }
-      if (keepsRenderedSums())
-        for (int k = 0; k < 3; ++k) renderedSum_[dst + k] += t.sum[src + k];
-      if (!counted.half[half]) continue;
-      for (int k = 0; k < 3; ++k) {
-        sum_[dst + k] += t.sum[src + k];
-        sumSq_[dst + k] += t.sumSquares[src + k];
+        counts_[pixel] += t.samples.count();
       }
-      counts_[pixel] += t.samples.count();
-    }
+  });
   nonFinite_ += t.nonFinite;
-  return error;
+  return errors;
 }
 
 uint32_t Film::minSamples() const {

@@ -8,7 +8,7 @@
 // half-films of the pixel, the estimate of the error that both the events'
 // error_estimate and a job's target_error mean (adaptive_sampling.h).
 //
-// A target-error job's two checkerboard halves of a tile may stop at
+// A target-error job's two checkerboard halves of a block may stop at
 // different passes: a half that stopped is still rendered (the other half's
 // decisions need its estimate) but no longer counted in the image. For such
 // a film `keepsRenderedSums()`: it keeps the sums of every rendered pass
@@ -48,11 +48,14 @@ class Film {
   Film(int width, int height, std::vector<double> sum, std::vector<double> sumSq, std::vector<uint32_t> counts,
        uint64_t nonFinite, std::vector<double> renderedSum = {});
 
-  // Adds one tile of one pass: the halves in `counted` go into the image,
-  // every pixel into the rendered sums. The tile's sample range must follow
-  // the passes already added to it (the estimate takes n_A = its begin).
-  // Throws std::invalid_argument if the tile does not fit.
-  PassError add(const TileResult& tile, CountedHalves counted = {});
+  // Adds one tile of one pass, block by block (tiling.h's decision blocks):
+  // in each, the halves `counted` names go into the image and every pixel
+  // into the rendered sums; a block with neither was not rendered and is
+  // left as it is. Empty `counted`: every half of every block. The sample
+  // range must follow the passes already added to each rendered block (the
+  // estimate takes n_A = its begin). Returns each block's estimate (unknown
+  // for one not rendered). Throws std::invalid_argument if the tile does not fit.
+  std::vector<PassError> add(const TileResult& tile, const std::vector<CountedHalves>& counted = {});
 
   int width() const { return width_; }
   int height() const { return height_; }

@@ -166,6 +166,44 @@ TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSett
   return out;
 }
 
+TileResult renderLiveBlocks(const Scene& scene, const Camera& camera, const RenderSettings& settings,
+                            const TileRect& tile, SampleRange samples, const std::string& liveBlocks,
+                            const std::atomic<bool>* canceled) {
+  // The allocation's pilot decides per block of the same grid: each block
+  // renders as it would inside the whole tile.
+  static_assert(kDecisionBlock == kAllocationBlock, "a block's pilot must be the block rendered");
+  const std::vector<TileRect> blocks = imageBlocks(tile, kDecisionBlock);
+  std::vector<TileResult> parts(blocks.size());
+  tbb::parallel_for(size_t(0), blocks.size(), [&](size_t i) {
+    if (!blockIsLive(liveBlocks, i) || (canceled && canceled->load(std::memory_order_relaxed))) return;
+    parts[i] = renderTile(scene, camera, settings, blocks[i], samples);
+  });
+  TileResult out;
+  out.rect = tile;
+  out.samples = samples;
+  out.sum.assign(tile.pixelCount() * 3, 0.0);
+  out.sumSquares.assign(out.sum.size(), 0.0);
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    const TileRect& block = blocks[i];
+    const TileResult& r = parts[i];
+    if (r.sum.empty()) continue;  // not live
+    for (int y = block.y0; y < block.y1; ++y)
+      for (int x = block.x0; x < block.x1; ++x) {
+        const size_t from = (size_t(y - block.y0) * size_t(block.width()) + size_t(x - block.x0)) * 3;
+        const size_t to = (size_t(y - tile.y0) * size_t(tile.width()) + size_t(x - tile.x0)) * 3;
+        for (int k = 0; k < 3; ++k) {
+          out.sum[to + size_t(k)] = r.sum[from + size_t(k)];
+          out.sumSquares[to + size_t(k)] = r.sumSquares[from + size_t(k)];
+        }
+      }
+    out.nonFinite += r.nonFinite;
+    out.counters.paths += r.counters.paths;
+    out.counters.rays.intersect += r.counters.rays.intersect;
+    out.counters.rays.occluded += r.counters.rays.occluded;
+  }
+  return out;
+}
+
 Camera cameraFor(const Scene& scene, const RenderSettings& settings) {
   if (settings.camera) {
     const Camera c = Camera::lookAt(settings.camera->position, settings.camera->lookAt, settings.camera->up,
@@ -192,7 +230,8 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
       passSchedule(settings.spp, rule.adaptive() ? PassGrowth::Fine : PassGrowth::Doubling);
   const size_t choosingPass = rule.adaptive() ? allowancePass(passes, rule) : SIZE_MAX;
   Film film(settings.width, settings.height, rule.adaptive());
-  std::vector<TileProgress> progress(tiles.size());
+  std::vector<TileProgress> progress;
+  for (const TileRect& t : tiles) progress.emplace_back(t);
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   const auto start = std::chrono::steady_clock::now();
   auto outOfTime = [&] {
@@ -219,7 +258,10 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
           timedOut = true;
           return;
         }
-        const TileResult r = renderTile(scene, camera, settings, tiles[i], passes[p]);
+        // A target-error tile renders only its blocks that go on.
+        const TileResult r = rule.adaptive() ? renderLiveBlocks(scene, camera, settings, tiles[i], passes[p],
+                                                                liveBlockMask(progress[i]))
+                                             : renderTile(scene, camera, settings, tiles[i], passes[p]);
         const std::lock_guard<std::mutex> lock(filmMutex);
         applyPass(progress[i], tiles[i], film.add(r, progress[i].countedNext()), passes[p].end, rule);
         if (counters) {

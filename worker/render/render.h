@@ -4,7 +4,9 @@
 // of every pass of passSchedule(spp), accumulated in that order into a Film,
 // so the offline render, any thread count, any tile size and the distributed
 // service produce the same bits.
+#include <atomic>
 #include <cstdint>
+#include <string>
 #include <functional>
 #include <optional>
 #include <vector>
@@ -44,6 +46,15 @@ Camera cameraFor(const Scene& scene, const RenderSettings& settings);
 
 TileResult renderTile(const Scene& scene, const Camera& camera, const RenderSettings& settings, const TileRect& rect,
                       SampleRange samples);
+
+// The tile rendered block by block (tiling.h's decision blocks, in parallel
+// in the caller's task arena), only the blocks live in `liveBlocks`
+// (adaptive_sampling.h's liveBlockMask; empty: all): in each live block the
+// bits of renderTile(tile), zeros elsewhere. What a task renders. Stops
+// early, its result incomplete, once `canceled` (if given) is set.
+TileResult renderLiveBlocks(const Scene& scene, const Camera& camera, const RenderSettings& settings,
+                            const TileRect& tile, SampleRange samples, const std::string& liveBlocks,
+                            const std::atomic<bool>* canceled = nullptr);
 
 struct RenderProgress {
   size_t passIndex, passCount;

@@ -25,6 +25,19 @@ std::vector<SampleRange> passSchedule(uint32_t spp, PassGrowth growth) {
   return passes;
 }
 
+std::vector<TileRect> imageBlocks(const TileRect& tile, int block) {
+  std::vector<TileRect> blocks;
+  forEachImageBlock(tile, block, [&](size_t, const TileRect& r) { blocks.push_back(r); });
+  return blocks;
+}
+
+size_t imageBlockCount(const TileRect& tile, int block) {
+  if (tile.x1 <= tile.x0 || tile.y1 <= tile.y0) return 0;
+  const size_t columns = size_t((tile.x1 - 1) / block - tile.x0 / block + 1);
+  const size_t rows = size_t((tile.y1 - 1) / block - tile.y0 / block + 1);
+  return columns * rows;
+}
+
 std::vector<TileRect> tileGrid(int width, int height, int tileSize) {
   std::vector<TileRect> tiles;
   tileSize = std::max(tileSize, 1);

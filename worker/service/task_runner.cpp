@@ -75,21 +75,10 @@ bool TaskRunner::run(const proto::RenderTask& task, const std::atomic<bool>& can
   const SampleRange samples{task.sample_begin(), task.sample_end()};
   const Camera camera = cameraFor(*scene, settings);
 
-  // Sub-tasks of the allocation's pixel blocks (technique_allocation.h),
-  // which share a decision and are otherwise independent: the bits are
-  // those of renderTile(rect).
-  std::vector<TileRect> parts;
-  constexpr int b = kAllocationBlock;
-  for (int y = rect.y0; y < rect.y1; y = (y / b + 1) * b)
-    for (int x = rect.x0; x < rect.x1; x = (x / b + 1) * b)
-      parts.push_back(TileRect{x, y, std::min(rect.x1, (x / b + 1) * b), std::min(rect.y1, (y / b + 1) * b)});
-  std::vector<TileResult> partResults(parts.size());
-  arena_.execute([&] {
-    tbb::parallel_for(size_t(0), parts.size(), [&](size_t i) {
-      if (canceled.load(std::memory_order_relaxed)) return;
-      partResults[i] = renderTile(*scene, camera, settings, parts[i], samples);
-    });
-  });
+  // Block by block (in parallel: the allocation's pilot and a target-error
+  // job's decisions are per block), only the live ones.
+  TileResult tile;
+  arena_.execute([&] { tile = renderLiveBlocks(*scene, camera, settings, rect, samples, task.live_blocks(), &canceled); });
   if (canceled.load()) return false;
 
   result.Clear();
@@ -97,25 +86,11 @@ bool TaskRunner::run(const proto::RenderTask& task, const std::atomic<bool>& can
   result.set_job_id(task.job_id());
   result.set_pass_index(task.pass_index());
   result.set_tile_index(task.tile_index());
-  // The parts' pixels back in the tile's row-major order.
-  std::vector<double> sum(rect.pixelCount() * 3), sumSquares(sum.size());
-  uint64_t nonFinite = 0, paths = 0, rays = 0;
-  for (size_t i = 0; i < parts.size(); ++i) {
-    const TileRect& part = parts[i];
-    const TileResult& r = partResults[i];
-    for (int y = part.y0; y < part.y1; ++y)
-      for (int x = part.x0; x < part.x1; ++x) {
-        const size_t from = (size_t(y - part.y0) * size_t(part.width()) + size_t(x - part.x0)) * 3;
-        const size_t to = (size_t(y - rect.y0) * size_t(rect.width()) + size_t(x - rect.x0)) * 3;
-        for (int k = 0; k < 3; ++k) {
-          sum[to + size_t(k)] = r.sum[from + size_t(k)];
-          sumSquares[to + size_t(k)] = r.sumSquares[from + size_t(k)];
-        }
-      }
-    nonFinite += r.nonFinite;
-    paths += r.counters.paths;
-    rays += r.counters.rays.intersect + r.counters.rays.occluded;
-  }
+  result.set_live_blocks(task.live_blocks());
+  const std::vector<double>& sum = tile.sum;
+  const std::vector<double>& sumSquares = tile.sumSquares;
+  const uint64_t nonFinite = tile.nonFinite, paths = tile.counters.paths;
+  const uint64_t rays = tile.counters.rays.intersect + tile.counters.rays.occluded;
   *result.mutable_sum() = {sum.begin(), sum.end()};
   *result.mutable_sum_squares() = {sumSquares.begin(), sumSquares.end()};
   result.set_non_finite(nonFinite);
