@@ -26,7 +26,13 @@ uses):
     at 1e-3: it does not depend on how sparse the target ladder is. Chart:
     OUT/adaptive/<scene>_error_vs_time.png (true relMSE against CPU time,
     log-log, both ladders, each adaptive point labelled with its target and
-    mean spp).
+    mean spp). 1c: the ceiling, the most samples any allocation deciding per
+    pixel, per 8x8 block (Tessera's decision unit) or per 32x32 tile could
+    save for a mean relMSE knowing each pixel's variance (the reference's
+    variance layer), mean(v) / mean(sqrt v)^2, beside the samples and CPU
+    time the rule saved. `--size` renders parts 1-3 at another size (128:
+    each 8x8 block covers a quarter of the scene it does at 64), `--tile`
+    with another tile size.
  2. honesty of the estimate: every scene at 16, 32, 64, 128, 256 spp
     (uniform, Sobol, SEEDS seeds, the first shared with part 1): the ratio
     estimated / true relMSE, both averaged over the seeds. The estimate is
@@ -45,7 +51,10 @@ uses):
     uniform renders, the same seeds, at the power of 2 nearest the mean spp,
     the same statistic (heavy tails alone can push it past 3).
  4. against Mitsuba 3 at its best sampler (bench/mitsuba/compare.py's
-    functions): Cornell box 256 x 256 (64 x 64 quick), Mitsuba llvm_ad_rgb with
+    functions): the Cornell box and sun_sky_diffuse (the suite's sun_sky with
+    its glossy sphere Lambertian, under the same sun-and-sky probe: Mitsuba 3
+    has no Phong BSDF; gltf_to_mitsuba.py exports the probe as an envmap),
+    256 x 256 (64 x 64 quick), Mitsuba llvm_ad_rgb with
     each sampler at 256 spp (64 quick); Mitsuba best = least process time x
     true relMSE (E_m, T_m: medians of 3 interleaved runs, 2 quick). Tessera
     with --target-error first E_m, then scaled by E_m / E_t while its true
@@ -55,9 +64,8 @@ uses):
     issue's target: <= 0.5), in wall time and in CPU time.
     Each renderer against its own converged reference (compare.py's, cached
     in OUT/refs under compare.py's keys: a reference `make bench` part 2 made
-    is reused). sun_sky is not compared: its glossy Phong plate has no Mitsuba
-    3 BSDF and its probe is not uniform, which gltf_to_mitsuba.py refuses
-    (the exporter's message is printed).
+    is reused); their converged means must agree within 1% (else the table
+    says the two did not render the same scene).
  5. outputs: OUT/adaptive_summary.md (the tables, also printed),
     OUT/adaptive.csv (every render), OUT/adaptive/*.png.
 
@@ -68,7 +76,8 @@ render's) and more while it fits REF_CAP seconds, cached in
 OUT/adaptive_refs/ under a key of the scene, probe, size and worker binary.
 
 usage: adaptive_bench.py [--build BUILD] [--out OUT] [--quick] [--threads 2]
-                         [--scenes a,b] [--skip-mitsuba] [--no-venv]
+                         [--scenes a,b] [--parts 1,2,3,4] [--size PX] [--tile PX]
+                         [--skip-mitsuba] [--no-venv]
 
 Runs in bench/.venv (numpy, matplotlib, mitsuba), re-executing itself there;
 with BENCH_SKIP_MITSUBA=1 or --skip-mitsuba part 4 is left out (and without
@@ -280,6 +289,25 @@ def ladders(worker, scene, ref, ref_var, mode, rows):
     return uniform, adaptive
 
 
+def allocation_ceiling(ref, ref_var, units=(1, 8, 32)):
+    """The most samples any allocation could save for a mean relMSE, per decision unit size.
+
+    With v the relative variance of a pixel's samples (the reference's variance
+    of its mean, up to a constant, over ref^2 + EPS, averaged over channels)
+    and equal cost per sample, a mean relMSE E takes mean(v)/E samples a pixel
+    uniform, and mean(sqrt(v_u))^2/E with n_u in proportion to sqrt(v_u) in each
+    unit u (v_u its pixels' mean): the ratio of the two is the ceiling."""
+    import numpy as np
+    v = (np.maximum(ref_var, 0.0) / (ref * ref + EPS)).mean(axis=2)
+    out = {}
+    for b in units:
+        h, w = (v.shape[0] // b) * b, (v.shape[1] // b) * b
+        vb = v[:h, :w].reshape(h // b, b, w // b, b).mean(axis=(1, 3))
+        root = float(np.sqrt(vb).mean())
+        out[b] = float(vb.mean()) / (root * root) if root > 0 else float("nan")
+    return out
+
+
 def time_to(points, key, metric="relmse"):
     from run_suite import time_to as tt
     # In ladder order (spp up, target down), not sorted by time: on a loaded
@@ -410,48 +438,52 @@ def mean_z(means, imgs, ref, ref_var):
 
 
 # -- part 4 -------------------------------------------------------------------
-def mitsuba_part(a, mode, worker, rows, build, out):
+def diffuse_sun_sky(build, out):
+    """The suite's sun_sky with its glossy sphere made Lambertian (its Phong
+    lobe has no Mitsuba 3 BSDF; its base colour stays, kd 0.8): a sun-and-sky
+    scene both renderers can render alike. Written to OUT/mitsuba_work."""
+    suite = os.path.join(build, "scenes", "suite")
+    doc = json.load(open(os.path.join(suite, "sun_sky.gltf")))
+    for m in doc.get("materials", []):
+        m.pop("extras", None)
+    path = os.path.join(out, "mitsuba_work", "sun_sky_diffuse.gltf")
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(doc, f)
+    return {"name": "sun_sky_diffuse", "gltf": path, "probe": os.path.join(suite, "sun_sky.hdr")}
+
+
+def mitsuba_part(a, mode, worker, rows, build, out, scene):
     import numpy as np
     import compare as C
     import gltf_to_mitsuba
     import mitsuba as mi
     mi.set_variant("scalar_rgb")
     notes = []
-    # sun_sky: can it be exported?
-    suite = os.path.join(build, "scenes", "suite")
-    try:
-        gltf_to_mitsuba.export(os.path.join(suite, "sun_sky.gltf"), os.path.join(out, "mitsuba_work", "try_sun_sky"),
-                               probe=os.path.join(suite, "sun_sky.hdr"))
-        notes.append("sun_sky exported (unexpected): not compared, its probe's orientation is unchecked")
-    except gltf_to_mitsuba.ExportError as e:
-        notes.append("sun_sky not compared: gltf_to_mitsuba.py refuses it (%s); Mitsuba 3 has no Phong BSDF for "
-                     "its glossy plate and the exporter maps only uniform probes ('constant')" % str(e).split(" (use")[0])
-    log("  " + notes[-1])
-
+    name, gltf, probe = scene["name"], scene["gltf"], scene.get("probe")
     size, spp, repeat = mode["m_size"], mode["m_spp"], mode["repeat"]
-    gltf = os.path.join(build, "scenes", "cornell.gltf")
     scratch = os.path.join(out, "mitsuba_work")
     refs = os.path.join(out, "refs")
     os.makedirs(refs, exist_ok=True)
-    xml_dir = os.path.join(scratch, "cornell")
-    gltf_to_mitsuba.export(gltf, xml_dir, size, size, spp)
+    xml_dir = os.path.join(scratch, name)
+    gltf_to_mitsuba.export(gltf, xml_dir, size, size, spp, probe=probe)
     xml = os.path.join(xml_dir, "scene.xml")
     env = dict(os.environ)
     llvm = env.get("DRJIT_LIBLLVM_PATH") or C.find_libllvm()
     if llvm:
         env["DRJIT_LIBLLVM_PATH"] = llvm
     variant = "llvm_ad_rgb"
-    t = C.Tessera(worker.binary, gltf, size, size, "balance")
+    t = C.Tessera(worker.binary, gltf, size, size, "balance", probe)
     m = C.Mitsuba(xml, size, size, variant, env)
-    digest = C.file_digest(gltf)
+    digest = C.file_digest(gltf) + (C.file_digest(probe) if probe else "")
     # compare.py's keys; a bigger reference already there (make bench part 2: 4096 spp) is used.
     ref_spp = mode["m_ref_spp"]
     for cand in (4096, 8192):
-        k = "cornell_%s_%dx%d_%d_%d" % (digest, size, size, cand, mode["m_pass_spp"])
+        k = "%s_%s_%dx%d_%d_%d" % (name, digest, size, size, cand, mode["m_pass_spp"])
         if cand > ref_spp and all(os.path.exists(os.path.join(refs, p % k)) for p in
                                   ("tessera_%s_balance.exr", "mitsuba_%s_" + variant + ".exr")):
             ref_spp = cand
-    key = "cornell_%s_%dx%d_%d_%d" % (digest, size, size, ref_spp, mode["m_pass_spp"])
+    key = "%s_%s_%dx%d_%d_%d" % (name, digest, size, size, ref_spp, mode["m_pass_spp"])
     t0 = time.perf_counter()
     t_ref, t_var, t_meta = C.tessera_reference(t, refs, "tessera_%s_balance" % key, ref_spp, mode["m_pass_spp"], True)
     m_ref, m_var, m_meta = C.mitsuba_reference(m, refs, "mitsuba_%s_%s" % (key, variant), ref_spp,
@@ -470,6 +502,8 @@ def mitsuba_part(a, mode, worker, rows, build, out):
         path = os.path.join(scratch, "tessera_%s.exr" % kind)
         cmd = [worker.binary, "render", gltf, "--width", str(size), "--height", str(size), "--spp",
                str(spp if target is None else 1024), "--seed", "0", "--strategy", "mis", "-o", path]
+        if probe:
+            cmd += ["--probe", probe]
         if worker.threads:
             cmd += ["--threads", str(worker.threads)]
         if target is not None:
@@ -526,19 +560,58 @@ def mitsuba_part(a, mode, worker, rows, build, out):
     best = min(samplers, key=lambda s: res[s]["time"] * res[s]["relmse"])
     T_m, E_m = res[best]["time"], res[best]["relmse"]
     for s in samplers:
-        rows.append({"part": "4-mitsuba", "scene": "cornell", "kind": "mitsuba %s %s" % (variant, s),
+        rows.append({"part": "4-mitsuba", "scene": name, "kind": "mitsuba %s %s" % (variant, s),
                      "size": size, "spp": res[s]["spp"], "wall_s": res[s]["time"], "cpu_s": res[s]["cpu_time"], "relmse": res[s]["relmse"],
                      "note": "best" if s == best else "", "ref_spp": m_meta["spp"]})
     for kind in ("uniform", "adaptive"):
         d = tess[kind]
-        rows.append({"part": "4-mitsuba", "scene": "cornell", "kind": "tessera %s" % kind, "size": size,
+        rows.append({"part": "4-mitsuba", "scene": name, "kind": "tessera %s" % kind, "size": size,
                      "spp": spp if kind == "uniform" else 1024, "target": d.get("target", ""),
                      "mean_spp": d.get("mean_spp", spp), "wall_s": d["time"], "cpu_s": d["cpu_time"], "relmse": d["relmse"],
                      "ref_spp": t_meta["spp"]})
-    return {"samplers": res, "best": best, "T_m": T_m, "E_m": E_m, "C_m": res[best]["cpu_time"], "tess": tess, "tries": tries, "size": size,
+    means_pct = float(100 * (t_ref.mean() - m_ref.mean()) / m_ref.mean())
+    if abs(means_pct) > C.AGREEMENT_PCT:
+        notes.append("the converged means differ by %+.2f%%, more than %.0f%%: the two renderers do not render the "
+                     "same scene, and the ratios below compare different things" % (means_pct, C.AGREEMENT_PCT))
+    return {"name": name, "samplers": res, "best": best, "T_m": T_m, "E_m": E_m, "C_m": res[best]["cpu_time"], "tess": tess, "tries": tries, "size": size,
             "spp": spp, "ref_spp": ref_spp, "notes": notes, "t_ref_noise": C.ref_noise(t_var, t_ref),
             "m_ref_noise": C.ref_noise(m_var, m_ref),
-            "means_pct": float(100 * (t_ref.mean() - m_ref.mean()) / m_ref.mean())}
+            "means_pct": means_pct}
+
+
+def mitsuba_table(mr, mode):
+    """Part 4's table of one scene (mitsuba_part's result)."""
+    T_m, E_m = mr["T_m"], mr["E_m"]
+    md = ["## 4. Against Mitsuba 3 llvm_ad_rgb at its best sampler: %s %dx%d" % (mr["name"], mr["size"], mr["size"]),
+           "", "Whole-process wall times, medians of %d interleaved runs; true relMSE against each renderer's "
+           "own %d-spp reference (noise %.1e Tessera, %.1e Mitsuba, subtracted); converged means differ by "
+           "%+.3f%%." % (mode["repeat"], mr["ref_spp"], mr["t_ref_noise"], mr["m_ref_noise"], mr["means_pct"]),
+           "", "| renderer | spp | wall s (runs) | CPU s | true relMSE | wall x relMSE | / Mitsuba best "
+           "(wall) | (CPU) |", "|---|---|---|---|---|---|---|---|"]
+    C_m = mr["C_m"]
+    for s, d in mr["samplers"].items():
+        md.append("| Mitsuba %s%s | %d | %.2f (%s) | %.2f | %.3e | %.3e | %.2f | %.2f |" % (
+            s, " (**best**)" if s == mr["best"] else "", d["spp"], d["time"],
+            ", ".join("%.2f" % x for x in d["times"]), d["cpu_time"], d["relmse"], d["time"] * d["relmse"],
+            d["time"] * d["relmse"] / (T_m * E_m), d["cpu_time"] * d["relmse"] / (C_m * E_m)))
+    u, ad = mr["tess"]["uniform"], mr["tess"]["adaptive"]
+    md.append("| Tessera uniform | %d | %.2f (%s) | %.2f | %.3e | %.3e | %.2f | %.2f |" % (
+        mr["spp"], u["time"], ", ".join("%.2f" % x for x in u["times"]), u["cpu_time"], u["relmse"],
+        u["time"] * u["relmse"], u["time"] * u["relmse"] / (T_m * E_m),
+        u["cpu_time"] * u["relmse"] / (C_m * E_m)))
+    md.append("| Tessera --target-error %.3g | %.1f mean (cap 1024) | %.2f (%s) | %.2f | %.3e | %.3e | **%.2f** | "
+              "%.2f |" % (ad["target"], ad["mean_spp"], ad["time"], ", ".join("%.2f" % x for x in ad["times"]),
+                          ad["cpu_time"], ad["relmse"], ad["time"] * ad["relmse"],
+                          ad["time"] * ad["relmse"] / (T_m * E_m), ad["cpu_time"] * ad["relmse"] / (C_m * E_m)))
+    md += ["", "Target-error tries: " + "; ".join("%.3g -> %.3e in %.2f s (%.1f spp)" % (
+        t["target"], t["relmse"], t["wall"], t["mean_spp"]) for t in mr["tries"]),
+           "", "T_t E_t / (T_m E_m) = %.2f (issue target <= 0.5: %s); uniform %d spp: %.2f." % (
+               ad["time"] * ad["relmse"] / (T_m * E_m),
+               "met" if ad["time"] * ad["relmse"] / (T_m * E_m) <= 0.5 else "NOT met", mr["spp"],
+               u["time"] * u["relmse"] / (T_m * E_m))]
+    md += [""] + ["- " + n for n in mr["notes"]]
+    md.append("")
+    return md
 
 
 # -- output -------------------------------------------------------------------
@@ -608,12 +681,15 @@ def main():
     ap.add_argument("--skip-mitsuba", action="store_true", default=os.environ.get("BENCH_SKIP_MITSUBA", "0") == "1")
     ap.add_argument("--parts", default="1,2,3,4")
     ap.add_argument("--tile", type=int, default=None, help="tessera-worker --tile (default: the worker's, 32)")
+    ap.add_argument("--size", type=int, default=None, help="image side for parts 1-3 (default 64)")
     ap.add_argument("--no-venv", action="store_true")
     a = ap.parse_args()
     ensure_environment(a)
     import numpy as np  # noqa: F401
     mode_name = "quick" if a.quick else "full"
     mode = dict(MODES[mode_name])
+    if a.size:
+        mode["size"] = a.size
     parts = set(a.parts.split(","))
     build = os.path.abspath(a.build)
     out = os.path.abspath(a.out or os.environ.get("BENCH_OUT") or os.path.join(build, "bench"))
@@ -653,7 +729,7 @@ def main():
         t0 = time.monotonic()
         ref, ref_var, meta = reference(worker, scene, mode, refs_dir)
         scene["ref_spp"], scene["ref_noise"] = meta["spp"], meta["noise_relmse"]
-        res = {"ref": meta}
+        res = {"ref": meta, "ceiling": allocation_ceiling(ref, ref_var)}
         if parts & {"1", "2", "3"}:
             res["uniform"], res["adaptive"] = ladders(worker, scene, ref, ref_var, mode, rows)
         if "2" in parts:
@@ -674,10 +750,11 @@ def main():
             log("  no chart (%s)" % e)
 
     md = ["# Target-error rendering benchmarks (%s mode)" % mode_name, "",
-          "%dx%d px (%d tiles of 32x32), mis, Sobol, %d render threads, cap %d spp; references: independent "
-          "sampler, mis, their own noise subtracted from every relMSE. Machine: %d cores, load average %s at the "
-          "end." % (mode["size"], mode["size"], (mode["size"] // 32) ** 2 or 1, a.threads, mode["cap"],
-                    os.cpu_count(), open("/proc/loadavg").read().split()[0]), ""]
+          "%dx%d px (%d tiles of %dx%d, decisions per 8x8 block), mis, Sobol, %d render threads, cap %d spp; "
+          "references: independent sampler, mis, their own noise subtracted from every relMSE. Machine: %d cores, "
+          "load average %s at the end." % (
+              mode["size"], mode["size"], (-(-mode["size"] // (a.tile or 32))) ** 2, a.tile or 32, a.tile or 32,
+              a.threads, mode["cap"], os.cpu_count(), open("/proc/loadavg").read().split()[0]), ""]
     # Part 1 table
     md += ["## 1. Error against time: time to true relMSE %g, uniform vs adaptive" % THRESHOLD, "",
            "render: the CLI's render wall time (loading excluded); CPU: the whole process's user + system "
@@ -715,10 +792,9 @@ def main():
             "%.2fx%s" % (ratio, "" if (mu and ma) else " (extrapolated)"),
             "n/a" if below else "%.2fx" % ratio_w, eq_cell, lad))
     md += ["", "### 1b. Time until every tile is at true relMSE <= 1e-3 (the worst 32x32 tile's), CPU seconds", "",
-           "What a per-tile stopping rule equalises. With equal cost per sample, reaching a MEAN relMSE E costs "
-           "sum(v_i)/E both ways (uniform: n = sum(v_i)/(N E) in each of N tiles; adaptive: v_i/E in tile i), so the "
-           "mean-error speedup is ~1 by construction; reaching E in the WORST tile costs N max(v_i)/E uniform and "
-           "sum(v_i)/E adaptive: max/mean of the per-tile error (uniform, 64 spp) is the ideal speedup.", "",
+           "What a rule stopping every tile at the target would equalise (the allowance aims at the mean "
+           "instead, 1c): reaching E in the WORST tile costs N max(v_i)/E uniform and sum(v_i)/E with every tile "
+           "at E: max/mean of the per-tile error (uniform, 64 spp) is that rule's ideal speedup.", "",
            "Samples: the spp (adaptive: mean spp) to reach 1e-3, uniform / adaptive = ratio (no timing noise, but "
            "blind to the tiles' different costs per sample; cap-bound: the adaptive ladder reached the cap before "
            "1e-3, so both extrapolate from the same render).", "",
@@ -747,6 +823,9 @@ def main():
                                                         "%.2fx" % (su / sa), " (cap-bound)" if capped else ""))
         md.append("| %s | %.2f | %s | %s | %s | %s | %s |" % (name, u64["max_over_mean"] if u64 else float("nan"),
                                                              fmt_t(tu, mu), fmt_t(ta, ma), cell, *spp_cells))
+        su, _ = time_to(res["uniform"], "mean_spp", "relmse")
+        sa, _ = time_to(res["adaptive"], "mean_spp", "relmse")
+        res["samples_ratio"] = su / sa if su and sa else float("nan")
     uneven = [(n, r) for n, r in results.items() if "ratio" in r and r["cv"] >= UNEVEN_CV and
               not math.isnan(r["ratio"])]
     md += ["", "Uneven scenes, target >= 1.5x (time to 1e-3, render / CPU; equal-error CPU): %s" % (
@@ -754,6 +833,22 @@ def main():
                                              "%.2fx" % r["eq_cpu"] if r["eq_cpu"] else "n/a",
                                              "" if max(r["ratio"], r["ratio_wall"]) >= 1.5 else " (MISSED)")
                   for n, r in uneven) or "none uneven"), ""]
+    md += ["### 1c. The ceiling: the most any allocation could save", "",
+           "With each pixel's relative variance per sample v known exactly (the reference's variance layer) and "
+           "equal cost per sample, a mean relMSE E takes mean(v)/E samples a pixel uniform and mean(sqrt v_u)^2/E "
+           "with samples in proportion to sqrt(v_u) in each unit u (v_u: the mean of its pixels). Their ratio is "
+           "the most a rule deciding per unit can save in samples, knowing v (a rule that estimates v does "
+           "worse), before the units' different costs per sample (time). Per pixel, per 8x8 block (the decision "
+           "unit), per 32x32 tile; against the samples ratio achieved (1b, mean 1e-3) and the time ratio (1).", "",
+           "| scene | per pixel | 8x8 blocks | 32x32 tiles | achieved: samples | achieved: CPU time |",
+           "|---|---|---|---|---|---|"]
+    for name, res in results.items():
+        if "uniform" not in res:
+            continue
+        c = res["ceiling"]
+        md.append("| %s | %.2fx | %.2fx | %.2fx | %.2fx | %.2fx |" % (
+            name, c[1], c[8], c[32], res.get("samples_ratio", float("nan")), res.get("ratio_wall", float("nan"))))
+    md.append("")
     # Part 2 table
     if "2" in parts:
         md += ["## 2. Honesty of the estimate: estimated / true relMSE (uniform, Sobol, %d seeds)" % mode["seeds"], "",
@@ -793,44 +888,17 @@ def main():
         md.append("")
     status = 0
     if "4" in parts and not a.skip_mitsuba:
-        log("== 4. against Mitsuba 3 at its best sampler (Cornell)")
-        try:
-            mr = mitsuba_part(a, mode, worker, rows, build, out)
-        except Exception as e:  # reported, and a failure
-            log("adaptive_bench: Mitsuba part FAILED: %s" % e)
-            md += ["## 4. Against Mitsuba 3", "", "FAILED: %s" % e, ""]
-            status = 1
-        else:
-            T_m, E_m = mr["T_m"], mr["E_m"]
-            md += ["## 4. Against Mitsuba 3 llvm_ad_rgb at its best sampler: Cornell %dx%d" % (mr["size"], mr["size"]),
-                   "", "Whole-process wall times, medians of %d interleaved runs; true relMSE against each renderer's "
-                   "own %d-spp reference (noise %.1e Tessera, %.1e Mitsuba, subtracted); converged means differ by "
-                   "%+.3f%%." % (mode["repeat"], mr["ref_spp"], mr["t_ref_noise"], mr["m_ref_noise"], mr["means_pct"]),
-                   "", "| renderer | spp | wall s (runs) | CPU s | true relMSE | wall x relMSE | / Mitsuba best "
-                   "(wall) | (CPU) |", "|---|---|---|---|---|---|---|---|"]
-            C_m = mr["C_m"]
-            for s, d in mr["samplers"].items():
-                md.append("| Mitsuba %s%s | %d | %.2f (%s) | %.2f | %.3e | %.3e | %.2f | %.2f |" % (
-                    s, " (**best**)" if s == mr["best"] else "", d["spp"], d["time"],
-                    ", ".join("%.2f" % x for x in d["times"]), d["cpu_time"], d["relmse"], d["time"] * d["relmse"],
-                    d["time"] * d["relmse"] / (T_m * E_m), d["cpu_time"] * d["relmse"] / (C_m * E_m)))
-            u, ad = mr["tess"]["uniform"], mr["tess"]["adaptive"]
-            md.append("| Tessera uniform | %d | %.2f (%s) | %.2f | %.3e | %.3e | %.2f | %.2f |" % (
-                mr["spp"], u["time"], ", ".join("%.2f" % x for x in u["times"]), u["cpu_time"], u["relmse"],
-                u["time"] * u["relmse"], u["time"] * u["relmse"] / (T_m * E_m),
-                u["cpu_time"] * u["relmse"] / (C_m * E_m)))
-            md.append("| Tessera --target-error %.3g | %.1f mean (cap 1024) | %.2f (%s) | %.2f | %.3e | %.3e | **%.2f** | "
-                      "%.2f |" % (ad["target"], ad["mean_spp"], ad["time"], ", ".join("%.2f" % x for x in ad["times"]),
-                                  ad["cpu_time"], ad["relmse"], ad["time"] * ad["relmse"],
-                                  ad["time"] * ad["relmse"] / (T_m * E_m), ad["cpu_time"] * ad["relmse"] / (C_m * E_m)))
-            md += ["", "Target-error tries: " + "; ".join("%.3g -> %.3e in %.2f s (%.1f spp)" % (
-                t["target"], t["relmse"], t["wall"], t["mean_spp"]) for t in mr["tries"]),
-                   "", "T_t E_t / (T_m E_m) = %.2f (issue target <= 0.5: %s); uniform %d spp: %.2f." % (
-                       ad["time"] * ad["relmse"] / (T_m * E_m),
-                       "met" if ad["time"] * ad["relmse"] / (T_m * E_m) <= 0.5 else "NOT met", mr["spp"],
-                       u["time"] * u["relmse"] / (T_m * E_m))]
-            md += [""] + ["- " + n for n in mr["notes"]]
-            md.append("")
+        scenes4 = [{"name": "cornell", "gltf": os.path.join(build, "scenes", "cornell.gltf")}, diffuse_sun_sky(build, out)]
+        for sc4 in scenes4:
+            log("== 4. against Mitsuba 3 at its best sampler (%s)" % sc4["name"])
+            try:
+                mr = mitsuba_part(a, mode, worker, rows, build, out, sc4)
+            except Exception as e:  # reported, and a failure
+                log("adaptive_bench: Mitsuba part FAILED on %s: %s" % (sc4["name"], e))
+                md += ["## 4. Against Mitsuba 3: %s" % sc4["name"], "", "FAILED: %s" % e, ""]
+                status = 1
+                continue
+            md += mitsuba_table(mr, mode)
     write_csv(os.path.join(out, "adaptive.csv"), rows)
     md.append("Total time of this run: %.0f s." % (time.monotonic() - started))
     text = "\n".join(md) + "\n"

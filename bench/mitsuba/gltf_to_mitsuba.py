@@ -15,8 +15,13 @@ translated, with Tessera's own reading of it:
     that radiance, one-sided on the counter-clockwise (front) side as in Tessera;
     a doubleSided emitter becomes two one-sided copies back to back, 1e-5 of
     the triangle's size apart (Mitsuba's area emitter has one side);
-  - a uniform probe (--probe, .pfm) -> a 'constant' emitter of its radiance
-    (other probes are refused);
+  - a uniform probe (--probe, .pfm) -> a 'constant' emitter of its radiance;
+    any other latlong probe (2:1, .pfm, .hdr or .exr) -> an 'envmap' of a copy
+    turned half a revolution (Mitsuba's u = atan2(x, -z) / 2 pi puts -Z at the
+    left edge, CONTRACT's latlong at the centre column) and upsampled 8x by
+    repetition (Mitsuba interpolates texels bilinearly, Tessera's are
+    constant: the copy keeps each texel's value but within an eighth of its
+    edges). Reading and writing that copy needs the mitsuba module;
   - the first camera of the default scene -> 'perspective' with the same
     position, direction, up and vertical field of view (fov_axis 'y');
   - film: hdrfilm, box reconstruction filter (Tessera jitters uniformly in the
@@ -208,18 +213,42 @@ def read_pfm(path):
     return np.repeat(img, 3, axis=2) if channels == 1 else img
 
 
-def probe_radiance(path):
-    """The radiance of a uniform probe, for Mitsuba's 'constant' emitter. A
-    probe with any variation would need 'envmap' and its orientation mapped onto
-    CONTRACT's latlong formula; the Lambertian subset of the suite only uses
-    the uniform one, so that is refused rather than exported untested."""
-    if not path.lower().endswith(".pfm"):
-        raise ExportError("probe %s: only uniform .pfm probes are exported" % os.path.basename(path))
-    img = read_pfm(path).reshape(-1, 3)
-    if not np.all(img == img[0]):
-        raise ExportError("probe %s is not uniform: only uniform probes are exported ('constant')" %
-                          os.path.basename(path))
-    return img[0]
+ENVMAP_UPSAMPLE = 8
+
+
+def probe_emitter(path, out_dir):
+    """The Mitsuba emitter of a probe (read as Tessera reads it, latlong, no
+    rotation, intensity 1): ('constant', rgb) for a uniform .pfm, else
+    ('envmap', file name in out_dir)."""
+    if path.lower().endswith(".pfm"):
+        img = read_pfm(path)
+        flat = img.reshape(-1, 3)
+        if np.all(flat == flat[0]):
+            return "constant", flat[0]
+    else:
+        try:
+            import mitsuba as mi
+        except ImportError:
+            raise ExportError("probe %s: a probe other than a uniform .pfm needs the mitsuba module" %
+                              os.path.basename(path))
+        if not mi.variant():
+            mi.set_variant("scalar_rgb")
+        img = np.array(mi.Bitmap(path), dtype=np.float64)[:, :, :3]
+    height, width = img.shape[:2]
+    if width != 2 * height:
+        raise ExportError("probe %s is %dx%d: only latlong (2:1) probes are exported" %
+                          (os.path.basename(path), width, height))
+    try:
+        import mitsuba as mi
+    except ImportError:
+        raise ExportError("probe %s: writing its envmap needs the mitsuba module" % os.path.basename(path))
+    if not mi.variant():
+        mi.set_variant("scalar_rgb")
+    turned = np.roll(img, -(width // 2), axis=1)  # column j: Tessera's s = (j + W/2) / W
+    fine = np.repeat(np.repeat(turned, ENVMAP_UPSAMPLE, axis=0), ENVMAP_UPSAMPLE, axis=1)
+    name = "probe_envmap.exr"
+    mi.Bitmap(np.ascontiguousarray(fine, dtype=np.float32)).write(os.path.join(out_dir, name))
+    return "envmap", name
 
 
 def sides(positions, normals, indices, double_sided, offset=1e-5):
@@ -272,7 +301,7 @@ def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, tes
     os.makedirs(out_dir, exist_ok=True)
     warnings, shapes, camera = [], [], None
     materials = [tessera_material(m, allow_approximations, warnings) for m in doc.get("materials", [])]
-    environment = probe_radiance(probe) if probe else None
+    environment = probe_emitter(probe, out_dir) if probe else None
     default_material = tessera_material({"name": "default"}, True, [])
     for node, world in walk(doc):
         if "camera" in node and camera is None:
@@ -361,9 +390,13 @@ def export(gltf_path, out_dir, width=256, height=256, spp=256, max_depth=-1, tes
                     '      <rgb name="radiance" value="%s"/>' % rgb(s["emission"]),
                     '    </emitter>']
         xml += ['  </shape>']
-    if environment is not None:
+    if environment is not None and environment[0] == "constant":
         xml += ['  <emitter type="constant">',
-                '    <rgb name="radiance" value="%s"/>' % rgb(environment),
+                '    <rgb name="radiance" value="%s"/>' % rgb(environment[1]),
+                '  </emitter>']
+    elif environment is not None:
+        xml += ['  <emitter type="envmap">',
+                '    <string name="filename" value="%s"/>' % environment[1],
                 '  </emitter>']
     xml += ['</scene>', '']
     with open(os.path.join(out_dir, "scene.xml"), "w") as f:
@@ -381,7 +414,7 @@ def main():
     ap.add_argument("--max-depth", type=int, default=-1)
     ap.add_argument("--rr-depth", type=int, default=3, help="in Tessera's count (Mitsuba's rr_depth is one more)")
     ap.add_argument("--allow-approximations", action="store_true")
-    ap.add_argument("--probe", help="a uniform .pfm probe -> Mitsuba 'constant' emitter")
+    ap.add_argument("--probe", help="a latlong probe: uniform .pfm -> 'constant', else 'envmap'")
     a = ap.parse_args()
     try:
         info = export(a.scene, a.out_dir, a.width, a.height, a.spp, a.max_depth, a.rr_depth, a.allow_approximations,

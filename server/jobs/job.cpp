@@ -92,6 +92,7 @@ void Job::releaseTiles() {
   std::vector<TileProgress>().swap(tileProgress);
   ready.clear();
   deaths.clear();
+  wrongResults.clear();
 }
 
 uint32_t Job::passesCompleteNow() const {
@@ -147,6 +148,7 @@ size_t Job::bytesHeld() const {
   for (const TileProgress& t : tileProgress) bytes += t.blocks.capacity() * sizeof(BlockProgress) + 2 * sizeof(void*);
   bytes += ready.size() * (sizeof(TaskKey) + kNode);
   bytes += inFlight.size() * (sizeof(TaskKey) + kNode) + deaths.size() * (sizeof(TaskKey) + sizeof(int) + kNode);
+  bytes += wrongResults.size() * (sizeof(TaskKey) + sizeof(int) + kNode);
   bytes += retry.size() * sizeof(TaskKey);
   for (const auto& [key, result] : early) bytes += sizeof(key) + kNode + result.ByteSizeLong();
   for (const JobEvent& e : events) bytes += sizeof(JobEvent) + e.job.capacity() + e.png.capacity() + e.error.capacity();

@@ -62,6 +62,7 @@ struct Job {
   std::set<TaskKey> inFlight;
   std::deque<TaskKey> retry;                   // lost tasks to hand out again first
   std::map<TaskKey, int> deaths;               // workers that died rendering this task
+  std::map<TaskKey, int> wrongResults;         // results rendered for other blocks or samples
   size_t cursor = 0;                           // next pass-major task index to hand out
   uint32_t passesComplete = 0;                 // passes finished for every tile
   uint64_t tasksAccepted = 0, duplicates = 0;

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "service_error.h"
+#include "render/tiling.h"
 #include "storage/asset_store.h"
 
 namespace tessera {
@@ -206,6 +207,10 @@ JobSpec JobSpec::parse(const json& body, const JobLimits& limits, const AssetSto
   // would tie each half's stopping to its own samples (docs/adaptive.md).
   if (s.targetError > 0 && s.misAllocation == "adaptive")
     throw unprocessable("'target_error' cannot be combined with 'mis_allocation' 'adaptive'");
+  // It decides per 8x8 block of the image: another tile size would clip
+  // blocks into strips too small to decide on, which run to the cap.
+  if (s.targetError > 0 && s.tile % kDecisionBlock != 0)
+    throw unprocessable("'tile' must be a multiple of 8 with 'target_error' (it decides per 8x8 block of pixels)");
   s.timeLimitSeconds = real(body, "time_limit_s", 0.0);
   if (field(body, "time_limit_s") && !(s.timeLimitSeconds > 0 && s.timeLimitSeconds <= 30.0 * 86400.0))
     throw unprocessable("'time_limit_s' must be in (0, 2592000] seconds");

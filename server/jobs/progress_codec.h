@@ -23,4 +23,18 @@ std::vector<uint32_t> encodeBlockProgress(const std::vector<TileProgress>& tiles
 std::vector<TileProgress> decodeBlockProgress(const std::vector<uint32_t>& rendered, const std::vector<uint32_t>& words,
                                               const TileGrid& tiles, size_t passCount, bool adaptive);
 
+// A checkpoint from before per-block decisions (and the finer schedule):
+// eight words per tile (its passes, then as a block's seven), which every
+// block of the tile takes: the same image, estimate and samples as that
+// version's, and the job goes on deciding per block from there.
+constexpr size_t kTileProgressWordsBeforeBlocks = 8;
+std::vector<TileProgress> decodeTileProgressBeforeBlocks(const std::vector<uint32_t>& rendered,
+                                                         const std::vector<uint32_t>& words, const TileGrid& tiles,
+                                                         size_t passCount, bool adaptive);
+
+// The passes a checkpoint's pass ends describe: each a power-of-two count
+// of samples aligned to it but the last, ending at spp. Throws
+// std::runtime_error otherwise.
+std::vector<SampleRange> passesFromEnds(const std::vector<uint32_t>& ends, uint32_t spp);
+
 }  // namespace tessera

@@ -85,29 +85,16 @@ void Scheduler::restore() {
       auto job = makeJob(s.id, spec, sequence);
       nextSequence_ = std::max(nextSequence_, sequence + 1);
       const std::string stateName = s.state.value("state", "queued");
-      const bool ended = stateName == "done" || stateName == "failed" || stateName == "canceled";
-      // Written before per-block decisions and the finer schedule: every
-      // job's passes doubled, and a target-error job's progress was per tile.
-      const bool perTile = s.hasCheckpoint && s.passEnds.empty();
-      if (perTile && job->adaptive() && !s.progress.empty() && !ended) {
-        logging::warn("its checkpoint is from before per-block decisions: rendering it again from the start",
-                      {{"job", s.id}});
-        s.hasCheckpoint = false;
-      }
       if (s.hasCheckpoint) {
         // The film stays on disk until a result or an image request needs it.
-        if (perTile) {
-          job->passes = passSchedule(spec.spp, PassGrowth::Doubling);
-        } else {
-          std::vector<uint32_t> ends;
-          for (const SampleRange& p : job->passes) ends.push_back(p.end);
-          if (ends != s.passEnds) throw std::runtime_error("checkpoint does not match the passes");
-        }
-        job->tileProgress = decodeBlockProgress(s.rendered, perTile ? std::vector<uint32_t>{} : s.progress, job->tiles,
-                                                job->passes.size(), job->adaptive());
-        if (perTile && job->adaptive())  // an ended one: nothing renders again
-          for (TileProgress& t : job->tileProgress)
-            for (BlockProgress& block : t.blocks) block.active[0] = block.active[1] = false;
+        // Written before per-block decisions and the finer schedule (no pass
+        // ends): every job's passes doubled, and its progress was per tile.
+        const bool perTile = s.passEnds.empty();
+        job->passes = perTile ? passSchedule(spec.spp, PassGrowth::Doubling) : passesFromEnds(s.passEnds, spec.spp);
+        job->tileProgress =
+            perTile && !s.progress.empty()
+                ? decodeTileProgressBeforeBlocks(s.rendered, s.progress, job->tiles, job->passes.size(), job->adaptive())
+                : decodeBlockProgress(s.rendered, s.progress, job->tiles, job->passes.size(), job->adaptive());
         job->filmOnDisk = true;
         job->nonFiniteSamples = s.nonFinite;
         job->samplesAccepted = s.samplesAccepted;
@@ -333,10 +320,25 @@ void Scheduler::acceptLocked(Job& job, TaskKey key, const proto::TaskResult& res
   tile.sumSquares.assign(result.sum_squares().begin(), result.sum_squares().end());
   tile.nonFinite = result.non_finite();
   TileProgress& progress = job.tileProgress[key.second];
-  if (result.live_blocks() != (job.adaptive() ? liveBlockMask(progress) : std::string())) {
-    // Rendered for other blocks than this pass has (a bug, or a result from
-    // a server whose decisions differed): its zeros would count as samples.
-    logging::warn("result for the wrong blocks dropped", {{"job", job.id}, {"task", result.task_id()}});
+  // Rendered for fewer blocks than this pass has, or for other samples (a
+  // bug, a hostile worker): its zeros would count as samples. More blocks
+  // than live (a worker that renders whole tiles) is fine: only the live
+  // ones are added.
+  bool covers = result.sample_end() == 0 ||  // from a worker that does not echo the range
+                (result.sample_begin() == tile.samples.begin && result.sample_end() == tile.samples.end);
+  for (size_t b = 0; b < progress.blocks.size() && covers; ++b)
+    covers = !progress.blocks[b].rendering() || blockIsLive(result.live_blocks(), b);
+  if (!covers) {
+    if (++job.wrongResults[key] >= kMaxWrongResultsPerTask) {
+      transitionLocked(job, JobState::Failed,
+                       "tile " + std::to_string(key.second) + " of pass " + std::to_string(key.first) + " came back " +
+                           std::to_string(kMaxWrongResultsPerTask) +
+                           " times rendered for other blocks or samples than its task named (live_blocks, "
+                           "sample_begin/end): a worker that does not follow the protocol");
+      return;
+    }
+    logging::warn("result rendered for other blocks or samples than its task dropped",
+                  {{"job", job.id}, {"task", result.task_id()}});
     job.retry.push_back(key);
     return;
   }
@@ -402,8 +404,9 @@ void Scheduler::onResult(const proto::TaskResult& result) {
   }
   job.inFlight.erase(key);
   job.prepareTiles();  // a farm's result from before a restart may come before the first dispatch
-  if (key.first < job.passesOf(key.second) || job.early.count(key)) {
-    ++job.duplicates;  // already accepted: never counted twice
+  if (key.first < job.passesOf(key.second) || job.early.count(key) ||
+      !wantsPass(job.tileProgress[key.second], job.passes.size())) {
+    ++job.duplicates;  // already accepted (or a stopped tile's, never sent): never counted twice
     ++duplicates_;
     dispatchLocked();
     return;

@@ -38,6 +38,9 @@ struct SchedulerMetrics {
 class Scheduler : public WorkQueue::Listener {
  public:
   static constexpr int kMaxWorkerDeathsPerTask = 3;
+  // Results rendered for other blocks or samples than their task named
+  // before the job fails (each one is dropped and the task sent again).
+  static constexpr int kMaxWrongResultsPerTask = 3;
 
   Scheduler(WorkQueue& queue, JobStore& store, const AssetStore& assets);
 

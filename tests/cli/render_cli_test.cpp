@@ -417,6 +417,7 @@ TEST(RenderCli, TargetErrorFlagsOutOfRangeAreRefused) {
       {{"--target-error", "0"}, "--target-error"},
       {{"--target-error", "2"}, "--target-error"},
       {{"--target-error", "1e-3", "--mis-allocation", "adaptive"}, "--mis-allocation adaptive"},
+      {{"--target-error", "1e-3", "--tile", "20"}, "multiple of 8"},
       {{"--time-limit", "0"}, "--time-limit"},
       {{"--time-limit", "1e9"}, "--time-limit"},
       {{"--samples-map", (dir / "map.jpg").string()}, ".png"},

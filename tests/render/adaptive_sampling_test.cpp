@@ -54,7 +54,9 @@ TEST(PassSchedule, AfterSixteenSamplesATargetErrorJobsPassesGrowByHalvesAndThird
       if (i + 1 < passes.size()) {  // the last is cut to reach spp
         EXPECT_EQ(n & (n - 1), 0u) << "a power of two";
         EXPECT_EQ(passes[i].begin % n, 0u) << "aligned to its size";
-        if (passes[i].end >= 16) EXPECT_LE(passes[i + 1].end, passes[i].end * 3 / 2) << "at most 1.5x a step";
+        if (passes[i].end >= 16) {
+          EXPECT_LE(passes[i + 1].end, passes[i].end * 3 / 2) << "at most 1.5x a step";
+        }
       }
       done = passes[i].end;
     }
@@ -193,6 +195,58 @@ TEST(StoppingRule, TheAllowanceMakesTheMeanErrorTheTarget) {
   EXPECT_NEAR(rule.allowance[1], lambda, lambda * 1e-5);
 }
 
+// The allowance's predicted error sums over sorted halves in O(stops log
+// halves); here against the sum taken half by half.
+TEST(StoppingRule, ThePredictedErrorIsEachHalfsErrorAtItsStop) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<std::pair<double, double>> halves;
+  for (int i = 0; i < 300; ++i) halves.emplace_back(1 + int(rng() % 40), std::pow(10.0, -4.0 + 4.0 * unit(rng)));
+  const std::vector<uint32_t> stops = stopPoints(passSchedule(1000, PassGrowth::Fine), 16);
+  for (double lambda : {0.0, 1e-9, 1e-7, 3e-6, 1e-4, 1.0}) {
+    double error = 0.0, pixels = 0.0;
+    for (const auto& [p, v] : halves) {
+      uint32_t n = stops.back();
+      for (uint32_t stop : stops)
+        if (lambda > 0 && v <= lambda * double(stop) * stop) {
+          n = stop;
+          break;
+        }
+      error += p * v / n;
+      pixels += p;
+    }
+    EXPECT_NEAR(predictedError(halves, lambda, stops), error / pixels, 1e-12 * error / pixels) << lambda;
+  }
+}
+
+// The same blocks held by tiles of 8 or of 16 pixels: the same allowance,
+// to the bit (the halves are summed in one order whatever the tiles).
+TEST(StoppingRule, TheAllowanceIsTheSameBitsWhateverTilesHoldTheBlocks) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::vector<float> latest(2 * 64);  // 64 blocks of a 64x64 image, two halves each
+  for (float& l : latest) l = std::pow(10.0f, -5.0f + 3.0f * unit(rng));
+  auto allowance = [&](int tileSize) {
+    const std::vector<TileRect> tiles = tileGrid(64, 64, tileSize);
+    std::vector<TileProgress> progress(tiles.begin(), tiles.end());
+    for (size_t i = 0; i < tiles.size(); ++i)
+      forEachDecisionBlock(tiles[i], [&](size_t b, const TileRect& r) {
+        const size_t block = size_t(r.y0 / 8) * 8 + size_t(r.x0 / 8);
+        for (int h = 0; h < 2; ++h) progress[i].blocks[b].latest[h] = latest[block * 2 + size_t(h)];
+      });
+    StoppingRule rule;
+    rule.targetError = 1e-3;
+    chooseAllowance(rule, progress, [&](size_t i) { return tiles[i]; },
+                    stopPoints(passSchedule(1024, PassGrowth::Fine), rule.minSamples));
+    return std::vector<double>{rule.allowance[0], rule.allowance[1]};
+  };
+  const std::vector<double> eight = allowance(8);
+  EXPECT_GT(eight[0], 0.0);
+  EXPECT_EQ(allowance(16), eight);
+  EXPECT_EQ(allowance(32), eight);
+  EXPECT_EQ(allowance(64), eight);
+}
+
 TEST(StoppingRule, ExpectsATileToStopWhereItsEstimateFallingAsOneOverNMeetsItsAllowance) {
   const std::vector<SampleRange> passes = passSchedule(1024);  // ends 1, 2, 4, ..., 1024
   StoppingRule rule;
@@ -306,6 +360,28 @@ TEST(TargetErrorRender, IsTheSameBitsWithAnyTileSizeOfWholeBlocks) {
   for (const TileRect& t : report.tiles)  // the same half of its left and right blocks
     for (int y = t.y0; y < t.y1 && t.width() == 16; ++y) apart = apart || sixteen.samples(t.x0, y) != sixteen.samples(t.x0 + 8, y);
   EXPECT_TRUE(apart) << "the blocks of a tile should stop apart";
+}
+
+// A task renders only the blocks its mask names: the others are zeros and
+// cost no paths, the live ones are the whole tile's bits.
+TEST(TargetErrorRender, OnlyTheLiveBlocksOfATileAreRendered) {
+  const auto scene = smallBox();
+  RenderSettings s = targetSettings();
+  const Camera camera = cameraFor(*scene, s);
+  const TileRect tile{8, 8, 24, 24};  // blocks 0 1 / 2 3
+  const TileResult whole = renderTile(*scene, camera, s, tile, {0, 4});
+  const TileResult live = renderLiveBlocks(*scene, camera, s, tile, {0, 4}, std::string(1, '\x05'));  // 0 and 2
+  EXPECT_EQ(live.counters.paths, whole.counters.paths / 2);
+  for (int y = tile.y0; y < tile.y1; ++y)
+    for (int x = tile.x0; x < tile.x1; ++x) {
+      const size_t i = (size_t(y - tile.y0) * 16 + size_t(x - tile.x0)) * 3;
+      const bool isLive = x < 16;  // the left column of blocks
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(live.sum[i + k], isLive ? whole.sum[i + k] : 0.0);
+        EXPECT_EQ(live.sumSquares[i + k], isLive ? whole.sumSquares[i + k] : 0.0);
+      }
+    }
+  EXPECT_EQ(renderLiveBlocks(*scene, camera, s, tile, {0, 4}, "").sum, whole.sum) << "empty: every block";
 }
 
 TEST(TargetErrorRender, TheReportedEstimateIsTheTilesAndMeetsTheTarget) {

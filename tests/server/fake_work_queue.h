@@ -69,6 +69,8 @@ class FakeWorkQueue : public WorkQueue {
     r.set_pass_index(task.pass_index());
     r.set_tile_index(task.tile_index());
     r.set_live_blocks(task.live_blocks());  // as a worker does
+    r.set_sample_begin(task.sample_begin());
+    r.set_sample_end(task.sample_end());
     const size_t n = size_t(task.x1() - task.x0()) * (task.y1() - task.y0()) * 3;
     const double samples = task.sample_end() - task.sample_begin();
     for (size_t i = 0; i < n; ++i) {

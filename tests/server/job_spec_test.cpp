@@ -101,6 +101,10 @@ TEST_F(JobSpecTest, ValuesOutOfRangeAreInvalid) {
   EXPECT_EQ(status(with({{"target_error", 1.5}})), "422 invalid");
   EXPECT_EQ(status(with({{"target_error", "1e-3"}})), "400 bad_request");
   EXPECT_EQ(status(with({{"target_error", 1e-3}, {"mis_allocation", "adaptive"}})), "422 invalid");
+  // Decisions are per 8x8 block: a tile of another size would clip them.
+  EXPECT_EQ(status(with({{"target_error", 1e-3}, {"tile", 20}})), "422 invalid");
+  EXPECT_EQ(status(with({{"target_error", 1e-3}, {"tile", 24}})), "accepted");
+  EXPECT_EQ(status(with({{"tile", 20}})), "accepted");
   EXPECT_EQ(status(with({{"time_limit_s", 0}})), "422 invalid");
   EXPECT_EQ(status(with({{"time_limit_s", 2592001}})), "422 invalid");
 }

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <ostream>
@@ -481,6 +483,36 @@ TEST_F(BlocksTest, AResultRenderedForOtherBlocksIsDroppedAndRenderedAgain) {
       << "the task of the dropped result went out again";
 }
 
+TEST_F(BlocksTest, AResultForEveryBlockIsTakenForTheLiveOnes) {
+  const std::string expected = eightPixelTiles();
+  const std::string id = submitTarget({{"tile", 16}});
+  // A worker that renders whole tiles (one from before live_blocks, which
+  // echoes nothing): the blocks that stopped are left out when it is added.
+  for (size_t i = 0; i < queue.dispatched.size(); ++i) {
+    proto::RenderTask t = queue.dispatched[i];
+    if (t.job_id() != id) continue;
+    t.clear_live_blocks();
+    proto::TaskResult r = resultOf(t);
+    r.clear_live_blocks();
+    r.clear_sample_begin();
+    r.clear_sample_end();
+    queue.deliver(r);
+  }
+  ASSERT_EQ(status(id).state, JobState::Done);
+  EXPECT_EQ(*scheduler.imageExr(id), expected);
+  std::set<std::string> sent;
+  for (const auto& t : tasksOf(id)) EXPECT_TRUE(sent.insert(t.task_id()).second) << "nothing sent twice";
+}
+
+TEST_F(BlocksTest, AWorkerThatKeepsRenderingOtherSamplesFailsTheJob) {
+  const std::string id = submitTarget({{"tile", 16}});
+  answerAll(id, [](proto::TaskResult& r) { r.set_sample_end(r.sample_end() + 1); });
+  const JobStatus s = status(id);
+  EXPECT_EQ(s.state, JobState::Failed);
+  EXPECT_NE(s.error.find("other blocks or samples"), std::string::npos) << s.error;
+  EXPECT_EQ(tasksOf(id).size(), size_t(Scheduler::kMaxWrongResultsPerTask)) << "sent again until the limit";
+}
+
 TEST_F(TargetErrorTest, ATilesNextPassIsDispatchedOnlyOnceItsLastIsAdded) {
   const std::string id = submitTarget();
   auto tasks = tasksOf(id);
@@ -566,6 +598,96 @@ TEST_F(TargetErrorTest, ARestartResumesToTheSameBits) {
   ASSERT_EQ(restarted.status(id)->state, JobState::Done);
   EXPECT_EQ(restarted.status(id)->stopReason, "target_error");
   EXPECT_EQ(*restarted.imageExr(id), expected) << "the same bits as the job that was not interrupted";
+}
+
+// A checkpoint as the version before per-block decisions wrote it: the
+// progress eight words a tile (its passes first), no pass ends. Made from
+// one of today's of a job whose tiles are one block each.
+std::string checkpointBeforeBlocks(const std::string& bytes) {
+  size_t at = 8;
+  auto section = [&](size_t element) {
+    uint64_t n;
+    std::memcpy(&n, bytes.data() + at, 8);
+    const std::string s = bytes.substr(at, 8 + size_t(n) * element);
+    at += s.size();
+    return s;
+  };
+  auto raw = [&] {
+    const std::string s = bytes.substr(at, 8);
+    at += 8;
+    return s;
+  };
+  std::string out = bytes.substr(0, 8);
+  out += section(8);  // sums
+  out += section(8);  // squares
+  out += section(4);  // counts
+  const std::string rendered = section(4);
+  out += rendered;
+  out += raw();  // non-finite count
+  const std::string blocks = section(4);
+  std::vector<uint32_t> words;
+  const size_t tiles = (rendered.size() - 8) / 4;
+  for (size_t t = 0; t < tiles; ++t) {
+    uint32_t w;
+    std::memcpy(&w, rendered.data() + 8 + t * 4, 4);
+    words.push_back(w);
+    for (size_t k = 0; k < 7; ++k) {
+      std::memcpy(&w, blocks.data() + 8 + (t * 7 + k) * 4, 4);
+      words.push_back(w);
+    }
+  }
+  const uint64_t n = words.size();
+  out.append(reinterpret_cast<const char*>(&n), 8);
+  out.append(reinterpret_cast<const char*>(words.data()), words.size() * 4);
+  out += section(8);  // rendered sums
+  out += raw();       // samples accepted
+  out += section(8);  // allowance; and no pass ends
+  EXPECT_EQ(section(4).size(), 8 + 4 * passSchedule(256, PassGrowth::Fine).size()) << "today's ends the file";
+  EXPECT_EQ(at, bytes.size());
+  return out;
+}
+
+TEST_F(TargetErrorTest, ACheckpointFromBeforePerBlockDecisionsGoesOnWithItsDoublingPasses) {
+  const std::string id = submitTarget();
+  // The first 16 samples of every tile (passes 0-4: the same in both schedules), then the server stops.
+  std::set<std::string> answered;
+  for (size_t i = 0; i < queue.dispatched.size(); ++i) {
+    const proto::RenderTask t = queue.dispatched[i];
+    if (t.job_id() != id || t.pass_index() > 4 || !answered.insert(t.task_id()).second) continue;
+    queue.deliver(t, valueOf(t));
+  }
+  ASSERT_EQ(status(id).samplesDone, 16u);
+  data.store->flush();
+  const std::string path = data.dir + "/jobs/" + id + "/checkpoint.bin";
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << checkpointBeforeBlocks(bytes);
+  }
+  JobStore store(data.dir);
+  FakeWorkQueue workers(100);
+  Scheduler restarted(workers, store, *data.assets);
+  restarted.restore();
+  workers.start(&restarted);
+  workers.setCapacity(100);
+  ASSERT_TRUE(restarted.status(id));
+  EXPECT_EQ(restarted.status(id)->samplesDone, 16u) << "nothing rendered again";
+  std::set<std::pair<uint32_t, uint32_t>> ranges;
+  answered.clear();
+  for (size_t i = 0; i < workers.dispatched.size(); ++i) {
+    const proto::RenderTask t = workers.dispatched[i];
+    if (t.job_id() != id || !answered.insert(t.task_id()).second) continue;
+    ranges.insert({t.sample_begin(), t.sample_end()});
+    workers.deliver(t, valueOf(t));
+  }
+  ASSERT_EQ(restarted.status(id)->state, JobState::Done);
+  EXPECT_EQ(restarted.status(id)->stopReason, "target_error");
+  EXPECT_TRUE(ranges.count({16, 32})) << "the passes it was rendered with: 16-32, not 16-24";
+  EXPECT_FALSE(ranges.count({16, 24}));
 }
 
 TEST_F(SchedulerWithRoomTest, ListIsInSubmissionOrder) {

@@ -189,6 +189,8 @@ int runRenderCommand(int argc, char** argv) {
   }
   const int threads = int(args.getInt("--threads", 0, 0, 4096));
   const int tile = int(args.getInt("--tile", 32, 1, 16384));
+  if (settings.stopping.adaptive() && tile % kDecisionBlock != 0)
+    throw InputError("command line", "--tile must be a multiple of 8 with --target-error (it decides per 8x8 block)");
   const float exposure = float(args.getReal("--exposure", 0.0));
   const bool quiet = args.has("--quiet");
 

@@ -78,34 +78,75 @@ std::vector<uint32_t> stopPoints(const std::vector<SampleRange>& passes, uint32_
   return stops;
 }
 
+namespace {
+
+// predictedError for any lambda in O(stops log halves): the halves sorted by
+// variance, with running sums of pixels x variance, so that the halves
+// stopping at each stop point (s^2 / n^2 <= lambda first at n: variance in
+// (lambda n_prev^2, lambda n^2]) are a range. The sorted order is the one
+// order the sums are taken in, whatever order the halves came in.
+class PredictedError {
+ public:
+  PredictedError(std::vector<std::pair<double, double>> halves, const std::vector<uint32_t>& stops) : stops_(stops) {
+    std::sort(halves.begin(), halves.end(), [](const auto& a, const auto& b) {
+      return a.second != b.second ? a.second < b.second : a.first < b.first;
+    });
+    variance_.reserve(halves.size());
+    weighted_.reserve(halves.size() + 1);
+    weighted_.push_back(0.0);
+    for (const auto& [p, v] : halves) {
+      variance_.push_back(v);
+      weighted_.push_back(weighted_.back() + p * v);
+      pixels_ += p;
+    }
+  }
+  double operator()(double lambda) const {
+    if (stops_.empty() || pixels_ <= 0) return 0.0;
+    if (!(lambda > 0.0)) return weighted_.back() / stops_.back() / pixels_;  // every half to the cap
+    double error = 0.0;
+    size_t from = 0;
+    for (size_t k = 0; k < stops_.size() && from < variance_.size(); ++k) {
+      const double n = stops_[k];
+      // The last stop (the cap) takes every half left.
+      const size_t to = k + 1 == stops_.size()
+                            ? variance_.size()
+                            : size_t(std::upper_bound(variance_.begin() + long(from), variance_.end(), lambda * n * n) -
+                                     variance_.begin());
+      error += (weighted_[to] - weighted_[from]) / n;
+      from = to;
+    }
+    return error / pixels_;
+  }
+
+ private:
+  std::vector<uint32_t> stops_;
+  std::vector<double> variance_, weighted_;
+  double pixels_ = 0.0;
+};
+
+}  // namespace
+
 double predictedError(const std::vector<std::pair<double, double>>& halves, double lambda,
                       const std::vector<uint32_t>& stops) {
   // Each half stops at the first stop point n where s^2 / n^2 <= lambda
   // (the last: the cap), with error s^2 / n.
-  if (stops.empty()) return 0.0;
-  double error = 0.0, pixels = 0.0;
-  for (const auto& [p, variance] : halves) {
-    const double wanted = lambda > 0.0 ? std::sqrt(variance / lambda) : double(stops.back());
-    const auto at = std::lower_bound(stops.begin(), stops.end(), wanted,
-                                     [](uint32_t stop, double w) { return double(stop) < w; });
-    const double n = at == stops.end() ? stops.back() : *at;
-    error += p * variance / n;
-    pixels += p;
-  }
-  return pixels > 0 ? error / pixels : 0.0;
+  return PredictedError(halves, stops)(lambda);
 }
 
 double allowanceFor(const std::vector<std::pair<double, double>>& halves, double target,
                     const std::vector<uint32_t>& stops) {
   // The predicted error rises with lambda (in steps, a pass at a time): the
   // largest lambda that keeps it within the target.
+  const PredictedError predicted(halves, stops);
   double lo = 1e-30, hi = 1e30;
-  if (predictedError(halves, lo, stops) > target) return 0.0;  // not even the cap: every half to it
-  if (predictedError(halves, hi, stops) <= target) return hi;  // the minimum is enough
-  // Bisection in log lambda: the same operations, the same bits, everywhere.
+  if (predicted(lo) > target) return 0.0;  // not even the cap: every half to it
+  if (predicted(hi) <= target) return hi;  // the minimum is enough
+  // Bisection in log lambda, until lo and hi are neighbours: the same
+  // operations, the same bits, everywhere.
   for (int i = 0; i < 200; ++i) {
     const double mid = std::sqrt(lo * hi);
-    (predictedError(halves, mid, stops) <= target ? lo : hi) = mid;
+    if (!(mid > lo && mid < hi)) break;
+    (predicted(mid) <= target ? lo : hi) = mid;
   }
   return lo;
 }

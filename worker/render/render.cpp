@@ -258,10 +258,11 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
           timedOut = true;
           return;
         }
-        // A target-error tile renders only its blocks that go on.
-        const TileResult r = rule.adaptive() ? renderLiveBlocks(scene, camera, settings, tiles[i], passes[p],
-                                                                liveBlockMask(progress[i]))
-                                             : renderTile(scene, camera, settings, tiles[i], passes[p]);
+        // A target-error tile renders only its blocks that go on (the same
+        // bits as the whole tile where all do: each pixel's samples are its own).
+        const std::string live = rule.adaptive() ? liveBlockMask(progress[i]) : std::string();
+        const TileResult r = live.empty() ? renderTile(scene, camera, settings, tiles[i], passes[p])
+                                          : renderLiveBlocks(scene, camera, settings, tiles[i], passes[p], live);
         const std::lock_guard<std::mutex> lock(filmMutex);
         applyPass(progress[i], tiles[i], film.add(r, progress[i].countedNext()), passes[p].end, rule);
         if (counters) {

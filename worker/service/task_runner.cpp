@@ -87,6 +87,8 @@ bool TaskRunner::run(const proto::RenderTask& task, const std::atomic<bool>& can
   result.set_pass_index(task.pass_index());
   result.set_tile_index(task.tile_index());
   result.set_live_blocks(task.live_blocks());
+  result.set_sample_begin(task.sample_begin());
+  result.set_sample_end(task.sample_end());
   const std::vector<double>& sum = tile.sum;
   const std::vector<double>& sumSquares = tile.sumSquares;
   const uint64_t nonFinite = tile.nonFinite, paths = tile.counters.paths;
