@@ -81,11 +81,12 @@ usage: adaptive_bench.py [--build BUILD] [--out OUT] [--quick] [--threads 2]
 
 Runs in bench/.venv (numpy, matplotlib, mitsuba), re-executing itself there;
 with BENCH_SKIP_MITSUBA=1 or --skip-mitsuba part 4 is left out (and without
-the venv, numpy from the system and no charts). Full mode: 14-17 minutes on 2
-shared cores with cached references (2026-12-24, load average 3-6); the first
-run renders them: ~4 minutes for parts 1-3 and, unless `make bench` part 2
-left compare.py's in OUT/refs, ~10 minutes for the two Cornell 256 x 256
-references. Quick: about 3 minutes.
+the venv, numpy from the system and no charts). Full mode: about 20 minutes on
+2 cores with cached references (part 1 about 4, part 4 about 7 per scene);
+the first run renders them: ~4 minutes for parts 1-3 (~10 at --size 128)
+and, unless `make bench` part 2 left compare.py's in OUT/refs, ~10 minutes
+for the Cornell box's two 256 x 256 references and ~2 for sun_sky_diffuse's.
+Quick: about 3 minutes.
 
 The worker can be any build: `--build DIR` needs DIR/bin/tessera-worker,
 DIR/lib/libtessera_image_io.so (probes) and DIR/scenes/ (made by the build).

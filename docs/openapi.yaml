@@ -404,7 +404,8 @@ paths:
       summary: Submit a render job.
       description: |
         The job is cut into tiles (`tile` px) and progressive passes of 1, 1,
-        2, 4, 8, ... samples per pixel. Jobs go by `priority` (higher first),
+        2, 4, 8, ... samples per pixel (with `target_error`, 24, 32, 48, 64,
+        ... past 16). Jobs go by `priority` (higher first),
         FIFO within a priority. The body must be `Content-Type:
         application/json` (415 otherwise). 400: not JSON, a wrong type or a missing
         field; 404: an unknown scene or probe; 413: a body over 1 MiB; 429:
@@ -568,8 +569,8 @@ paths:
       description: |
         Samples per pixel so far, dark blue (1) through green to yellow (the
         job's spp), on a log2 scale; black where a pixel has none yet. A
-        target-error job's tiles (and the two checkerboard halves of a tile)
-        stop at different passes; the EXR's `samples` channel holds the counts.
+        target-error job's 8x8 blocks (and the two checkerboard halves of a
+        block) stop at different passes; the EXR's `samples` channel holds the counts.
       responses:
         "200":
           description: the PNG
@@ -959,9 +960,10 @@ components:
           maximum: 1
           description: |
             aim the image's estimated relative MSE (the quantity of
-            `error_estimate`) at this, stopping each tile where more samples
-            would lower it less than elsewhere; `spp` is then the cap. The image is the
-            same bits under any schedule, and offline with the same `tile`
+            `error_estimate`) at this, stopping each 8x8 block of pixels where
+            more samples would lower it less than elsewhere; `spp` is then the
+            cap. The image is the same bits under any schedule, with any `tile`
+            (which must be a multiple of 8, 422 otherwise) and offline
             (docs/adaptive.md). Not with `mis_allocation` `adaptive` (422)
         time_limit_s:
           type: number

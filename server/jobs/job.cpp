@@ -85,7 +85,7 @@ void Job::chooseAllowanceIfDue() {
 
 StopReason Job::reasonAtTheEnd() const {
   if (!adaptive() || tileProgress.empty()) return StopReason::Samples;
-  return everyTileMetTheTarget(tileProgress, RectsOf{tiles}) ? StopReason::TargetError : StopReason::Samples;
+  return everyBlockMetTheTarget(tileProgress, RectsOf{tiles}) ? StopReason::TargetError : StopReason::Samples;
 }
 
 void Job::releaseTiles() {

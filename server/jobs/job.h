@@ -46,11 +46,12 @@ struct Job {
   bool filmOnDisk = false;
   uint64_t checkpointTicket = 0;  // the store's write of the latest checkpoint (0: on disk at start)
   uint64_t nonFiniteSamples = 0;
-  // Each tile's passes added to the film (`rendered`) and, for a target-error
-  // job, which halves still count (adaptive_sampling.h): results are added to
-  // a tile strictly in pass order, so the sums and the decisions are the same
-  // bits however they arrive. Empty while the job is queued and again once it
-  // has ended (prepareTiles, releaseTiles): the one per-tile vector, 36 bytes a tile.
+  // Each tile's passes added to the film (`rendered`) and, per 8x8 block,
+  // which halves still count and their estimates (adaptive_sampling.h):
+  // results are added to a tile strictly in pass order, so the sums and the
+  // decisions are the same bits however they arrive. Empty while the job is
+  // queued and again once it has ended (prepareTiles, releaseTiles): about 32
+  // bytes a tile and 28 a block (under half a byte a pixel).
   std::vector<TileProgress> tileProgress;
   // A target-error job's next passes, (pass, tile) in pass-major order: a
   // tile's next pass is known to be wanted only once its last one is added.

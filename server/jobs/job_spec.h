@@ -41,8 +41,9 @@ struct JobSpec {
   bool misCompensation = true;  // "mis_compensation": MIS samples the probe's excess over its mean
   std::string triangleSampling = "auto";   // "area", "solid_angle" or "auto": how light sampling picks points on emissive triangles
   std::string misAllocation = "even";      // or "adaptive": MIS's light samples per vertex chosen per pixel block
-  // "target_error": each tile stops once its estimated relMSE meets it, spp
-  // then being the cap (worker/render/adaptive_sampling.h); 0: none.
+  // "target_error": the image's estimated relMSE to aim at, each 8x8 block
+  // stopping where more samples would lower it least, spp then being the
+  // cap (worker/render/adaptive_sampling.h); 0: none.
   double targetError = 0;
   // "time_limit_s": the job ends done, with what it has, once it has run this long; 0: none.
   double timeLimitSeconds = 0;

@@ -278,9 +278,10 @@ uint64_t JobStore::saveCheckpoint(const Job& job) {
   append(out, rendered);
   const uint64_t nf = job.film.nonFinite();
   out.append(reinterpret_cast<const char*>(&nf), 8);
-  // Since target-error jobs: each tile's halves and estimates, and the
-  // rendered sums (empty unless a half can stop apart). A checkpoint from
-  // before ends here; its tiles read as every half counting, estimate unknown.
+  // Since target-error jobs: each block's halves and estimates (per tile
+  // before the pass ends were written), and the rendered sums (empty unless
+  // a half can stop apart). A checkpoint from before ends here; its tiles
+  // read as every half counting, estimate unknown.
   append(out, encodeBlockProgress(job.tileProgress));
   append(out, job.film.keepsRenderedSums() ? job.film.renderedSums() : std::vector<double>{});
   samplesAcceptedField(out, job.samplesAccepted);

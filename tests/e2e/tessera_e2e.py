@@ -406,7 +406,7 @@ def reference_for(spec, scene_file, probe_file=None):
     if "mis_compensation" in spec:
         extra += ["--mis-compensation", "on" if spec["mis_compensation"] else "off"]
     if "target_error" in spec:
-        # The tiles are where a target-error job decides: the same size, the same bits.
+        # The same tile size (any multiple of 8 would give the same bits).
         extra += ["--target-error", repr(spec["target_error"]), "--tile", str(spec.get("tile", 32))]
     return offline_render(scene_path(scene_file), spec["width"], spec["height"], spec["spp"],
                           strategy=spec.get("strategy"), seed=spec.get("seed"),

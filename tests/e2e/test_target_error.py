@@ -2,7 +2,7 @@
 job fields, the events that carry the estimate, the target and an ETA, the
 heat map of where the samples went, and the guarantee that a target-error
 job's EXR is the same bits on one worker, on two, after a server SIGKILL and
-offline (with the same tile size, where the decisions are made)."""
+offline, with any tile size of whole 8x8 blocks (where the decisions are made)."""
 import os
 import signal
 import struct
@@ -14,19 +14,20 @@ import numpy as np
 
 import tessera_e2e as t
 
-# Cornell box, 6 tiles of 16 px: at this target its tiles stop at 32 and 64
-# spp (measured), 48 on average.
+# Cornell box, 6 tiles of 16 px (24 blocks of 8): its blocks stop apart.
 TARGET = dict(width=48, height=32, spp=256, tile=16, target_error=3e-3)
-# 24 tiles, about 130 spp on average and a few seconds of one worker: long
-# enough to break things after the first tiles have stopped.
+# 24 tiles (96 blocks), a few seconds of one worker: long enough to break
+# things after the first blocks have stopped.
 LONG_TARGET = dict(width=96, height=64, spp=1024, tile=16, target_error=1e-3)
 
 
-def offline_samples(spec):
-    """The `samples` channel of the offline render of a target-error spec."""
+def offline_samples(spec, tile=None):
+    """The `samples` channel of the offline render of a target-error spec
+    (in tiles of `tile`, default the spec's)."""
     out = os.path.join(t.new_tmp_dir("offline-samples"), "out.exr")
     p = subprocess.run([t.WORKER_BIN, "render", t.scene_path("cornell.glb"), "--width", str(spec["width"]),
-                        "--height", str(spec["height"]), "--spp", str(spec["spp"]), "--tile", str(spec["tile"]),
+                        "--height", str(spec["height"]), "--spp", str(spec["spp"]),
+                        "--tile", str(tile or spec["tile"]),
                         "--target-error", repr(spec["target_error"]), "--quiet", "-o", out],
                        capture_output=True, timeout=300)
     assert p.returncode == 0, p.stderr
@@ -34,13 +35,25 @@ def offline_samples(spec):
     return pixels[:, :, names.index("samples")]
 
 
-def some_tile_has_halves_apart(samples, tile):
-    """Whether the two checkerboard halves of some tile hold different sample counts."""
-    for ty in range(0, samples.shape[0], tile):
-        for tx in range(0, samples.shape[1], tile):
-            block = samples[ty:ty + tile, tx:tx + tile]
+def some_block_has_halves_apart(samples):
+    """Whether the two checkerboard halves of some 8x8 block hold different sample counts."""
+    for ty in range(0, samples.shape[0], 8):
+        for tx in range(0, samples.shape[1], 8):
+            block = samples[ty:ty + 8, tx:tx + 8]
             parity = np.add.outer(np.arange(ty, ty + block.shape[0]), np.arange(tx, tx + block.shape[1])) & 1
             if set(np.unique(block[parity == 0])) != set(np.unique(block[parity == 1])):
+                return True
+    return False
+
+
+def some_tile_has_blocks_apart(samples, tile):
+    """Whether the 8x8 blocks of some tile hold different sample counts."""
+    for ty in range(0, samples.shape[0], tile):
+        for tx in range(0, samples.shape[1], tile):
+            blocks = {tuple(np.unique(samples[y:y + 8, x:x + 8]).tolist())
+                      for y in range(ty, min(ty + tile, samples.shape[0]), 8)
+                      for x in range(tx, min(tx + tile, samples.shape[1]), 8)}
+            if len(blocks) > 1:
                 return True
     return False
 
@@ -91,9 +104,12 @@ def test_one_and_two_workers_match_offline_and_tiles_stop_apart(start_server):
     assert np.array_equal(samples[1], samples[2])
     t.assert_same_bits(images[1], t.reference_for(dict(TARGET), "cornell.glb"), "service vs offline render")
     assert np.array_equal(samples[1], offline_samples(TARGET)), "samples per pixel: service vs offline"
+    assert np.array_equal(samples[1], offline_samples(TARGET, tile=8)), "samples per pixel: 16-px tiles vs 8"
     counts = set(np.unique(samples[1]).tolist())
-    # Tiles stopped at different passes, none before the rule's 16 samples.
+    # Blocks stopped at different passes, none before the rule's 16 samples,
+    # and some apart within a tile.
     assert len(counts) >= 2 and max(counts) <= TARGET["spp"] and min(counts) >= 16, counts
+    assert some_tile_has_blocks_apart(samples[1], TARGET["tile"]), "some tile's blocks should stop apart"
 
 
 def test_events_carry_the_estimate_the_target_and_an_eta(start_server):
@@ -222,8 +238,8 @@ def test_server_kill9_after_tiles_stopped_resumes_to_the_same_bits(start_server)
     t.assert_same_bits(c.rgb(job), t.reference_for(dict(LONG_TARGET), "cornell.glb"), "resumed job vs offline")
     samples = exr_channel(c.exr_bytes(job), "samples")
     assert np.array_equal(samples, offline_samples(LONG_TARGET)), "samples per pixel: resumed job vs offline"
-    # The restart fell among tiles whose halves stopped apart (5 of the 24 here).
-    assert some_tile_has_halves_apart(samples, LONG_TARGET["tile"])
+    # The restart fell among blocks whose halves stopped apart.
+    assert some_block_has_halves_apart(samples)
 
 
 def test_worker_kill9_mid_job_changes_no_bit(start_server):

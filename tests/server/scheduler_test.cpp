@@ -312,6 +312,19 @@ TEST_F(SchedulerWithRoomTest, ARestartResumesAfterTheLastCheckpointedPass) {
 // a value per (tile, pass): tile 0 the same every pass (its error is 0 at
 // once), the others alternating around 1 by amounts that fall at different
 // rates, so that their tiles stop at different passes.
+// The server started again on the same data folder, with workers that have
+// room for every task.
+struct Restarted {
+  explicit Restarted(ServiceData& data) : store(data.dir), scheduler(workers, store, *data.assets) {
+    scheduler.restore();
+    workers.start(&scheduler);
+    workers.setCapacity(100);
+  }
+  JobStore store;
+  FakeWorkQueue workers{100};
+  Scheduler scheduler;
+};
+
 class TargetErrorTest : public SchedulerWithRoomTest {
  protected:
   static constexpr uint32_t kCap = 256;
@@ -393,12 +406,9 @@ TEST_F(SplitHalvesTest, AStoppedHalfIsRenderedButNotCountedAndSurvivesARestart) 
   ASSERT_EQ(status(id).state, JobState::Running);
   EXPECT_DOUBLE_EQ(status(id).samplesMean, (32.0 + 24.0) / 2.0) << "half 1 no longer counts";
   data.store->flush();
-  JobStore store(data.dir);
-  FakeWorkQueue workers(100);
-  Scheduler restarted(workers, store, *data.assets);
-  restarted.restore();
-  workers.start(&restarted);
-  workers.setCapacity(100);
+  Restarted again(data);
+  FakeWorkQueue& workers = again.workers;
+  Scheduler& restarted = again.scheduler;
   deliverAll(workers, id);
   ASSERT_EQ(restarted.status(id)->state, JobState::Done);
   EXPECT_EQ(*restarted.imageExr(id), expected) << "the same bits as the job that was not interrupted";
@@ -583,12 +593,9 @@ TEST_F(TargetErrorTest, ARestartResumesToTheSameBits) {
   EXPECT_EQ(status(id).tilesActive, 2u);
   data.store->flush();
 
-  JobStore store(data.dir);
-  FakeWorkQueue workers(100);
-  Scheduler restarted(workers, store, *data.assets);
-  restarted.restore();
-  workers.start(&restarted);
-  workers.setCapacity(100);
+  Restarted again(data);
+  FakeWorkQueue& workers = again.workers;
+  Scheduler& restarted = again.scheduler;
   std::set<std::string> answered;
   for (size_t i = 0; i < workers.dispatched.size(); ++i) {
     const proto::RenderTask t = workers.dispatched[i];
@@ -668,12 +675,9 @@ TEST_F(TargetErrorTest, ACheckpointFromBeforePerBlockDecisionsGoesOnWithItsDoubl
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     out << checkpointBeforeBlocks(bytes);
   }
-  JobStore store(data.dir);
-  FakeWorkQueue workers(100);
-  Scheduler restarted(workers, store, *data.assets);
-  restarted.restore();
-  workers.start(&restarted);
-  workers.setCapacity(100);
+  Restarted again(data);
+  FakeWorkQueue& workers = again.workers;
+  Scheduler& restarted = again.scheduler;
   ASSERT_TRUE(restarted.status(id));
   EXPECT_EQ(restarted.status(id)->samplesDone, 16u) << "nothing rendered again";
   std::set<std::pair<uint32_t, uint32_t>> ranges;

@@ -153,7 +153,7 @@ double allowanceFor(const std::vector<std::pair<double, double>>& halves, double
 
 uint32_t halfPixels(const TileRect& r, int half) {
   // A checkerboard splits an even count evenly; an odd one (both sides odd)
-  // gives the corner's half the one more. O(1): the job's status asks per tile.
+  // gives the corner's half the one more. O(1): the job's status asks per block.
   const uint32_t n = uint32_t(r.pixelCount());
   if (n % 2 == 0) return n / 2;
   return pixelHalf(r.x0, r.y0) == half ? (n + 1) / 2 : n / 2;

@@ -1,43 +1,45 @@
 #pragma once
-// Tiles that stop at a target error, with the same bits under any schedule
-// and no bias from stopping.
+// Blocks of pixels that stop at a target error, with the same bits under
+// any schedule and no bias from stopping. The unit is an 8x8 block of the
+// image's grid (tiling.h's kDecisionBlock): a tile holds several, which stop
+// apart, and a block that stopped is no longer rendered.
 //
 // After each pass of a tile, the film measures the error that pass leaves
-// (film.h's PassError: the pass against the passes before it, two
-// independent half-films of every pixel), separately for the two
-// checkerboard halves of the tile's pixels.
+// in each block (film.h's PassError: the pass against the passes before it,
+// two independent half-films of every pixel), separately for the two
+// checkerboard halves of the block's pixels.
 //
-// Where to stop. A tile whose relMSE after n samples is e = s^2 / n (s^2 its
-// relative variance per sample) lowers the image's error by e / n per
+// Where to stop. A block whose relMSE after n samples is e = s^2 / n (s^2
+// its relative variance per sample) lowers the image's error by e / n per
 // further sample. The image's mean error at a given number of samples is
-// least when every tile stops at the same such rate, e / n <= lambda, that
-// is at n = s / sqrt(lambda): samples in proportion to s, not to s^2. (Stopping
-// every tile at the same error, n in proportion to s^2, gives the image the
-// same mean error as rendering every tile alike, by Cauchy-Schwarz's equality
-// case: it only saves the tiles with no noise at all.) lambda, the allowance,
-// is chosen once, when every tile has its first minSamples samples, as the
-// largest at which the image's predicted error (each tile's s^2 from its
-// estimate then, falling as 1/n to the pass where it would stop, between
-// minSamples and the cap) is within the target.
+// least when every block stops at the same such rate, e / n <= lambda, that
+// is at n = s / sqrt(lambda): samples in proportion to s, not to s^2.
+// (Stopping every block at the same error, n in proportion to s^2, gives the
+// image the same mean error as rendering every block alike, by
+// Cauchy-Schwarz's equality case: it only saves the blocks with no noise at
+// all.) lambda, the allowance, is chosen once, when every tile has its first
+// minSamples samples, as the largest at which the image's predicted error
+// (each block's s^2 from its estimate then, falling as 1/n to the pass where
+// it would stop, between minSamples and the cap) is within the target.
 //
 // Unbiased. Each half decides on the *other* half's estimate, and its
-// allowance is chosen from the other halves of all tiles, so the number of
+// allowance is chosen from the other halves of all blocks, so the number of
 // samples in a pixel is a function of samples in other pixels only, which
 // are independent of its own (every pixel has its own scramble and hash,
 // sampler.h): each pixel's mean is then the mean of a number of its samples
 // fixed independently of them. Stopping on a pixel's own samples would not
-// be: a tile stops early where its samples happened to miss a bright rare
+// be: a block stops early where its samples happened to miss a bright rare
 // path, and the image would be darker on average. A half that stopped is
-// still rendered while the other goes on (the other's decisions need its
-// estimate) but not added to the image; every tile renders minSamples, so
-// the allowance's inputs exist whatever was decided.
+// still rendered while the other half of its block goes on (the other's
+// decisions need its estimate) but not added to the image; every block
+// renders minSamples, so the allowance's inputs exist whatever was decided.
 //
 // Deterministic. Every decision is taken when a tile's pass is added (or,
 // at minSamples, when the last tile's is), from the film's sums and the
-// rule: a pure function of the tiles' results in pass order. The scheduler
-// and the offline render both apply it, so a target-error image is the same
-// bits on any number of workers, in any order, after a crash or restart,
-// and offline with the same tile size.
+// rule: a pure function of the tiles' results in pass order, and of the
+// blocks alone (the allowance sums them in one order), so a target-error
+// image is the same bits on any number of workers, in any order, after a
+// crash or restart, offline, and with any tile size of whole blocks.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -109,7 +111,7 @@ uint32_t halfPixels(const TileRect& r, int half);
 inline bool halfCanStop(const TileRect& r, int half) { return halfPixels(r, 1 - half) >= kMinDecisionPixels; }
 // Whether every block that can stop did (the job stopped by the target, not the cap).
 template <class RectOf>
-bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf);
+bool everyBlockMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf);
 
 // Records a pass of the tile that the film just added with countedNext()
 // (one PassError per block): the counted halves take the pass, and every
@@ -178,7 +180,7 @@ double remainingSamples(const std::vector<TileProgress>& tiles, RectOf rectOf, c
 }
 
 template <class RectOf>
-bool everyTileMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf) {
+bool everyBlockMetTheTarget(const std::vector<TileProgress>& tiles, RectOf rectOf) {
   bool met = true;
   for (size_t i = 0; i < tiles.size() && met; ++i)
     forEachDecisionBlock(rectOf(i), [&](size_t b, const TileRect& r) {

@@ -23,7 +23,7 @@ namespace tessera {
 // The two interleaved halves of the image's pixels: half 0 where x + y is even.
 inline int pixelHalf(int x, int y) { return (x + y) & 1; }
 
-// The half-film estimate of one pass of one tile, per half: for each pixel
+// The half-film estimate of one pass of one block, per half: for each pixel
 // channel, with A the mean of the n_A samples before the pass and B the mean
 // of the pass's n_B, the squared error of the mean of all n = n_A + n_B is
 // estimated by (A - B)^2 n_A n_B / n^2 (exact in expectation for independent

@@ -285,7 +285,7 @@ Film renderImage(const Scene& scene, const RenderSettings& settings, int tileSiz
   }
   if (report) {
     // Every tile stopped by the rule, or some ran to the cap (or the clock ran out).
-    const bool allMet = rule.adaptive() && everyTileMetTheTarget(progress, [&](size_t i) { return tiles[i]; });
+    const bool allMet = rule.adaptive() && everyBlockMetTheTarget(progress, [&](size_t i) { return tiles[i]; });
     report->reason = timedOut ? StopReason::TimeLimit : allMet ? StopReason::TargetError : StopReason::Samples;
     report->errorEstimate = imageErrorEstimate(progress, [&](size_t i) { return tiles[i]; });
     report->tiles = tiles;

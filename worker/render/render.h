@@ -3,7 +3,8 @@
 // and returns per-pixel sums and sums of squares. A whole image is every tile
 // of every pass of passSchedule(spp), accumulated in that order into a Film,
 // so the offline render, any thread count, any tile size and the distributed
-// service produce the same bits.
+// service produce the same bits (a target-error render's, any tile size that
+// is a multiple of 8: it decides per 8x8 block).
 #include <atomic>
 #include <cstdint>
 #include <string>

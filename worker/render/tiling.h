@@ -60,7 +60,7 @@ struct TileResult {
 // How the passes grow. Doubling: 1, 1, 2, 4, 8, ... samples per pixel.
 // Fine, for target-error jobs, which stop a tile at a pass end: the same to
 // 16 samples, then each size twice (8, 8, 16, 16, 32, ...: ends 24, 32, 48,
-// 64, 96, ...), so that a tile stops at most 1.5x past the samples it needs,
+// 64, 96, ...), so that a block stops at most 1.5x past the samples it needs,
 // not 2x. Either way every pass is a power-of-two block of sample indices
 // aligned to its size: a whole Sobol net.
 enum class PassGrowth { Doubling, Fine };
