@@ -59,11 +59,18 @@ def some_tile_has_blocks_apart(samples, tile):
 
 
 def wait_some_tiles_stopped(c, job, total):
-    """Until a checkpoint holds tiles the rule stopped; the status then."""
+    """Until a checkpoint holds tiles the rule stopped; the status then.
+    (The status is the job in memory: a checkpoint is written when every tile
+    still rendering has finished a pass, so it holds the tiles that had
+    stopped when the slowest one finished the pass after them.)"""
     deadline = time.time() + 60
+    first_stopped = None
     while True:
         st = c.job(job)
-        if st["tiles_active"] < total and st["samples_saved"] >= 32:
+        if st["tiles_active"] < total and first_stopped is None:
+            first_stopped = st["samples_done"]
+        # Two pass boundaries after tiles first stopped: both saved.
+        if first_stopped is not None and st["samples_saved"] > first_stopped * 1.4:
             return st
         assert st["state"] == "running" and time.time() < deadline, st
         time.sleep(0.005)
@@ -232,7 +239,10 @@ def test_server_kill9_after_tiles_stopped_resumes_to_the_same_bits(start_server)
     second = start_server(workers=2, data_dir=first.data_dir)
     c = second.client
     resumed = c.job(job)
-    assert resumed["tiles_active"] <= before["tiles_active"] or resumed["state"] == "done", (before, resumed)
+    # From the checkpoint (tiles that stopped after it render again, to the
+    # same bits), which already held stopped tiles.
+    assert resumed["samples_done"] >= before["samples_saved"], (before, resumed)
+    assert resumed["tiles_active"] < 24 or resumed["state"] == "done", (before, resumed)
     st = c.wait_job(job, timeout=180)
     assert st["state"] == "done" and st["stop_reason"] == "target_error", st
     t.assert_same_bits(c.rgb(job), t.reference_for(dict(LONG_TARGET), "cornell.glb"), "resumed job vs offline")
