@@ -212,6 +212,16 @@ class Client:
     def workers(self):
         return self.get_json("/api/v1/workers")["workers"]
 
+    def kill_a_busy_worker(self, timeout=30):
+        """SIGKILLs a worker that holds a task (found through GET /workers); returns it."""
+        victim = None
+        deadline = time.time() + timeout
+        while victim is None:
+            victim = next((w for w in self.workers() if w["alive"] and w["tasks_held"] > 0), None)
+            assert time.time() < deadline, "no worker holds a task: %s" % self.workers()
+        os.kill(victim["pid"], signal.SIGKILL)
+        return victim
+
     def healthy(self):
         try:
             r = self.get("/healthz", timeout=5)

@@ -3,7 +3,6 @@ no bit of a job's final EXR, and nothing accepted is lost."""
 import contextlib
 import os
 import shutil
-import signal
 import subprocess
 import time
 
@@ -26,13 +25,7 @@ def test_worker_kill9_mid_job(start_server):
     spec = dict(scene=c.scene_id(), **t.LONG)
     job = c.submit(spec)["id"]
     c.wait_samples(job, 2)
-    # A worker holding a task, found through GET /workers.
-    victim = None
-    deadline = time.time() + 30
-    while victim is None:
-        victim = next((w for w in c.workers() if w["alive"] and w["tasks_held"] > 0), None)
-        assert time.time() < deadline, "no worker holds a task: %s" % c.workers()
-    os.kill(victim["pid"], signal.SIGKILL)
+    victim = c.kill_a_busy_worker()
     assert c.job(job)["state"] == "running", "the kill must land mid-job"
 
     # The worker comes back (new process, same slot) ...

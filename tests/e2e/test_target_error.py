@@ -4,7 +4,6 @@ heat map of where the samples went, and the guarantee that a target-error
 job's EXR is the same bits on one worker, on two, after a server SIGKILL and
 offline, with any tile size of whole 8x8 blocks (where the decisions are made)."""
 import os
-import signal
 import struct
 import subprocess
 import time
@@ -258,12 +257,7 @@ def test_worker_kill9_mid_job_changes_no_bit(start_server):
     spec = dict(LONG_TARGET, scene=c.scene_id("cornell.glb"))
     job = c.submit(spec)["id"]
     wait_some_tiles_stopped(c, job, 24)
-    victim = None
-    deadline = time.time() + 30
-    while victim is None:
-        victim = next((w for w in c.workers() if w["alive"] and w["tasks_held"] > 0), None)
-        assert time.time() < deadline, "no worker holds a task: %s" % c.workers()
-    os.kill(victim["pid"], signal.SIGKILL)
+    c.kill_a_busy_worker()
     st = c.wait_job(job, timeout=180)
     assert st["state"] == "done" and st["stop_reason"] == "target_error", st
     t.assert_same_bits(c.rgb(job), t.reference_for(dict(LONG_TARGET), "cornell.glb"), "job with a killed worker vs offline")

@@ -334,6 +334,22 @@ class TargetErrorTest : public SchedulerWithRoomTest {
     body.update(fields);
     return submit(body);
   }
+  // A result whose every pixel's samples are value(x, y) (the fake queue's has one value for all).
+  static proto::TaskResult resultOfPixels(const proto::RenderTask& t, const std::function<double(uint32_t, uint32_t)>& value) {
+    proto::TaskResult r = FakeWorkQueue::resultFor(t, 0.0);
+    r.clear_sum();
+    r.clear_sum_squares();
+    const double samples = t.sample_end() - t.sample_begin();
+    for (uint32_t y = t.y0(); y < t.y1(); ++y)
+      for (uint32_t x = t.x0(); x < t.x1(); ++x) {
+        const double v = value(x, y);
+        for (int c = 0; c < 3; ++c) {
+          r.add_sum(v * samples);
+          r.add_sum_squares(v * v * samples);
+        }
+      }
+    return r;
+  }
   static double valueOf(const proto::RenderTask& t) {
     // Under the allowance chosen at 16 samples the tiles stop after passes 4, 5, 6 and 6.
     const double falls[kTiles] = {0.0, 0.3, 0.6, 0.7};
@@ -363,21 +379,11 @@ class TargetErrorTest : public SchedulerWithRoomTest {
 class SplitHalvesTest : public TargetErrorTest {
  protected:
   static proto::TaskResult resultOf(const proto::RenderTask& t) {
-    proto::TaskResult r = FakeWorkQueue::resultFor(t, 0.0);
-    r.clear_sum();
-    r.clear_sum_squares();
-    const double samples = t.sample_end() - t.sample_begin();
-    for (uint32_t y = t.y0(); y < t.y1(); ++y)
-      for (uint32_t x = t.x0(); x < t.x1(); ++x) {
-        const double fall = pixelHalf(int(x), int(y)) == 0 ? 0.3 : 0.7;
-        const double amplitude = std::pow(fall, double(t.pass_index()));
-        const double v = 1.0 + ((t.pass_index() & 1) ? amplitude : -amplitude);
-        for (int c = 0; c < 3; ++c) {
-          r.add_sum(v * samples);
-          r.add_sum_squares(v * v * samples);
-        }
-      }
-    return r;
+    return resultOfPixels(t, [&](uint32_t x, uint32_t y) {
+      const double fall = pixelHalf(int(x), int(y)) == 0 ? 0.3 : 0.7;
+      const double amplitude = std::pow(fall, double(t.pass_index()));
+      return 1.0 + ((t.pass_index() & 1) ? amplitude : -amplitude);
+    });
   }
   static void deliverAll(FakeWorkQueue& q, const std::string& id, size_t limit = SIZE_MAX) {
     std::set<std::string> answered;
@@ -420,22 +426,12 @@ TEST_F(SplitHalvesTest, AStoppedHalfIsRenderedButNotCountedAndSurvivesARestart) 
 class BlocksTest : public TargetErrorTest {
  protected:
   static proto::TaskResult resultOf(const proto::RenderTask& t) {
-    proto::TaskResult r = FakeWorkQueue::resultFor(t, 0.0);
-    r.clear_sum();
-    r.clear_sum_squares();
-    const double samples = t.sample_end() - t.sample_begin();
-    for (uint32_t y = t.y0(); y < t.y1(); ++y)
-      for (uint32_t x = t.x0(); x < t.x1(); ++x) {
-        const uint32_t block = x / 8 + 2 * (y / 8);  // the one tile is the image
-        proto::RenderTask asTile = t;
-        asTile.set_tile_index(block);
-        const double v = blockIsLive(t.live_blocks(), block) ? valueOf(asTile) : 0.0;
-        for (int c = 0; c < 3; ++c) {
-          r.add_sum(v * samples);
-          r.add_sum_squares(v * v * samples);
-        }
-      }
-    return r;
+    return resultOfPixels(t, [&](uint32_t x, uint32_t y) {
+      const uint32_t block = x / 8 + 2 * (y / 8);  // the one tile is the image
+      proto::RenderTask asTile = t;
+      asTile.set_tile_index(block);
+      return blockIsLive(t.live_blocks(), block) ? valueOf(asTile) : 0.0;
+    });
   }
   // Answers every task once (`tamper` may change a result first), until none is left.
   void answerAll(const std::string& id, const std::function<void(proto::TaskResult&)>& tamper = {}) {
