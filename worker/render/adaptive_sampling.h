@@ -83,7 +83,7 @@ struct BlockProgress {
 
 // One tile's progress through the pass schedule.
 struct TileProgress {
-  TileProgress() = default;
+  // Made for its tile (no default: a tile without blocks would read as stopped).
   explicit TileProgress(const TileRect& tile) : blocks(decisionBlockCount(tile)) {}
   uint32_t rendered = 0;              // passes rendered and added to the film
   std::vector<BlockProgress> blocks;  // in forEachDecisionBlock's order
