@@ -179,9 +179,10 @@ uint32_t expectedStop(const BlockProgress& block, const TileRect& rect, uint32_t
     }
     need = std::max(need, std::max(double(rule.minSamples), expected));
   }
-  for (const SampleRange& p : passes)
-    if (p.end >= need) return p.end;
-  return passes.back().end;
+  // The first pass to end at `need` or past it (the job's status asks per block).
+  const auto at = std::lower_bound(passes.begin(), passes.end(), need,
+                                   [](const SampleRange& p, double n) { return double(p.end) < n; });
+  return at == passes.end() ? passes.back().end : at->end;
 }
 
 const char* stopReasonName(StopReason r) {
