@@ -70,6 +70,7 @@ std::vector<TileProgress> decodeTileProgressBeforeBlocks(const std::vector<uint3
 }
 
 std::vector<SampleRange> passesFromEnds(const std::vector<uint32_t>& ends, uint32_t spp) {
+  if (ends.empty() || ends.size() > 64) throw std::runtime_error("checkpoint's passes do not end at the job's spp");
   std::vector<SampleRange> passes;
   uint32_t done = 0;
   for (size_t i = 0; i < ends.size(); ++i) {
@@ -81,7 +82,7 @@ std::vector<SampleRange> passesFromEnds(const std::vector<uint32_t>& ends, uint3
     passes.push_back({done, ends[i]});
     done = ends[i];
   }
-  if (done != spp || passes.size() > 64) throw std::runtime_error("checkpoint's passes do not end at the job's spp");
+  if (done != spp) throw std::runtime_error("checkpoint's passes do not end at the job's spp");
   return passes;
 }
 

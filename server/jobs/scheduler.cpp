@@ -84,7 +84,6 @@ void Scheduler::restore() {
       const JobSpec spec = JobSpec::parse(specJson, unlimited(), assets_);
       auto job = makeJob(s.id, spec, sequence);
       nextSequence_ = std::max(nextSequence_, sequence + 1);
-      const std::string stateName = s.state.value("state", "queued");
       if (s.hasCheckpoint) {
         // The film stays on disk until a result or an image request needs it.
         // Written before per-block decisions and the finer schedule (no pass
@@ -109,7 +108,7 @@ void Scheduler::restore() {
         job->samplesSaved->store(job->samplesDone());
       }
       job->elapsedBefore = s.state.value("elapsed_s", 0.0);
-      std::string state = stateName;
+      std::string state = s.state.value("state", "queued");
       const std::string stopReason = s.state.value("stop_reason", "spp");
       job->stopReason = stopReason == "time_limit"     ? StopReason::TimeLimit
                         : stopReason == "target_error" ? StopReason::TargetError

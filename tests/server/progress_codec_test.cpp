@@ -86,5 +86,28 @@ TEST(BlockProgressCodec, RefusesProgressThatDoesNotHoldTogether) {
   refused(rendered, bad, 9, true);
 }
 
+TEST(BlockProgressCodec, PassEndsReadBackAsTheSchedule) {
+  for (const PassGrowth growth : {PassGrowth::Doubling, PassGrowth::Fine}) {
+    const std::vector<SampleRange> passes = passSchedule(1000, growth);
+    std::vector<uint32_t> ends;
+    for (const SampleRange& p : passes) ends.push_back(p.end);
+    const std::vector<SampleRange> back = passesFromEnds(ends, 1000);
+    ASSERT_EQ(back.size(), passes.size());
+    for (size_t i = 0; i < passes.size(); ++i) {
+      EXPECT_EQ(back[i].begin, passes[i].begin);
+      EXPECT_EQ(back[i].end, passes[i].end);
+    }
+  }
+  auto refused = [](std::vector<uint32_t> ends, uint32_t spp) {
+    EXPECT_THROW(passesFromEnds(ends, spp), std::runtime_error);
+  };
+  refused({}, 4);
+  refused({1, 2, 4}, 8);                         // not ending at spp
+  refused({1, 1, 2}, 2);                         // not increasing
+  refused({1, 2, 5, 8}, 8);                      // 3 samples: not a power of two
+  refused({1, 2, 3, 7, 8}, 8);                   // 4 samples from 3: not aligned to their size
+  refused(std::vector<uint32_t>(65, 1), 1);      // more passes than any schedule has
+}
+
 }  // namespace
 }  // namespace tessera

@@ -224,8 +224,9 @@ void chooseAllowance(StoppingRule& rule, const std::vector<TileProgress>& tiles,
         (halfCanStop(r, h) ? halves : fixed).emplace_back(pixels, variance);  // fixed: runs to the cap
       });
     // Summed in one order whatever the tiles (the same blocks in other
-    // tiles, the same bits): a multiple of 8 as the tile size does not change the image.
-    std::sort(halves.begin(), halves.end());
+    // tiles, the same bits): a multiple of 8 as the tile size does not change
+    // the image. allowanceFor sorts the halves itself, and their pixel counts
+    // sum exactly in any order; the few fixed ones are sorted here.
     std::sort(fixed.begin(), fixed.end());
     double fixedError = 0.0, fixedPixels = 0.0;
     for (const auto& [p, v] : fixed) {
